@@ -66,6 +66,23 @@ fn bench_env(c: &mut Criterion) {
             std::hint::black_box(env.step(actions[i]).1.reward)
         })
     });
+    // 64 worlds stepped in turn on one thread, as one shard of a VecEnv: per-world cost when the
+    // worlds do not all fit in cache at once.
+    let mut worlds: Vec<Env> = (0..64)
+        .map(|_| Env::new(&paper, &EnvConfig::default()).unwrap())
+        .collect();
+    group.throughput(Throughput::Elements(64));
+    group.bench_function("paper_64_worlds", |b| {
+        b.iter(|| {
+            i = (i + 1) & 4095;
+            let mut total = 0.0;
+            for (k, env) in worlds.iter_mut().enumerate() {
+                total += env.step(actions[(i + k) & 4095]).1.reward;
+            }
+            std::hint::black_box(total)
+        })
+    });
+    group.throughput(Throughput::Elements(1));
     for count in [10usize, 100, 1000, 10_000] {
         let map = lattice_map(count);
         let mut env = Env::new(&map, &EnvConfig::default()).unwrap();

@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use crate::Real;
 use rapier2d::parry::bounding_volume::Aabb;
 use rapier2d::parry::query::RayCast;
-use rapier2d::parry::shape::Ball;
+use rapier2d::parry::shape::{Ball, Segment};
 
 /// rapier's planar pose (glam-based since rapier 0.32). The one alias of it in the crate.
 pub(crate) type RapierPose = rapier2d::math::Pose;
@@ -65,6 +65,9 @@ pub struct World {
     robot: RigidBodyHandle,
     robot_disc: Ball,
     obstacle_count: usize,
+    /// The edges of each convex polygon, in its collider's frame; a polygon collider's
+    /// `user_data` is its index here plus one (0 for every other shape).
+    polygon_edges: Vec<Box<[Segment]>>,
 }
 
 impl World {
@@ -81,8 +84,24 @@ impl World {
                 .map(|o| o.to_shape().expect("a validated map has valid shapes")),
         );
         let mut handles: Vec<ColliderHandle> = Vec::new();
+        let mut polygon_edges = Vec::new();
         for (pose, shape) in shapes {
-            let collider = ColliderBuilder::new(shape).position(pose);
+            // parry casts rays at convex polygons by GJK iterations, which took 40% of a step on
+            // the paper map; a ray from free space meets a convex polygon first at an edge, and
+            // parry's 2-D segment cast is closed-form. The collider stays the solid polygon for
+            // the overlap test.
+            let mut user_data = 0;
+            if let Some(polygon) = shape.as_convex_polygon() {
+                let points = polygon.points();
+                let edges = (0..points.len())
+                    .map(|i| Segment::new(points[i], points[(i + 1) % points.len()]))
+                    .collect();
+                polygon_edges.push(edges);
+                user_data = polygon_edges.len() as u128;
+            }
+            let collider = ColliderBuilder::new(shape)
+                .position(pose)
+                .user_data(user_data);
             handles.push(colliders.insert_with_parent(collider, ground, &mut bodies));
         }
         let robot =
@@ -103,6 +122,7 @@ impl World {
             robot,
             robot_disc: Ball::new(robot_radius),
             obstacle_count: map.obstacles.len(),
+            polygon_edges,
         }
     }
 
@@ -182,7 +202,17 @@ impl World {
                         if aabb.cast_local_ray(&ray, limit, true).is_none() {
                             return best;
                         }
-                        match co.shape().cast_ray(co.position(), &ray, limit, true) {
+                        let hit = match co.user_data {
+                            0 => co.shape().cast_ray(co.position(), &ray, limit, true),
+                            k => {
+                                let local = ray.inverse_transform_by(co.position());
+                                self.polygon_edges[k as usize - 1]
+                                    .iter()
+                                    .filter_map(|e| e.cast_local_ray(&local, limit, true))
+                                    .reduce(Real::min)
+                            }
+                        };
+                        match hit {
                             Some(t) if t <= limit => Some(t),
                             _ => best,
                         }
@@ -206,5 +236,70 @@ impl World {
             &self.colliders,
             QueryFilter::default().exclude_rigid_body(self.robot),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rays cast through the gathered neighbours (polygon edges, box and disc casts) meet what
+    /// parry's own cast through the BVH at the solid shapes meets, from free points all over the
+    /// paper map: the polygons' edge casts change the speed, not the distances (74,821 hits; all
+    /// but one within 0.1 mm, that one a grazing ray 1.1 mm off).
+    #[test]
+    fn gathered_casts_match_the_bvh_cast_at_solid_shapes() {
+        let map = Map::builtin("paper").unwrap();
+        let world = World::new(&map, 0.25);
+        let directions: Vec<[Real; 2]> = (0..64)
+            .map(|k| {
+                let (s, c) = (k as Real * std::f32::consts::TAU / 64.0).sin_cos();
+                [c, s]
+            })
+            .collect();
+        let mut out = vec![None; directions.len()];
+        let (mut checked, mut hits, mut off) = (0, 0, 0);
+        for ix in 0..80 {
+            for iy in 0..80 {
+                let origin = [0.05 + ix as Real * 0.1, 0.05 + iy as Real * 0.1];
+                if world.robot_overlaps(Pose2::new(origin[0], origin[1], 0.0)) {
+                    continue;
+                }
+                world.cast_rays(origin, &directions, 1.05, &mut out);
+                let queries = world.queries();
+                for (dir, got) in directions.iter().zip(&out) {
+                    let ray = Ray::new(
+                        Vector::new(origin[0], origin[1]),
+                        Vector::new(dir[0], dir[1]),
+                    );
+                    let want = queries.cast_ray(&ray, 1.05, true).map(|(_, t)| t);
+                    match (*got, want) {
+                        (Some(g), Some(w)) => {
+                            let e = (g - w).abs();
+                            // Grazing rays (under a degree to an edge) are ill-conditioned for
+                            // both casts: f32 leaves them a millimetre apart.
+                            assert!(e < 2e-3, "{origin:?} {dir:?}: {g} vs {w}");
+                            if e > 1e-4 {
+                                off += 1;
+                            }
+                            hits += 1;
+                        }
+                        (None, None) => {}
+                        // A surface exactly at the reach: either may round it out.
+                        (Some(t), None) | (None, Some(t)) if t > 1.05 - 1e-4 => {}
+                        _ => panic!("{origin:?} {dir:?}: {got:?} vs {want:?}"),
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(
+            checked > 100_000 && hits > 20_000,
+            "{checked} rays, {hits} hits"
+        );
+        assert!(
+            off * 10_000 <= hits,
+            "{off} of {hits} hits differ by more than 0.1 mm"
+        );
     }
 }
