@@ -33,6 +33,17 @@ pub enum Error {
         /// What is wrong and what is allowed.
         message: String,
     },
+    /// A sweep spec is invalid: an unknown key, an empty list, a wrong type, a bad distribution,
+    /// or a trial whose config is out of range.
+    #[error("{source_name}: invalid sweep spec: {key}: {message}")]
+    InvalidSweep {
+        /// The spec file, or `sweep spec` for data given from Python.
+        source_name: String,
+        /// The spec's key at fault: `params.rlnn.optimizer.learning_rate`, `seeds`, ...
+        key: String,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
     /// An argument given at run time is invalid (an action index, an array shape, ...).
     #[error("{0}")]
     InvalidArgument(String),

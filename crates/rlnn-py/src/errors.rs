@@ -165,7 +165,7 @@ impl From<CoreError> for PyErr {
             let class = match &error {
                 Error::Parse { .. } => &types.parse,
                 Error::InvalidMap { .. } | Error::UnknownMap { .. } => &types.map,
-                Error::InvalidConfig { .. } => &types.config,
+                Error::InvalidConfig { .. } | Error::InvalidSweep { .. } => &types.config,
                 Error::InvalidArgument(_) => &types.argument,
                 Error::BadFile { .. } => &types.file_format,
                 Error::Diverged { .. } => &types.diverged,

@@ -51,6 +51,25 @@ impl EpochMetrics {
             self.steps
         )
     }
+
+    /// Parse a row written by [`EpochMetrics::csv_row`] back, exactly (the floats are in their
+    /// shortest round-trip form); `None` if it is not one.
+    pub fn from_csv_row(row: &str) -> Option<EpochMetrics> {
+        let mut f = row.trim_end().split(',');
+        let mut next = || f.next();
+        let m = EpochMetrics {
+            epoch: next()?.parse().ok()?,
+            collisions: next()?.parse().ok()?,
+            reward: next()?.parse().ok()?,
+            mean_td_loss: next()?.parse().ok()?,
+            temperature: next()?.parse().ok()?,
+            forward_share: next()?.parse().ok()?,
+            longest_free_steps: next()?.parse().ok()?,
+            coverage: next()?.parse().ok()?,
+            steps: next()?.parse().ok()?,
+        };
+        next().is_none().then_some(m)
+    }
 }
 
 /// The whole metrics table as CSV text.

@@ -1,5 +1,5 @@
 //! Experiments: configuration, the epoch runner, metrics, trajectories, checkpoints, models,
-//! evaluation and parallel comparison.
+//! evaluation, parallel comparison and sweeps.
 
 mod checkpoint;
 mod compare;
@@ -11,6 +11,7 @@ mod metrics;
 mod model;
 mod run;
 mod runner;
+mod sweep;
 mod trajectory;
 
 pub use checkpoint::{load_checkpoint, save_checkpoint, write_atomic};
@@ -24,6 +25,11 @@ pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, model_bytes};
 pub use run::{RunOptions, RunOutput, Summary, WindowMeans, files, resume, train};
 pub use runner::{
     EpochReport, Observer, Silent, Trainer, TrainerState, random_map_of_epoch, stream_seed,
+};
+pub use sweep::{
+    Axis, MAX_TRIALS, SPEC_KEYS, SilentSweep, SweepObserver, SweepOptions, SweepReport, SweepSpec,
+    TABLE_METRICS, Trial, TrialRun, TrialStatus, finished_status, mark_trial, run_sweep, run_trial,
+    sweep_files, sweep_table, write_sweep_table,
 };
 pub use trajectory::{
     TRAJECTORY_CSV_HEADER, Trajectory, TrajectoryKind, TrajectoryPoint, trajectories_csv,
