@@ -5,7 +5,9 @@ use numpy::{
     PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray,
     PyUntypedArrayMethods, dtype,
 };
+use pyo3::exceptions::{PyOverflowError, PyTypeError};
 use pyo3::prelude::*;
+use pyo3::types::PyBool;
 
 use crate::errors::argument_error;
 use rlnn_core::env::Action;
@@ -102,14 +104,68 @@ fn ints(obj: &Bound<'_, PyAny>, what: &str, n: usize) -> PyResult<Vec<i64>> {
     }
 }
 
+/// A Python int (or numpy integer, or a 0-d integer array: anything with `__index__`) as a `T`:
+/// a count, an index, a seed. A bool or a non-integer (a float, a string, a 1-element array)
+/// raises `TypeError` naming `what`; an int outside `T`'s range, however large, raises what
+/// `out_of_range` makes of the value's decimal text (so each caller picks the class and words:
+/// `ArgumentError` for arguments, `ConfigError` for config keys). Without this, PyO3's own
+/// extraction raised `OverflowError` ("can't convert negative int to unsigned"), which names
+/// neither the argument nor the range and is no `ValueError`.
+pub fn integer<T: TryFrom<i128>>(
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    out_of_range: impl FnOnce(String) -> PyErr,
+) -> PyResult<T> {
+    let not_an_int = || {
+        let got = match obj.cast::<PyUntypedArray>() {
+            Ok(_) => describe(obj),
+            Err(_) => format!(
+                "{} ({})",
+                obj.repr()
+                    .map_or_else(|_| "?".to_string(), |r| r.to_string()),
+                describe(obj)
+            ),
+        };
+        PyTypeError::new_err(format!("{what} must be an int, got {got}"))
+    };
+    if obj.is_instance_of::<PyBool>() {
+        return Err(not_an_int());
+    }
+    match obj.extract::<i128>() {
+        Ok(v) => T::try_from(v).map_err(|_| out_of_range(v.to_string())),
+        Err(e) if e.is_instance_of::<PyOverflowError>(obj.py()) => Err(out_of_range(
+            obj.str()
+                .map_or_else(|_| "?".to_string(), |s| s.to_string()),
+        )),
+        Err(_) => Err(not_an_int()),
+    }
+}
+
+/// One action from a Python int (or numpy integer), range-checked: a bool or a float is a
+/// `TypeError` (`step(1.7)` is a bug, not action 1), an int outside 0..=4 `rlnn.ArgumentError`.
+pub fn action(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    // The common case first and cheaply: this runs once per `Env.step`.
+    if !obj.is_instance_of::<PyBool>()
+        && let Ok(v) = obj.extract::<i64>()
+    {
+        return action_index(v);
+    }
+    let v: i64 = integer(obj, "action", |v| out_of_range_action(&v))?;
+    action_index(v)
+}
+
+fn out_of_range_action(value: &str) -> PyErr {
+    argument_error(format!(
+        "action {value} is out of range: actions are 0..=4 (FORWARD, RIGHT FORWARD, LEFT FORWARD, RIGHT ROTATION, LEFT ROTATION)"
+    ))
+}
+
 /// One action index from a Python int (or numpy integer), range-checked.
 pub fn action_index(value: i64) -> PyResult<usize> {
     if (0..Action::COUNT as i64).contains(&value) {
         Ok(value as usize)
     } else {
-        Err(argument_error(format!(
-            "action {value} is out of range: actions are 0..=4 (FORWARD, RIGHT FORWARD, LEFT FORWARD, RIGHT ROTATION, LEFT ROTATION)"
-        )))
+        Err(out_of_range_action(&value.to_string()))
     }
 }
 

@@ -44,7 +44,8 @@ pub fn to_json(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<Value> {
         for (k, v) in d.iter() {
             let key: String = k.extract().map_err(|_| {
                 PyTypeError::new_err(format!(
-                    "{at}: keys must be strings, got {}",
+                    "{}: keys must be strings, got {}",
+                    if at.is_empty() { "config" } else { at },
                     k.repr().map_or_else(|_| "?".into(), |r| r.to_string())
                 ))
             })?;

@@ -5,7 +5,7 @@ use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2};
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyInt, PyTuple};
 use rlnn_core::env::{Action, Env, EnvConfig};
 use rlnn_core::experiment::ExperimentConfig;
 use rlnn_core::world::{Map, Pose2};
@@ -42,16 +42,24 @@ fn pose_tuple(p: Pose2) -> (f32, f32, f32) {
     (p.x, p.y, p.theta)
 }
 
-fn seed_value(seed: i128) -> PyResult<u64> {
-    u64::try_from(seed)
-        .map_err(|_| argument_error(format!("seed must be an integer in 0..2**64, got {seed}")))
+fn seed_value(seed: &Bound<'_, PyAny>) -> PyResult<u64> {
+    arrays::integer(seed, "seed", |v| {
+        argument_error(format!("seed must be an integer in 0..2**64, got {v}"))
+    })
 }
+
+/// The most worlds a `VecEnv` holds. A world takes about 21 KiB on the paper map, so this is
+/// about 1.4 GiB; without a cap, `VecEnv(10**12)` was killed by the kernel for want of memory.
+pub const MAX_WORLDS: usize = 65_536;
 
 /// One robot in one world: the paper's MDP with observations as numpy arrays.
 ///
 /// `map` is a built-in name, a path to a map TOML file or an `rlnn.Map` (None: the `paper` map);
 /// `config` is None, a dict of env settings (`robot`, `sensors`, `reward`, `on_collision`) or a
 /// path to an experiment TOML file; `seed` seeds the sensor-noise RNG (None: seed 0).
+///
+/// It is built already reset, so `step` may come before any `reset`. It holds only memory (no
+/// files, threads or windows), so it has no `close()`: the memory goes with the last reference.
 #[pyclass(module = "rlnn", name = "Env")]
 pub struct PyEnv {
     env: Env,
@@ -65,7 +73,7 @@ impl PyEnv {
     fn new(
         map: Option<&Bound<'_, PyAny>>,
         config: Option<&Bound<'_, PyAny>>,
-        seed: Option<i128>,
+        seed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyEnv> {
         let map = match map {
             Some(m) if !m.is_none() => resolve_map(m)?,
@@ -86,7 +94,7 @@ impl PyEnv {
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        seed: Option<i128>,
+        seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let seed = seed.map(seed_value).transpose()?;
         guarded(|| Ok(PyArray1::from_slice(py, self.env.reset(seed))))
@@ -96,8 +104,12 @@ impl PyEnv {
     /// ROTATION) for one control step. Returns `(obs, reward, collided, info)`; `info` holds
     /// `pose` (x, y, theta), `steps` since the reset, `terminated` (only with `on_collision =
     /// "end-episode"`) and `collision_pose` (where the refused move started, or None).
-    fn step<'py>(&mut self, py: Python<'py>, action: i64) -> PyResult<Bound<'py, PyTuple>> {
-        let index = arrays::action_index(action)?;
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let index = arrays::action(action)?;
         let (obs, out, steps) = guarded(|| {
             let (obs, out) = self.env.step(Action::ALL[index]);
             Ok((PyArray1::from_slice(py, obs), out, self.env.steps()))
@@ -208,7 +220,8 @@ impl PyEnv {
 
 /// `n` worlds of the same map and settings, stepped together: `step(actions)` takes an int array
 /// of shape `(n,)` and returns numpy arrays, with no Python loop per world and the work spread
-/// over cores with the GIL released. World `i` is seeded `seed + i` (seed None: 0).
+/// over cores with the GIL released. World `i` is seeded `seed + i` (seed None: 0). `n` is 1 to
+/// 65,536. Built already reset, and with no `close()`, as `Env`.
 #[pyclass(module = "rlnn", name = "VecEnv")]
 pub struct PyVecEnv {
     worlds: Worlds,
@@ -257,11 +270,11 @@ impl PyVecEnv {
         let Some(seed) = seed.filter(|s| !s.is_none()) else {
             return Ok(None);
         };
-        if let Ok(base) = seed.extract::<i128>() {
-            let base = seed_value(base)?;
+        if seed.extract::<i128>().is_ok() || seed.is_instance_of::<PyInt>() {
+            let base = seed_value(seed)?;
             return Ok(Some((0..n as u64).map(|i| base.wrapping_add(i)).collect()));
         }
-        let seeds: Vec<i128> = seed.extract().map_err(|_| {
+        let seeds: Vec<Bound<'_, PyAny>> = seed.extract().map_err(|_| {
             argument_error(format!(
                 "seed must be None, an int or a sequence of {n} ints, got {}",
                 arrays::describe(seed)
@@ -274,7 +287,7 @@ impl PyVecEnv {
             )));
         }
         seeds
-            .into_iter()
+            .iter()
             .map(seed_value)
             .collect::<PyResult<Vec<u64>>>()
             .map(Some)
@@ -287,13 +300,19 @@ impl PyVecEnv {
     #[pyo3(signature = (n, map = None, config = None, seed = None))]
     fn new(
         py: Python<'_>,
-        n: usize,
+        n: &Bound<'_, PyAny>,
         map: Option<&Bound<'_, PyAny>>,
         config: Option<&Bound<'_, PyAny>>,
-        seed: Option<i128>,
+        seed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyVecEnv> {
-        if n == 0 {
-            return Err(argument_error("a VecEnv needs at least 1 world, got n = 0"));
+        let worlds = |v: &str| {
+            argument_error(format!(
+                "a VecEnv needs at least 1 world and at most {MAX_WORLDS}, got n = {v}"
+            ))
+        };
+        let n: usize = arrays::integer(n, "n", |v| worlds(&v))?;
+        if n == 0 || n > MAX_WORLDS {
+            return Err(worlds(&n.to_string()));
         }
         let map = match map {
             Some(m) if !m.is_none() => resolve_map(m)?,
@@ -449,13 +468,16 @@ impl PyVecEnv {
     fn sensor_distances<'py>(
         &mut self,
         py: Python<'py>,
-        index: usize,
+        index: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let n = self.worlds.len();
+        let out_of_range =
+            |v: &str| argument_error(format!("world index {v} is out of range 0..{n}"));
+        let index: usize = arrays::integer(index, "index", |v| out_of_range(&v))?;
         let env = self
             .worlds
             .get_mut(index)
-            .ok_or_else(|| argument_error(format!("world index {index} is out of range 0..{n}")))?;
+            .ok_or_else(|| out_of_range(&index.to_string()))?;
         guarded(|| Ok(PyArray1::from_vec(py, env.sensor_distances())))
     }
 

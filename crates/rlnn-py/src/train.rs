@@ -37,6 +37,21 @@ fn base_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<ExperimentConfig> 
     }
 }
 
+/// A whole-number keyword override (`epochs=...`): an int out of the key's range is a
+/// `ConfigError` naming the key, as the same value in a config dict would be.
+fn count<T: TryFrom<i128>>(obj: Option<&Bound<'_, PyAny>>, key: &str) -> PyResult<Option<T>> {
+    obj.map(|o| {
+        crate::arrays::integer(o, key, |v| {
+            CoreError(Error::config(
+                key,
+                format!("must be a whole number in 0..2**64, got {v}"),
+            ))
+            .into()
+        })
+    })
+    .transpose()
+}
+
 /// Keyword overrides of a run's config, as the CLI's flags.
 #[derive(Default)]
 struct Overrides {
@@ -232,10 +247,10 @@ pub fn train(
     config: Option<&Bound<'_, PyAny>>,
     map: Option<PathBuf>,
     algo: Option<String>,
-    epochs: Option<usize>,
-    steps_per_epoch: Option<usize>,
-    seed: Option<u64>,
-    checkpoint_every: Option<usize>,
+    epochs: Option<&Bound<'_, PyAny>>,
+    steps_per_epoch: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    checkpoint_every: Option<&Bound<'_, PyAny>>,
     out: Option<PathBuf>,
     overwrite: bool,
     callback: Option<Py<PyAny>>,
@@ -246,10 +261,10 @@ pub fn train(
         Overrides {
             map,
             algo,
-            epochs,
-            steps_per_epoch,
-            seed,
-            checkpoint_every,
+            epochs: count(epochs, "epochs")?,
+            steps_per_epoch: count(steps_per_epoch, "steps_per_epoch")?,
+            seed: count(seed, "seed")?,
+            checkpoint_every: count(checkpoint_every, "checkpoint_every")?,
         },
     )?;
     let options = RunOptions {
@@ -280,10 +295,10 @@ pub fn resolve_config<'py>(
     config: Option<&Bound<'py, PyAny>>,
     map: Option<PathBuf>,
     algo: Option<String>,
-    epochs: Option<usize>,
-    steps_per_epoch: Option<usize>,
-    seed: Option<u64>,
-    checkpoint_every: Option<usize>,
+    epochs: Option<&Bound<'_, PyAny>>,
+    steps_per_epoch: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    checkpoint_every: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let map = map.map(|p| p.display().to_string());
     let config = resolve(
@@ -291,10 +306,10 @@ pub fn resolve_config<'py>(
         Overrides {
             map,
             algo,
-            epochs,
-            steps_per_epoch,
-            seed,
-            checkpoint_every,
+            epochs: count(epochs, "epochs")?,
+            steps_per_epoch: count(steps_per_epoch, "steps_per_epoch")?,
+            seed: count(seed, "seed")?,
+            checkpoint_every: count(checkpoint_every, "checkpoint_every")?,
         },
     )?;
     serialize_to_py(py, &config)

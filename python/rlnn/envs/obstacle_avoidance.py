@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any, Literal, SupportsFloat, Union
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.error import ClosedEnvironmentError, ResetNeeded
 import numpy.typing as npt
 from gymnasium import spaces
 
@@ -105,6 +106,12 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
     ``info`` holds ``collided`` (this step hit something), ``pose`` (float32 x, y, theta),
     ``steps`` (since the reset) and ``collisions`` (since the reset: the epoch's count).
 
+    As under ``gymnasium.make``'s order checks, even when built directly: ``step`` before the
+    first ``reset`` raises ``gymnasium.error.ResetNeeded``, and ``step`` or ``reset`` after
+    ``close()`` raises ``gymnasium.error.ClosedEnvironmentError`` (``close`` itself may be
+    called again). An action must be an int in 0..4 (a Python or numpy integer): a float or a
+    bool raises ``TypeError``, an int out of range ``rlnn.ArgumentError`` (a ``ValueError``).
+
     ## Arguments
 
     ```python
@@ -146,6 +153,8 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         self.action_space = spaces.Discrete(self.core.num_actions)
         self._collisions = 0
         self._seeded = False
+        self._reset_done = False
+        self._closed = False
         self._trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_LENGTH)
         self._renderer: Renderer | None = None
 
@@ -161,6 +170,8 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
         """Put the robot at its start pose (or ``options["pose"]``); a seed reseeds the noise."""
+        if self._closed:
+            raise ClosedEnvironmentError("reset() on a closed ObstacleAvoidanceEnv; make a new one")
         super().reset(seed=seed)
         reseed = None
         if seed is not None or not self._seeded:
@@ -173,6 +184,7 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
                 raise _rlnn.ArgumentError(f"options['pose'] = {(x, y, theta)}: the robot's body does not fit there")
             obs = self.core.observation
         self._collisions = 0
+        self._reset_done = True
         pose = self.core.pose
         self._trail.clear()
         self._trail.append((pose[0], pose[1]))
@@ -184,7 +196,12 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         self, action: np.int64 | int
     ) -> tuple[npt.NDArray[np.float32], SupportsFloat, bool, bool, dict[str, Any]]:
         """Hold ``action`` for one control step."""
-        obs, reward, collided, core_info = self.core.step(int(action))
+        if self._closed:
+            raise ClosedEnvironmentError("step() on a closed ObstacleAvoidanceEnv; make a new one")
+        if not self._reset_done:
+            raise ResetNeeded("Cannot call env.step() before calling env.reset()")
+        # The core checks the action: not int(action), which would take 1.7 as action 1.
+        obs, reward, collided, core_info = self.core.step(action)
         self._collisions += collided
         pose = core_info["pose"]
         if collided and self.mode == "continuing":
@@ -217,7 +234,8 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         return None
 
     def close(self) -> None:
-        """Close the render window, if any."""
+        """Close the render window, if any; the env takes no more steps or resets."""
+        self._closed = True
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

@@ -3,19 +3,21 @@ with no Python loop per world."""
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
+from gymnasium.error import ClosedEnvironmentError, ResetNeeded
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from rlnn import _rlnn
 from rlnn._rlnn import VecEnv
-from rlnn.envs.obstacle_avoidance import EnvConfigLike, MapLike, Mode, env_settings, noise_seed
+from rlnn.envs.obstacle_avoidance import TRAIL_LENGTH, EnvConfigLike, MapLike, Mode, env_settings, noise_seed
 
 if TYPE_CHECKING:
     from rlnn.envs.rendering import Renderer
@@ -37,7 +39,8 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
         map, mode, config: As for the single env.
         max_episode_steps: Truncate each world's episode after this many steps (``make_vec``
             passes the registered 1000, one epoch of the paper); None never truncates.
-        render_mode: None or ``"rgb_array"`` (a tuple of one frame per world, without trails).
+        render_mode: None or ``"rgb_array"`` (a tuple of one frame per world, each with
+            its robot's trail, as the single env draws it).
         autoreset_mode: Gymnasium's ``AutoresetMode``: ``NEXT_STEP`` (default: a world whose
             episode ended is reset by the next ``step``, which returns its first observation
             with reward 0), ``SAME_STEP`` (reset within the step that ended it; the last
@@ -79,6 +82,23 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
         self._all = np.ones(num_envs, dtype=np.bool_)
         self._seeded = False
         self._renderer: Renderer | None = None
+        # Each world's recent positions, kept only when frames are drawn.
+        self._trails: list[deque[tuple[float, float]]] | None = (
+            [deque(maxlen=TRAIL_LENGTH) for _ in range(num_envs)] if render_mode is not None else None
+        )
+
+    def _record_trails(self, poses: npt.NDArray[np.float32], restarted: npt.NDArray[np.bool_], collided: npt.NDArray[np.bool_]) -> None:
+        """Extend each world's trail to its pose: a fresh trail where the world was reset, a break
+        in the line where a collision sent it back to the start (continuing mode)."""
+        if self._trails is None:
+            return
+        jumped = collided & ~restarted if self.mode == "continuing" else np.zeros_like(collided)
+        for i, trail in enumerate(self._trails):
+            if restarted[i]:
+                trail.clear()
+            elif jumped[i]:
+                trail.append((float("nan"), float("nan")))
+            trail.append((float(poses[i, 0]), float(poses[i, 1])))
 
     def _noise_seeds(self, seed: int | Sequence[int | None] | None) -> list[int] | None:
         """Per-world noise seeds, drawn as the single env's ``reset(seed=...)`` draws them."""
@@ -114,6 +134,8 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
         """Reset every world, or those of ``options["reset_mask"]`` (a bool array); ``seed`` is
         None, an int (world i: ``seed + i``) or one seed per world."""
+        if self.closed:
+            raise ClosedEnvironmentError("reset() on a closed ObstacleAvoidanceVectorEnv; make a new one")
         super().reset(seed=seed if isinstance(seed, (int, np.integer)) else None)
         mask = None if options is None else options.get("reset_mask")
         if mask is not None:
@@ -122,12 +144,20 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
         reset = self._all if mask is None else mask
         self._autoreset[reset] = False
         self._collisions[reset] = 0
-        return obs, self._infos(np.zeros(self.num_envs, dtype=np.bool_), self.core.poses, self.core.steps)
+        poses = self.core.poses
+        none = np.zeros(self.num_envs, dtype=np.bool_)
+        self._record_trails(poses, reset, none)
+        return obs, self._infos(none, poses, self.core.steps)
 
     def step(
         self, actions: npt.ArrayLike
     ) -> tuple[npt.NDArray[np.float32], npt.NDArray[Any], npt.NDArray[Any], npt.NDArray[Any], dict[str, Any]]:
-        """Step every world (``NEXT_STEP``: reset those whose episode ended on the last step)."""
+        """Step every world (``NEXT_STEP``: reset those whose episode ended on the last step).
+        Before the first ``reset`` it raises ``ResetNeeded``, after ``close`` ``ClosedEnvironmentError``."""
+        if self.closed:
+            raise ClosedEnvironmentError("step() on a closed ObstacleAvoidanceVectorEnv; make a new one")
+        if not self._seeded:  # set by the first reset
+            raise ResetNeeded("Cannot call env.step() before calling env.reset()")
         actions = np.asarray(actions)
         if actions.dtype != np.int64 and actions.dtype.kind in "iu":
             actions = actions.astype(np.int64)
@@ -144,6 +174,7 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
         else:
             truncated = np.zeros(self.num_envs, dtype=np.bool_)
         infos = self._infos(collided, core["pose"], steps)
+        self._record_trails(core["pose"], reset if reset is not None else np.zeros(self.num_envs, dtype=np.bool_), collided)
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             # As SyncVectorEnv: the ended worlds' last observation and info go to final_obs and
@@ -154,7 +185,9 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
             final_info = {k: (done.copy() if k.startswith("_") else v) for k, v in infos.items()}
             obs = self.core.reset(mask=done)
             self._collisions[done] = 0
-            infos = self._infos(collided & ~done, self.core.poses, self.core.steps)
+            poses = self.core.poses
+            self._record_trails(poses, done, np.zeros(self.num_envs, dtype=np.bool_))
+            infos = self._infos(collided & ~done, poses, self.core.steps)
             infos.update(final_obs=final_obs, _final_obs=done.copy(), final_info=final_info, _final_info=done.copy())
             done = np.zeros(self.num_envs, dtype=np.bool_)
         self._autoreset = done
@@ -170,8 +203,9 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
             sensors = self.core.config["sensors"]
             self._renderer = Renderer(self.core.map, self.core.config["robot"]["diameter"] / 2, sensors["angles_deg"], sensors["range"])
         frames = []
+        trails = self._trails or [deque() for _ in range(self.num_envs)]
         for i, pose in enumerate(self.core.poses):
-            self._renderer.draw(pose, self.core.sensor_distances(i))
+            self._renderer.draw(pose, self.core.sensor_distances(i), list(trails[i]))
             frames.append(self._renderer.rgb())
         return tuple(frames)
 
