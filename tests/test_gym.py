@@ -187,6 +187,35 @@ def test_vector_env_render_gives_one_frame_per_world() -> None:
     assert frames is not None and len(frames) == 2 and frames[0].dtype == np.uint8
 
 
+def test_vector_env_frames_match_the_single_envs_with_their_trails() -> None:
+    # Straight ahead the robot meets the polygon in front of the start, goes back to the start and
+    # meets it again: the trails hold a break; world i must draw as a single env seeded 7 + i.
+    n, steps = 2, 150
+    envs = ObstacleAvoidanceVectorEnv(n, render_mode="rgb_array")
+    singles = [ObstacleAvoidanceEnv(render_mode="rgb_array") for _ in range(n)]
+    envs.reset(seed=7)
+    for i, env in enumerate(singles):
+        env.reset(seed=7 + i)
+    collisions = 0
+    for t in range(steps):
+        actions = np.array([2, 2 if t % 3 else 0])
+        _, _, _, _, info = envs.step(actions)
+        collisions += int(info["collided"].sum())
+        for i, env in enumerate(singles):
+            env.step(int(actions[i]))
+    assert collisions > 0
+    frames = envs.render()
+    assert frames is not None
+    blank = ObstacleAvoidanceVectorEnv(n, render_mode="rgb_array")
+    blank.reset(seed=7)
+    blank_frames = blank.render()
+    assert blank_frames is not None
+    for i, env in enumerate(singles):
+        np.testing.assert_array_equal(frames[i], env.render())
+        # A drawn trail: the frame differs from a freshly reset world's beyond the robot's move.
+        assert (frames[i] != blank_frames[i]).any(axis=2).sum() > 200
+
+
 def test_registration_is_idempotent() -> None:
     rlnn.envs.register_envs()
     assert ENV_ID in gym.registry
