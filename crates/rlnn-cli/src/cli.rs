@@ -31,6 +31,8 @@ pub enum Command {
     Compare(CompareArgs),
     /// Print the default config as TOML, every key commented.
     Config,
+    /// Run a sweep: every trial of a spec (parameters, seeds, maps, algorithms), resumable.
+    Sweep(SweepArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -152,4 +154,41 @@ pub struct CompareArgs {
     /// Output folder.
     #[arg(long, default_value = "runs/compare")]
     pub out: PathBuf,
+}
+
+/// Where a sweep's trials run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// This machine, one trial per thread (rayon); no Python needed.
+    Local,
+    /// Ray Tune, on this machine or a cluster: hands the sweep to `python -m rlnn sweep`.
+    Ray,
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The sweep spec (TOML): base config, swept params, seeds, maps, algos, samples.
+    pub spec: PathBuf,
+    /// Sweep folder: one run folder per trial, and sweep.csv.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Where trials run.
+    #[arg(long, value_enum, default_value_t = Backend::Local)]
+    pub backend: Backend,
+    /// Ray cluster address (e.g. ray://head:10001 or head:6379) [default: a Ray instance on
+    /// this machine]. Ray backend only.
+    #[arg(long)]
+    pub address: Option<String>,
+    /// Trials run at once [default: one per core].
+    #[arg(long)]
+    pub workers: Option<usize>,
+    /// Run at most N of the unfinished trials, then stop (a rerun continues).
+    #[arg(long, value_name = "N")]
+    pub max_trials: Option<usize>,
+    /// Print the trials and run nothing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// No progress output.
+    #[arg(long, short)]
+    pub quiet: bool,
 }

@@ -20,5 +20,6 @@ fn main() -> ExitCode {
             eprintln!("{message}");
             ExitCode::from(130)
         }
+        Err(commands::Failure::Exit(code)) => ExitCode::from(code),
     }
 }

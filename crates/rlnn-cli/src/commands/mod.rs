@@ -3,6 +3,7 @@
 
 mod bench;
 mod maps;
+mod sweep;
 mod train;
 
 use crate::cli::{BenchCommand, Cli, Command, MapCommand};
@@ -13,6 +14,8 @@ pub enum Failure {
     Usage(String),
     /// Stopped by Ctrl-C at an epoch boundary: a note, exit code 130.
     Interrupted(String),
+    /// A child process (the Ray backend's Python) already reported; exit with its code.
+    Exit(u8),
 }
 
 impl From<String> for Failure {
@@ -61,6 +64,7 @@ pub fn run(cli: Cli) -> CommandResult {
         Command::Train(args) => train::train(args),
         Command::Eval(args) => train::eval(args),
         Command::Compare(args) => train::compare(args),
+        Command::Sweep(args) => sweep::sweep(args),
         Command::Config => {
             print!(
                 "{}",
