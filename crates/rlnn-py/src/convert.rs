@@ -9,7 +9,7 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use serde_json::Value;
 
-use crate::errors::CoreError;
+use crate::errors::{CoreError, one_line};
 use rlnn_core::Error;
 
 /// A Python value as JSON. Accepts dicts with string keys, lists, tuples, numpy arrays (through
@@ -50,9 +50,9 @@ pub fn to_json(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<Value> {
                 ))
             })?;
             let path = if at.is_empty() {
-                key.clone()
+                one_line(&key)
             } else {
-                format!("{at}.{key}")
+                format!("{at}.{}", one_line(&key))
             };
             map.insert(key, to_json(&v, &path)?);
         }

@@ -161,7 +161,7 @@ impl From<CoreError> for PyErr {
                 Ok(t) => t,
                 Err(e) => return e,
             };
-            let message = error.to_string();
+            let message = one_line(&error.to_string());
             let class = match &error {
                 Error::Parse { .. } => &types.parse,
                 Error::InvalidMap { .. } | Error::UnknownMap { .. } => &types.map,
@@ -199,6 +199,23 @@ impl From<CoreError> for PyErr {
             PyErr::from_type(class.bind(py).clone(), message)
         })
     }
+}
+
+/// `text` with control characters escaped (a newline as `\n`): messages echo keys, names and
+/// paths the caller gave, and an error message is one line whatever they hold.
+pub fn one_line(text: &str) -> String {
+    if !text.chars().any(char::is_control) {
+        return text.to_string();
+    }
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 /// `?`-friendly conversion of a core result.
