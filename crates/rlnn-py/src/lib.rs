@@ -6,6 +6,8 @@
 //! - [`maps`]: `Map`, `load_map`, `builtin_maps`.
 //! - [`experiment`]: `generate_map`, `evaluate` (a trained run's greedy policy on any map).
 //! - [`errors`]: the one mapping from the core's errors to Python exceptions, and panic guards.
+//! - [`sweep`]: `expand_sweep`, `sweep_local`, `run_trial`, `write_sweep_table` (what `rlnn.sweep`
+//!   runs, locally or on Ray).
 //! - [`worlds`]: a `VecEnv`'s worlds in shards, stepped in parallel.
 //! - [`arrays`], [`convert`]: numpy checks at the boundary; Python data to and from serde.
 
@@ -16,6 +18,7 @@ mod errors;
 mod experiment;
 mod maps;
 mod model;
+mod sweep;
 mod train;
 mod worlds;
 
@@ -51,6 +54,10 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(train::train, m)?)?;
     m.add_function(wrap_pyfunction!(train::resume, m)?)?;
     m.add_function(wrap_pyfunction!(train::resolve_config, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::expand_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_local, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::run_trial, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::write_sweep_table, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_detached_for_test, m)?)?;
     Ok(())

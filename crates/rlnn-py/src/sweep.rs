@@ -1,0 +1,339 @@
+//! Sweeps from Python over the core's code: the spec parsed, checked and expanded by the core
+//! (`expand_sweep`), the local backend (`sweep_local`, the core's rayon pool), one trial at a
+//! time for the Ray backend (`run_trial`, what each Ray Tune trial calls), and the combined table
+//! (`write_sweep_table`). Long calls release the GIL; Ctrl-C stops trials at an epoch boundary.
+
+use std::collections::BTreeMap;
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use pyo3::exceptions::PyKeyboardInterrupt;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyList};
+use rlnn_core::Error;
+use rlnn_core::experiment::{
+    EpochReport, ExperimentConfig, Observer, SweepObserver, SweepOptions, SweepSpec, Trial,
+    TrialRun, TrialStatus, mark_trial, run_sweep, write_sweep_table as core_write_table,
+};
+use serde_json::Value;
+
+use crate::convert::{serialize_to_py, to_json, to_py};
+use crate::errors::{CoreError, CoreResultExt, argument_error, detach_guarded, guarded};
+
+/// A spec from a dict (the TOML's keys) or a path to a spec TOML file.
+fn load_spec(spec: &Bound<'_, PyAny>) -> PyResult<SweepSpec> {
+    if spec.cast::<PyDict>().is_ok() {
+        let value = to_json(spec, "")?;
+        return guarded(|| SweepSpec::from_value(value, "sweep spec", None).or_raise());
+    }
+    let path: PathBuf = spec.extract().map_err(|_| {
+        argument_error(format!(
+            "spec must be a dict or a path to a sweep TOML file, got {}",
+            crate::arrays::describe(spec)
+        ))
+    })?;
+    guarded(|| SweepSpec::load(&path).or_raise())
+}
+
+fn expand(spec: &SweepSpec) -> PyResult<Vec<Trial>> {
+    guarded(|| spec.expand().or_raise())
+}
+
+fn status_name(status: &TrialStatus) -> &'static str {
+    status.name()
+}
+
+fn trial_dict<'py>(py: Python<'py>, t: &Trial) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("index", t.index)?;
+    d.set_item("name", &t.name)?;
+    let params = PyDict::new(py);
+    for (k, v) in &t.params {
+        params.set_item(k, to_py(py, v)?)?;
+    }
+    d.set_item("params", params)?;
+    d.set_item("algo", t.config.algo.name())?;
+    d.set_item("map", &t.config.map)?;
+    d.set_item("seed", t.config.seed)?;
+    d.set_item("epochs", t.config.epochs)?;
+    d.set_item("config", serialize_to_py(py, &t.config)?)?;
+    d.set_item("config_toml", t.config.to_toml_string())?;
+    Ok(d)
+}
+
+/// Every trial of `spec` (a dict or a path to a spec TOML), in order, as dicts with `index`,
+/// `name`, `params`, `algo`, `map`, `seed`, `epochs`, `config` and `config_toml`.
+#[pyfunction]
+pub fn expand_sweep<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyList>> {
+    let spec = load_spec(spec)?;
+    let list = PyList::empty(py);
+    for t in expand(&spec)? {
+        list.append(trial_dict(py, &t)?)?;
+    }
+    Ok(list)
+}
+
+fn run_dict<'py>(py: Python<'py>, run: &TrialRun) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("status", status_name(&run.status))?;
+    d.set_item("ran", run.ran)?;
+    d.set_item("resumed", run.resumed)?;
+    match &run.status {
+        TrialStatus::Done => {}
+        TrialStatus::Diverged { epoch, message } => {
+            d.set_item("epoch", epoch)?;
+            d.set_item("message", message)?;
+        }
+        TrialStatus::Stopped { epoch, reason } => {
+            d.set_item("epoch", epoch)?;
+            d.set_item("message", reason)?;
+        }
+    }
+    Ok(d)
+}
+
+/// The local backend's observer: Ctrl-C (seen by the main thread, which sets `stop`) and a
+/// raising callback stop the sweep; the callback hears of every trial that ends.
+struct PySweep<'a> {
+    callback: Option<Py<PyAny>>,
+    stop: &'a AtomicBool,
+    error: Mutex<Option<PyErr>>,
+}
+
+impl SweepObserver for PySweep<'_> {
+    fn epoch_done(&self, _: &Trial, _: &EpochReport<'_>) -> ControlFlow<()> {
+        if self.stop.load(Ordering::SeqCst) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+
+    fn trial_done(&self, trial: &Trial, run: &TrialRun) {
+        let Some(cb) = &self.callback else {
+            return;
+        };
+        Python::attach(|py| {
+            let outcome = run_dict(py, run).and_then(|d| {
+                d.set_item("name", &trial.name)?;
+                d.set_item("index", trial.index)?;
+                cb.call1(py, (d,)).map(drop)
+            });
+            if let Err(e) = outcome {
+                self.stop.store(true, Ordering::SeqCst);
+                self.error.lock().expect("error slot").get_or_insert(e);
+            }
+        });
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.stop.load(Ordering::SeqCst)
+    }
+}
+
+/// Run `spec`'s unfinished trials on this machine into the sweep folder `out`, `workers` at a
+/// time (default: one per core), at most `max_trials` of them; write `sweep.csv`. `callback` is
+/// called with a dict for every trial that ends or is skipped as finished. Returns counts.
+#[pyfunction]
+#[pyo3(signature = (spec, out, *, workers = None, max_trials = None, callback = None))]
+pub fn sweep_local<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PyAny>,
+    out: PathBuf,
+    workers: Option<usize>,
+    max_trials: Option<usize>,
+    callback: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = load_spec(spec)?;
+    // Expanding checks every trial before the output folder is touched.
+    expand(&spec)?;
+    if workers == Some(0) || max_trials == Some(0) {
+        let key = if workers == Some(0) {
+            "workers"
+        } else {
+            "max_trials"
+        };
+        return Err(argument_error(format!("{key} must be at least 1")));
+    }
+    let options = SweepOptions {
+        workers: workers.unwrap_or(0),
+        max_trials,
+    };
+    let stop = AtomicBool::new(false);
+    let observer = PySweep {
+        callback,
+        stop: &stop,
+        error: Mutex::new(None),
+    };
+    let mut interrupt: Option<PyErr> = None;
+    // The sweep runs on its own thread (its pool's threads under it) while this, the main
+    // thread, waits with the GIL released and looks for Ctrl-C between naps: only the main
+    // thread sees signals.
+    let joined = std::thread::scope(|s| {
+        let handle = s.spawn(|| run_sweep(&spec, &out, &options, &observer));
+        while !handle.is_finished() {
+            py.detach(|| std::thread::sleep(Duration::from_millis(20)));
+            if interrupt.is_none()
+                && let Err(e) = py.check_signals()
+            {
+                interrupt = Some(e);
+                stop.store(true, Ordering::SeqCst);
+            }
+        }
+        handle.join()
+    });
+    let result = match joined {
+        Ok(result) => result,
+        Err(payload) => return guarded(|| std::panic::resume_unwind(payload)),
+    };
+    if let Some(e) = observer.error.into_inner().expect("error slot") {
+        return Err(e);
+    }
+    let report = result.map_err(CoreError)?;
+    if let Some(e) = interrupt {
+        if !e.is_instance_of::<PyKeyboardInterrupt>(py) {
+            return Err(e);
+        }
+        let left = report.trials - report.skipped - report.ran;
+        return Err(PyKeyboardInterrupt::new_err(format!(
+            "sweep interrupted with {left} of {} trials unfinished; {} keeps them: run the same sweep again to continue",
+            report.trials,
+            out.display()
+        )));
+    }
+    let d = PyDict::new(py);
+    d.set_item("trials", report.trials)?;
+    d.set_item("ran", report.ran)?;
+    d.set_item("skipped", report.skipped)?;
+    d.set_item("resumed", report.resumed)?;
+    d.set_item("complete", report.complete)?;
+    d.set_item("table", report.table.display().to_string())?;
+    Ok(d)
+}
+
+/// One trial's observer: the callback gets each epoch's metrics; `False` from it stops the trial
+/// (a scheduler's decision), an exception stops it and propagates.
+struct TrialCallback {
+    callback: Option<Py<PyAny>>,
+    name: String,
+    stopped: bool,
+    error: Option<PyErr>,
+}
+
+impl Observer for TrialCallback {
+    fn epoch_done(&mut self, report: &EpochReport<'_>) -> ControlFlow<()> {
+        Python::attach(|py| {
+            let outcome = py.check_signals().and_then(|()| match &self.callback {
+                None => Ok(true),
+                Some(cb) => {
+                    let d = serialize_to_py(py, report.metrics)?.cast_into::<PyDict>()?;
+                    d.set_item("epochs", report.epochs)?;
+                    d.set_item("wall_seconds", report.wall_seconds)?;
+                    d.set_item("trial", &self.name)?;
+                    let answer = cb.call1(py, (d,))?;
+                    let answer = answer.bind(py);
+                    // Only `False` itself stops; None (no answer) and anything else go on.
+                    Ok(!answer.is_instance_of::<PyBool>() || answer.is_truthy()?)
+                }
+            });
+            match outcome {
+                Ok(true) => ControlFlow::Continue(()),
+                Ok(false) => {
+                    self.stopped = true;
+                    ControlFlow::Break(())
+                }
+                Err(e) => {
+                    self.error = Some(e);
+                    ControlFlow::Break(())
+                }
+            }
+        })
+    }
+}
+
+/// Run one trial (a dict from `expand_sweep`) into its folder under the sweep folder `out`:
+/// skipped when finished, resumed from its checkpoint when half done. `callback` gets every
+/// epoch's metrics; returning `False` stops the trial for good (recorded as `stopped`, with
+/// `stop_reason`). Returns the trial's status.
+#[pyfunction]
+#[pyo3(signature = (trial, out, *, callback = None, stop_reason = "stopped by the caller".to_string()))]
+pub fn run_trial<'py>(
+    py: Python<'py>,
+    trial: &Bound<'py, PyDict>,
+    out: PathBuf,
+    callback: Option<Py<PyAny>>,
+    stop_reason: String,
+) -> PyResult<Bound<'py, PyDict>> {
+    let item = |key: &str| {
+        trial.get_item(key)?.ok_or_else(|| {
+            argument_error(format!(
+                "trial dict has no `{key}` (use one from expand_sweep)"
+            ))
+        })
+    };
+    let index: usize = item("index")?.extract()?;
+    let name: String = item("name")?.extract()?;
+    let toml: String = item("config_toml")?.extract()?;
+    let params = match to_json(&item("params")?, "params")? {
+        Value::Object(map) => map.into_iter().collect::<BTreeMap<String, Value>>(),
+        _ => return Err(argument_error("trial `params` must be a dict")),
+    };
+    let trial = guarded(|| {
+        let config = ExperimentConfig::from_toml_str(&toml, &name).or_raise()?;
+        Trial::from_parts(index, &name, params, config).or_raise()
+    })?;
+    let mut observer = TrialCallback {
+        callback,
+        name: trial.name.clone(),
+        stopped: false,
+        error: None,
+    };
+    let result = detach_guarded(py, || {
+        rlnn_core::experiment::run_trial(&trial, &out, &mut observer)
+    })?;
+    let run = match result {
+        Ok(run) => run,
+        Err(Error::Interrupted { epoch }) => {
+            if let Some(e) = observer.error.take() {
+                return Err(e);
+            }
+            if !observer.stopped {
+                return Err(PyKeyboardInterrupt::new_err(format!(
+                    "trial {} interrupted after epoch {epoch}; its checkpoint stands and a rerun continues it",
+                    trial.name
+                )));
+            }
+            let status = TrialStatus::Stopped {
+                epoch,
+                reason: stop_reason,
+            };
+            guarded(|| mark_trial(&trial.dir(&out), &status).or_raise())?;
+            TrialRun {
+                status,
+                ran: true,
+                resumed: false,
+            }
+        }
+        Err(e) => return Err(CoreError(e).into()),
+    };
+    run_dict(py, &run)
+}
+
+/// Write `sweep.csv` in the sweep folder `out` from the finished trials' folders; returns its
+/// path.
+#[pyfunction]
+pub fn write_sweep_table(spec: &Bound<'_, PyAny>, out: PathBuf) -> PyResult<String> {
+    let spec = load_spec(spec)?;
+    let trials = expand(&spec)?;
+    guarded(|| {
+        core_write_table(&trials, &out)
+            .map(|p| p.display().to_string())
+            .or_raise()
+    })
+}
