@@ -14,7 +14,7 @@ use crate::arrays;
 use crate::convert::{from_py, serialize_to_py};
 use crate::errors::{CoreResultExt, argument_error, detach_guarded, guarded};
 use crate::maps::{PyMap, resolve_map};
-use crate::worlds::{Op, Worlds};
+use crate::worlds::{Op, Outcome, Worlds};
 
 /// The env settings from what callers pass: `None` (the paper's defaults), a dict of the `[env]`
 /// table's keys (`robot`, `sensors`, `reward`, `on_collision`), or a path to an experiment TOML
@@ -237,31 +237,23 @@ struct Gathered<'py> {
 }
 
 impl PyVecEnv {
-    /// Observations, poses and step counts of all worlds as numpy arrays.
-    fn gather<'py>(&self, py: Python<'py>) -> PyResult<Gathered<'py>> {
+    /// Observations, poses and step counts of all worlds as numpy arrays, and the outcomes of
+    /// the last operation.
+    fn gather<'py>(&self, py: Python<'py>) -> PyResult<(Gathered<'py>, Vec<Outcome>)> {
         let n = self.worlds.len();
-        let mut obs = Vec::with_capacity(n * self.obs_len);
-        let mut poses = Vec::with_capacity(n * 3);
-        let mut steps = Vec::with_capacity(n);
-        for env in self.worlds.iter() {
-            obs.extend_from_slice(env.observation());
-            let p = env.pose();
-            poses.extend_from_slice(&[p.x, p.y, p.theta]);
-            steps.push(env.steps());
-        }
+        let all = self.worlds.gather(self.obs_len);
         // One numpy object per 2-D array (from_vec + reshape would make a view on a 1-D one).
         let matrix = |cols: usize, values: Vec<f32>| {
             Array2::from_shape_vec((n, cols), values)
                 .map(|a| PyArray2::from_owned_array(py, a).into_any())
                 .map_err(|e| argument_error(e.to_string()))
         };
-        let obs = matrix(self.obs_len, obs)?;
-        let poses = matrix(3, poses)?;
-        Ok(Gathered {
-            obs,
-            poses,
-            steps: PyArray1::from_vec(py, steps),
-        })
+        let gathered = Gathered {
+            obs: matrix(self.obs_len, all.obs)?,
+            poses: matrix(3, all.poses)?,
+            steps: PyArray1::from_vec(py, all.steps),
+        };
+        Ok((gathered, all.outcomes))
     }
 
     /// Per-world seeds from `None`, an int (world i: seed + i) or a sequence of n ints.
@@ -383,7 +375,7 @@ impl PyVecEnv {
             .transpose()?;
         let op = Op::Reset { seeds, mask };
         detach_guarded(py, || self.worlds.apply(op))?;
-        Ok(self.gather(py)?.obs)
+        Ok(self.gather(py)?.0.obs)
     }
 
     /// Step every world with its action: `actions` is an int64 (or int32) array of shape `(n,)`
@@ -407,11 +399,11 @@ impl PyVecEnv {
             .map(|m| arrays::mask(m, "reset", n))
             .transpose()?;
         let op = Op::Step { actions, reset };
-        let results = detach_guarded(py, || self.worlds.apply(op))?;
+        detach_guarded(py, || self.worlds.apply(op))?;
+        let (Gathered { obs, poses, steps }, results) = self.gather(py)?;
         let rewards: Vec<f32> = results.iter().map(|r| r.0).collect();
         let collided: Vec<bool> = results.iter().map(|r| r.1).collect();
         let terminated: Vec<bool> = results.iter().map(|r| r.2).collect();
-        let Gathered { obs, poses, steps } = self.gather(py)?;
         let infos = PyDict::new(py);
         infos.set_item("pose", poses)?;
         infos.set_item("steps", steps)?;
@@ -428,32 +420,29 @@ impl PyVecEnv {
     /// The current observations, shape `(n, obs)` float32 (a copy).
     #[getter]
     fn observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        Ok(self.gather(py)?.obs)
+        Ok(self.gather(py)?.0.obs)
     }
 
     /// The robots' poses, shape `(n, 3)` float32: x, y, theta.
     #[getter]
     fn poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        Ok(self.gather(py)?.poses)
+        Ok(self.gather(py)?.0.poses)
     }
 
     /// Steps since each world's last reset, shape `(n,)` uint64.
     #[getter]
     fn steps<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<u64>>> {
-        Ok(self.gather(py)?.steps)
+        Ok(self.gather(py)?.0.steps)
     }
 
     /// The env settings in force, as a dict.
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        serialize_to_py(
-            py,
-            self.worlds
-                .iter()
-                .next()
-                .expect("at least 1 world")
-                .config(),
-        )
+        let config = self
+            .worlds
+            .with_world(0, |env| env.config().clone())
+            .expect("at least 1 world");
+        serialize_to_py(py, &config)
     }
 
     /// The map.
@@ -474,11 +463,12 @@ impl PyVecEnv {
         let out_of_range =
             |v: &str| argument_error(format!("world index {v} is out of range 0..{n}"));
         let index: usize = arrays::integer(index, "index", |v| out_of_range(&v))?;
-        let env = self
-            .worlds
-            .get_mut(index)
-            .ok_or_else(|| out_of_range(&index.to_string()))?;
-        guarded(|| Ok(PyArray1::from_vec(py, env.sensor_distances())))
+        let distances = guarded(|| {
+            self.worlds
+                .with_world(index, |env| env.sensor_distances())
+                .ok_or_else(|| out_of_range(&index.to_string()))
+        })?;
+        Ok(PyArray1::from_vec(py, distances))
     }
 
     fn __repr__(&self) -> String {

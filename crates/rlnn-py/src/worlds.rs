@@ -1,25 +1,53 @@
-//! The worlds of a `VecEnv`, split into one shard per core and stepped in parallel.
+//! The worlds of a `VecEnv`, in chunks of consecutive worlds stepped by the calling thread and a
+//! small rayon pool together.
 //!
-//! Each step sends every shard but the first to rayon's pool as an owned job and steps the first
-//! on the calling thread, which then spin-waits for the others. Owned jobs (the shard moves into
-//! the job and back through a channel) let the caller wait by spinning instead of sleeping on a
-//! latch: in this VM a thread wake-up costs tens of microseconds, as much as stepping the shards,
-//! and a step of 64 worlds takes about 30 us per core.
+//! Each call hands the pool one job per pool thread and works itself: every thread claims chunks
+//! from its own starting point onwards, so with all threads running each keeps stepping the same
+//! worlds (they stay in its core's cache), and a thread that starts late, or never gets a core
+//! while the machine is busy, finds its chunks already taken by the others. The caller waits only
+//! for chunks that another thread is stepping at that moment, never for a thread to wake up: in
+//! this VM a wake-up costs tens of microseconds, as much as stepping 64 worlds.
+//!
+//! Each chunk also copies out its worlds' observations, poses and step counts as it steps them,
+//! so the caller gathers them from a few buffers instead of from every world's memory.
 
+use std::any::Any;
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
-use std::sync::Arc;
-use std::sync::mpsc::{self, TryRecvError};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 use std::time::{Duration, Instant};
 
 use rlnn_core::env::{Action, Env};
 
 /// Below this many worlds everything runs on the calling thread: a few worlds step faster than a
-/// job reaches another core (about 1 us per world, a few us for the hand-off).
+/// job reaches another core (under 1 us per world, a few us for the hand-off).
 const PARALLEL_MIN_WORLDS: usize = 16;
 
-/// How long the caller spins for the other shards before it blocks: longer than a step of
-/// thousands of worlds, short enough not to burn a core when the pool is busy elsewhere.
-const SPIN_LIMIT: Duration = Duration::from_millis(2);
+/// Chunks per thread: enough for a late thread's share to be taken over in small pieces.
+const CHUNKS_PER_THREAD: usize = 4;
+
+/// How long the caller spins for chunks in progress before it yields its core between checks.
+const SPIN_LIMIT: Duration = Duration::from_micros(200);
+
+/// The threads that step chunks beside the calling thread: one fewer than rayon's global pool
+/// has (which follows `RAYON_NUM_THREADS`, else the core count), as the caller is the last
+/// worker. None on one core.
+fn pool() -> Option<&'static rayon::ThreadPool> {
+    static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
+    POOL.get_or_init(|| {
+        let helpers = rayon::current_num_threads().saturating_sub(1);
+        (helpers > 0)
+            .then(|| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(helpers)
+                    .thread_name(|i| format!("rlnn-vecenv-{i}"))
+                    .build()
+                    .ok()
+            })
+            .flatten()
+    })
+    .as_ref()
+}
 
 /// What one call does to every world.
 pub enum Op {
@@ -60,45 +88,126 @@ impl Op {
     }
 }
 
-fn run_shard(op: &Op, start: usize, shard: &mut [Env]) -> Vec<Outcome> {
-    shard
-        .iter_mut()
-        .enumerate()
-        .map(|(k, env)| op.apply(start + k, env))
-        .collect()
+/// Consecutive worlds from index `start`, and what they read after the last operation.
+struct Chunk {
+    start: usize,
+    envs: Vec<Env>,
+    outcomes: Vec<Outcome>,
+    obs: Vec<f32>,
+    poses: Vec<f32>,
+    steps: Vec<u64>,
 }
 
-/// A shard returned by a worker: its index, its worlds, and what happened to them.
-type Returned = (usize, Vec<Env>, std::thread::Result<Vec<Outcome>>);
+impl Chunk {
+    fn new(start: usize, envs: Vec<Env>) -> Chunk {
+        let mut chunk = Chunk {
+            start,
+            outcomes: vec![(0.0, false, false); envs.len()],
+            obs: Vec::new(),
+            poses: Vec::new(),
+            steps: Vec::new(),
+            envs,
+        };
+        chunk.copy_out();
+        chunk
+    }
 
-/// `n` worlds in shards of consecutive indices.
+    fn run(&mut self, op: &Op) {
+        self.outcomes.clear();
+        for (k, env) in self.envs.iter_mut().enumerate() {
+            self.outcomes.push(op.apply(self.start + k, env));
+        }
+        self.copy_out();
+    }
+
+    fn copy_out(&mut self) {
+        self.obs.clear();
+        self.poses.clear();
+        self.steps.clear();
+        for env in &self.envs {
+            self.obs.extend_from_slice(env.observation());
+            let p = env.pose();
+            self.poses.extend_from_slice(&[p.x, p.y, p.theta]);
+            self.steps.push(env.steps());
+        }
+    }
+}
+
+type Chunks = Arc<[Mutex<Chunk>]>;
+
+/// A chunk's lock; a panic while stepping it poisons it, and the panic itself is re-raised.
+fn lock(chunk: &Mutex<Chunk>) -> MutexGuard<'_, Chunk> {
+    chunk
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// One call shared by the threads: the operation, which chunks are taken, how many are done.
+struct Call {
+    op: Op,
+    chunks: Chunks,
+    claimed: Box<[AtomicBool]>,
+    done: AtomicUsize,
+    panic: Mutex<Option<Box<dyn Any + Send>>>,
+}
+
+impl Call {
+    /// Claim and step every chunk not yet taken, from chunk `first` on, wrapping around.
+    fn work(&self, first: usize) {
+        let n = self.claimed.len();
+        for j in 0..n {
+            let k = (first + j) % n;
+            if self.claimed[k].swap(true, Ordering::AcqRel) {
+                continue;
+            }
+            let stepped = catch_unwind(AssertUnwindSafe(|| lock(&self.chunks[k]).run(&self.op)));
+            if let Err(panic) = stepped {
+                let mut first_panic = self.panic.lock().unwrap_or_else(|p| p.into_inner());
+                first_panic.get_or_insert(panic);
+            }
+            self.done.fetch_add(1, Ordering::Release);
+        }
+    }
+}
+
+/// What every world reads after the last operation, in world order.
+pub struct Gathered {
+    pub outcomes: Vec<Outcome>,
+    pub obs: Vec<f32>,
+    pub poses: Vec<f32>,
+    pub steps: Vec<u64>,
+}
+
+/// `n` worlds in chunks of consecutive indices.
 pub struct Worlds {
-    shards: Vec<Vec<Env>>,
+    chunks: Chunks,
     starts: Vec<usize>,
     len: usize,
 }
 
 impl Worlds {
-    /// The worlds `envs`, in one shard per rayon thread (one shard if there are few).
+    /// The worlds `envs`, in one chunk if there are few, else in a few chunks per core.
     pub fn new(mut envs: Vec<Env>) -> Worlds {
         let len = envs.len();
-        let count = if len < PARALLEL_MIN_WORLDS {
-            1
-        } else {
-            rayon::current_num_threads().clamp(1, len)
+        let count = match pool() {
+            Some(pool) if len >= PARALLEL_MIN_WORLDS => {
+                ((pool.current_num_threads() + 1) * CHUNKS_PER_THREAD).min(len)
+            }
+            _ => 1,
         };
-        let size = len.div_ceil(count);
-        let mut shards = Vec::with_capacity(count);
+        let size = len.div_ceil(count.max(1));
+        let mut chunks = Vec::with_capacity(count);
         let mut starts = Vec::with_capacity(count);
         let mut start = 0;
         while !envs.is_empty() {
             let rest = envs.split_off(size.min(envs.len()));
+            let chunk = std::mem::replace(&mut envs, rest);
             starts.push(start);
-            start += envs.len();
-            shards.push(std::mem::replace(&mut envs, rest));
+            start += chunk.len();
+            chunks.push(Mutex::new(Chunk::new(*starts.last().unwrap(), chunk)));
         }
         Worlds {
-            shards,
+            chunks: chunks.into(),
             starts,
             len,
         }
@@ -109,58 +218,67 @@ impl Worlds {
         self.len
     }
 
-    /// The worlds in index order.
-    pub fn iter(&self) -> impl Iterator<Item = &Env> {
-        self.shards.iter().flatten()
+    /// `f` on world `i`, or None if there is no world `i`.
+    pub fn with_world<R>(&self, i: usize, f: impl FnOnce(&mut Env) -> R) -> Option<R> {
+        let k = self.starts.iter().rposition(|&s| s <= i)?;
+        lock(&self.chunks[k])
+            .envs
+            .get_mut(i - self.starts[k])
+            .map(f)
     }
 
-    /// World `i`.
-    pub fn get_mut(&mut self, i: usize) -> Option<&mut Env> {
-        let shard = self.starts.iter().rposition(|&s| s <= i)?;
-        self.shards[shard].get_mut(i - self.starts[shard])
-    }
-
-    /// Apply `op` to every world, the shards in parallel; the outcomes in world order. A panic
-    /// in any shard is re-raised here once every shard is back in place.
-    pub fn apply(&mut self, op: Op) -> Vec<Outcome> {
-        if self.shards.len() == 1 {
-            return run_shard(&op, 0, &mut self.shards[0]);
-        }
-        let op = Arc::new(op);
-        let (tx, rx) = mpsc::channel::<Returned>();
-        for k in 1..self.shards.len() {
-            let mut shard = std::mem::take(&mut self.shards[k]);
-            let (op, tx, start) = (Arc::clone(&op), tx.clone(), self.starts[k]);
-            rayon::spawn(move || {
-                let out = catch_unwind(AssertUnwindSafe(|| run_shard(&op, start, &mut shard)));
-                // The receiver outlives every job: `apply` waits for all of them.
-                let _ = tx.send((k, shard, out));
-            });
-        }
-        let own = catch_unwind(AssertUnwindSafe(|| run_shard(&op, 0, &mut self.shards[0])));
-        let mut outcomes: Vec<Option<std::thread::Result<Vec<Outcome>>>> =
-            (0..self.shards.len()).map(|_| None).collect();
-        outcomes[0] = Some(own);
-        let started = Instant::now();
-        for _ in 1..self.shards.len() {
-            let (k, shard, out) = loop {
-                match rx.try_recv() {
-                    Ok(r) => break r,
-                    Err(TryRecvError::Empty) if started.elapsed() < SPIN_LIMIT => {
-                        std::hint::spin_loop()
-                    }
-                    Err(_) => break rx.recv().expect("every job sends its shard back"),
-                }
-            };
-            self.shards[k] = shard;
-            outcomes[k] = Some(out);
-        }
-        let mut all = Vec::with_capacity(self.len);
-        for out in outcomes {
-            match out.expect("every shard reported") {
-                Ok(v) => all.extend(v),
-                Err(panic) => resume_unwind(panic),
+    /// Apply `op` to every world, the chunks in parallel. A panic in any chunk is re-raised here
+    /// once every chunk is done.
+    pub fn apply(&mut self, op: Op) {
+        let n = self.chunks.len();
+        let Some(pool) = pool().filter(|_| n > 1) else {
+            for chunk in self.chunks.iter() {
+                lock(chunk).run(&op);
             }
+            return;
+        };
+        let call = Arc::new(Call {
+            op,
+            chunks: Arc::clone(&self.chunks),
+            claimed: (0..n).map(|_| AtomicBool::new(false)).collect(),
+            done: AtomicUsize::new(0),
+            panic: Mutex::new(None),
+        });
+        let threads = pool.current_num_threads() + 1;
+        for t in 1..threads {
+            let call = Arc::clone(&call);
+            pool.spawn(move || call.work(t * n / threads));
+        }
+        call.work(0);
+        // What is left is being stepped right now by a thread that has a core.
+        let started = Instant::now();
+        while call.done.load(Ordering::Acquire) < n {
+            if started.elapsed() < SPIN_LIMIT {
+                std::hint::spin_loop();
+            } else {
+                std::thread::yield_now();
+            }
+        }
+        let panic = call.panic.lock().unwrap_or_else(|p| p.into_inner()).take();
+        if let Some(panic) = panic {
+            resume_unwind(panic);
+        }
+    }
+
+    /// The outcomes of the last operation and every world's readings, in world order.
+    pub fn gather(&self, obs_len: usize) -> Gathered {
+        let mut all = Gathered {
+            outcomes: Vec::with_capacity(self.len),
+            obs: Vec::with_capacity(self.len * obs_len),
+            poses: Vec::with_capacity(self.len * 3),
+            steps: Vec::with_capacity(self.len),
+        };
+        for chunk in self.chunks.iter() {
+            let chunk = lock(chunk);
+            all.outcomes.extend_from_slice(&chunk.outcomes);
+            all.obs.extend_from_slice(&chunk.obs);
+            all.poses.extend_from_slice(&chunk.poses);
+            all.steps.extend_from_slice(&chunk.steps);
         }
         all
     }
