@@ -7,13 +7,17 @@ mod progress;
 use std::process::ExitCode;
 
 use clap::Parser;
+use clap::error::ErrorKind;
 
 fn main() -> ExitCode {
-    let cli = cli::Cli::parse();
+    let cli = match cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(error) => return clap_exit(&error),
+    };
     match commands::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(commands::Failure::Usage(message)) => {
-            eprintln!("error: {message}");
+            eprintln!("error: {}", one_line(&message));
             ExitCode::from(2)
         }
         Err(commands::Failure::Interrupted(message)) => {
@@ -21,5 +25,68 @@ fn main() -> ExitCode {
             ExitCode::from(130)
         }
         Err(commands::Failure::Exit(code)) => ExitCode::from(code),
+        // The reader went away (`rlnn config | head -1`): nothing is wrong with the command.
+        Err(commands::Failure::Output(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+            ExitCode::SUCCESS
+        }
+        Err(commands::Failure::Output(e)) => {
+            eprintln!("error: standard output: {e}");
+            ExitCode::from(2)
+        }
     }
+}
+
+/// Arguments that do not parse: help and version as clap prints them (exit 0, or 2 for a bare
+/// `rlnn` or `rlnn map`, which print the help), every other error as one line, exit 2.
+fn clap_exit(error: &clap::Error) -> ExitCode {
+    if matches!(
+        error.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        let _ = error.print(); // a closed stdout is no reason to panic
+        return ExitCode::from(if error.use_stderr() { 2 } else { 0 });
+    }
+    eprintln!("{}", usage_line(&error.render().to_string()));
+    ExitCode::from(2)
+}
+
+/// clap's usage error (the error, an indented detail or a tip, a usage line, a pointer to
+/// `--help`, on separate lines) as one line: `error: unexpected argument '--epoch' found; tip: a
+/// similar argument exists: '--epochs' (see `rlnn train --help`)`.
+fn usage_line(text: &str) -> String {
+    let mut line = String::new();
+    let mut command = "rlnn".to_string();
+    for part in text.lines().map(str::trim).filter(|l| !l.is_empty()) {
+        if let Some(usage) = part.strip_prefix("Usage: ") {
+            let words: Vec<&str> = usage
+                .split_whitespace()
+                .take_while(|w| !w.starts_with(['-', '<', '[']))
+                .collect();
+            command = words.join(" ");
+        } else if part.starts_with("For more information") {
+            continue;
+        } else if line.is_empty() {
+            line.push_str(part);
+        } else {
+            line.push_str(if part.starts_with("tip:") { "; " } else { " " });
+            line.push_str(part);
+        }
+    }
+    format!("{} (see `{command} --help`)", one_line(&line))
+}
+
+/// `text` with control characters escaped (a newline as `\n`): messages echo the arguments,
+/// and an error is one line whatever they hold.
+fn one_line(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }

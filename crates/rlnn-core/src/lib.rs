@@ -8,6 +8,7 @@
 //! - [`nn`]: the three-layer back-propagation network on nalgebra.
 //! - [`agent`]: experience replay, Boltzmann exploration, the RLNN Q-learner, the tabular baseline.
 //! - [`experiment`]: configuration, the epoch runner, metrics, trajectories, checkpoints.
+//! - [`input`]: reading the files rlnn is given, with size and kind limits.
 //!
 //! Nothing here prints or exits: progress reaches callers through observers.
 #![warn(missing_docs)]
@@ -16,6 +17,7 @@ pub mod agent;
 pub mod env;
 mod error;
 pub mod experiment;
+pub mod input;
 pub mod nn;
 pub mod sensors;
 pub mod world;

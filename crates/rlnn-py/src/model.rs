@@ -18,7 +18,7 @@ use crate::errors::{CoreResultExt, argument_error, guarded};
 /// bare file loads without its run's config. `None` if the file is not readable that way (the
 /// core's loader then says what is wrong with it).
 fn inputs_of(path: &Path) -> Option<usize> {
-    let bytes = std::fs::read(path).ok()?;
+    let bytes = rlnn_core::input::read_binary(path).ok()?;
     let st = safetensors::SafeTensors::deserialize(&bytes).ok()?;
     if let Ok(w1) = st.tensor("w1") {
         return (w1.shape().len() == 2).then(|| w1.shape()[1]);

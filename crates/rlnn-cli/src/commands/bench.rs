@@ -7,7 +7,7 @@ use rand_pcg::Pcg64;
 use rlnn_core::env::{Action, Env, EnvConfig};
 use rlnn_core::world::Map;
 
-use super::CommandResult;
+use super::{CommandResult, outln};
 
 pub fn env(map_name: &str, steps: u64, json: bool) -> CommandResult {
     if steps == 0 {
@@ -29,12 +29,12 @@ pub fn env(map_name: &str, steps: u64, json: bool) -> CommandResult {
     let seconds = started.elapsed().as_secs_f64();
     let rate = steps as f64 / seconds;
     if json {
-        println!(
+        outln!(
             "{}",
             serde_json::json!({"steps_per_s": rate, "steps": steps, "map": map.name, "seconds": seconds, "collisions": collisions})
         );
     } else {
-        println!(
+        outln!(
             "{steps} steps on `{}` in {seconds:.3} s: {rate:.0} steps/s ({collisions} collisions)",
             map.name
         );

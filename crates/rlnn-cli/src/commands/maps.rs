@@ -6,12 +6,12 @@ use rlnn_core::env::{Env, EnvConfig};
 use rlnn_core::experiment::{CoverageGrid, write_atomic};
 use rlnn_core::world::{BUILTIN_MAPS, Map, MapGenerator, generate_map};
 
-use super::CommandResult;
+use super::{CommandResult, outln};
 
 pub fn list() -> CommandResult {
     for (name, _) in BUILTIN_MAPS {
         let map = Map::builtin(name).map_err(|e| e.to_string())?;
-        println!(
+        outln!(
             "{name:<10} {} x {} m, {} obstacles",
             map.arena.width,
             map.arena.height,
@@ -48,18 +48,20 @@ pub fn check(name_or_path: &str) -> CommandResult {
         *kinds.entry(o.kind()).or_insert(0) += 1;
     }
     let kinds: Vec<String> = kinds.iter().map(|(k, n)| format!("{n} {k}")).collect();
-    println!("map        {} (valid)", map.name);
-    println!(
+    outln!("map        {} (valid)", map.name);
+    outln!(
         "arena      {} x {} m ({:.2} m^2)",
         map.arena.width,
         map.arena.height,
         map.arena_area()
     );
-    println!(
+    outln!(
         "start      x {} m, y {} m, theta {} rad",
-        map.start.x, map.start.y, map.start.theta
+        map.start.x,
+        map.start.y,
+        map.start.theta
     );
-    println!(
+    outln!(
         "obstacles  {} ({})",
         map.obstacles.len(),
         if kinds.is_empty() {
@@ -68,12 +70,12 @@ pub fn check(name_or_path: &str) -> CommandResult {
             kinds.join(", ")
         }
     );
-    println!(
+    outln!(
         "free area  {:.2} m^2 ({:.1}% of the arena)",
         free_area,
         100.0 * free_area / map.arena_area()
     );
-    println!(
+    outln!(
         "reachable  {} cells of {:.2} m where the 0.5 m robot fits ({:.2} m^2)",
         grid.free_cells(),
         grid.cell(),

@@ -16,7 +16,28 @@ pub enum Failure {
     Interrupted(String),
     /// A child process (the Ray backend's Python) already reported; exit with its code.
     Exit(u8),
+    /// Standard output could not be written: a closed pipe (exit 0, quietly) or a full disk
+    /// (one line, exit code 2). `println!` panicked on both.
+    Output(std::io::Error),
 }
+
+/// Write to standard output as `print!` does, returning a failure instead of panicking.
+pub fn write_stdout(args: std::fmt::Arguments<'_>) -> Result<(), Failure> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_fmt(args)
+        .and_then(|()| out.flush())
+        .map_err(Failure::Output)
+}
+
+/// `println!` for commands: `outln!(...)` writes a line to stdout and returns from the command
+/// with [`Failure::Output`] if it cannot.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::commands::write_stdout(format_args!("{}\n", format_args!($($arg)*)))?
+    };
+}
+pub(crate) use outln;
 
 impl From<String> for Failure {
     fn from(message: String) -> Self {
@@ -66,10 +87,10 @@ pub fn run(cli: Cli) -> CommandResult {
         Command::Compare(args) => train::compare(args),
         Command::Sweep(args) => sweep::sweep(args),
         Command::Config => {
-            print!(
+            write_stdout(format_args!(
                 "{}",
                 rlnn_core::experiment::ExperimentConfig::default_toml_commented()
-            );
+            ))?;
             Ok(())
         }
     }

@@ -6,7 +6,7 @@ use rlnn_core::Error;
 use rlnn_core::experiment::{self, Algo, ExperimentConfig, RunOptions, evaluate, load_run};
 use rlnn_core::world::Map;
 
-use super::{CommandResult, failure};
+use super::{CommandResult, failure, outln};
 use crate::cli::{CompareArgs, EvalArgs, RunArgs, TrainArgs};
 use crate::progress::{ParallelProgress, RunProgress};
 
@@ -122,9 +122,9 @@ pub fn eval(args: EvalArgs) -> CommandResult {
     )
     .map_err(|e| e.to_string())?;
     if args.json {
-        println!("{}", serde_json::to_string(&result).expect("serialisable"));
+        outln!("{}", serde_json::to_string(&result).expect("serialisable"));
     } else {
-        println!(
+        outln!(
             "{} on `{}`, {} greedy steps: {} collisions, reward {:.2}, coverage {:.1}%, forward {:.1}%",
             learner.algo().name(),
             map.name,

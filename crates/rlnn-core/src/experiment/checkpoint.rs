@@ -80,7 +80,7 @@ pub fn save_checkpoint(path: &Path, config: &ExperimentConfig, state: &TrainerSt
 /// Read a checkpoint: its config and trainer state. Every kind of damage is an error naming
 /// the file; nothing is half-loaded.
 pub fn load_checkpoint(path: &Path) -> Result<(ExperimentConfig, TrainerState)> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::input::read_binary(path)?;
     let bad = |m: &str| Error::bad_file(path, m.to_string());
     if bytes.len() < HEADER_LEN || &bytes[..8] != MAGIC {
         return Err(bad("not an rlnn checkpoint (bad magic bytes)"));

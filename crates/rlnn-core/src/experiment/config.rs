@@ -135,7 +135,7 @@ impl ExperimentConfig {
     /// Read and validate a config file.
     pub fn load(path: impl AsRef<Path>) -> Result<ExperimentConfig> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::input::read_text(path)?;
         ExperimentConfig::from_toml_str(&text, &path.display().to_string())
     }
 

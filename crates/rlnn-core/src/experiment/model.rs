@@ -136,7 +136,7 @@ pub fn load_model(
     tabular: &TabularConfig,
     inputs: usize,
 ) -> Result<Learner> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::input::read_binary(path)?;
     let (kind, tensors) = read_tensors(&bytes, path)?;
     let get = |name: &str| {
         tensors

@@ -242,7 +242,7 @@ impl Map {
     /// Read, parse and validate a map file.
     pub fn load(path: impl AsRef<Path>) -> Result<Map> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::input::read_text(path)?;
         Map::from_toml_str(&text, &path.display().to_string())
     }
 

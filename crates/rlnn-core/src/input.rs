@@ -1,0 +1,69 @@
+//! Reading the files rlnn is given, with limits: a map or config path that names `/dev/zero`, an
+//! endless pipe or a huge file ends in an error naming it, not in a read that fills memory.
+
+use std::io::Read;
+use std::path::Path;
+
+use crate::{Error, Result};
+
+/// The largest map or config file read: 16 MiB. A generated map of 1,000 obstacles (the
+/// generator's cap) is about 200 kB, so no real file comes near it.
+pub const MAX_TEXT_FILE: u64 = 16 << 20;
+
+/// The text of a map or config file, at most [`MAX_TEXT_FILE`] bytes (pipes and `/dev/null`
+/// work; `/dev/zero` or a larger file is an error naming the path).
+pub fn read_text(path: &Path) -> Result<String> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_TEXT_FILE + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > MAX_TEXT_FILE {
+        return Err(Error::Parse {
+            source_name: path.display().to_string(),
+            message: format!(
+                "larger than {} MiB: not a map or config file",
+                MAX_TEXT_FILE >> 20
+            ),
+        });
+    }
+    String::from_utf8(bytes).map_err(|_| Error::Parse {
+        source_name: path.display().to_string(),
+        message: "not UTF-8 text: not a map or config file".to_string(),
+    })
+}
+
+/// The bytes of a file rlnn wrote (a checkpoint, a model): a regular file, since a device such
+/// as `/dev/zero` would be read without end.
+pub fn read_binary(path: &Path) -> Result<Vec<u8>> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if !meta.is_file() {
+        return Err(Error::bad_file(
+            path,
+            "not a regular file (a folder, device or pipe)".to_string(),
+        ));
+    }
+    std::fs::read(path).map_err(|e| Error::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn endless_and_empty_inputs() {
+        let zero = Path::new("/dev/zero");
+        if zero.exists() {
+            let e = read_text(zero).unwrap_err().to_string();
+            assert!(
+                e.contains("/dev/zero") && e.contains("larger than 16 MiB"),
+                "{e}"
+            );
+            let e = read_binary(zero).unwrap_err().to_string();
+            assert!(e.contains("not a regular file"), "{e}");
+        }
+        if Path::new("/dev/null").exists() {
+            assert_eq!(read_text(Path::new("/dev/null")).unwrap(), "");
+        }
+    }
+}
