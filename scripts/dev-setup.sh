@@ -28,6 +28,13 @@ if [ ${#need[@]} -gt 0 ]; then
     "$py" -m pip install --quiet "${need[@]}"
 fi
 
+# Ray Tune, for sweeps on Ray (the rlnn[ray] extra) and their tests. Optional: where it cannot
+# be installed (no wheel for this Python or platform), those tests skip.
+if ! "$py" -c 'import ray.tune' 2>/dev/null; then
+    echo "== installing ray[tune] (the rlnn[ray] extra)"
+    "$py" -m pip install --quiet "ray[tune]>=2.9" || echo "== ray[tune] did not install; the Ray sweep tests will skip"
+fi
+
 # The extension: rebuilt when any Rust source, Cargo manifest or pyproject.toml is newer.
 ext=$(ls python/rlnn/_rlnn*.so 2>/dev/null | head -n 1 || true)
 stale=1

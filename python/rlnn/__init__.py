@@ -9,6 +9,8 @@ The world (a rapier2d scene), the IR sensors, the networks and the training loop
 - :class:`QNetwork`, :class:`QTable`: trained models from safetensors files.
 - :class:`Map`, :func:`load_map`, :func:`builtin_maps`, :func:`generate_map`: maps.
 - :func:`evaluate`: a trained run's greedy policy on any map.
+- :func:`sweep`, :func:`expand_sweep`, :func:`plot_sweep`: sweeps of parameters, maps and seeds,
+  on this machine or on Ray (docs/SWEEPS.md).
 - :mod:`rlnn.envs`: ``ObstacleAvoidanceEnv`` and ``ObstacleAvoidanceVectorEnv``, registered on
   import as ``"rlnn/ObstacleAvoidance-v0"`` for ``gymnasium.make`` and ``gymnasium.make_vec``.
 
@@ -39,6 +41,7 @@ from rlnn._rlnn import (
     resolve_config,
 )
 from rlnn import envs
+from rlnn.sweeps import SweepResult, expand_sweep, plot_sweep, sweep
 from rlnn.training import Run, Trajectory, resume, train
 
 envs.register_envs()
@@ -58,15 +61,19 @@ __all__ = [
     "QTable",
     "RlnnError",
     "Run",
+    "SweepResult",
     "Trajectory",
     "VecEnv",
     "__version__",
     "builtin_maps",
     "envs",
     "evaluate",
+    "expand_sweep",
     "generate_map",
     "load_map",
+    "plot_sweep",
     "resolve_config",
     "resume",
+    "sweep",
     "train",
 ]

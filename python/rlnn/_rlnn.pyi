@@ -30,6 +30,10 @@ __all__ = [
     "train",
     "resume",
     "resolve_config",
+    "expand_sweep",
+    "sweep_local",
+    "run_trial",
+    "write_sweep_table",
     "_panic_for_test",
     "_panic_detached_for_test",
 ]
@@ -39,6 +43,7 @@ __version__: str
 _Path = str | os.PathLike[str]
 _MapLike = str | os.PathLike[str] | Map
 _ConfigLike = Mapping[str, Any] | str | os.PathLike[str] | None
+_SpecLike = Mapping[str, Any] | str | os.PathLike[str]
 _F32 = npt.NDArray[np.float32]
 _Pose = tuple[float, float, float]
 
@@ -52,7 +57,7 @@ class MapError(RlnnError, ValueError):
     """A map describes an impossible world, or names no built-in map."""
 
 class ConfigError(RlnnError, ValueError):
-    """A configuration value is out of its valid range; the message names the dotted key."""
+    """A configuration value is out of its valid range, or a sweep spec is invalid; the message names the key."""
 
 class ArgumentError(RlnnError, ValueError):
     """An argument is invalid: an action out of range, an array of the wrong dtype, shape or layout."""
@@ -232,5 +237,22 @@ def resolve_config(
     seed: int | None = None,
     checkpoint_every: int | None = None,
 ) -> dict[str, Any]: ...
+def expand_sweep(spec: _SpecLike, out: _Path | None = None) -> list[dict[str, Any]]: ...
+def sweep_local(
+    spec: _SpecLike,
+    out: _Path,
+    *,
+    workers: int | None = None,
+    max_trials: int | None = None,
+    callback: Callable[[dict[str, Any]], object] | None = None,
+) -> dict[str, Any]: ...
+def run_trial(
+    trial: dict[str, Any],
+    out: _Path,
+    *,
+    callback: Callable[[dict[str, Any]], object] | None = None,
+    stop_reason: str | None = None,
+) -> dict[str, Any]: ...
+def write_sweep_table(spec: _SpecLike, out: _Path) -> str: ...
 def _panic_for_test(message: str) -> None: ...
 def _panic_detached_for_test(message: str) -> None: ...

@@ -24,7 +24,7 @@ pub struct ExceptionTypes {
     pub parse: Py<PyType>,
     /// `MapError(RlnnError, ValueError)`: an impossible map, or an unknown built-in name.
     pub map: Py<PyType>,
-    /// `ConfigError(RlnnError, ValueError)`: a config value out of its range.
+    /// `ConfigError(RlnnError, ValueError)`: a config value out of its range, or a bad sweep spec.
     pub config: Py<PyType>,
     /// `ArgumentError(RlnnError, ValueError)`: a bad argument at run time (an action index, an
     /// array's dtype or shape, an output folder that already holds a run).
@@ -55,7 +55,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "ConfigError",
-        "A configuration value is out of its valid range; the message names the dotted key.",
+        "A configuration value is out of its valid range, or a sweep spec is invalid; the message names the key.",
     ),
     (
         "ArgumentError",

@@ -16,7 +16,8 @@ use pyo3::types::{PyBool, PyDict, PyList};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
     EpochReport, ExperimentConfig, Observer, SweepObserver, SweepOptions, SweepSpec, Trial,
-    TrialRun, TrialStatus, mark_trial, run_sweep, write_sweep_table as core_write_table,
+    TrialRun, TrialStatus, finished_status, mark_trial, run_sweep,
+    write_sweep_table as core_write_table,
 };
 use serde_json::Value;
 
@@ -65,16 +66,25 @@ fn trial_dict<'py>(py: Python<'py>, t: &Trial) -> PyResult<Bound<'py, PyDict>> {
 }
 
 /// Every trial of `spec` (a dict or a path to a spec TOML), in order, as dicts with `index`,
-/// `name`, `params`, `algo`, `map`, `seed`, `epochs`, `config` and `config_toml`.
+/// `name`, `params`, `algo`, `map`, `seed`, `epochs`, `config` and `config_toml`; with the sweep
+/// folder `out`, also `status`: how the trial ended there (`"done"`, `"diverged"`, `"stopped"`)
+/// or None if it has not.
 #[pyfunction]
+#[pyo3(signature = (spec, out = None))]
 pub fn expand_sweep<'py>(
     py: Python<'py>,
     spec: &Bound<'py, PyAny>,
+    out: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyList>> {
     let spec = load_spec(spec)?;
     let list = PyList::empty(py);
     for t in expand(&spec)? {
-        list.append(trial_dict(py, &t)?)?;
+        let d = trial_dict(py, &t)?;
+        if let Some(out) = &out {
+            let status = guarded(|| finished_status(&t.dir(out)).or_raise())?;
+            d.set_item("status", status.as_ref().map(TrialStatus::name))?;
+        }
+        list.append(d)?;
     }
     Ok(list)
 }
@@ -260,15 +270,15 @@ impl Observer for TrialCallback {
 /// Run one trial (a dict from `expand_sweep`) into its folder under the sweep folder `out`:
 /// skipped when finished, resumed from its checkpoint when half done. `callback` gets every
 /// epoch's metrics; returning `False` stops the trial for good (recorded as `stopped`, with
-/// `stop_reason`). Returns the trial's status.
+/// `stop_reason`, default "stopped by the caller"). Returns the trial's status.
 #[pyfunction]
-#[pyo3(signature = (trial, out, *, callback = None, stop_reason = "stopped by the caller".to_string()))]
+#[pyo3(signature = (trial, out, *, callback = None, stop_reason = None))]
 pub fn run_trial<'py>(
     py: Python<'py>,
     trial: &Bound<'py, PyDict>,
     out: PathBuf,
     callback: Option<Py<PyAny>>,
-    stop_reason: String,
+    stop_reason: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let item = |key: &str| {
         trial.get_item(key)?.ok_or_else(|| {
@@ -311,7 +321,7 @@ pub fn run_trial<'py>(
             }
             let status = TrialStatus::Stopped {
                 epoch,
-                reason: stop_reason,
+                reason: stop_reason.unwrap_or_else(|| "stopped by the caller".to_string()),
             };
             guarded(|| mark_trial(&trial.dir(&out), &status).or_raise())?;
             TrialRun {

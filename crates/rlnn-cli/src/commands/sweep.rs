@@ -26,18 +26,24 @@ pub fn sweep(args: SweepArgs) -> CommandResult {
         return Err("--max-trials must be at least 1".into());
     }
     if args.dry_run {
+        use std::io::Write as _;
+        let mut stdout = std::io::stdout().lock();
         for t in &trials {
             let mut line = t.name.clone();
             for (k, v) in &t.params {
                 line.push_str(&format!("  {k}={v}"));
             }
             let c = &t.config;
-            println!(
+            let written = writeln!(
+                stdout,
                 "{line}  algo={} map={} seed={}",
                 c.algo.name(),
                 c.map,
                 c.seed
             );
+            if written.is_err() {
+                break; // a closed pipe (`| head`): nothing more to say
+            }
         }
         return Ok(());
     }

@@ -1,0 +1,442 @@
+"""Sweeps: hyperparameter, map, algorithm and seed sweeps, on this machine or on Ray.
+
+:func:`sweep` runs every trial of a spec (a TOML file, or the same keys as a dict) into one
+folder per trial under ``out``, then writes the combined table ``sweep.csv`` (and
+``sweep.parquet`` when pyarrow is installed) and the figure ``sweep.png``. The spec is parsed,
+checked and expanded by the Rust core, the same code as ``rlnn sweep``, so a bad spec raises
+:class:`~rlnn.ConfigError` naming the key before any trial starts, and both backends run the
+same trials with the same configs and names:
+
+- ``backend="local"``: the core's rayon pool, one trial per thread; no Ray needed.
+- ``backend="ray"``: Ray Tune (``pip install 'rlnn[ray]'``), one Tune trial per sweep trial,
+  each running in the Rust core with the GIL released and reporting every epoch's metrics, so a
+  Tune scheduler (``scheduler="asha"``) can stop bad trials early. ``ray.init()`` on this
+  machine by default, a running cluster with ``address``.
+
+A sweep is resumable: trials whose folder says they finished are skipped, half-done ones
+continue from their checkpoint, bit-identically. See docs/SWEEPS.md.
+
+From the command line: ``python -m rlnn sweep SPEC --out DIR [--backend ray] [--address ADDR]``
+(which ``rlnn sweep --backend ray`` runs), and ``python -m rlnn sweep --plot DIR``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal, Union
+
+from rlnn import _rlnn
+
+if TYPE_CHECKING:
+    import pandas  # type: ignore[import-untyped, unused-ignore]
+
+__all__ = ["SweepResult", "expand_sweep", "plot_sweep", "sweep"]
+
+#: What a spec can be: a dict of the spec's keys, or a path to a spec TOML file.
+SpecLike = Union[Mapping[str, Any], str, "os.PathLike[str]"]
+
+#: The columns of ``sweep.csv`` before the swept parameters.
+FIXED_COLUMNS = ["trial", "name", "status", "algo", "map", "seed"]
+#: The final metrics the figure shows, with their axis labels.
+FIGURE_METRICS = {
+    "last50_collisions": "collisions / epoch\n(last 50 epochs)",
+    "last50_reward": "reward / epoch\n(last 50 epochs)",
+    "last50_coverage": "coverage\n(last 50 epochs)",
+}
+#: What each Ray Tune trial reports after every epoch (``epoch`` is ASHA's time axis).
+REPORTED = ["epoch", "collisions", "reward", "coverage", "forward_share", "mean_td_loss", "longest_free_steps"]
+
+
+def expand_sweep(spec: SpecLike, out: str | os.PathLike[str] | None = None) -> list[dict[str, Any]]:
+    """Every trial of ``spec``, in order, as the core expands it: dicts with ``index``, ``name``
+    (its folder), ``params`` (the swept values), ``algo``, ``map``, ``seed``, ``epochs``,
+    ``config`` (the full resolved config) and ``config_toml``; given the sweep folder ``out``,
+    also ``status``: ``"done"``, ``"diverged"``, ``"stopped"``, or None for a trial not finished
+    there. Raises ``ConfigError`` naming the key of a bad spec."""
+    return _rlnn.expand_sweep(spec, out)
+
+
+@dataclass
+class SweepResult:
+    """What :func:`sweep` did.
+
+    Attributes:
+        dir: The sweep folder: one run folder per trial, ``sweep.csv``, ``sweep.png``.
+        table: ``sweep.csv``: a row per finished trial with its parameters and final metrics.
+        parquet: ``sweep.parquet``, the same table, when pyarrow is installed.
+        figure: ``sweep.png``, final collisions, reward and coverage against each swept
+            parameter (None with ``plot=False`` or before any trial finished).
+        trials: Trials in the spec.
+        ran: Trials run by this call.
+        skipped: Trials already finished, so not run again.
+        complete: Every trial is finished.
+        backend: ``"local"`` or ``"ray"``.
+    """
+
+    dir: Path
+    table: Path
+    parquet: Path | None
+    figure: Path | None
+    trials: int
+    ran: int
+    skipped: int
+    complete: bool
+    backend: str
+
+    def rows(self) -> list[dict[str, str]]:
+        """The table's rows, as strings keyed by column."""
+        with open(self.table, newline="") as f:
+            return list(csv.DictReader(f))
+
+    def to_pandas(self) -> pandas.DataFrame:
+        """The table as a ``pandas.DataFrame`` (needs pandas)."""
+        import pandas as pd
+
+        return pd.read_csv(self.table)
+
+
+class _TrialLines:
+    """A line on stderr per trial that ends."""
+
+    def __init__(self, total: int) -> None:
+        self.total = total
+        self.done = 0
+
+    def __call__(self, event: dict[str, Any]) -> None:
+        self.done += 1
+        if not event["ran"]:
+            return
+        what = event["status"] + (f" at epoch {event['epoch']}" if "epoch" in event else "")
+        # One write per line, so lines from trials ending at once do not interleave.
+        sys.stderr.write(f"[{self.done}/{self.total}] {event['name']} {what}\n")
+        sys.stderr.flush()
+
+
+def sweep(
+    spec: SpecLike,
+    out: str | os.PathLike[str],
+    backend: Literal["local", "ray"] = "local",
+    address: str | None = None,
+    *,
+    workers: int | None = None,
+    max_trials: int | None = None,
+    scheduler: Any = None,
+    metric: str = "reward",
+    mode: Literal["min", "max"] = "max",
+    plot: bool = True,
+    progress: bool = True,
+) -> SweepResult:
+    """Run every unfinished trial of ``spec`` into the sweep folder ``out``.
+
+    Args:
+        spec: A dict of the spec's keys (``base``, ``config``, ``params``, ``samples``,
+            ``sample_seed``, ``seeds``, ``maps``, ``algos``; see docs/SWEEPS.md) or a path to a
+            spec TOML file.
+        out: The sweep folder; a trial's run folder is ``out/<trial name>``.
+        backend: ``"local"`` (rayon threads here) or ``"ray"`` (Ray Tune).
+        address: Ray only: the cluster to join (``"auto"``, ``"ray://head:10001"``, ...); None
+            starts a Ray instance on this machine with ``workers`` CPUs.
+        workers: Trials run at once; default one per core (local), every CPU Ray has (ray).
+        max_trials: Run at most this many of the unfinished trials, then return (a rerun
+            continues with the rest).
+        scheduler: Ray only: a Tune ``TrialScheduler``, or ``"asha"`` for ASHA over epochs
+            (grace period a tenth of the run); trials it stops are recorded as ``stopped`` and
+            not rerun.
+        metric, mode: Ray only: what the scheduler optimises, from each epoch's metrics
+            (``reward``, ``collisions``, ``coverage``, ...).
+        plot: Write ``sweep.png``.
+        progress: Print a line per trial that ends.
+
+    Raises:
+        ConfigError: The spec is invalid (before any trial starts; the message names the key).
+        KeyboardInterrupt: Ctrl-C; running trials stop at an epoch boundary after a checkpoint,
+            and running the same sweep again continues them.
+    """
+    if backend not in ("local", "ray"):
+        raise _rlnn.ArgumentError(f"backend must be 'local' or 'ray', got {backend!r}")
+    for name, value in (("workers", workers), ("max_trials", max_trials)):
+        if value is not None and (not isinstance(value, int) or value < 1):
+            raise _rlnn.ArgumentError(f"{name} must be an int >= 1, got {value!r}")
+    folder = Path(out).absolute()
+    trials = _rlnn.expand_sweep(spec, folder)  # checks the whole spec before anything runs
+    if backend == "local":
+        for name, given in (("address", address), ("scheduler", scheduler)):
+            if given is not None:
+                raise _rlnn.ArgumentError(f"{name} is a Ray option; use backend='ray'")
+        lines = _TrialLines(len(trials)) if progress else None
+        report = _rlnn.sweep_local(spec, folder, workers=workers, max_trials=max_trials, callback=lines)
+        ran, skipped = report["ran"], report["skipped"]
+    else:
+        ran, skipped = _sweep_ray(
+            trials,
+            folder,
+            address=address,
+            workers=workers,
+            max_trials=max_trials,
+            scheduler=scheduler,
+            metric=metric,
+            mode=mode,
+            progress=progress,
+        )
+    table = Path(_rlnn.write_sweep_table(spec, folder))
+    finished = sum(1 for t in _rlnn.expand_sweep(spec, folder) if t["status"] is not None)
+    parquet = _write_parquet(table)
+    figure = plot_sweep(folder) if plot and finished else None
+    if progress:
+        left = len(trials) - finished
+        rest = f"; {left} left: run again to continue" if left else ""
+        print(f"{len(trials)} trials: {ran} run, {skipped} already finished{rest}; wrote {table}", file=sys.stderr)
+    return SweepResult(
+        dir=folder,
+        table=table,
+        parquet=parquet,
+        figure=figure,
+        trials=len(trials),
+        ran=ran,
+        skipped=skipped,
+        complete=finished == len(trials),
+        backend=backend,
+    )
+
+
+def _write_parquet(table: Path) -> Path | None:
+    """``sweep.parquet`` beside ``sweep.csv``, when pyarrow is installed."""
+    try:
+        import pyarrow.csv as pacsv  # type: ignore[import-untyped, unused-ignore]
+        import pyarrow.parquet as pq  # type: ignore[import-untyped, unused-ignore]
+    except ImportError:
+        return None
+    path = table.with_suffix(".parquet")
+    tmp = path.with_name(f".{path.name}.tmp")
+    pq.write_table(pacsv.read_csv(table), tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def _asha(max_t: int) -> Any:
+    from ray.tune.schedulers import ASHAScheduler  # type: ignore[import-not-found, unused-ignore]
+
+    return ASHAScheduler(time_attr="epoch", max_t=max_t, grace_period=max(1, max_t // 10), reduction_factor=3)
+
+
+def _tune_lines(by_index: dict[int, dict[str, Any]], total: int, skipped: int) -> Any:
+    """A Tune callback printing a line on stderr per trial that ends, named by its sweep trial."""
+    from ray import tune  # type: ignore[import-not-found, unused-ignore]
+
+    class TrialLines(tune.Callback):  # type: ignore[misc, unused-ignore]
+        done = skipped
+
+        def on_trial_complete(self, iteration: int, trials: list[Any], trial: Any, **info: Any) -> None:
+            self.done += 1
+            name = by_index[trial.config["index"]]["name"]
+            epoch = (trial.last_result or {}).get("epoch", "?")
+            sys.stderr.write(f"[{self.done}/{total}] {name} ended at epoch {epoch}\n")
+            sys.stderr.flush()
+
+    return TrialLines()
+
+
+def _ray_trial(config: dict[str, Any], *, trials: dict[int, dict[str, Any]], out: str) -> None:
+    """The Tune trainable: one sweep trial, run by the core with the GIL released; each epoch's
+    metrics go to ``tune.report``. When the scheduler stops the trial, ``tune.report`` raises
+    ``SystemExit``; the callback then answers False, which ends the run after a checkpoint and
+    records it as stopped, so a restarted sweep does not run it again."""
+    from ray import tune  # type: ignore[import-not-found, unused-ignore]
+
+    trial = trials[config["index"]]
+
+    def report(metrics: dict[str, Any]) -> bool:
+        try:
+            tune.report({k: metrics[k] for k in REPORTED})
+        except SystemExit:
+            return False
+        return True
+
+    _rlnn.run_trial(trial, out, callback=report, stop_reason="stopped early by the Ray Tune scheduler")
+
+
+def _sweep_ray(
+    trials: list[dict[str, Any]],
+    out: Path,
+    *,
+    address: str | None,
+    workers: int | None,
+    max_trials: int | None,
+    scheduler: Any,
+    metric: str,
+    mode: str,
+    progress: bool,
+) -> tuple[int, int]:
+    try:
+        import ray
+        from ray import tune  # type: ignore[import-not-found, unused-ignore]
+    except ImportError as e:
+        raise ImportError("backend='ray' needs Ray: pip install 'rlnn[ray]'") from e
+    pending = [t for t in trials if t["status"] is None]
+    skipped = len(trials) - len(pending)
+    if max_trials is not None:
+        pending = pending[:max_trials]
+    if not pending:
+        return 0, skipped
+    out.mkdir(parents=True, exist_ok=True)
+    # Trials run in the caller's working folder (relative map paths keep their meaning), not in
+    # Tune's per-trial folders.
+    env = {"RAY_CHDIR_TO_TRIAL_DIR": "0"}
+    os.environ.update(env)
+    started_here = not ray.is_initialized()
+    if started_here:
+        if address is None:
+            ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, log_to_driver=progress, runtime_env={"env_vars": env})
+        else:
+            ray.init(address=address, log_to_driver=progress, runtime_env={"env_vars": env})
+    try:
+        if scheduler == "asha":
+            scheduler = _asha(max(t["epochs"] for t in pending))
+        by_index = {t["index"]: t for t in pending}
+        trainable = tune.with_resources(tune.with_parameters(_ray_trial, trials=by_index, out=str(out)), {"cpu": 1})
+        callbacks = [_tune_lines(by_index, len(trials), skipped)] if progress else []
+        tuner = tune.Tuner(
+            trainable,
+            param_space={"index": tune.grid_search(sorted(by_index))},
+            tune_config=tune.TuneConfig(
+                scheduler=scheduler,
+                metric=metric if scheduler is not None else None,
+                mode=mode if scheduler is not None else None,
+                max_concurrent_trials=workers,
+            ),
+            run_config=tune.RunConfig(name="tune", storage_path=str(out / "_tune"), verbose=0, callbacks=callbacks),
+        )
+        results = tuner.fit()
+        errors: list[Any] = results.errors
+        if errors:
+            first = errors[0]
+            # Tune wraps a trial's exception; raise the trial's own (a ConfigError stays one).
+            cause = getattr(first, "cause", None) or first
+            if isinstance(cause, BaseException):
+                raise cause
+            raise _rlnn.RlnnError(f"{len(errors)} trials failed on Ray; the first: {cause}")
+    finally:
+        if started_here:
+            ray.shutdown()
+    return len(pending), skipped
+
+
+def _column(rows: list[dict[str, str]], key: str) -> list[Any]:
+    values: list[Any] = []
+    for r in rows:
+        v = r[key]
+        try:
+            values.append(float(v))
+        except ValueError:
+            values.append(v)
+    return values
+
+
+def plot_sweep(dir: str | os.PathLike[str], *, path: str | os.PathLike[str] | None = None) -> Path:
+    """Draw ``sweep.png`` from the sweep folder's ``sweep.csv``: final collisions, reward and
+    coverage (means over the last 50 epochs) against each swept parameter, one column per
+    parameter (maps and algorithms too, when the sweep varies them), one dot per trial and the
+    mean over trials (seeds) per value. Numeric parameters spanning over a decade get a log axis.
+    Returns the figure's path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder = Path(dir)
+    with open(folder / "sweep.csv", newline="") as f:
+        reader = csv.DictReader(f)
+        header = list(reader.fieldnames or [])
+        rows = [r for r in reader if r["epochs"] not in ("", "0")]
+    params = header[len(FIXED_COLUMNS) : header.index("epochs")]
+    params += [k for k in ("map", "algo") if len({r[k] for r in rows}) > 1]
+    if not params:
+        params = ["seed"]
+    fig, axes = plt.subplots(len(FIGURE_METRICS), len(params), figsize=(3.2 * len(params) + 0.8, 7.5), squeeze=False)
+    for j, param in enumerate(params):
+        xs = _column(rows, param)
+        numeric = all(isinstance(x, float) for x in xs)
+        if numeric:
+            positions = xs
+            ticks = None
+        else:
+            labels = sorted({str(x) for x in xs})
+            positions = [float(labels.index(str(x))) for x in xs]
+            ticks = labels
+        for i, (metric, label) in enumerate(FIGURE_METRICS.items()):
+            ax = axes[i][j]
+            ys = [float(r[metric]) for r in rows]
+            ax.scatter(positions, ys, s=14, alpha=0.6, color="tab:blue")
+            groups: dict[float, list[float]] = {}
+            for x, y in zip(positions, ys):
+                groups.setdefault(x, []).append(y)
+            if any(len(g) > 1 for g in groups.values()):
+                mx = sorted(groups)
+                ax.plot(mx, [sum(groups[x]) / len(groups[x]) for x in mx], color="tab:orange", marker="o", ms=4, label="mean")
+            if numeric and positions and min(positions) > 0 and max(positions) / min(positions) >= 10:
+                ax.set_xscale("log")
+            if ticks is not None:
+                ax.set_xticks(range(len(ticks)), ticks, rotation=20)
+            if j == 0:
+                ax.set_ylabel(label)
+            if i == len(FIGURE_METRICS) - 1:
+                ax.set_xlabel(param)
+            ax.grid(alpha=0.3)
+    fig.suptitle(f"{folder.name}: {len(rows)} trials")
+    fig.tight_layout()
+    target = Path(path) if path is not None else folder / "sweep.png"
+    fig.savefig(target, dpi=110)
+    plt.close(fig)
+    return target
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m rlnn sweep``: run a sweep, or ``--plot DIR`` to redraw a sweep's figure.
+    Bad input prints one line and returns 2."""
+    parser = argparse.ArgumentParser(prog="python -m rlnn sweep", description="Run a sweep (see docs/SWEEPS.md).")
+    parser.add_argument("spec", nargs="?", help="the sweep spec (TOML)")
+    parser.add_argument("--out", help="sweep folder: one run folder per trial, sweep.csv, sweep.png")
+    parser.add_argument("--backend", choices=["local", "ray"], default="local")
+    parser.add_argument("--address", help="Ray cluster address [default: a Ray instance on this machine]")
+    parser.add_argument("--workers", type=int, help="trials at once [default: every core]")
+    parser.add_argument("--max-trials", type=int, help="run at most N unfinished trials, then stop")
+    parser.add_argument("--scheduler", choices=["asha"], help="Ray Tune scheduler that stops bad trials early")
+    parser.add_argument("--metric", default="reward", help="what the scheduler optimises [reward]")
+    parser.add_argument("--mode", choices=["min", "max"], default="max")
+    parser.add_argument("--no-plot", action="store_true", help="do not draw sweep.png")
+    parser.add_argument("--plot", metavar="DIR", help="only redraw DIR/sweep.png from DIR/sweep.csv")
+    parser.add_argument("--quiet", "-q", action="store_true")
+    args = parser.parse_args(argv)
+    try:
+        if args.plot:
+            print(plot_sweep(args.plot))
+            return 0
+        if not args.spec or not args.out:
+            parser.error("give SPEC and --out DIR (or --plot DIR)")
+        sweep(
+            args.spec,
+            args.out,
+            backend=args.backend,
+            address=args.address,
+            workers=args.workers,
+            max_trials=args.max_trials,
+            scheduler=args.scheduler,
+            metric=args.metric,
+            mode=args.mode,
+            plot=not args.no_plot,
+            progress=not args.quiet,
+        )
+    except (_rlnn.RlnnError, ValueError, OSError, ImportError) as e:
+        print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as e:
+        print(str(e) or "interrupted", file=sys.stderr)
+        return 130
+    return 0
+
