@@ -533,7 +533,11 @@ impl Mlp {
         h_t.gemm(1.0, &self.w1, &x, 0.0);
         let mut h = ws.hidden.rows_mut(0, n);
         for (mut col, &b) in h.column_iter_mut().zip(self.b1.iter()) {
-            col.apply(|z| *z = sigmoid(*z + b));
+            // Over the contiguous slice, where the branch-free `exp` vectorises; `apply` walks
+            // the view's dynamic strides element by element.
+            for z in col.as_mut_slice() {
+                *z = sigmoid(*z + b);
+            }
         }
         let w2_t =
             DMatrixView::from_slice_with_strides(self.w2.as_slice(), hidden, outputs, outputs, 1);
