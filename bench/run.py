@@ -281,16 +281,19 @@ def py_train_seconds(tmp: Path, config: dict[str, Any], epochs: int, steps: int)
     return time.perf_counter() - t
 
 
-def bench_sb3(steps: int, notes: list[str]) -> tuple[float, list[int]] | None:
+def bench_sb3(steps: int, notes: list[str], exploration: str = "epsilon") -> tuple[float, list[int]] | None:
     """Env steps/s of Stable-Baselines3 DQN with the paper's network on rlnn's gymnasium env,
     and its collisions per 1000 steps (torch and stable-baselines3 are optional; a note says
-    when they are missing). Exploration is SB3's default epsilon-greedy schedule."""
+    when they are missing). ``exploration``: ``"epsilon"`` (SB3's default epsilon-greedy
+    schedule) or ``"boltzmann"`` (rlnn's: softmax of Q / T, T = max(0.001, 0.2 * 0.97^epoch)
+    with 1000-step epochs), so the learners can be compared with the same exploration."""
     try:
         import torch
         from stable_baselines3 import DQN
         from stable_baselines3.common.callbacks import BaseCallback
     except ImportError:
-        notes.append("torch / stable-baselines3 not installed: SB3 DQN not run (optional).")
+        if not any(n.startswith("torch") for n in notes):
+            notes.append("torch / stable-baselines3 not installed: SB3 DQN not run (optional).")
         return None
 
     class Collisions(BaseCallback):
@@ -306,17 +309,60 @@ def bench_sb3(steps: int, notes: list[str]) -> tuple[float, list[int]] | None:
                 self.count = 0
             return True
 
+    class BoltzmannDQN(DQN):
+        """DQN acting by rlnn's Boltzmann rule instead of epsilon-greedy."""
+
+        def _sample_action(self, learning_starts, action_noise=None, n_envs=1):  # type: ignore[no-untyped-def]
+            t = max(0.001, 0.2 * 0.97 ** (self.num_timesteps // 1000))
+            with torch.no_grad():
+                obs = self.policy.obs_to_tensor(self._last_obs)[0]
+                p = torch.softmax(self.q_net(obs) / t, dim=1).cpu().numpy().astype(np.float64)
+            p /= p.sum(axis=1, keepdims=True)
+            action = np.array([self._rng.choice(p.shape[1], p=row) for row in p])
+            return action, action
+
     torch.set_num_threads(1)  # one core, as `rlnn train`
     env = gymnasium.make("rlnn/ObstacleAvoidance-v0")
-    model = DQN(
+    cls = BoltzmannDQN if exploration == "boltzmann" else DQN
+    model = cls(
         "MlpPolicy", env, policy_kwargs={"net_arch": [16], "activation_fn": torch.nn.Sigmoid},
         batch_size=32, train_freq=1, gradient_steps=1, learning_starts=32, buffer_size=100_000,
         learning_rate=0.02, gamma=0.95, seed=0, device="cpu", verbose=0,
     )
+    model._rng = np.random.default_rng(0)  # type: ignore[attr-defined]
     cb = Collisions()
     t = time.perf_counter()
     model.learn(total_timesteps=steps, callback=cb)
     return steps / (time.perf_counter() - t), cb.per_1000
+
+
+def bench_criterion(notes: list[str]) -> list[tuple[str, str]]:
+    """The Rust criterion benches (env_step, train_step) at short measurement times: each
+    bench's name and its median time as criterion prints it."""
+    if not shutil.which("cargo"):
+        notes.append("cargo not found: criterion benches not run.")
+        return []
+    out: list[tuple[str, str]] = []
+    for bench in ("env_step", "train_step"):
+        proc = subprocess.run(
+            ["cargo", "bench", "-q", "-p", "rlnn-core", "--bench", bench, "--", "--warm-up-time", "1", "--measurement-time", "2"],
+            cwd=ROOT, capture_output=True, text=True,
+        )
+        if proc.returncode != 0:
+            notes.append(f"criterion bench {bench} failed: {proc.stderr.strip().splitlines()[-1:]}")
+            continue
+        # `name   time: [lo median hi]`, or a long name on its own line before its `time:` line.
+        name = None
+        for line in proc.stdout.splitlines():
+            t = re.search(r"time:\s*\[\S+ \S+ (\S+ \S+) \S+ \S+\]", line)
+            if t:
+                label = line.split("time:")[0].strip() or name
+                if label:
+                    out.append((label, t.group(1)))
+                name = None
+            elif line and not line[0].isspace() and not line.startswith(("Benchmarking", "Found", "Gnuplot", "WARNING")):
+                name = line.strip()
+    return out
 
 
 def vecenv_rss_per_world(n: int) -> float:
@@ -370,6 +416,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default=str(ROOT / "docs" / "BENCHMARKS.md"), help="markdown file to update")
     ap.add_argument("--no-build", action="store_true", help="use target/release/rlnn as it is")
     ap.add_argument("--max-epochs", type=int, default=2000, help="largest run of the epochs curve")
+    ap.add_argument("--curve-steps", type=int, default=30_000, help="env steps of the SB3 runs and learning curves")
+    ap.add_argument("--no-criterion", action="store_true", help="skip the Rust criterion benches")
     a = ap.parse_args(argv)
     q = a.quick
     global REPEATS
@@ -388,6 +436,10 @@ def main(argv: list[str] | None = None) -> int:
     def log(msg: str) -> None:
         print(f"[{time.perf_counter() - t_start:6.1f}s] {msg}", flush=True)
 
+    load_start = os.getloadavg()[0]
+    crit = [] if q or a.no_criterion else bench_criterion(notes)
+    if crit:
+        log(f"criterion {crit}")
     tmp = Path(tempfile.mkdtemp(prefix="rlnn-bench-"))
     try:
         # ---- env stepping, same scene, random actions
@@ -430,21 +482,24 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(("`rlnn train` (RLNN, paper run: batch 32, one update per step)", steps_total / t_rlnn, f"{t_rlnn:.2f} s wall, peak RSS {rss_rlnn / 1024:.1f} MiB"))
         rows.append(("`rlnn train --algo tabular`", steps_total / t_tab, f"{t_tab:.2f} s wall, peak RSS {rss_tab / 1024:.1f} MiB"))
         log(f"train rlnn {t_rlnn:.2f}s tabular {t_tab:.2f}s")
-        sb3_steps = 1_000 if q else 10_000
+        sb3_steps = 1_000 if q else a.curve_steps
         sb3 = bench_sb3(sb3_steps, notes)
         r_sb3 = sb3[0] if sb3 else None
+        curves = None
         if sb3 is not None:
             rows.append(("SB3 DQN on `rlnn/ObstacleAvoidance-v0` (`net_arch=[16]`, sigmoid, batch 32, `train_freq=1`)", r_sb3,
                          f"{sb3_steps:,} steps, torch on 1 thread; `rlnn train` is {(steps_total / t_rlnn) / r_sb3:,.0f}x"))
-            # Learning at equal env steps: collisions per 1000 steps, rlnn (paper defaults) vs SB3.
+            sb3_b = bench_sb3(sb3_steps, notes, exploration="boltzmann")
+            assert sb3_b is not None
+            rows.append(("SB3 DQN, the same with rlnn's Boltzmann exploration", sb3_b[0],
+                         f"{sb3_steps:,} steps; `rlnn train` is {(steps_total / t_rlnn) / sb3_b[0]:,.0f}x"))
+            # Learning at equal env steps: collisions per 1000 steps, rlnn (defaults) vs SB3.
             curve_rlnn = [int(c) for c in rlnn.train(epochs=sb3_steps // 1000, steps_per_epoch=1000, checkpoint_every=0, progress=False).metrics["collisions"]]
-            curve_sb3 = sb3[1]
-            ks = list(range(1, len(curve_sb3) + 1))
-            plot(fig_dir / "bench_learning_curves.png", ks, {"rlnn train (RLNN, defaults)": curve_rlnn[: len(ks)], "SB3 DQN (same net, SB3 exploration)": curve_sb3},
+            ks = list(range(1, len(sb3[1]) + 1))
+            curves = (ks, curve_rlnn[: len(ks)], sb3[1], sb3_b[1])
+            plot(fig_dir / "bench_learning_curves.png", ks,
+                 {"rlnn train (RLNN, defaults)": curves[1], "SB3 DQN (same net, epsilon-greedy)": curves[2], "SB3 DQN (same net, rlnn's Boltzmann)": curves[3]},
                  "thousands of env steps", "collisions per 1000 steps", "Learning at equal env steps", logx=False, logy=False)
-            curves = (ks, curve_rlnn, curve_sb3)
-        else:
-            curves = None
         log(f"sb3 {r_sb3}")
         per_world = vecenv_rss_per_world(64 if q else 4096)
         log(f"VecEnv RSS/world {per_world:.1f} KiB")
@@ -520,17 +575,31 @@ def main(argv: list[str] | None = None) -> int:
         "",
         "Each stepping figure is the best of " + str(REPEATS) + " timed repeats; `VecEnv` worst..best: "
         + "; ".join(f"{k.split()[1]} worlds {fmt_rate(lo)}..{fmt_rate(hi)}" for k, (lo, hi) in SPREAD.items())
-        + f". Load average at the end of the run: {os.getloadavg()[0]:.1f} (other work shared the machine).",
+        + f". Load average (1 min) at the start of the run: {load_start:.1f}, at the end: {os.getloadavg()[0]:.1f}.",
         "",
         *[f"- {n}" for n in notes],
         "",
         *(
             [
-                f"Learning at equal env steps (collisions per 1000 steps, seed 0, {len(curves[0])} x 1000 steps): "
-                f"rlnn {curves[1]}, SB3 DQN {curves[2]}. ![learning curves](figures/bench_learning_curves.png)",
+                f"Learning at equal env steps (collisions per 1000 steps, seed 0, {len(curves[0])} x 1000 steps; "
+                f"sums {sum(curves[1])}, {sum(curves[2])}, {sum(curves[3])}; last 10: {sum(curves[1][-10:])}, {sum(curves[2][-10:])}, {sum(curves[3][-10:])}): "
+                f"rlnn {curves[1]}; SB3 DQN epsilon-greedy {curves[2]}; SB3 DQN Boltzmann {curves[3]}. "
+                "![learning curves](figures/bench_learning_curves.png)",
                 "",
             ]
             if curves
+            else []
+        ),
+        *(
+            [
+                "Criterion (`cargo bench -p rlnn-core --bench env_step|train_step -- --warm-up-time 1 --measurement-time 2`, median):",
+                "",
+                "| bench | time |",
+                "|---|---|",
+                *[f"| `{n}` | {t} |" for n, t in crit],
+                "",
+            ]
+            if crit
             else []
         ),
         "### Growth",
