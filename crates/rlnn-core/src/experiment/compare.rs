@@ -79,6 +79,13 @@ pub fn compare(
         c.validate()?;
     }
     config.load_map()?;
+    // And every run folder: a folder that already holds a run used to stop the comparison only
+    // when its job came up, after the others had trained (and printed their progress).
+    if let Some(dir) = &out {
+        for c in &configs {
+            super::run::prepare_dir(&dir.join(run_name(c.algo, c.seed)), overwrite)?;
+        }
+    }
     let outputs: Vec<Result<RunOutput>> = configs
         .par_iter()
         .map(|c| {

@@ -138,7 +138,7 @@ pub struct RunOptions {
 }
 
 /// Check `dir` can hold a new run, creating it; fails before any training if it cannot.
-fn prepare_dir(dir: &Path, overwrite: bool) -> Result<()> {
+pub(super) fn prepare_dir(dir: &Path, overwrite: bool) -> Result<()> {
     if dir.exists() && !dir.is_dir() {
         return Err(Error::InvalidArgument(format!(
             "{}: the output folder is a file; choose a folder",
