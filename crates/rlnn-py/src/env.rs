@@ -286,6 +286,14 @@ impl PyVecEnv {
     }
 }
 
+/// A `VecEnv` stepped or reset from a second thread while a call runs (the GIL is released
+/// during it): PyO3's own message was a bare "Already borrowed".
+fn in_use(_: pyo3::pycell::PyBorrowMutError) -> PyErr {
+    pyo3::exceptions::PyRuntimeError::new_err(
+        "this VecEnv is in use by another thread (a step or reset is running); give each thread its own VecEnv, or hold a lock around its calls",
+    )
+}
+
 #[pymethods]
 impl PyVecEnv {
     #[new]
@@ -362,20 +370,22 @@ impl PyVecEnv {
     /// reset (None: all), the others keep their state.
     #[pyo3(signature = (seed = None, mask = None))]
     fn reset<'py>(
-        &mut self,
+        slf: &Bound<'py, Self>,
         py: Python<'py>,
         seed: Option<&Bound<'py, PyAny>>,
         mask: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let n = self.worlds.len();
-        let seeds = self.seeds(seed)?;
+        let mut guard = slf.try_borrow_mut().map_err(in_use)?;
+        let this: &mut PyVecEnv = &mut guard; // a plain &mut is Send, for the detached work
+        let n = this.worlds.len();
+        let seeds = this.seeds(seed)?;
         let mask = mask
             .filter(|m| !m.is_none())
             .map(|m| arrays::mask(m, "mask", n))
             .transpose()?;
         let op = Op::Reset { seeds, mask };
-        detach_guarded(py, || self.worlds.apply(op))?;
-        Ok(self.gather(py)?.0.obs)
+        detach_guarded(py, || this.worlds.apply(op))?;
+        Ok(this.gather(py)?.0.obs)
     }
 
     /// Step every world with its action: `actions` is an int64 (or int32) array of shape `(n,)`
@@ -387,20 +397,22 @@ impl PyVecEnv {
     /// stepping them (their reward is 0 and `collided` False): Gymnasium's next-step autoreset.
     #[pyo3(signature = (actions, reset = None))]
     fn step<'py>(
-        &mut self,
+        slf: &Bound<'py, Self>,
         py: Python<'py>,
         actions: &Bound<'py, PyAny>,
         reset: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let n = self.worlds.len();
+        let mut guard = slf.try_borrow_mut().map_err(in_use)?;
+        let this: &mut PyVecEnv = &mut guard; // a plain &mut is Send, for the detached work
+        let n = this.worlds.len();
         let actions = arrays::actions(actions, n)?;
         let reset = reset
             .filter(|m| !m.is_none())
             .map(|m| arrays::mask(m, "reset", n))
             .transpose()?;
         let op = Op::Step { actions, reset };
-        detach_guarded(py, || self.worlds.apply(op))?;
-        let (Gathered { obs, poses, steps }, results) = self.gather(py)?;
+        detach_guarded(py, || this.worlds.apply(op))?;
+        let (Gathered { obs, poses, steps }, results) = this.gather(py)?;
         let rewards: Vec<f32> = results.iter().map(|r| r.0).collect();
         let collided: Vec<bool> = results.iter().map(|r| r.1).collect();
         let terminated: Vec<bool> = results.iter().map(|r| r.2).collect();
