@@ -56,3 +56,43 @@ fn a_huge_learning_rate_stops_with_the_epoch_after_the_last_good_checkpoint() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The run folder's metrics.csv and model after `diverging()` with `checkpoint_every = k`.
+fn diverged_with_checkpoints_every(k: usize, name: &str) -> (usize, String, Vec<u8>, usize) {
+    let dir = std::env::temp_dir().join(format!("rlnn-diverge-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let options = RunOptions {
+        out: Some(dir.clone()),
+        overwrite: false,
+    };
+    let mut config = diverging();
+    config.checkpoint_every = k;
+    let err = train(&config, &options, &mut Silent).expect_err("must diverge");
+    let Error::Diverged { epoch, message } = err else {
+        panic!("expected Diverged, got {err}");
+    };
+    assert!(
+        message.contains(&format!("holds epoch {}, the last good one", epoch - 1)),
+        "{message}"
+    );
+    let (_, state) = load_checkpoint(&dir.join(files::CHECKPOINT)).unwrap();
+    let metrics = std::fs::read_to_string(dir.join(files::METRICS)).unwrap();
+    let model = std::fs::read(dir.join(files::MODEL)).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    (epoch, metrics, model, state.epoch)
+}
+
+#[test]
+fn the_last_good_epoch_is_kept_whatever_the_checkpoint_interval() {
+    // Before, with checkpoint_every = k the folder kept the last periodic checkpoint, up to
+    // k - 1 epochs before the divergence. Now the run rebuilds the last good epoch (training is
+    // deterministic) and writes it: the same files as with a checkpoint after every epoch.
+    let (epoch, metrics, model, saved) = diverged_with_checkpoints_every(1, "every1");
+    assert_eq!(saved, epoch - 1);
+    for (k, name) in [(4, "every4"), (0, "never")] {
+        let (e, m, w, s) = diverged_with_checkpoints_every(k, name);
+        assert_eq!((e, s), (epoch, epoch - 1), "checkpoint_every = {k}");
+        assert_eq!(m, metrics, "checkpoint_every = {k}: metrics.csv");
+        assert_eq!(w, model, "checkpoint_every = {k}: model.safetensors");
+    }
+}

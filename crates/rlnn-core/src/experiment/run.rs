@@ -201,6 +201,24 @@ pub fn resume(dir: &Path, observer: &mut dyn Observer) -> Result<RunOutput> {
     drive(trainer, Some(dir), observer)
 }
 
+/// After a divergence in epoch `good + 1`, make the run folder's files those of epoch `good`,
+/// the last with finite weights, so that it is what `--resume` starts from. The periodic
+/// checkpoint there may be up to `checkpoint_every - 1` epochs older (or absent); training is
+/// deterministic, so running again from it (or from scratch) to `good` rebuilds that epoch's
+/// state exactly. That costs those epochs once more, and only when a run diverges.
+fn keep_last_good(dir: &Path, config: &ExperimentConfig, good: usize) -> Result<()> {
+    let map = config.load_map()?;
+    let mut trainer = match load_checkpoint(&dir.join(files::CHECKPOINT)) {
+        Ok((_, state)) if state.epoch == good => return Ok(()),
+        Ok((saved, state)) if state.epoch < good => Trainer::from_state(&saved, &map, state)?,
+        _ => Trainer::new(config, &map)?,
+    };
+    while trainer.epoch() < good {
+        trainer.run_epoch()?;
+    }
+    write_outputs(dir, &mut trainer)
+}
+
 fn drive(
     mut trainer: Trainer,
     dir: Option<&Path>,
@@ -218,6 +236,20 @@ fn drive(
                 write_outputs(dir, &mut trainer)?;
             }
             return Err(e);
+        }
+        Err(Error::Diverged { epoch, message }) => {
+            let message = match dir {
+                Some(dir) if epoch > 1 => {
+                    keep_last_good(dir, trainer.config(), epoch - 1)?;
+                    format!(
+                        "{message}; {} holds epoch {}, the last good one",
+                        dir.join(files::CHECKPOINT).display(),
+                        epoch - 1
+                    )
+                }
+                _ => message,
+            };
+            return Err(Error::Diverged { epoch, message });
         }
         Err(e) => return Err(e),
     }
