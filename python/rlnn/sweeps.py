@@ -49,8 +49,6 @@ FIGURE_METRICS = {
     "last50_reward": "reward / epoch\n(last 50 epochs)",
     "last50_coverage": "coverage\n(last 50 epochs)",
 }
-#: What each Ray Tune trial reports after every epoch (``epoch`` is ASHA's time axis).
-REPORTED = ["epoch", "collisions", "reward", "coverage", "forward_share", "mean_td_loss", "longest_free_steps"]
 
 
 def expand_sweep(spec: SpecLike, out: str | os.PathLike[str] | None = None) -> list[dict[str, Any]]:
@@ -219,48 +217,6 @@ def _write_parquet(table: Path) -> Path | None:
     return path
 
 
-def _asha(max_t: int) -> Any:
-    from ray.tune.schedulers import ASHAScheduler  # type: ignore[import-not-found, unused-ignore]
-
-    return ASHAScheduler(time_attr="epoch", max_t=max_t, grace_period=max(1, max_t // 10), reduction_factor=3)
-
-
-def _tune_lines(by_index: dict[int, dict[str, Any]], total: int, skipped: int) -> Any:
-    """A Tune callback printing a line on stderr per trial that ends, named by its sweep trial."""
-    from ray import tune  # type: ignore[import-not-found, unused-ignore]
-
-    class TrialLines(tune.Callback):  # type: ignore[misc, unused-ignore]
-        done = skipped
-
-        def on_trial_complete(self, iteration: int, trials: list[Any], trial: Any, **info: Any) -> None:
-            self.done += 1
-            name = by_index[trial.config["index"]]["name"]
-            epoch = (trial.last_result or {}).get("epoch", "?")
-            sys.stderr.write(f"[{self.done}/{total}] {name} ended at epoch {epoch}\n")
-            sys.stderr.flush()
-
-    return TrialLines()
-
-
-def _ray_trial(config: dict[str, Any], *, trials: dict[int, dict[str, Any]], out: str) -> None:
-    """The Tune trainable: one sweep trial, run by the core with the GIL released; each epoch's
-    metrics go to ``tune.report``. When the scheduler stops the trial, ``tune.report`` raises
-    ``SystemExit``; the callback then answers False, which ends the run after a checkpoint and
-    records it as stopped, so a restarted sweep does not run it again."""
-    from ray import tune  # type: ignore[import-not-found, unused-ignore]
-
-    trial = trials[config["index"]]
-
-    def report(metrics: dict[str, Any]) -> bool:
-        try:
-            tune.report({k: metrics[k] for k in REPORTED})
-        except SystemExit:
-            return False
-        return True
-
-    _rlnn.run_trial(trial, out, callback=report, stop_reason="stopped early by the Ray Tune scheduler")
-
-
 def _sweep_ray(
     trials: list[dict[str, Any]],
     out: Path,
@@ -274,10 +230,9 @@ def _sweep_ray(
     progress: bool,
 ) -> tuple[int, int]:
     try:
-        import ray
-        from ray import tune  # type: ignore[import-not-found, unused-ignore]
+        from rlnn import _ray
     except ImportError as e:
-        raise ImportError("backend='ray' needs Ray: pip install 'rlnn[ray]'") from e
+        raise ImportError(f"backend='ray' needs Ray: pip install 'rlnn[ray]' ({e})") from e
     pending = [t for t in trials if t["status"] is None]
     skipped = len(trials) - len(pending)
     if max_trials is not None:
@@ -285,45 +240,18 @@ def _sweep_ray(
     if not pending:
         return 0, skipped
     out.mkdir(parents=True, exist_ok=True)
-    # Trials run in the caller's working folder (relative map paths keep their meaning), not in
-    # Tune's per-trial folders.
-    env = {"RAY_CHDIR_TO_TRIAL_DIR": "0"}
-    os.environ.update(env)
-    started_here = not ray.is_initialized()
-    if started_here:
-        if address is None:
-            ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, log_to_driver=progress, runtime_env={"env_vars": env})
-        else:
-            ray.init(address=address, log_to_driver=progress, runtime_env={"env_vars": env})
-    try:
-        if scheduler == "asha":
-            scheduler = _asha(max(t["epochs"] for t in pending))
-        by_index = {t["index"]: t for t in pending}
-        trainable = tune.with_resources(tune.with_parameters(_ray_trial, trials=by_index, out=str(out)), {"cpu": 1})
-        callbacks = [_tune_lines(by_index, len(trials), skipped)] if progress else []
-        tuner = tune.Tuner(
-            trainable,
-            param_space={"index": tune.grid_search(sorted(by_index))},
-            tune_config=tune.TuneConfig(
-                scheduler=scheduler,
-                metric=metric if scheduler is not None else None,
-                mode=mode if scheduler is not None else None,
-                max_concurrent_trials=workers,
-            ),
-            run_config=tune.RunConfig(name="tune", storage_path=str(out / "_tune"), verbose=0, callbacks=callbacks),
-        )
-        results = tuner.fit()
-        errors: list[Any] = results.errors
-        if errors:
-            first = errors[0]
-            # Tune wraps a trial's exception; raise the trial's own (a ConfigError stays one).
-            cause = getattr(first, "cause", None) or first
-            if isinstance(cause, BaseException):
-                raise cause
-            raise _rlnn.RlnnError(f"{len(errors)} trials failed on Ray; the first: {cause}")
-    finally:
-        if started_here:
-            ray.shutdown()
+    _ray.run(
+        pending,
+        out,
+        total=len(trials),
+        skipped=skipped,
+        address=address,
+        workers=workers,
+        scheduler=scheduler,
+        metric=metric,
+        mode=mode,
+        progress=progress,
+    )
     return len(pending), skipped
 
 

@@ -267,19 +267,8 @@ impl Observer for TrialCallback {
     }
 }
 
-/// Run one trial (a dict from `expand_sweep`) into its folder under the sweep folder `out`:
-/// skipped when finished, resumed from its checkpoint when half done. `callback` gets every
-/// epoch's metrics; returning `False` stops the trial for good (recorded as `stopped`, with
-/// `stop_reason`, default "stopped by the caller"). Returns the trial's status.
-#[pyfunction]
-#[pyo3(signature = (trial, out, *, callback = None, stop_reason = None))]
-pub fn run_trial<'py>(
-    py: Python<'py>,
-    trial: &Bound<'py, PyDict>,
-    out: PathBuf,
-    callback: Option<Py<PyAny>>,
-    stop_reason: Option<String>,
-) -> PyResult<Bound<'py, PyDict>> {
+/// A trial back from its dict (one of `expand_sweep`'s), checked against its name.
+fn trial_from_dict(trial: &Bound<'_, PyDict>) -> PyResult<Trial> {
     let item = |key: &str| {
         trial.get_item(key)?.ok_or_else(|| {
             argument_error(format!(
@@ -294,10 +283,26 @@ pub fn run_trial<'py>(
         Value::Object(map) => map.into_iter().collect::<BTreeMap<String, Value>>(),
         _ => return Err(argument_error("trial `params` must be a dict")),
     };
-    let trial = guarded(|| {
+    guarded(|| {
         let config = ExperimentConfig::from_toml_str(&toml, &name).or_raise()?;
         Trial::from_parts(index, &name, params, config).or_raise()
-    })?;
+    })
+}
+
+/// Run one trial (a dict from `expand_sweep`) into its folder under the sweep folder `out`:
+/// skipped when finished, resumed from its checkpoint when half done. `callback` gets every
+/// epoch's metrics; returning `False` stops the trial for good (recorded as `stopped`, with
+/// `stop_reason`, default "stopped by the caller"). Returns the trial's status.
+#[pyfunction]
+#[pyo3(signature = (trial, out, *, callback = None, stop_reason = None))]
+pub fn run_trial<'py>(
+    py: Python<'py>,
+    trial: &Bound<'py, PyDict>,
+    out: PathBuf,
+    callback: Option<Py<PyAny>>,
+    stop_reason: Option<String>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let trial = trial_from_dict(trial)?;
     let mut observer = TrialCallback {
         callback,
         name: trial.name.clone(),
@@ -345,5 +350,26 @@ pub fn write_sweep_table(spec: &Bound<'_, PyAny>, out: PathBuf) -> PyResult<Stri
         core_write_table(&trials, &out)
             .map(|p| p.display().to_string())
             .or_raise()
+    })
+}
+
+/// Record that a Tune scheduler stopped `trial` (a dict from `expand_sweep`) after `epoch`, in
+/// its folder under `out`, so a rerun of the sweep skips it. Does nothing to a trial that
+/// finished anyway or never started.
+#[pyfunction]
+pub fn mark_trial_stopped(
+    trial: &Bound<'_, PyDict>,
+    out: PathBuf,
+    epoch: usize,
+    reason: String,
+) -> PyResult<bool> {
+    let trial = trial_from_dict(trial)?;
+    let dir = trial.dir(&out);
+    guarded(|| {
+        if !dir.is_dir() || finished_status(&dir).or_raise()?.is_some() {
+            return Ok(false);
+        }
+        mark_trial(&dir, &TrialStatus::Stopped { epoch, reason }).or_raise()?;
+        Ok(true)
     })
 }

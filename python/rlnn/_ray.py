@@ -1,0 +1,253 @@
+"""The Ray backend of :func:`rlnn.sweep`: each sweep trial is one Ray Tune trial, a class
+trainable whose epochs are the core's (imported only with ``backend="ray"``; needs Ray).
+
+Why a class trainable and not a function: when Tune stops a trial (a scheduler's decision, or the
+experiment ending), it calls the trainable's ``cleanup`` and waits for it before the actor goes;
+a function trainable's thread is not waited for, and the process could exit while the core is
+still writing the trial's checkpoint. Here the core runs in a thread of the actor, handing each
+epoch's metrics to ``step`` and waiting for the answer; ``cleanup`` tells it to stop, and returns
+once the checkpoint is written.
+
+A trial stopped by Tune is interrupted, not finished, from the actor's point of view: whether it
+was the scheduler's decision (final: recorded as ``stopped`` so a rerun skips it) or the end of
+the experiment (Ctrl-C: resumable) is known only to the driver, which wraps the scheduler to see
+its decisions and records them after ``Tuner.fit``.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import ray  # type: ignore[import-not-found, unused-ignore]
+from ray import tune  # type: ignore[import-not-found, unused-ignore]
+from ray.tune.schedulers import ASHAScheduler, TrialScheduler  # type: ignore[import-not-found, unused-ignore]
+
+from rlnn import _rlnn
+
+#: What each trial reports to Tune after every epoch (``epoch`` is ASHA's time axis).
+REPORTED = ["epoch", "collisions", "reward", "coverage", "forward_share", "mean_td_loss", "longest_free_steps"]
+
+#: The reason recorded for trials a Tune scheduler stopped.
+STOP_REASON = "stopped early by the Ray Tune scheduler"
+
+
+class _Interrupt(Exception):
+    """Raised in the core's epoch callback to stop a trial resumably (after its checkpoint)."""
+
+
+class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
+    """One sweep trial as a Tune trainable: ``step`` is one epoch of the core's run."""
+
+    def setup(self, config: dict[str, Any], trials: dict[int, dict[str, Any]] | None = None, out: str = "") -> None:
+        assert trials is not None
+        self.trials = trials
+        self.trial = trials[config["index"]]
+        self.out = out
+        self.results: queue.Queue[tuple[str, Any]] = queue.Queue()
+        self.answers: queue.Queue[bool] = queue.Queue()
+        self.thread: threading.Thread | None = None
+
+    def _run(self) -> None:
+        def on_epoch(metrics: dict[str, Any]) -> bool:
+            self.results.put(("epoch", metrics))
+            if not self.answers.get():
+                raise _Interrupt
+            return True
+
+        try:
+            self.results.put(("end", _rlnn.run_trial(self.trial, self.out, callback=on_epoch)))
+        except _Interrupt:
+            self.results.put(("end", {"status": "interrupted"}))
+        except BaseException as e:  # noqa: BLE001 - handed to step, which raises it in Tune
+            self.results.put(("error", e))
+
+    def step(self) -> dict[str, Any]:
+        if self.thread is None:
+            self.thread = threading.Thread(target=self._run, name=f"rlnn-{self.trial['name']}", daemon=True)
+            self.thread.start()
+        else:
+            self.answers.put(True)
+        kind, value = self.results.get()
+        if kind == "error":
+            raise value
+        if kind == "end":  # finished before this actor ran it
+            return {"done": True, "trial": self.trial["name"]}
+        metrics = {k: value[k] for k in REPORTED}
+        metrics["trial"] = self.trial["name"]
+        # Done at its last epoch; the core then finishes the run's files during cleanup.
+        metrics["done"] = value["epoch"] >= value["epochs"]
+        return metrics
+
+    def reset_config(self, new_config: dict[str, Any]) -> bool:
+        """Take the next trial in this actor (Tune reuses actors, calling this instead of
+        ``cleanup``): end the last trial as ``cleanup`` does, then start afresh."""
+        self.cleanup()
+        self.trial = self.trials[new_config["index"]]
+        self.results = queue.Queue()
+        self.answers = queue.Queue()
+        self.thread = None
+        return True
+
+    def save_checkpoint(self, checkpoint_dir: str) -> dict[str, Any]:
+        """The trial's real checkpoint is its run folder, which the core keeps; Tune gets a
+        pointer to it."""
+        return {"trial": self.trial["name"], "dir": str(Path(self.out) / self.trial["name"])}
+
+    def load_checkpoint(self, checkpoint: Any) -> None:
+        """Nothing to load: the core resumes a trial from its run folder's checkpoint."""
+
+    def cleanup(self) -> None:
+        if self.thread is None:
+            return
+        # Past the last epoch the answer is ignored and the run writes its final files; before
+        # it, the run stops after writing a checkpoint. Either way, wait for the files.
+        self.answers.put(False)
+        self.thread.join()
+
+
+class RecordingScheduler(TrialScheduler):  # type: ignore[misc, unused-ignore]
+    """A Tune scheduler that delegates to another and remembers the trials it stopped early
+    (sweep trial index -> last epoch), so the driver can record them as ``stopped``."""
+
+    def __init__(self, inner: Any, epochs: dict[int, int]) -> None:
+        self.inner = inner
+        self.epochs = epochs
+        self.stopped: dict[int, int] = {}
+
+    @property
+    def metric(self) -> Any:
+        return self.inner.metric
+
+    @property
+    def supports_buffered_results(self) -> bool:
+        return bool(self.inner.supports_buffered_results)
+
+    def set_search_properties(self, metric: Any, mode: Any, **spec: Any) -> bool:
+        return bool(self.inner.set_search_properties(metric, mode, **spec))
+
+    def on_trial_add(self, tune_controller: Any, trial: Any) -> None:
+        self.inner.on_trial_add(tune_controller, trial)
+
+    def on_trial_error(self, tune_controller: Any, trial: Any) -> None:
+        self.inner.on_trial_error(tune_controller, trial)
+
+    def on_trial_result(self, tune_controller: Any, trial: Any, result: dict[str, Any]) -> str:
+        decision = self.inner.on_trial_result(tune_controller, trial, result)
+        index = trial.config["index"]
+        if decision == TrialScheduler.STOP and result.get("epoch", 0) < self.epochs[index]:
+            self.stopped[index] = result["epoch"]
+        return str(decision)
+
+    def on_trial_complete(self, tune_controller: Any, trial: Any, result: dict[str, Any]) -> None:
+        self.inner.on_trial_complete(tune_controller, trial, result)
+
+    def on_trial_remove(self, tune_controller: Any, trial: Any) -> None:
+        self.inner.on_trial_remove(tune_controller, trial)
+
+    def choose_trial_to_run(self, tune_controller: Any) -> Any:
+        return self.inner.choose_trial_to_run(tune_controller)
+
+    def debug_string(self) -> str:
+        return str(self.inner.debug_string())
+
+    def save(self, checkpoint_path: str) -> None:
+        self.inner.save(checkpoint_path)
+
+    def restore(self, checkpoint_path: str) -> None:
+        self.inner.restore(checkpoint_path)
+
+
+class TrialLines(tune.Callback):  # type: ignore[misc, unused-ignore]
+    """A line on stderr per Tune trial that ends, named by its sweep trial."""
+
+    def __init__(self, trials: dict[int, dict[str, Any]], total: int, skipped: int) -> None:
+        self.trials = trials
+        self.total = total
+        self.done = skipped
+
+    def on_trial_complete(self, iteration: int, trials: list[Any], trial: Any, **info: Any) -> None:
+        self.done += 1
+        name = self.trials[trial.config["index"]]["name"]
+        epoch = (trial.last_result or {}).get("epoch", "?")
+        sys.stderr.write(f"[{self.done}/{self.total}] {name} ended at epoch {epoch}\n")
+        sys.stderr.flush()
+
+
+def asha(max_t: int) -> Any:
+    """ASHA over epochs: a first rung at a tenth of the run, a third of the trials kept per rung."""
+    return ASHAScheduler(time_attr="epoch", max_t=max_t, grace_period=max(1, max_t // 10), reduction_factor=3)
+
+
+def run(
+    pending: list[dict[str, Any]],
+    out: Path,
+    *,
+    total: int,
+    skipped: int,
+    address: str | None,
+    workers: int | None,
+    scheduler: Any,
+    metric: str,
+    mode: str,
+    progress: bool,
+) -> None:
+    """Run the ``pending`` trials (dicts from ``expand_sweep``) as one Tune experiment under the
+    sweep folder ``out``; ``ray.init`` first unless Ray is already up (then it is left up)."""
+    # Trials run in the caller's working folder (relative map paths keep their meaning), not in
+    # Tune's per-trial folders.
+    env = {"RAY_CHDIR_TO_TRIAL_DIR": "0"}
+    os.environ.update(env)
+    started_here = not ray.is_initialized()
+    if started_here:
+        if address is None:
+            ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, log_to_driver=progress, runtime_env={"env_vars": env})
+        else:
+            ray.init(address=address, log_to_driver=progress, runtime_env={"env_vars": env})
+    try:
+        by_index = {t["index"]: t for t in pending}
+        if scheduler == "asha":
+            scheduler = asha(max(t["epochs"] for t in pending))
+        recording = RecordingScheduler(scheduler, {i: t["epochs"] for i, t in by_index.items()}) if scheduler is not None else None
+        trainable = tune.with_resources(tune.with_parameters(RlnnTrial, trials=by_index, out=str(out)), {"cpu": 1})
+        tuner = tune.Tuner(
+            trainable,
+            param_space={"index": tune.grid_search(sorted(by_index))},
+            tune_config=tune.TuneConfig(
+                scheduler=recording,
+                metric=metric if recording is not None else None,
+                mode=mode if recording is not None else None,
+                max_concurrent_trials=workers,
+                # One actor (a Python process with rlnn imported) runs trial after trial.
+                reuse_actors=True,
+            ),
+            run_config=tune.RunConfig(
+                # A fresh Tune experiment per call: a resumed sweep is resumed by rlnn (from the
+                # trial folders), not by Tune.
+                name=time.strftime("tune-%Y%m%d-%H%M%S-") + str(os.getpid()),
+                storage_path=str(out / "_tune"),
+                verbose=0,
+                checkpoint_config=tune.CheckpointConfig(checkpoint_at_end=False),
+                callbacks=[TrialLines(by_index, total, skipped)] if progress else [],
+            ),
+        )
+        results = tuner.fit()
+        if recording is not None:
+            for index, epoch in recording.stopped.items():
+                _rlnn.mark_trial_stopped(by_index[index], out, epoch, STOP_REASON)
+        errors: list[Any] = results.errors
+        if errors:
+            first = errors[0]
+            # Tune wraps a trial's exception; raise the trial's own (a DivergedError stays one).
+            cause = getattr(first, "cause", None) or first
+            if isinstance(cause, BaseException):
+                raise cause
+            raise _rlnn.RlnnError(f"{len(errors)} trials failed on Ray; the first: {cause}")
+    finally:
+        if started_here:
+            ray.shutdown()
