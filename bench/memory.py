@@ -66,18 +66,24 @@ class Trace:
         self.points.append((float(progress), kib / 1024))
 
     def summary(self) -> dict[str, float | str | int]:
+        """Start, peak and end, and the drift: the median of the second half of the samples
+        minus that of the first, over the progress between the halves' middles. Medians, because
+        short spikes (a checkpoint being serialised) would tilt a least-squares slope."""
         x = np.array([p[0] for p in self.points])
         y = np.array([p[1] for p in self.points])
-        half = x >= x[-1] / 2
-        slope = float(np.polyfit(x[half], y[half], 1)[0]) if half.sum() >= 3 and np.ptp(x[half]) > 0 else 0.0
+        first, second = x < x[-1] / 2, x >= x[-1] / 2
+        drift = float(np.median(y[second]) - np.median(y[first])) if first.any() and second.any() else 0.0
+        span = float(np.median(x[second]) - np.median(x[first])) if first.any() and second.any() else 0.0
         return {
             "name": self.name,
             "samples": len(self.points),
             "start_mib": round(float(y[0]), 1),
             "peak_mib": round(float(y.max()), 1),
             "end_mib": round(float(y[-1]), 1),
-            "second_half_growth_mib": round(float(y[half][-1] - y[half][0]), 2),
-            "slope": slope,
+            "median_first_half_mib": round(float(np.median(y[first])), 2) if first.any() else float("nan"),
+            "median_second_half_mib": round(float(np.median(y[second])), 2),
+            "drift_mib": round(drift, 2),
+            "slope": drift / span if span > 0 else 0.0,
             "slope_unit": f"MiB per {self.unit}",
         }
 
@@ -133,7 +139,7 @@ def measure_train(epochs: int, out: Path) -> list[Trace]:
     metrics = out / "metrics.csv"
     while proc.poll() is None:
         kib = rss_kib(proc.pid)
-        if kib is not None:
+        if kib:  # None once gone; 0 in the instant between fork and exec
             # Progress: epochs written so far (metrics.csv is rewritten at each checkpoint), so
             # the x axis is wall time scaled to epochs at the end.
             trace.add(time.perf_counter() - started, kib)
@@ -199,11 +205,12 @@ def main() -> None:
         else:
             traces += measure_drop(args.objects)
     rows = [t.summary() for t in traces]
-    print(f"\n{'measurement':<48} {'samples':>7} {'start':>8} {'peak':>8} {'end':>8} {'2nd-half growth':>16}  slope")
+    print(f"\n{'measurement (MiB)':<46} {'samples':>7} {'start':>7} {'peak':>7} {'end':>7} {'median 1st/2nd half':>20} {'drift':>7}  slope")
     for r in rows:
+        halves = f"{r['median_first_half_mib']:.1f} / {r['median_second_half_mib']:.1f}"
         print(
-            f"{r['name']:<48} {r['samples']:>7} {r['start_mib']:>6.1f}Mi {r['peak_mib']:>6.1f}Mi {r['end_mib']:>6.1f}Mi"
-            f" {r['second_half_growth_mib']:>13.2f}Mi  {r['slope']:+.3f} {r['slope_unit']}"
+            f"{r['name']:<46} {r['samples']:>7} {r['start_mib']:>7.1f} {r['peak_mib']:>7.1f} {r['end_mib']:>7.1f}"
+            f" {halves:>20} {r['drift_mib']:>+7.2f}  {r['slope']:+.3f} {r['slope_unit']}"
         )
     if args.json:
         args.json.write_text(json.dumps({"summaries": rows, "traces": [asdict(t) for t in traces]}, indent=1))
