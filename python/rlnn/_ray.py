@@ -44,9 +44,12 @@ class _Interrupt(Exception):
 class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
     """One sweep trial as a Tune trainable: ``step`` is one epoch of the core's run."""
 
-    def setup(self, config: dict[str, Any], trials: dict[int, dict[str, Any]] | None = None, out: str = "") -> None:
+    def setup(
+        self, config: dict[str, Any], trials: dict[int, dict[str, Any]] | None = None, out: str = "", report_every: int = 1
+    ) -> None:
         assert trials is not None
         self.trials = trials
+        self.every = report_every
         self.trial = trials[config["index"]]
         self.out = out
         self.results: queue.Queue[tuple[str, Any]] = queue.Queue()
@@ -73,11 +76,15 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
             self.thread.start()
         else:
             self.answers.put(True)
-        kind, value = self.results.get()
-        if kind == "error":
-            raise value
-        if kind == "end":  # finished before this actor ran it
-            return {"done": True, "trial": self.trial["name"]}
+        while True:
+            kind, value = self.results.get()
+            if kind == "error":
+                raise value
+            if kind == "end":  # finished before this actor ran it
+                return {"done": True, "trial": self.trial["name"]}
+            if value["epoch"] % self.every == 0 or value["epoch"] >= value["epochs"]:
+                break
+            self.answers.put(True)  # an epoch Tune is not told about: go on
         metrics = {k: value[k] for k in REPORTED}
         metrics["trial"] = self.trial["name"]
         # Done at its last epoch; the core then finishes the run's files during cleanup.
@@ -196,6 +203,7 @@ def run(
     metric: str,
     mode: str,
     progress: bool,
+    report_every: int | None = None,
 ) -> None:
     """Run the ``pending`` trials (dicts from ``expand_sweep``) as one Tune experiment under the
     sweep folder ``out``; ``ray.init`` first unless Ray is already up (then it is left up)."""
@@ -214,7 +222,13 @@ def run(
         if scheduler == "asha":
             scheduler = asha(max(t["epochs"] for t in pending))
         recording = RecordingScheduler(scheduler, {i: t["epochs"] for i, t in by_index.items()}) if scheduler is not None else None
-        trainable = tune.with_resources(tune.with_parameters(RlnnTrial, trials=by_index, out=str(out)), {"cpu": 1})
+        if report_every is None:
+            # Every epoch for a scheduler to act on; without one, Tune only watches, and each
+            # report costs some milliseconds: about 50 per trial then.
+            report_every = 1 if recording is not None else max(1, max(t["epochs"] for t in pending) // 50)
+        trainable = tune.with_resources(
+            tune.with_parameters(RlnnTrial, trials=by_index, out=str(out), report_every=report_every), {"cpu": 1}
+        )
         tuner = tune.Tuner(
             trainable,
             param_space={"index": tune.grid_search(sorted(by_index))},

@@ -127,6 +127,7 @@ def sweep(
     scheduler: Any = None,
     metric: str = "reward",
     mode: Literal["min", "max"] = "max",
+    report_every: int | None = None,
     plot: bool = True,
     progress: bool = True,
 ) -> SweepResult:
@@ -148,6 +149,9 @@ def sweep(
             not rerun.
         metric, mode: Ray only: what the scheduler optimises, from each epoch's metrics
             (``reward``, ``collisions``, ``coverage``, ...).
+        report_every: Ray only: report to Tune every this many epochs (and the last). Default:
+            every epoch with a scheduler; without one, about 50 reports per trial (each costs
+            Tune a few milliseconds; the trial's ``metrics.csv`` has every epoch anyway).
         plot: Write ``sweep.png``.
         progress: Print a line per trial that ends.
 
@@ -158,13 +162,13 @@ def sweep(
     """
     if backend not in ("local", "ray"):
         raise _rlnn.ArgumentError(f"backend must be 'local' or 'ray', got {backend!r}")
-    for name, value in (("workers", workers), ("max_trials", max_trials)):
+    for name, value in (("workers", workers), ("max_trials", max_trials), ("report_every", report_every)):
         if value is not None and (not isinstance(value, int) or value < 1):
             raise _rlnn.ArgumentError(f"{name} must be an int >= 1, got {value!r}")
     folder = Path(out).absolute()
     trials = _rlnn.expand_sweep(spec, folder)  # checks the whole spec before anything runs
     if backend == "local":
-        for name, given in (("address", address), ("scheduler", scheduler)):
+        for name, given in (("address", address), ("scheduler", scheduler), ("report_every", report_every)):
             if given is not None:
                 raise _rlnn.ArgumentError(f"{name} is a Ray option; use backend='ray'")
         lines = _TrialLines(len(trials)) if progress else None
@@ -181,6 +185,7 @@ def sweep(
             metric=metric,
             mode=mode,
             progress=progress,
+            report_every=report_every,
         )
     table = Path(_rlnn.write_sweep_table(spec, folder))
     finished = sum(1 for t in _rlnn.expand_sweep(spec, folder) if t["status"] is not None)
@@ -228,6 +233,7 @@ def _sweep_ray(
     metric: str,
     mode: str,
     progress: bool,
+    report_every: int | None,
 ) -> tuple[int, int]:
     try:
         from rlnn import _ray
@@ -251,6 +257,7 @@ def _sweep_ray(
         metric=metric,
         mode=mode,
         progress=progress,
+        report_every=report_every,
     )
     return len(pending), skipped
 
@@ -337,6 +344,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--scheduler", choices=["asha"], help="Ray Tune scheduler that stops bad trials early")
     parser.add_argument("--metric", default="reward", help="what the scheduler optimises [reward]")
     parser.add_argument("--mode", choices=["min", "max"], default="max")
+    parser.add_argument("--report-every", type=int, help="report to Tune every K epochs [1 with a scheduler, else ~50 per trial]")
     parser.add_argument("--no-plot", action="store_true", help="do not draw sweep.png")
     parser.add_argument("--plot", metavar="DIR", help="only redraw DIR/sweep.png from DIR/sweep.csv")
     parser.add_argument("--quiet", "-q", action="store_true")
@@ -357,6 +365,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             scheduler=args.scheduler,
             metric=args.metric,
             mode=args.mode,
+            report_every=args.report_every,
             plot=not args.no_plot,
             progress=not args.quiet,
         )
