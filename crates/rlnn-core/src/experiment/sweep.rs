@@ -339,7 +339,7 @@ impl SweepSpec {
     /// Read a spec file (TOML). A relative `config` path is read from the spec's folder.
     pub fn load(path: impl AsRef<Path>) -> Result<SweepSpec> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::input::read_text(path)?;
         SweepSpec::from_toml_str(&text, &path.display().to_string(), path.parent())
     }
 
