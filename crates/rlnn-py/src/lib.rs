@@ -19,6 +19,7 @@ mod errors;
 mod experiment;
 mod maps;
 mod model;
+mod spin_pool;
 mod sweep;
 mod train;
 mod worlds;

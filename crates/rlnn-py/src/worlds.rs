@@ -1,7 +1,7 @@
 //! The worlds of a `VecEnv`, in chunks of consecutive worlds stepped by the calling thread and a
-//! small rayon pool together.
+//! few spinning threads together (see `spin_pool`).
 //!
-//! Each call hands the pool one job per pool thread and works itself: every thread claims chunks
+//! Each call hands every pool thread one job and works itself: every thread claims chunks
 //! from its own starting point onwards, so with all threads running each keeps stepping the same
 //! worlds (they stay in its core's cache), and a thread that starts late, or never gets a core
 //! while the machine is busy, finds its chunks already taken by the others. The caller waits only
@@ -14,10 +14,12 @@
 use std::any::Any;
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use rlnn_core::env::{Action, Env};
+
+use crate::spin_pool::SpinPool;
 
 /// Below this many worlds everything runs on the calling thread: a few worlds step faster than a
 /// job reaches another core (under 1 us per world, a few us for the hand-off).
@@ -28,26 +30,6 @@ const CHUNKS_PER_THREAD: usize = 4;
 
 /// How long the caller spins for chunks in progress before it yields its core between checks.
 const SPIN_LIMIT: Duration = Duration::from_micros(200);
-
-/// The threads that step chunks beside the calling thread: one fewer than rayon's global pool
-/// has (which follows `RAYON_NUM_THREADS`, else the core count), as the caller is the last
-/// worker. None on one core.
-fn pool() -> Option<&'static rayon::ThreadPool> {
-    static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
-    POOL.get_or_init(|| {
-        let helpers = rayon::current_num_threads().saturating_sub(1);
-        (helpers > 0)
-            .then(|| {
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(helpers)
-                    .thread_name(|i| format!("rlnn-vecenv-{i}"))
-                    .build()
-                    .ok()
-            })
-            .flatten()
-    })
-    .as_ref()
-}
 
 /// What one call does to every world.
 pub enum Op {
@@ -114,10 +96,14 @@ impl Chunk {
 
     fn run(&mut self, op: &Op) {
         self.outcomes.clear();
+        self.obs.clear();
+        self.poses.clear();
+        self.steps.clear();
+        // Each world's readings are copied while its memory is still in cache from the step.
         for (k, env) in self.envs.iter_mut().enumerate() {
             self.outcomes.push(op.apply(self.start + k, env));
+            record(env, &mut self.obs, &mut self.poses, &mut self.steps);
         }
-        self.copy_out();
     }
 
     fn copy_out(&mut self) {
@@ -125,12 +111,16 @@ impl Chunk {
         self.poses.clear();
         self.steps.clear();
         for env in &self.envs {
-            self.obs.extend_from_slice(env.observation());
-            let p = env.pose();
-            self.poses.extend_from_slice(&[p.x, p.y, p.theta]);
-            self.steps.push(env.steps());
+            record(env, &mut self.obs, &mut self.poses, &mut self.steps);
         }
     }
+}
+
+fn record(env: &Env, obs: &mut Vec<f32>, poses: &mut Vec<f32>, steps: &mut Vec<u64>) {
+    obs.extend_from_slice(env.observation());
+    let p = env.pose();
+    poses.extend_from_slice(&[p.x, p.y, p.theta]);
+    steps.push(env.steps());
 }
 
 type Chunks = Arc<[Mutex<Chunk>]>;
@@ -189,9 +179,9 @@ impl Worlds {
     /// The worlds `envs`, in one chunk if there are few, else in a few chunks per core.
     pub fn new(mut envs: Vec<Env>) -> Worlds {
         let len = envs.len();
-        let count = match pool() {
+        let count = match SpinPool::global() {
             Some(pool) if len >= PARALLEL_MIN_WORLDS => {
-                ((pool.current_num_threads() + 1) * CHUNKS_PER_THREAD).min(len)
+                ((pool.threads() + 1) * CHUNKS_PER_THREAD).min(len)
             }
             _ => 1,
         };
@@ -231,7 +221,7 @@ impl Worlds {
     /// once every chunk is done.
     pub fn apply(&mut self, op: Op) {
         let n = self.chunks.len();
-        let Some(pool) = pool().filter(|_| n > 1) else {
+        let Some(pool) = SpinPool::global().filter(|_| n > 1) else {
             for chunk in self.chunks.iter() {
                 lock(chunk).run(&op);
             }
@@ -244,10 +234,10 @@ impl Worlds {
             done: AtomicUsize::new(0),
             panic: Mutex::new(None),
         });
-        let threads = pool.current_num_threads() + 1;
+        let threads = pool.threads() + 1;
         for t in 1..threads {
             let call = Arc::clone(&call);
-            pool.spawn(move || call.work(t * n / threads));
+            pool.submit(t - 1, move || call.work(t * n / threads));
         }
         call.work(0);
         // What is left is being stepped right now by a thread that has a core.
