@@ -42,7 +42,7 @@ def assert_same_trials(out: Path, reference: rlnn.SweepResult, spec: dict[str, A
 @pytest.fixture(scope="module")
 def ray_instance() -> Iterator[None]:
     """One local Ray instance of 2 CPUs for the module's sweeps (which reuse it)."""
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
     yield
     ray.shutdown()
 

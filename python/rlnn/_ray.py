@@ -214,7 +214,15 @@ def run(
     started_here = not ray.is_initialized()
     if started_here:
         if address is None:
-            ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, log_to_driver=progress, runtime_env={"env_vars": env})
+            # "local": a new instance for this sweep, even when a cluster was started on this
+            # node (join that one with address="auto").
+            ray.init(
+                address="local",
+                num_cpus=workers or os.cpu_count(),
+                include_dashboard=False,
+                log_to_driver=progress,
+                runtime_env={"env_vars": env},
+            )
         else:
             ray.init(address=address, log_to_driver=progress, runtime_env={"env_vars": env})
     try:
