@@ -10,6 +10,7 @@ module; budgets are tiny (4 trials x 3 epochs x 200 steps)."""
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -50,9 +51,12 @@ def ray_instance() -> Iterator[None]:
 def test_a_ray_sweep_matches_the_local_backend_trial_for_trial(
     tmp_path: Path, ray_instance: None, local_reference: rlnn.SweepResult
 ) -> None:
+    sigint = signal.getsignal(signal.SIGINT)
     result = rlnn.sweep(TINY, tmp_path, backend="ray", plot=False, progress=False)
     assert (result.trials, result.ran, result.skipped, result.complete, result.backend) == (4, 4, 0, True, "ray")
     assert ray.is_initialized()  # the caller's instance is left running
+    # Tune's own Ctrl-C handler is not left behind (it broke a later test's KeyboardInterrupt).
+    assert signal.getsignal(signal.SIGINT) is sigint
     assert_same_trials(tmp_path, local_reference)
 
 

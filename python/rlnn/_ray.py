@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import queue
+import signal
 import sys
 import threading
 import time
@@ -186,6 +187,18 @@ class TrialLines(tune.Callback):  # type: ignore[misc, unused-ignore]
         sys.stderr.flush()
 
 
+def _signal_handlers() -> dict[int, Any]:
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    names = ["SIGINT", "SIGUSR1"]
+    return {int(getattr(signal, n)): signal.getsignal(getattr(signal, n)) for n in names if hasattr(signal, n)}
+
+
+def _restore(handlers: dict[int, Any]) -> None:
+    for number, handler in handlers.items():
+        signal.signal(number, handler)
+
+
 def asha(max_t: int) -> Any:
     """ASHA over epochs: a first rung at a tenth of the run, a third of the trials kept per rung."""
     return ASHAScheduler(time_attr="epoch", max_t=max_t, grace_period=max(1, max_t // 10), reduction_factor=3)
@@ -258,7 +271,13 @@ def run(
                 callbacks=[TrialLines(by_index, total, skipped)] if progress else [],
             ),
         )
-        results = tuner.fit()
+        # Tune replaces the SIGINT handler for the run (Ctrl-C ends the run gracefully) and does
+        # not put it back; the caller's process keeps its own.
+        handlers = _signal_handlers()
+        try:
+            results = tuner.fit()
+        finally:
+            _restore(handlers)
         if recording is not None:
             for index, epoch in recording.stopped.items():
                 _rlnn.mark_trial_stopped(by_index[index], out, epoch, STOP_REASON)
@@ -270,6 +289,13 @@ def run(
             if isinstance(cause, BaseException):
                 raise cause
             raise _rlnn.RlnnError(f"{len(errors)} trials failed on Ray; the first: {cause}")
+        unfinished = sum(1 for t in pending if _rlnn.trial_status(t, out) is None)
+        if unfinished:
+            # Only an interrupted run (Ctrl-C, which Tune turns into a graceful end) leaves
+            # trials neither finished nor failed.
+            raise KeyboardInterrupt(
+                f"sweep interrupted with {unfinished} trials unfinished; {out} keeps them: run the same sweep again to continue"
+            )
     finally:
         if started_here:
             ray.shutdown()

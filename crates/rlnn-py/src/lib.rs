@@ -7,7 +7,7 @@
 //! - [`experiment`]: `generate_map`, `evaluate` (a trained run's greedy policy on any map).
 //! - [`errors`]: the one mapping from the core's errors to Python exceptions, and panic guards.
 //! - [`sweep`]: `expand_sweep`, `sweep_local`, `run_trial`, `write_sweep_table`,
-//!   `mark_trial_stopped` (what `rlnn.sweep`
+//!   `mark_trial_stopped`, `trial_status` (what `rlnn.sweep`
 //!   runs, locally or on Ray).
 //! - [`worlds`]: a `VecEnv`'s worlds in shards, stepped in parallel.
 //! - [`arrays`], [`convert`]: numpy checks at the boundary; Python data to and from serde.
@@ -61,6 +61,7 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::run_trial, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::write_sweep_table, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::mark_trial_stopped, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::trial_status, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_detached_for_test, m)?)?;
     Ok(())

@@ -373,3 +373,12 @@ pub fn mark_trial_stopped(
         Ok(true)
     })
 }
+
+/// How `trial` (a dict from `expand_sweep`) ended in the sweep folder `out`: `"done"`,
+/// `"diverged"`, `"stopped"`, or None if it has not.
+#[pyfunction]
+pub fn trial_status(trial: &Bound<'_, PyDict>, out: PathBuf) -> PyResult<Option<&'static str>> {
+    let trial = trial_from_dict(trial)?;
+    let status = guarded(|| finished_status(&trial.dir(&out)).or_raise())?;
+    Ok(status.as_ref().map(TrialStatus::name))
+}
