@@ -399,7 +399,38 @@ impl Mlp {
     ///
     /// # Panics
     /// If the lengths of `x`, `actions` and `targets` disagree, or an action is out of range.
+    #[allow(unsafe_code)] // AVX2 dispatch, see `wide_vectors`
     pub fn backprop(
+        &self,
+        x: &[Real],
+        actions: &[usize],
+        targets: &[Real],
+        ws: &mut MlpWorkspace,
+        grads: &mut MlpGradients,
+    ) -> Real {
+        #[cfg(target_arch = "x86_64")]
+        if wide_vectors() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.backprop_avx2(x, actions, targets, ws, grads) };
+        }
+        self.backprop_impl(x, actions, targets, ws, grads)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn backprop_avx2(
+        &self,
+        x: &[Real],
+        actions: &[usize],
+        targets: &[Real],
+        ws: &mut MlpWorkspace,
+        grads: &mut MlpGradients,
+    ) -> Real {
+        self.backprop_impl(x, actions, targets, ws, grads)
+    }
+
+    #[inline(always)]
+    fn backprop_impl(
         &self,
         x: &[Real],
         actions: &[usize],
@@ -423,7 +454,7 @@ impl Mlp {
         );
         ws.prepare(shape, n);
         grads.prepare(shape);
-        self.forward_into(x, n, ws);
+        self.forward_into_impl(x, n, ws);
         if n == 0 {
             grads.fill_zero();
             return 0.0;
@@ -512,7 +543,24 @@ impl Mlp {
     /// small-matrix `gemm` path (any dimension <= 5) runs `axpy` over the columns of `a`, and
     /// `axpy` over a vector with a row stride > 1 loops past its end (dimforge/nalgebra#1616).
     /// Strided views appear only as the output or the right operand, where it is sound.
+    #[allow(unsafe_code)] // AVX2 dispatch, see `wide_vectors`
     fn forward_into(&self, x: &[Real], n: usize, ws: &mut MlpWorkspace) {
+        #[cfg(target_arch = "x86_64")]
+        if wide_vectors() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.forward_into_avx2(x, n, ws) };
+        }
+        self.forward_into_impl(x, n, ws)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn forward_into_avx2(&self, x: &[Real], n: usize, ws: &mut MlpWorkspace) {
+        self.forward_into_impl(x, n, ws)
+    }
+
+    #[inline(always)]
+    fn forward_into_impl(&self, x: &[Real], n: usize, ws: &mut MlpWorkspace) {
         if n == 0 {
             return;
         }
@@ -547,6 +595,15 @@ impl Mlp {
             col.add_scalar_mut(b);
         }
     }
+}
+
+/// Whether the batched passes can run their copies compiled for AVX2 and FMA: the default build
+/// targets baseline x86-64 (4-lane SSE2), and these loops (sigmoids, nalgebra's small-matrix
+/// kernels) run twice as wide with AVX2. The results are the same bits: Rust never fuses a
+/// multiply and an add unless asked, so only the vector width changes, not the arithmetic.
+#[cfg(target_arch = "x86_64")]
+fn wide_vectors() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
 }
 
 /// Uniform Glorot/Xavier initialisation of a `rows x cols` weight matrix (fan_in = cols,
