@@ -33,6 +33,23 @@ pub fn read_text(path: &Path) -> Result<String> {
     })
 }
 
+/// A TOML syntax or type error as a one-line [`Error::Parse`] naming `source_name`: the toml
+/// crate's message spans several lines (a source excerpt with a caret).
+pub(crate) fn toml_error(error: &toml::de::Error, source_name: &str) -> Error {
+    Error::Parse {
+        source_name: source_name.to_string(),
+        message: error
+            .to_string()
+            .lines()
+            .filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with('|'))
+            .collect::<Vec<_>>()
+            .join(" ")
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" "),
+    }
+}
+
 /// The bytes of a file rlnn wrote (a checkpoint, a model): a regular file, since a device such
 /// as `/dev/zero` would be read without end.
 pub fn read_binary(path: &Path) -> Result<Vec<u8>> {

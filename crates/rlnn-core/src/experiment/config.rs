@@ -116,18 +116,8 @@ impl Default for ExperimentConfig {
 impl ExperimentConfig {
     /// Parse a config from TOML text (missing keys take their defaults) and validate it.
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<ExperimentConfig> {
-        let config: ExperimentConfig = toml::from_str(text).map_err(|e| Error::Parse {
-            source_name: source_name.to_string(),
-            message: e
-                .to_string()
-                .lines()
-                .filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with('|'))
-                .collect::<Vec<_>>()
-                .join(" ")
-                .split_whitespace()
-                .collect::<Vec<_>>()
-                .join(" "),
-        })?;
+        let config: ExperimentConfig =
+            toml::from_str(text).map_err(|e| crate::input::toml_error(&e, source_name))?;
         config.validate().map_err(|e| e.in_source(source_name))?;
         Ok(config)
     }

@@ -349,18 +349,8 @@ impl SweepSpec {
         source_name: &str,
         base_dir: Option<&Path>,
     ) -> Result<SweepSpec> {
-        let value: Value = toml::from_str(text).map_err(|e| Error::Parse {
-            source_name: source_name.to_string(),
-            message: e
-                .to_string()
-                .lines()
-                .filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with('|'))
-                .collect::<Vec<_>>()
-                .join(" ")
-                .split_whitespace()
-                .collect::<Vec<_>>()
-                .join(" "),
-        })?;
+        let value: Value =
+            toml::from_str(text).map_err(|e| crate::input::toml_error(&e, source_name))?;
         SweepSpec::from_value(value, source_name, base_dir)
     }
 
