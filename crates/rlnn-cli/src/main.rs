@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use clap::error::ErrorKind;
+use rlnn_core::one_line;
 
 fn main() -> ExitCode {
     let cli = match cli::Cli::try_parse() {
@@ -75,18 +76,4 @@ fn usage_line(text: &str) -> String {
         }
     }
     format!("{} (see `{command} --help`)", one_line(&line))
-}
-
-/// `text` with control characters escaped (a newline as `\n`): messages echo the arguments,
-/// and an error is one line whatever they hold.
-fn one_line(text: &str) -> String {
-    text.chars()
-        .map(|c| {
-            if c.is_control() {
-                c.escape_default().to_string()
-            } else {
-                c.to_string()
-            }
-        })
-        .collect()
 }

@@ -137,3 +137,20 @@ fn source_prefix(source_name: &Option<String>) -> String {
 
 /// `Result` with the crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// `text` with control characters escaped (a newline as `\n`): messages echo keys, names, paths
+/// and arguments the caller gave, and an error message is one line whatever they hold.
+pub fn one_line(text: &str) -> String {
+    if !text.chars().any(char::is_control) {
+        return text.to_string();
+    }
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}

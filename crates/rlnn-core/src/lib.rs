@@ -22,7 +22,7 @@ pub mod nn;
 pub mod sensors;
 pub mod world;
 
-pub use error::{Error, Result};
+pub use error::{Error, Result, one_line};
 
 /// The float type of the whole crate. rapier2d's default build is `f32`, and so is everything
 /// the learner sees: one type end to end, no conversions on the hot path.

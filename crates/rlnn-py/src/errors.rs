@@ -201,22 +201,7 @@ impl From<CoreError> for PyErr {
     }
 }
 
-/// `text` with control characters escaped (a newline as `\n`): messages echo keys, names and
-/// paths the caller gave, and an error message is one line whatever they hold.
-pub fn one_line(text: &str) -> String {
-    if !text.chars().any(char::is_control) {
-        return text.to_string();
-    }
-    text.chars()
-        .map(|c| {
-            if c.is_control() {
-                c.escape_default().to_string()
-            } else {
-                c.to_string()
-            }
-        })
-        .collect()
-}
+pub use rlnn_core::one_line;
 
 /// `?`-friendly conversion of a core result.
 pub trait CoreResultExt<T> {
