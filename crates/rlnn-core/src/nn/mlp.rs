@@ -479,9 +479,13 @@ impl Mlp {
         // scaled row of H per sample instead of a dense product with 4/5 zeros.
         let inv_n = 1.0 / n as Real;
         let mut loss = 0.0;
-        d_out.fill(0.0);
-        grads.b2.fill(0.0);
-        grads.w2.fill(0.0);
+        // Zeroed through slices: nalgebra's `fill` walks its element iterator, several times
+        // slower than a memset at these sizes.
+        for mut col in d_out.column_iter_mut() {
+            col.as_mut_slice().fill(0.0);
+        }
+        grads.b2.as_mut_slice().fill(0.0);
+        grads.w2.as_mut_slice().fill(0.0);
         for (b, (&a, &t)) in actions.iter().zip(targets).enumerate() {
             assert!(
                 a < shape.outputs,
@@ -493,7 +497,13 @@ impl Mlp {
             let d = e * inv_n;
             d_out[(b, a)] = d;
             grads.b2[a] += d;
-            grads.w2.row_mut(a).zip_apply(&h.row(b), |g, h| *g += d * h);
+        }
+        // dW2[a, k] += d_b H[b, k] over the samples in order, one column of H (contiguous
+        // over the batch) at a time.
+        for (mut g_col, h_col) in grads.w2.column_iter_mut().zip(h.column_iter()) {
+            for ((&a, h), d_row) in actions.iter().zip(h_col.as_slice()).zip(d_out.row_iter()) {
+                g_col[a] += d_row[a] * h;
+            }
         }
 
         // Hidden error: D_h = (D_out W2) .* H .* (1 - H)  (sigmoid' = h (1 - h)); db1 = column
@@ -501,7 +511,11 @@ impl Mlp {
         {
             let mut d_h = delta_h.rows_mut(0, n);
             d_h.gemm(1.0, &d_out, &self.w2, 0.0);
-            d_h.zip_apply(&h, |d, h| *d *= h * (1.0 - h));
+            for (mut d_col, h_col) in d_h.column_iter_mut().zip(h.column_iter()) {
+                for (d, &h) in d_col.as_mut_slice().iter_mut().zip(h_col.as_slice()) {
+                    *d *= h * (1.0 - h);
+                }
+            }
             // Column sums as a product with ones: nalgebra's dot keeps several partial sums,
             // a plain loop would wait on one addition chain.
             grads.b1.gemv_tr(1.0, &d_h, &ones.rows(0, n), 0.0);
@@ -592,7 +606,9 @@ impl Mlp {
         let mut q = ws.q.rows_mut(0, n);
         q.gemm(1.0, &ws.hidden.rows(0, n), &w2_t, 0.0);
         for (mut col, &b) in q.column_iter_mut().zip(self.b2.iter()) {
-            col.add_scalar_mut(b);
+            for v in col.as_mut_slice() {
+                *v += b;
+            }
         }
     }
 }
