@@ -13,7 +13,7 @@ use proptest::prelude::*;
 use proptest::test_runner::Config;
 use rlnn_core::experiment::{
     ExperimentConfig, Trainer, TrainerState, load_checkpoint, load_model, model_bytes,
-    save_checkpoint,
+    payload_checksum, save_checkpoint,
 };
 use rlnn_core::world::{BUILTIN_MAPS, Map, MapGenerator, generate_map};
 
@@ -292,12 +292,6 @@ fn scratch(name: &str) -> PathBuf {
     dir.join(format!("{:?}-{name}", std::thread::current().id()))
 }
 
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
-}
-
 /// One edit of a binary file.
 #[derive(Clone, Debug)]
 enum BinEdit {
@@ -380,7 +374,7 @@ proptest! {
             apply_bin(&mut bytes, HEADER_LEN, e);
         }
         let body_len = (bytes.len() - HEADER_LEN) as u64;
-        let sum = fnv1a(&bytes[HEADER_LEN..]);
+        let sum = payload_checksum(&bytes[HEADER_LEN..]);
         bytes[12..20].copy_from_slice(&body_len.to_le_bytes());
         bytes[20..28].copy_from_slice(&sum.to_le_bytes());
         let path = scratch("payload.bin");

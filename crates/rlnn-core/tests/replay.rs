@@ -115,3 +115,50 @@ fn serde_round_trip_and_corrupt_state_is_rejected() {
     assert!(ReplayBuffer::new(2, 0).is_err());
     assert!(ReplayBuffer::new(0, 5).is_err());
 }
+
+#[test]
+fn serialised_form_is_one_array_per_field_in_slot_order() {
+    // Checkpoints written before rows were interleaved must still read, so the file layout
+    // stays one array per field, whatever the in-memory layout.
+    let buffer = filled(3, 5);
+    let json: serde_json::Value = serde_json::to_value(&buffer).unwrap();
+    let keys: Vec<&str> = json
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    let mut expected = vec![
+        "obs_dim",
+        "capacity",
+        "next",
+        "obs",
+        "next_obs",
+        "actions",
+        "rewards",
+        "terminals",
+    ];
+    expected.sort_unstable();
+    let mut sorted = keys.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, expected);
+    assert_eq!(json["next"], 2);
+    assert_eq!(
+        json["obs"],
+        serde_json::json!([3.0, -3.0, 4.0, -4.0, 2.0, -2.0])
+    );
+    assert_eq!(
+        json["next_obs"],
+        serde_json::json!([4.0, -4.0, 5.0, -5.0, 3.0, -3.0])
+    );
+    assert_eq!(json["actions"], serde_json::json!([3, 4, 2]));
+    assert_eq!(json["terminals"], serde_json::json!([true, false, false]));
+    let back: ReplayBuffer = serde_json::from_value(json).unwrap();
+    assert_eq!(back, buffer);
+    // The ring goes on from the same slot after the round trip.
+    let (mut a, mut b) = (buffer, back);
+    a.push(&obs(9), 1, 0.5, &obs(10), false);
+    b.push(&obs(9), 1, 0.5, &obs(10), false);
+    assert_eq!(a, b);
+    assert_eq!(a.get(2).obs, &obs(9));
+}

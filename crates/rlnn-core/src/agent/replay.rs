@@ -2,7 +2,8 @@
 //! them"): a ring buffer of transitions and minibatches that always contain the newest one.
 
 use rand::Rng;
-use serde::{Deserialize, Serialize};
+use serde::ser::{SerializeSeq, SerializeStruct};
+use serde::{Deserialize, Serialize, Serializer};
 
 use crate::{Error, Real, Result};
 
@@ -23,21 +24,32 @@ pub struct Transition<'a> {
 
 /// A fixed-capacity ring buffer of transitions in flat storage.
 ///
-/// Observations are stored contiguously (`obs[i*obs_dim..(i+1)*obs_dim]`), so a gathered
-/// minibatch is directly the column-major inputs x batch matrix the network takes. Once full, a
-/// push overwrites the oldest transition.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Each transition is one row `[obs, next_obs]` of `2 * obs_dim` values beside one
+/// [`Outcome`]: a minibatch is drawn at random from a buffer far larger than the CPU's
+/// caches, and this layout makes a drawn transition two or three cache lines instead of the
+/// six that one array per field costs (in a paper run, gathering went from about 15% of the
+/// time to ...). Once full, a push overwrites the oldest transition.
+///
+/// Serialised as one array per field ([`ReplayBufferState`]'s layout), the format
+/// checkpoints have always had.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(try_from = "ReplayBufferState")]
 pub struct ReplayBuffer {
     obs_dim: usize,
     capacity: usize,
     /// Slot the next push writes.
     next: usize,
-    obs: Vec<Real>,
-    next_obs: Vec<Real>,
-    actions: Vec<usize>,
-    rewards: Vec<Real>,
-    terminals: Vec<bool>,
+    /// Transition `i` is `rows[i*2d..(i+1)*2d]`: its observation, then its next observation.
+    rows: Vec<Real>,
+    outcomes: Vec<Outcome>,
+}
+
+/// What followed a stored transition's action (16 bytes: never split across cache lines).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Outcome {
+    action: usize,
+    reward: Real,
+    terminal: bool,
 }
 
 /// The serialised form of a [`ReplayBuffer`], checked on the way in.
@@ -85,18 +97,57 @@ impl TryFrom<ReplayBufferState> for ReplayBuffer {
                 s.next_obs.len()
             )));
         }
-        let mut buffer = ReplayBuffer {
-            obs_dim: s.obs_dim,
-            capacity: s.capacity,
-            next: s.next,
-            obs: s.obs,
-            next_obs: s.next_obs,
-            actions: s.actions,
-            rewards: s.rewards,
-            terminals: s.terminals,
-        };
-        buffer.reserve_all()?;
+        let mut buffer = ReplayBuffer::new(s.obs_dim, s.capacity)?;
+        let d = s.obs_dim;
+        for (i, ((&action, &reward), &terminal)) in s
+            .actions
+            .iter()
+            .zip(&s.rewards)
+            .zip(&s.terminals)
+            .enumerate()
+        {
+            let (obs, next_obs) = (&s.obs[i * d..(i + 1) * d], &s.next_obs[i * d..(i + 1) * d]);
+            buffer.push(obs, action, reward, next_obs, terminal);
+        }
+        buffer.next = s.next;
         Ok(buffer)
+    }
+}
+
+impl Serialize for ReplayBuffer {
+    fn serialize<S: Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        let d = self.obs_dim;
+        let rows = || self.rows.chunks_exact(2 * d);
+        let len = self.len();
+        let mut state = serializer.serialize_struct("ReplayBufferState", 8)?;
+        state.serialize_field("obs_dim", &self.obs_dim)?;
+        state.serialize_field("capacity", &self.capacity)?;
+        state.serialize_field("next", &self.next)?;
+        state.serialize_field("obs", &Seq(len * d, || rows().flat_map(|r| &r[..d])))?;
+        state.serialize_field("next_obs", &Seq(len * d, || rows().flat_map(|r| &r[d..])))?;
+        let outcomes = || self.outcomes.iter();
+        state.serialize_field("actions", &Seq(len, || outcomes().map(|o| o.action)))?;
+        state.serialize_field("rewards", &Seq(len, || outcomes().map(|o| o.reward)))?;
+        state.serialize_field("terminals", &Seq(len, || outcomes().map(|o| o.terminal)))?;
+        state.end()
+    }
+}
+
+/// A sequence of `.0` values made by `.1`, serialised without collecting it first.
+struct Seq<F>(usize, F);
+
+impl<T, I, F> Serialize for Seq<F>
+where
+    T: Serialize,
+    I: Iterator<Item = T>,
+    F: Fn() -> I,
+{
+    fn serialize<S: Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        let mut seq = serializer.serialize_seq(Some(self.0))?;
+        for value in (self.1)() {
+            seq.serialize_element(&value)?;
+        }
+        seq.end()
     }
 }
 
@@ -147,11 +198,8 @@ impl ReplayBuffer {
             obs_dim,
             capacity,
             next: 0,
-            obs: Vec::new(),
-            next_obs: Vec::new(),
-            actions: Vec::new(),
-            rewards: Vec::new(),
-            terminals: Vec::new(),
+            rows: Vec::new(),
+            outcomes: Vec::new(),
         };
         buffer.reserve_all()?;
         Ok(buffer)
@@ -160,35 +208,32 @@ impl ReplayBuffer {
     /// Reserve room for `capacity` transitions, so pushes never allocate; a capacity too large
     /// for memory is an error, not an abort.
     fn reserve_all(&mut self) -> Result<()> {
-        let missing = self.capacity - self.actions.len();
+        let missing = self.capacity - self.outcomes.len();
         let too_big = || {
             Error::InvalidArgument(format!(
                 "replay buffer: cannot allocate {} transitions of {} values; lower the replay capacity",
                 self.capacity, self.obs_dim
             ))
         };
-        let values = missing.checked_mul(self.obs_dim).ok_or_else(too_big)?;
-        let ok = self.obs.try_reserve_exact(values).is_ok()
-            && self.next_obs.try_reserve_exact(values).is_ok()
-            && self.actions.try_reserve_exact(missing).is_ok()
-            && self.rewards.try_reserve_exact(missing).is_ok()
-            && self.terminals.try_reserve_exact(missing).is_ok();
+        let values = missing.checked_mul(2 * self.obs_dim).ok_or_else(too_big)?;
+        let ok = self.rows.try_reserve_exact(values).is_ok()
+            && self.outcomes.try_reserve_exact(missing).is_ok();
         if ok { Ok(()) } else { Err(too_big()) }
     }
 
     /// Whether every stored action is below `actions` (a checkpoint's buffer must fit its network).
     pub fn actions_below(&self, actions: usize) -> bool {
-        self.actions.iter().all(|&a| a < actions)
+        self.outcomes.iter().all(|o| o.action < actions)
     }
 
     /// Number of stored transitions.
     pub fn len(&self) -> usize {
-        self.actions.len()
+        self.outcomes.len()
     }
 
     /// Whether nothing is stored yet.
     pub fn is_empty(&self) -> bool {
-        self.actions.is_empty()
+        self.outcomes.is_empty()
     }
 
     /// Maximum number of transitions kept.
@@ -231,19 +276,21 @@ impl ReplayBuffer {
             "replay push: next observation has {} values, expected {d}",
             next_obs.len()
         );
+        let outcome = Outcome {
+            action,
+            reward,
+            terminal,
+        };
         if self.len() < self.capacity {
-            self.obs.extend_from_slice(obs);
-            self.next_obs.extend_from_slice(next_obs);
-            self.actions.push(action);
-            self.rewards.push(reward);
-            self.terminals.push(terminal);
+            self.rows.extend_from_slice(obs);
+            self.rows.extend_from_slice(next_obs);
+            self.outcomes.push(outcome);
         } else {
             let i = self.next;
-            self.obs[i * d..(i + 1) * d].copy_from_slice(obs);
-            self.next_obs[i * d..(i + 1) * d].copy_from_slice(next_obs);
-            self.actions[i] = action;
-            self.rewards[i] = reward;
-            self.terminals[i] = terminal;
+            let row = &mut self.rows[i * 2 * d..(i + 1) * 2 * d];
+            row[..d].copy_from_slice(obs);
+            row[d..].copy_from_slice(next_obs);
+            self.outcomes[i] = outcome;
         }
         self.next = (self.next + 1) % self.capacity;
     }
@@ -254,12 +301,14 @@ impl ReplayBuffer {
     /// If `i >= len`.
     pub fn get(&self, i: usize) -> Transition<'_> {
         let d = self.obs_dim;
+        let (obs, next_obs) = self.rows[i * 2 * d..(i + 1) * 2 * d].split_at(d);
+        let outcome = self.outcomes[i];
         Transition {
-            obs: &self.obs[i * d..(i + 1) * d],
-            action: self.actions[i],
-            reward: self.rewards[i],
-            next_obs: &self.next_obs[i * d..(i + 1) * d],
-            terminal: self.terminals[i],
+            obs,
+            action: outcome.action,
+            reward: outcome.reward,
+            next_obs,
+            terminal: outcome.terminal,
         }
     }
 
@@ -327,12 +376,23 @@ impl ReplayBuffer {
         actions.clear();
         rewards.clear();
         terminals.clear();
+        // Touch every drawn transition first. These loads do not wait on each other, so the
+        // CPU fetches all the rows from memory at once; the copies below then hit the cache
+        // instead of stalling on one miss after another.
+        let mut touched = 0.0;
         for &i in indices.iter() {
-            obs.extend_from_slice(&self.obs[i * d..(i + 1) * d]);
-            next_obs.extend_from_slice(&self.next_obs[i * d..(i + 1) * d]);
-            actions.push(self.actions[i]);
-            rewards.push(self.rewards[i]);
-            terminals.push(self.terminals[i]);
+            touched +=
+                self.rows[i * 2 * d] + self.rows[(i + 1) * 2 * d - 1] + self.outcomes[i].reward;
+        }
+        std::hint::black_box(touched);
+        for &i in indices.iter() {
+            let (o, next_o) = self.rows[i * 2 * d..(i + 1) * 2 * d].split_at(d);
+            obs.extend_from_slice(o);
+            next_obs.extend_from_slice(next_o);
+            let outcome = self.outcomes[i];
+            actions.push(outcome.action);
+            rewards.push(outcome.reward);
+            terminals.push(outcome.terminal);
         }
     }
 }

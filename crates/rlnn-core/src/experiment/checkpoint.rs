@@ -1,9 +1,11 @@
 //! Checkpoints: the whole trainer state in one file, written atomically, read back exactly.
 //!
 //! File layout: the 8-byte magic `RLNNCKPT`, a little-endian `u32` format version, a `u64`
-//! payload length, a `u64` FNV-1a checksum of the payload, then the payload: the resolved config
-//! as TOML text and the [`TrainerState`], encoded with postcard (binary serde: floats are stored
-//! as their exact bits, so a resumed run continues bit-identically).
+//! payload length, a `u64` checksum of the payload ([`payload_checksum`]), then the payload: the
+//! resolved config as TOML text and the [`TrainerState`], encoded with postcard (binary serde:
+//! floats are stored as their exact bits, so a resumed run continues bit-identically).
+//!
+//! Version 1 files (FNV-1a over bytes) are still read; new files are version 2.
 
 use std::io::Write;
 use std::path::Path;
@@ -15,20 +17,46 @@ use super::runner::TrainerState;
 use crate::{Error, Result};
 
 const MAGIC: &[u8; 8] = b"RLNNCKPT";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
-#[derive(Serialize, Deserialize)]
+#[derive(Deserialize)]
 struct Payload {
     config_toml: String,
     state: TrainerState,
 }
 
-/// FNV-1a 64: a cheap checksum that catches truncation and flipped bytes.
-fn checksum(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
+/// [`Payload`] borrowing the state, so saving does not copy the replay buffer.
+#[derive(Serialize)]
+struct PayloadRef<'a> {
+    config_toml: String,
+    state: &'a TrainerState,
+}
+
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+const FNV_PRIME: u64 = 0x0100_0000_01b3;
+
+/// The checksum a version-2 checkpoint's header holds for its payload: FNV-1a 64 over the
+/// payload as little-endian `u64` words (the last one zero-padded), then its length.
+///
+/// A word at a time rather than FNV's byte at a time: a paper run writes ten checkpoints of
+/// 8 MB, and the byte loop took 2% of the run. Each step is a bijection of the running hash,
+/// so any one changed word changes the result; with the length, truncation does too.
+pub fn payload_checksum(bytes: &[u8]) -> u64 {
+    let words = bytes.chunks_exact(8);
+    let mut tail = [0u8; 8];
+    tail[..words.remainder().len()].copy_from_slice(words.remainder());
+    words
+        .map(|w| u64::from_le_bytes(w.try_into().expect("8 bytes")))
+        .chain([u64::from_le_bytes(tail), bytes.len() as u64])
+        .fold(FNV_OFFSET, |h, w| (h ^ w).wrapping_mul(FNV_PRIME))
+}
+
+/// Version 1's checksum: FNV-1a 64 over the payload's bytes.
+fn payload_checksum_v1(bytes: &[u8]) -> u64 {
+    bytes
+        .iter()
+        .fold(FNV_OFFSET, |h, &b| (h ^ b as u64).wrapping_mul(FNV_PRIME))
 }
 
 /// Write `bytes` to `path` so that a crash at any moment leaves either the old file or the new
@@ -62,9 +90,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Save the trainer's config and state to `path`, atomically.
 pub fn save_checkpoint(path: &Path, config: &ExperimentConfig, state: &TrainerState) -> Result<()> {
-    let payload = Payload {
+    let payload = PayloadRef {
         config_toml: config.to_toml_string(),
-        state: state.clone(),
+        state,
     };
     let body = postcard::to_stdvec(&payload)
         .map_err(|e| Error::bad_file(path, format!("cannot encode checkpoint: {e}")))?;
@@ -72,7 +100,7 @@ pub fn save_checkpoint(path: &Path, config: &ExperimentConfig, state: &TrainerSt
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&VERSION.to_le_bytes());
     bytes.extend_from_slice(&(body.len() as u64).to_le_bytes());
-    bytes.extend_from_slice(&checksum(&body).to_le_bytes());
+    bytes.extend_from_slice(&payload_checksum(&body).to_le_bytes());
     bytes.extend_from_slice(&body);
     write_atomic(path, &bytes)
 }
@@ -86,12 +114,16 @@ pub fn load_checkpoint(path: &Path) -> Result<(ExperimentConfig, TrainerState)> 
         return Err(bad("not an rlnn checkpoint (bad magic bytes)"));
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-    if version != VERSION {
-        return Err(Error::bad_file(
-            path,
-            format!("checkpoint format version {version}, this build reads {VERSION}"),
-        ));
-    }
+    let checksum = match version {
+        1 => payload_checksum_v1,
+        VERSION => payload_checksum,
+        _ => {
+            return Err(Error::bad_file(
+                path,
+                format!("checkpoint format version {version}, this build reads 1 to {VERSION}"),
+            ));
+        }
+    };
     let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
     let sum = u64::from_le_bytes(bytes[20..28].try_into().expect("8 bytes"));
     let body = &bytes[HEADER_LEN..];
@@ -114,4 +146,73 @@ pub fn load_checkpoint(path: &Path) -> Result<(ExperimentConfig, TrainerState)> 
         &format!("{} (embedded config)", path.display()),
     )?;
     Ok((config, payload.state))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::Trainer;
+
+    fn trained() -> (ExperimentConfig, TrainerState) {
+        let config = ExperimentConfig {
+            epochs: 1,
+            steps_per_epoch: 50,
+            ..ExperimentConfig::default()
+        };
+        let map = config.load_map().unwrap();
+        let mut trainer = Trainer::new(&config, &map).unwrap();
+        trainer.run_epoch().unwrap();
+        (config, trainer.snapshot().clone())
+    }
+
+    fn scratch(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("rlnn-checkpoint-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    #[test]
+    fn version_1_files_still_load() {
+        let (config, state) = trained();
+        let path = scratch("v1.bin");
+        save_checkpoint(&path, &config, &state).unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        assert_eq!(bytes[8..12], VERSION.to_le_bytes());
+        // Rewrite the header as version 1 wrote it: same payload, byte-wise FNV-1a.
+        let sum = payload_checksum_v1(&bytes[HEADER_LEN..]);
+        bytes[8..12].copy_from_slice(&1u32.to_le_bytes());
+        bytes[20..28].copy_from_slice(&sum.to_le_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        let (_, loaded) = load_checkpoint(&path).unwrap();
+        assert_eq!(
+            postcard::to_stdvec(&loaded).unwrap(),
+            postcard::to_stdvec(&state).unwrap()
+        );
+        // A version-2 checksum in a version-1 header is damage, not a valid file.
+        let sum = payload_checksum(&bytes[HEADER_LEN..]);
+        bytes[20..28].copy_from_slice(&sum.to_le_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        assert!(
+            load_checkpoint(&path)
+                .unwrap_err()
+                .to_string()
+                .contains("checksum")
+        );
+    }
+
+    #[test]
+    fn the_checksum_sees_every_word_and_the_length() {
+        let data: Vec<u8> = (0..37u8).collect();
+        let sum = payload_checksum(&data);
+        for i in 0..data.len() {
+            let mut flipped = data.clone();
+            flipped[i] ^= 0x10;
+            assert_ne!(payload_checksum(&flipped), sum, "flip at byte {i}");
+        }
+        // Zero padding of the last word must not hide a trailing zero byte.
+        let mut padded = data.clone();
+        padded.push(0);
+        assert_ne!(payload_checksum(&padded), sum);
+        assert_ne!(payload_checksum(&data[..36]), sum);
+    }
 }

@@ -14,7 +14,7 @@ mod runner;
 mod sweep;
 mod trajectory;
 
-pub use checkpoint::{load_checkpoint, save_checkpoint, write_atomic};
+pub use checkpoint::{load_checkpoint, payload_checksum, save_checkpoint, write_atomic};
 pub use compare::{ParallelObserver, compare, compare_csv, run_name};
 pub use config::{Algo, ExperimentConfig, KEY_DOCS, TrajectoryConfig, key_doc};
 pub use coverage::CoverageGrid;

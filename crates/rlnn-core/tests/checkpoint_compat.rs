@@ -1,0 +1,37 @@
+//! Checkpoints written by earlier builds still resume, bit-identically.
+//!
+//! `fixtures/checkpoint_v1_paper_2x40.bin` was written by the build before checkpoint format
+//! version 2 (and before the replay buffer's rows were interleaved in memory):
+//! `rlnn train --epochs 2 --steps-per-epoch 40` on the defaults.
+
+use std::path::Path;
+
+use rlnn_core::experiment::{ExperimentConfig, Trainer, load_checkpoint, model_bytes};
+
+#[test]
+fn a_version_1_checkpoint_resumes_as_if_never_stopped() {
+    let fixture =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/checkpoint_v1_paper_2x40.bin");
+    let (config, state) = load_checkpoint(&fixture).unwrap();
+    assert_eq!(
+        (config.epochs, config.steps_per_epoch, state.epoch),
+        (2, 40, 2)
+    );
+    let config = ExperimentConfig {
+        epochs: 3,
+        ..config
+    };
+    let map = config.load_map().unwrap();
+
+    let mut resumed = Trainer::from_state(&config, &map, state).unwrap();
+    resumed.run_epoch().unwrap();
+    let mut fresh = Trainer::new(&config, &map).unwrap();
+    for _ in 0..3 {
+        fresh.run_epoch().unwrap();
+    }
+    assert_eq!(resumed.state().metrics, fresh.state().metrics);
+    assert_eq!(
+        model_bytes(&resumed.state().learner),
+        model_bytes(&fresh.state().learner)
+    );
+}
