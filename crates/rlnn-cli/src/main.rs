@@ -10,6 +10,12 @@ use clap::Parser;
 use clap::error::ErrorKind;
 use rlnn_core::one_line;
 
+/// Every product of the batched passes goes through matrixmultiply, which allocates a 64-byte
+/// aligned packing buffer per call; glibc serves each such allocation by consolidating its
+/// free lists (7% of a paper run). mimalloc serves them from a per-thread free list.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     let cli = match cli::Cli::try_parse() {
         Ok(cli) => cli,
