@@ -471,6 +471,8 @@ impl Mlp {
             ..
         } = ws;
         let q = q.rows(0, n);
+        // H's whole storage, capacity x hidden column-major: H[b, k] is h_storage[k * cap + b].
+        let (h_storage, cap) = (hidden.as_slice(), hidden.nrows());
         let h = hidden.rows(0, n);
         let mut d_out = delta_out.rows_mut(0, n);
 
@@ -497,12 +499,15 @@ impl Mlp {
             let d = e * inv_n;
             d_out[(b, a)] = d;
             grads.b2[a] += d;
-        }
-        // dW2[a, k] += d_b H[b, k] over the samples in order, one column of H (contiguous
-        // over the batch) at a time.
-        for (mut g_col, h_col) in grads.w2.column_iter_mut().zip(h.column_iter()) {
-            for ((&a, h), d_row) in actions.iter().zip(h_col.as_slice()).zip(d_out.row_iter()) {
-                g_col[a] += d_row[a] * h;
+            // dW2[a, :] += d H[b, :]: row a of dW2 and row b of H, both strided, walked as
+            // slices (nalgebra's row views pay for their dynamic strides per element). The 16
+            // updates are independent, so a run of samples with the same action does not wait
+            // on itself.
+            let g_row = grads.w2.as_mut_slice()[a..]
+                .iter_mut()
+                .step_by(shape.outputs);
+            for (g, &h) in g_row.zip(h_storage[b..].iter().step_by(cap)) {
+                *g += d * h;
             }
         }
 
