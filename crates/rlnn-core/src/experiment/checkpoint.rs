@@ -94,14 +94,15 @@ pub fn save_checkpoint(path: &Path, config: &ExperimentConfig, state: &TrainerSt
         config_toml: config.to_toml_string(),
         state,
     };
-    let body = postcard::to_stdvec(&payload)
+    // Encoded straight after a zeroed header, which is filled in after: one buffer of the
+    // file's size, not a payload buffer and then a copy of it.
+    let mut bytes = postcard::to_extend(&payload, vec![0; HEADER_LEN])
         .map_err(|e| Error::bad_file(path, format!("cannot encode checkpoint: {e}")))?;
-    let mut bytes = Vec::with_capacity(HEADER_LEN + body.len());
-    bytes.extend_from_slice(MAGIC);
-    bytes.extend_from_slice(&VERSION.to_le_bytes());
-    bytes.extend_from_slice(&(body.len() as u64).to_le_bytes());
-    bytes.extend_from_slice(&payload_checksum(&body).to_le_bytes());
-    bytes.extend_from_slice(&body);
+    let (header, body) = bytes.split_at_mut(HEADER_LEN);
+    header[..8].copy_from_slice(MAGIC);
+    header[8..12].copy_from_slice(&VERSION.to_le_bytes());
+    header[12..20].copy_from_slice(&(body.len() as u64).to_le_bytes());
+    header[20..28].copy_from_slice(&payload_checksum(body).to_le_bytes());
     write_atomic(path, &bytes)
 }
 
