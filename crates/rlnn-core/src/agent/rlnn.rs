@@ -1,6 +1,7 @@
 //! The RLNN agent: Q-learning whose Q-function is the back-propagation network (section 3),
 //! trained after every action on the newest transition plus replayed experience.
 
+use nalgebra::SimdPartialOrd;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
@@ -348,14 +349,24 @@ impl RlnnAgent {
         } = &mut self.scratch;
         let bootstrap_net = self.target.as_ref().unwrap_or(&self.net);
         let q_next = bootstrap_net.forward_batch(&batch.next_obs, ws);
+        // max_a Q(next, a) of every sample, a column (contiguous over the batch) at a time;
+        // nalgebra's `row(b).max()` folds the same way but through a strided iterator.
         targets.clear();
-        for (b, (&r, &terminal)) in batch.rewards.iter().zip(&batch.terminals).enumerate() {
+        targets.extend_from_slice(q_next.column(0).as_slice());
+        for column in q_next.column_iter().skip(1) {
+            for (max, &q) in targets.iter_mut().zip(column.as_slice()) {
+                *max = max.simd_max(q);
+            }
+        }
+        for ((target, &r), &terminal) in
+            targets.iter_mut().zip(&batch.rewards).zip(&batch.terminals)
+        {
             let ends = terminal && self.config.terminal_on_collision;
-            targets.push(if ends {
+            *target = if ends {
                 r
             } else {
-                r + self.config.gamma * q_next.row(b).max()
-            });
+                r + self.config.gamma * *target
+            };
         }
     }
 }
