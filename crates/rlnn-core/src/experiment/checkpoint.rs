@@ -94,10 +94,15 @@ pub fn save_checkpoint(path: &Path, config: &ExperimentConfig, state: &TrainerSt
         config_toml: config.to_toml_string(),
         state,
     };
-    // Encoded straight after a zeroed header, which is filled in after: one buffer of the
-    // file's size, not a payload buffer and then a copy of it.
-    let mut bytes = postcard::to_extend(&payload, vec![0; HEADER_LEN])
-        .map_err(|e| Error::bad_file(path, format!("cannot encode checkpoint: {e}")))?;
+    // Encoded straight after a zeroed header, which is filled in after, into a buffer sized
+    // exactly first: one file-sized buffer, not a doubling one and then a copy of it (each
+    // fresh page costs a fault, and the payload is 8 MB in a paper run).
+    let encode_error =
+        |e: postcard::Error| Error::bad_file(path, format!("cannot encode checkpoint: {e}"));
+    let size = postcard::experimental::serialized_size(&payload).map_err(encode_error)?;
+    let mut bytes = Vec::with_capacity(HEADER_LEN + size);
+    bytes.resize(HEADER_LEN, 0);
+    let mut bytes = postcard::to_extend(&payload, bytes).map_err(encode_error)?;
     let (header, body) = bytes.split_at_mut(HEADER_LEN);
     header[..8].copy_from_slice(MAGIC);
     header[8..12].copy_from_slice(&VERSION.to_le_bytes());
