@@ -281,12 +281,13 @@ def py_train_seconds(tmp: Path, config: dict[str, Any], epochs: int, steps: int)
     return time.perf_counter() - t
 
 
-def bench_sb3(steps: int, notes: list[str], exploration: str = "epsilon") -> tuple[float, list[int]] | None:
+def bench_sb3(steps: int, notes: list[str], exploration: str = "epsilon", seed: int = 0) -> tuple[float, list[int]] | None:
     """Env steps/s of Stable-Baselines3 DQN with the paper's network on rlnn's gymnasium env,
     and its collisions per 1000 steps (torch and stable-baselines3 are optional; a note says
     when they are missing). ``exploration``: ``"epsilon"`` (SB3's default epsilon-greedy
     schedule) or ``"boltzmann"`` (rlnn's: softmax of Q / T, T = max(0.001, 0.2 * 0.97^epoch)
-    with 1000-step epochs), so the learners can be compared with the same exploration."""
+    with 1000-step epochs), so the learners can be compared with the same exploration. ``seed``
+    seeds SB3 (its networks, replay sampling, the env) and the Boltzmann draws."""
     try:
         import torch
         from stable_baselines3 import DQN
@@ -327,9 +328,9 @@ def bench_sb3(steps: int, notes: list[str], exploration: str = "epsilon") -> tup
     model = cls(
         "MlpPolicy", env, policy_kwargs={"net_arch": [16], "activation_fn": torch.nn.Sigmoid},
         batch_size=32, train_freq=1, gradient_steps=1, learning_starts=32, buffer_size=100_000,
-        learning_rate=0.02, gamma=0.95, seed=0, device="cpu", verbose=0,
+        learning_rate=0.02, gamma=0.95, seed=seed, device="cpu", verbose=0,
     )
-    model._rng = np.random.default_rng(0)  # type: ignore[attr-defined]
+    model._rng = np.random.default_rng(seed)  # type: ignore[attr-defined]
     cb = Collisions()
     t = time.perf_counter()
     model.learn(total_timesteps=steps, callback=cb)

@@ -31,3 +31,42 @@ def test_bench_quick_writes_the_table(tmp_path: Path) -> None:
     assert "| system | env steps/s |" in r.stdout
     for fig in ("step_vs_obstacles", "train_vs_hidden", "train_vs_batch", "time_vs_epochs"):
         assert (tmp_path / "figures" / f"bench_{fig}.png").stat().st_size > 0
+
+
+def _has_sb3() -> bool:
+    import importlib.util
+
+    return all(importlib.util.find_spec(m) is not None for m in ("torch", "stable_baselines3"))
+
+
+def test_learning_comparison_quick(tmp_path: Path) -> None:
+    out = tmp_path / "BENCHMARKS.md"
+    out.write_text("# Benchmarks\n\nkept as it was\n")
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "learning.py"), "--quick", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    text = out.read_text()
+    if not _has_sb3():
+        assert "not installed" in r.stdout
+        assert text == "# Benchmarks\n\nkept as it was\n"
+        return
+    assert text.startswith("# Benchmarks\n\nkept as it was\n")
+    assert text.count("<!-- bench:learning:start -->") == 1 and "<!-- bench:learning:end -->" in text
+    for learner in ("RLNN (`rlnn train`, defaults)", "SB3 DQN, epsilon-greedy", "SB3 DQN, rlnn's Boltzmann rule"):
+        assert f"| {learner} |" in text, learner
+    assert (tmp_path / "figures" / "bench_learning_seeds.png").stat().st_size > 0
+
+
+def test_learning_comparison_refuses_partial_epochs() -> None:
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "learning.py"), "--steps", "1500"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 2
+    assert "multiple of 1000" in r.stderr

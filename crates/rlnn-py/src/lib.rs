@@ -26,6 +26,13 @@ mod worlds;
 
 use pyo3::prelude::*;
 
+/// The module's Rust allocations (not Python's) go through mimalloc, as the `rlnn` CLI's do:
+/// matrixmultiply allocates an aligned packing buffer for every batched product, which glibc
+/// serves slowly. Memory never crosses allocators: a numpy array made from a Rust `Vec` is
+/// freed by Rust.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Raise a Rust panic inside a guarded call: lets the tests check that a panic becomes an
 /// `rlnn.RlnnError` rather than an abort. Not part of the public API.
 #[pyfunction]
