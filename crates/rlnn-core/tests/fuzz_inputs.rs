@@ -253,11 +253,10 @@ proptest! {
         match ExperimentConfig::from_toml_str(&text, "fuzz-config.toml") {
             Ok(config) => {
                 // A config that validates must start a run (not run it: that costs seconds).
-                if let Ok(map) = config.load_map() {
-                    if let Err(e) = Trainer::new(&config, &map) {
+                if let Ok(map) = config.load_map()
+                    && let Err(e) = Trainer::new(&config, &map) {
                         assert_one_line(&e.to_string(), "");
                     }
-                }
             }
             Err(e) => assert_one_line(&e.to_string(), "fuzz-config.toml"),
         }
@@ -382,11 +381,10 @@ proptest! {
         match load_checkpoint(&path) {
             Err(e) => assert_one_line(&e.to_string(), &path.display().to_string()),
             Ok((config, state)) => {
-                if let Ok(map) = config.load_map() {
-                    if let Ok(mut trainer) = Trainer::from_state(&config, &map, state) {
+                if let Ok(map) = config.load_map()
+                    && let Ok(mut trainer) = Trainer::from_state(&config, &map, state) {
                         let _ = trainer.run_epoch();
                     }
-                }
             }
         }
     }

@@ -95,8 +95,10 @@ fn angles_wrap_into_minus_pi_pi() {
 
 #[test]
 fn config_rejects_steps_longer_than_the_radius() {
-    let mut robot = RobotConfig::default();
-    robot.step_seconds = 1.0;
+    let mut robot = RobotConfig {
+        step_seconds: 1.0,
+        ..RobotConfig::default()
+    };
     let err = robot.validate("env.robot").unwrap_err().to_string();
     assert!(
         err.contains("env.robot.wheel_speeds") && err.contains("radius"),

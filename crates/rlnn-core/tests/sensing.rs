@@ -88,8 +88,8 @@ fn back_sensors_see_behind() {
             d[i]
         );
     }
-    for i in 0..6 {
-        assert_eq!(d[i], 0.8, "front/side sensor {i} must see nothing");
+    for (i, &distance) in d[..6].iter().enumerate() {
+        assert_eq!(distance, 0.8, "front/side sensor {i} must see nothing");
     }
 }
 
