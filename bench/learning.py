@@ -121,10 +121,13 @@ def main(argv: list[str] | None = None) -> int:
     ours_total, ours_tail, _ = stats[LEARNERS[0]]
     best_total = min(stats[label][0] for label in LEARNERS[1:])
     best_tail = min(stats[label][1] for label in LEARNERS[1:])
+    def relation(ours: float, theirs: float) -> str:
+        return "at most" if ours <= theirs else "above"
+
     verdict = (
-        f"The RLNN's mean total is {'at most' if ours_total <= best_total else 'above'} the better SB3 run's "
-        f"({ours_total:.1f} against {best_total:.1f}), and its mean over the last {tail:,},000 steps "
-        f"{'at most' if ours_tail <= best_tail else 'above'} it ({ours_tail:.1f} against {best_tail:.1f})."
+        f"In all, the RLNN's mean is {relation(ours_total, best_total)} the better SB3 learner's "
+        f"({ours_total:.1f} against {best_total:.1f}); over the last {tail:,},000 steps it is "
+        f"{relation(ours_tail, best_tail)} the better SB3 learner's ({ours_tail:.1f} against {best_tail:.1f})."
     )
     rows = [
         f"| {label} | {total:.1f} | {last:.1f} | {', '.join(str(t) for t in totals)} |"
