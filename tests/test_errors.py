@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import errno
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import pytest
@@ -135,6 +136,29 @@ def test_predict_checks_dtype_shape_and_layout(obs: object, problem: str) -> Non
     net = rlnn.train(epochs=1, steps_per_epoch=20, progress=False).model
     with pytest.raises(rlnn.ArgumentError, match=problem):
         net.predict(obs)
+
+
+@pytest.mark.parametrize(
+    ("call", "problem"),
+    [
+        (lambda: rlnn.generate_map(-1), "seed must be an integer in 0..2\\*\\*64, got -1"),
+        (lambda: rlnn.generate_map(2**64), "seed must be an integer in 0..2\\*\\*64, got 18446744073709551616"),
+        (lambda: rlnn.generate_map(0, obstacles=-3), "obstacles must be a non-negative integer, got -3"),
+        (lambda: rlnn.evaluate("no-such-run", steps=-1), "steps must be a non-negative integer, got -1"),
+        (lambda: rlnn.evaluate("no-such-run", seed=-5), "seed must be an integer in 0..2\\*\\*64, got -5"),
+    ],
+)
+def test_experiment_helpers_name_an_out_of_range_int(call: Callable[[], object], problem: str) -> None:
+    # Checked before anything runs (the run folder is not even looked at): PyO3's own
+    # extraction raised OverflowError, naming neither the argument nor its range.
+    with pytest.raises(rlnn.ArgumentError, match=problem):
+        call()
+
+
+def test_experiment_helpers_take_numpy_ints_and_refuse_floats() -> None:
+    assert len(rlnn.generate_map(np.int64(3), obstacles=np.int32(5)).obstacles) == 5
+    with pytest.raises(TypeError, match="obstacles must be an int, got 2.5"):
+        rlnn.generate_map(0, obstacles=2.5)  # type: ignore[arg-type]
 
 
 def test_qnetwork_from_mismatched_arrays() -> None:

@@ -42,7 +42,7 @@ fn pose_tuple(p: Pose2) -> (f32, f32, f32) {
     (p.x, p.y, p.theta)
 }
 
-fn seed_value(seed: &Bound<'_, PyAny>) -> PyResult<u64> {
+pub(crate) fn seed_value(seed: &Bound<'_, PyAny>) -> PyResult<u64> {
     arrays::integer(seed, "seed", |v| {
         argument_error(format!("seed must be an integer in 0..2**64, got {v}"))
     })

@@ -7,17 +7,35 @@ use pyo3::prelude::*;
 use rlnn_core::experiment::{evaluate as evaluate_core, load_run};
 use rlnn_core::world::{MapGenerator, generate_map as generate_core};
 
+use crate::arrays;
 use crate::convert::serialize_to_py;
-use crate::errors::{CoreResultExt, detach_guarded, guarded};
+use crate::env::seed_value;
+use crate::errors::{CoreResultExt, argument_error, detach_guarded, guarded};
 use crate::maps::{PyMap, resolve_map};
+
+/// A count argument (`obstacles`, `steps`): a non-negative int, or an `ArgumentError` naming it
+/// (PyO3's own extraction raised `OverflowError` for a negative one).
+fn count(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
+    arrays::integer(obj, what, |v| {
+        argument_error(format!("{what} must be a non-negative integer, got {v}"))
+    })
+}
+
+fn obstacles_value(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "obstacles")
+}
+
+fn steps_value(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "steps")
+}
 
 /// A random map from `seed`: discs, boxes and convex polygons with every gap at least `min_gap`
 /// metres, the start pose always free. The same arguments give the same map.
 #[pyfunction]
 #[pyo3(signature = (seed, *, obstacles = 12, width = 8.0, height = 8.0, min_gap = 0.7, min_size = 0.2, max_size = 0.6))]
 pub fn generate_map(
-    seed: u64,
-    obstacles: usize,
+    #[pyo3(from_py_with = seed_value)] seed: u64,
+    #[pyo3(from_py_with = obstacles_value)] obstacles: usize,
     width: f32,
     height: f32,
     min_gap: f32,
@@ -45,8 +63,8 @@ pub fn evaluate<'py>(
     py: Python<'py>,
     run_dir: PathBuf,
     map: Option<&Bound<'py, PyAny>>,
-    steps: usize,
-    seed: u64,
+    #[pyo3(from_py_with = steps_value)] steps: usize,
+    #[pyo3(from_py_with = seed_value)] seed: u64,
 ) -> PyResult<Bound<'py, PyAny>> {
     let map = map.map(resolve_map).transpose()?;
     let result = detach_guarded(py, move || -> rlnn_core::Result<_> {

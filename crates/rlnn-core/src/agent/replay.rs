@@ -45,7 +45,8 @@ pub struct ReplayBuffer {
     outcomes: Vec<Outcome>,
 }
 
-/// What followed a stored transition's action (16 bytes: never split across cache lines).
+/// What followed a stored transition's action: 16 bytes, so at the allocator's 16-byte alignment
+/// one never straddles two cache lines.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Outcome {
     action: usize,
