@@ -165,6 +165,22 @@ pub enum Backend {
     Ray,
 }
 
+/// A Ray Tune trial scheduler.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Scheduler {
+    /// Asynchronous successive halving: stops the worst trials at each rung.
+    Asha,
+}
+
+/// Which way a scheduler's metric is better.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mode {
+    /// Higher is better (reward).
+    Max,
+    /// Lower is better (collisions).
+    Min,
+}
+
 #[derive(Debug, Args)]
 pub struct SweepArgs {
     /// The sweep spec (TOML): base config, swept params, seeds, maps, algos, samples.
@@ -179,6 +195,19 @@ pub struct SweepArgs {
     /// this machine]. Ray backend only.
     #[arg(long)]
     pub address: Option<String>,
+    /// Ray Tune scheduler that stops bad trials early (asha). Ray backend only.
+    #[arg(long, value_enum)]
+    pub scheduler: Option<Scheduler>,
+    /// What the scheduler optimises: a metrics.csv column [default: reward]. Ray backend only.
+    #[arg(long, requires = "scheduler")]
+    pub metric: Option<String>,
+    /// Whether the scheduler maximises or minimises the metric [default: max]. Ray backend only.
+    #[arg(long, value_enum, requires = "scheduler")]
+    pub mode: Option<Mode>,
+    /// Report to Ray Tune every K epochs [default: 1 with a scheduler, else about 50 per
+    /// trial]. Ray backend only.
+    #[arg(long, value_name = "K")]
+    pub report_every: Option<usize>,
     /// Trials run at once [default: one per core].
     #[arg(long)]
     pub workers: Option<usize>,

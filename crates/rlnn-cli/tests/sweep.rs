@@ -277,3 +277,92 @@ fn the_ray_backend_without_a_usable_python_says_how_to_get_one() {
         &["--address", "--backend ray"],
     );
 }
+
+#[cfg(unix)]
+#[test]
+fn the_ray_backend_forwards_every_ray_option_to_python() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempdir("ray-args");
+    let spec = dir.join("s.toml");
+    std::fs::write(&spec, TINY).unwrap();
+    let out = dir.join("out");
+    // A "Python" that records each command line it is given, one per line, and succeeds.
+    let log = dir.join("argv.txt");
+    let fake = dir.join("python");
+    std::fs::write(
+        &fake,
+        format!("#!/bin/sh\necho \"$*\" >> '{}'\nexit 0\n", log.display()),
+    )
+    .unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let ray = |extra: &[&str]| {
+        rlnn()
+            .arg("sweep")
+            .arg(&spec)
+            .arg("--out")
+            .arg(&out)
+            .args(["--backend", "ray"])
+            .args(extra)
+            .env("RLNN_PYTHON", &fake)
+            .output()
+            .unwrap()
+    };
+    let done = ray(&[
+        "--scheduler",
+        "asha",
+        "--metric",
+        "collisions",
+        "--mode",
+        "min",
+        "--report-every",
+        "5",
+        "--workers",
+        "2",
+        "--quiet",
+    ]);
+    assert!(done.status.success(), "{}", stderr(&done));
+    let calls = std::fs::read_to_string(&log).unwrap();
+    let calls: Vec<&str> = calls.lines().collect();
+    assert_eq!(calls[0], "-c import rlnn, ray", "the import probe first");
+    assert_eq!(
+        calls[1],
+        format!(
+            "-m rlnn sweep {} --out {} --backend ray --scheduler asha --metric collisions \
+             --mode min --report-every 5 --workers 2 --quiet",
+            spec.display(),
+            out.display()
+        )
+    );
+    // A metric or a mode means nothing without a scheduler (clap's own usage error).
+    let lone_metric = ray(&["--metric", "collisions"]);
+    assert_eq!(
+        lone_metric.status.code(),
+        Some(2),
+        "{}",
+        stderr(&lone_metric)
+    );
+    assert!(
+        stderr(&lone_metric).contains("--scheduler"),
+        "{}",
+        stderr(&lone_metric)
+    );
+    assert_usage_error(
+        &ray(&["--report-every", "0"]),
+        &["--report-every must be at least 1"],
+    );
+}
+
+#[test]
+fn ray_only_options_are_refused_by_the_local_backend() {
+    let dir = tempdir("local-ray-only");
+    let spec = dir.join("s.toml");
+    std::fs::write(&spec, TINY).unwrap();
+    let out = dir.join("out");
+    for (args, flag) in [
+        (&["--scheduler", "asha"][..], "--scheduler"),
+        (&["--report-every", "3"][..], "--report-every"),
+    ] {
+        assert_usage_error(&run(args, &spec, &out), &[flag, "--backend ray"]);
+    }
+    assert!(!out.exists(), "nothing is written");
+}

@@ -10,7 +10,7 @@ use rlnn_core::experiment::{
 };
 
 use super::{CommandResult, Failure};
-use crate::cli::{Backend, SweepArgs};
+use crate::cli::{Backend, Mode, Scheduler, SweepArgs};
 
 /// The environment variable naming the Python of `--backend ray` (default `python3`).
 pub const PYTHON_VAR: &str = "RLNN_PYTHON";
@@ -24,6 +24,9 @@ pub fn sweep(args: SweepArgs) -> CommandResult {
     }
     if args.max_trials == Some(0) {
         return Err("--max-trials must be at least 1".into());
+    }
+    if args.report_every == Some(0) {
+        return Err("--report-every must be at least 1".into());
     }
     if args.dry_run {
         use std::io::Write as _;
@@ -49,8 +52,15 @@ pub fn sweep(args: SweepArgs) -> CommandResult {
     }
     match args.backend {
         Backend::Local => {
-            if args.address.is_some() {
-                return Err("--address is for --backend ray; the local backend runs here".into());
+            let ray_only = [
+                ("--address", args.address.is_some()),
+                ("--scheduler", args.scheduler.is_some()),
+                ("--report-every", args.report_every.is_some()),
+            ];
+            if let Some((flag, _)) = ray_only.iter().find(|(_, given)| *given) {
+                return Err(
+                    format!("{flag} is for --backend ray; the local backend runs here").into(),
+                );
             }
             local(&spec, trials.len(), &args)
         }
@@ -172,6 +182,18 @@ fn ray(args: &SweepArgs) -> CommandResult {
         .args(["--backend", "ray"]);
     if let Some(address) = &args.address {
         command.args(["--address", address]);
+    }
+    if let Some(Scheduler::Asha) = args.scheduler {
+        command.args(["--scheduler", "asha"]);
+    }
+    if let Some(metric) = &args.metric {
+        command.args(["--metric", metric]);
+    }
+    if let Some(mode) = args.mode {
+        command.args(["--mode", if mode == Mode::Max { "max" } else { "min" }]);
+    }
+    if let Some(k) = args.report_every {
+        command.args(["--report-every", &k.to_string()]);
     }
     if let Some(n) = args.workers {
         command.args(["--workers", &n.to_string()]);
