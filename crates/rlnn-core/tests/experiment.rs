@@ -452,3 +452,25 @@ fn json_configs_may_say_null_for_off() {
         (Some(50), Some(2.0))
     );
 }
+
+#[test]
+fn a_periodic_checkpoint_that_cannot_be_written_fails_the_run_naming_the_file() {
+    // Periodic checkpoints are written in the background; a failed one must still end the run
+    // with an error that names the file, not be lost. A folder where checkpoint.bin goes makes
+    // the write's final rename fail.
+    let dir = tempdir("unwritable-checkpoint");
+    std::fs::create_dir_all(dir.join(files::CHECKPOINT).join("in-the-way")).unwrap();
+    let err = train(
+        &tiny(Algo::Tabular, 0),
+        &RunOptions {
+            out: Some(dir.clone()),
+            overwrite: true,
+        },
+        &mut Silent,
+    )
+    .expect_err("the checkpoint cannot be written");
+    assert!(
+        matches!(err, rlnn_core::Error::Io { .. }) && err.to_string().contains(files::CHECKPOINT),
+        "{err}"
+    );
+}

@@ -90,6 +90,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Save the trainer's config and state to `path`, atomically.
 pub fn save_checkpoint(path: &Path, config: &ExperimentConfig, state: &TrainerState) -> Result<()> {
+    write_atomic(path, &checkpoint_bytes(path, config, state)?)
+}
+
+/// The bytes of a checkpoint of `config` and `state` (`path` names the file in errors).
+pub(super) fn checkpoint_bytes(
+    path: &Path,
+    config: &ExperimentConfig,
+    state: &TrainerState,
+) -> Result<Vec<u8>> {
     let payload = PayloadRef {
         config_toml: config.to_toml_string(),
         state,
@@ -108,7 +117,7 @@ pub fn save_checkpoint(path: &Path, config: &ExperimentConfig, state: &TrainerSt
     header[8..12].copy_from_slice(&VERSION.to_le_bytes());
     header[12..20].copy_from_slice(&(body.len() as u64).to_le_bytes());
     header[20..28].copy_from_slice(&payload_checksum(body).to_le_bytes());
-    write_atomic(path, &bytes)
+    Ok(bytes)
 }
 
 /// Read a checkpoint: its config and trainer state. Every kind of damage is an error naming

@@ -4,10 +4,11 @@
 //! `trajectories.csv`, `model.safetensors`, `checkpoint.bin` and `summary.json`.
 
 use std::path::{Path, PathBuf};
+use std::thread::JoinHandle;
 
 use serde::Serialize;
 
-use super::checkpoint::{load_checkpoint, save_checkpoint, write_atomic};
+use super::checkpoint::{checkpoint_bytes, load_checkpoint, write_atomic};
 use super::config::{Algo, ExperimentConfig};
 use super::learner::Learner;
 use super::metrics::{EpochMetrics, EpochTiming, metrics_csv, timing_csv};
@@ -156,24 +157,73 @@ pub(super) fn prepare_dir(dir: &Path, overwrite: bool) -> Result<()> {
     Ok(())
 }
 
-/// Write every file of the run folder from the trainer's current state.
-fn write_outputs(dir: &Path, trainer: &mut Trainer) -> Result<()> {
+/// The run folder's files (but the config and the summary) from the trainer's current state,
+/// encoded: each path with its bytes, the checkpoint last.
+fn output_files(dir: &Path, trainer: &mut Trainer) -> Result<Vec<(PathBuf, Vec<u8>)>> {
     let config = trainer.config().clone();
     let state = trainer.snapshot();
-    write_atomic(
-        &dir.join(files::METRICS),
-        metrics_csv(&state.metrics).as_bytes(),
-    )?;
-    write_atomic(
-        &dir.join(files::TIMING),
-        timing_csv(&state.timing).as_bytes(),
-    )?;
-    write_atomic(
-        &dir.join(files::TRAJECTORIES),
-        trajectories_csv(&state.trajectories).as_bytes(),
-    )?;
-    write_atomic(&dir.join(files::MODEL), &model_bytes(&state.learner))?;
-    save_checkpoint(&dir.join(files::CHECKPOINT), &config, state)
+    let checkpoint = dir.join(files::CHECKPOINT);
+    let checkpoint_data = checkpoint_bytes(&checkpoint, &config, state)?;
+    Ok(vec![
+        (
+            dir.join(files::METRICS),
+            metrics_csv(&state.metrics).into_bytes(),
+        ),
+        (
+            dir.join(files::TIMING),
+            timing_csv(&state.timing).into_bytes(),
+        ),
+        (
+            dir.join(files::TRAJECTORIES),
+            trajectories_csv(&state.trajectories).into_bytes(),
+        ),
+        (dir.join(files::MODEL), model_bytes(&state.learner)),
+        (checkpoint, checkpoint_data),
+    ])
+}
+
+fn write_files(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
+    files
+        .iter()
+        .try_for_each(|(path, bytes)| write_atomic(path, bytes))
+}
+
+/// Write every file of the run folder from the trainer's current state.
+fn write_outputs(dir: &Path, trainer: &mut Trainer) -> Result<()> {
+    write_files(&output_files(dir, trainer)?)
+}
+
+/// Periodic checkpoints, written on a thread of their own while training goes on: each is
+/// encoded first (so it is exactly the state of its epoch), then its files are written and
+/// synced to disk. At most one is in flight: the next one, and everything after training, waits
+/// for it, and a failed write is reported there. Dropping waits too, so no write outlives the
+/// run.
+#[derive(Default)]
+struct BackgroundWrites(Option<JoinHandle<Result<()>>>);
+
+impl BackgroundWrites {
+    fn start(&mut self, files: Vec<(PathBuf, Vec<u8>)>) -> Result<()> {
+        self.wait()?;
+        self.0 = Some(std::thread::spawn(move || write_files(&files)));
+        Ok(())
+    }
+
+    fn wait(&mut self) -> Result<()> {
+        match self.0.take() {
+            None => Ok(()),
+            Some(writer) => writer
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+        }
+    }
+}
+
+impl Drop for BackgroundWrites {
+    fn drop(&mut self) {
+        if let Some(writer) = self.0.take() {
+            let _ = writer.join();
+        }
+    }
 }
 
 /// Train `config` from scratch.
@@ -225,10 +275,16 @@ fn drive(
     observer: &mut dyn Observer,
 ) -> Result<RunOutput> {
     let every = trainer.config().checkpoint_every;
+    let mut writes = BackgroundWrites::default();
     let outcome = trainer.run(observer, |t| match dir {
-        Some(dir) if every > 0 && t.epoch() % every == 0 && !t.is_done() => write_outputs(dir, t),
+        Some(dir) if every > 0 && t.epoch() % every == 0 && !t.is_done() => {
+            writes.start(output_files(dir, t)?)
+        }
         _ => Ok(()),
     });
+    // Before anything else reads or writes the folder, the last periodic checkpoint is on disk
+    // (or its failure is the run's error).
+    writes.wait()?;
     match outcome {
         Ok(()) => {}
         Err(e @ Error::Interrupted { .. }) => {
