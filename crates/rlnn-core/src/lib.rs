@@ -17,6 +17,7 @@ pub mod agent;
 pub mod env;
 mod error;
 pub mod experiment;
+mod hash;
 pub mod input;
 pub mod nn;
 pub mod sensors;

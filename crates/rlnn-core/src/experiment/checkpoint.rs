@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::ExperimentConfig;
 use super::runner::TrainerState;
+use crate::hash::{fnv1a, fnv1a_words};
 use crate::{Error, Result};
 
 const MAGIC: &[u8; 8] = b"RLNNCKPT";
@@ -33,30 +34,12 @@ struct PayloadRef<'a> {
     state: &'a TrainerState,
 }
 
-const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
-const FNV_PRIME: u64 = 0x0100_0000_01b3;
-
-/// The checksum a version-2 checkpoint's header holds for its payload: FNV-1a 64 over the
-/// payload as little-endian `u64` words (the last one zero-padded), then its length.
-///
-/// A word at a time rather than FNV's byte at a time: a paper run writes ten checkpoints of
-/// 8 MB, and the byte loop took 2% of the run. Each step is a bijection of the running hash,
-/// so any one changed word changes the result; with the length, truncation does too.
+/// The checksum a version-2 checkpoint's header holds for its payload: FNV-1a 64's steps over
+/// the payload as little-endian `u64` words (the last one zero-padded), then over its length.
+/// Not byte-wise FNV-1a as in version 1: a paper run writes ten checkpoints of 8 MB, and the
+/// byte loop took 2% of the run.
 pub fn payload_checksum(bytes: &[u8]) -> u64 {
-    let words = bytes.chunks_exact(8);
-    let mut tail = [0u8; 8];
-    tail[..words.remainder().len()].copy_from_slice(words.remainder());
-    words
-        .map(|w| u64::from_le_bytes(w.try_into().expect("8 bytes")))
-        .chain([u64::from_le_bytes(tail), bytes.len() as u64])
-        .fold(FNV_OFFSET, |h, w| (h ^ w).wrapping_mul(FNV_PRIME))
-}
-
-/// Version 1's checksum: FNV-1a 64 over the payload's bytes.
-fn payload_checksum_v1(bytes: &[u8]) -> u64 {
-    bytes
-        .iter()
-        .fold(FNV_OFFSET, |h, &b| (h ^ b as u64).wrapping_mul(FNV_PRIME))
+    fnv1a_words(bytes)
 }
 
 /// Write `bytes` to `path` so that a crash at any moment leaves either the old file or the new
@@ -130,7 +113,7 @@ pub fn load_checkpoint(path: &Path) -> Result<(ExperimentConfig, TrainerState)> 
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
     let checksum = match version {
-        1 => payload_checksum_v1,
+        1 => fnv1a,
         VERSION => payload_checksum,
         _ => {
             return Err(Error::bad_file(
@@ -194,7 +177,7 @@ mod tests {
         let mut bytes = std::fs::read(&path).unwrap();
         assert_eq!(bytes[8..12], VERSION.to_le_bytes());
         // Rewrite the header as version 1 wrote it: same payload, byte-wise FNV-1a.
-        let sum = payload_checksum_v1(&bytes[HEADER_LEN..]);
+        let sum = fnv1a(&bytes[HEADER_LEN..]);
         bytes[8..12].copy_from_slice(&1u32.to_le_bytes());
         bytes[20..28].copy_from_slice(&sum.to_le_bytes());
         std::fs::write(&path, &bytes).unwrap();
@@ -213,21 +196,5 @@ mod tests {
                 .to_string()
                 .contains("checksum")
         );
-    }
-
-    #[test]
-    fn the_checksum_sees_every_word_and_the_length() {
-        let data: Vec<u8> = (0..37u8).collect();
-        let sum = payload_checksum(&data);
-        for i in 0..data.len() {
-            let mut flipped = data.clone();
-            flipped[i] ^= 0x10;
-            assert_ne!(payload_checksum(&flipped), sum, "flip at byte {i}");
-        }
-        // Zero padding of the last word must not hide a trailing zero byte.
-        let mut padded = data.clone();
-        padded.push(0);
-        assert_ne!(payload_checksum(&padded), sum);
-        assert_ne!(payload_checksum(&data[..36]), sum);
     }
 }

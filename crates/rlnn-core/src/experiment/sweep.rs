@@ -31,6 +31,7 @@ use super::config::{Algo, ExperimentConfig};
 use super::metrics::EpochMetrics;
 use super::run::{RunOptions, WindowMeans, files, resume, train};
 use super::runner::{EpochReport, Observer, stream_seed};
+use crate::hash::fnv1a;
 use crate::world::Map;
 use crate::{Error, Result};
 
@@ -980,13 +981,6 @@ fn unique_nonempty<T: PartialEq + std::fmt::Debug>(
         }
     }
     Ok(())
-}
-
-/// FNV-1a 64 of `bytes`: trial names and per-key draw seeds, stable across platforms.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
 }
 
 impl Trial {
