@@ -33,6 +33,30 @@ fn run(args: &[&str], spec: &Path, out: &Path) -> Output {
         .expect("the binary runs")
 }
 
+/// `rlnn sweep SPEC --out OUT --backend ray EXTRA...` with `python` as its Python.
+fn ray_sweep(spec: &Path, out: &Path, python: &Path, extra: &[&str]) -> Output {
+    rlnn()
+        .arg("sweep")
+        .arg(spec)
+        .arg("--out")
+        .arg(out)
+        .args(["--backend", "ray"])
+        .args(extra)
+        .env("RLNN_PYTHON", python)
+        .output()
+        .expect("the binary runs")
+}
+
+/// An executable shell script `dir/python` with `body`, standing in for Python.
+#[cfg(unix)]
+fn fake_python(dir: &Path, body: &str) -> PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    let fake = dir.join("python");
+    std::fs::write(&fake, format!("#!/bin/sh\n{body}")).unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    fake
+}
+
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
@@ -239,36 +263,16 @@ fn the_ray_backend_without_a_usable_python_says_how_to_get_one() {
     let spec = dir.join("s.toml");
     std::fs::write(&spec, TINY).unwrap();
     let out = dir.join("out");
-    let missing = rlnn()
-        .arg("sweep")
-        .arg(&spec)
-        .arg("--out")
-        .arg(&out)
-        .args(["--backend", "ray"])
-        .env("RLNN_PYTHON", dir.join("no-such-python"))
-        .output()
-        .unwrap();
+    let missing = ray_sweep(&spec, &out, &dir.join("no-such-python"), &[]);
     assert_usage_error(&missing, &["--backend ray", "RLNN_PYTHON", "rlnn[ray]"]);
-    // A "Python" that cannot import ray.
-    let fake = dir.join("python");
-    std::fs::write(
-        &fake,
-        "#!/bin/sh\necho \"ModuleNotFoundError: No module named 'ray'\" >&2\nexit 1\n",
-    )
-    .unwrap();
     #[cfg(unix)]
     {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
-        let no_ray = rlnn()
-            .arg("sweep")
-            .arg(&spec)
-            .arg("--out")
-            .arg(&out)
-            .args(["--backend", "ray"])
-            .env("RLNN_PYTHON", &fake)
-            .output()
-            .unwrap();
+        // A "Python" that cannot import ray.
+        let fake = fake_python(
+            &dir,
+            "echo \"ModuleNotFoundError: No module named 'ray'\" >&2\nexit 1\n",
+        );
+        let no_ray = ray_sweep(&spec, &out, &fake, &[]);
         assert_usage_error(&no_ray, &["No module named 'ray'", "RLNN_PYTHON"]);
     }
     assert!(!out.exists());
@@ -281,32 +285,17 @@ fn the_ray_backend_without_a_usable_python_says_how_to_get_one() {
 #[cfg(unix)]
 #[test]
 fn the_ray_backend_forwards_every_ray_option_to_python() {
-    use std::os::unix::fs::PermissionsExt;
     let dir = tempdir("ray-args");
     let spec = dir.join("s.toml");
     std::fs::write(&spec, TINY).unwrap();
     let out = dir.join("out");
     // A "Python" that records each command line it is given, one per line, and succeeds.
     let log = dir.join("argv.txt");
-    let fake = dir.join("python");
-    std::fs::write(
-        &fake,
-        format!("#!/bin/sh\necho \"$*\" >> '{}'\nexit 0\n", log.display()),
-    )
-    .unwrap();
-    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
-    let ray = |extra: &[&str]| {
-        rlnn()
-            .arg("sweep")
-            .arg(&spec)
-            .arg("--out")
-            .arg(&out)
-            .args(["--backend", "ray"])
-            .args(extra)
-            .env("RLNN_PYTHON", &fake)
-            .output()
-            .unwrap()
-    };
+    let fake = fake_python(
+        &dir,
+        &format!("echo \"$*\" >> '{}'\nexit 0\n", log.display()),
+    );
+    let ray = |extra: &[&str]| ray_sweep(&spec, &out, &fake, extra);
     let done = ray(&[
         "--scheduler",
         "asha",
