@@ -7,7 +7,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rlnn_core::Real;
-use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, TabularConfig};
+use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, TabularConfig, Transition};
 use rlnn_core::nn::{Mlp, MlpShape};
 
 /// `(obs, action, reward, next_obs, terminal)`.
@@ -36,14 +36,14 @@ fn transitions() -> Vec<Transition> {
 fn bench_learn(c: &mut Criterion, name: &str, agent: &mut dyn Agent) {
     let data = transitions();
     for (o, a, r, n, t) in data.iter().cycle().take(20_000) {
-        agent.learn(o, *a, *r, n, *t);
+        agent.learn(Transition::new(o, *a, *r, n, *t));
     }
     let mut i = 0;
     c.bench_function(name, |b| {
         b.iter(|| {
             let (o, a, r, n, t) = &data[i % data.len()];
             i += 1;
-            black_box(agent.learn(black_box(o), *a, *r, n, *t))
+            black_box(agent.learn(Transition::new(black_box(o), *a, *r, n, *t)))
         })
     });
 }

@@ -10,16 +10,32 @@ pub use crate::world::Action;
 use crate::world::{Map, Pose2, RobotConfig, World};
 use crate::{Error, Real, Result};
 
-/// Rewards of paper eq. 5.
+/// Rewards of paper eq. 5, per action.
+///
+/// Eq. 5 pays "0.02 for forward action" and "-0.01 for rotation action" without saying which of
+/// the five motion patterns count as forward: `forward` and `rotation` set the classes, and the
+/// optional per-action keys override them for one action (absent: the class's value).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardConfig {
-    /// For FORWARD, RIGHT FORWARD and LEFT FORWARD (paper: +0.02).
+    /// For FORWARD, and for RIGHT FORWARD and LEFT FORWARD unless set below (paper: +0.02).
     pub forward: Real,
-    /// For RIGHT ROTATION and LEFT ROTATION (paper: -0.01).
+    /// For RIGHT ROTATION and LEFT ROTATION unless set below (paper: -0.01).
     pub rotation: Real,
     /// For a move that would hit a wall or an obstacle, instead of the above (paper: -1.00).
     pub collision: Real,
+    /// For RIGHT FORWARD; absent: `forward`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub right_forward: Option<Real>,
+    /// For LEFT FORWARD; absent: `forward`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left_forward: Option<Real>,
+    /// For RIGHT ROTATION; absent: `rotation`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub right_rotation: Option<Real>,
+    /// For LEFT ROTATION; absent: `rotation`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left_rotation: Option<Real>,
 }
 
 impl Default for RewardConfig {
@@ -28,7 +44,44 @@ impl Default for RewardConfig {
             forward: 0.02,
             rotation: -0.01,
             collision: -1.0,
+            right_forward: None,
+            left_forward: None,
+            right_rotation: None,
+            left_rotation: None,
         }
+    }
+}
+
+impl RewardConfig {
+    /// The reward of a move by `action` that does not collide.
+    pub fn of(&self, action: Action) -> Real {
+        let own = match action {
+            Action::Forward => None,
+            Action::RightForward => self.right_forward,
+            Action::LeftForward => self.left_forward,
+            Action::RightRotation => self.right_rotation,
+            Action::LeftRotation => self.left_rotation,
+        };
+        own.unwrap_or(if action.is_forward() {
+            self.forward
+        } else {
+            self.rotation
+        })
+    }
+
+    /// Every key with its value, absent per-action keys left out: what validation checks.
+    fn entries(&self) -> impl Iterator<Item = (&'static str, Real)> {
+        [
+            ("forward", Some(self.forward)),
+            ("rotation", Some(self.rotation)),
+            ("collision", Some(self.collision)),
+            ("right_forward", self.right_forward),
+            ("left_forward", self.left_forward),
+            ("right_rotation", self.right_rotation),
+            ("left_rotation", self.left_rotation),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| (k, v)))
     }
 }
 
@@ -65,11 +118,7 @@ impl EnvConfig {
     pub fn validate(&self, prefix: &str) -> Result<()> {
         self.robot.validate(&format!("{prefix}.robot"))?;
         self.sensors.validate(&format!("{prefix}.sensors"))?;
-        for (key, v) in [
-            ("forward", self.reward.forward),
-            ("rotation", self.reward.rotation),
-            ("collision", self.reward.collision),
-        ] {
+        for (key, v) in self.reward.entries() {
             if !v.is_finite() {
                 return Err(Error::config(
                     format!("{prefix}.reward.{key}"),
@@ -119,6 +168,8 @@ pub struct Env {
     rng: Pcg64,
     steps: u64,
     observation: Vec<Real>,
+    /// The reward of each action's collision-free move, resolved once from `config.reward`.
+    rewards: [Real; Action::COUNT],
 }
 
 impl Env {
@@ -138,6 +189,7 @@ impl Env {
             rng: Pcg64::seed_from_u64(0),
             steps: 0,
             observation: vec![0.0; n],
+            rewards: Action::ALL.map(|a| config.reward.of(a)),
         };
         env.reset(None);
         Ok(env)
@@ -172,12 +224,7 @@ impl Env {
             )
         } else {
             self.move_to(next);
-            let r = if action.is_forward() {
-                self.config.reward.forward
-            } else {
-                self.config.reward.rotation
-            };
-            (r, false, None)
+            (self.rewards[action as usize], false, None)
         };
         self.sense();
         (

@@ -21,6 +21,7 @@ mod hash;
 pub mod input;
 pub mod nn;
 pub mod sensors;
+mod toml_text;
 pub mod world;
 
 pub use error::{Error, Result, one_line};

@@ -4,7 +4,7 @@
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rlnn_core::Real;
-use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, TabularConfig};
+use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, TabularConfig, Transition};
 use rlnn_core::nn::{OptimizerConfig, OptimizerKind};
 
 /// A toy stream of transitions: readings in [0, 1], the agent's own actions, eq. 5's rewards.
@@ -32,7 +32,7 @@ impl Stream {
         } else {
             -0.01
         };
-        let loss = agent.learn(&self.obs, action, reward, &next, collided);
+        let loss = agent.learn(Transition::new(&self.obs, action, reward, &next, collided));
         self.obs = next;
         let mut q = vec![0.0; agent.num_actions()];
         agent.q_values(&self.obs, &mut q);

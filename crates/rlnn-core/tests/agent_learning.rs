@@ -4,7 +4,7 @@
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rlnn_core::Real;
-use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, TabularConfig};
+use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, TabularConfig, Transition};
 
 /// The right action depends on which of two readings is larger: a wall on the left means turn
 /// right (action 3), on the right turn left (action 4); a clear view means go forward (0).
@@ -33,7 +33,7 @@ fn train_and_score(agent: &mut dyn Agent, steps: usize) -> Real {
         } else {
             -1.0
         };
-        agent.learn(&obs, action, reward, &obs, true);
+        agent.learn(Transition::new(&obs, action, reward, &obs, true));
     }
     let hits = (0..1000)
         .filter(|_| {

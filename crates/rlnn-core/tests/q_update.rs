@@ -2,7 +2,7 @@
 //! of the actions not taken stay exactly as they were, terminal transitions do not bootstrap.
 
 use rlnn_core::Real;
-use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig};
+use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, Transition};
 use rlnn_core::nn::{Mlp, OptimizerConfig};
 
 const OBS: [Real; 8] = [0.1, 0.9, 0.3, 0.0, 0.5, 1.0, 0.2, 0.7];
@@ -52,7 +52,7 @@ fn bootstrap_update_moves_the_taken_q_toward_r_plus_gamma_max_next_q() {
     let target = reward + 0.9 * max(&q(&before, &NEXT));
     let err_before = q(&before, &OBS)[action] - target;
 
-    let loss = agent.learn(&OBS, action, reward, &NEXT, false);
+    let loss = agent.learn(Transition::new(&OBS, action, reward, &NEXT, false));
 
     assert!(
         (loss - 0.5 * err_before * err_before).abs() < 1e-6,
@@ -80,7 +80,7 @@ fn terminal_update_targets_the_reward_alone() {
     let (action, reward) = (0, -1.0);
     let err_before = q(&before, &OBS)[action] - reward;
 
-    let loss = agent.learn(&OBS, action, reward, &NEXT, true);
+    let loss = agent.learn(Transition::new(&OBS, action, reward, &NEXT, true));
 
     assert!(
         (loss - 0.5 * err_before * err_before).abs() < 1e-6,
@@ -101,7 +101,7 @@ fn without_terminal_on_collision_a_collision_still_bootstraps() {
     let before = agent.network().clone();
     let target = -1.0 + 0.9 * max(&q(&before, &NEXT));
     let err = q(&before, &OBS)[1] - target;
-    let loss = agent.learn(&OBS, 1, -1.0, &NEXT, true);
+    let loss = agent.learn(Transition::new(&OBS, 1, -1.0, &NEXT, true));
     assert!(
         (loss - 0.5 * err * err).abs() < 1e-6,
         "loss {loss} vs bootstrapped {}",
@@ -126,7 +126,7 @@ fn replayed_batches_never_touch_the_rows_of_actions_not_taken() {
             .collect();
         let y: Vec<Real> = x.iter().map(|v| (v + 0.1).min(1.0)).collect();
         let action = if step % 2 == 0 { 1 } else { 3 };
-        agent.learn(&x, action, 0.02, &y, step % 10 == 9);
+        agent.learn(Transition::new(&x, action, 0.02, &y, step % 10 == 9));
     }
     assert_eq!(agent.updates(), 50);
     assert_other_output_rows_unchanged(&before, agent.network(), &[1, 3]);
@@ -136,7 +136,7 @@ fn replayed_batches_never_touch_the_rows_of_actions_not_taken() {
 fn repeated_terminal_updates_converge_to_the_reward() {
     let mut agent = RlnnAgent::new(config(), 15).unwrap();
     for _ in 0..300 {
-        agent.learn(&OBS, 4, -1.0, &NEXT, true);
+        agent.learn(Transition::new(&OBS, 4, -1.0, &NEXT, true));
     }
     let q4 = q(agent.network(), &OBS)[4];
     assert!(
@@ -154,8 +154,8 @@ fn target_network_stays_frozen_between_syncs() {
     let mut agent = RlnnAgent::new(cfg, 16).unwrap();
     let initial = agent.network().clone();
     assert_eq!(agent.target_network(), Some(&initial));
-    agent.learn(&OBS, 0, 0.02, &NEXT, false);
-    agent.learn(&OBS, 0, 0.02, &NEXT, false);
+    agent.learn(Transition::new(&OBS, 0, 0.02, &NEXT, false));
+    agent.learn(Transition::new(&OBS, 0, 0.02, &NEXT, false));
     assert_eq!(
         agent.target_network(),
         Some(&initial),
@@ -163,7 +163,7 @@ fn target_network_stays_frozen_between_syncs() {
     );
     assert_ne!(agent.network(), &initial);
 
-    agent.learn(&OBS, 0, 0.02, &NEXT, false);
+    agent.learn(Transition::new(&OBS, 0, 0.02, &NEXT, false));
     assert_eq!(
         agent.target_network(),
         Some(agent.network()),
@@ -181,9 +181,9 @@ fn learn_returns_the_frozen_target_loss() {
     };
     let mut agent = RlnnAgent::new(cfg, 17).unwrap();
     let frozen = agent.network().clone();
-    agent.learn(&OBS, 0, 0.02, &NEXT, false);
+    agent.learn(Transition::new(&OBS, 0, 0.02, &NEXT, false));
     let err = q(agent.network(), &OBS)[0] - (0.02 + 0.9 * max(&q(&frozen, &NEXT)));
-    let loss = agent.learn(&OBS, 0, 0.02, &NEXT, false);
+    let loss = agent.learn(Transition::new(&OBS, 0, 0.02, &NEXT, false));
     assert!(
         (loss - 0.5 * err * err).abs() < 1e-6,
         "loss {loss} vs {}",
@@ -200,11 +200,11 @@ fn learning_starts_delays_training() {
     let mut agent = RlnnAgent::new(cfg, 18).unwrap();
     let initial = agent.network().clone();
     for _ in 0..4 {
-        assert_eq!(agent.learn(&OBS, 0, 0.02, &NEXT, false), 0.0);
+        assert_eq!(agent.learn(Transition::new(&OBS, 0, 0.02, &NEXT, false)), 0.0);
     }
     assert_eq!(agent.network(), &initial);
     assert_eq!(agent.updates(), 0);
-    agent.learn(&OBS, 0, 0.02, &NEXT, false);
+    agent.learn(Transition::new(&OBS, 0, 0.02, &NEXT, false));
     assert_eq!(agent.updates(), 1);
     assert_eq!(agent.replay().len(), 5);
 }

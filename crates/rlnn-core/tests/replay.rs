@@ -4,7 +4,7 @@
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use rlnn_core::Real;
-use rlnn_core::agent::{ReplayBatch, ReplayBuffer};
+use rlnn_core::agent::{ReplayBatch, ReplayBuffer, Transition};
 
 fn obs(i: usize) -> [Real; 2] {
     [i as Real, -(i as Real)]
@@ -13,7 +13,7 @@ fn obs(i: usize) -> [Real; 2] {
 fn filled(capacity: usize, pushes: usize) -> ReplayBuffer {
     let mut buffer = ReplayBuffer::new(2, capacity).unwrap();
     for i in 0..pushes {
-        buffer.push(&obs(i), i % 5, i as Real * 0.1, &obs(i + 1), i % 4 == 3);
+        buffer.push(Transition::new(&obs(i), i % 5, i as Real * 0.1, &obs(i + 1), i % 4 == 3));
     }
     buffer
 }
@@ -51,7 +51,7 @@ fn every_batch_holds_the_newest_and_draws_the_rest_from_the_others() {
     let mut idx = Vec::new();
     let mut seen = vec![0usize; 50];
     for step in 0..2000 {
-        buffer.push(&obs(1000 + step), 0, 0.0, &obs(0), false);
+        buffer.push(Transition::new(&obs(1000 + step), 0, 0.0, &obs(0), false));
         let newest = buffer.newest_index().unwrap();
         buffer.sample_indices(8, &mut rng, &mut idx);
         assert_eq!(idx.len(), 8);
@@ -157,8 +157,8 @@ fn serialised_form_is_one_array_per_field_in_slot_order() {
     assert_eq!(back, buffer);
     // The ring goes on from the same slot after the round trip.
     let (mut a, mut b) = (buffer, back);
-    a.push(&obs(9), 1, 0.5, &obs(10), false);
-    b.push(&obs(9), 1, 0.5, &obs(10), false);
+    a.push(Transition::new(&obs(9), 1, 0.5, &obs(10), false));
+    b.push(Transition::new(&obs(9), 1, 0.5, &obs(10), false));
     assert_eq!(a, b);
     assert_eq!(a.get(2).obs, &obs(9));
 }

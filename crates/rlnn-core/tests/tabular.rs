@@ -1,7 +1,7 @@
 //! The tabular baseline: discretisation of readings into bins, and eq. 1 exactly.
 
 use rlnn_core::Real;
-use rlnn_core::agent::{Agent, TabularAgent, TabularConfig};
+use rlnn_core::agent::{Agent, TabularAgent, TabularConfig, Transition};
 
 fn agent(bins: usize, inputs: usize) -> TabularAgent {
     let cfg = TabularConfig {
@@ -62,7 +62,7 @@ fn bootstrap_update_matches_eq_1() {
     a.set_q_table(table.clone()).unwrap();
 
     let (x, y) = ([0.2, 0.8], [0.9, 0.1]);
-    let loss = a.learn(&x, 1, 0.02, &y, false);
+    let loss = a.learn(Transition::new(&x, 1, 0.02, &y, false));
     // Q <- 0.4 + 0.5 * (0.02 + 0.9 * 0.5 - 0.4) = 0.4 + 0.5 * 0.07 = 0.435
     let td: Real = 0.02 + 0.9 * 0.5 - 0.4;
     assert!((a.q_table()[4] - 0.435).abs() < 1e-6, "{}", a.q_table()[4]);
@@ -82,7 +82,7 @@ fn terminal_update_targets_the_reward() {
     let mut table = vec![0.0; 12];
     table[6 + 1] = 0.5;
     a.set_q_table(table).unwrap();
-    a.learn(&[0.0, 0.0], 2, -1.0, &[0.9, 0.1], true);
+    a.learn(Transition::new(&[0.0, 0.0], 2, -1.0, &[0.9, 0.1], true));
     assert_eq!(a.q_table()[2], -0.5, "0 + 0.5 * (-1 - 0)");
 
     let cfg = TabularConfig {
@@ -96,7 +96,7 @@ fn terminal_update_targets_the_reward() {
     let mut table = vec![0.0; 12];
     table[6 + 1] = 0.5;
     b.set_q_table(table).unwrap();
-    b.learn(&[0.0, 0.0], 2, -1.0, &[0.9, 0.1], true);
+    b.learn(Transition::new(&[0.0, 0.0], 2, -1.0, &[0.9, 0.1], true));
     assert!(
         (b.q_table()[2] - 0.5 * (-1.0 + 0.9 * 0.5)).abs() < 1e-6,
         "bootstraps when collisions are not terminal"
@@ -220,7 +220,7 @@ fn serde_round_trip_keeps_table_and_rng() {
     for i in 0..20 {
         let x = [(i % 3) as Real / 3.0, 0.5];
         let act = a.act(&x, 0.5);
-        a.learn(&x, act, 0.02, &[0.1, 0.9], i % 7 == 0);
+        a.learn(Transition::new(&x, act, 0.02, &[0.1, 0.9], i % 7 == 0));
     }
     let json = serde_json::to_string(&a).unwrap();
     let mut b: TabularAgent = serde_json::from_str(&json).unwrap();

@@ -9,7 +9,7 @@ pub use boltzmann::{
     GREEDY_TEMPERATURE, TemperatureSchedule, boltzmann_probabilities, greedy, sample_boltzmann,
 };
 pub use replay::{ReplayBatch, ReplayBuffer, Transition};
-pub use rlnn::{RlnnAgent, RlnnConfig};
+pub use rlnn::{LossKind, RlnnAgent, RlnnConfig};
 pub use tabular::{MAX_TABULAR_STATES, TabularAgent, TabularConfig};
 
 use crate::Real;
@@ -22,15 +22,9 @@ pub trait Agent: Send {
     fn greedy_action(&self, obs: &[Real]) -> usize;
     /// Q-values of all actions into `out`.
     fn q_values(&self, obs: &[Real], out: &mut [Real]);
-    /// Learn from one transition; returns the TD loss of this update (0.5 * mean squared TD error of what was trained).
-    fn learn(
-        &mut self,
-        obs: &[Real],
-        action: usize,
-        reward: Real,
-        next_obs: &[Real],
-        terminal: bool,
-    ) -> Real;
+    /// Learn from one transition; returns the TD loss of this update (the mean loss of what
+    /// was trained: 0.5 * squared TD error, or its Huber form).
+    fn learn(&mut self, transition: Transition<'_>) -> Real;
     /// Number of actions.
     fn num_actions(&self) -> usize;
 }

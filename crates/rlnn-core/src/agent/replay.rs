@@ -22,6 +22,13 @@ pub struct Transition<'a> {
     pub terminal: bool,
 }
 
+impl<'a> Transition<'a> {
+    /// The transition from `obs` by `action` to `next_obs`.
+    pub fn new(obs: &'a [Real], action: usize, reward: Real, next_obs: &'a [Real], terminal: bool) -> Self {
+        Transition { obs, action, reward, next_obs, terminal }
+    }
+}
+
 /// A fixed-capacity ring buffer of transitions in flat storage.
 ///
 /// Each transition is one row `[obs, next_obs]` of `2 * obs_dim` values beside one outcome
@@ -109,7 +116,13 @@ impl TryFrom<ReplayBufferState> for ReplayBuffer {
             .enumerate()
         {
             let (obs, next_obs) = (&s.obs[i * d..(i + 1) * d], &s.next_obs[i * d..(i + 1) * d]);
-            buffer.push(obs, action, reward, next_obs, terminal);
+            buffer.push(Transition {
+                obs,
+                action,
+                reward,
+                next_obs,
+                terminal,
+            });
         }
         buffer.next = s.next;
         Ok(buffer)
@@ -156,7 +169,8 @@ where
 /// A gathered minibatch, reused from update to update (no allocation once sized).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ReplayBatch {
-    /// Buffer indices of the transitions; `indices[0]` is the newest.
+    /// Buffer indices of the transitions (each in the buffer it was drawn from); `indices[0]`
+    /// is the newest.
     pub indices: Vec<usize>,
     /// Observations, column-major obs_dim x batch.
     pub obs: Vec<Real>,
@@ -257,14 +271,14 @@ impl ReplayBuffer {
     ///
     /// # Panics
     /// If an observation does not have `obs_dim` values.
-    pub fn push(
-        &mut self,
-        obs: &[Real],
-        action: usize,
-        reward: Real,
-        next_obs: &[Real],
-        terminal: bool,
-    ) {
+    pub fn push(&mut self, t: Transition<'_>) {
+        let Transition {
+            obs,
+            action,
+            reward,
+            next_obs,
+            terminal,
+        } = t;
         let d = self.obs_dim;
         assert_eq!(
             obs.len(),
@@ -357,6 +371,33 @@ impl ReplayBuffer {
         self.sample_indices(batch_size, rng, &mut indices);
         batch.indices = indices;
         self.gather(batch);
+    }
+
+    /// Appends `count` transitions drawn uniformly with replacement (one draw each) to `batch`,
+    /// after what it holds; their `indices` are this buffer's. Nothing is drawn from an empty
+    /// buffer. The RLNN agent fills a reserved share of its minibatch this way from its
+    /// collision memory.
+    pub fn append_sample<R: Rng + ?Sized>(
+        &self,
+        count: usize,
+        rng: &mut R,
+        batch: &mut ReplayBatch,
+    ) {
+        if self.is_empty() {
+            return;
+        }
+        let d = self.obs_dim;
+        for _ in 0..count {
+            let i = rng.random_range(0..self.len());
+            let (o, next_o) = self.rows[i * 2 * d..(i + 1) * 2 * d].split_at(d);
+            let outcome = self.outcomes[i];
+            batch.indices.push(i);
+            batch.obs.extend_from_slice(o);
+            batch.next_obs.extend_from_slice(next_o);
+            batch.actions.push(outcome.action);
+            batch.rewards.push(outcome.reward);
+            batch.terminals.push(outcome.terminal);
+        }
     }
 
     /// Fills `batch`'s data from its `indices`.

@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 
 use super::Agent;
 use super::boltzmann::{greedy, sample_boltzmann};
-use super::replay::{ReplayBatch, ReplayBuffer};
-use crate::nn::{Mlp, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig};
+use super::replay::{ReplayBatch, ReplayBuffer, Transition};
+use crate::nn::{Mlp, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig, TdLoss};
 use crate::{Error, Real, Result};
 
 /// Settings of an [`RlnnAgent`] (the `agent` table of a config).
@@ -42,6 +42,32 @@ pub struct RlnnConfig {
     /// Store transitions without training until the buffer holds this many (0 or 1: train from
     /// the first step, as the paper does).
     pub learning_starts: usize,
+    /// Double Q-learning targets (van Hasselt et al. 2016): the trained network picks the next
+    /// action, the target network values it. Needs `target_sync_every`. `false`: eq. 4's max.
+    pub double_q: bool,
+    /// The loss back-propagated over the TD errors: `"squared"` (the paper's) or `"huber"`.
+    pub loss: LossKind,
+    /// Where the Huber loss turns linear (`loss = "huber"`), > 0.
+    pub huber_delta: Real,
+    /// Collisions kept apart from the replay buffer, in a ring of their own that only
+    /// collisions enter (selective replay, Isele & Cosgun 2018; de Bruin et al. 2018): once the
+    /// robot stops colliding, the main buffer forgets what a collision looks like, and these
+    /// do not. 0: no collision memory (the paper's single buffer).
+    pub collision_memory: usize,
+    /// Share of every minibatch drawn from the collision memory (once it holds any), in [0, 1);
+    /// the rest, newest transition first, comes from the replay buffer as before.
+    pub collision_share: Real,
+}
+
+/// The loss of [`RlnnConfig::loss`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LossKind {
+    /// `e^2 / 2` (section 3.1's back-propagation of the squared error).
+    #[default]
+    Squared,
+    /// Huber's loss with `huber_delta`.
+    Huber,
 }
 
 impl Default for RlnnConfig {
@@ -63,6 +89,11 @@ impl Default for RlnnConfig {
             target_sync_every: Some(1000),
             terminal_on_collision: true,
             learning_starts: 0,
+            double_q: false,
+            loss: LossKind::Squared,
+            huber_delta: 1.0,
+            collision_memory: 0,
+            collision_share: 0.0,
         }
     }
 }
@@ -79,6 +110,24 @@ impl RlnnConfig {
             target_sync_every: None,
             ..RlnnConfig::default()
         }
+    }
+
+    /// The loss to back-propagate.
+    pub fn td_loss(&self) -> TdLoss {
+        match self.loss {
+            LossKind::Squared => TdLoss::Squared,
+            LossKind::Huber => TdLoss::Huber {
+                delta: self.huber_delta,
+            },
+        }
+    }
+
+    /// Transitions of a full minibatch drawn from the collision memory (once it holds any).
+    pub fn collision_draws(&self) -> usize {
+        if self.collision_memory == 0 {
+            return 0;
+        }
+        (self.collision_share * self.batch_size as Real).round() as usize
     }
 
     /// Checks every value; errors name the dotted key `agent.<field>`.
@@ -119,6 +168,41 @@ impl RlnnConfig {
                 "must be at least 1 (or absent for no target network)",
             ));
         }
+        if self.double_q && self.target_sync_every.is_none() {
+            return Err(Error::config(
+                key("double_q"),
+                format!(
+                    "needs a target network to value the next action: set {prefix}.target_sync_every"
+                ),
+            ));
+        }
+        if !(self.huber_delta.is_finite() && self.huber_delta > 0.0) {
+            return Err(Error::config(
+                key("huber_delta"),
+                format!("must be finite and > 0, got {}", self.huber_delta),
+            ));
+        }
+        if !(0.0..1.0).contains(&self.collision_share) {
+            return Err(Error::config(
+                key("collision_share"),
+                format!("must be in [0, 1), got {}", self.collision_share),
+            ));
+        }
+        if self.collision_share > 0.0 && self.collision_memory == 0 {
+            return Err(Error::config(
+                key("collision_share"),
+                format!("needs a collision memory to draw from: set {prefix}.collision_memory"),
+            ));
+        }
+        if self.collision_memory > 0 && self.collision_draws() + 1 > self.batch_size {
+            return Err(Error::config(
+                key("collision_share"),
+                format!(
+                    "leaves no room in a batch of {} for the newest transition, got {}",
+                    self.batch_size, self.collision_share
+                ),
+            ));
+        }
         if self.learning_starts > self.replay_capacity {
             return Err(Error::config(
                 key("learning_starts"),
@@ -141,11 +225,15 @@ impl RlnnConfig {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "RlnnAgentState")]
 pub struct RlnnAgent {
+    /// As TOML text in checkpoints (see `toml_text`).
+    #[serde(with = "crate::toml_text")]
     config: RlnnConfig,
     net: Mlp,
     target: Option<Mlp>,
     optimizer: Optimizer,
     replay: ReplayBuffer,
+    /// Collisions only, when `collision_memory > 0`.
+    collisions: Option<ReplayBuffer>,
     rng: Pcg64,
     updates: u64,
     #[serde(skip)]
@@ -159,6 +247,8 @@ struct Scratch {
     grads: MlpGradients,
     batch: ReplayBatch,
     targets: Vec<Real>,
+    /// Double Q-learning's next actions, picked by the trained network.
+    next_actions: Vec<usize>,
     q: Vec<Real>,
 }
 
@@ -179,6 +269,7 @@ impl Scratch {
             grads: MlpGradients::zeros(config.network),
             batch,
             targets: Vec::with_capacity(n),
+            next_actions: Vec::with_capacity(n),
             q: vec![0.0; config.network.outputs],
         }
     }
@@ -188,11 +279,13 @@ impl Scratch {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RlnnAgentState {
+    #[serde(with = "crate::toml_text")]
     config: RlnnConfig,
     net: Mlp,
     target: Option<Mlp>,
     optimizer: Optimizer,
     replay: ReplayBuffer,
+    collisions: Option<ReplayBuffer>,
     rng: Pcg64,
     updates: u64,
 }
@@ -251,6 +344,19 @@ impl TryFrom<RlnnAgentState> for RlnnAgent {
                 shape.outputs
             ));
         }
+        match (&s.collisions, s.config.collision_memory) {
+            (None, 0) => {}
+            (Some(m), capacity)
+                if m.capacity() == capacity
+                    && m.obs_dim() == shape.inputs
+                    && m.actions_below(shape.outputs) => {}
+            _ => {
+                return bad(format!(
+                    "the collision memory does not fit rlnn.collision_memory = {}",
+                    s.config.collision_memory
+                ));
+            }
+        }
         let scratch = Scratch::new(&s.config);
         Ok(RlnnAgent {
             config: s.config,
@@ -258,6 +364,7 @@ impl TryFrom<RlnnAgentState> for RlnnAgent {
             target: s.target,
             optimizer: s.optimizer,
             replay: s.replay,
+            collisions: s.collisions,
             rng: s.rng,
             updates: s.updates,
             scratch,
@@ -275,6 +382,10 @@ impl RlnnAgent {
         let target = config.target_sync_every.map(|_| net.clone());
         let optimizer = Optimizer::new(config.optimizer.clone())?;
         let replay = ReplayBuffer::new(config.network.inputs, config.replay_capacity)?;
+        let collisions = match config.collision_memory {
+            0 => None,
+            capacity => Some(ReplayBuffer::new(config.network.inputs, capacity)?),
+        };
         let scratch = Scratch::new(&config);
         Ok(RlnnAgent {
             config,
@@ -282,6 +393,7 @@ impl RlnnAgent {
             target,
             optimizer,
             replay,
+            collisions,
             rng,
             updates: 0,
             scratch,
@@ -332,6 +444,16 @@ impl RlnnAgent {
         &self.replay
     }
 
+    /// The collision memory, if `collision_memory > 0`.
+    pub fn collision_memory(&self) -> Option<&ReplayBuffer> {
+        self.collisions.as_ref()
+    }
+
+    /// The last minibatch trained on (empty before the first update).
+    pub fn last_batch(&self) -> &ReplayBatch {
+        &self.scratch.batch
+    }
+
     /// The optimiser and its state.
     pub fn optimizer(&self) -> &Optimizer {
         &self.optimizer
@@ -345,17 +467,38 @@ impl RlnnAgent {
     /// Bootstrap targets of eq. 4 for the gathered batch into `scratch.targets`.
     fn compute_targets(&mut self) {
         let Scratch {
-            ws, batch, targets, ..
+            ws,
+            batch,
+            targets,
+            next_actions,
+            ..
         } = &mut self.scratch;
         let bootstrap_net = self.target.as_ref().unwrap_or(&self.net);
-        let q_next = bootstrap_net.forward_batch(&batch.next_obs, ws);
-        // max_a Q(next, a) of every sample, a column (contiguous over the batch) at a time;
-        // nalgebra's `row(b).max()` folds the same way but through a strided iterator.
         targets.clear();
-        targets.extend_from_slice(q_next.column(0).as_slice());
-        for column in q_next.column_iter().skip(1) {
-            for (max, &q) in targets.iter_mut().zip(column.as_slice()) {
-                *max = max.simd_max(q);
+        if self.config.double_q {
+            // Double Q-learning: argmax from the trained network, value from the target.
+            let q_online = self.net.forward_batch(&batch.next_obs, ws);
+            next_actions.clear();
+            next_actions.extend(q_online.row_iter().map(|row| {
+                let (mut best, mut best_q) = (0, row[0]);
+                for (a, &q) in row.iter().enumerate().skip(1) {
+                    if q > best_q {
+                        (best, best_q) = (a, q);
+                    }
+                }
+                best
+            }));
+            let q_next = bootstrap_net.forward_batch(&batch.next_obs, ws);
+            targets.extend(next_actions.iter().enumerate().map(|(b, &a)| q_next[(b, a)]));
+        } else {
+            let q_next = bootstrap_net.forward_batch(&batch.next_obs, ws);
+            // max_a Q(next, a) of every sample, a column (contiguous over the batch) at a time;
+            // nalgebra's `row(b).max()` folds the same way but through a strided iterator.
+            targets.extend_from_slice(q_next.column(0).as_slice());
+            for column in q_next.column_iter().skip(1) {
+                for (max, &q) in targets.iter_mut().zip(column.as_slice()) {
+                    *max = max.simd_max(q);
+                }
             }
         }
         for ((target, &r), &terminal) in
@@ -397,35 +540,47 @@ impl Agent for RlnnAgent {
         self.net.forward(obs, out);
     }
 
-    /// Pushes the transition, samples a batch that includes it (all stored transitions while
-    /// fewer than `batch_size`), computes eq. 4's targets from the target network (or the network
-    /// itself), and makes one back-propagation step. Returns the batch's loss before the step;
+    /// Pushes the transition (a collision into the collision memory too), samples a batch that
+    /// includes it (all stored transitions while fewer than `batch_size`; with a collision
+    /// memory, its share of the batch drawn from there), computes eq. 4's targets from the
+    /// target network (or the network itself, or both for double Q-learning), and makes one
+    /// back-propagation step. Returns the batch's loss before the step;
     /// 0 while the buffer holds fewer than `learning_starts` transitions.
     ///
     /// # Panics
     /// If `action >= num_actions()` or an observation has the wrong length.
-    fn learn(
-        &mut self,
-        obs: &[Real],
-        action: usize,
-        reward: Real,
-        next_obs: &[Real],
-        terminal: bool,
-    ) -> Real {
+    fn learn(&mut self, t: Transition<'_>) -> Real {
         let outputs = self.config.network.outputs;
         assert!(
-            action < outputs,
-            "learn: action {action} out of range for {outputs} actions"
+            t.action < outputs,
+            "learn: action {} out of range for {outputs} actions",
+            t.action
         );
-        self.replay.push(obs, action, reward, next_obs, terminal);
+        self.replay.push(t);
+        if let Some(memory) = &mut self.collisions
+            && t.terminal
+        {
+            memory.push(t);
+        }
         if self.replay.len() < self.config.learning_starts {
             return 0.0;
         }
+        // The reserved share comes from the collision memory once it holds any and the replay
+        // buffer could fill a whole batch; before that the batch is as without a memory.
+        let remembered = match &self.collisions {
+            Some(m) if !m.is_empty() && self.replay.len() > self.config.batch_size => {
+                self.config.collision_draws()
+            }
+            _ => 0,
+        };
         self.replay.sample_into(
-            self.config.batch_size,
+            self.config.batch_size - remembered,
             &mut self.rng,
             &mut self.scratch.batch,
         );
+        if let Some(memory) = &self.collisions {
+            memory.append_sample(remembered, &mut self.rng, &mut self.scratch.batch);
+        }
         self.compute_targets();
         let Scratch {
             ws,
@@ -434,9 +589,14 @@ impl Agent for RlnnAgent {
             targets,
             ..
         } = &mut self.scratch;
-        let loss = self
-            .net
-            .backprop(&batch.obs, &batch.actions, targets, ws, grads);
+        let loss = self.net.backprop_with(
+            self.config.td_loss(),
+            &batch.obs,
+            &batch.actions,
+            targets,
+            ws,
+            grads,
+        );
         self.optimizer.step(&mut self.net, grads);
         self.updates += 1;
         if let (Some(target), Some(every)) = (&mut self.target, self.config.target_sync_every)

@@ -6,6 +6,7 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use super::Agent;
+use super::replay::Transition;
 use super::boltzmann::{greedy, sample_boltzmann};
 use crate::{Error, Real, Result};
 
@@ -148,6 +149,8 @@ impl TabularConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "TabularAgentState")]
 pub struct TabularAgent {
+    /// As TOML text in checkpoints (see `toml_text`).
+    #[serde(with = "crate::toml_text")]
     config: TabularConfig,
     inputs: usize,
     actions: usize,
@@ -162,6 +165,7 @@ pub struct TabularAgent {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct TabularAgentState {
+    #[serde(with = "crate::toml_text")]
     config: TabularConfig,
     inputs: usize,
     actions: usize,
@@ -311,14 +315,14 @@ impl Agent for TabularAgent {
     ///
     /// # Panics
     /// If `action >= num_actions()` or an observation has the wrong length.
-    fn learn(
-        &mut self,
-        obs: &[Real],
-        action: usize,
-        reward: Real,
-        next_obs: &[Real],
-        terminal: bool,
-    ) -> Real {
+    fn learn(&mut self, t: Transition<'_>) -> Real {
+        let Transition {
+            obs,
+            action,
+            reward,
+            next_obs,
+            terminal,
+        } = t;
         assert!(
             action < self.actions,
             "learn: action {action} out of range for {} actions",

@@ -5,7 +5,9 @@
 //! resolved config as TOML text and the [`TrainerState`], encoded with postcard (binary serde:
 //! floats are stored as their exact bits, so a resumed run continues bit-identically).
 //!
-//! Version 1 files (FNV-1a over bytes) are still read; new files are version 2.
+//! Version 3 stores each learner's settings as TOML text (`toml_text`), so that a settings key
+//! added later no longer changes the binary layout. Versions 1 and 2 stored them field by
+//! field; their learners lack this build's keys, and they are refused with a message saying so.
 
 use std::io::Write;
 use std::path::Path;
@@ -14,11 +16,11 @@ use serde::{Deserialize, Serialize};
 
 use super::config::ExperimentConfig;
 use super::runner::TrainerState;
-use crate::hash::{fnv1a, fnv1a_words};
+use crate::hash::fnv1a_words;
 use crate::{Error, Result};
 
 const MAGIC: &[u8; 8] = b"RLNNCKPT";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
 #[derive(Deserialize)]
@@ -34,7 +36,7 @@ struct PayloadRef<'a> {
     state: &'a TrainerState,
 }
 
-/// The checksum a version-2 checkpoint's header holds for its payload: FNV-1a 64's steps over
+/// The checksum a version-2 or 3 checkpoint's header holds for its payload: FNV-1a 64's steps over
 /// the payload as little-endian `u64` words (the last one zero-padded), then over its length.
 /// Not byte-wise FNV-1a as in version 1: a paper run writes ten checkpoints of 8 MB, and the
 /// byte loop took 2% of the run.
@@ -112,16 +114,25 @@ pub fn load_checkpoint(path: &Path) -> Result<(ExperimentConfig, TrainerState)> 
         return Err(bad("not an rlnn checkpoint (bad magic bytes)"));
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-    let checksum = match version {
-        1 => fnv1a,
-        VERSION => payload_checksum,
+    match version {
+        VERSION => {}
+        1 | 2 => {
+            return Err(Error::bad_file(
+                path,
+                format!(
+                    "checkpoint format version {version} was written by an older rlnn, whose learner \
+                     settings this build cannot read (it reads version {VERSION}); its metrics and \
+                     model files are still usable, but the run cannot be resumed: train it again"
+                ),
+            ));
+        }
         _ => {
             return Err(Error::bad_file(
                 path,
-                format!("checkpoint format version {version}, this build reads 1 to {VERSION}"),
+                format!("checkpoint format version {version}, this build reads version {VERSION}"),
             ));
         }
-    };
+    }
     let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
     let sum = u64::from_le_bytes(bytes[20..28].try_into().expect("8 bytes"));
     let body = &bytes[HEADER_LEN..];
@@ -134,7 +145,7 @@ pub fn load_checkpoint(path: &Path) -> Result<(ExperimentConfig, TrainerState)> 
             ),
         ));
     }
-    if checksum(body) != sum {
+    if payload_checksum(body) != sum {
         return Err(bad("corrupted checkpoint: checksum mismatch"));
     }
     let payload: Payload = postcard::from_bytes(body)
@@ -170,31 +181,34 @@ mod tests {
     }
 
     #[test]
-    fn version_1_files_still_load() {
+    fn checkpoints_of_older_formats_are_refused_with_a_reason() {
         let (config, state) = trained();
-        let path = scratch("v1.bin");
+        let path = scratch("v2.bin");
         save_checkpoint(&path, &config, &state).unwrap();
         let mut bytes = std::fs::read(&path).unwrap();
         assert_eq!(bytes[8..12], VERSION.to_le_bytes());
-        // Rewrite the header as version 1 wrote it: same payload, byte-wise FNV-1a.
-        let sum = fnv1a(&bytes[HEADER_LEN..]);
-        bytes[8..12].copy_from_slice(&1u32.to_le_bytes());
-        bytes[20..28].copy_from_slice(&sum.to_le_bytes());
-        std::fs::write(&path, &bytes).unwrap();
-        let (_, loaded) = load_checkpoint(&path).unwrap();
+        for old in [1u32, 2] {
+            bytes[8..12].copy_from_slice(&old.to_le_bytes());
+            std::fs::write(&path, &bytes).unwrap();
+            let message = load_checkpoint(&path).unwrap_err().to_string();
+            assert!(
+                message.contains(&format!("version {old} was written by an older rlnn"))
+                    && message.contains("train it again"),
+                "{message}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_saved_checkpoint_loads_back_to_the_same_state() {
+        let (config, state) = trained();
+        let path = scratch("v3.bin");
+        save_checkpoint(&path, &config, &state).unwrap();
+        let (loaded_config, loaded) = load_checkpoint(&path).unwrap();
+        assert_eq!(loaded_config, config);
         assert_eq!(
             postcard::to_stdvec(&loaded).unwrap(),
             postcard::to_stdvec(&state).unwrap()
-        );
-        // A version-2 checksum in a version-1 header is damage, not a valid file.
-        let sum = payload_checksum(&bytes[HEADER_LEN..]);
-        bytes[20..28].copy_from_slice(&sum.to_le_bytes());
-        std::fs::write(&path, &bytes).unwrap();
-        assert!(
-            load_checkpoint(&path)
-                .unwrap_err()
-                .to_string()
-                .contains("checksum")
         );
     }
 }

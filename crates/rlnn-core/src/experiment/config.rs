@@ -236,11 +236,33 @@ impl ExperimentConfig {
 }
 
 /// Keys that are absent by default, with an example value and their doc.
-const OPTIONAL_KEYS: &[(&str, &str, &str)] = &[(
-    "tabular.bin_edges",
-    "[0.33, 0.66]",
-    "Inner bin edges in (0, 1), bins - 1 increasing values (absent: evenly spaced).",
-)];
+const OPTIONAL_KEYS: &[(&str, &str, &str)] = &[
+    (
+        "tabular.bin_edges",
+        "[0.33, 0.66]",
+        "Inner bin edges in (0, 1), bins - 1 increasing values (absent: evenly spaced).",
+    ),
+    (
+        "env.reward.right_forward",
+        "0.02",
+        "For RIGHT FORWARD (absent: env.reward.forward).",
+    ),
+    (
+        "env.reward.left_forward",
+        "0.02",
+        "For LEFT FORWARD (absent: env.reward.forward).",
+    ),
+    (
+        "env.reward.right_rotation",
+        "-0.01",
+        "For RIGHT ROTATION (absent: env.reward.rotation).",
+    ),
+    (
+        "env.reward.left_rotation",
+        "-0.01",
+        "For LEFT ROTATION (absent: env.reward.rotation).",
+    ),
+];
 
 /// The doc of every key (and table) of the config, by dotted name.
 pub fn key_doc(key: &str) -> Option<&'static str> {
@@ -352,11 +374,11 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("env.reward", "Rewards [eq. 5]."),
     (
         "env.reward.forward",
-        "For FORWARD, RIGHT FORWARD, LEFT FORWARD [eq. 5: +0.02].",
+        "For FORWARD, and RIGHT FORWARD and LEFT FORWARD unless set apart [eq. 5: +0.02 for forward action].",
     ),
     (
         "env.reward.rotation",
-        "For RIGHT ROTATION, LEFT ROTATION [eq. 5: -0.01].",
+        "For RIGHT ROTATION and LEFT ROTATION unless set apart [eq. 5: -0.01 for rotation action].",
     ),
     (
         "env.reward.collision",
@@ -388,6 +410,26 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
         "Store transitions without training until the buffer holds this many.",
     ),
     (
+        "rlnn.double_q",
+        "Double Q-learning targets: the trained network picks the next action, the target network values it (needs target_sync_every).",
+    ),
+    (
+        "rlnn.loss",
+        "Loss over the TD errors: \"squared\" (the paper's back-propagation) or \"huber\".",
+    ),
+    (
+        "rlnn.huber_delta",
+        "Where the Huber loss turns linear (loss = \"huber\").",
+    ),
+    (
+        "rlnn.collision_memory",
+        "Collisions kept in a memory of their own that only collisions enter, so they are not forgotten once the robot stops colliding; 0: none (the paper's single buffer).",
+    ),
+    (
+        "rlnn.collision_share",
+        "Share of every batch drawn from the collision memory, in [0, 1).",
+    ),
+    (
         "rlnn.network",
         "Layer sizes [4.2: 8 linear inputs, 16 sigmoid hidden, 5 linear outputs].",
     ),
@@ -410,6 +452,10 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("rlnn.optimizer.beta1", "Adam's first-moment decay."),
     ("rlnn.optimizer.beta2", "Adam's second-moment decay."),
     ("rlnn.optimizer.epsilon", "Adam's denominator offset."),
+    (
+        "rlnn.optimizer.lr_half_life",
+        "Halve the learning rate every this many updates; 0: constant (the paper's).",
+    ),
     (
         "rlnn.optimizer.max_grad_norm",
         "Clip each update's gradient to this norm; 0: no clipping (the paper's plain back-propagation).",

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::config::{Algo, ExperimentConfig};
-use crate::agent::{Agent, RlnnAgent, TabularAgent};
+use crate::agent::{Agent, RlnnAgent, TabularAgent, Transition};
 use crate::{Real, Result};
 
 /// A trained or training learner: the RLNN agent or the tabular baseline.
@@ -76,16 +76,8 @@ impl Agent for Learner {
         self.agent().q_values(obs, out)
     }
 
-    fn learn(
-        &mut self,
-        obs: &[Real],
-        action: usize,
-        reward: Real,
-        next_obs: &[Real],
-        terminal: bool,
-    ) -> Real {
-        self.agent_mut()
-            .learn(obs, action, reward, next_obs, terminal)
+    fn learn(&mut self, transition: Transition<'_>) -> Real {
+        self.agent_mut().learn(transition)
     }
 
     fn num_actions(&self) -> usize {

@@ -11,7 +11,7 @@ use super::coverage::CoverageGrid;
 use super::learner::Learner;
 use super::metrics::{EpochAccumulator, EpochMetrics, EpochTiming};
 use super::trajectory::{Trajectory, TrajectoryRecorder};
-use crate::agent::Agent;
+use crate::agent::{Agent, Transition};
 use crate::env::{Action, Env, EnvState};
 use crate::world::Map;
 use crate::{Error, Real, Result};
@@ -233,7 +233,13 @@ impl Trainer {
         for step in 1..=self.config.steps_per_epoch as u32 {
             let action = learner.act(&self.obs, temperature);
             let (next, out) = self.env.step(Action::ALL[action]);
-            let loss = learner.learn(&self.obs, action, out.reward, next, out.collided);
+            let loss = learner.learn(Transition {
+                obs: &self.obs,
+                action,
+                reward: out.reward,
+                next_obs: next,
+                terminal: out.collided,
+            });
             self.obs.copy_from_slice(next);
             acc.record(
                 out.reward,

@@ -6,6 +6,7 @@ use rand::Rng;
 use rand::distr::{Distribution, Uniform};
 use serde::{Deserialize, Serialize};
 
+use super::loss::TdLoss;
 use crate::{Error, Real, Result};
 
 /// Layer sizes of an [`Mlp`].
@@ -399,9 +400,23 @@ impl Mlp {
     ///
     /// # Panics
     /// If the lengths of `x`, `actions` and `targets` disagree, or an action is out of range.
-    #[allow(unsafe_code)] // AVX2 dispatch, see `wide_vectors`
     pub fn backprop(
         &self,
+        x: &[Real],
+        actions: &[usize],
+        targets: &[Real],
+        ws: &mut MlpWorkspace,
+        grads: &mut MlpGradients,
+    ) -> Real {
+        self.backprop_with(TdLoss::Squared, x, actions, targets, ws, grads)
+    }
+
+    /// [`Mlp::backprop`] of another loss over the TD errors (the squared error's gradient is
+    /// `e`, Huber's is `e` clipped to its `delta`).
+    #[allow(unsafe_code)] // AVX2 dispatch, see `wide_vectors`
+    pub fn backprop_with(
+        &self,
+        loss: TdLoss,
         x: &[Real],
         actions: &[usize],
         targets: &[Real],
@@ -411,27 +426,29 @@ impl Mlp {
         #[cfg(target_arch = "x86_64")]
         if wide_vectors() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            return unsafe { self.backprop_avx2(x, actions, targets, ws, grads) };
+            return unsafe { self.backprop_avx2(loss, x, actions, targets, ws, grads) };
         }
-        self.backprop_impl(x, actions, targets, ws, grads)
+        self.backprop_impl(loss, x, actions, targets, ws, grads)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn backprop_avx2(
         &self,
+        loss: TdLoss,
         x: &[Real],
         actions: &[usize],
         targets: &[Real],
         ws: &mut MlpWorkspace,
         grads: &mut MlpGradients,
     ) -> Real {
-        self.backprop_impl(x, actions, targets, ws, grads)
+        self.backprop_impl(loss, x, actions, targets, ws, grads)
     }
 
     #[inline(always)]
     fn backprop_impl(
         &self,
+        td_loss: TdLoss,
         x: &[Real],
         actions: &[usize],
         targets: &[Real],
@@ -476,7 +493,7 @@ impl Mlp {
         let h = hidden.rows(0, n);
         let mut d_out = delta_out.rows_mut(0, n);
 
-        // Output error: dL/dq[b, a_b] = (q - target) / n for the taken action only. D_out has
+        // Output error: dL/dq[b, a_b] = loss'(q - target) / n for the taken action only. D_out has
         // one non-zero per row, so db2 and dW2 = D_out^T H are accumulated row by row: one
         // scaled row of H per sample instead of a dense product with 4/5 zeros.
         let inv_n = 1.0 / n as Real;
@@ -494,9 +511,9 @@ impl Mlp {
                 "backprop: action {a} out of range for {} outputs",
                 shape.outputs
             );
-            let e = q[(b, a)] - t;
-            loss += 0.5 * e * e;
-            let d = e * inv_n;
+            let (l, slope) = td_loss.value_and_slope(q[(b, a)] - t);
+            loss += l;
+            let d = slope * inv_n;
             d_out[(b, a)] = d;
             grads.b2[a] += d;
             // dW2[a, :] += d H[b, :]: row a of dW2 and row b of H, both strided, walked as

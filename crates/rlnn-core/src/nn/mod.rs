@@ -1,7 +1,9 @@
 //! The back-propagation network that stores Q (section 3.1) and the optimisers that train it.
 
+mod loss;
 mod mlp;
 mod optim;
 
+pub use loss::TdLoss;
 pub use mlp::{Mlp, MlpGradients, MlpRowMajor, MlpShape, MlpWorkspace, sigmoid};
 pub use optim::{Optimizer, OptimizerConfig, OptimizerKind, none_as_zero, zero_as_none};

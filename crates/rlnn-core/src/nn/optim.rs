@@ -42,6 +42,10 @@ pub struct OptimizerConfig {
     /// In a config file, `0` means `None` (TOML has no null).
     #[serde(serialize_with = "none_as_zero", deserialize_with = "zero_as_none")]
     pub max_grad_norm: Option<Real>,
+    /// If set, the learning rate halves every this many updates (a decaying step size);
+    /// `None` (the paper's) keeps it constant. In a config file, `0` means `None`.
+    #[serde(serialize_with = "none_as_zero", deserialize_with = "zero_as_none")]
+    pub lr_half_life: Option<u64>,
 }
 
 impl Default for OptimizerConfig {
@@ -61,6 +65,7 @@ impl Default for OptimizerConfig {
             // The -1 of a collision gives the largest TD errors; clipping each update's
             // gradient to norm 0.5 keeps them from undoing what the +0.02 steps taught.
             max_grad_norm: Some(0.5),
+            lr_half_life: None,
         }
     }
 }
@@ -138,6 +143,12 @@ impl OptimizerConfig {
                 format!("must be finite and > 0 (or absent), got {max}"),
             ));
         }
+        if self.lr_half_life == Some(0) {
+            return Err(Error::config(
+                key("lr_half_life"),
+                "must be at least 1 update (or absent for a constant learning rate)",
+            ));
+        }
         Ok(())
     }
 }
@@ -146,6 +157,9 @@ impl OptimizerConfig {
 /// [`Mlp`]. The state is created on the first step and sized to the network then.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Optimizer {
+    /// As TOML text in checkpoints, so that later keys (with defaults) do not change the
+    /// binary layout.
+    #[serde(with = "crate::toml_text")]
     config: OptimizerConfig,
     /// Momentum's velocity or Adam's first moment.
     first_moment: Option<MlpGradients>,
@@ -175,6 +189,17 @@ impl Optimizer {
     /// Steps taken since creation or the last [`Optimizer::reset`].
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// The step size of the next step: `learning_rate`, halved every `lr_half_life` steps.
+    pub fn learning_rate(&self) -> Real {
+        match self.config.lr_half_life {
+            None => self.config.learning_rate,
+            Some(h) => {
+                let halvings = self.steps as f64 / h as f64;
+                (self.config.learning_rate as f64 * (-halvings).exp2()) as Real
+            }
+        }
     }
 
     /// Forgets the state (velocity, moments, step count), e.g. after loading new weights.
@@ -209,8 +234,8 @@ impl Optimizer {
                 grads.scale(max / norm);
             }
         }
+        let lr = self.learning_rate();
         self.steps += 1;
-        let lr = self.config.learning_rate;
         match self.config.kind {
             OptimizerKind::Sgd => {
                 for (w, g) in net.tensors_mut().into_iter().zip(grads.tensors()) {
