@@ -118,7 +118,8 @@ fn rlnn_checkpoint_resumes_bit_identically() {
 #[test]
 fn corrupt_rlnn_checkpoints_are_rejected() {
     // Edited as text: the rng's state is a u128, which serde_json::Value cannot hold. The
-    // values edited below are pinned here, independent of the defaults.
+    // values edited below are pinned here, independent of the defaults. The settings are TOML
+    // text inside the state (see `toml_text`), so the edits are TOML lines.
     let mut config = RlnnConfig {
         gamma: 0.9,
         target_sync_every: None,
@@ -132,19 +133,19 @@ fn corrupt_rlnn_checkpoints_are_rejected() {
         serde_json::from_str::<RlnnAgent>(&good.replacen(from, to, 1))
     };
     assert!(
-        edit(r#""hidden":16"#, r#""hidden":12"#).is_err(),
+        edit("hidden = 16", "hidden = 12").is_err(),
         "network shape differs from config"
     );
     assert!(
-        edit(r#""target_sync_every":0"#, r#""target_sync_every":5"#).is_err(),
+        edit("target_sync_every = 0", "target_sync_every = 5").is_err(),
         "no target network"
     );
-    let err = edit(r#""gamma":0.9"#, r#""gamma":2.0"#).unwrap_err();
-    assert!(err.to_string().contains("agent.gamma"), "{err}");
+    let err = edit("gamma = 0.9", "gamma = 2.0").unwrap_err();
+    assert!(err.to_string().contains(".gamma"), "{err}");
     // The first learning_rate is agent.optimizer's; the optimiser's own copy then disagrees.
-    let err = edit(r#""learning_rate":0.05"#, r#""learning_rate":0.5"#).unwrap_err();
+    let err = edit("learning_rate = 0.05", "learning_rate = 0.5").unwrap_err();
     assert!(err.to_string().contains("optimizer"), "{err}");
-    assert!(edit(r#""gamma":0.9"#, r#""gamma":0.9"#).is_ok());
+    assert!(edit("gamma = 0.9", "gamma = 0.9").is_ok());
 }
 
 #[test]

@@ -1,17 +1,18 @@
 //! Checkpoints written by earlier builds still resume, bit-identically.
 //!
-//! `fixtures/checkpoint_v1_paper_2x40.bin` was written by the build before checkpoint format
-//! version 2 (and before the replay buffer's rows were interleaved in memory):
-//! `rlnn train --epochs 2 --steps-per-epoch 40` on the defaults.
+//! `fixtures/checkpoint_v3_paper_2x40.bin` was written by the first build of checkpoint format
+//! version 3 (learner settings as TOML text): `rlnn train --epochs 2 --steps-per-epoch 40` on
+//! the defaults of then. It embeds its own config, so later changes of the defaults do not
+//! touch it; a change of the binary layout of the trainer state does, and fails here.
 
 use std::path::Path;
 
 use rlnn_core::experiment::{ExperimentConfig, Trainer, load_checkpoint, model_bytes};
 
 #[test]
-fn a_version_1_checkpoint_resumes_as_if_never_stopped() {
+fn a_version_3_checkpoint_of_an_earlier_build_resumes_as_if_never_stopped() {
     let fixture =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/checkpoint_v1_paper_2x40.bin");
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/checkpoint_v3_paper_2x40.bin");
     let (config, state) = load_checkpoint(&fixture).unwrap();
     assert_eq!(
         (config.epochs, config.steps_per_epoch, state.epoch),
