@@ -10,11 +10,11 @@ use rlnn_core::Real;
 use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, TabularConfig, Transition};
 use rlnn_core::nn::{Mlp, MlpShape};
 
-/// `(obs, action, reward, next_obs, terminal)`.
-type Transition = (Vec<Real>, usize, Real, Vec<Real>, bool);
+/// `(obs, action, reward, next_obs, terminal)`, owned.
+type Stored = (Vec<Real>, usize, Real, Vec<Real>, bool);
 
 /// 1024 random transitions, replayed in a loop so the bench measures the learner alone.
-fn transitions() -> Vec<Transition> {
+fn transitions() -> Vec<Stored> {
     let mut rng = Pcg64::seed_from_u64(0);
     (0..1024)
         .map(|_| {
