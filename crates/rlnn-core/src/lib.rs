@@ -9,6 +9,7 @@
 //! - [`agent`]: experience replay, Boltzmann exploration, the RLNN Q-learner, the tabular baseline.
 //! - [`experiment`]: configuration, the epoch runner, metrics, trajectories, checkpoints.
 //! - [`input`]: reading the files rlnn is given, with size and kind limits.
+//! - [`stats`]: interval statistics over seeds (IQM, bootstrap intervals), for reports.
 //!
 //! Nothing here prints or exits: progress reaches callers through observers.
 #![warn(missing_docs)]
@@ -21,6 +22,7 @@ mod hash;
 pub mod input;
 pub mod nn;
 pub mod sensors;
+pub mod stats;
 mod toml_text;
 pub mod world;
 
