@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from rlnn import stats
-from rlnn.experiments.measures import RunOutcome, collapsed, learned_by, trailing_mean
+from rlnn.experiments.measures import RunOutcome, collapsed, hull_area, learned_by, trailing_mean
 
 
 def test_iqm_is_the_mean_of_the_middle_half() -> None:
@@ -92,3 +92,10 @@ def test_run_outcomes_of_a_clean_and_a_collapsed_run() -> None:
     lost = RunOutcome.of([2] * 10 + [0] * 60 + [3] * 30, [20.0] * 100)
     assert not lost.clean and lost.collapsed and lost.last50_collisions == pytest.approx(1.8)
     assert lost.learned_by is None
+
+
+def test_the_hull_of_a_circle_and_of_a_line() -> None:
+    t = np.linspace(0.0, 2 * np.pi, 400)
+    assert hull_area(np.cos(t), np.sin(t)) == pytest.approx(np.pi, rel=1e-3)
+    assert hull_area([0.0, 1.0, 2.0], [0.0, 1.0, 2.0]) == 0.0
+    assert hull_area([1.0] * 5, [2.0] * 5) == 0.0

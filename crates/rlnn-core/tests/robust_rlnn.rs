@@ -38,31 +38,45 @@ fn with_memory(memory: usize, share: Real) -> RlnnConfig {
 }
 
 #[test]
-fn the_collision_memory_holds_collisions_only_and_fills_its_share_of_every_batch() {
-    let config = with_memory(64, 0.25);
-    assert_eq!(config.collision_draws(), 8);
-    let mut agent = RlnnAgent::new(config, 3).unwrap();
+fn the_collision_memory_holds_collisions_only_and_tops_every_batch_up_to_its_share() {
+    let mut agent = RlnnAgent::new(with_memory(64, 0.25), 3).unwrap();
     let mut rng = Pcg64::seed_from_u64(5);
     feed(&mut agent, &mut rng, 2_000, 50);
     let memory = agent.collision_memory().unwrap();
     assert_eq!(memory.len(), 40);
     assert!((0..memory.len()).all(|i| memory.get(i).terminal));
 
-    // A run of collision-free steps, long enough for the replay buffer to forget every
-    // collision: each batch still holds 8 of them, after the 24 drawn from the buffer.
-    for round in 0..20 {
-        feed(&mut agent, &mut rng, 50, 0);
+    // A run of collision-free steps long enough for the replay buffer to forget every collision:
+    // then 0.25 of the 31 transitions after the newest, 7.75, come from the memory, as 7 or 8,
+    // at the batch's end, 8 in about three batches of four.
+    let mut drawn = Vec::new();
+    for step in 0..600 {
+        feed(&mut agent, &mut rng, 1, 0);
         let batch = agent.last_batch();
         assert_eq!(batch.len(), 32);
         let collisions = batch.terminals.iter().filter(|&&t| t).count();
-        assert!(
-            batch.terminals[24..].iter().all(|&t| t),
-            "round {round}: the reserved share is not all collisions"
-        );
-        if round >= 10 {
-            assert_eq!(collisions, 8, "round {round}: the buffer should have forgotten them");
+        if step >= 500 {
+            assert!(batch.terminals[32 - collisions..].iter().all(|&t| t));
         }
+        drawn.push(collisions);
     }
+    assert_eq!(agent.replay().terminal_count(), 0);
+    let late = &drawn[500..];
+    assert!(late.iter().all(|&n| n == 7 || n == 8), "{late:?}");
+    let mean = late.iter().sum::<usize>() as f64 / late.len() as f64;
+    assert!((mean - 7.75).abs() < 0.15, "mean {mean}");
+}
+
+#[test]
+fn while_the_buffer_holds_its_share_of_collisions_the_memory_changes_nothing() {
+    // One step in two collides: the buffer's own share (0.5) is above the floor (0.25).
+    let mut plain = RlnnAgent::new(with_memory(0, 0.0), 9).unwrap();
+    let mut kept = RlnnAgent::new(with_memory(64, 0.25), 9).unwrap();
+    let (mut r1, mut r2) = (Pcg64::seed_from_u64(1), Pcg64::seed_from_u64(1));
+    feed(&mut plain, &mut r1, 700, 2);
+    feed(&mut kept, &mut r2, 700, 2);
+    assert_eq!(plain.network(), kept.network());
+    assert_eq!(kept.replay().terminal_count(), 250);
 }
 
 #[test]
@@ -205,10 +219,6 @@ fn bad_values_of_the_new_keys_name_their_key() {
         (with_memory(10, 1.0), "rlnn.collision_share"),
         (with_memory(10, -0.1), "rlnn.collision_share"),
         (with_memory(0, 0.25), "rlnn.collision_share"),
-        (
-            RlnnConfig { batch_size: 2, ..with_memory(10, 0.9) },
-            "rlnn.collision_share",
-        ),
         (
             RlnnConfig {
                 optimizer: OptimizerConfig { lr_half_life: Some(0), ..OptimizerConfig::default() },

@@ -50,6 +50,8 @@ pub struct ReplayBuffer {
     /// Transition `i` is `rows[i*2d..(i+1)*2d]`: its observation, then its next observation.
     rows: Vec<Real>,
     outcomes: Vec<Outcome>,
+    /// Stored transitions that are terminal (collisions).
+    terminals: usize,
 }
 
 /// What followed a stored transition's action: 16 bytes, so at the allocator's 16-byte alignment
@@ -216,6 +218,7 @@ impl ReplayBuffer {
             next: 0,
             rows: Vec::new(),
             outcomes: Vec::new(),
+            terminals: 0,
         };
         buffer.reserve_all()?;
         Ok(buffer)
@@ -250,6 +253,11 @@ impl ReplayBuffer {
     /// Whether nothing is stored yet.
     pub fn is_empty(&self) -> bool {
         self.outcomes.is_empty()
+    }
+
+    /// Stored transitions that are terminal (collisions).
+    pub fn terminal_count(&self) -> usize {
+        self.terminals
     }
 
     /// Maximum number of transitions kept.
@@ -301,11 +309,14 @@ impl ReplayBuffer {
             self.rows.extend_from_slice(obs);
             self.rows.extend_from_slice(next_obs);
             self.outcomes.push(outcome);
+            self.terminals += usize::from(terminal);
         } else {
             let i = self.next;
             let row = &mut self.rows[i * 2 * d..(i + 1) * 2 * d];
             row[..d].copy_from_slice(obs);
             row[d..].copy_from_slice(next_obs);
+            self.terminals -= usize::from(self.outcomes[i].terminal);
+            self.terminals += usize::from(terminal);
             self.outcomes[i] = outcome;
         }
         self.next = (self.next + 1) % self.capacity;

@@ -2,7 +2,7 @@
 //! trained after every action on the newest transition plus replayed experience.
 
 use nalgebra::SimdPartialOrd;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
@@ -54,8 +54,9 @@ pub struct RlnnConfig {
     /// robot stops colliding, the main buffer forgets what a collision looks like, and these
     /// do not. 0: no collision memory (the paper's single buffer).
     pub collision_memory: usize,
-    /// Share of every minibatch drawn from the collision memory (once it holds any), in [0, 1);
-    /// the rest, newest transition first, comes from the replay buffer as before.
+    /// The least share of collisions in every minibatch, in [0, 1): when the replay buffer's own
+    /// share of collisions is lower, the shortfall (of the batch after its newest transition,
+    /// rounded at random) is drawn from the collision memory. 0: the batch is the buffer's alone.
     pub collision_share: Real,
 }
 
@@ -108,6 +109,10 @@ impl RlnnConfig {
             gamma: 0.9,
             replay_capacity: 10_000,
             target_sync_every: None,
+            double_q: false,
+            loss: LossKind::Squared,
+            collision_memory: 0,
+            collision_share: 0.0,
             ..RlnnConfig::default()
         }
     }
@@ -120,14 +125,6 @@ impl RlnnConfig {
                 delta: self.huber_delta,
             },
         }
-    }
-
-    /// Transitions of a full minibatch drawn from the collision memory (once it holds any).
-    pub fn collision_draws(&self) -> usize {
-        if self.collision_memory == 0 {
-            return 0;
-        }
-        (self.collision_share * self.batch_size as Real).round() as usize
     }
 
     /// Checks every value; errors name the dotted key `agent.<field>`.
@@ -192,15 +189,6 @@ impl RlnnConfig {
             return Err(Error::config(
                 key("collision_share"),
                 format!("needs a collision memory to draw from: set {prefix}.collision_memory"),
-            ));
-        }
-        if self.collision_memory > 0 && self.collision_draws() + 1 > self.batch_size {
-            return Err(Error::config(
-                key("collision_share"),
-                format!(
-                    "leaves no room in a batch of {} for the newest transition, got {}",
-                    self.batch_size, self.collision_share
-                ),
             ));
         }
         if self.learning_starts > self.replay_capacity {
@@ -464,6 +452,25 @@ impl RlnnAgent {
         self.updates
     }
 
+    /// How many of this batch's transitions come from the collision memory: the replay
+    /// buffer's shortfall of collisions below `collision_share` (rounded at random, so that on
+    /// average the batch holds the share). The rng is drawn from only for a fractional shortfall:
+    /// while the buffer has collisions enough, training is exactly as without a memory.
+    fn collision_shortfall(&mut self) -> usize {
+        let batch = self.config.batch_size;
+        let Some(memory) = &self.collisions else {
+            return 0;
+        };
+        if memory.is_empty() || self.replay.len() <= batch {
+            return 0;
+        }
+        let own = self.replay.terminal_count() as Real / self.replay.len() as Real;
+        let wanted = (self.config.collision_share - own).max(0.0) * (batch - 1) as Real;
+        let whole = wanted.floor();
+        let extra = wanted > whole && self.rng.random::<Real>() < wanted - whole;
+        (whole as usize + usize::from(extra)).min(batch - 1)
+    }
+
     /// Bootstrap targets of eq. 4 for the gathered batch into `scratch.targets`.
     fn compute_targets(&mut self) {
         let Scratch {
@@ -542,7 +549,7 @@ impl Agent for RlnnAgent {
 
     /// Pushes the transition (a collision into the collision memory too), samples a batch that
     /// includes it (all stored transitions while fewer than `batch_size`; with a collision
-    /// memory, its share of the batch drawn from there), computes eq. 4's targets from the
+    /// memory, the buffer's shortfall of collisions drawn from there), computes eq. 4's targets from the
     /// target network (or the network itself, or both for double Q-learning), and makes one
     /// back-propagation step. Returns the batch's loss before the step;
     /// 0 while the buffer holds fewer than `learning_starts` transitions.
@@ -565,14 +572,7 @@ impl Agent for RlnnAgent {
         if self.replay.len() < self.config.learning_starts {
             return 0.0;
         }
-        // The reserved share comes from the collision memory once it holds any and the replay
-        // buffer could fill a whole batch; before that the batch is as without a memory.
-        let remembered = match &self.collisions {
-            Some(m) if !m.is_empty() && self.replay.len() > self.config.batch_size => {
-                self.config.collision_draws()
-            }
-            _ => 0,
-        };
+        let remembered = self.collision_shortfall();
         self.replay.sample_into(
             self.config.batch_size - remembered,
             &mut self.rng,

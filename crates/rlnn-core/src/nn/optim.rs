@@ -104,6 +104,7 @@ impl OptimizerConfig {
         OptimizerConfig {
             learning_rate: 0.05,
             max_grad_norm: None,
+            lr_half_life: None,
             ..OptimizerConfig::default()
         }
     }
