@@ -2,8 +2,11 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand};
-use rlnn_core::experiment::Algo;
+use std::collections::BTreeMap;
+
+use clap::builder::PossibleValuesParser;
+use clap::{Arg, ArgMatches, Args, FromArgMatches, Parser, Subcommand};
+use rlnn_core::experiment::{Algo, OptionKind, SWEEP_OPTIONS};
 
 /// Reinforcement-learning neural network for mobile-robot obstacle avoidance.
 #[derive(Debug, Parser)]
@@ -165,22 +168,6 @@ pub enum Backend {
     Ray,
 }
 
-/// A Ray Tune trial scheduler.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Scheduler {
-    /// Asynchronous successive halving: stops the worst trials at each rung.
-    Asha,
-}
-
-/// Which way a scheduler's metric is better.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Mode {
-    /// Higher is better (reward).
-    Max,
-    /// Lower is better (collisions).
-    Min,
-}
-
 #[derive(Debug, Args)]
 pub struct SweepArgs {
     /// The sweep spec (TOML): base config, swept params, seeds, maps, algos, samples.
@@ -191,33 +178,79 @@ pub struct SweepArgs {
     /// Where trials run.
     #[arg(long, value_enum, default_value_t = Backend::Local)]
     pub backend: Backend,
-    /// Ray cluster address (e.g. ray://head:10001 or head:6379) [default: a Ray instance on
-    /// this machine]. Ray backend only.
-    #[arg(long)]
-    pub address: Option<String>,
-    /// Ray Tune scheduler that stops bad trials early (asha). Ray backend only.
-    #[arg(long, value_enum)]
-    pub scheduler: Option<Scheduler>,
-    /// What the scheduler optimises: a metrics.csv column [default: reward]. Ray backend only.
-    #[arg(long, requires = "scheduler")]
-    pub metric: Option<String>,
-    /// Whether the scheduler maximises or minimises the metric [default: max]. Ray backend only.
-    #[arg(long, value_enum, requires = "scheduler")]
-    pub mode: Option<Mode>,
-    /// Report to Ray Tune every K epochs [default: 1 with a scheduler, else about 50 per
-    /// trial]. Ray backend only.
-    #[arg(long, value_name = "K")]
-    pub report_every: Option<usize>,
-    /// Trials run at once [default: one per core].
-    #[arg(long)]
-    pub workers: Option<usize>,
-    /// Run at most N of the unfinished trials, then stop (a rerun continues).
-    #[arg(long, value_name = "N")]
-    pub max_trials: Option<usize>,
+    /// The backends' options (--address, --scheduler, --workers, ...), built from the core's
+    /// table of them, so the Ray backend's Python takes the same ones.
+    #[command(flatten)]
+    pub options: BackendArgs,
     /// Print the trials and run nothing.
     #[arg(long)]
     pub dry_run: bool,
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// The options of `SWEEP_OPTIONS` that were given, by flag (`report-every`), as typed: clap
+/// checks each value's kind, the command its range.
+#[derive(Debug, Default)]
+pub struct BackendArgs {
+    pub given: BTreeMap<&'static str, String>,
+}
+
+impl BackendArgs {
+    /// A count option's value (clap has checked it is a whole number).
+    pub fn count(&self, flag: &str) -> Option<usize> {
+        self.given
+            .get(flag)
+            .map(|v| v.parse().expect("clap checked the number"))
+    }
+}
+
+fn whole_number(text: &str) -> Result<String, String> {
+    text.parse::<usize>()
+        .map(|_| text.to_string())
+        .map_err(|_| format!("must be a whole number, got `{text}`"))
+}
+
+impl Args for BackendArgs {
+    fn augment_args(command: clap::Command) -> clap::Command {
+        SWEEP_OPTIONS.iter().fold(command, |command, option| {
+            let arg = Arg::new(option.flag)
+                .long(option.flag)
+                .help(option.help)
+                .value_name(option.value_name);
+            let arg = match option.kind {
+                OptionKind::Text => arg,
+                OptionKind::Choice(words) => arg.value_parser(PossibleValuesParser::new(words)),
+                OptionKind::Count => arg.value_parser(whole_number),
+            };
+            let arg = match option.requires {
+                Some(other) => arg.requires(other),
+                None => arg,
+            };
+            command.arg(arg)
+        })
+    }
+
+    fn augment_args_for_update(command: clap::Command) -> clap::Command {
+        Self::augment_args(command)
+    }
+}
+
+impl FromArgMatches for BackendArgs {
+    fn from_arg_matches(matches: &ArgMatches) -> Result<Self, clap::Error> {
+        let given = SWEEP_OPTIONS
+            .iter()
+            .filter_map(|o| {
+                let value = matches.get_one::<String>(o.flag)?;
+                Some((o.flag, value.clone()))
+            })
+            .collect();
+        Ok(BackendArgs { given })
+    }
+
+    fn update_from_arg_matches(&mut self, matches: &ArgMatches) -> Result<(), clap::Error> {
+        *self = Self::from_arg_matches(matches)?;
+        Ok(())
+    }
 }

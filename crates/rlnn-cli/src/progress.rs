@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rlnn_core::experiment::{Algo, EpochReport, Observer, ParallelObserver};
+use rlnn_core::experiment::{EpochReport, Observer, SweepObserver, Trial, TrialRun};
 
 /// Set by Ctrl-C (or SIGTERM): runs stop at the next epoch boundary, after a checkpoint.
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -108,16 +108,16 @@ impl Observer for RunProgress {
     }
 }
 
-/// Progress of several runs at once: one bar each on a terminal.
+/// Progress of several runs at once (a comparison's): one bar each on a terminal.
 pub struct ParallelProgress {
-    bars: Vec<((Algo, u64), ProgressBar)>,
+    bars: Vec<(String, ProgressBar)>,
     plain: bool,
     last_line: Mutex<Instant>,
     _multi: Option<MultiProgress>,
 }
 
 impl ParallelProgress {
-    pub fn new(jobs: &[(Algo, u64)], epochs: usize, quiet: bool) -> ParallelProgress {
+    pub fn new(trials: &[Trial], epochs: usize, quiet: bool) -> ParallelProgress {
         let tty = std::io::stderr().is_terminal();
         if quiet || !tty {
             return ParallelProgress {
@@ -128,13 +128,13 @@ impl ParallelProgress {
             };
         }
         let multi = MultiProgress::new();
-        let bars = jobs
+        let bars = trials
             .iter()
-            .map(|&(algo, seed)| {
+            .map(|t| {
                 let bar = multi.add(ProgressBar::new(epochs as u64));
                 bar.set_style(style());
-                bar.set_prefix(format!("{} seed {seed}", algo.name()));
-                ((algo, seed), bar)
+                bar.set_prefix(label(t));
+                (t.name.clone(), bar)
             })
             .collect();
         ParallelProgress {
@@ -150,9 +150,13 @@ impl ParallelProgress {
     }
 }
 
-impl ParallelObserver for ParallelProgress {
-    fn epoch_done(&self, algo: Algo, seed: u64, report: &EpochReport<'_>) -> ControlFlow<()> {
-        if let Some((_, bar)) = self.bars.iter().find(|(k, _)| *k == (algo, seed)) {
+fn label(trial: &Trial) -> String {
+    format!("{} seed {}", trial.config.algo.name(), trial.config.seed)
+}
+
+impl SweepObserver for ParallelProgress {
+    fn epoch_done(&self, trial: &Trial, report: &EpochReport<'_>) -> ControlFlow<()> {
+        if let Some((_, bar)) = self.bars.iter().find(|(k, _)| *k == trial.name) {
             bar.set_position(report.metrics.epoch as u64);
             bar.set_message(message(report));
         } else if self.plain {
@@ -162,8 +166,8 @@ impl ParallelObserver for ParallelProgress {
                 || last.elapsed().as_secs_f64() >= 2.0
             {
                 eprintln!(
-                    "{} seed {seed} epoch {}/{}  {}",
-                    algo.name(),
+                    "{} epoch {}/{}  {}",
+                    label(trial),
                     report.metrics.epoch,
                     report.epochs,
                     message(report)
@@ -172,5 +176,22 @@ impl ParallelObserver for ParallelProgress {
             }
         }
         flow()
+    }
+
+    fn trial_done(&self, trial: &Trial, run: &TrialRun) {
+        if run.ran {
+            return;
+        }
+        // Finished by an earlier run: its bar is full, or a line says so.
+        if let Some((_, bar)) = self.bars.iter().find(|(k, _)| *k == trial.name) {
+            bar.set_position(bar.length().unwrap_or(0));
+            bar.set_message("already finished");
+        } else if self.plain {
+            eprintln!("{} already finished ({})", label(trial), run.status.name());
+        }
+    }
+
+    fn stop_requested(&self) -> bool {
+        stop_requested()
     }
 }

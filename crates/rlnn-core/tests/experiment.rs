@@ -1,5 +1,5 @@
 //! The epoch runner end to end: determinism, resume equals uninterrupted, the learning result,
-//! model files, trajectories, the config's documentation, and the comparison.
+//! model files, trajectories and the config's documentation (the comparison: `compare.rs`).
 
 use std::ops::ControlFlow;
 use std::path::Path;
@@ -8,7 +8,7 @@ use rlnn_core::Error;
 use rlnn_core::agent::Agent;
 use rlnn_core::env::{Action, Env};
 use rlnn_core::experiment::{
-    Algo, EpochReport, ExperimentConfig, RunOptions, Silent, TrajectoryKind, compare, evaluate,
+    Algo, EpochReport, ExperimentConfig, RunOptions, Silent, TrajectoryKind, evaluate,
     files, load_model, load_run, model_bytes, resume, train,
 };
 
@@ -331,49 +331,6 @@ fn config_errors_name_the_key() {
     .load_map()
     .unwrap_err();
     assert!(err.to_string().contains("unknown map `nowhere`"), "{err}");
-}
-
-#[test]
-fn compare_runs_both_learners_and_writes_one_table() {
-    let dir = tempdir("compare");
-    let config = ExperimentConfig {
-        epochs: 3,
-        steps_per_epoch: 100,
-        checkpoint_every: 0,
-        ..ExperimentConfig::default()
-    };
-    let outputs = compare(
-        &config,
-        &Algo::ALL,
-        &[0, 1],
-        Some(dir.clone()),
-        false,
-        &|_: Algo, _: u64, _: &EpochReport<'_>| ControlFlow::Continue(()),
-    )
-    .unwrap();
-    assert_eq!(outputs.len(), 4);
-    let table = String::from_utf8(read(&dir, "compare.csv")).unwrap();
-    assert!(table.starts_with("algo,seed,epoch,collisions,reward"));
-    assert_eq!(table.lines().count(), 1 + 4 * 3);
-    for name in ["rlnn-seed0", "rlnn-seed1", "tabular-seed0", "tabular-seed1"] {
-        assert!(dir.join(name).join(files::METRICS).exists(), "{name}");
-    }
-    // The same runs alone give the same metrics: parallelism changes nothing.
-    let alone = train(
-        &ExperimentConfig {
-            algo: Algo::Tabular,
-            seed: 1,
-            ..config.clone()
-        },
-        &RunOptions::default(),
-        &mut Silent,
-    )
-    .unwrap();
-    let in_compare = outputs
-        .iter()
-        .find(|o| o.config.algo == Algo::Tabular && o.config.seed == 1)
-        .unwrap();
-    assert_eq!(alone.metrics, in_compare.metrics);
 }
 
 #[test]

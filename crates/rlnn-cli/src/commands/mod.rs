@@ -2,6 +2,7 @@
 //! one-line message `main` prints before exiting with code 2.
 
 mod bench;
+mod compare;
 mod maps;
 mod sweep;
 mod train;
@@ -84,7 +85,7 @@ pub fn run(cli: Cli) -> CommandResult {
         Command::Bench(BenchCommand::Env { map, steps, json }) => bench::env(&map, steps, json),
         Command::Train(args) => train::train(args),
         Command::Eval(args) => train::eval(args),
-        Command::Compare(args) => train::compare(args),
+        Command::Compare(args) => compare::compare(args),
         Command::Sweep(args) => sweep::sweep(args),
         Command::Config => {
             write_stdout(format_args!(

@@ -6,11 +6,12 @@ use std::process::Command;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rlnn_core::experiment::{
-    EpochReport, SweepObserver, SweepOptions, SweepSpec, Trial, TrialRun, TrialStatus, run_sweep,
+    EpochReport, OptionKind, SWEEP_OPTIONS, SweepObserver, SweepOptions, SweepSpec, Trial,
+    TrialRun, TrialStatus, run_sweep,
 };
 
 use super::{CommandResult, Failure};
-use crate::cli::{Backend, Mode, Scheduler, SweepArgs};
+use crate::cli::{Backend, SweepArgs};
 
 /// The environment variable naming the Python of `--backend ray` (default `python3`).
 pub const PYTHON_VAR: &str = "RLNN_PYTHON";
@@ -19,14 +20,10 @@ pub fn sweep(args: SweepArgs) -> CommandResult {
     // Parse and expand first: a bad spec fails here, naming the key, before anything is written.
     let spec = SweepSpec::load(&args.spec).map_err(|e| e.to_string())?;
     let trials = spec.expand().map_err(|e| e.to_string())?;
-    if args.workers == Some(0) {
-        return Err("--workers must be at least 1".into());
-    }
-    if args.max_trials == Some(0) {
-        return Err("--max-trials must be at least 1".into());
-    }
-    if args.report_every == Some(0) {
-        return Err("--report-every must be at least 1".into());
+    for option in SWEEP_OPTIONS {
+        if option.kind == OptionKind::Count && args.options.count(option.flag) == Some(0) {
+            return Err(format!("--{} must be at least 1", option.flag).into());
+        }
     }
     if args.dry_run {
         use std::io::Write as _;
@@ -52,15 +49,15 @@ pub fn sweep(args: SweepArgs) -> CommandResult {
     }
     match args.backend {
         Backend::Local => {
-            let ray_only = [
-                ("--address", args.address.is_some()),
-                ("--scheduler", args.scheduler.is_some()),
-                ("--report-every", args.report_every.is_some()),
-            ];
-            if let Some((flag, _)) = ray_only.iter().find(|(_, given)| *given) {
-                return Err(
-                    format!("{flag} is for --backend ray; the local backend runs here").into(),
-                );
+            let ray_only = SWEEP_OPTIONS
+                .iter()
+                .find(|o| o.ray_only && args.options.given.contains_key(o.flag));
+            if let Some(option) = ray_only {
+                return Err(format!(
+                    "--{} is for --backend ray; the local backend runs here",
+                    option.flag
+                )
+                .into());
             }
             local(&spec, trials.len(), &args)
         }
@@ -70,8 +67,9 @@ pub fn sweep(args: SweepArgs) -> CommandResult {
 
 fn local(spec: &SweepSpec, count: usize, args: &SweepArgs) -> CommandResult {
     let options = SweepOptions {
-        workers: args.workers.unwrap_or(0),
-        max_trials: args.max_trials,
+        workers: args.options.count("workers").unwrap_or(0),
+        max_trials: args.options.count("max-trials"),
+        overwrite: false,
     };
     let progress = Lines {
         quiet: args.quiet,
@@ -180,26 +178,11 @@ fn ray(args: &SweepArgs) -> CommandResult {
         .arg("--out")
         .arg(&args.out)
         .args(["--backend", "ray"]);
-    if let Some(address) = &args.address {
-        command.args(["--address", address]);
-    }
-    if let Some(Scheduler::Asha) = args.scheduler {
-        command.args(["--scheduler", "asha"]);
-    }
-    if let Some(metric) = &args.metric {
-        command.args(["--metric", metric]);
-    }
-    if let Some(mode) = args.mode {
-        command.args(["--mode", if mode == Mode::Max { "max" } else { "min" }]);
-    }
-    if let Some(k) = args.report_every {
-        command.args(["--report-every", &k.to_string()]);
-    }
-    if let Some(n) = args.workers {
-        command.args(["--workers", &n.to_string()]);
-    }
-    if let Some(n) = args.max_trials {
-        command.args(["--max-trials", &n.to_string()]);
+    // Every given option, in the table's order: Python's argparse is built from the same table.
+    for option in SWEEP_OPTIONS {
+        if let Some(value) = args.options.given.get(option.flag) {
+            command.arg(format!("--{}", option.flag)).arg(value);
+        }
     }
     if args.quiet {
         command.arg("--quiet");

@@ -1,17 +1,17 @@
-//! `rlnn train`, `rlnn eval`, `rlnn compare`: settings from flags and config, then the core.
+//! `rlnn train`, `rlnn eval`: settings from flags and config, then the core.
 
 use std::path::PathBuf;
 
 use rlnn_core::Error;
-use rlnn_core::experiment::{self, Algo, ExperimentConfig, RunOptions, evaluate, load_run};
+use rlnn_core::experiment::{self, ExperimentConfig, RunOptions, evaluate, load_run};
 use rlnn_core::world::Map;
 
 use super::{CommandResult, failure, outln};
-use crate::cli::{CompareArgs, EvalArgs, RunArgs, TrainArgs};
-use crate::progress::{ParallelProgress, RunProgress};
+use crate::cli::{EvalArgs, RunArgs, TrainArgs};
+use crate::progress::RunProgress;
 
 /// The config of `args`: the file (or defaults), then the flags over it, validated.
-fn resolve_config(args: &RunArgs) -> Result<ExperimentConfig, Error> {
+pub(super) fn resolve_config(args: &RunArgs) -> Result<ExperimentConfig, Error> {
     let mut config = match &args.config {
         Some(path) => ExperimentConfig::load(path)?,
         None => ExperimentConfig::default(),
@@ -134,37 +134,6 @@ pub fn eval(args: EvalArgs) -> CommandResult {
             100.0 * result.coverage,
             100.0 * result.forward_share
         );
-    }
-    Ok(())
-}
-
-pub fn compare(args: CompareArgs) -> CommandResult {
-    if args.seeds == 0 {
-        return Err("--seeds must be at least 1".into());
-    }
-    let config = resolve_config(&args.run).map_err(|e| e.to_string())?;
-    let seeds: Vec<u64> = (0..args.seeds).collect();
-    let jobs: Vec<(Algo, u64)> = Algo::ALL
-        .iter()
-        .flat_map(|a| seeds.iter().map(move |s| (*a, *s)))
-        .collect();
-    let progress = ParallelProgress::new(&jobs, config.epochs, args.run.quiet);
-    crate::progress::install_stop_handler();
-    let outputs = experiment::compare(
-        &config,
-        &Algo::ALL,
-        &seeds,
-        Some(args.out.clone()),
-        args.run.overwrite,
-        &progress,
-    )
-    .map_err(|e| failure(e, None))?;
-    progress.finish();
-    if !args.run.quiet {
-        for o in &outputs {
-            report_done(o, false);
-        }
-        eprintln!("wrote {}", args.out.join("compare.csv").display());
     }
     Ok(())
 }

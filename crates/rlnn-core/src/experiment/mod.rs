@@ -15,7 +15,9 @@ mod sweep;
 mod trajectory;
 
 pub use checkpoint::{load_checkpoint, payload_checksum, save_checkpoint, write_atomic};
-pub use compare::{ParallelObserver, compare, compare_csv, run_name};
+pub use compare::{
+    COMPARE_TABLE, compare, compare_table, compare_trials, run_name, write_compare_table,
+};
 pub use config::{Algo, ExperimentConfig, KEY_DOCS, TrajectoryConfig, key_doc};
 pub use coverage::CoverageGrid;
 pub use eval::{EvalResult, evaluate, load_run};
@@ -27,9 +29,10 @@ pub use runner::{
     EpochReport, Observer, Silent, Trainer, TrainerState, random_map_of_epoch, stream_seed,
 };
 pub use sweep::{
-    Axis, MAX_TRIALS, SPEC_KEYS, SilentSweep, SweepObserver, SweepOptions, SweepReport, SweepSpec,
-    TABLE_METRICS, Trial, TrialRun, TrialStatus, finished_status, mark_trial, run_sweep, run_trial,
-    sweep_files, sweep_table, write_sweep_table,
+    Axis, BackendOption, MAX_TRIALS, OptionKind, SWEEP_OPTIONS, SilentSweep, SweepObserver,
+    SweepOptions, SweepReport, SweepSpec, TABLE_METRICS, Trial, TrialRun, TrialStatus,
+    finished_status, mark_trial, run_sweep, run_trial, run_trials, spec_keys, sweep_files,
+    sweep_table, write_sweep_table,
 };
 pub use trajectory::{
     TRAJECTORY_CSV_HEADER, Trajectory, TrajectoryKind, TrajectoryPoint, trajectories_csv,

@@ -1,0 +1,50 @@
+//! `rlnn compare`: both learners over seeds 0..K on the core's sweep engine, into
+//! `DIR/<algo>-seed<k>/` and `DIR/compare.csv`; a rerun skips the runs already finished.
+
+use rlnn_core::experiment::{self, Algo, SweepOptions};
+
+use super::{CommandResult, Failure};
+use crate::cli::CompareArgs;
+use crate::progress::ParallelProgress;
+
+pub fn compare(args: CompareArgs) -> CommandResult {
+    if args.seeds == 0 {
+        return Err("--seeds must be at least 1".into());
+    }
+    let config = super::train::resolve_config(&args.run).map_err(|e| e.to_string())?;
+    let seeds: Vec<u64> = (0..args.seeds).collect();
+    let trials =
+        experiment::compare_trials(&config, &Algo::ALL, &seeds).map_err(|e| e.to_string())?;
+    let progress = ParallelProgress::new(&trials, config.epochs, args.run.quiet);
+    crate::progress::install_stop_handler();
+    let options = SweepOptions {
+        overwrite: args.run.overwrite,
+        ..SweepOptions::default()
+    };
+    let report = experiment::run_trials(
+        &trials,
+        &args.out,
+        &options,
+        &progress,
+        experiment::write_compare_table,
+    )
+    .map_err(|e| e.to_string())?;
+    progress.finish();
+    if report.interrupted {
+        return Err(Failure::Interrupted(format!(
+            "interrupted with {} of {} runs unfinished; their checkpoints stand: rerun the same command to continue",
+            report.trials - report.skipped - report.ran,
+            report.trials
+        )));
+    }
+    if !args.run.quiet {
+        eprintln!(
+            "{} runs: {} trained, {} already finished; wrote {}",
+            report.trials,
+            report.ran,
+            report.skipped,
+            report.table.display()
+        );
+    }
+    Ok(())
+}

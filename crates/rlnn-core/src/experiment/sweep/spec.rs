@@ -1,0 +1,366 @@
+//! The spec: its top level parsed (serde rejects unknown keys), the base config, seeds, maps
+//! and learners checked; the swept parameters are read by `params.rs`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use serde::de::Visitor;
+use serde_json::Value;
+
+use super::axis::Axis;
+use super::keys::{closest, config_json, flatten, set, short, spec_error, type_name};
+use crate::experiment::{Algo, ExperimentConfig};
+use crate::{Error, Result};
+
+/// More trials than this is almost surely a typo in a spec (a grid with one axis too many).
+pub const MAX_TRIALS: usize = 100_000;
+
+/// A parsed and checked sweep spec.
+#[derive(Clone, Debug)]
+pub struct SweepSpec {
+    /// Where the spec came from (a file, or `sweep spec` for data from Python), for messages.
+    pub source_name: String,
+    /// The config every trial starts from: `config` (a file) with `base` over it.
+    pub base: ExperimentConfig,
+    /// The swept parameters by dotted config key, in key order.
+    pub params: BTreeMap<String, Axis>,
+    /// Draws from the distributions; each draw is crossed with the whole grid.
+    pub samples: usize,
+    /// Seed of the draws.
+    pub sample_seed: u64,
+    /// Run seeds of every parameter combination.
+    pub seeds: Vec<u64>,
+    /// Maps of every parameter combination.
+    pub maps: Vec<String>,
+    /// Learners of every parameter combination.
+    pub algos: Vec<Algo>,
+    pub(super) base_json: Value,
+    pub(super) defaults: BTreeMap<String, Value>,
+}
+
+impl SweepSpec {
+    /// Read a spec file (TOML). A relative `config` path is read from the spec's folder.
+    pub fn load(path: impl AsRef<Path>) -> Result<SweepSpec> {
+        let path = path.as_ref();
+        let text = crate::input::read_text(path)?;
+        SweepSpec::from_toml_str(&text, &path.display().to_string(), path.parent())
+    }
+
+    /// Parse a spec from TOML text; `base_dir` is where a relative `config` path is found.
+    pub fn from_toml_str(
+        text: &str,
+        source_name: &str,
+        base_dir: Option<&Path>,
+    ) -> Result<SweepSpec> {
+        let value: Value =
+            toml::from_str(text).map_err(|e| crate::input::toml_error(&e, source_name))?;
+        SweepSpec::from_value(value, source_name, base_dir)
+    }
+
+    /// Parse a spec from its data (a TOML document or a Python dict as JSON). Every key is
+    /// checked here: an unknown key, an empty list, a wrong type or a bad distribution is an
+    /// [`Error::InvalidSweep`] naming it.
+    pub fn from_value(
+        value: Value,
+        source_name: &str,
+        base_dir: Option<&Path>,
+    ) -> Result<SweepSpec> {
+        let err = |key: &str, message: String| spec_error(source_name, key, message);
+        let top: RawSpec = match &value {
+            Value::Object(table) => serde_json::from_value(value.clone()).map_err(|e| {
+                let keys = spec_keys();
+                match table.keys().find(|k| !keys.contains(&k.as_str())) {
+                    Some(key) => {
+                        let known: Vec<String> = keys.iter().map(|s| s.to_string()).collect();
+                        let hint = closest(key, known.iter())
+                            .map(|k| format!(" (did you mean `{k}`?)"))
+                            .unwrap_or_default();
+                        err(
+                            key,
+                            format!("unknown sweep key{hint}; a spec has {}", keys.join(", ")),
+                        )
+                    }
+                    None => err("<spec>", e.to_string()),
+                }
+            })?,
+            other => {
+                return Err(err(
+                    "<spec>",
+                    format!("must be a table of keys, got {}", type_name(other)),
+                ));
+            }
+        };
+
+        // The base config: the file, then `base` over it, each key checked.
+        let mut base = match &top.config {
+            None => ExperimentConfig::default(),
+            Some(Value::String(p)) => {
+                let path = match base_dir {
+                    Some(dir) if Path::new(p).is_relative() => dir.join(p),
+                    _ => PathBuf::from(p),
+                };
+                ExperimentConfig::load(&path).map_err(|e| match e {
+                    Error::Io { .. } => err("config", e.to_string()),
+                    e => e,
+                })?
+            }
+            Some(other) => {
+                return Err(err(
+                    "config",
+                    format!(
+                        "must be a path to a config TOML file, got {}",
+                        type_name(other)
+                    ),
+                ));
+            }
+        };
+        let mut defaults = BTreeMap::new();
+        flatten(
+            &config_json(&ExperimentConfig::default()),
+            "",
+            &mut defaults,
+        );
+        let mut spec = SweepSpec {
+            source_name: source_name.to_string(),
+            base: base.clone(),
+            params: BTreeMap::new(),
+            samples: 1,
+            sample_seed: 0,
+            seeds: Vec::new(),
+            maps: Vec::new(),
+            algos: Vec::new(),
+            base_json: config_json(&base),
+            defaults,
+        };
+        match &top.base {
+            None => {}
+            Some(Value::Object(table)) => {
+                let mut leaves = BTreeMap::new();
+                flatten(&Value::Object(table.clone()), "", &mut leaves);
+                for (key, value) in &leaves {
+                    spec.check_key(&format!("base.{key}"), key)?;
+                    spec.check_value(&format!("base.{key}"), key, value)?;
+                }
+                let mut json = spec.base_json.clone();
+                set(&mut json, "", &Value::Object(table.clone()));
+                base = serde_json::from_value(json.clone())
+                    .map_err(|e| err("base", format!("does not fit the config: {e}")))?;
+                spec.base = base.clone();
+                spec.base_json = config_json(&base);
+            }
+            Some(other) => {
+                return Err(err(
+                    "base",
+                    format!(
+                        "must be a table of config keys (as in `rlnn config`), got {}",
+                        type_name(other)
+                    ),
+                ));
+            }
+        }
+
+        match &top.params {
+            None => {}
+            Some(Value::Object(table)) => spec.parse_params(table, "")?,
+            Some(other) => {
+                return Err(err(
+                    "params",
+                    format!(
+                        "must be a table of dotted config keys, got {}",
+                        type_name(other)
+                    ),
+                ));
+            }
+        }
+
+        spec.samples = match &top.samples {
+            None => 1,
+            Some(v) => match v.as_u64() {
+                Some(n) if n >= 1 => n as usize,
+                _ => {
+                    return Err(err(
+                        "samples",
+                        format!("must be an integer >= 1, got {}", short(v)),
+                    ));
+                }
+            },
+        };
+        if spec.samples > 1 && !spec.params.values().any(Axis::is_distribution) {
+            return Err(err(
+                "samples",
+                format!(
+                    "is {} but no parameter has a distribution (uniform, log_uniform, choice) to draw from; \
+                     the trials would repeat",
+                    spec.samples
+                ),
+            ));
+        }
+        spec.sample_seed = match &top.sample_seed {
+            None => 0,
+            Some(v) => v.as_u64().ok_or_else(|| {
+                err(
+                    "sample_seed",
+                    format!("must be an integer >= 0, got {}", short(v)),
+                )
+            })?,
+        };
+        let lists = Lists { source_name };
+        spec.seeds = match &top.seeds {
+            // A count: seeds 0..k.
+            Some(Value::Number(n)) => match n.as_u64() {
+                Some(k) if k >= 1 => (0..k).collect(),
+                _ => {
+                    return Err(err(
+                        "seeds",
+                        format!("must be a count >= 1 or a list of seeds, got {n}"),
+                    ));
+                }
+            },
+            seeds => lists.parse(
+                seeds.as_ref(),
+                "seeds",
+                base.seed,
+                ("a count or a list of seeds", "integers >= 0"),
+                Value::as_u64,
+            )?,
+        };
+        spec.maps = lists.parse(
+            top.maps.as_ref(),
+            "maps",
+            base.map.clone(),
+            (
+                "a list of map names or paths",
+                "map names or paths (strings)",
+            ),
+            |v| v.as_str().map(str::to_string),
+        )?;
+        spec.algos = lists.parse(
+            top.algos.as_ref(),
+            "algos",
+            base.algo,
+            (
+                "a list of \"rlnn\" and \"tabular\"",
+                "\"rlnn\" or \"tabular\"",
+            ),
+            |v| match v.as_str() {
+                Some("rlnn") => Some(Algo::Rlnn),
+                Some("tabular") => Some(Algo::Tabular),
+                _ => None,
+            },
+        )?;
+        for map in &spec.maps {
+            let mut config = base.clone();
+            config.map = map.clone();
+            config
+                .load_map()
+                .map_err(|e| err("maps", format!("`{map}`: {e}")))?;
+        }
+        let count = spec.trial_count();
+        if count > MAX_TRIALS {
+            return Err(err(
+                "params",
+                format!(
+                    "the spec expands to {count} trials, more than {MAX_TRIALS}; shorten a list"
+                ),
+            ));
+        }
+        Ok(spec)
+    }
+
+    /// Number of trials the spec expands to.
+    pub fn trial_count(&self) -> usize {
+        let grid: usize = self
+            .params
+            .values()
+            .map(|a| match a {
+                Axis::Grid(v) => v.len(),
+                _ => 1,
+            })
+            .fold(1usize, |a, b| a.saturating_mul(b));
+        grid.saturating_mul(self.samples)
+            .saturating_mul(self.seeds.len())
+            .saturating_mul(self.maps.len())
+            .saturating_mul(self.algos.len())
+    }
+}
+
+/// The top level of a spec: serde rejects any other key, and [`spec_keys`] reads the names.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpec {
+    config: Option<Value>,
+    base: Option<Value>,
+    params: Option<Value>,
+    samples: Option<Value>,
+    sample_seed: Option<Value>,
+    seeds: Option<Value>,
+    maps: Option<Value>,
+    algos: Option<Value>,
+}
+
+/// The top-level keys of a spec, as [`RawSpec`] declares them.
+pub fn spec_keys() -> &'static [&'static str] {
+    struct Probe(&'static [&'static str]);
+    impl<'de> serde::Deserializer<'de> for &mut Probe {
+        type Error = serde::de::value::Error;
+        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> std::result::Result<V::Value, Self::Error> {
+            Err(serde::de::Error::custom("only structs are probed"))
+        }
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            _: &'static str,
+            fields: &'static [&'static str],
+            _: V,
+        ) -> std::result::Result<V::Value, Self::Error> {
+            self.0 = fields;
+            Err(serde::de::Error::custom("probed"))
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf
+            option unit unit_struct newtype_struct seq tuple tuple_struct map enum identifier
+            ignored_any
+        }
+    }
+    let mut probe = Probe(&[]);
+    let _ = RawSpec::deserialize(&mut probe);
+    probe.0
+}
+
+/// The top-level list keys (`seeds`, `maps`, `algos`): each a list of distinct items.
+struct Lists<'a> {
+    source_name: &'a str,
+}
+
+impl Lists<'_> {
+    /// `value` as a list of items read by `item`, or `[default]` when the spec leaves the key out;
+    /// `what` says what the key must be and what its items must be, for messages.
+    fn parse<T: PartialEq + std::fmt::Debug>(
+        &self,
+        value: Option<&Value>,
+        key: &str,
+        default: T,
+        (list, items): (&str, &str),
+        item: impl Fn(&Value) -> Option<T>,
+    ) -> Result<Vec<T>> {
+        let err = |message: String| spec_error(self.source_name, key, message);
+        let values = match value {
+            None => return Ok(vec![default]),
+            Some(Value::Array(values)) => values,
+            Some(other) => return Err(err(format!("must be {list}, got {}", type_name(other)))),
+        };
+        let parsed = values
+            .iter()
+            .map(|v| item(v).ok_or_else(|| err(format!("must hold {items}, got {}", short(v)))))
+            .collect::<Result<Vec<T>>>()?;
+        if parsed.is_empty() {
+            return Err(err("is an empty list; give at least one value".into()));
+        }
+        for (i, p) in parsed.iter().enumerate() {
+            if parsed[..i].contains(p) {
+                return Err(err(format!("lists {p:?} twice")));
+            }
+        }
+        Ok(parsed)
+    }
+}
