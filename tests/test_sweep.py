@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -15,23 +16,10 @@ import pytest
 import rlnn
 from rlnn import _rlnn
 
-#: 2 hidden sizes x 2 seeds, 3 epochs x 200 steps: four trials in well under a second.
-TINY: dict[str, Any] = {
-    "seeds": [0, 1],
-    "base": {"epochs": 3, "steps_per_epoch": 200},
-    "params": {"rlnn.network.hidden": [8, 16]},
-}
-
-TINY_TOML = """\
-seeds = [0, 1]
-
-[base]
-epochs = 3
-steps_per_epoch = 200
-
-[params]
-"rlnn.network.hidden" = [8, 16]
-"""
+#: 2 hidden sizes x 2 seeds, 3 epochs x 100 steps: four trials in well under a second (the spec
+#: the Rust suites run too).
+TINY_TOML = (Path(__file__).resolve().parents[1] / "crates" / "rlnn-core" / "tests" / "fixtures" / "tiny_sweep.toml").read_text()
+TINY: dict[str, Any] = tomllib.loads(TINY_TOML)
 
 
 def trial_files(out: Path, name: str) -> bytes:

@@ -5,7 +5,7 @@ bad spec fails before any trial; ``rlnn sweep --backend ray --address ...`` hand
 which joins a running Ray cluster.
 
 Skipped where Ray is not installed (``pip install 'rlnn[ray]'``). One Ray instance serves the
-module; budgets are tiny (4 trials x 3 epochs x 200 steps)."""
+module; budgets are tiny (4 trials x 3 epochs x 100 steps)."""
 
 from __future__ import annotations
 

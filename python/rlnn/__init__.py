@@ -10,7 +10,7 @@ The world (a rapier2d scene), the IR sensors, the networks and the training loop
 - :class:`Map`, :func:`load_map`, :func:`builtin_maps`, :func:`generate_map`: maps.
 - :func:`evaluate`: a trained run's greedy policy on any map.
 - :func:`sweep`, :func:`expand_sweep`, :func:`plot_sweep`: sweeps of parameters, maps and seeds,
-  on this machine or on Ray (docs/SWEEPS.md).
+  on this machine or on Ray (docs/SWEEPS.md); :func:`compare`: both learners over seeds.
 - :mod:`rlnn.envs`: ``ObstacleAvoidanceEnv`` and ``ObstacleAvoidanceVectorEnv``, registered on
   import as ``"rlnn/ObstacleAvoidance-v0"`` for ``gymnasium.make`` and ``gymnasium.make_vec``.
 
@@ -41,7 +41,7 @@ from rlnn._rlnn import (
     resolve_config,
 )
 from rlnn import envs
-from rlnn.sweeps import SweepResult, expand_sweep, plot_sweep, sweep
+from rlnn.sweeps import SweepResult, compare, expand_sweep, plot_sweep, sweep
 from rlnn.training import Run, Trajectory, resume, train
 
 envs.register_envs()
@@ -66,6 +66,7 @@ __all__ = [
     "VecEnv",
     "__version__",
     "builtin_maps",
+    "compare",
     "envs",
     "evaluate",
     "expand_sweep",

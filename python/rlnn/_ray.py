@@ -30,6 +30,7 @@ from ray import tune  # type: ignore[import-not-found, unused-ignore]
 from ray.tune.schedulers import ASHAScheduler, TrialScheduler  # type: ignore[import-not-found, unused-ignore]
 
 from rlnn import _rlnn
+from rlnn.sweeps import RayOptions
 
 #: What each trial reports to Tune after every epoch (``epoch`` is ASHA's time axis).
 REPORTED = ["epoch", "collisions", "reward", "coverage", "forward_share", "mean_td_loss", "longest_free_steps"]
@@ -210,16 +211,12 @@ def run(
     *,
     total: int,
     skipped: int,
-    address: str | None,
-    workers: int | None,
-    scheduler: Any,
-    metric: str,
-    mode: str,
-    progress: bool,
-    report_every: int | None = None,
+    options: RayOptions,
 ) -> None:
     """Run the ``pending`` trials (dicts from ``expand_sweep``) as one Tune experiment under the
     sweep folder ``out``; ``ray.init`` first unless Ray is already up (then it is left up)."""
+    address, workers, scheduler, progress = options.address, options.workers, options.scheduler, options.progress
+    report_every = options.report_every
     # Trials run in the caller's working folder (relative map paths keep their meaning), not in
     # Tune's per-trial folders.
     env = {"RAY_CHDIR_TO_TRIAL_DIR": "0"}
@@ -255,8 +252,8 @@ def run(
             param_space={"index": tune.grid_search(sorted(by_index))},
             tune_config=tune.TuneConfig(
                 scheduler=recording,
-                metric=metric if recording is not None else None,
-                mode=mode if recording is not None else None,
+                metric=options.metric if recording is not None else None,
+                mode=options.mode if recording is not None else None,
                 max_concurrent_trials=workers,
                 # One actor (a Python process with rlnn imported) runs trial after trial.
                 reuse_actors=True,

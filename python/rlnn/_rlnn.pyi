@@ -27,6 +27,7 @@ __all__ = [
     "builtin_maps",
     "generate_map",
     "evaluate",
+    "compare",
     "train",
     "resume",
     "resolve_config",
@@ -36,6 +37,7 @@ __all__ = [
     "write_sweep_table",
     "mark_trial_stopped",
     "trial_status",
+    "SWEEP_OPTIONS",
     "_panic_for_test",
     "_panic_detached_for_test",
 ]
@@ -215,6 +217,16 @@ def generate_map(
     max_size: float = 0.6,
 ) -> Map: ...
 def evaluate(run_dir: _Path, *, map: _MapLike | None = None, steps: int = 1000, seed: int = 0) -> dict[str, Any]: ...
+def compare(
+    config: Mapping[str, Any],
+    out: _Path,
+    *,
+    algos: Sequence[str],
+    seeds: Sequence[int],
+    overwrite: bool = False,
+    workers: int | None = None,
+    callback: Callable[[dict[str, Any]], object] | None = None,
+) -> dict[str, Any]: ...
 def train(
     config: _ConfigLike = None,
     *,
@@ -258,5 +270,8 @@ def run_trial(
 def write_sweep_table(spec: _SpecLike, out: _Path) -> str: ...
 def mark_trial_stopped(trial: dict[str, Any], out: _Path, epoch: int, reason: str) -> bool: ...
 def trial_status(trial: dict[str, Any], out: _Path) -> str | None: ...
+
+SWEEP_OPTIONS: list[dict[str, Any]]
+
 def _panic_for_test(message: str) -> None: ...
 def _panic_detached_for_test(message: str) -> None: ...

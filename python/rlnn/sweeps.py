@@ -1,4 +1,5 @@
-"""Sweeps: hyperparameter, map, algorithm and seed sweeps, on this machine or on Ray.
+"""Sweeps: hyperparameter, map, algorithm and seed sweeps, on this machine or on Ray, and
+:func:`compare`, the sweep over both learners and seeds that the paper's Figure 8 is drawn from.
 
 :func:`sweep` runs every trial of a spec (a TOML file, or the same keys as a dict) into one
 folder per trial under ``out``, then writes the combined table ``sweep.csv`` (and
@@ -26,17 +27,20 @@ import argparse
 import csv
 import os
 import sys
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Union
 
+import numpy as np
+
 from rlnn import _rlnn
+from rlnn.training import ConfigLike, ProgressCallback, Run
 
 if TYPE_CHECKING:
     import pandas  # type: ignore[import-untyped, unused-ignore]
 
-__all__ = ["SweepResult", "expand_sweep", "plot_sweep", "sweep"]
+__all__ = ["SweepResult", "compare", "expand_sweep", "plot_sweep", "sweep"]
 
 #: What a spec can be: a dict of the spec's keys, or a path to a spec TOML file.
 SpecLike = Union[Mapping[str, Any], str, "os.PathLike[str]"]
@@ -175,18 +179,8 @@ def sweep(
         report = _rlnn.sweep_local(spec, folder, workers=workers, max_trials=max_trials, callback=lines)
         ran, skipped = report["ran"], report["skipped"]
     else:
-        ran, skipped = _sweep_ray(
-            trials,
-            folder,
-            address=address,
-            workers=workers,
-            max_trials=max_trials,
-            scheduler=scheduler,
-            metric=metric,
-            mode=mode,
-            progress=progress,
-            report_every=report_every,
-        )
+        options = RayOptions(address, workers, scheduler, metric, mode, report_every, progress)
+        ran, skipped = _sweep_ray(trials, folder, options, max_trials)
     table = Path(_rlnn.write_sweep_table(spec, folder))
     finished = sum(1 for t in _rlnn.expand_sweep(spec, folder) if t["status"] is not None)
     parquet = _write_parquet(table)
@@ -208,6 +202,107 @@ def sweep(
     )
 
 
+class _RunLines:
+    """A line on stderr per run of a comparison that finishes."""
+
+    def __init__(self, total: int) -> None:
+        self.total = total
+        self.done = 0
+
+    def __call__(self, report: dict[str, Any]) -> None:
+        if report["epoch"] < report["epochs"]:
+            return
+        self.done += 1
+        sys.stderr.write(
+            f"[{self.done}/{self.total}] {report['trial']}: {report['epochs']} epochs, last epoch "
+            f"{report['collisions']} collisions, reward {report['reward']:.2f}\n"
+        )
+        sys.stderr.flush()
+
+
+def _seed_list(seeds: int | Iterable[int]) -> list[int]:
+    if isinstance(seeds, int) and not isinstance(seeds, bool):
+        if seeds < 1:
+            raise _rlnn.ArgumentError(f"seeds must be a count >= 1 or seeds >= 0, got {seeds}")
+        return list(range(seeds))
+    listed = list(seeds)
+    for s in listed:
+        if not isinstance(s, int) or isinstance(s, bool) or s < 0:
+            raise _rlnn.ArgumentError(f"seeds must hold ints >= 0, got {s!r}")
+    return listed
+
+
+def _load_run(dir: Path) -> Run:
+    """The run folder ``dir`` as :func:`~rlnn.train` returns it (wall times too)."""
+    run = Run.load(dir)
+    with open(dir / "timing.csv", newline="") as f:
+        walls = np.array([float(r["wall_seconds"]) for r in csv.DictReader(f)], dtype=np.float64)
+    return replace(run, wall_seconds=walls)
+
+
+def compare(
+    config: ConfigLike = None,
+    *,
+    out: str | os.PathLike[str],
+    algos: Sequence[Literal["rlnn", "tabular"]] = ("rlnn", "tabular"),
+    seeds: int | Iterable[int] = 5,
+    map: str | os.PathLike[str] | None = None,
+    epochs: int | None = None,
+    steps_per_epoch: int | None = None,
+    checkpoint_every: int | None = None,
+    overwrite: bool = False,
+    workers: int | None = None,
+    progress: bool | ProgressCallback = True,
+) -> list[Run]:
+    """Train every learner of ``algos`` with every seed of ``seeds`` from the same config, as
+    ``rlnn compare`` does: a sweep on the core's engine (rayon threads, the GIL released), each
+    run in ``out/<algo>-seed<k>/`` and every epoch of every run in ``out/compare.csv``.
+
+    Args:
+        config, map, epochs, steps_per_epoch, checkpoint_every: The runs' config and overrides,
+            as :func:`~rlnn.train` takes them.
+        out: The comparison's folder.
+        algos: The learners, ``"rlnn"`` and/or ``"tabular"``.
+        seeds: A count ``k`` (seeds ``0 .. k-1``) or the seeds themselves.
+        overwrite: Train every run afresh. Otherwise runs already finished in ``out`` are kept
+            (not trained again) and interrupted ones continue from their checkpoint; a folder
+            holding a run of another config raises ``ArgumentError`` before any training.
+        workers: Runs trained at once; default one per core.
+        progress: True prints a line per run that finishes, False nothing; a callable is
+            called after every epoch of every run (from the engine's threads, one call at a
+            time) with that epoch's metrics, ``epochs``, ``wall_seconds``, ``trial`` (the run's
+            folder name), ``algo`` and ``seed``; an exception it raises stops every run at its
+            next epoch boundary and propagates.
+
+    Returns:
+        The runs, learner by learner and seed by seed within each (the order of
+        ``compare.csv``), as :func:`~rlnn.train` returns them.
+
+    Raises:
+        ConfigError, ParseError, MapError: the config or map is invalid (before any training).
+        ArgumentError: a bad learner or seed list, or a folder holding another config's run.
+        KeyboardInterrupt: Ctrl-C; running the same comparison again continues it.
+    """
+    seed_list = _seed_list(seeds)
+    algo_list = [algos] if isinstance(algos, str) else list(algos)
+    if workers is not None and (not isinstance(workers, int) or isinstance(workers, bool) or workers < 1):
+        raise _rlnn.ArgumentError(f"workers must be an int >= 1, got {workers!r}")
+    resolved = _rlnn.resolve_config(
+        config, map=map, epochs=epochs, steps_per_epoch=steps_per_epoch, checkpoint_every=checkpoint_every
+    )
+    callback = _RunLines(len(algo_list) * len(seed_list)) if progress is True else (progress or None)
+    report = _rlnn.compare(
+        resolved,
+        Path(out),
+        algos=algo_list,
+        seeds=seed_list,
+        overwrite=overwrite,
+        workers=workers,
+        callback=callback,
+    )
+    return [_load_run(Path(d)) for d in report["runs"]]
+
+
 def _write_parquet(table: Path) -> Path | None:
     """``sweep.parquet`` beside ``sweep.csv``, when pyarrow is installed."""
     try:
@@ -222,19 +317,20 @@ def _write_parquet(table: Path) -> Path | None:
     return path
 
 
-def _sweep_ray(
-    trials: list[dict[str, Any]],
-    out: Path,
-    *,
-    address: str | None,
-    workers: int | None,
-    max_trials: int | None,
-    scheduler: Any,
-    metric: str,
-    mode: str,
-    progress: bool,
-    report_every: int | None,
-) -> tuple[int, int]:
+@dataclass(frozen=True)
+class RayOptions:
+    """The Ray backend's settings, as :func:`sweep` takes them (see there)."""
+
+    address: str | None
+    workers: int | None
+    scheduler: Any
+    metric: str
+    mode: str
+    report_every: int | None
+    progress: bool
+
+
+def _sweep_ray(trials: list[dict[str, Any]], out: Path, options: RayOptions, max_trials: int | None) -> tuple[int, int]:
     try:
         from rlnn import _ray
     except ImportError as e:
@@ -246,19 +342,7 @@ def _sweep_ray(
     if not pending:
         return 0, skipped
     out.mkdir(parents=True, exist_ok=True)
-    _ray.run(
-        pending,
-        out,
-        total=len(trials),
-        skipped=skipped,
-        address=address,
-        workers=workers,
-        scheduler=scheduler,
-        metric=metric,
-        mode=mode,
-        progress=progress,
-        report_every=report_every,
-    )
+    _ray.run(pending, out, total=len(trials), skipped=skipped, options=options)
     return len(pending), skipped
 
 
@@ -338,13 +422,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("spec", nargs="?", help="the sweep spec (TOML)")
     parser.add_argument("--out", help="sweep folder: one run folder per trial, sweep.csv, sweep.png")
     parser.add_argument("--backend", choices=["local", "ray"], default="local")
-    parser.add_argument("--address", help="Ray cluster address [default: a Ray instance on this machine]")
-    parser.add_argument("--workers", type=int, help="trials at once [default: every core]")
-    parser.add_argument("--max-trials", type=int, help="run at most N unfinished trials, then stop")
-    parser.add_argument("--scheduler", choices=["asha"], help="Ray Tune scheduler that stops bad trials early")
-    parser.add_argument("--metric", default="reward", help="what the scheduler optimises [reward]")
-    parser.add_argument("--mode", choices=["min", "max"], default="max")
-    parser.add_argument("--report-every", type=int, help="report to Tune every K epochs [1 with a scheduler, else ~50 per trial]")
+    for option in _rlnn.SWEEP_OPTIONS:  # the table `rlnn sweep` builds its flags from
+        kind = {"text": {}, "choice": {"choices": option["choices"]}, "count": {"type": int}}[option["kind"]]
+        parser.add_argument(f"--{option['flag']}", help=option["help"], metavar=option["metavar"], **kind)  # type: ignore[arg-type]
     parser.add_argument("--no-plot", action="store_true", help="do not draw sweep.png")
     parser.add_argument("--plot", metavar="DIR", help="only redraw DIR/sweep.png from DIR/sweep.csv")
     parser.add_argument("--quiet", "-q", action="store_true")
@@ -355,19 +435,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         if not args.spec or not args.out:
             parser.error("give SPEC and --out DIR (or --plot DIR)")
+        for option in _rlnn.SWEEP_OPTIONS:
+            needs = option["requires"]
+            if needs is not None and getattr(args, option["keyword"]) is not None and getattr(args, needs) is None:
+                parser.error(f"--{option['flag']} needs --{needs}")
+        given = {o["keyword"]: getattr(args, o["keyword"]) for o in _rlnn.SWEEP_OPTIONS}
         sweep(
             args.spec,
             args.out,
             backend=args.backend,
-            address=args.address,
-            workers=args.workers,
-            max_trials=args.max_trials,
-            scheduler=args.scheduler,
-            metric=args.metric,
-            mode=args.mode,
-            report_every=args.report_every,
             plot=not args.no_plot,
             progress=not args.quiet,
+            **{k: v for k, v in given.items() if v is not None},
         )
     except (_rlnn.RlnnError, ValueError, OSError, ImportError) as e:
         print(f"error: {' '.join(str(e).split())}", file=sys.stderr)

@@ -7,15 +7,23 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant, SystemTime};
 
-/// 2 hidden sizes x 2 seeds, tiny budgets.
-const TINY: &str = "seeds = [0, 1]\n[base]\nepochs = 3\nsteps_per_epoch = 100\n\
-                    [params]\n\"rlnn.network.hidden\" = [8, 16]\n";
+/// 2 hidden sizes x 2 seeds, tiny budgets: the spec every suite's sweep tests run.
+const TINY: &str = include_str!("../../rlnn-core/tests/fixtures/tiny_sweep.toml");
 
 fn tempdir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("rlnn-sweep-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+/// A fresh folder `name` holding `s.toml` (the tiny spec): (the folder, the spec, `out` in it).
+fn tiny_sweep(name: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let dir = tempdir(name);
+    let spec = dir.join("s.toml");
+    std::fs::write(&spec, TINY).unwrap();
+    let out = dir.join("out");
+    (dir, spec, out)
 }
 
 fn rlnn() -> Command {
@@ -83,10 +91,7 @@ fn trial_dirs(out: &Path) -> Vec<PathBuf> {
 
 #[test]
 fn a_local_sweep_writes_a_folder_per_trial_and_the_table_and_a_rerun_skips_them() {
-    let dir = tempdir("local");
-    let spec = dir.join("tiny.toml");
-    std::fs::write(&spec, TINY).unwrap();
-    let out = dir.join("out");
+    let (dir, spec, out) = tiny_sweep("local");
     let first = run(&["--workers", "2"], &spec, &out);
     assert!(first.status.success(), "{}", stderr(&first));
     assert!(
@@ -259,10 +264,7 @@ fn bad_specs_exit_2_naming_the_key_before_writing_anything() {
 
 #[test]
 fn the_ray_backend_without_a_usable_python_says_how_to_get_one() {
-    let dir = tempdir("ray");
-    let spec = dir.join("s.toml");
-    std::fs::write(&spec, TINY).unwrap();
-    let out = dir.join("out");
+    let (dir, spec, out) = tiny_sweep("ray");
     let missing = ray_sweep(&spec, &out, &dir.join("no-such-python"), &[]);
     assert_usage_error(&missing, &["--backend ray", "RLNN_PYTHON", "rlnn[ray]"]);
     #[cfg(unix)]
@@ -285,10 +287,7 @@ fn the_ray_backend_without_a_usable_python_says_how_to_get_one() {
 #[cfg(unix)]
 #[test]
 fn the_ray_backend_forwards_every_ray_option_to_python() {
-    let dir = tempdir("ray-args");
-    let spec = dir.join("s.toml");
-    std::fs::write(&spec, TINY).unwrap();
-    let out = dir.join("out");
+    let (dir, spec, out) = tiny_sweep("ray-args");
     // A "Python" that records each command line it is given, one per line, and succeeds.
     let log = dir.join("argv.txt");
     let fake = fake_python(
@@ -343,10 +342,7 @@ fn the_ray_backend_forwards_every_ray_option_to_python() {
 
 #[test]
 fn ray_only_options_are_refused_by_the_local_backend() {
-    let dir = tempdir("local-ray-only");
-    let spec = dir.join("s.toml");
-    std::fs::write(&spec, TINY).unwrap();
-    let out = dir.join("out");
+    let (_dir, spec, out) = tiny_sweep("local-ray-only");
     for (args, flag) in [
         (&["--scheduler", "asha"][..], "--scheduler"),
         (&["--report-every", "3"][..], "--report-every"),

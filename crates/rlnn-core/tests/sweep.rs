@@ -14,15 +14,8 @@ use rlnn_core::{Error, Result};
 use serde_json::Value;
 
 
-/// 2 hidden sizes x 2 seeds: 4 trials of 3 epochs x 100 steps.
-const TINY: &str = r#"
-seeds = [0, 1]
-[base]
-epochs = 3
-steps_per_epoch = 100
-[params]
-"rlnn.network.hidden" = [8, 16]
-"#;
+/// 2 hidden sizes x 2 seeds: 4 trials of 3 epochs x 100 steps (the spec every suite runs).
+const TINY: &str = include_str!("fixtures/tiny_sweep.toml");
 
 fn spec(text: &str) -> Result<SweepSpec> {
     SweepSpec::from_toml_str(text, "test.toml", None)

@@ -1,17 +1,23 @@
-//! Experiment helpers: `generate_map` (the core's seeded map generator) and `evaluate` (a
-//! trained run's greedy policy on any map), what `rlnn.experiments.generalise` is built from.
+//! Experiment helpers: `generate_map` (the core's seeded map generator), `evaluate` (a trained
+//! run's greedy policy on any map), what `rlnn.experiments.generalise` is built from, and
+//! `compare` (both learners over seeds on the core's sweep engine, what `rlnn.compare` runs).
 
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
-use rlnn_core::experiment::{evaluate as evaluate_core, load_run};
+use pyo3::types::PyDict;
+use rlnn_core::experiment::{
+    Algo, ExperimentConfig, SweepOptions, compare as compare_core, compare_trials,
+    evaluate as evaluate_core, load_run,
+};
 use rlnn_core::world::{MapGenerator, generate_map as generate_core};
 
 use crate::arrays;
-use crate::convert::serialize_to_py;
+use crate::convert::{from_py, serialize_to_py};
 use crate::env::seed_value;
 use crate::errors::{CoreResultExt, argument_error, detach_guarded, guarded};
 use crate::maps::{PyMap, resolve_map};
+use crate::observer::{PyObserver, run_watched, watched_outcome};
 
 /// A count argument (`obstacles`, `steps`): a non-negative int, or an `ArgumentError` naming it
 /// (PyO3's own extraction raised `OverflowError` for a negative one).
@@ -84,4 +90,72 @@ pub fn evaluate<'py>(
     })?
     .or_raise()?;
     serialize_to_py(py, &result)
+}
+
+fn algo_value(name: &str) -> PyResult<Algo> {
+    Algo::ALL
+        .into_iter()
+        .find(|a| a.name() == name)
+        .ok_or_else(|| {
+            argument_error(format!(
+                "algos must hold \"rlnn\" or \"tabular\", got {name:?}"
+            ))
+        })
+}
+
+/// Train every (algo, seed) of `algos` x `seeds` from `config` (a resolved config dict, as
+/// `resolve_config` returns) into `out/<algo>-seed<k>/` on the core's sweep engine, `workers`
+/// runs at once (default: one per core), then write `out/compare.csv`. Finished runs are skipped
+/// and interrupted ones continue, unless `overwrite`. `callback` gets every epoch's metrics with
+/// `trial` (the run's folder name), `algo` and `seed`, from the pool's threads; an exception it
+/// raises stops every run. Returns the counts, the table's path and the run folders in order.
+#[pyfunction]
+#[pyo3(signature = (config, out, *, algos, seeds, overwrite = false, workers = None, callback = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn compare<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyDict>,
+    out: PathBuf,
+    algos: Vec<String>,
+    seeds: Vec<u64>,
+    overwrite: bool,
+    workers: Option<usize>,
+    callback: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let config: ExperimentConfig = from_py(config.as_any(), "config dict")?;
+    let algos = algos
+        .iter()
+        .map(|a| algo_value(a))
+        .collect::<PyResult<Vec<Algo>>>()?;
+    if workers == Some(0) {
+        return Err(argument_error("workers must be at least 1"));
+    }
+    // Every config, the map and the list of runs are checked before anything is written.
+    let trials = guarded(|| {
+        config.validate().or_raise()?;
+        compare_trials(&config, &algos, &seeds).or_raise()
+    })?;
+    let options = SweepOptions {
+        workers: workers.unwrap_or(0),
+        max_trials: None,
+        overwrite,
+    };
+    let observer = PyObserver::new(callback, None);
+    let watched = run_watched(py, &observer, || {
+        compare_core(&config, &algos, &seeds, &out, &options, &observer)
+    })?;
+    let d = watched_outcome(py, &observer, watched, |report| {
+        format!(
+            "comparison interrupted with {} of {} runs unfinished; {} keeps their checkpoints: run the same comparison again to continue",
+            report.trials - report.skipped - report.ran,
+            report.trials,
+            out.display()
+        )
+    })?;
+    let runs: Vec<String> = trials
+        .iter()
+        .map(|t| t.dir(&out).display().to_string())
+        .collect();
+    d.set_item("runs", runs)?;
+    Ok(d)
 }

@@ -4,10 +4,12 @@
 //! - [`train`]: `train`, `resume`, `resolve_config` (the pieces `rlnn.Run` is built from).
 //! - [`model`]: `QNetwork` and `QTable`, trained models from safetensors files.
 //! - [`maps`]: `Map`, `load_map`, `builtin_maps`.
-//! - [`experiment`]: `generate_map`, `evaluate` (a trained run's greedy policy on any map).
+//! - [`experiment`]: `generate_map`, `evaluate` (a trained run's greedy policy on any map),
+//!   `compare` (both learners over seeds on the core's sweep engine).
+//! - [`observer`]: the one observer of long calls: progress callbacks, Ctrl-C.
 //! - [`errors`]: the one mapping from the core's errors to Python exceptions, and panic guards.
 //! - [`sweep`]: `expand_sweep`, `sweep_local`, `run_trial`, `write_sweep_table`,
-//!   `mark_trial_stopped`, `trial_status` (what `rlnn.sweep`
+//!   `mark_trial_stopped`, `trial_status`, `SWEEP_OPTIONS` (what `rlnn.sweep`
 //!   runs, locally or on Ray).
 //! - [`worlds`]: a `VecEnv`'s worlds in shards, stepped in parallel.
 //! - [`arrays`], [`convert`]: numpy checks at the boundary; Python data to and from serde.
@@ -19,6 +21,7 @@ mod errors;
 mod experiment;
 mod maps;
 mod model;
+mod observer;
 mod spin_pool;
 mod sweep;
 mod train;
@@ -60,6 +63,7 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(maps::builtin_maps, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::generate_map, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::compare, m)?)?;
     m.add_function(wrap_pyfunction!(train::train, m)?)?;
     m.add_function(wrap_pyfunction!(train::resume, m)?)?;
     m.add_function(wrap_pyfunction!(train::resolve_config, m)?)?;
@@ -69,6 +73,7 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::write_sweep_table, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::mark_trial_stopped, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::trial_status, m)?)?;
+    m.add("SWEEP_OPTIONS", sweep::sweep_options(m.py())?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_detached_for_test, m)?)?;
     Ok(())

@@ -4,25 +4,21 @@
 //! (`write_sweep_table`). Long calls release the GIL; Ctrl-C stops trials at an epoch boundary.
 
 use std::collections::BTreeMap;
-use std::ops::ControlFlow;
 use std::path::PathBuf;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
 
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyList};
+use pyo3::types::{PyDict, PyList};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
-    EpochReport, ExperimentConfig, Observer, SweepObserver, SweepOptions, SweepSpec, Trial,
-    TrialRun, TrialStatus, finished_status, mark_trial, run_sweep,
-    write_sweep_table as core_write_table,
+    ExperimentConfig, OptionKind, SWEEP_OPTIONS, SweepOptions, SweepSpec, Trial, TrialRun,
+    TrialStatus, finished_status, mark_trial, run_sweep, write_sweep_table as core_write_table,
 };
 use serde_json::Value;
 
 use crate::convert::{serialize_to_py, to_json, to_py};
 use crate::errors::{CoreError, CoreResultExt, argument_error, detach_guarded, guarded};
+use crate::observer::{PyObserver, run_watched, trial_event, watched_outcome};
 
 /// A spec from a dict (the TOML's keys) or a path to a spec TOML file.
 fn load_spec(spec: &Bound<'_, PyAny>) -> PyResult<SweepSpec> {
@@ -41,10 +37,6 @@ fn load_spec(spec: &Bound<'_, PyAny>) -> PyResult<SweepSpec> {
 
 fn expand(spec: &SweepSpec) -> PyResult<Vec<Trial>> {
     guarded(|| spec.expand().or_raise())
-}
-
-fn status_name(status: &TrialStatus) -> &'static str {
-    status.name()
 }
 
 fn trial_dict<'py>(py: Python<'py>, t: &Trial) -> PyResult<Bound<'py, PyDict>> {
@@ -89,64 +81,6 @@ pub fn expand_sweep<'py>(
     Ok(list)
 }
 
-fn run_dict<'py>(py: Python<'py>, run: &TrialRun) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("status", status_name(&run.status))?;
-    d.set_item("ran", run.ran)?;
-    d.set_item("resumed", run.resumed)?;
-    match &run.status {
-        TrialStatus::Done => {}
-        TrialStatus::Diverged { epoch, message } => {
-            d.set_item("epoch", epoch)?;
-            d.set_item("message", message)?;
-        }
-        TrialStatus::Stopped { epoch, reason } => {
-            d.set_item("epoch", epoch)?;
-            d.set_item("message", reason)?;
-        }
-    }
-    Ok(d)
-}
-
-/// The local backend's observer: Ctrl-C (seen by the main thread, which sets `stop`) and a
-/// raising callback stop the sweep; the callback hears of every trial that ends.
-struct PySweep<'a> {
-    callback: Option<Py<PyAny>>,
-    stop: &'a AtomicBool,
-    error: Mutex<Option<PyErr>>,
-}
-
-impl SweepObserver for PySweep<'_> {
-    fn epoch_done(&self, _: &Trial, _: &EpochReport<'_>) -> ControlFlow<()> {
-        if self.stop.load(Ordering::SeqCst) {
-            ControlFlow::Break(())
-        } else {
-            ControlFlow::Continue(())
-        }
-    }
-
-    fn trial_done(&self, trial: &Trial, run: &TrialRun) {
-        let Some(cb) = &self.callback else {
-            return;
-        };
-        Python::attach(|py| {
-            let outcome = run_dict(py, run).and_then(|d| {
-                d.set_item("name", &trial.name)?;
-                d.set_item("index", trial.index)?;
-                cb.call1(py, (d,)).map(drop)
-            });
-            if let Err(e) = outcome {
-                self.stop.store(true, Ordering::SeqCst);
-                self.error.lock().expect("error slot").get_or_insert(e);
-            }
-        });
-    }
-
-    fn stop_requested(&self) -> bool {
-        self.stop.load(Ordering::SeqCst)
-    }
-}
-
 /// Run `spec`'s unfinished trials on this machine into the sweep folder `out`, `workers` at a
 /// time (default: one per core), at most `max_trials` of them; write `sweep.csv`. `callback` is
 /// called with a dict for every trial that ends or is skipped as finished. Returns counts.
@@ -174,97 +108,20 @@ pub fn sweep_local<'py>(
     let options = SweepOptions {
         workers: workers.unwrap_or(0),
         max_trials,
+        overwrite: false,
     };
-    let stop = AtomicBool::new(false);
-    let observer = PySweep {
-        callback,
-        stop: &stop,
-        error: Mutex::new(None),
-    };
-    let mut interrupt: Option<PyErr> = None;
-    // The sweep runs on its own thread (its pool's threads under it) while this, the main
-    // thread, waits with the GIL released and looks for Ctrl-C between naps: only the main
-    // thread sees signals.
-    let joined = std::thread::scope(|s| {
-        let handle = s.spawn(|| run_sweep(&spec, &out, &options, &observer));
-        while !handle.is_finished() {
-            py.detach(|| std::thread::sleep(Duration::from_millis(20)));
-            if interrupt.is_none()
-                && let Err(e) = py.check_signals()
-            {
-                interrupt = Some(e);
-                stop.store(true, Ordering::SeqCst);
-            }
-        }
-        handle.join()
-    });
-    let result = match joined {
-        Ok(result) => result,
-        Err(payload) => return guarded(|| std::panic::resume_unwind(payload)),
-    };
-    if let Some(e) = observer.error.into_inner().expect("error slot") {
-        return Err(e);
-    }
-    let report = result.map_err(CoreError)?;
-    if let Some(e) = interrupt {
-        if !e.is_instance_of::<PyKeyboardInterrupt>(py) {
-            return Err(e);
-        }
-        let left = report.trials - report.skipped - report.ran;
-        return Err(PyKeyboardInterrupt::new_err(format!(
-            "sweep interrupted with {left} of {} trials unfinished; {} keeps them: run the same sweep again to continue",
+    let observer = PyObserver::new(None, callback);
+    let watched = run_watched(py, &observer, || {
+        run_sweep(&spec, &out, &options, &observer)
+    })?;
+    watched_outcome(py, &observer, watched, |report| {
+        format!(
+            "sweep interrupted with {} of {} trials unfinished; {} keeps them: run the same sweep again to continue",
+            report.trials - report.skipped - report.ran,
             report.trials,
             out.display()
-        )));
-    }
-    let d = PyDict::new(py);
-    d.set_item("trials", report.trials)?;
-    d.set_item("ran", report.ran)?;
-    d.set_item("skipped", report.skipped)?;
-    d.set_item("resumed", report.resumed)?;
-    d.set_item("complete", report.complete)?;
-    d.set_item("table", report.table.display().to_string())?;
-    Ok(d)
-}
-
-/// One trial's observer: the callback gets each epoch's metrics; `False` from it stops the trial
-/// (a scheduler's decision), an exception stops it and propagates.
-struct TrialCallback {
-    callback: Option<Py<PyAny>>,
-    name: String,
-    stopped: bool,
-    error: Option<PyErr>,
-}
-
-impl Observer for TrialCallback {
-    fn epoch_done(&mut self, report: &EpochReport<'_>) -> ControlFlow<()> {
-        Python::attach(|py| {
-            let outcome = py.check_signals().and_then(|()| match &self.callback {
-                None => Ok(true),
-                Some(cb) => {
-                    let d = serialize_to_py(py, report.metrics)?.cast_into::<PyDict>()?;
-                    d.set_item("epochs", report.epochs)?;
-                    d.set_item("wall_seconds", report.wall_seconds)?;
-                    d.set_item("trial", &self.name)?;
-                    let answer = cb.call1(py, (d,))?;
-                    let answer = answer.bind(py);
-                    // Only `False` itself stops; None (no answer) and anything else go on.
-                    Ok(!answer.is_instance_of::<PyBool>() || answer.is_truthy()?)
-                }
-            });
-            match outcome {
-                Ok(true) => ControlFlow::Continue(()),
-                Ok(false) => {
-                    self.stopped = true;
-                    ControlFlow::Break(())
-                }
-                Err(e) => {
-                    self.error = Some(e);
-                    ControlFlow::Break(())
-                }
-            }
-        })
-    }
+        )
+    })
 }
 
 /// A trial back from its dict (one of `expand_sweep`'s), checked against its name.
@@ -303,22 +160,19 @@ pub fn run_trial<'py>(
     stop_reason: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let trial = trial_from_dict(trial)?;
-    let mut observer = TrialCallback {
-        callback,
-        name: trial.name.clone(),
-        stopped: false,
-        error: None,
-    };
+    let observer = PyObserver::new(callback, None)
+        .for_trial(&trial.name)
+        .stopping_on_false();
     let result = detach_guarded(py, || {
-        rlnn_core::experiment::run_trial(&trial, &out, &mut observer)
+        rlnn_core::experiment::run_trial(&trial, &out, &mut &observer)
     })?;
     let run = match result {
         Ok(run) => run,
         Err(Error::Interrupted { epoch }) => {
-            if let Some(e) = observer.error.take() {
+            if let Some(e) = observer.take_error() {
                 return Err(e);
             }
-            if !observer.stopped {
+            if !observer.declined() {
                 return Err(PyKeyboardInterrupt::new_err(format!(
                     "trial {} interrupted after epoch {epoch}; its checkpoint stands and a rerun continues it",
                     trial.name
@@ -337,7 +191,7 @@ pub fn run_trial<'py>(
         }
         Err(e) => return Err(CoreError(e).into()),
     };
-    run_dict(py, &run)
+    trial_event(py, &run)
 }
 
 /// Write `sweep.csv` in the sweep folder `out` from the finished trials' folders; returns its
@@ -381,4 +235,29 @@ pub fn trial_status(trial: &Bound<'_, PyDict>, out: PathBuf) -> PyResult<Option<
     let trial = trial_from_dict(trial)?;
     let status = guarded(|| finished_status(&trial.dir(&out)).or_raise())?;
     Ok(status.as_ref().map(TrialStatus::name))
+}
+
+/// The sweep backends' options, from the core's one table (what `rlnn sweep` builds its flags
+/// from): dicts with `flag` (`report-every`), `keyword` (`report_every`), `help`, `kind`
+/// (`"text"`, `"choice"` or `"count"`), `choices`, `metavar`, `ray_only` and `requires`.
+pub fn sweep_options(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
+    let list = PyList::empty(py);
+    for o in SWEEP_OPTIONS {
+        let d = PyDict::new(py);
+        d.set_item("flag", o.flag)?;
+        d.set_item("keyword", o.keyword())?;
+        d.set_item("help", o.help)?;
+        let (kind, choices): (&str, &[&str]) = match o.kind {
+            OptionKind::Text => ("text", &[]),
+            OptionKind::Choice(words) => ("choice", words),
+            OptionKind::Count => ("count", &[]),
+        };
+        d.set_item("kind", kind)?;
+        d.set_item("choices", choices.to_vec())?;
+        d.set_item("metavar", o.value_name)?;
+        d.set_item("ray_only", o.ray_only)?;
+        d.set_item("requires", o.requires)?;
+        list.append(d)?;
+    }
+    Ok(list)
 }

@@ -2,7 +2,6 @@
 //! a TOML path or the defaults, keyword overrides on top (as the CLI's flags), the GIL released
 //! while it runs, Ctrl-C and progress callbacks seen at every epoch boundary.
 
-use std::ops::ControlFlow;
 use std::path::PathBuf;
 
 use numpy::PyArray1;
@@ -11,13 +10,13 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
-    self, Algo, EpochMetrics, EpochReport, ExperimentConfig, Observer, RunOptions, RunOutput,
-    Trajectory,
+    self, Algo, EpochMetrics, ExperimentConfig, Observer, RunOptions, RunOutput, Trajectory,
 };
 
 use crate::convert::{from_py, serialize_to_py};
 use crate::errors::{CoreError, CoreResultExt, argument_error, detach_guarded, guarded};
 use crate::model::model_object;
+use crate::observer::PyObserver;
 
 /// The experiment config from `None` (defaults), a dict of the TOML schema, or a path.
 fn base_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<ExperimentConfig> {
@@ -100,64 +99,16 @@ fn resolve(config: Option<&Bound<'_, PyAny>>, o: Overrides) -> PyResult<Experime
     })
 }
 
-/// One epoch's metrics as a dict.
-fn metrics_dict<'py>(py: Python<'py>, m: &EpochMetrics) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("epoch", m.epoch)?;
-    d.set_item("collisions", m.collisions)?;
-    d.set_item("reward", m.reward)?;
-    d.set_item("mean_td_loss", m.mean_td_loss)?;
-    d.set_item("temperature", m.temperature)?;
-    d.set_item("forward_share", m.forward_share)?;
-    d.set_item("longest_free_steps", m.longest_free_steps)?;
-    d.set_item("coverage", m.coverage)?;
-    d.set_item("steps", m.steps)?;
-    Ok(d)
-}
-
-/// Reports epochs to an optional Python callback and stops the run on Ctrl-C or when the
-/// callback raises; the error is kept to be raised once the core has written its checkpoint.
-struct PyObserver {
-    callback: Option<Py<PyAny>>,
-    error: Option<PyErr>,
-}
-
-impl Observer for PyObserver {
-    fn epoch_done(&mut self, report: &EpochReport<'_>) -> ControlFlow<()> {
-        Python::attach(|py| {
-            let outcome = py.check_signals().and_then(|()| match &self.callback {
-                None => Ok(()),
-                Some(cb) => {
-                    let d = metrics_dict(py, report.metrics)?;
-                    d.set_item("epochs", report.epochs)?;
-                    d.set_item("wall_seconds", report.wall_seconds)?;
-                    cb.call1(py, (d,)).map(drop)
-                }
-            });
-            match outcome {
-                Ok(()) => ControlFlow::Continue(()),
-                Err(e) => {
-                    self.error = Some(e);
-                    ControlFlow::Break(())
-                }
-            }
-        })
-    }
-}
-
 /// Run `work` (a core training call) with the GIL released, then turn its result into the dict
 /// `rlnn.Run` is built from; a stop by Ctrl-C or by the callback raises after the checkpoint.
 fn run_detached(
     py: Python<'_>,
     callback: Option<Py<PyAny>>,
     out: Option<PathBuf>,
-    work: impl FnOnce(&mut PyObserver) -> rlnn_core::Result<RunOutput> + Send,
+    work: impl FnOnce(&mut dyn Observer) -> rlnn_core::Result<RunOutput> + Send,
 ) -> PyResult<Py<PyDict>> {
-    let mut observer = PyObserver {
-        callback,
-        error: None,
-    };
-    let result = detach_guarded(py, || work(&mut observer))?;
+    let observer = PyObserver::new(callback, None);
+    let result = detach_guarded(py, || work(&mut &observer))?;
     match result {
         Ok(output) => Ok(run_dict(py, output)?.unbind()),
         Err(Error::Interrupted { epoch }) => {
@@ -169,7 +120,7 @@ fn run_detached(
                 ),
                 None => " (no output folder was given, so nothing was kept)".to_string(),
             };
-            match observer.error.take() {
+            match observer.take_error() {
                 Some(e) if !e.is_instance_of::<PyKeyboardInterrupt>(py) => Err(e),
                 _ => Err(PyKeyboardInterrupt::new_err(format!(
                     "training interrupted after epoch {epoch}{kept}"

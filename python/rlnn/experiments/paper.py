@@ -19,12 +19,10 @@ Writes to ``DIR`` (default ``results/paper/``):
 
 from __future__ import annotations
 
-import csv
 import os
 import sys
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -119,32 +117,31 @@ class Progress:
 
 
 def train_all(args: Args, out: Path) -> dict[tuple[str, int], rlnn.Run]:
-    """Every (learner, seed) run, trained in parallel threads (the core releases the GIL)."""
-    jobs = [(algo, seed) for algo in ALGOS for seed in range(args.seeds)]
-    progress = Progress(len(jobs), args.epochs, args.quiet)
-    workers = args.workers or os.cpu_count() or 1
+    """Every (learner, seed) run, trained at once on the core's sweep engine (``rlnn.compare``)
+    into ``out/runs/<algo>-seed<k>/``, with ``out/runs/compare.csv``."""
+    progress = Progress(len(ALGOS) * args.seeds, args.epochs, args.quiet)
+    reporters: dict[str, Any] = {}
 
-    def one(job: tuple[str, int]) -> rlnn.Run:
-        algo, seed = job
-        name = f"{algo}-seed{seed}"
-        run = rlnn.train(
-            args.config,
-            map=args.map,
-            algo=algo,  # type: ignore[arg-type]
-            seed=seed,
-            epochs=args.epochs,
-            steps_per_epoch=args.steps_per_epoch,
-            checkpoint_every=0,
-            out=out / "runs" / name,
-            overwrite=True,
-            progress=progress.callback(name),
-        )
-        progress.run_done(name, run)
-        return run
+    def report(r: dict[str, Any]) -> None:
+        name = r["trial"]
+        reporters.setdefault(name, progress.callback(name))(r)
 
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        runs = list(pool.map(one, jobs))
-    return dict(zip(jobs, runs))
+    runs = rlnn.compare(
+        args.config,
+        out=out / "runs",
+        algos=ALGOS,
+        seeds=args.seeds,
+        map=args.map,
+        epochs=args.epochs,
+        steps_per_epoch=args.steps_per_epoch,
+        checkpoint_every=0,
+        overwrite=True,
+        workers=args.workers or None,
+        progress=report,
+    )
+    for run in runs:
+        progress.run_done(f"{run.config['algo']}-seed{run.config['seed']}", run)
+    return {(run.config["algo"], run.config["seed"]): run for run in runs}
 
 
 def series(runs: dict[tuple[str, int], rlnn.Run], column: str) -> dict[str, np.ndarray]:
@@ -294,17 +291,6 @@ def summary(runs: dict[tuple[str, int], rlnn.Run], args: Args, wall: float) -> s
     return "\n".join(lines)
 
 
-def write_compare_csv(runs: dict[tuple[str, int], rlnn.Run], path: Path) -> None:
-    """Every epoch of every run: ``algo,seed,<metrics columns>``."""
-    columns = list(next(iter(runs.values())).metrics)
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["algo", "seed", *columns])
-        for (algo, seed), run in sorted(runs.items()):
-            for i in range(run.epochs):
-                w.writerow([algo, seed, *(run.metrics[c][i].item() for c in columns)])
-
-
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     out = Path(args.out)
@@ -318,7 +304,7 @@ def main(argv: list[str] | None = None) -> int:
     gif = animation(runs[("rlnn", 0)], args, out)
     if gif:
         written.append(gif)
-    write_compare_csv(runs, out / "compare.csv")
+    (out / "runs" / "compare.csv").replace(out / "compare.csv")
     (out / "summary.md").write_text(summary(runs, args, wall))
     written += [out / "compare.csv", out / "summary.md"]
     if not args.quiet:
