@@ -13,7 +13,15 @@ fn tempdir(name: &str) -> PathBuf {
 /// `rlnn compare` of 2 seeds, `epochs` epochs of 50 steps, into `out`.
 fn compare(out: &Path, epochs: &str, extra: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_rlnn"))
-        .args(["compare", "--seeds", "2", "--steps-per-epoch", "50", "--epochs", epochs])
+        .args([
+            "compare",
+            "--seeds",
+            "2",
+            "--steps-per-epoch",
+            "50",
+            "--epochs",
+            epochs,
+        ])
         .arg("--out")
         .arg(out)
         .args(extra)
@@ -57,12 +65,18 @@ fn compare_writes_every_run_and_the_table_and_a_rerun_keeps_them() {
     let fresh = compare(&out, "2", &["--overwrite", "--quiet"]);
     assert!(fresh.status.success(), "{}", stderr(&fresh));
     assert!(stderr(&fresh).is_empty(), "{}", stderr(&fresh));
-    assert_eq!(std::fs::read_to_string(out.join("compare.csv")).unwrap(), table);
+    assert_eq!(
+        std::fs::read_to_string(out.join("compare.csv")).unwrap(),
+        table
+    );
     // Other settings into the same folder: refused in one line, naming the run.
     let other = compare(&out, "3", &[]);
     let err = stderr(&other);
     assert_eq!(other.status.code(), Some(2), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(err.contains("rlnn-seed0 already holds a run of another config"), "{err}");
+    assert!(
+        err.contains("rlnn-seed0 already holds a run of another config"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }

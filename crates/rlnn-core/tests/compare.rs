@@ -89,7 +89,11 @@ fn compare_runs_both_learners_and_writes_one_table_of_their_metrics() {
     )
     .unwrap();
     for file in [files::METRICS, files::MODEL] {
-        assert_eq!(read(&alone, file), read(&dir.join("tabular-seed1"), file), "{file}");
+        assert_eq!(
+            read(&alone, file),
+            read(&dir.join("tabular-seed1"), file),
+            "{file}"
+        );
     }
 }
 
@@ -97,12 +101,26 @@ fn compare_runs_both_learners_and_writes_one_table_of_their_metrics() {
 fn a_rerun_skips_finished_runs_and_overwrite_trains_them_again() {
     let dir = tempdir("rerun");
     let seeds = [0];
-    compare(&config(), &[Algo::Tabular], &seeds, &dir, &SweepOptions::default(), &SilentSweep)
-        .unwrap();
+    compare(
+        &config(),
+        &[Algo::Tabular],
+        &seeds,
+        &dir,
+        &SweepOptions::default(),
+        &SilentSweep,
+    )
+    .unwrap();
     let first = read(&dir, COMPARE_TABLE);
     let started = Started::default();
-    let report = compare(&config(), &[Algo::Tabular, Algo::Rlnn], &seeds, &dir, &SweepOptions::default(), &started)
-        .unwrap();
+    let report = compare(
+        &config(),
+        &[Algo::Tabular, Algo::Rlnn],
+        &seeds,
+        &dir,
+        &SweepOptions::default(),
+        &started,
+    )
+    .unwrap();
     assert_eq!((report.skipped, report.ran), (1, 1));
     assert_eq!(started.0.load(Ordering::SeqCst), 1);
     let both = String::from_utf8(read(&dir, COMPARE_TABLE)).unwrap();
@@ -112,7 +130,15 @@ fn a_rerun_skips_finished_runs_and_overwrite_trains_them_again() {
         overwrite: true,
         ..SweepOptions::default()
     };
-    let report = compare(&config(), &[Algo::Tabular, Algo::Rlnn], &seeds, &dir, &fresh, &again).unwrap();
+    let report = compare(
+        &config(),
+        &[Algo::Tabular, Algo::Rlnn],
+        &seeds,
+        &dir,
+        &fresh,
+        &again,
+    )
+    .unwrap();
     assert_eq!((report.skipped, report.ran), (0, 2));
     assert_eq!(again.0.load(Ordering::SeqCst), 2);
     assert_eq!(String::from_utf8(read(&dir, COMPARE_TABLE)).unwrap(), both);
@@ -121,17 +147,32 @@ fn a_rerun_skips_finished_runs_and_overwrite_trains_them_again() {
 #[test]
 fn a_folder_holding_a_run_of_another_config_is_refused_before_any_training() {
     let dir = tempdir("held");
-    compare(&config(), &[Algo::Tabular], &[1], &dir, &SweepOptions::default(), &SilentSweep)
-        .unwrap();
+    compare(
+        &config(),
+        &[Algo::Tabular],
+        &[1],
+        &dir,
+        &SweepOptions::default(),
+        &SilentSweep,
+    )
+    .unwrap();
     let longer = ExperimentConfig {
         epochs: 4,
         ..config()
     };
     let started = Started::default();
-    let err = compare(&longer, &Algo::ALL, &[0, 1], &dir, &SweepOptions::default(), &started)
-        .unwrap_err();
+    let err = compare(
+        &longer,
+        &Algo::ALL,
+        &[0, 1],
+        &dir,
+        &SweepOptions::default(),
+        &started,
+    )
+    .unwrap_err();
     assert!(
-        err.to_string().contains("tabular-seed1 already holds a run of another config"),
+        err.to_string()
+            .contains("tabular-seed1 already holds a run of another config"),
         "{err}"
     );
     assert_eq!(started.0.load(Ordering::SeqCst), 0);
@@ -145,7 +186,11 @@ fn bad_learner_and_seed_lists_are_refused() {
         (&[][..], &[0][..], "at least one of algos"),
         (&[Algo::Rlnn][..], &[][..], "at least one of seeds"),
         (&[Algo::Rlnn][..], &[2, 2][..], "seeds list 2 twice"),
-        (&[Algo::Rlnn, Algo::Rlnn][..], &[0][..], "algos list rlnn twice"),
+        (
+            &[Algo::Rlnn, Algo::Rlnn][..],
+            &[0][..],
+            "algos list rlnn twice",
+        ),
     ] {
         let err = compare_trials(&c, algos, seeds).unwrap_err();
         assert!(matches!(err, Error::InvalidArgument(_)), "{err}");
@@ -164,5 +209,8 @@ fn bad_learner_and_seed_lists_are_refused() {
         .into_iter()
         .map(|t| t.name)
         .collect();
-    assert_eq!(names, ["rlnn-seed3", "rlnn-seed1", "tabular-seed3", "tabular-seed1"]);
+    assert_eq!(
+        names,
+        ["rlnn-seed3", "rlnn-seed1", "tabular-seed3", "tabular-seed1"]
+    );
 }

@@ -8,8 +8,8 @@ use rlnn_core::Error;
 use rlnn_core::agent::Agent;
 use rlnn_core::env::{Action, Env};
 use rlnn_core::experiment::{
-    Algo, EpochReport, ExperimentConfig, RunOptions, Silent, TrajectoryKind, evaluate,
-    files, load_model, load_run, model_bytes, resume, train,
+    Algo, EpochReport, ExperimentConfig, RunOptions, Silent, TrajectoryKind, evaluate, files,
+    load_model, load_run, model_bytes, resume, train,
 };
 
 fn tiny(algo: Algo, seed: u64) -> ExperimentConfig {

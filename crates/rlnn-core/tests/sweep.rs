@@ -7,12 +7,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rlnn_core::experiment::{
     Algo, EpochMetrics, EpochReport, ExperimentConfig, Silent, SilentSweep, SweepObserver,
-    SweepOptions, SweepSpec, TABLE_METRICS, Trial, TrialStatus, files, finished_status,
-    run_sweep, run_trial, spec_keys, sweep_files,
+    SweepOptions, SweepSpec, TABLE_METRICS, Trial, TrialStatus, files, finished_status, run_sweep,
+    run_trial, spec_keys, sweep_files,
 };
 use rlnn_core::{Error, Result};
 use serde_json::Value;
-
 
 /// 2 hidden sizes x 2 seeds: 4 trials of 3 epochs x 100 steps (the spec every suite runs).
 const TINY: &str = include_str!("fixtures/tiny_sweep.toml");
@@ -255,14 +254,26 @@ fn an_unknown_top_level_key_is_one_line_naming_it() {
     assert!(message.contains("did you mean `algos`"), "{message}");
     assert!(message.contains(&spec_keys().join(", ")), "{message}");
     let err = spec("[extra]\nkey = 1\n").unwrap_err().to_string();
-    assert!(err.contains("extra") && err.contains("unknown sweep key"), "{err}");
+    assert!(
+        err.contains("extra") && err.contains("unknown sweep key"),
+        "{err}"
+    );
 }
 
 #[test]
 fn the_spec_keys_are_the_ones_a_spec_accepts() {
     assert_eq!(
         spec_keys(),
-        ["config", "base", "params", "samples", "sample_seed", "seeds", "maps", "algos"]
+        [
+            "config",
+            "base",
+            "params",
+            "samples",
+            "sample_seed",
+            "seeds",
+            "maps",
+            "algos"
+        ]
     );
     // Each of them parses (a spec of every key at once).
     let s = spec(
@@ -511,8 +522,7 @@ fn a_trial_rebuilt_from_its_parts_must_match_its_name() {
     let t = spec(TINY).unwrap().expand().unwrap().remove(1);
     let toml = t.config.to_toml_string();
     let config = ExperimentConfig::from_toml_str(&toml, "t").unwrap();
-    let rebuilt =
-        Trial::from_parts(t.index, &t.name, t.params.clone(), config.clone()).unwrap();
+    let rebuilt = Trial::from_parts(t.index, &t.name, t.params.clone(), config.clone()).unwrap();
     assert_eq!(rebuilt, t);
     assert!(Trial::from_parts(2, &t.name, t.params.clone(), config).is_err());
 }

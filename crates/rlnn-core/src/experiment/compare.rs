@@ -34,10 +34,18 @@ pub fn compare_trials(
             )));
         }
     }
-    if let Some(s) = seeds.iter().enumerate().find(|(i, s)| seeds[..*i].contains(s)) {
+    if let Some(s) = seeds
+        .iter()
+        .enumerate()
+        .find(|(i, s)| seeds[..*i].contains(s))
+    {
         return Err(Error::InvalidArgument(format!("seeds list {} twice", s.1)));
     }
-    if let Some(a) = algos.iter().enumerate().find(|(i, a)| algos[..*i].contains(a)) {
+    if let Some(a) = algos
+        .iter()
+        .enumerate()
+        .find(|(i, a)| algos[..*i].contains(a))
+    {
         return Err(Error::InvalidArgument(format!(
             "algos list {} twice",
             a.1.name()

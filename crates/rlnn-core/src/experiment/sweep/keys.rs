@@ -8,7 +8,11 @@ use serde_json::Value;
 use crate::Error;
 use crate::experiment::ExperimentConfig;
 
-pub(super) fn spec_error(source_name: &str, key: impl Into<String>, message: impl Into<String>) -> Error {
+pub(super) fn spec_error(
+    source_name: &str,
+    key: impl Into<String>,
+    message: impl Into<String>,
+) -> Error {
     Error::InvalidSweep {
         source_name: source_name.to_string(),
         key: key.into(),
@@ -101,7 +105,10 @@ fn distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
-pub(super) fn closest<'a>(key: &str, known: impl Iterator<Item = &'a String>) -> Option<&'a String> {
+pub(super) fn closest<'a>(
+    key: &str,
+    known: impl Iterator<Item = &'a String>,
+) -> Option<&'a String> {
     let last = key.rsplit('.').next().unwrap_or(key);
     known
         .map(|k| {

@@ -28,8 +28,8 @@ pub use expand::Trial;
 pub use local::{SilentSweep, SweepObserver, SweepOptions, SweepReport, run_sweep, run_trials};
 pub use options::{BackendOption, OptionKind, SWEEP_OPTIONS};
 pub use spec::{MAX_TRIALS, SweepSpec, spec_keys};
-pub use table::{TABLE_METRICS, sweep_table, write_sweep_table};
 pub(super) use table::read_metrics;
+pub use table::{TABLE_METRICS, sweep_table, write_sweep_table};
 pub use trial::{TrialRun, TrialStatus, finished_status, mark_trial, run_trial};
 
 /// File names of a sweep folder and of its trial folders (beside a run folder's

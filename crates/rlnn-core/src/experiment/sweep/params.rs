@@ -70,7 +70,11 @@ impl SweepSpec {
         }
     }
 
-    pub(super) fn parse_params(&mut self, table: &serde_json::Map<String, Value>, prefix: &str) -> Result<()> {
+    pub(super) fn parse_params(
+        &mut self,
+        table: &serde_json::Map<String, Value>,
+        prefix: &str,
+    ) -> Result<()> {
         for (k, v) in table {
             let key = if prefix.is_empty() {
                 k.clone()

@@ -304,7 +304,10 @@ pub fn spec_keys() -> &'static [&'static str] {
     struct Probe(&'static [&'static str]);
     impl<'de> serde::Deserializer<'de> for &mut Probe {
         type Error = serde::de::value::Error;
-        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> std::result::Result<V::Value, Self::Error> {
+        fn deserialize_any<V: Visitor<'de>>(
+            self,
+            _: V,
+        ) -> std::result::Result<V::Value, Self::Error> {
             Err(serde::de::Error::custom("only structs are probed"))
         }
         fn deserialize_struct<V: Visitor<'de>>(
