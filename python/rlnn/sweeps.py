@@ -233,11 +233,12 @@ def _seed_list(seeds: int | Iterable[int]) -> list[int]:
 
 
 def _load_run(dir: Path) -> Run:
-    """The run folder ``dir`` as :func:`~rlnn.train` returns it (wall times too)."""
+    """The run folder ``dir`` as :func:`~rlnn.train` returns it: the config resolved by the core
+    (every key, as ``train`` gives it), the wall times too."""
     run = Run.load(dir)
     with open(dir / "timing.csv", newline="") as f:
         walls = np.array([float(r["wall_seconds"]) for r in csv.DictReader(f)], dtype=np.float64)
-    return replace(run, wall_seconds=walls)
+    return replace(run, config=_rlnn.resolve_config(dir / "config.toml"), wall_seconds=walls)
 
 
 def compare(

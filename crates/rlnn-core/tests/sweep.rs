@@ -563,3 +563,30 @@ fn table_cells_with_commas_and_quotes_are_quoted() {
         "{row}"
     );
 }
+
+#[test]
+fn the_backend_options_are_distinct_and_require_only_options_of_the_table() {
+    use rlnn_core::experiment::{OptionKind, SWEEP_OPTIONS};
+    let flags: Vec<&str> = SWEEP_OPTIONS.iter().map(|o| o.flag).collect();
+    for (i, o) in SWEEP_OPTIONS.iter().enumerate() {
+        assert!(!flags[..i].contains(&o.flag), "{} twice", o.flag);
+        assert!(!o.flag.starts_with('-') && !o.flag.contains('_'), "{}", o.flag);
+        assert_eq!(o.keyword(), o.flag.replace('-', "_"));
+        if let Some(other) = o.requires {
+            assert!(flags.contains(&other), "{} requires unknown {other}", o.flag);
+        }
+        if let OptionKind::Choice(words) = o.kind {
+            assert!(!words.is_empty(), "{}", o.flag);
+        }
+    }
+    // Both backends' own options are in it, the Ray backend's marked.
+    let ray_only: Vec<&str> = SWEEP_OPTIONS
+        .iter()
+        .filter(|o| o.ray_only)
+        .map(|o| o.flag)
+        .collect();
+    assert_eq!(
+        ray_only,
+        ["address", "scheduler", "metric", "mode", "report-every"]
+    );
+}

@@ -124,12 +124,14 @@ def train_all(args: Args, out: Path) -> dict[tuple[str, int], rlnn.Run]:
 
     def report(r: dict[str, Any]) -> None:
         name = r["trial"]
-        reporters.setdefault(name, progress.callback(name))(r)
+        if name not in reporters:
+            reporters[name] = progress.callback(name)
+        reporters[name](r)
 
     runs = rlnn.compare(
         args.config,
         out=out / "runs",
-        algos=ALGOS,
+        algos=ALGOS,  # type: ignore[arg-type]
         seeds=args.seeds,
         map=args.map,
         epochs=args.epochs,
