@@ -221,9 +221,9 @@ class _RunLines:
 
 
 def _seed_list(seeds: int | Iterable[int]) -> list[int]:
-    if isinstance(seeds, int) and not isinstance(seeds, bool):
-        if seeds < 1:
-            raise _rlnn.ArgumentError(f"seeds must be a count >= 1 or seeds >= 0, got {seeds}")
+    if isinstance(seeds, int):
+        if isinstance(seeds, bool) or seeds < 1:
+            raise _rlnn.ArgumentError(f"seeds must be a count >= 1 or seeds >= 0, got {seeds!r}")
         return list(range(seeds))
     listed = list(seeds)
     for s in listed:
@@ -425,7 +425,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--backend", choices=["local", "ray"], default="local")
     for option in _rlnn.SWEEP_OPTIONS:  # the table `rlnn sweep` builds its flags from
         kind = {"text": {}, "choice": {"choices": option["choices"]}, "count": {"type": int}}[option["kind"]]
-        parser.add_argument(f"--{option['flag']}", help=option["help"], metavar=option["metavar"], **kind)  # type: ignore[arg-type]
+        parser.add_argument(f"--{option['flag']}", help=option["help"], metavar=option["metavar"], **kind)
     parser.add_argument("--no-plot", action="store_true", help="do not draw sweep.png")
     parser.add_argument("--plot", metavar="DIR", help="only redraw DIR/sweep.png from DIR/sweep.csv")
     parser.add_argument("--quiet", "-q", action="store_true")
