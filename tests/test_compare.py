@@ -6,8 +6,12 @@ from __future__ import annotations
 
 import csv
 import inspect
+import select
+import signal
 import subprocess
 import sys
+import textwrap
+import time
 from pathlib import Path
 from typing import Any
 
@@ -101,3 +105,38 @@ def test_the_backend_options_come_from_one_table() -> None:
             assert word in help_text
     proc = subprocess.run([sys.executable, "-m", "rlnn", "sweep", "s.toml", "--out", "o", "--mode", "min"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "--mode needs --scheduler" in proc.stderr, proc.stderr
+
+
+def test_ctrl_c_stops_every_run_at_an_epoch_boundary_after_its_checkpoint(tmp_path: Path) -> None:
+    """A real SIGINT to a process comparing with the runs on the core's threads."""
+    out = tmp_path / "cmp"
+    script = textwrap.dedent(
+        f"""
+        import sys, rlnn
+        def report(r):
+            print(r["trial"], r["epoch"], flush=True)
+        try:
+            rlnn.compare(out={str(out)!r}, algos=["tabular"], seeds=2, workers=2, epochs=100000, steps_per_epoch=200, checkpoint_every=0, progress=report)
+        except KeyboardInterrupt as e:
+            print("interrupted:", e, flush=True)
+            sys.exit(3)
+        """
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    try:
+        ready, _, _ = select.select([proc.stdout], [], [], 60)
+        assert ready, "the comparison printed nothing in 60 s"
+        assert proc.stdout.readline().split()[1] == "1"  # an epoch is done: training is under way
+        time.sleep(0.2)
+        proc.send_signal(signal.SIGINT)
+        rest, _ = proc.communicate(timeout=60)
+        assert proc.returncode == 3, rest
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert "interrupted: comparison interrupted with 2 of 2 runs unfinished" in rest, rest
+    for seed in (0, 1):
+        run = out / f"tabular-seed{seed}"
+        assert (run / "checkpoint.bin").exists() and not (run / "summary.json").exists()
+        assert len((run / "metrics.csv").read_text().splitlines()) >= 2
