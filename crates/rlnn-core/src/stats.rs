@@ -4,8 +4,9 @@
 //!
 //! The Python side (`rlnn.stats`) computes the same quantities with `scipy.stats.bootstrap`;
 //! the CLI has no Python, so this module does it natively with the same definitions (scipy's
-//! `trim_mean(x, 0.25)`, percentiles with linear interpolation, ties counted half), and a
-//! pytest checks the two agree: point estimates to rounding, intervals within resampling noise.
+//! `trim_mean(x, 0.25)`, percentiles with linear interpolation, ties counted half); a test
+//! checks it against `rlnn.stats`'s values: the estimates exactly, the intervals within
+//! resampling noise.
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -129,6 +130,26 @@ mod tests {
         assert_eq!(iqm(&[100.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, -50.0]), 3.5);
         // Five values: floor(5 / 4) = 1 cut from each end, as scipy's trim_mean.
         assert_eq!(iqm(&[9.0, 1.0, 2.0, 3.0, -9.0]), 2.0);
+    }
+
+    /// Reference values from `rlnn.stats` (scipy.stats.bootstrap, 100,000 resamples) on the
+    /// same runs: the estimates agree exactly, the interval ends within resampling noise.
+    #[test]
+    fn the_intervals_agree_with_scipys() {
+        let x = [0.0, 0.1, 0.0, 2.0, 0.0, 0.3, 0.0, 0.0, 1.5, 0.0, 0.02, 0.4];
+        let y = [0.0, 0.5, 0.2, 0.0, 1.0, 0.3, 0.0, 0.7, 0.0, 0.1];
+        let close = |i: Interval, (e, lo, hi): (f64, f64, f64), tol: f64| {
+            assert!((i.estimate - e).abs() < 1e-3, "{i} vs {e}");
+            assert!((i.low - lo).abs() < tol && (i.high - hi).abs() < tol, "{i} vs [{lo}, {hi}]");
+        };
+        close(bootstrap(&x, mean, 1).unwrap(), (0.360, 0.050, 0.768), 0.04);
+        close(bootstrap(&x, iqm, 1).unwrap(), (0.070, 0.000, 0.587), 0.06);
+        let neg = |v: &[f64]| v.iter().map(|a| -a).collect::<Vec<_>>();
+        close(
+            probability_of_improvement(&neg(&x), &neg(&y), 1).unwrap(),
+            (0.550, 0.317, 0.783),
+            0.04,
+        );
     }
 
     #[test]

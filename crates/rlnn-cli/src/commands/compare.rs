@@ -1,5 +1,6 @@
 //! `rlnn compare`: both learners over seeds 0..K on the core's sweep engine, into
-//! `DIR/<algo>-seed<k>/` and `DIR/compare.csv`; a rerun skips the runs already finished.
+//! `DIR/<algo>-seed<k>/` and `DIR/compare.csv`; a rerun skips the runs already finished. The
+//! summary with intervals goes to stdout and `DIR/summary.md`.
 
 use rlnn_core::experiment::{self, Algo, SweepOptions};
 
@@ -37,14 +38,18 @@ pub fn compare(args: CompareArgs) -> CommandResult {
             report.trials
         )));
     }
+    let summary = experiment::compare_summary(&trials, &args.out).map_err(|e| e.to_string())?;
+    let summary_path = args.out.join("summary.md");
+    experiment::write_atomic(&summary_path, summary.as_bytes()).map_err(|e| e.to_string())?;
     if !args.run.quiet {
         eprintln!(
-            "{} runs: {} trained, {} already finished; wrote {}",
+            "{} runs: {} trained, {} already finished; wrote {} and {}",
             report.trials,
             report.ran,
             report.skipped,
-            report.table.display()
+            report.table.display(),
+            summary_path.display()
         );
     }
-    Ok(())
+    super::write_stdout(format_args!("{summary}"))
 }

@@ -90,11 +90,16 @@ impl Default for RlnnConfig {
             target_sync_every: Some(1000),
             terminal_on_collision: true,
             learning_starts: 0,
+            // Measured against the late collapse on the tuning seeds 0-15 (docs/RESULTS.md, "The
+            // late collapse"): neither double Q-learning nor the Huber loss helped.
             double_q: false,
             loss: LossKind::Squared,
             huber_delta: 1.0,
-            collision_memory: 0,
-            collision_share: 0.0,
+            // Ten epochs' worth of collisions, and a floor of 0.2% of each batch: about one
+            // collision in 500 transitions, what a robot that has nearly learned still meets.
+            // Floors of 1% and more taught every seed to spin in place.
+            collision_memory: 10_000,
+            collision_share: 0.002,
         }
     }
 }

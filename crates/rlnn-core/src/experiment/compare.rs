@@ -115,3 +115,71 @@ pub fn write_compare_table(trials: &[Trial], out: &Path) -> Result<PathBuf> {
     super::checkpoint::write_atomic(&path, compare_table(trials, out)?.as_bytes())?;
     Ok(path)
 }
+
+/// Epochs at the end of a run that the summary judges it by.
+const LAST: usize = 50;
+
+/// The summary of a comparison, per learner over its finished runs: the mean and the IQM of the
+/// last 50 epochs' collisions and reward with 95% bootstrap intervals ([`crate::stats`]), the
+/// runs without a collision in those epochs, and the probability that an RLNN run beats a
+/// tabular one. Markdown, as `rlnn compare` prints it and writes to `summary.md`.
+pub fn compare_summary(trials: &[Trial], out: &Path) -> Result<String> {
+    use crate::stats::{self, Interval};
+    let mut by_algo: Vec<(Algo, Vec<f64>, Vec<f64>)> = Vec::new();
+    for trial in trials {
+        let dir = trial.dir(out);
+        if finished_status(&dir)?.is_none() {
+            continue;
+        }
+        let metrics = read_metrics(&dir.join(super::files::METRICS))?;
+        let tail = &metrics[metrics.len().saturating_sub(LAST)..];
+        let mean = |f: fn(&EpochMetrics) -> f64| tail.iter().map(f).sum::<f64>() / tail.len() as f64;
+        let collisions = mean(|m| m.collisions as f64);
+        let reward = mean(|m| m.reward as f64);
+        match by_algo.iter_mut().find(|(a, ..)| *a == trial.config.algo) {
+            Some((_, c, r)) => {
+                c.push(collisions);
+                r.push(reward);
+            }
+            None => by_algo.push((trial.config.algo, vec![collisions], vec![reward])),
+        }
+    }
+    let show = |i: Option<Interval>, values: &[f64]| match i {
+        Some(i) => i.to_string(),
+        None => format!("{:.3}", stats::mean(values)),
+    };
+    let mut text = format!(
+        "| learner | runs | clean (no collision in the last {LAST} epochs) | collisions, last {LAST}: mean [95% CI] \
+         | IQM [95% CI] | reward, last {LAST}: mean [95% CI] | IQM [95% CI] |\n|---|---|---|---|---|---|---|\n"
+    );
+    for (algo, collisions, reward) in &by_algo {
+        let clean = collisions.iter().filter(|&&c| c == 0.0).count();
+        let _ = writeln!(
+            text,
+            "| {} | {} | {clean}/{} | {} | {} | {} | {} |",
+            algo.name(),
+            collisions.len(),
+            collisions.len(),
+            show(stats::bootstrap(collisions, stats::mean, 0), collisions),
+            show(stats::bootstrap(collisions, stats::iqm, 0), collisions),
+            show(stats::bootstrap(reward, stats::mean, 0), reward),
+            show(stats::bootstrap(reward, stats::iqm, 0), reward),
+        );
+    }
+    let find = |algo| by_algo.iter().find(|(a, ..)| *a == algo);
+    if let (Some((_, rc, rr)), Some((_, tc, tr))) = (find(Algo::Rlnn), find(Algo::Tabular)) {
+        // Fewer collisions is better: compare the negated values.
+        let neg = |v: &[f64]| v.iter().map(|x| -x).collect::<Vec<_>>();
+        if let (Some(fewer), Some(more)) = (
+            stats::probability_of_improvement(&neg(rc), &neg(tc), 0),
+            stats::probability_of_improvement(rr, tr, 0),
+        ) {
+            let _ = writeln!(
+                text,
+                "\nProbability that an RLNN run beats a tabular run over the last {LAST} epochs (ties count half; 0.5: \
+                 neither is better): fewer collisions {fewer}, more reward {more}."
+            );
+        }
+    }
+    Ok(text)
+}

@@ -16,7 +16,8 @@ mod trajectory;
 
 pub use checkpoint::{load_checkpoint, payload_checksum, save_checkpoint, write_atomic};
 pub use compare::{
-    COMPARE_TABLE, compare, compare_table, compare_trials, run_name, write_compare_table,
+    COMPARE_TABLE, compare, compare_summary, compare_table, compare_trials, run_name,
+    write_compare_table,
 };
 pub use config::{Algo, ExperimentConfig, KEY_DOCS, TrajectoryConfig, key_doc};
 pub use coverage::CoverageGrid;

@@ -65,7 +65,10 @@ impl Default for OptimizerConfig {
             // The -1 of a collision gives the largest TD errors; clipping each update's
             // gradient to norm 0.5 keeps them from undoing what the +0.02 steps taught.
             max_grad_norm: Some(0.5),
-            lr_half_life: None,
+            // Halved every 100 epochs of the paper's 1000 steps: late updates move the network
+            // less, so a rare bad batch cannot undo what it learned (with the collision memory,
+            // this removed the late collapse on the tuning seeds; docs/RESULTS.md).
+            lr_half_life: Some(100_000),
         }
     }
 }
