@@ -41,7 +41,7 @@ class Trial:
     outcome: RunOutcome = field(init=False)
 
     def __post_init__(self) -> None:
-        self.outcome = RunOutcome.of(self.metrics["collisions"], self.metrics["reward"])
+        self.outcome = RunOutcome.of(self.metrics["collisions"], self.metrics["reward"], self.metrics["forward_share"])
 
 
 def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
@@ -63,7 +63,7 @@ def load_trials(folder: Path) -> list[Trial]:
     """The finished trials of a sweep folder, each labelled by the swept values that differ
     between its settings (``"defaults"`` where none does)."""
     raw = []
-    for trial_json in sorted(folder.glob("trial-*/trial.json")):
+    for trial_json in sorted(folder.glob("*/trial.json")):
         run = trial_json.parent
         if not (run / "summary.json").exists():
             continue
@@ -86,13 +86,12 @@ def load_trials(folder: Path) -> list[Trial]:
 
 
 def table_size(run: Path) -> tuple[int, int] | None:
-    """For a tabular run: (states visited, bytes of the table), read from its model file."""
-    from safetensors.numpy import load_file
-
-    tensors = load_file(str(run / "model.safetensors"))
-    if "q_table" not in tensors:
+    """For a tabular run: (states visited, bytes of the table), read from its model file. A
+    state counts as visited once an update has moved one of its values off zero."""
+    try:
+        q = rlnn.QTable.load(run / "model.safetensors").q_table
+    except rlnn.RlnnError:
         return None
-    q = tensors["q_table"]
     return int(np.count_nonzero(np.any(q != 0.0, axis=1))), int(q.nbytes)
 
 
@@ -112,6 +111,7 @@ def summarise(trials: list[Trial]) -> list[dict[str, Any]]:
             "seeds": len(group),
             "clean": sum(o.clean for o in out),
             "collapsed": sum(o.collapsed for o in out),
+            "spinning": sum(o.spinning for o in out),
             "collisions_mean": stats.interval(last, "mean") if len(group) > 1 else None,
             "collisions_iqm": stats.interval(last, "iqm") if len(group) > 1 else None,
             "reward_mean": stats.interval(reward, "mean") if len(group) > 1 else None,
@@ -133,7 +133,7 @@ def markdown(rows: list[dict[str, Any]], title: str) -> str:
     """The rows as a markdown table."""
     tabular = any("states_visited" in r for r in rows)
     head = (
-        "| setting | seeds | clean | collapsed | collisions, last 50: mean [95% CI] | IQM [95% CI] "
+        "| setting | seeds | clean | collapsed | spinning | collisions, last 50: mean [95% CI] | IQM [95% CI] "
         "| reward, last 50: mean [95% CI] | IQM [95% CI] | learned by (median) | coverage |"
         + (" states visited | table |" if tabular else "")
     )
@@ -147,6 +147,7 @@ def markdown(rows: list[dict[str, Any]], title: str) -> str:
             str(r["seeds"]),
             f"{r['clean']}/{r['seeds']}",
             str(r["collapsed"]),
+            str(r["spinning"]),
             str(r["collisions_mean"]),
             str(r["collisions_iqm"]),
             str(r["reward_mean"]),
@@ -155,7 +156,7 @@ def markdown(rows: list[dict[str, Any]], title: str) -> str:
             f"{100 * r['coverage']:.1f}%",
         ]
         if tabular:
-            cells += [f"{r.get('states_visited', 0):,.0f}", f"{r.get('table_bytes', 0) / 2**20:,.1f} MiB"]
+            cells += [f"{r['states_visited']:,.0f}", f"{r['table_bytes'] / 2**20:,.1f} MiB"] if "states_visited" in r else ["-", "-"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

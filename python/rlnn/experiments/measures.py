@@ -10,6 +10,8 @@ Definitions (each over the epochs of one run, 1-based):
   to the end of the run (``None`` if it never does).
 - *collapsed*: after a 10-epoch window without a collision, a later 10-epoch window that averages
   one collision per epoch or more: the run had learned and then lost it.
+- *spinning*: fewer than half of the last 50 epochs' steps are forward moves: the robot avoids
+  collisions by turning in place (a disc that rotates never collides), not by wandering.
 """
 
 from __future__ import annotations
@@ -67,17 +69,34 @@ class RunOutcome:
     clean: bool
     learned_by: int | None
     collapsed: bool
+    spinning: bool
 
     @staticmethod
-    def of(collisions: npt.ArrayLike, reward: npt.ArrayLike, last: int = LAST) -> RunOutcome:
+    def of(collisions: npt.ArrayLike, reward: npt.ArrayLike, forward_share: npt.ArrayLike | None = None, last: int = LAST) -> RunOutcome:
         c = np.asarray(collisions, dtype=np.float64)
         r = np.asarray(reward, dtype=np.float64)
         n = min(last, len(c))
         tail = c[-n:]
+        forward = 1.0 if forward_share is None else float(np.asarray(forward_share, dtype=np.float64)[-n:].mean())
         return RunOutcome(
             last50_collisions=float(tail.mean()),
             last50_reward=float(r[-n:].mean()),
             clean=bool((tail == 0).all()),
             learned_by=learned_by(c),
             collapsed=collapsed(c),
+            spinning=forward < 0.5,
         )
+
+
+def hull_area(x: npt.ArrayLike, y: npt.ArrayLike) -> float:
+    """Area in square metres of the convex hull of a path (``scipy.spatial.ConvexHull``, qhull):
+    a robot circling one obstacle sweeps a few square metres, one that wanders the room tens."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    points = np.column_stack([np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)])
+    if len(np.unique(points, axis=0)) < 3:
+        return 0.0
+    try:
+        return float(ConvexHull(points).volume)  # in 2D, "volume" is the area
+    except QhullError:  # every point on one line
+        return 0.0

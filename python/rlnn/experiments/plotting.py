@@ -1,6 +1,6 @@
 """Figures for the experiments, drawn with matplotlib's Agg backend (no window): the map to
-scale, trajectories with collision marks (paper Figure 7), per-epoch curves with a band over
-seeds (Figure 8), and an animation of a trained robot."""
+scale, trajectories with collision marks (paper Figure 7), per-epoch curves with a bootstrap band
+over seeds (Figure 8), and an animation of a trained robot."""
 
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ from rlnn._rlnn import Map  # noqa: E402
 from rlnn.envs.rendering import obstacle_outline  # noqa: E402
 
 #: One colour per learner, the same in every figure.
-COLOURS = {"rlnn": "#1f77b4", "tabular": "#d62728"}
+COLOURS = {"rlnn": "#1f77b4", "tabular": "#d62728", "coarse": "#ff7f0e"}
 #: Legend labels, in the paper's words.
 LABELS = {"rlnn": "RLNN (network + replay)", "tabular": "normal RL (tabular Q-learning)"}
 _DPI = 110
@@ -97,24 +97,41 @@ def moving_average(values: npt.ArrayLike, window: int) -> npt.NDArray[np.float64
     return (sums[hi] - sums[lo]) / (hi - lo)
 
 
-def curve_figure(series: Mapping[str, npt.NDArray[Any]], *, ylabel: str, title: str, window: int = 1, steps_per_epoch: int = 1000) -> Figure:
-    """Per-epoch curves, one per learner: ``series[algo]`` is a (seeds, epochs) array. Draws the
-    mean over seeds (after a ``window``-epoch moving average) and a min-max band."""
+def curve_figure(
+    series: Mapping[str, npt.NDArray[Any]],
+    *,
+    ylabel: str,
+    title: str,
+    window: int = 1,
+    steps_per_epoch: int = 1000,
+    labels: Mapping[str, str] | None = None,
+) -> Figure:
+    """Per-epoch curves, one per learner: ``series[key]`` is a (seeds, epochs) array. Draws the
+    mean over seeds (after a ``window``-epoch moving average) and its 95% percentile-bootstrap
+    band over seeds (``rlnn.stats.band``; a single seed has no band)."""
+    from rlnn import stats
+
     fig = new_figure()
     ax = fig.add_subplot()
-    for algo, values in series.items():
+    for key, values in series.items():
         values = np.asarray(values, dtype=float)
         smoothed = np.stack([moving_average(v, window) for v in values])
         epochs = np.arange(1, values.shape[1] + 1)
-        colour = COLOURS.get(algo, None)
-        ax.fill_between(epochs, smoothed.min(axis=0), smoothed.max(axis=0), color=colour, alpha=0.2, linewidth=0)
-        ax.plot(epochs, smoothed.mean(axis=0), color=colour, linewidth=1.5, label=f"{LABELS.get(algo, algo)}, mean of {values.shape[0]} seeds")
+        colour = COLOURS.get(key, None)
+        if len(smoothed) > 1:
+            mean, low, high = stats.band(smoothed)
+            ax.fill_between(epochs, low, high, color=colour, alpha=0.2, linewidth=0)
+        else:
+            mean = smoothed[0]
+        name = (labels or {}).get(key, LABELS.get(key, key))
+        ax.plot(epochs, mean, color=colour, linewidth=1.5, label=f"{name}, mean of {values.shape[0]} seeds")
     ax.set_xlabel(f"epoch ({steps_per_epoch} steps)")
     ax.set_ylabel(ylabel)
-    suffix = f"{window}-epoch moving average; band: min to max over seeds" if window > 1 else "band: min to max over seeds"
+    band = "band: 95% bootstrap interval of the mean over seeds"
+    suffix = f"{window}-epoch moving average; {band}" if window > 1 else band
     ax.set_title(f"{title}\n({suffix})", fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7)
     return fig
 
 
