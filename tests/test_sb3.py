@@ -1,5 +1,6 @@
-"""Stable-Baselines3 (the optional extra `rlnn[sb3]`): its env checker passes and DQN trains on
-the env. Skipped when stable_baselines3 is not installed."""
+"""Stable-Baselines3 (the optional extra `rlnn[sb3]`): its env checker passes and DQN runs on the
+env end to end (whether it learns, over seeds, is bench/learning.py's job: a few thousand steps
+are too few to tell). Skipped when stable_baselines3 is not installed."""
 
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ def test_sb3_env_checker(mode: str) -> None:
         check_env(ObstacleAvoidanceEnv(mode=mode), warn=True)
 
 
-def test_dqn_trains_a_few_thousand_steps() -> None:
+def test_dqn_runs_a_few_thousand_steps_and_gives_valid_actions_and_finite_q_values() -> None:
     from stable_baselines3 import DQN
 
     env = gym.make(ENV_ID, mode="episodic")

@@ -72,9 +72,12 @@ pub enum BenchCommand {
         /// A built-in map name or a path to a .toml map.
         #[arg(long, default_value = "paper")]
         map: String,
-        /// Steps to time.
+        /// Steps to time (env steps in all, over every world).
         #[arg(long, default_value_t = 2_000_000)]
         steps: u64,
+        /// Worlds stepped together as one `VecEnv` (1: a single `Env`, stepped in a loop).
+        #[arg(long, default_value_t = 1)]
+        worlds: usize,
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,

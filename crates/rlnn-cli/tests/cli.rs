@@ -1,35 +1,16 @@
 //! The `rlnn` binary: commands succeed with exit 0, bad input ends with one line on stderr and
 //! exit code 2, never a panic.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn rlnn(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rlnn"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use common::{assert_usage_error, rlnn, rlnn_command, stderr, wait_for};
 
 fn tempdir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rlnn-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// Exit code 2 and exactly one line on stderr mentioning every needle.
-fn assert_usage_error(out: &Output, needles: &[&str]) {
-    let err = stderr(out);
-    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "`{n}` missing from: {err}");
-    }
+    common::tempdir("cli", name)
 }
 
 #[test]
@@ -99,6 +80,15 @@ fn bench_env_prints_json() {
     assert_eq!(v["steps"], 20000);
     assert_eq!(v["map"], "paper");
     assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
+    // The vector mode rounds up to whole calls of one step per world.
+    let out = rlnn(&["bench", "env", "--steps", "1000", "--worlds", "64", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!((v["worlds"].clone(), v["steps"].clone()), (64.into(), 1024.into()));
+    assert_usage_error(
+        &rlnn(&["bench", "env", "--worlds", "0"]),
+        &["--worlds must be 1 to 65536, got 0"],
+    );
 }
 
 #[test]
@@ -170,28 +160,22 @@ fn bad_train_input_exits_2_before_training() {
     let dir = tempdir("badcfg");
     std::fs::create_dir_all(&dir).unwrap();
     let cfg = dir.join("c.toml");
-    std::fs::write(&cfg, "[rlnn]\ngama = 0.9\n").unwrap();
-    assert_usage_error(
-        &rlnn(&[
+    let out = dir.join("r");
+    let train_with = |config: &str| {
+        std::fs::write(&cfg, config).unwrap();
+        rlnn(&[
             "train",
             "--config",
             cfg.to_str().unwrap(),
             "--out",
-            dir.join("r").to_str().unwrap(),
-        ]),
+            out.to_str().unwrap(),
+        ])
+    };
+    assert_usage_error(
+        &train_with("[rlnn]\ngama = 0.9\n"),
         &["c.toml", "unknown field `gama`"],
     );
-    std::fs::write(&cfg, "[rlnn]\ngamma = 1.5\n").unwrap();
-    assert_usage_error(
-        &rlnn(&[
-            "train",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            dir.join("r").to_str().unwrap(),
-        ]),
-        &["rlnn.gamma"],
-    );
+    assert_usage_error(&train_with("[rlnn]\ngamma = 1.5\n"), &["rlnn.gamma"]);
     assert!(!dir.join("r").exists(), "nothing written before the error");
     assert_usage_error(
         &rlnn(&[
@@ -255,12 +239,22 @@ fn ctrl_c_stops_at_an_epoch_boundary_and_the_run_resumes_bit_identically() {
             out.to_str().unwrap().to_string(),
         ]
     };
-    let child = Command::new(env!("CARGO_BIN_EXE_rlnn"))
+    let child = rlnn_command()
         .args(args(&stopped))
-        .stderr(std::process::Stdio::piped())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    // Ctrl-C goes once the first epoch is written: the handler is in place and 99 epochs are
+    // left, so the run cannot finish before the signal arrives.
+    let metrics = stopped.join("metrics.csv");
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&metrics).map_or(0, |m| m.lines().count()) < 2 {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "no epoch written within 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
     let status = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
@@ -268,16 +262,12 @@ fn ctrl_c_stops_at_an_epoch_boundary_and_the_run_resumes_bit_identically() {
     assert!(status.success());
     let out = child.wait_with_output().unwrap();
     let err = stderr(&out);
-    if out.status.success() {
-        // The machine was fast enough to finish first: nothing to resume, still a valid run.
-        return;
-    }
     assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(
         err.contains("interrupted after epoch") && err.contains("--resume"),
         "{err}"
     );
-    let done: usize = std::fs::read_to_string(stopped.join("metrics.csv"))
+    let done: usize = std::fs::read_to_string(&metrics)
         .unwrap()
         .lines()
         .count()
@@ -299,4 +289,40 @@ fn ctrl_c_stops_at_an_epoch_boundary_and_the_run_resumes_bit_identically() {
             "{f}"
         );
     }
+}
+
+/// Make a FIFO at `path` with mkfifo(1) (the tests deny unsafe code, so no libc call).
+fn mkfifo(path: &Path) {
+    let made = Command::new("mkfifo").arg(path).status().expect("mkfifo runs");
+    assert!(made.success(), "mkfifo {}", path.display());
+}
+
+#[test]
+fn a_fifo_given_as_any_input_file_is_refused_with_one_line() {
+    // Opening a FIFO for reading waits for a writer: every command given one hung forever.
+    let dir = tempdir("fifo");
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("input.toml");
+    mkfifo(&fifo);
+    let fifo = fifo.to_str().unwrap();
+    let out = dir.join("r");
+    let out = out.to_str().unwrap();
+    for args in [
+        vec!["train", "--config", fifo, "--out", out],
+        vec!["train", "--map", fifo, "--out", out],
+        vec!["map", "check", fifo],
+        vec!["sweep", fifo, "--out", out],
+    ] {
+        let child = rlnn_command()
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let done = wait_for(child, Duration::from_secs(30));
+        let done = done.unwrap_or_else(|| panic!("`rlnn {}` hung on a FIFO", args.join(" ")));
+        assert_usage_error(&done, &[fifo, "not a regular file"]);
+    }
+    assert!(!Path::new(out).exists(), "nothing written before the error");
+    let _ = std::fs::remove_dir_all(&dir);
 }

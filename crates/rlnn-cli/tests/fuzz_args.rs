@@ -30,23 +30,14 @@ use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use proptest::test_runner::{TestCaseError, TestRunner};
 
-const BIN: &str = env!("CARGO_BIN_EXE_rlnn");
+mod common;
+
+use common::{BIN, rlnn as output};
+
 /// Longer than any valid command the generator can build takes (a few seconds at most).
 const TIMEOUT: Duration = Duration::from_secs(30);
-
-fn config() -> Config {
-    let cases = std::env::var("RLNN_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(24);
-    Config {
-        cases,
-        failure_persistence: None,
-        ..Config::default()
-    }
-}
 
 /// Files the cases point at, made once: valid and broken maps, configs and a finished run.
 struct Fixtures {
@@ -246,6 +237,7 @@ const FLAGS: &[(&str, Kind)] = &[
     ("--backend", Kind::Backend),
     ("--address", Kind::Free),
     ("--workers", Kind::Budget),
+    ("--worlds", Kind::Budget),
     ("--max-trials", Kind::Budget),
     ("--dry-run", Kind::Switch),
     ("--help", Kind::Switch),
@@ -334,7 +326,7 @@ fn own_flags(command: &[&str]) -> Vec<(&'static str, Kind)> {
             "--min-gap",
             "--out",
         ],
-        ["bench", "env"] => &["--map", "--json"],
+        ["bench", "env"] => &["--map", "--worlds", "--json"],
         ["train"] => &[
             "--config",
             "--map",
@@ -534,7 +526,7 @@ fn check(args: &[Value]) -> Result<i32, String> {
 
 #[test]
 fn random_argument_vectors_exit_0_or_2_with_one_line() {
-    let mut runner = TestRunner::new(config());
+    let mut runner = TestRunner::new(common::fuzz_config(24));
     // Cases by command and exit code, printed at the end (`-- --nocapture` shows them).
     let tally = Mutex::new(BTreeMap::<String, usize>::new());
     let started = Instant::now();
@@ -568,19 +560,11 @@ fn random_argument_vectors_exit_0_or_2_with_one_line() {
 
 // Fixed cases: what the fuzzing found, and its neighbours.
 
-fn output(args: &[&str]) -> std::process::Output {
-    Command::new(BIN).args(args).output().unwrap()
-}
-
+/// `rlnn ARGS...` ends with exit 2 and one line starting `error: ` holding every needle.
 fn assert_one_line_error(args: &[&str], needles: &[&str]) {
     let out = output(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "`{n}` missing from: {err}");
-    }
+    assert!(common::stderr(&out).starts_with("error: "), "{args:?}: {out:?}");
+    common::assert_usage_error(&out, needles);
 }
 
 #[test]
@@ -625,7 +609,7 @@ fn endless_devices_as_map_or_config_are_refused() {
     // These read forever before: /dev/zero never ends, and the whole of it went into memory.
     assert_one_line_error(
         &["map", "check", "/dev/zero"],
-        &["/dev/zero", "larger than 16 MiB"],
+        &["/dev/zero", "not a regular file"],
     );
     assert_one_line_error(
         &[
@@ -635,7 +619,7 @@ fn endless_devices_as_map_or_config_are_refused() {
             "--out",
             "/nonexistent/never",
         ],
-        &["/dev/zero", "larger than 16 MiB"],
+        &["/dev/zero", "not a regular file"],
     );
 }
 

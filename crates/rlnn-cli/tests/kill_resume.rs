@@ -21,14 +21,16 @@ const TRAIN: &[&str] = &[
     "--quiet",
 ];
 
+mod common;
+
+use common::rlnn_command;
+
 fn tempdir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rlnn-kill-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
+    common::tempdir("kill", name)
 }
 
 fn train(out: &Path) -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rlnn"));
+    let mut cmd = rlnn_command();
     cmd.args(TRAIN).arg("--out").arg(out);
     cmd
 }
@@ -38,7 +40,7 @@ fn run(mut cmd: Command) -> Output {
 }
 
 fn resume(dir: &Path) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rlnn"));
+    let mut cmd = rlnn_command();
     cmd.args(["train", "--quiet", "--resume"]).arg(dir);
     run(cmd)
 }

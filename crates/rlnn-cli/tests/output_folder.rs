@@ -1,25 +1,24 @@
 //! `rlnn train --out` at a folder that cannot be written: exit 2 with one line naming it,
-//! before any training starts.
+//! before any training starts. (How fast the refusal comes is measured by bench/refusal.py.)
 
-use std::process::Command;
-use std::time::{Duration, Instant};
+mod common;
+
+use std::process::Stdio;
+use std::time::Duration;
+
+use common::{assert_usage_error, rlnn_command, wait_for};
 
 fn assert_refused_at_start(out: &str, needle: &str) {
-    let started = Instant::now();
-    // The default run (500 epochs x 1000 steps) takes seconds; a refusal at start takes
-    // milliseconds, so the time tells that no training ran.
-    let output = Command::new(env!("CARGO_BIN_EXE_rlnn"))
-        .args(["train", "--quiet", "--out", out])
-        .output()
+    // A budget no test could wait for: a refusal after training would hang here instead.
+    let child = rlnn_command()
+        .args(["train", "--quiet", "--epochs", "1000000", "--out", out])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
         .expect("the binary runs");
-    let elapsed = started.elapsed();
-    let err = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(2), "{out}: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{out}: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(err.contains(out), "{err} does not name {out}");
-    assert!(err.contains(needle), "{err} does not say `{needle}`");
-    assert!(elapsed < Duration::from_secs(2), "{out}: took {elapsed:?}");
+    let output = wait_for(child, Duration::from_secs(60))
+        .unwrap_or_else(|| panic!("{out}: training started instead of a refusal"));
+    assert_usage_error(&output, &[out, needle]);
 }
 
 #[test]

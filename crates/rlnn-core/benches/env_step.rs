@@ -1,9 +1,10 @@
-//! Env stepping cost: the paper map, and random maps of 10 to 10,000 obstacles (the BVH should
+//! Env stepping cost: the paper map (one env, 64 in turn, 64 as a `VecEnv`), and random maps of 10 to 10,000 obstacles (the BVH should
 //! keep the cost far below linear in the obstacle count).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
+use rlnn_core::VecEnv;
 use rlnn_core::env::{Action, Env, EnvConfig};
 use rlnn_core::world::{Arena, Map, Obstacle, Pose2};
 
@@ -80,6 +81,16 @@ fn bench_env(c: &mut Criterion) {
                 total += env.step(actions[(i + k) & 4095]).1.reward;
             }
             std::hint::black_box(total)
+        })
+    });
+    // The same 64 worlds as one VecEnv: chunks stepped on every core, readings gathered.
+    let mut vec = VecEnv::new(&paper, &EnvConfig::default(), 64, 0).unwrap();
+    group.bench_function("paper_vec_env_64", |b| {
+        b.iter(|| {
+            i = (i + 1) & 4095;
+            let batch = (0..64).map(|k| actions[(i + k) & 4095]).collect();
+            vec.step(batch, None).unwrap();
+            std::hint::black_box(vec.gather())
         })
     });
     group.throughput(Throughput::Elements(1));

@@ -1,5 +1,6 @@
-//! Reading the files rlnn is given, with limits: a map or config path that names `/dev/zero`, an
-//! endless pipe or a huge file ends in an error naming it, not in a read that fills memory.
+//! Reading the files rlnn is given, with limits: a map or config path that names `/dev/zero`, a
+//! pipe, a folder or a huge file ends in an error naming it, not in a read that fills memory or
+//! waits forever for a writer.
 
 use std::io::Read;
 use std::path::Path;
@@ -10,9 +11,12 @@ use crate::{Error, Result};
 /// generator's cap) is about 200 kB, so no real file comes near it.
 pub const MAX_TEXT_FILE: u64 = 16 << 20;
 
-/// The text of a map or config file, at most [`MAX_TEXT_FILE`] bytes (pipes and `/dev/null`
-/// work; `/dev/zero` or a larger file is an error naming the path).
+/// The text of a map, config or sweep-spec file: a regular file of at most [`MAX_TEXT_FILE`]
+/// bytes. Anything else (a FIFO, whose open blocks until a writer comes, a device such as
+/// `/dev/zero`, a folder, or a larger file) is an error naming the path.
 pub fn read_text(path: &Path) -> Result<String> {
+    // Checked before opening: opening a FIFO for reading waits for a writer, possibly forever.
+    refuse_irregular(path)?;
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut bytes = Vec::new();
     file.take(MAX_TEXT_FILE + 1)
@@ -53,14 +57,21 @@ pub(crate) fn toml_error(error: &toml::de::Error, source_name: &str) -> Error {
 /// The bytes of a file rlnn wrote (a checkpoint, a model): a regular file, since a device such
 /// as `/dev/zero` would be read without end.
 pub fn read_binary(path: &Path) -> Result<Vec<u8>> {
-    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
-    if !meta.is_file() {
-        return Err(Error::bad_file(
-            path,
-            "not a regular file (a folder, device or pipe)".to_string(),
-        ));
-    }
+    refuse_irregular(path)?;
     std::fs::read(path).map_err(|e| Error::io(path, e))
+}
+
+/// An error unless `path` (after symlinks) is a regular file.
+fn refuse_irregular(path: &Path) -> Result<()> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.is_file() {
+        Ok(())
+    } else {
+        Err(Error::bad_file(
+            path,
+            "not a regular file (a folder, device or pipe)",
+        ))
+    }
 }
 
 #[cfg(test)]
@@ -71,16 +82,31 @@ mod tests {
     fn endless_and_empty_inputs() {
         let zero = Path::new("/dev/zero");
         if zero.exists() {
-            let e = read_text(zero).unwrap_err().to_string();
-            assert!(
-                e.contains("/dev/zero") && e.contains("larger than 16 MiB"),
-                "{e}"
-            );
-            let e = read_binary(zero).unwrap_err().to_string();
-            assert!(e.contains("not a regular file"), "{e}");
+            for e in [read_text(zero), read_binary(zero).map(|_| String::new())] {
+                let e = e.unwrap_err().to_string();
+                assert!(
+                    e.contains("/dev/zero") && e.contains("not a regular file"),
+                    "{e}"
+                );
+            }
         }
         if Path::new("/dev/null").exists() {
-            assert_eq!(read_text(Path::new("/dev/null")).unwrap(), "");
+            let e = read_text(Path::new("/dev/null")).unwrap_err().to_string();
+            assert!(e.contains("not a regular file"), "{e}");
         }
+        let e = read_text(Path::new("/")).unwrap_err().to_string();
+        assert!(e.contains("not a regular file"), "{e}");
+    }
+
+    #[test]
+    fn a_file_over_the_limit_is_refused_naming_it() {
+        let path = std::env::temp_dir().join(format!("rlnn-big-{}.toml", std::process::id()));
+        std::fs::write(&path, vec![b'#'; MAX_TEXT_FILE as usize + 1]).unwrap();
+        let e = read_text(&path).unwrap_err().to_string();
+        std::fs::remove_file(&path).unwrap();
+        assert!(
+            e.contains("rlnn-big-") && e.contains("larger than 16 MiB"),
+            "{e}"
+        );
     }
 }

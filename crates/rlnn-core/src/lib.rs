@@ -5,6 +5,7 @@
 //!   differential-drive robot. The only module that knows rapier.
 //! - [`sensors`]: the eight IR sensors, each a ray cast through rapier's scene queries.
 //! - [`env`]: the MDP the learner sees: `reset(seed) -> obs`, `step(action) -> obs, reward, ...`.
+//! - [`vec_env`]: [`VecEnv`], `n` envs stepped together in one call, spread over cores.
 //! - [`nn`]: the three-layer back-propagation network on nalgebra.
 //! - [`agent`]: experience replay, Boltzmann exploration, the RLNN Q-learner, the tabular baseline.
 //! - [`experiment`]: configuration, the epoch runner, metrics, trajectories, checkpoints.
@@ -21,9 +22,11 @@ mod hash;
 pub mod input;
 pub mod nn;
 pub mod sensors;
+pub mod vec_env;
 pub mod world;
 
 pub use error::{Error, Result, one_line};
+pub use vec_env::VecEnv;
 
 /// The float type of the whole crate. rapier2d's default build is `f32`, and so is everything
 /// the learner sees: one type end to end, no conversions on the hot path.
@@ -32,6 +35,7 @@ pub type Real = f32;
 /// Everything most users need, in one import.
 pub mod prelude {
     pub use crate::env::{Action, Env, EnvConfig, StepOutcome};
+    pub use crate::vec_env::VecEnv;
     pub use crate::world::{Map, Pose2};
     pub use crate::{Error, Real, Result};
 }

@@ -17,17 +17,11 @@ use rlnn_core::experiment::{
 };
 use rlnn_core::world::{BUILTIN_MAPS, Map, MapGenerator, generate_map};
 
+mod common;
+
 /// Cases per property: 64 unless `RLNN_FUZZ_CASES` says otherwise.
 fn config() -> Config {
-    let cases = std::env::var("RLNN_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(64);
-    Config {
-        cases,
-        failure_persistence: None,
-        ..Config::default()
-    }
+    common::fuzz_config(64)
 }
 
 /// Values that break naive parsers and validators.
@@ -230,17 +224,13 @@ proptest! {
         edits in prop::collection::vec(mutation(), 1..4),
     ) {
         let seeds = map_seeds();
-        let text = mutate(&seeds[which % seeds.len()], &edits);
-        match Map::from_toml_str(&text, "fuzz.toml") {
-            Ok(map) => {
-                // A map that validates must build a world.
-                let env = rlnn_core::env::Env::new(&map, &rlnn_core::env::EnvConfig::default());
-                if let Err(e) = env {
-                    assert_one_line(&e.to_string(), "");
-                }
-            }
-            Err(e) => assert_one_line(&e.to_string(), "fuzz.toml"),
-        }
+        assert_loads_or_fails_in_one_line(
+            &mutate(&seeds[which % seeds.len()], &edits),
+            "fuzz.toml",
+            Map::from_toml_str,
+            // A map that validates must build a world.
+            |map| rlnn_core::env::Env::new(&map, &rlnn_core::env::EnvConfig::default()).err(),
+        );
     }
 
     #[test]
@@ -249,17 +239,34 @@ proptest! {
         edits in prop::collection::vec(mutation(), 1..4),
     ) {
         let seeds = config_seeds();
-        let text = mutate(&seeds[which % seeds.len()], &edits);
-        match ExperimentConfig::from_toml_str(&text, "fuzz-config.toml") {
-            Ok(config) => {
-                // A config that validates must start a run (not run it: that costs seconds).
-                if let Ok(map) = config.load_map()
-                    && let Err(e) = Trainer::new(&config, &map) {
-                        assert_one_line(&e.to_string(), "");
-                    }
+        assert_loads_or_fails_in_one_line(
+            &mutate(&seeds[which % seeds.len()], &edits),
+            "fuzz-config.toml",
+            ExperimentConfig::from_toml_str,
+            // A config that validates must start a run (not run it: that costs seconds).
+            |config| {
+                let map = config.load_map().ok()?;
+                Trainer::new(&config, &map).err()
+            },
+        );
+    }
+}
+
+/// `parse(text, source)` either fails in one line naming `source`, or gives a value that `use_it`
+/// uses, failing (if at all) in one line.
+fn assert_loads_or_fails_in_one_line<T>(
+    text: &str,
+    source: &str,
+    parse: impl FnOnce(&str, &str) -> rlnn_core::Result<T>,
+    use_it: impl FnOnce(T) -> Option<rlnn_core::Error>,
+) {
+    match parse(text, source) {
+        Ok(value) => {
+            if let Some(e) = use_it(value) {
+                assert_one_line(&e.to_string(), "");
             }
-            Err(e) => assert_one_line(&e.to_string(), "fuzz-config.toml"),
         }
+        Err(e) => assert_one_line(&e.to_string(), source),
     }
 }
 

@@ -170,13 +170,13 @@ pub fn action_index(value: i64) -> PyResult<usize> {
 }
 
 /// `n` actions, one per world, each range-checked (the message names the world).
-pub fn actions(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<usize>> {
+pub fn actions(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<Action>> {
     let values = ints(obj, "actions", n)?;
     values
         .iter()
         .enumerate()
         .map(|(i, &a)| {
-            action_index(a).map_err(|_| {
+            action_index(a).map(|k| Action::ALL[k]).map_err(|_| {
                 argument_error(format!(
                     "actions[{i}] = {a} is out of range: actions are 0..=4"
                 ))

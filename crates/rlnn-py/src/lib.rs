@@ -1,6 +1,7 @@
 //! `rlnn._rlnn`: the Python bindings of rlnn-core, loaded by the `rlnn` package.
 //!
-//! - [`env`]: `Env` and `VecEnv`, the step API with numpy observations.
+//! - [`env`]: `Env`, the step API with numpy observations; [`vec_env`]: `VecEnv`, n worlds
+//!   stepped in one call (the core's `rlnn_core::VecEnv`).
 //! - [`train`]: `train`, `resume`, `resolve_config` (the pieces `rlnn.Run` is built from).
 //! - [`model`]: `QNetwork` and `QTable`, trained models from safetensors files.
 //! - [`maps`]: `Map`, `load_map`, `builtin_maps`.
@@ -9,7 +10,6 @@
 //! - [`sweep`]: `expand_sweep`, `sweep_local`, `run_trial`, `write_sweep_table`,
 //!   `mark_trial_stopped`, `trial_status` (what `rlnn.sweep`
 //!   runs, locally or on Ray).
-//! - [`worlds`]: a `VecEnv`'s worlds in shards, stepped in parallel.
 //! - [`arrays`], [`convert`]: numpy checks at the boundary; Python data to and from serde.
 
 mod arrays;
@@ -19,10 +19,9 @@ mod errors;
 mod experiment;
 mod maps;
 mod model;
-mod spin_pool;
 mod sweep;
 mod train;
-mod worlds;
+mod vec_env;
 
 use pyo3::prelude::*;
 
@@ -52,7 +51,7 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
     m.add_class::<env::PyEnv>()?;
-    m.add_class::<env::PyVecEnv>()?;
+    m.add_class::<vec_env::PyVecEnv>()?;
     m.add_class::<maps::PyMap>()?;
     m.add_class::<model::PyQNetwork>()?;
     m.add_class::<model::PyQTable>()?;

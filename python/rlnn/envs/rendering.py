@@ -5,12 +5,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 
 from rlnn._rlnn import Map
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 #: Frame width in pixels (the height follows the arena's aspect ratio).
 FRAME_WIDTH = 480
@@ -40,6 +43,25 @@ def obstacle_outline(obstacle: dict[str, Any]) -> tuple[str, Any]:
         nx, ny = -(y1 - y0) / length * obstacle["thickness"] / 2, (x1 - x0) / length * obstacle["thickness"] / 2
         return "polygon", [(x0 + nx, y0 + ny), (x1 + nx, y1 + ny), (x1 - nx, y1 - ny), (x0 - nx, y0 - ny)]
     raise ValueError(f"unknown obstacle shape {shape!r}")
+
+
+def draw_map(ax: Axes, map: Map, *, obstacle_colour: str = "#777777") -> None:
+    """The arena to scale on ``ax``: the walls, the floor and every obstacle, with the axes
+    spanning the walls at equal aspect. Frames and figures both draw their map with it."""
+    from matplotlib import patches
+
+    t = map.wall_thickness
+    ax.add_patch(patches.Rectangle((-t, -t), map.width + 2 * t, map.height + 2 * t, color="#555555", zorder=0))
+    ax.add_patch(patches.Rectangle((0, 0), map.width, map.height, color="white", zorder=0))
+    for obstacle in map.obstacles:
+        kind, geometry = obstacle_outline(obstacle)
+        if kind == "circle":
+            ax.add_patch(patches.Circle(geometry[0], geometry[1], color=obstacle_colour, zorder=1))
+        else:
+            ax.add_patch(patches.Polygon(geometry, closed=True, color=obstacle_colour, zorder=1))
+    ax.set_xlim(-t, map.width + t)
+    ax.set_ylim(-t, map.height + t)
+    ax.set_aspect("equal")
 
 
 class Renderer:
@@ -74,18 +96,8 @@ class Renderer:
             self.fig = Figure(figsize=size, dpi=_DPI)
             FigureCanvasAgg(self.fig)
         ax = self.fig.add_axes((0.0, 0.0, 1.0, 1.0))
-        ax.set_xlim(-t, map.width + t)
-        ax.set_ylim(-t, map.height + t)
-        ax.set_aspect("equal")
         ax.axis("off")
-        ax.add_patch(patches.Rectangle((-t, -t), span_x, span_y, color="#555555", zorder=0))
-        ax.add_patch(patches.Rectangle((0, 0), map.width, map.height, color="white", zorder=0))
-        for obstacle in map.obstacles:
-            kind, geometry = obstacle_outline(obstacle)
-            if kind == "circle":
-                ax.add_patch(patches.Circle(geometry[0], geometry[1], color="#777777", zorder=1))
-            else:
-                ax.add_patch(patches.Polygon(geometry, closed=True, color="#777777", zorder=1))
+        draw_map(ax, map)
         (self.trail,) = ax.plot([], [], color="#1f77b4", linewidth=1.0, alpha=0.6, zorder=2)
         self.rays = LineCollection([], linewidths=0.8, zorder=3)
         ax.add_collection(self.rays)

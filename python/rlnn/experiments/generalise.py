@@ -115,6 +115,8 @@ def evaluate_all(runs: dict[tuple[str, int], rlnn.Run], maps: dict[str, rlnn.Map
     """Every trained policy, greedily, on every evaluation map."""
     rows = []
     for (name, seed), run in sorted(runs.items()):
+        if run.dir is None:
+            raise ValueError(f"run {name} seed {seed} has no folder to evaluate")
         for map_name, m in maps.items():
             result = rlnn.evaluate(run.dir, map=m, steps=args.eval_steps, seed=0)
             rows.append({"variant": name, "seed": seed, "map": map_name, **{k: result[k] for k in ("collisions", "reward", "coverage")}})
@@ -143,6 +145,10 @@ def figure(rows: list[dict[str, Any]], maps: list[str], out: Path) -> Path:
     return plotting.save(fig, out / "fig_generalise.png")
 
 
+def _mean(rows: list[dict[str, Any]], key: str) -> float:
+    return float(np.mean([r[key] for r in rows]))
+
+
 def summary(rows: list[dict[str, Any]], args: Args, wall: float) -> str:
     """``summary.md``: means per variant on the seen map and on the unseen ones."""
     lines = [
@@ -160,10 +166,9 @@ def summary(rows: list[dict[str, Any]], args: Args, wall: float) -> str:
     for name, _, _ in VARIANTS:
         seen = [r for r in rows if r["variant"] == name and r["map"] == "paper"]
         unseen = [r for r in rows if r["variant"] == name and r["map"] != "paper"]
-        m = lambda rs, k: np.mean([r[k] for r in rs])  # noqa: E731
         lines.append(
-            f"| {name} | {m(seen, 'collisions'):.2f} | {m(seen, 'reward'):.2f} | {m(unseen, 'collisions'):.2f} "
-            f"| {m(unseen, 'reward'):.2f} | {100 * m(unseen, 'coverage'):.1f}% |"
+            f"| {name} | {_mean(seen, 'collisions'):.2f} | {_mean(seen, 'reward'):.2f} | {_mean(unseen, 'collisions'):.2f} "
+            f"| {_mean(unseen, 'reward'):.2f} | {100 * _mean(unseen, 'coverage'):.1f}% |"
         )
     lines.append("")
     return "\n".join(lines)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import matplotlib
 import numpy as np
 
 import rlnn
@@ -162,7 +163,7 @@ def figure_7(run: rlnn.Run, map: rlnn.Map, out: Path) -> list[Path]:
     fig = plotting.new_figure(6.0, 6.4)
     ax = fig.add_subplot()
     plotting.draw_map(ax, map, robot_radius=radius, sensor_range=reach)
-    shades = plotting.matplotlib.colormaps["viridis"](np.linspace(0.0, 0.9, max(len(longest), 1)))
+    shades = matplotlib.colormaps["viridis"](np.linspace(0.0, 0.9, max(len(longest), 1)))
     for t, colour in zip(longest, shades):
         plotting.draw_trajectory(ax, t.x, t.y, t.collision, colour=colour, robot_radius=radius, footprints=0, label=f"epoch {t.epoch}")
     ax.set_title(

@@ -21,7 +21,7 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from rlnn._rlnn import Map  # noqa: E402
-from rlnn.envs.rendering import obstacle_outline  # noqa: E402
+from rlnn.envs import rendering  # noqa: E402
 
 #: One colour per learner, the same in every figure.
 COLOURS = {"rlnn": "#1f77b4", "tabular": "#d62728"}
@@ -31,24 +31,14 @@ _DPI = 110
 
 
 def draw_map(ax: Axes, map: Map, *, robot_radius: float = 0.25, sensor_range: float = 0.8) -> None:
-    """The arena to scale: walls, obstacles, the start pose with the robot's footprint and the
-    reach of its sensors (radius + range, dashed, as in the paper's Figure 5a)."""
-    t = map.wall_thickness
-    ax.add_patch(patches.Rectangle((-t, -t), map.width + 2 * t, map.height + 2 * t, color="#555555", zorder=0))
-    ax.add_patch(patches.Rectangle((0, 0), map.width, map.height, color="white", zorder=0))
-    for obstacle in map.obstacles:
-        kind, geometry = obstacle_outline(obstacle)
-        if kind == "circle":
-            ax.add_patch(patches.Circle(geometry[0], geometry[1], color="#8c8c8c", zorder=1))
-        else:
-            ax.add_patch(patches.Polygon(geometry, closed=True, color="#8c8c8c", zorder=1))
+    """The arena to scale (as the env's frames draw it), the start pose with the robot's
+    footprint and the reach of its sensors (radius + range, dashed, as in the paper's Figure 5a),
+    and axis labels in metres."""
+    rendering.draw_map(ax, map, obstacle_colour="#8c8c8c")
     x, y, theta = map.start
     ax.add_patch(patches.Circle((x, y), robot_radius, facecolor="#2ca02c", edgecolor="black", alpha=0.8, zorder=4))
     ax.add_patch(patches.Circle((x, y), robot_radius + sensor_range, fill=False, linestyle="--", color="#2ca02c", linewidth=0.8, zorder=4))
     ax.annotate("", xy=(x + 0.45 * math.cos(theta), y + 0.45 * math.sin(theta)), xytext=(x, y), arrowprops=dict(arrowstyle="->", color="black"), zorder=5)
-    ax.set_xlim(-t, map.width + t)
-    ax.set_ylim(-t, map.height + t)
-    ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
 
@@ -94,7 +84,7 @@ def moving_average(values: npt.ArrayLike, window: int) -> npt.NDArray[np.float64
     sums = np.cumsum(np.insert(v, 0, 0.0))
     lo = np.maximum(np.arange(len(v)) + 1 - window, 0)
     hi = np.arange(len(v)) + 1
-    return (sums[hi] - sums[lo]) / (hi - lo)
+    return np.asarray((sums[hi] - sums[lo]) / (hi - lo), dtype=np.float64)
 
 
 def curve_figure(series: Mapping[str, npt.NDArray[Any]], *, ylabel: str, title: str, window: int = 1, steps_per_epoch: int = 1000) -> Figure:

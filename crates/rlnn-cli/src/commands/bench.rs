@@ -1,43 +1,97 @@
-//! `rlnn bench env`: env steps per second under uniformly random actions.
+//! `rlnn bench env`: env steps per second under uniformly random actions, for one `Env` stepped
+//! in a loop or for `--worlds N` stepped together as one `VecEnv`.
 
 use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
+use rlnn_core::VecEnv;
 use rlnn_core::env::{Action, Env, EnvConfig};
 use rlnn_core::world::Map;
 
 use super::{CommandResult, outln};
 
-pub fn env(map_name: &str, steps: u64, json: bool) -> CommandResult {
+/// Distinct actions drawn before timing (reused cyclically), so the timing covers only the env.
+const ACTION_POOL: u64 = 1 << 20;
+
+pub fn env(map_name: &str, steps: u64, worlds: usize, json: bool) -> CommandResult {
     if steps == 0 {
         return Err("--steps must be at least 1".into());
     }
+    if !(1..=VecEnv::MAX_WORLDS).contains(&worlds) {
+        return Err(format!(
+            "--worlds must be 1 to {}, got {worlds}",
+            VecEnv::MAX_WORLDS
+        )
+        .into());
+    }
     let map = Map::resolve(map_name).map_err(|e| e.to_string())?;
-    let mut env = Env::new(&map, &EnvConfig::default()).map_err(|e| e.to_string())?;
+    let config = EnvConfig::default();
     let mut rng = Pcg64::seed_from_u64(0);
-    // Draw the actions first so the timing covers only the env.
-    let actions: Vec<Action> = (0..steps.min(1 << 20))
+    let actions: Vec<Action> = (0..steps.min(ACTION_POOL))
         .map(|_| Action::ALL[rng.random_range(0..5)])
         .collect();
+    let (seconds, steps, collisions) = if worlds == 1 {
+        let mut env = Env::new(&map, &config).map_err(|e| e.to_string())?;
+        time_single(&mut env, steps, &actions)
+    } else {
+        let mut vec = VecEnv::new(&map, &config, worlds, 0).map_err(|e| e.to_string())?;
+        time_vector(&mut vec, steps, &actions).map_err(|e| e.to_string())?
+    };
+    let rate = steps as f64 / seconds;
+    if json {
+        outln!(
+            "{}",
+            serde_json::json!({"steps_per_s": rate, "steps": steps, "worlds": worlds, "map": map.name, "seconds": seconds, "collisions": collisions})
+        );
+    } else {
+        outln!(
+            "{steps} steps on `{}` over {worlds} world{} in {seconds:.3} s: {rate:.0} steps/s ({collisions} collisions)",
+            map.name,
+            if worlds == 1 { "" } else { "s" }
+        );
+    }
+    Ok(())
+}
+
+/// Seconds for `steps` steps of one env, the steps, and the collisions.
+fn time_single(env: &mut Env, steps: u64, actions: &[Action]) -> (f64, u64, u64) {
     let mut collisions = 0u64;
     let started = Instant::now();
     for i in 0..steps {
         let (_, out) = env.step(actions[(i as usize) % actions.len()]);
         collisions += out.collided as u64;
     }
-    let seconds = started.elapsed().as_secs_f64();
-    let rate = steps as f64 / seconds;
-    if json {
-        outln!(
-            "{}",
-            serde_json::json!({"steps_per_s": rate, "steps": steps, "map": map.name, "seconds": seconds, "collisions": collisions})
-        );
-    } else {
-        outln!(
-            "{steps} steps on `{}` in {seconds:.3} s: {rate:.0} steps/s ({collisions} collisions)",
-            map.name
-        );
+    (started.elapsed().as_secs_f64(), steps, collisions)
+}
+
+/// Seconds for `steps` env steps rounded up to whole calls of one step per world, the env
+/// steps taken, and the collisions.
+fn time_vector(
+    vec: &mut VecEnv,
+    steps: u64,
+    actions: &[Action],
+) -> rlnn_core::Result<(f64, u64, u64)> {
+    let n = vec.len();
+    let calls = steps.div_ceil(n as u64);
+    let mut collisions = 0u64;
+    let mut next = 0usize;
+    let started = Instant::now();
+    for _ in 0..calls {
+        let batch: Vec<Action> = (0..n)
+            .map(|_| {
+                next = (next + 1) % actions.len();
+                actions[next]
+            })
+            .collect();
+        vec.step(batch, None)?;
+        let (outcomes, readings) = vec.gather();
+        collisions += outcomes.collided.iter().filter(|&&c| c).count() as u64;
+        std::hint::black_box(readings);
     }
-    Ok(())
+    Ok((
+        started.elapsed().as_secs_f64(),
+        calls * n as u64,
+        collisions,
+    ))
 }

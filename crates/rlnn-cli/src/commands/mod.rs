@@ -81,7 +81,12 @@ pub fn run(cli: Cli) -> CommandResult {
             min_gap,
             out,
         }) => maps::generate(seed, obstacles, width, height, min_gap, &out),
-        Command::Bench(BenchCommand::Env { map, steps, json }) => bench::env(&map, steps, json),
+        Command::Bench(BenchCommand::Env {
+            map,
+            steps,
+            worlds,
+            json,
+        }) => bench::env(&map, steps, worlds, json),
         Command::Train(args) => train::train(args),
         Command::Eval(args) => train::eval(args),
         Command::Compare(args) => train::compare(args),

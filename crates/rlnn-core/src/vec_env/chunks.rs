@@ -1,12 +1,12 @@
-//! The worlds of a `VecEnv`, in chunks of consecutive worlds stepped by the calling thread and a
+//! The worlds of a [`VecEnv`](super::VecEnv), in chunks of consecutive worlds stepped by the calling thread and a
 //! few spinning threads together (see `spin_pool`).
 //!
 //! Each call hands every pool thread one job and works itself: every thread claims chunks
 //! from its own starting point onwards, so with all threads running each keeps stepping the same
 //! worlds (they stay in its core's cache), and a thread that starts late, or never gets a core
 //! while the machine is busy, finds its chunks already taken by the others. The caller waits only
-//! for chunks that another thread is stepping at that moment, never for a thread to wake up: in
-//! this VM a wake-up costs tens of microseconds, as much as stepping 64 worlds.
+//! for chunks that another thread is stepping at that moment, never for a thread to wake up (a
+//! wake-up can cost as much as stepping dozens of worlds; docs/BENCHMARKS.md).
 //!
 //! Each chunk also copies out its worlds' observations, poses and step counts as it steps them,
 //! so the caller gathers them from a few buffers instead of from every world's memory.
@@ -17,12 +17,14 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
-use rlnn_core::env::{Action, Env};
+use super::{Outcomes, Readings};
+use crate::Real;
+use crate::env::{Action, Env};
 
-use crate::spin_pool::SpinPool;
+use super::spin_pool::SpinPool;
 
 /// Below this many worlds everything runs on the calling thread: a few worlds step faster than a
-/// job reaches another core (under 1 us per world, a few us for the hand-off).
+/// job reaches another core.
 const PARALLEL_MIN_WORLDS: usize = 16;
 
 /// Chunks per thread: enough for a late thread's share to be taken over in small pieces.
@@ -32,10 +34,10 @@ const CHUNKS_PER_THREAD: usize = 4;
 const SPIN_LIMIT: Duration = Duration::from_micros(200);
 
 /// What one call does to every world.
-pub enum Op {
+pub(super) enum Op {
     /// Step world `i` with `actions[i]`, or reset it (no reseed) where `reset[i]`.
     Step {
-        actions: Vec<usize>,
+        actions: Vec<Action>,
         reset: Option<Vec<bool>>,
     },
     /// Reset world `i` where `mask[i]` (all without a mask), reseeded with `seeds[i]` if given.
@@ -46,7 +48,7 @@ pub enum Op {
 }
 
 /// What a step did to one world: reward, collided, terminated (zeros for a reset).
-pub type Outcome = (f32, bool, bool);
+type Outcome = (Real, bool, bool);
 
 impl Op {
     fn apply(&self, i: usize, env: &mut Env) -> Outcome {
@@ -56,7 +58,7 @@ impl Op {
                     env.reset(None);
                     (0.0, false, false)
                 } else {
-                    let (_, out) = env.step(Action::ALL[actions[i]]);
+                    let (_, out) = env.step(actions[i]);
                     (out.reward, out.collided, out.terminated)
                 }
             }
@@ -75,8 +77,8 @@ struct Chunk {
     start: usize,
     envs: Vec<Env>,
     outcomes: Vec<Outcome>,
-    obs: Vec<f32>,
-    poses: Vec<f32>,
+    obs: Vec<Real>,
+    poses: Vec<Real>,
     steps: Vec<u64>,
 }
 
@@ -116,7 +118,7 @@ impl Chunk {
     }
 }
 
-fn record(env: &Env, obs: &mut Vec<f32>, poses: &mut Vec<f32>, steps: &mut Vec<u64>) {
+fn record(env: &Env, obs: &mut Vec<Real>, poses: &mut Vec<Real>, steps: &mut Vec<u64>) {
     obs.extend_from_slice(env.observation());
     let p = env.pose();
     poses.extend_from_slice(&[p.x, p.y, p.theta]);
@@ -160,16 +162,8 @@ impl Call {
     }
 }
 
-/// What every world reads after the last operation, in world order.
-pub struct Gathered {
-    pub outcomes: Vec<Outcome>,
-    pub obs: Vec<f32>,
-    pub poses: Vec<f32>,
-    pub steps: Vec<u64>,
-}
-
 /// `n` worlds in chunks of consecutive indices.
-pub struct Worlds {
+pub(super) struct Worlds {
     chunks: Chunks,
     starts: Vec<usize>,
     len: usize,
@@ -177,7 +171,7 @@ pub struct Worlds {
 
 impl Worlds {
     /// The worlds `envs`, in one chunk if there are few, else in a few chunks per core.
-    pub fn new(mut envs: Vec<Env>) -> Worlds {
+    pub(super) fn new(mut envs: Vec<Env>) -> Worlds {
         let len = envs.len();
         let count = match SpinPool::global() {
             Some(pool) if len >= PARALLEL_MIN_WORLDS => {
@@ -203,13 +197,8 @@ impl Worlds {
         }
     }
 
-    /// Number of worlds.
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
     /// `f` on world `i`, or None if there is no world `i`.
-    pub fn with_world<R>(&self, i: usize, f: impl FnOnce(&mut Env) -> R) -> Option<R> {
+    pub(super) fn with_world<R>(&self, i: usize, f: impl FnOnce(&mut Env) -> R) -> Option<R> {
         let k = self.starts.iter().rposition(|&s| s <= i)?;
         lock(&self.chunks[k])
             .envs
@@ -219,7 +208,7 @@ impl Worlds {
 
     /// Apply `op` to every world, the chunks in parallel. A panic in any chunk is re-raised here
     /// once every chunk is done.
-    pub fn apply(&mut self, op: Op) {
+    pub(super) fn apply(&mut self, op: Op) {
         let n = self.chunks.len();
         let Some(pool) = SpinPool::global().filter(|_| n > 1) else {
             for chunk in self.chunks.iter() {
@@ -256,20 +245,28 @@ impl Worlds {
     }
 
     /// The outcomes of the last operation and every world's readings, in world order.
-    pub fn gather(&self, obs_len: usize) -> Gathered {
-        let mut all = Gathered {
-            outcomes: Vec::with_capacity(self.len),
+    pub(super) fn gather(&self, obs_len: usize) -> (Outcomes, Readings) {
+        let mut outcomes = Outcomes {
+            rewards: Vec::with_capacity(self.len),
+            collided: Vec::with_capacity(self.len),
+            terminated: Vec::with_capacity(self.len),
+        };
+        let mut readings = Readings {
             obs: Vec::with_capacity(self.len * obs_len),
             poses: Vec::with_capacity(self.len * 3),
             steps: Vec::with_capacity(self.len),
         };
         for chunk in self.chunks.iter() {
             let chunk = lock(chunk);
-            all.outcomes.extend_from_slice(&chunk.outcomes);
-            all.obs.extend_from_slice(&chunk.obs);
-            all.poses.extend_from_slice(&chunk.poses);
-            all.steps.extend_from_slice(&chunk.steps);
+            for &(reward, collided, terminated) in &chunk.outcomes {
+                outcomes.rewards.push(reward);
+                outcomes.collided.push(collided);
+                outcomes.terminated.push(terminated);
+            }
+            readings.obs.extend_from_slice(&chunk.obs);
+            readings.poses.extend_from_slice(&chunk.poses);
+            readings.steps.extend_from_slice(&chunk.steps);
         }
-        all
+        (outcomes, readings)
     }
 }

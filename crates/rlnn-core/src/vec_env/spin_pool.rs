@@ -1,11 +1,10 @@
 //! Threads that wait for a `VecEnv`'s next call by spinning for a moment before they sleep.
 //!
-//! A `VecEnv` step is tens of microseconds and the next one follows a few microseconds later, as
-//! soon as Python has read the arrays. A parked thread (rayon parks its idle workers) can take as
-//! long as a whole step to wake in this VM, and then finds most chunks already stepped by the
-//! caller. These threads spin for [`SPIN`] after each job, so a loop's next call finds them
-//! awake, and then sleep, so an idle `VecEnv` costs nothing. Measured on 64 worlds, alternating
-//! builds on a quiet machine: 2.14 to 2.29 M env steps/s against 2.04 to 2.12 M with rayon's pool.
+//! A `VecEnv` step is short and the next one follows soon after, as soon as the caller has read
+//! the results. A parked thread (rayon parks its idle workers) can take as long as a whole step
+//! to wake, and then finds most chunks already stepped by the caller. These threads spin for
+//! [`SPIN`] after each job, so a loop's next call finds them awake, and then sleep, so an idle
+//! `VecEnv` costs nothing. The comparison with rayon's pool is in docs/BENCHMARKS.md.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -30,7 +29,7 @@ struct Worker {
 }
 
 /// A fixed set of worker threads, each taking one job at a time.
-pub struct SpinPool {
+pub(super) struct SpinPool {
     workers: Vec<Arc<Worker>>,
 }
 
@@ -38,7 +37,7 @@ impl SpinPool {
     /// The process's pool: one thread fewer than rayon's global pool has (which follows
     /// `RAYON_NUM_THREADS`, else the core count), as the caller steps worlds too. None on one
     /// core or if the threads cannot be started.
-    pub fn global() -> Option<&'static SpinPool> {
+    pub(super) fn global() -> Option<&'static SpinPool> {
         static POOL: OnceLock<Option<SpinPool>> = OnceLock::new();
         POOL.get_or_init(|| SpinPool::new(rayon::current_num_threads().saturating_sub(1)))
             .as_ref()
@@ -69,13 +68,13 @@ impl SpinPool {
     }
 
     /// Number of threads.
-    pub fn threads(&self) -> usize {
+    pub(super) fn threads(&self) -> usize {
         self.workers.len()
     }
 
     /// Give thread `k` its next job. A job it has not started yet is replaced: callers submit
     /// only once that job's work is done (a `VecEnv` call returns when every chunk is stepped).
-    pub fn submit(&self, k: usize, job: impl FnOnce() + Send + 'static) {
+    pub(super) fn submit(&self, k: usize, job: impl FnOnce() + Send + 'static) {
         let worker = &self.workers[k];
         let mut slot = worker.slot.lock().unwrap_or_else(|p| p.into_inner());
         slot.job = Some(Box::new(job));

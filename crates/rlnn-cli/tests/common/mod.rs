@@ -1,0 +1,65 @@
+//! Helpers shared by the CLI's integration tests: running the binary, scratch folders, and the
+//! one assertion every bad-input test makes.
+// Each test binary compiles this whole module and uses only part of it.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Output};
+use std::time::{Duration, Instant};
+
+#[path = "../../../rlnn-core/tests/common/mod.rs"]
+mod core_common;
+pub use core_common::fuzz_config;
+
+/// The `rlnn` binary under test.
+pub const BIN: &str = env!("CARGO_BIN_EXE_rlnn");
+
+/// A command running the `rlnn` binary.
+pub fn rlnn_command() -> Command {
+    Command::new(BIN)
+}
+
+/// Run `rlnn ARGS...` to the end.
+pub fn rlnn(args: &[&str]) -> Output {
+    rlnn_command()
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+/// A fresh (removed, not created) scratch path `rlnn-<group>-<pid>-<name>` in the temp folder.
+pub fn tempdir(group: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rlnn-{group}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// The process's stderr as text.
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Exit code 2 and exactly one line on stderr mentioning every needle.
+pub fn assert_usage_error(out: &Output, needles: &[&str]) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "`{n}` missing from: {err}");
+    }
+}
+
+/// Wait for `child` at most `limit`; kill it and return None if it is still running then.
+pub fn wait_for(mut child: Child, limit: Duration) -> Option<Output> {
+    let started = Instant::now();
+    while started.elapsed() < limit {
+        if child.try_wait().expect("the child can be waited for").is_some() {
+            return Some(child.wait_with_output().expect("its output can be read"));
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    None
+}

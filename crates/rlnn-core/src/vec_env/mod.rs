@@ -1,0 +1,205 @@
+//! [`VecEnv`]: `n` worlds of one map and settings, stepped together in one call.
+//!
+//! The worlds are kept in chunks of consecutive indices; a call steps the chunks on the calling
+//! thread and a few spinning threads together (`chunks`, `spin_pool`), and each chunk copies out
+//! its worlds' readings as it steps them. World `i` behaves exactly as an [`Env`] seeded `seed + i`
+//! given the same actions: which thread steps it changes nothing.
+
+mod chunks;
+mod spin_pool;
+
+use crate::env::{Action, Env, EnvConfig};
+use crate::world::Map;
+use crate::{Error, Real, Result};
+
+use chunks::{Op, Worlds};
+
+/// What the last [`VecEnv::step`] did to each world, in world order (zeros and `false` for the
+/// worlds it reset, and after a [`VecEnv::reset`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Outcomes {
+    /// Reward of each world's step.
+    pub rewards: Vec<Real>,
+    /// Whether each world's move was refused by a collision.
+    pub collided: Vec<bool>,
+    /// Whether each world's episode ended (only with `on_collision = "end-episode"`).
+    pub terminated: Vec<bool>,
+}
+
+/// What every world reads now, in world order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Readings {
+    /// Observations, `observation_len()` values per world.
+    pub obs: Vec<Real>,
+    /// Poses, `x, y, theta` per world.
+    pub poses: Vec<Real>,
+    /// Steps since each world's last reset.
+    pub steps: Vec<u64>,
+}
+
+/// `n` worlds of the same map and settings, stepped and reset together, the work spread over
+/// cores. Built already reset, world `i` seeded `seed + i`.
+pub struct VecEnv {
+    worlds: Worlds,
+    len: usize,
+    obs_len: usize,
+    config: EnvConfig,
+}
+
+impl VecEnv {
+    /// The most worlds a `VecEnv` holds. A world takes about 21 KiB on the paper map, so this is
+    /// about 1.4 GiB; without a cap, a request for 10^12 worlds was killed by the kernel for
+    /// want of memory.
+    pub const MAX_WORLDS: usize = 65_536;
+
+    /// `n` worlds (1 to [`VecEnv::MAX_WORLDS`]) of `map` with `config`, world `i` reset with seed
+    /// `seed + i` (wrapping).
+    pub fn new(map: &Map, config: &EnvConfig, n: usize, seed: u64) -> Result<VecEnv> {
+        if n == 0 || n > Self::MAX_WORLDS {
+            return Err(Error::InvalidArgument(format!(
+                "a VecEnv needs at least 1 world and at most {}, got n = {n}",
+                Self::MAX_WORLDS
+            )));
+        }
+        // Built one after the other on one thread, so each chunk's worlds lie together in
+        // memory: built in parallel, neighbouring worlds of different chunks shared cache lines
+        // and stepping them on several cores scaled poorly.
+        let envs = (0..n as u64)
+            .map(|i| {
+                let mut env = Env::new(map, config)?;
+                env.reset(Some(seed.wrapping_add(i)));
+                Ok(env)
+            })
+            .collect::<Result<Vec<Env>>>()?;
+        let obs_len = envs[0].observation_len();
+        let config = envs[0].config().clone();
+        Ok(VecEnv {
+            worlds: Worlds::new(envs),
+            len: n,
+            obs_len,
+            config,
+        })
+    }
+
+    /// Number of worlds.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Always false: a `VecEnv` holds at least one world.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Number of readings in one world's observation.
+    pub fn observation_len(&self) -> usize {
+        self.obs_len
+    }
+
+    /// The env settings every world runs with.
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    /// Step world `i` with `actions[i]`, or, where `reset` is given and `reset[i]`, reset it
+    /// instead (no reseed; its outcome is zeros): Gymnasium's next-step autoreset.
+    pub fn step(&mut self, actions: Vec<Action>, reset: Option<Vec<bool>>) -> Result<()> {
+        self.check_len("actions", actions.len())?;
+        if let Some(mask) = &reset {
+            self.check_len("reset", mask.len())?;
+        }
+        self.worlds.apply(Op::Step { actions, reset });
+        Ok(())
+    }
+
+    /// Reset world `i` to its start pose where `mask[i]` (every world without a mask), reseeded
+    /// with `seeds[i]` if seeds are given; the other worlds keep their state.
+    pub fn reset(&mut self, seeds: Option<Vec<u64>>, mask: Option<Vec<bool>>) -> Result<()> {
+        if let Some(seeds) = &seeds {
+            self.check_len("seeds", seeds.len())?;
+        }
+        if let Some(mask) = &mask {
+            self.check_len("mask", mask.len())?;
+        }
+        self.worlds.apply(Op::Reset { seeds, mask });
+        Ok(())
+    }
+
+    /// The outcomes of the last call and what every world reads now.
+    pub fn gather(&self) -> (Outcomes, Readings) {
+        self.worlds.gather(self.obs_len)
+    }
+
+    /// `f` on world `i`, or None if there is no world `i`.
+    pub fn with_world<R>(&mut self, i: usize, f: impl FnOnce(&mut Env) -> R) -> Option<R> {
+        self.worlds.with_world(i, f)
+    }
+
+    fn check_len(&self, what: &str, len: usize) -> Result<()> {
+        if len == self.len {
+            Ok(())
+        } else {
+            Err(Error::InvalidArgument(format!(
+                "{what} must hold one value per world ({}), got {len}",
+                self.len
+            )))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_world_steps_as_a_single_env_with_its_seed() {
+        let map = Map::builtin("paper").unwrap();
+        let mut config = EnvConfig::default();
+        config.sensors.noise_std = 0.05;
+        // Enough worlds for several chunks, so the parallel path runs where there are cores.
+        let n = 40;
+        let mut vec = VecEnv::new(&map, &config, n, 7).unwrap();
+        let mut singles: Vec<Env> = (0..n as u64)
+            .map(|i| {
+                let mut env = Env::new(&map, &config).unwrap();
+                env.reset(Some(7 + i));
+                env
+            })
+            .collect();
+        for t in 0..300 {
+            let actions: Vec<Action> = (0..n).map(|i| Action::ALL[(i * 7 + t) % 5]).collect();
+            let reset = (t % 50 == 49).then(|| (0..n).map(|i| i % 3 == 0).collect::<Vec<_>>());
+            vec.step(actions.clone(), reset.clone()).unwrap();
+            let (outcomes, readings) = vec.gather();
+            for (i, env) in singles.iter_mut().enumerate() {
+                let (reward, collided) = if reset.as_ref().is_some_and(|m| m[i]) {
+                    env.reset(None);
+                    (0.0, false)
+                } else {
+                    let (_, out) = env.step(actions[i]);
+                    (out.reward, out.collided)
+                };
+                assert_eq!(outcomes.rewards[i].to_bits(), reward.to_bits());
+                assert_eq!(outcomes.collided[i], collided);
+                let obs = &readings.obs[i * vec.observation_len()..][..vec.observation_len()];
+                assert_eq!(obs, env.observation(), "world {i} at step {t}");
+                assert_eq!(readings.steps[i], env.steps());
+            }
+        }
+    }
+
+    #[test]
+    fn wrong_lengths_and_sizes_are_refused_naming_them() {
+        let map = Map::builtin("paper").unwrap();
+        let config = EnvConfig::default();
+        for n in [0, VecEnv::MAX_WORLDS + 1] {
+            let e = VecEnv::new(&map, &config, n, 0).err().unwrap().to_string();
+            assert!(e.contains(&format!("got n = {n}")), "{e}");
+        }
+        let mut vec = VecEnv::new(&map, &config, 3, 0).unwrap();
+        let e = vec.step(vec![Action::Forward; 2], None).unwrap_err();
+        assert!(e.to_string().starts_with("actions must hold one value per world (3)"));
+        let e = vec.reset(None, Some(vec![true; 4])).unwrap_err();
+        assert!(e.to_string().contains("mask"), "{e}");
+    }
+}

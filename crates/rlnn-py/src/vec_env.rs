@@ -1,0 +1,284 @@
+//! `rlnn.VecEnv`: the core's [`VecEnv`] with numpy arrays in and out, stepped with the GIL
+//! released.
+//!
+//! The class is frozen: what never changes (size, map, settings) is read without a lock, and the
+//! worlds sit behind a mutex. A thread that finds them busy (another thread's step runs with the
+//! GIL released) waits for that call to end, with the GIL released too, and then goes on: calls
+//! from several threads take turns instead of failing with "Already borrowed".
+
+use std::sync::{Mutex, MutexGuard};
+
+use numpy::ndarray::Array2;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyInt, PyTuple};
+use rlnn_core::VecEnv;
+use rlnn_core::env::{Action, EnvConfig};
+use rlnn_core::vec_env::Readings;
+use rlnn_core::world::Map;
+
+use crate::arrays;
+use crate::convert::serialize_to_py;
+use crate::env::{env_config, map_or_paper, seed_value};
+use crate::errors::{CoreResultExt, argument_error, detach_guarded, guarded};
+use crate::maps::PyMap;
+
+/// `n` worlds of the same map and settings, stepped together: `step(actions)` takes an int array
+/// of shape `(n,)` and returns numpy arrays, with no Python loop per world and the work spread
+/// over cores with the GIL released. World `i` is seeded `seed + i` (seed None: 0). `n` is 1 to
+/// 65,536. Built already reset, and with no `close()`, as `Env`. One `VecEnv` may be used from
+/// several threads: their calls take turns.
+#[pyclass(module = "rlnn", name = "VecEnv", frozen)]
+pub struct PyVecEnv {
+    worlds: Mutex<VecEnv>,
+    len: usize,
+    obs_len: usize,
+    map: Map,
+    config: EnvConfig,
+}
+
+/// The readings of all worlds as numpy arrays: observations `(n, obs)`, poses `(n, 3)`, steps
+/// `(n,)`.
+struct Arrays<'py> {
+    obs: Bound<'py, PyAny>,
+    poses: Bound<'py, PyAny>,
+    steps: Bound<'py, PyArray1<u64>>,
+}
+
+impl PyVecEnv {
+    /// The worlds, once no other thread's call holds them (waiting with the GIL released, as the
+    /// holder needs the GIL to finish).
+    fn worlds(&self, py: Python<'_>) -> MutexGuard<'_, VecEnv> {
+        loop {
+            match self.worlds.try_lock() {
+                Ok(guard) => return guard,
+                // A panic while stepping is re-raised to its caller; the worlds stay usable.
+                Err(std::sync::TryLockError::Poisoned(p)) => return p.into_inner(),
+                Err(std::sync::TryLockError::WouldBlock) => {
+                    py.detach(|| drop(self.worlds.lock()));
+                }
+            }
+        }
+    }
+
+    /// Readings as numpy arrays.
+    fn arrays<'py>(&self, py: Python<'py>, readings: Readings) -> PyResult<Arrays<'py>> {
+        let n = self.len;
+        // One numpy object per 2-D array (from_vec + reshape would make a view on a 1-D one).
+        let matrix = |cols: usize, values: Vec<f32>| {
+            Array2::from_shape_vec((n, cols), values)
+                .map(|a| PyArray2::from_owned_array(py, a).into_any())
+                .map_err(|e| argument_error(e.to_string()))
+        };
+        Ok(Arrays {
+            obs: matrix(self.obs_len, readings.obs)?,
+            poses: matrix(3, readings.poses)?,
+            steps: PyArray1::from_vec(py, readings.steps),
+        })
+    }
+
+    /// Every world's readings now, as numpy arrays.
+    fn readings<'py>(&self, py: Python<'py>) -> PyResult<Arrays<'py>> {
+        let readings = self.worlds(py).gather().1;
+        self.arrays(py, readings)
+    }
+
+    /// Per-world seeds from `None`, an int (world i: seed + i) or a sequence of n ints.
+    fn seeds(&self, seed: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<u64>>> {
+        let n = self.len;
+        let Some(seed) = seed.filter(|s| !s.is_none()) else {
+            return Ok(None);
+        };
+        if seed.extract::<i128>().is_ok() || seed.is_instance_of::<PyInt>() {
+            let base = seed_value(seed)?;
+            return Ok(Some((0..n as u64).map(|i| base.wrapping_add(i)).collect()));
+        }
+        let seeds: Vec<Bound<'_, PyAny>> = seed.extract().map_err(|_| {
+            argument_error(format!(
+                "seed must be None, an int or a sequence of {n} ints, got {}",
+                arrays::describe(seed)
+            ))
+        })?;
+        if seeds.len() != n {
+            return Err(argument_error(format!(
+                "seed must hold one seed per world ({n}), got {}",
+                seeds.len()
+            )));
+        }
+        seeds
+            .iter()
+            .map(seed_value)
+            .collect::<PyResult<Vec<u64>>>()
+            .map(Some)
+    }
+
+    /// A bool array of shape `(n,)` named `what`, or None.
+    fn mask(&self, mask: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Option<Vec<bool>>> {
+        mask.filter(|m| !m.is_none())
+            .map(|m| arrays::mask(m, what, self.len))
+            .transpose()
+    }
+}
+
+#[pymethods]
+impl PyVecEnv {
+    #[new]
+    #[pyo3(signature = (n, map = None, config = None, seed = None))]
+    fn new(
+        py: Python<'_>,
+        n: &Bound<'_, PyAny>,
+        map: Option<&Bound<'_, PyAny>>,
+        config: Option<&Bound<'_, PyAny>>,
+        seed: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyVecEnv> {
+        let n: usize = arrays::integer(n, "n", |v| {
+            argument_error(format!(
+                "a VecEnv needs at least 1 world and at most {}, got n = {v}",
+                VecEnv::MAX_WORLDS
+            ))
+        })?;
+        let map = map_or_paper(map)?;
+        let config = env_config(config)?;
+        let seed = seed.map(seed_value).transpose()?.unwrap_or(0);
+        let worlds = detach_guarded(py, || VecEnv::new(&map, &config, n, seed))?.or_raise()?;
+        Ok(PyVecEnv {
+            len: worlds.len(),
+            obs_len: worlds.observation_len(),
+            config: worlds.config().clone(),
+            worlds: Mutex::new(worlds),
+            map,
+        })
+    }
+
+    /// Number of worlds.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.len
+    }
+
+    fn __len__(&self) -> usize {
+        self.len
+    }
+
+    /// Number of readings in one world's observation.
+    #[getter]
+    fn observation_size(&self) -> usize {
+        self.obs_len
+    }
+
+    /// Number of actions (5).
+    #[getter]
+    fn num_actions(&self) -> usize {
+        Action::COUNT
+    }
+
+    /// Reset worlds to their start pose and return all observations, shape `(n, obs)` float32.
+    ///
+    /// `seed`: None (keep each world's noise RNG), an int (world i reseeded `seed + i`) or one
+    /// seed per world. `mask`: a bool array of shape `(n,)`; only worlds where it is True are
+    /// reset (None: all), the others keep their state.
+    #[pyo3(signature = (seed = None, mask = None))]
+    fn reset<'py>(
+        &self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+        mask: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let seeds = self.seeds(seed)?;
+        let mask = self.mask(mask, "mask")?;
+        let mut worlds = self.worlds(py);
+        let worlds: &mut VecEnv = &mut worlds; // a plain &mut is Send, for the detached work
+        detach_guarded(py, || worlds.reset(seeds, mask))?.or_raise()?;
+        let readings = worlds.gather().1;
+        Ok(self.arrays(py, readings)?.obs)
+    }
+
+    /// Step every world with its action: `actions` is an int64 (or int32) array of shape `(n,)`
+    /// with values in 0..=4. Returns `(obs (n, obs) float32, rewards (n,) float32, collided (n,)
+    /// bool, infos)`; `infos` is a dict of arrays: `pose (n, 3) float32`, `steps (n,) uint64`,
+    /// `terminated (n,) bool` (only with `on_collision = "end-episode"`).
+    ///
+    /// `reset`, a bool array of shape `(n,)`, resets the worlds where it is True instead of
+    /// stepping them (their reward is 0 and `collided` False): Gymnasium's next-step autoreset.
+    #[pyo3(signature = (actions, reset = None))]
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+        reset: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let actions = arrays::actions(actions, self.len)?;
+        let reset = self.mask(reset, "reset")?;
+        let mut worlds = self.worlds(py);
+        let worlds: &mut VecEnv = &mut worlds; // a plain &mut is Send, for the detached work
+        detach_guarded(py, || worlds.step(actions, reset))?.or_raise()?;
+        let (outcomes, readings) = worlds.gather();
+        let Arrays { obs, poses, steps } = self.arrays(py, readings)?;
+        let infos = PyDict::new(py);
+        infos.set_item("pose", poses)?;
+        infos.set_item("steps", steps)?;
+        infos.set_item("terminated", PyArray1::from_vec(py, outcomes.terminated))?;
+        (
+            obs,
+            PyArray1::from_vec(py, outcomes.rewards),
+            PyArray1::from_vec(py, outcomes.collided),
+            infos,
+        )
+            .into_pyobject(py)
+    }
+
+    /// The current observations, shape `(n, obs)` float32 (a copy).
+    #[getter]
+    fn observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(self.readings(py)?.obs)
+    }
+
+    /// The robots' poses, shape `(n, 3)` float32: x, y, theta.
+    #[getter]
+    fn poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(self.readings(py)?.poses)
+    }
+
+    /// Steps since each world's last reset, shape `(n,)` uint64.
+    #[getter]
+    fn steps<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<u64>>> {
+        Ok(self.readings(py)?.steps)
+    }
+
+    /// The env settings in force, as a dict.
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        serialize_to_py(py, &self.config)
+    }
+
+    /// The map.
+    #[getter]
+    fn map(&self) -> PyMap {
+        PyMap {
+            inner: self.map.clone(),
+        }
+    }
+
+    /// Noise-free sensor distances in metres of world `index`, as `Env.sensor_distances`.
+    fn sensor_distances<'py>(
+        &self,
+        py: Python<'py>,
+        index: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let n = self.len;
+        let out_of_range =
+            |v: &str| argument_error(format!("world index {v} is out of range 0..{n}"));
+        let index: usize = arrays::integer(index, "index", |v| out_of_range(&v))?;
+        let mut worlds = self.worlds(py);
+        let distances = guarded(|| {
+            worlds
+                .with_world(index, |env| env.sensor_distances())
+                .ok_or_else(|| out_of_range(&index.to_string()))
+        })?;
+        Ok(PyArray1::from_vec(py, distances))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("VecEnv(n={}, map={:?})", self.len, self.map.name)
+    }
+}
