@@ -1,6 +1,7 @@
 """Several Python threads at once: `VecEnv.step` and `rlnn.train` release the GIL, so calls from
 threads really overlap; they must give bit-identical results to the same calls made in turn,
-and a `VecEnv` shared between threads must refuse the overlap with a clear exception."""
+and the calls of threads sharing one `VecEnv` take turns: none fails, none is lost, and a read
+never sees a step half-done."""
 
 from __future__ import annotations
 
@@ -111,41 +112,74 @@ def test_single_envs_stepped_from_threads_equal_the_same_calls_in_turn() -> None
         assert np.array_equal(obs, in_turn[k])
 
 
-def test_one_vec_env_shared_between_threads_refuses_overlap_clearly() -> None:
-    # The GIL is released while a VecEnv steps, so a second thread's call can come while the
-    # first runs: it must raise, not crash or corrupt the worlds.
+def test_threads_sharing_one_vec_env_take_turns_and_every_step_is_applied_once() -> None:
+    # The GIL is released while a VecEnv steps, so a second thread's call comes while the first
+    # runs: it waits for it (this raised "Already borrowed" before), then runs.
     vec = rlnn.VecEnv(256, seed=0)
     actions = np.zeros(256, dtype=np.int64)
-    refused: list[str] = []
-    lock = threading.Lock()
 
     def hammer(k: int) -> int:
-        done = 0
-        for _ in range(200):
-            try:
-                vec.step(actions)
-                done += 1
-            except RuntimeError as e:
-                with lock:
-                    refused.append(str(e))
-            try:
-                vec.observations  # a read while another thread steps
-            except RuntimeError as e:
-                with lock:
-                    refused.append(str(e))
-        return done
+        for _ in range(100):
+            vec.step(actions)
+            vec.observations  # a read while another thread steps
+        return 100
 
     stepped = sum(in_threads(hammer))
-    assert stepped >= 200, "every refused call is an exception, the rest step"
-    assert vec.steps.tolist() == [stepped] * 256, "each step that returned was applied once, to every world"
-    steps_refusals = [m for m in refused if "in use by another thread" in m]
-    assert all("in use by another thread" in m or "borrowed" in m for m in refused), set(refused)
-    if refused:  # on a single core the threads may never overlap
-        assert steps_refusals, set(refused)
-        assert "give each thread its own VecEnv" in steps_refusals[0]
-    # And the VecEnv still works, alone.
+    assert vec.steps.tolist() == [stepped] * 256, "each step was applied once, to every world"
     obs, *_ = vec.step(actions)
     assert obs.shape == (256, 8) and np.all(np.isfinite(obs))
+
+
+def test_reading_properties_while_another_thread_steps_sees_whole_steps() -> None:
+    STEPS = 2000
+    # One thread steps; another reads every property meanwhile. A read waits for the step in
+    # progress, so it sees every world at the same step count, and never raises.
+    vec = rlnn.VecEnv(64, seed=3, config={"sensors": {"noise_std": 0.05}})
+    actions = np.random.default_rng(0).integers(0, 5, size=(STEPS, 64), dtype=np.int64)
+    stepping = threading.Event()
+    reads: list[int] = []
+
+    def stepper() -> None:
+        stepping.set()
+        for a in actions:
+            vec.step(a)
+
+    def reader() -> None:
+        stepping.wait()
+        while True:
+            done = not thread.is_alive()
+            steps = vec.steps
+            assert len(set(steps.tolist())) == 1, f"a read saw worlds at different steps: {set(steps.tolist())}"
+            assert vec.observations.shape == (64, 8) and vec.poses.shape == (64, 3)
+            assert vec.num_envs == 64 and vec.observation_size == 8 and vec.config["sensors"]["noise_std"] == pytest.approx(0.05)
+            reads.append(int(steps[0]))
+            if done:
+                break
+
+    thread = threading.Thread(target=stepper)
+    errors: list[BaseException] = []
+
+    def guarded_reader() -> None:
+        try:
+            reader()
+        except BaseException as e:  # noqa: BLE001 -- re-raised below
+            errors.append(e)
+
+    reading = threading.Thread(target=guarded_reader)
+    thread.start()
+    reading.start()
+    thread.join()
+    reading.join()
+    if errors:
+        raise errors[0]
+    assert reads == sorted(reads), "reads go forward with the steps"
+    assert any(0 < r < STEPS for r in reads), "some reads came while the stepping went on"
+    assert vec.steps.tolist() == [STEPS] * 64
+    # The same steps with no reader give the same observations: reading changes nothing.
+    alone = rlnn.VecEnv(64, seed=3, config={"sensors": {"noise_std": 0.05}})
+    for a in actions:
+        alone.step(a)
+    assert np.array_equal(alone.observations, vec.observations)
 
 
 def test_a_lock_makes_a_shared_vec_env_safe() -> None:
