@@ -81,10 +81,15 @@ fn bench_env_prints_json() {
     assert_eq!(v["map"], "paper");
     assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
     // The vector mode rounds up to whole calls of one step per world.
-    let out = rlnn(&["bench", "env", "--steps", "1000", "--worlds", "64", "--json"]);
+    let out = rlnn(&[
+        "bench", "env", "--steps", "1000", "--worlds", "64", "--json",
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!((v["worlds"].clone(), v["steps"].clone()), (64.into(), 1024.into()));
+    assert_eq!(
+        (v["worlds"].clone(), v["steps"].clone()),
+        (64.into(), 1024.into())
+    );
     assert_usage_error(
         &rlnn(&["bench", "env", "--worlds", "0"]),
         &["--worlds must be 1 to 65536, got 0"],
@@ -239,35 +244,33 @@ fn ctrl_c_stops_at_an_epoch_boundary_and_the_run_resumes_bit_identically() {
             out.to_str().unwrap().to_string(),
         ]
     };
-    let child = rlnn_command()
+    let mut child = rlnn_command()
         .args(args(&stopped))
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Ctrl-C goes once the first epoch is written: the handler is in place and 99 epochs are
-    // left, so the run cannot finish before the signal arrives.
-    let metrics = stopped.join("metrics.csv");
-    let started = std::time::Instant::now();
-    while std::fs::read_to_string(&metrics).map_or(0, |m| m.lines().count()) < 2 {
-        assert!(
-            started.elapsed() < Duration::from_secs(60),
-            "no epoch written within 60 s"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    // Ctrl-C goes once the first progress line is out: the handler is in place and epochs are
+    // left (the line comes well before the last epoch), so the signal comes before the end.
+    // (metrics.csv cannot tell: without checkpoints it is written only when the run stops.)
+    let mut progress = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut first = String::new();
+    std::io::BufRead::read_line(&mut progress, &mut first).unwrap();
+    assert!(first.contains("epoch"), "not a progress line: {first:?}");
     let status = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
-    let out = child.wait_with_output().unwrap();
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(130), "{err}");
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut progress, &mut rest).unwrap();
+    let code = child.wait().unwrap().code();
+    let err = first + &rest;
+    assert_eq!(code, Some(130), "{err}");
     assert!(
         err.contains("interrupted after epoch") && err.contains("--resume"),
         "{err}"
     );
-    let done: usize = std::fs::read_to_string(&metrics)
+    let done: usize = std::fs::read_to_string(stopped.join("metrics.csv"))
         .unwrap()
         .lines()
         .count()
@@ -293,7 +296,10 @@ fn ctrl_c_stops_at_an_epoch_boundary_and_the_run_resumes_bit_identically() {
 
 /// Make a FIFO at `path` with mkfifo(1) (the tests deny unsafe code, so no libc call).
 fn mkfifo(path: &Path) {
-    let made = Command::new("mkfifo").arg(path).status().expect("mkfifo runs");
+    let made = Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .expect("mkfifo runs");
     assert!(made.success(), "mkfifo {}", path.display());
 }
 

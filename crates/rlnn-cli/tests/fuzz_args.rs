@@ -563,7 +563,10 @@ fn random_argument_vectors_exit_0_or_2_with_one_line() {
 /// `rlnn ARGS...` ends with exit 2 and one line starting `error: ` holding every needle.
 fn assert_one_line_error(args: &[&str], needles: &[&str]) {
     let out = output(args);
-    assert!(common::stderr(&out).starts_with("error: "), "{args:?}: {out:?}");
+    assert!(
+        common::stderr(&out).starts_with("error: "),
+        "{args:?}: {out:?}"
+    );
     common::assert_usage_error(&out, needles);
 }
 

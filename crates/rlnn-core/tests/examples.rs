@@ -18,8 +18,14 @@ fn the_training_example_trains_the_epochs_it_is_given() {
 }
 
 #[test]
-fn the_reactive_controller_avoids_most_collisions() {
-    let (reward, collisions) = custom_agent::drive(2_000).unwrap();
-    assert!(reward.is_finite());
-    assert!(collisions < 20, "{collisions} collisions in 2,000 steps");
+fn the_reactive_controller_drives_mostly_forward_and_rarely_collides() {
+    let (reward, collisions, forward) = custom_agent::drive(2_000).unwrap();
+    // Random actions collide dozens of times in 2,000 steps on the paper map; turning in place
+    // all the time would never collide, hence the forward share.
+    assert!(collisions <= 5, "{collisions} collisions in 2,000 steps");
+    assert!(
+        forward > 1_000,
+        "only {forward} of 2,000 steps moved forward"
+    );
+    assert!(reward > 0.0, "reward {reward}");
 }

@@ -19,11 +19,7 @@ pub fn env(map_name: &str, steps: u64, worlds: usize, json: bool) -> CommandResu
         return Err("--steps must be at least 1".into());
     }
     if !(1..=VecEnv::MAX_WORLDS).contains(&worlds) {
-        return Err(format!(
-            "--worlds must be 1 to {}, got {worlds}",
-            VecEnv::MAX_WORLDS
-        )
-        .into());
+        return Err(format!("--worlds must be 1 to {}, got {worlds}", VecEnv::MAX_WORLDS).into());
     }
     let map = Map::resolve(map_name).map_err(|e| e.to_string())?;
     let config = EnvConfig::default();

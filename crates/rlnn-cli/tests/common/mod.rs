@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 
 #[path = "../../../rlnn-core/tests/common/mod.rs"]
 mod core_common;
+#[allow(unused_imports)] // used by fuzz_args.rs only
 pub use core_common::fuzz_config;
 
 /// The `rlnn` binary under test.
@@ -21,10 +22,7 @@ pub fn rlnn_command() -> Command {
 
 /// Run `rlnn ARGS...` to the end.
 pub fn rlnn(args: &[&str]) -> Output {
-    rlnn_command()
-        .args(args)
-        .output()
-        .expect("the binary runs")
+    rlnn_command().args(args).output().expect("the binary runs")
 }
 
 /// A fresh (removed, not created) scratch path `rlnn-<group>-<pid>-<name>` in the temp folder.
@@ -54,7 +52,11 @@ pub fn assert_usage_error(out: &Output, needles: &[&str]) {
 pub fn wait_for(mut child: Child, limit: Duration) -> Option<Output> {
     let started = Instant::now();
     while started.elapsed() < limit {
-        if child.try_wait().expect("the child can be waited for").is_some() {
+        if child
+            .try_wait()
+            .expect("the child can be waited for")
+            .is_some()
+        {
             return Some(child.wait_with_output().expect("its output can be read"));
         }
         std::thread::sleep(Duration::from_millis(10));

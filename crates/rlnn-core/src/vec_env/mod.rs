@@ -198,7 +198,10 @@ mod tests {
         }
         let mut vec = VecEnv::new(&map, &config, 3, 0).unwrap();
         let e = vec.step(vec![Action::Forward; 2], None).unwrap_err();
-        assert!(e.to_string().starts_with("actions must hold one value per world (3)"));
+        assert!(
+            e.to_string()
+                .starts_with("actions must hold one value per world (3)")
+        );
         let e = vec.reset(None, Some(vec![true; 4])).unwrap_err();
         assert!(e.to_string().contains("mask"), "{e}");
     }
