@@ -57,20 +57,24 @@ pub(crate) fn toml_error(error: &toml::de::Error, source_name: &str) -> Error {
 /// The bytes of a file rlnn wrote (a checkpoint, a model): a regular file, since a device such
 /// as `/dev/zero` would be read without end.
 pub fn read_binary(path: &Path) -> Result<Vec<u8>> {
-    refuse_irregular(path)?;
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if !meta.is_file() {
+        return Err(Error::bad_file(path, NOT_REGULAR));
+    }
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }
 
-/// An error unless `path` (after symlinks) is a regular file.
+const NOT_REGULAR: &str = "not a regular file (a folder, device or pipe)";
+
+/// An [`Error::Io`] (a folder given as a config was one before this check) unless `path`, after
+/// symlinks, is a regular file.
 fn refuse_irregular(path: &Path) -> Result<()> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.is_file() {
         Ok(())
     } else {
-        Err(Error::bad_file(
-            path,
-            "not a regular file (a folder, device or pipe)",
-        ))
+        let kind = std::io::ErrorKind::InvalidInput;
+        Err(Error::io(path, std::io::Error::new(kind, NOT_REGULAR)))
     }
 }
 
