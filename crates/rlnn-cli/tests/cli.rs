@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use common::{assert_usage_error, rlnn, rlnn_command, stderr, wait_for};
+use common::{assert_usage_error, rlnn, rlnn_command, rlnn_ok, stderr, wait_for};
 
 fn tempdir(name: &str) -> PathBuf {
     common::tempdir("cli", name)
@@ -15,16 +15,12 @@ fn tempdir(name: &str) -> PathBuf {
 
 #[test]
 fn maps_and_map_check() {
-    let out = rlnn(&["maps"]);
-    assert!(out.status.success());
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = rlnn_ok(&["maps"]);
     assert!(
         text.contains("paper") && text.contains("15 obstacles"),
         "{text}"
     );
-    let out = rlnn(&["map", "check", "paper"]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = rlnn_ok(&["map", "check", "paper"]);
     assert!(
         text.contains("8 x 8 m") && text.contains("free area"),
         "{text}"
@@ -67,25 +63,20 @@ fn map_gen_writes_a_valid_map() {
         file.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let check = rlnn(&["map", "check", file.to_str().unwrap()]);
-    assert!(check.status.success());
-    assert!(String::from_utf8_lossy(&check.stdout).contains("obstacles  9"));
+    assert!(rlnn_ok(&["map", "check", file.to_str().unwrap()]).contains("obstacles  9"));
 }
 
 #[test]
 fn bench_env_prints_json() {
-    let out = rlnn(&["bench", "env", "--steps", "20000", "--json"]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let json = |args: &[&str]| -> serde_json::Value {
+        serde_json::from_str(&rlnn_ok(&[&["bench", "env", "--json"], args].concat())).unwrap()
+    };
+    let v = json(&["--steps", "20000"]);
     assert_eq!(v["steps"], 20000);
     assert_eq!(v["map"], "paper");
     assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
     // The vector mode rounds up to whole calls of one step per world.
-    let out = rlnn(&[
-        "bench", "env", "--steps", "1000", "--worlds", "64", "--json",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = json(&["--steps", "1000", "--worlds", "64"]);
     assert_eq!(
         (v["worlds"].clone(), v["steps"].clone()),
         (64.into(), 1024.into())
@@ -217,9 +208,7 @@ fn bad_train_input_exits_2_before_training() {
 
 #[test]
 fn config_prints_every_key_commented() {
-    let out = rlnn(&["config"]);
-    assert!(out.status.success());
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = rlnn_ok(&["config"]);
     assert!(
         text.contains("# Epochs to train [4.2: 500].\nepochs = 500"),
         "{text}"

@@ -659,8 +659,7 @@ fn a_closed_or_full_stdout_is_not_a_panic() {
 fn compare_refuses_a_folder_holding_a_run_before_any_training() {
     // Found by the fuzzing: the refusal came only when that job's turn came, after the other
     // runs had trained and printed their progress.
-    let dir = std::env::temp_dir().join(format!("rlnn-compare-held-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = common::tempdir("compare", "held");
     let held = dir.join("rlnn-seed1");
     let out = output(&[
         "train",

@@ -277,15 +277,26 @@ fn sgd_step_is_minus_learning_rate_times_gradient_and_lowers_the_loss() {
     );
 }
 
+/// A seeded network of the given sizes and an all-zero gradient of its shape, for optimizer
+/// tests that set a few gradient entries by hand.
+fn net_and_zero_gradients(
+    inputs: usize,
+    hidden: usize,
+    outputs: usize,
+    seed: u64,
+) -> (Mlp, MlpGradients) {
+    let shape = MlpShape {
+        inputs,
+        hidden,
+        outputs,
+    };
+    let net = Mlp::new(shape, &mut Pcg64::seed_from_u64(seed)).unwrap();
+    (net, MlpGradients::zeros(shape))
+}
+
 #[test]
 fn momentum_and_adam_follow_their_formulas() {
-    let shape = MlpShape {
-        inputs: 2,
-        hidden: 3,
-        outputs: 2,
-    };
-    let net0 = Mlp::new(shape, &mut Pcg64::seed_from_u64(6)).unwrap();
-    let mut g = MlpGradients::zeros(shape);
+    let (net0, mut g) = net_and_zero_gradients(2, 3, 2, 6);
     g.b2[0] = 0.5;
     g.w1[(1, 0)] = -2.0;
 
@@ -323,13 +334,7 @@ fn momentum_and_adam_follow_their_formulas() {
 
 #[test]
 fn clipping_scales_the_gradient_to_the_maximum_norm() {
-    let shape = MlpShape {
-        inputs: 2,
-        hidden: 2,
-        outputs: 1,
-    };
-    let net0 = Mlp::new(shape, &mut Pcg64::seed_from_u64(7)).unwrap();
-    let mut g = MlpGradients::zeros(shape);
+    let (net0, mut g) = net_and_zero_gradients(2, 2, 1, 7);
     g.b2[0] = 3.0;
     g.b1[1] = 4.0;
     let cfg = OptimizerConfig {

@@ -25,6 +25,13 @@ pub fn rlnn(args: &[&str]) -> Output {
     rlnn_command().args(args).output().expect("the binary runs")
 }
 
+/// Run `rlnn ARGS...`, assert that it succeeds, and return its stdout as text.
+pub fn rlnn_ok(args: &[&str]) -> String {
+    let out = rlnn(args);
+    assert!(out.status.success(), "rlnn {args:?}: {}", stderr(&out));
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
 /// A fresh (removed, not created) scratch path `rlnn-<group>-<pid>-<name>` in the temp folder.
 pub fn tempdir(group: &str, name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("rlnn-{group}-{}-{name}", std::process::id()));
