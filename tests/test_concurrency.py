@@ -132,8 +132,8 @@ def test_threads_sharing_one_vec_env_take_turns_and_every_step_is_applied_once()
 
 def test_reading_properties_while_another_thread_steps_sees_whole_steps() -> None:
     STEPS = 2000
-    # One thread steps; another reads every property meanwhile. A read waits for the step in
-    # progress, so it sees every world at the same step count, and never raises.
+    # One thread steps; another reads every property meanwhile. A read gives the readings of the
+    # last finished step, so it sees every world at the same step count, and never raises.
     vec = rlnn.VecEnv(64, seed=3, config={"sensors": {"noise_std": 0.05}})
     actions = np.random.default_rng(0).integers(0, 5, size=(STEPS, 64), dtype=np.int64)
     stepping = threading.Event()

@@ -1,12 +1,14 @@
 //! `rlnn.VecEnv`: the core's [`VecEnv`] with numpy arrays in and out, stepped with the GIL
 //! released.
 //!
-//! The class is frozen: what never changes (size, map, settings) is read without a lock, and the
-//! worlds sit behind a mutex. A thread that finds them busy (another thread's step runs with the
-//! GIL released) waits for that call to end, with the GIL released too, and then goes on: calls
-//! from several threads take turns instead of failing with "Already borrowed".
+//! The class is frozen: what never changes (size, map, settings) is read without a lock, the
+//! readings after the last call are kept apart, and the worlds sit behind a mutex. A thread that
+//! finds the worlds busy (another thread's step runs with the GIL released) waits for that call
+//! to end, with the GIL released too, and then goes on: calls from several threads take turns
+//! instead of failing with "Already borrowed". Reading `observations`, `poses` or `steps` never
+//! waits for a step: it copies the readings of the last finished call.
 
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2};
@@ -31,6 +33,8 @@ use crate::maps::PyMap;
 #[pyclass(module = "rlnn", name = "VecEnv", frozen)]
 pub struct PyVecEnv {
     worlds: Mutex<VecEnv>,
+    /// The readings after the last finished call; locked only with the GIL held, briefly.
+    latest: Mutex<Arc<Readings>>,
     len: usize,
     obs_len: usize,
     map: Map,
@@ -61,26 +65,33 @@ impl PyVecEnv {
         }
     }
 
-    /// Readings as numpy arrays.
-    fn arrays<'py>(&self, py: Python<'py>, readings: Readings) -> PyResult<Arrays<'py>> {
+    /// Readings as numpy arrays (copies).
+    fn arrays<'py>(&self, py: Python<'py>, readings: &Readings) -> PyResult<Arrays<'py>> {
         let n = self.len;
         // One numpy object per 2-D array (from_vec + reshape would make a view on a 1-D one).
-        let matrix = |cols: usize, values: Vec<f32>| {
-            Array2::from_shape_vec((n, cols), values)
+        let matrix = |cols: usize, values: &[f32]| {
+            Array2::from_shape_vec((n, cols), values.to_vec())
                 .map(|a| PyArray2::from_owned_array(py, a).into_any())
                 .map_err(|e| argument_error(e.to_string()))
         };
         Ok(Arrays {
-            obs: matrix(self.obs_len, readings.obs)?,
-            poses: matrix(3, readings.poses)?,
-            steps: PyArray1::from_vec(py, readings.steps),
+            obs: matrix(self.obs_len, &readings.obs)?,
+            poses: matrix(3, &readings.poses)?,
+            steps: PyArray1::from_slice(py, &readings.steps),
         })
     }
 
-    /// Every world's readings now, as numpy arrays.
+    /// The readings after the last finished call, as numpy arrays.
     fn readings<'py>(&self, py: Python<'py>) -> PyResult<Arrays<'py>> {
-        let readings = self.worlds(py).gather().1;
-        self.arrays(py, readings)
+        let latest = Arc::clone(&self.latest.lock().unwrap_or_else(|p| p.into_inner()));
+        self.arrays(py, &latest)
+    }
+
+    /// Keep `readings` as the latest, and return them as numpy arrays.
+    fn publish<'py>(&self, py: Python<'py>, readings: Readings) -> PyResult<Arrays<'py>> {
+        let arrays = self.arrays(py, &readings)?;
+        *self.latest.lock().unwrap_or_else(|p| p.into_inner()) = Arc::new(readings);
+        Ok(arrays)
     }
 
     /// Per-world seeds from `None`, an int (world i: seed + i) or a sequence of n ints.
@@ -142,6 +153,7 @@ impl PyVecEnv {
         let seed = seed.map(seed_value).transpose()?.unwrap_or(0);
         let worlds = detach_guarded(py, || VecEnv::new(&map, &config, n, seed))?.or_raise()?;
         Ok(PyVecEnv {
+            latest: Mutex::new(Arc::new(worlds.gather().1)),
             len: worlds.len(),
             obs_len: worlds.observation_len(),
             config: worlds.config().clone(),
@@ -190,7 +202,7 @@ impl PyVecEnv {
         let worlds: &mut VecEnv = &mut worlds; // a plain &mut is Send, for the detached work
         detach_guarded(py, || worlds.reset(seeds, mask))?.or_raise()?;
         let readings = worlds.gather().1;
-        Ok(self.arrays(py, readings)?.obs)
+        Ok(self.publish(py, readings)?.obs)
     }
 
     /// Step every world with its action: `actions` is an int64 (or int32) array of shape `(n,)`
@@ -213,7 +225,7 @@ impl PyVecEnv {
         let worlds: &mut VecEnv = &mut worlds; // a plain &mut is Send, for the detached work
         detach_guarded(py, || worlds.step(actions, reset))?.or_raise()?;
         let (outcomes, readings) = worlds.gather();
-        let Arrays { obs, poses, steps } = self.arrays(py, readings)?;
+        let Arrays { obs, poses, steps } = self.publish(py, readings)?;
         let infos = PyDict::new(py);
         infos.set_item("pose", poses)?;
         infos.set_item("steps", steps)?;
