@@ -28,7 +28,7 @@ pub enum Error {
     InvalidConfig {
         /// The config file the value came from, when it came from one.
         source_name: Option<String>,
-        /// The dotted key, e.g. `agent.learning_rate`.
+        /// The dotted key, e.g. `rlnn.optimizer.learning_rate`.
         key: String,
         /// What is wrong and what is allowed.
         message: String,

@@ -140,7 +140,7 @@ fn corrupt_rlnn_checkpoints_are_rejected() {
         "no target network"
     );
     let err = edit(r#""gamma":0.9"#, r#""gamma":2.0"#).unwrap_err();
-    assert!(err.to_string().contains("agent.gamma"), "{err}");
+    assert!(err.to_string().contains("rlnn.gamma"), "{err}");
     // The first learning_rate is agent.optimizer's; the optimiser's own copy then disagrees.
     let err = edit(r#""learning_rate":0.05"#, r#""learning_rate":0.5"#).unwrap_err();
     assert!(err.to_string().contains("optimizer"), "{err}");

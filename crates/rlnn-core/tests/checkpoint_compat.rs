@@ -6,7 +6,9 @@
 
 use std::path::Path;
 
-use rlnn_core::experiment::{ExperimentConfig, Trainer, load_checkpoint, model_bytes};
+use rlnn_core::experiment::{
+    ExperimentConfig, Trainer, ValidConfig, load_checkpoint, model_bytes,
+};
 
 #[test]
 fn a_version_1_checkpoint_resumes_as_if_never_stopped() {
@@ -17,10 +19,11 @@ fn a_version_1_checkpoint_resumes_as_if_never_stopped() {
         (config.epochs, config.steps_per_epoch, state.epoch),
         (2, 40, 2)
     );
-    let config = ExperimentConfig {
+    let config = ValidConfig::new(ExperimentConfig {
         epochs: 3,
-        ..config
-    };
+        ..config.into_inner()
+    })
+    .unwrap();
     let map = config.load_map().unwrap();
 
     let mut resumed = Trainer::from_state(&config, &map, state).unwrap();

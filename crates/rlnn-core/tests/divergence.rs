@@ -4,7 +4,7 @@
 
 use rlnn_core::Error;
 use rlnn_core::experiment::{
-    ExperimentConfig, RunOptions, Silent, files, load_checkpoint, resume, train,
+    ExperimentConfig, RunOptions, Silent, ValidConfig, files, load_checkpoint, resume, train,
 };
 
 /// Learning starts after 1000 transitions (in epoch 6 of 200 steps), and the first updates at
@@ -16,7 +16,8 @@ fn diverging() -> ExperimentConfig {
          [rlnn.optimizer]\nlearning_rate = 1e6\nmax_grad_norm = 0.0\n",
         "diverging.toml",
     )
-    .unwrap();
+    .unwrap()
+    .into_inner();
     config.seed = 5;
     config
 }
@@ -29,7 +30,7 @@ fn a_huge_learning_rate_stops_with_the_epoch_after_the_last_good_checkpoint() {
         out: Some(dir.clone()),
         overwrite: false,
     };
-    let err = train(&diverging(), &options, &mut Silent).expect_err("must diverge");
+    let err = train(&ValidConfig::new(diverging()).unwrap(), &options, &mut Silent).expect_err("must diverge");
     let Error::Diverged { epoch, ref message } = err else {
         panic!("expected Diverged, got {err}");
     };
@@ -67,7 +68,7 @@ fn diverged_with_checkpoints_every(k: usize, name: &str) -> (usize, String, Vec<
     };
     let mut config = diverging();
     config.checkpoint_every = k;
-    let err = train(&config, &options, &mut Silent).expect_err("must diverge");
+    let err = train(&ValidConfig::new(config).unwrap(), &options, &mut Silent).expect_err("must diverge");
     let Error::Diverged { epoch, message } = err else {
         panic!("expected Diverged, got {err}");
     };

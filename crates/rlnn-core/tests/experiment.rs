@@ -8,9 +8,18 @@ use rlnn_core::Error;
 use rlnn_core::agent::Agent;
 use rlnn_core::env::{Action, Env};
 use rlnn_core::experiment::{
-    Algo, EpochReport, ExperimentConfig, RunOptions, Silent, TrajectoryKind, compare, evaluate,
-    files, load_model, load_run, model_bytes, resume, train,
+    Algo, EpochReport, ExperimentConfig, Observer, RunOptions, RunOutput, Silent, TrajectoryKind,
+    ValidConfig, compare, evaluate, files, load_model, load_run_model, model_bytes, resume,
 };
+
+/// The core's `train` on a config built here (validated first, as every caller does).
+fn train(
+    config: &ExperimentConfig,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+) -> rlnn_core::Result<RunOutput> {
+    rlnn_core::experiment::train(&ValidConfig::new(config.clone())?, options, observer)
+}
 
 fn tiny(algo: Algo, seed: u64) -> ExperimentConfig {
     ExperimentConfig {
@@ -216,7 +225,7 @@ fn model_files_round_trip_and_keep_the_documented_layout() {
                 assert_eq!(st.tensor("q_table").unwrap().shape(), [6561, 5]);
             }
         }
-        let (_, loaded) = load_run(&dir).unwrap();
+        let (_, loaded) = load_run_model(&dir).unwrap();
         let map = config.load_map().unwrap();
         let mut env = Env::new(&map, &config.env).unwrap();
         let (mut q1, mut q2) = ([0.0f32; 5], [0.0f32; 5]);
@@ -277,7 +286,7 @@ fn trajectories_follow_figure_7() {
 fn every_config_key_is_documented_and_the_commented_default_parses() {
     let text = ExperimentConfig::default_toml_commented();
     let back = ExperimentConfig::from_toml_str(&text, "commented").unwrap();
-    assert_eq!(back, ExperimentConfig::default());
+    assert_eq!(*back, ExperimentConfig::default());
     let mut table = String::new();
     for line in text
         .lines()
@@ -397,12 +406,12 @@ fn a_fresh_random_map_each_epoch_is_seeded_and_resumable() {
     let mut config = tiny(Algo::Rlnn, 11);
     config.random_map_each_epoch = true;
     config.generator.obstacles = 8;
-    let first = rlnn_core::experiment::random_map_of_epoch(&config, 1).unwrap();
-    let second = rlnn_core::experiment::random_map_of_epoch(&config, 2).unwrap();
+    let first = config.map_of_epoch(1).unwrap();
+    let second = config.map_of_epoch(2).unwrap();
     assert_ne!(first, second, "each epoch its own map");
     assert_eq!(
         first,
-        rlnn_core::experiment::random_map_of_epoch(&config, 1).unwrap()
+        config.map_of_epoch(1).unwrap()
     );
     let whole = tempdir("random-whole");
     let parts = tempdir("random-parts");

@@ -12,7 +12,7 @@ use std::sync::OnceLock;
 use proptest::prelude::*;
 use proptest::test_runner::Config;
 use rlnn_core::experiment::{
-    ExperimentConfig, Trainer, TrainerState, load_checkpoint, load_model, model_bytes,
+    ExperimentConfig, Trainer, TrainerState, ValidConfig, load_checkpoint, load_model, model_bytes,
     payload_checksum, save_checkpoint,
 };
 use rlnn_core::world::{BUILTIN_MAPS, Map, MapGenerator, generate_map};
@@ -273,6 +273,7 @@ fn trained() -> &'static (ExperimentConfig, Vec<u8>, Vec<u8>) {
             ..ExperimentConfig::default()
         };
         let map = config.load_map().unwrap();
+        let config = ValidConfig::new(config).unwrap();
         let mut trainer = Trainer::new(&config, &map).unwrap();
         trainer.run_epoch().unwrap();
         let state: TrainerState = trainer.snapshot().clone();
@@ -280,7 +281,7 @@ fn trained() -> &'static (ExperimentConfig, Vec<u8>, Vec<u8>) {
         save_checkpoint(&path, &config, &state).unwrap();
         let checkpoint = std::fs::read(&path).unwrap();
         let model = model_bytes(&state.learner);
-        (config, checkpoint, model)
+        (config.into_inner(), checkpoint, model)
     })
 }
 

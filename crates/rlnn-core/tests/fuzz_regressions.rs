@@ -12,14 +12,15 @@
 //!   an out-of-bounds index.
 
 use rlnn_core::Error;
-use rlnn_core::experiment::{ExperimentConfig, Learner, Trainer};
+use rlnn_core::experiment::{ExperimentConfig, Learner, Trainer, ValidConfig};
 
-fn small() -> ExperimentConfig {
-    ExperimentConfig {
+fn small() -> ValidConfig {
+    ValidConfig::new(ExperimentConfig {
         epochs: 1,
         steps_per_epoch: 50,
         ..ExperimentConfig::default()
-    }
+    })
+    .unwrap()
 }
 
 /// `text` as a config must fail validation with one line naming `source` and `key`.

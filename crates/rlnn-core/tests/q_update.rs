@@ -217,42 +217,42 @@ fn config_errors_name_their_key() {
                 gamma: 1.0,
                 ..RlnnConfig::paper()
             },
-            "agent.gamma",
+            "rlnn.gamma",
         ),
         (
             RlnnConfig {
                 gamma: 0.0,
                 ..RlnnConfig::paper()
             },
-            "agent.gamma",
+            "rlnn.gamma",
         ),
         (
             RlnnConfig {
                 batch_size: 0,
                 ..RlnnConfig::paper()
             },
-            "agent.batch_size",
+            "rlnn.batch_size",
         ),
         (
             RlnnConfig {
                 batch_size: 20_000,
                 ..RlnnConfig::paper()
             },
-            "agent.batch_size",
+            "rlnn.batch_size",
         ),
         (
             RlnnConfig {
                 replay_capacity: 0,
                 ..RlnnConfig::paper()
             },
-            "agent.replay_capacity",
+            "rlnn.replay_capacity",
         ),
         (
             RlnnConfig {
                 target_sync_every: Some(0),
                 ..RlnnConfig::paper()
             },
-            "agent.target_sync_every",
+            "rlnn.target_sync_every",
         ),
         (
             RlnnConfig {
@@ -262,7 +262,7 @@ fn config_errors_name_their_key() {
                 },
                 ..RlnnConfig::paper()
             },
-            "agent.optimizer.learning_rate",
+            "rlnn.optimizer.learning_rate",
         ),
         (
             RlnnConfig {
@@ -272,7 +272,7 @@ fn config_errors_name_their_key() {
                 },
                 ..RlnnConfig::paper()
             },
-            "agent.optimizer.beta2",
+            "rlnn.optimizer.beta2",
         ),
         (
             RlnnConfig {
@@ -282,23 +282,23 @@ fn config_errors_name_their_key() {
                 },
                 ..RlnnConfig::paper()
             },
-            "agent.network.hidden",
+            "rlnn.network.hidden",
         ),
     ];
     for (cfg, key) in cases {
-        let err = cfg.validate().unwrap_err();
+        let err = cfg.validate("rlnn").unwrap_err();
         assert!(err.to_string().contains(key), "expected {key} in: {err}");
         assert!(RlnnAgent::new(cfg, 0).is_err());
     }
-    assert!(RlnnConfig::default().validate().is_ok());
+    assert!(RlnnConfig::default().validate("rlnn").is_ok());
     // Read from another table, errors name that table.
     let err = RlnnConfig {
         gamma: 1.0,
         ..RlnnConfig::paper()
     }
-    .validate_at("rlnn")
+    .validate("elsewhere")
     .unwrap_err();
-    assert!(err.to_string().contains("rlnn.gamma"), "{err}");
+    assert!(err.to_string().contains("elsewhere.gamma"), "{err}");
     let bad_lr = RlnnConfig {
         optimizer: OptimizerConfig {
             learning_rate: 0.0,
@@ -306,9 +306,9 @@ fn config_errors_name_their_key() {
         },
         ..RlnnConfig::paper()
     };
-    let err = bad_lr.validate_at("rlnn").unwrap_err();
+    let err = bad_lr.validate("elsewhere").unwrap_err();
     assert!(
-        err.to_string().contains("rlnn.optimizer.learning_rate"),
+        err.to_string().contains("elsewhere.optimizer.learning_rate"),
         "{err}"
     );
 }

@@ -129,42 +129,42 @@ fn config_errors_name_their_key() {
                 bins: 1,
                 ..d.clone()
             },
-            "agent.bins",
+            "tabular.bins",
         ),
         (
             TabularConfig {
                 learning_rate: 0.0,
                 ..d.clone()
             },
-            "agent.learning_rate",
+            "tabular.learning_rate",
         ),
         (
             TabularConfig {
                 gamma: 1.0,
                 ..d.clone()
             },
-            "agent.gamma",
+            "tabular.gamma",
         ),
         (
             TabularConfig {
                 bin_edges: Some(vec![0.5]),
                 ..d.clone()
             },
-            "agent.bin_edges",
+            "tabular.bin_edges",
         ),
         (
             TabularConfig {
                 bin_edges: Some(vec![0.6, 0.4]),
                 ..d.clone()
             },
-            "agent.bin_edges",
+            "tabular.bin_edges",
         ),
         (
             TabularConfig {
                 bin_edges: Some(vec![0.0, 0.5]),
                 ..d.clone()
             },
-            "agent.bin_edges",
+            "tabular.bin_edges",
         ),
     ];
     for (cfg, key) in cases {
@@ -186,7 +186,7 @@ fn config_errors_name_their_key() {
         0,
     )
     .unwrap_err();
-    assert!(err.to_string().contains("agent.bins"), "{err}");
+    assert!(err.to_string().contains("tabular.bins"), "{err}");
     assert!(
         TabularAgent::new(
             TabularConfig {
@@ -205,13 +205,13 @@ fn config_errors_name_their_key() {
         gamma: 0.0,
         ..d.clone()
     }
-    .validate_at("tabular")
+    .validate("elsewhere")
     .unwrap_err();
-    assert!(err.to_string().contains("tabular.gamma"), "{err}");
+    assert!(err.to_string().contains("elsewhere.gamma"), "{err}");
     let err = TabularConfig { bins: 9, ..d }
-        .num_states_at(8, "tabular")
+        .num_states(8, "elsewhere")
         .unwrap_err();
-    assert!(err.to_string().contains("tabular.bins"), "{err}");
+    assert!(err.to_string().contains("elsewhere.bins"), "{err}");
 }
 
 #[test]

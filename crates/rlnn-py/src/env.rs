@@ -31,7 +31,9 @@ pub fn env_config(obj: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
                     arrays::describe(o)
                 ))
             })?;
-            guarded(|| ExperimentConfig::load(&path).or_raise())?.env
+            guarded(|| ExperimentConfig::load(&path).or_raise())?
+                .into_inner()
+                .env
         }
     };
     guarded(|| config.validate("env").or_raise())?;

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
-use rlnn_core::experiment::{evaluate as evaluate_core, load_run};
+use rlnn_core::experiment::{evaluate as evaluate_core, load_run_model};
 use rlnn_core::world::{MapGenerator, generate_map as generate_core};
 
 use crate::arrays;
@@ -68,7 +68,7 @@ pub fn evaluate<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let map = map.map(resolve_map).transpose()?;
     let result = detach_guarded(py, move || -> rlnn_core::Result<_> {
-        let (config, learner) = load_run(&run_dir)?;
+        let (config, learner) = load_run_model(&run_dir)?;
         let map = match map {
             Some(m) => m,
             None => config.load_map()?,

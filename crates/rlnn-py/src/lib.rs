@@ -1,7 +1,8 @@
 //! `rlnn._rlnn`: the Python bindings of rlnn-core, loaded by the `rlnn` package.
 //!
 //! - [`env`]: `Env` and `VecEnv`, the step API with numpy observations.
-//! - [`train`]: `train`, `resume`, `resolve_config` (the pieces `rlnn.Run` is built from).
+//! - [`train`]: `train`, `resume`, `resolve_config`, `load_run` (the pieces `rlnn.Run` is
+//!   built from).
 //! - [`model`]: `QNetwork` and `QTable`, trained models from safetensors files.
 //! - [`maps`]: `Map`, `load_map`, `builtin_maps`.
 //! - [`experiment`]: `generate_map`, `evaluate` (a trained run's greedy policy on any map).
@@ -10,9 +11,11 @@
 //!   `mark_trial_stopped`, `trial_status` (what `rlnn.sweep`
 //!   runs, locally or on Ray).
 //! - [`worlds`]: a `VecEnv`'s worlds in shards, stepped in parallel.
-//! - [`arrays`], [`convert`]: numpy checks at the boundary; Python data to and from serde.
+//! - [`arrays`], [`convert`], [`columns`]: numpy checks at the boundary; Python data to and
+//!   from serde; rows of core structs as dicts and numpy columns.
 
 mod arrays;
+mod columns;
 mod convert;
 mod env;
 mod errors;
@@ -63,6 +66,7 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(train::train, m)?)?;
     m.add_function(wrap_pyfunction!(train::resume, m)?)?;
     m.add_function(wrap_pyfunction!(train::resolve_config, m)?)?;
+    m.add_function(wrap_pyfunction!(train::load_run, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::expand_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_local, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::run_trial, m)?)?;

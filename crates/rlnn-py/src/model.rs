@@ -1,52 +1,18 @@
 //! Trained models: `rlnn.QNetwork` (the RLNN's back-propagation network) and `rlnn.QTable` (the
 //! tabular baseline), read from the CLI's safetensors files, evaluated on numpy observations.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, TabularConfig, greedy};
+use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, greedy};
 use rlnn_core::env::Action;
-use rlnn_core::experiment::{Learner, load_model, load_run, model_bytes, write_atomic};
+use rlnn_core::experiment::{Learner, load_learner, model_bytes, write_atomic};
 use rlnn_core::nn::{Mlp, MlpShape};
 use rlnn_core::{Error, Real};
 
 use crate::arrays;
 use crate::errors::{CoreResultExt, argument_error, guarded};
-
-/// How many readings a model file's network or table takes, read from its tensor shapes, so a
-/// bare file loads without its run's config. `None` if the file is not readable that way (the
-/// core's loader then says what is wrong with it).
-fn inputs_of(path: &Path) -> Option<usize> {
-    let bytes = rlnn_core::input::read_binary(path).ok()?;
-    let st = safetensors::SafeTensors::deserialize(&bytes).ok()?;
-    if let Ok(w1) = st.tensor("w1") {
-        return (w1.shape().len() == 2).then(|| w1.shape()[1]);
-    }
-    let states = *st.tensor("q_table").ok()?.shape().first()?;
-    let bins = st.tensor("bin_edges").ok()?.shape().first()? + 1;
-    let mut inputs = 0;
-    let mut n = 1usize;
-    while n < states && bins > 1 {
-        n = n.checked_mul(bins)?;
-        inputs += 1;
-    }
-    (n == states && inputs > 0).then_some(inputs)
-}
-
-/// The learner in a model file, or in a run folder (its `model.safetensors` with its config).
-fn load_learner(path: &Path) -> rlnn_core::Result<Learner> {
-    if path.is_dir() {
-        return load_run(path).map(|(_, learner)| learner);
-    }
-    let inputs = inputs_of(path).unwrap_or(8);
-    load_model(
-        path,
-        &RlnnConfig::default(),
-        &TabularConfig::default(),
-        inputs,
-    )
-}
 
 /// Q-values of one observation `(inputs,)` or a batch `(batch, inputs)` of float32 readings, as
 /// float32 `(outputs,)` or `(batch, outputs)`.

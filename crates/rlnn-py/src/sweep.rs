@@ -284,7 +284,9 @@ fn trial_from_dict(trial: &Bound<'_, PyDict>) -> PyResult<Trial> {
         _ => return Err(argument_error("trial `params` must be a dict")),
     };
     guarded(|| {
-        let config = ExperimentConfig::from_toml_str(&toml, &name).or_raise()?;
+        let config = ExperimentConfig::from_toml_str(&toml, &name)
+            .or_raise()?
+            .into_inner();
         Trial::from_parts(index, &name, params, config).or_raise()
     })
 }

@@ -11,20 +11,22 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
-    self, Algo, EpochMetrics, EpochReport, ExperimentConfig, Observer, RunOptions, RunOutput,
-    Trajectory,
+    self, Algo, EpochMetrics, EpochReport, EpochTiming, ExperimentConfig, Learner, Observer,
+    Overrides, RunOptions, RunOutput, SavedRun, Summary, Trajectory, ValidConfig,
 };
 
+use crate::columns::{columns, row_dict};
 use crate::convert::{from_py, serialize_to_py};
 use crate::errors::{CoreError, CoreResultExt, argument_error, detach_guarded, guarded};
 use crate::model::model_object;
 
-/// The experiment config from `None` (defaults), a dict of the TOML schema, or a path.
-fn base_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<ExperimentConfig> {
+/// The experiment config from `None` (defaults), a dict of the TOML schema, or a path, as
+/// given (its values are checked with the overrides over them), and the file it came from.
+fn base_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<(ExperimentConfig, Option<String>)> {
     match config {
-        None => Ok(ExperimentConfig::default()),
-        Some(o) if o.is_none() => Ok(ExperimentConfig::default()),
-        Some(o) if o.cast::<PyDict>().is_ok() => from_py(o, "config dict"),
+        None => Ok((ExperimentConfig::default(), None)),
+        Some(o) if o.is_none() => Ok((ExperimentConfig::default(), None)),
+        Some(o) if o.cast::<PyDict>().is_ok() => Ok((from_py(o, "config dict")?, None)),
         Some(o) => {
             let path: PathBuf = o.extract().map_err(|_| {
                 argument_error(format!(
@@ -32,7 +34,8 @@ fn base_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<ExperimentConfig> 
                     crate::arrays::describe(o)
                 ))
             })?;
-            guarded(|| ExperimentConfig::load(&path).or_raise())
+            let config = guarded(|| ExperimentConfig::read(&path).or_raise())?;
+            Ok((config, Some(path.display().to_string())))
         }
     }
 }
@@ -52,67 +55,35 @@ fn count<T: TryFrom<i128>>(obj: Option<&Bound<'_, PyAny>>, key: &str) -> PyResul
     .transpose()
 }
 
-/// Keyword overrides of a run's config, as the CLI's flags.
-#[derive(Default)]
-struct Overrides {
-    map: Option<String>,
+/// The keyword overrides of `rlnn.train` and `resolve_config`, as the CLI's flags.
+fn overrides(
+    map: Option<PathBuf>,
     algo: Option<String>,
-    epochs: Option<usize>,
-    steps_per_epoch: Option<usize>,
-    seed: Option<u64>,
-    checkpoint_every: Option<usize>,
-}
-
-fn resolve(config: Option<&Bound<'_, PyAny>>, o: Overrides) -> PyResult<ExperimentConfig> {
-    let mut c = base_config(config)?;
-    if let Some(map) = o.map {
-        c.map = map;
-    }
-    if let Some(algo) = o.algo {
-        c.algo = match algo.as_str() {
-            "rlnn" => Algo::Rlnn,
-            "tabular" => Algo::Tabular,
-            other => {
-                return Err(CoreError(Error::config(
-                    "algo",
-                    format!("must be \"rlnn\" or \"tabular\", got {other:?}"),
-                ))
-                .into());
-            }
-        };
-    }
-    if let Some(v) = o.epochs {
-        c.epochs = v;
-    }
-    if let Some(v) = o.steps_per_epoch {
-        c.steps_per_epoch = v;
-    }
-    if let Some(v) = o.seed {
-        c.seed = v;
-    }
-    if let Some(v) = o.checkpoint_every {
-        c.checkpoint_every = v;
-    }
-    guarded(|| {
-        c.validate().or_raise()?;
-        c.load_map().or_raise()?;
-        Ok(c)
+    epochs: Option<&Bound<'_, PyAny>>,
+    steps_per_epoch: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    checkpoint_every: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Overrides> {
+    Ok(Overrides {
+        map: map.map(|p| p.display().to_string()),
+        algo: algo
+            .map(|name| name.parse::<Algo>().or_raise())
+            .transpose()?,
+        epochs: count(epochs, "epochs")?,
+        steps_per_epoch: count(steps_per_epoch, "steps_per_epoch")?,
+        seed: count(seed, "seed")?,
+        checkpoint_every: count(checkpoint_every, "checkpoint_every")?,
     })
 }
 
-/// One epoch's metrics as a dict.
-fn metrics_dict<'py>(py: Python<'py>, m: &EpochMetrics) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("epoch", m.epoch)?;
-    d.set_item("collisions", m.collisions)?;
-    d.set_item("reward", m.reward)?;
-    d.set_item("mean_td_loss", m.mean_td_loss)?;
-    d.set_item("temperature", m.temperature)?;
-    d.set_item("forward_share", m.forward_share)?;
-    d.set_item("longest_free_steps", m.longest_free_steps)?;
-    d.set_item("coverage", m.coverage)?;
-    d.set_item("steps", m.steps)?;
-    Ok(d)
+/// `config` with `overrides` over it, validated, its map checked to load.
+fn resolve(config: Option<&Bound<'_, PyAny>>, overrides: Overrides) -> PyResult<ValidConfig> {
+    let (base, source) = base_config(config)?;
+    guarded(|| {
+        let c = overrides.apply(base, source.as_deref()).or_raise()?;
+        c.load_map().or_raise()?;
+        Ok(c)
+    })
 }
 
 /// Reports epochs to an optional Python callback and stops the run on Ctrl-C or when the
@@ -128,7 +99,7 @@ impl Observer for PyObserver {
             let outcome = py.check_signals().and_then(|()| match &self.callback {
                 None => Ok(()),
                 Some(cb) => {
-                    let d = metrics_dict(py, report.metrics)?;
+                    let d = row_dict(py, report.metrics)?;
                     d.set_item("epochs", report.epochs)?;
                     d.set_item("wall_seconds", report.wall_seconds)?;
                     cb.call1(py, (d,)).map(drop)
@@ -159,7 +130,7 @@ fn run_detached(
     };
     let result = detach_guarded(py, || work(&mut observer))?;
     match result {
-        Ok(output) => Ok(run_dict(py, output)?.unbind()),
+        Ok(output) => Ok(output_dict(py, output)?.unbind()),
         Err(Error::Interrupted { epoch }) => {
             let kept = match &out {
                 Some(dir) => format!(
@@ -180,59 +151,54 @@ fn run_detached(
     }
 }
 
-fn run_dict<'py>(py: Python<'py>, output: RunOutput) -> PyResult<Bound<'py, PyDict>> {
+/// The pieces of a run, what `rlnn.Run` is built from.
+struct RunParts<'a> {
+    config: &'a ValidConfig,
+    metrics: &'a [EpochMetrics],
+    timing: &'a [EpochTiming],
+    trajectories: &'a [Trajectory],
+    summary: Option<&'a Summary>,
+    dir: Option<&'a std::path::Path>,
+}
+
+fn run_dict<'py>(py: Python<'py>, run: RunParts<'_>, learner: Learner) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("config", serialize_to_py(py, &output.config)?)?;
-    d.set_item("metrics", metric_columns(py, &output.metrics)?)?;
+    d.set_item("config", serialize_to_py(py, run.config)?)?;
+    // The core's own types, so values are bit-identical to the CLI's files.
+    d.set_item("metrics", columns(py, run.metrics)?)?;
     d.set_item(
         "wall_seconds",
-        PyArray1::from_iter(py, output.timing.iter().map(|t| t.wall_seconds)),
+        PyArray1::from_iter(py, run.timing.iter().map(|t| t.wall_seconds)),
     )?;
-    d.set_item("trajectories", trajectories(py, &output.trajectories)?)?;
-    d.set_item("summary", serialize_to_py(py, &output.summary)?)?;
-    d.set_item("dir", output.dir.as_ref().map(|p| p.display().to_string()))?;
-    d.set_item("model", model_object(py, output.learner)?)?;
+    d.set_item("trajectories", trajectories(py, run.trajectories)?)?;
+    d.set_item(
+        "summary",
+        run.summary.map(|s| serialize_to_py(py, s)).transpose()?,
+    )?;
+    d.set_item("dir", run.dir.map(|p| p.display().to_string()))?;
+    d.set_item("model", model_object(py, learner)?)?;
     Ok(d)
 }
 
-/// The metrics table as columns in `metrics.csv`'s order: counts int64, the rest float32 (the
-/// core's own type, so values are bit-identical to the CLI's file).
-fn metric_columns<'py>(py: Python<'py>, rows: &[EpochMetrics]) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    let int = |f: fn(&EpochMetrics) -> i64| PyArray1::from_iter(py, rows.iter().map(f));
-    let float = |f: fn(&EpochMetrics) -> f32| PyArray1::from_iter(py, rows.iter().map(f));
-    d.set_item("epoch", int(|m| m.epoch as i64))?;
-    d.set_item("collisions", int(|m| m.collisions as i64))?;
-    d.set_item("reward", float(|m| m.reward))?;
-    d.set_item("mean_td_loss", float(|m| m.mean_td_loss))?;
-    d.set_item("temperature", float(|m| m.temperature))?;
-    d.set_item("forward_share", float(|m| m.forward_share))?;
-    d.set_item("longest_free_steps", int(|m| m.longest_free_steps as i64))?;
-    d.set_item("coverage", float(|m| m.coverage))?;
-    d.set_item("steps", int(|m| m.steps as i64))?;
-    Ok(d)
+fn output_dict(py: Python<'_>, output: RunOutput) -> PyResult<Bound<'_, PyDict>> {
+    let parts = RunParts {
+        config: &output.config,
+        metrics: &output.metrics,
+        timing: &output.timing,
+        trajectories: &output.trajectories,
+        summary: Some(&output.summary),
+        dir: output.dir.as_deref(),
+    };
+    run_dict(py, parts, output.learner)
 }
 
+/// Each trajectory as a dict: `epoch`, `kind` and its points' columns.
 fn trajectories<'py>(py: Python<'py>, list: &[Trajectory]) -> PyResult<Bound<'py, PyList>> {
     let out = PyList::empty(py);
     for t in list {
-        let d = PyDict::new(py);
+        let d = columns(py, &t.points)?;
         d.set_item("epoch", t.epoch)?;
         d.set_item("kind", t.kind.name())?;
-        d.set_item(
-            "step",
-            PyArray1::from_iter(py, t.points.iter().map(|p| p.step as i64)),
-        )?;
-        d.set_item("x", PyArray1::from_iter(py, t.points.iter().map(|p| p.x)))?;
-        d.set_item("y", PyArray1::from_iter(py, t.points.iter().map(|p| p.y)))?;
-        d.set_item(
-            "theta",
-            PyArray1::from_iter(py, t.points.iter().map(|p| p.theta)),
-        )?;
-        d.set_item(
-            "collision",
-            PyArray1::from_iter(py, t.points.iter().map(|p| p.collision)),
-        )?;
         out.append(d)?;
     }
     Ok(out)
@@ -255,18 +221,8 @@ pub fn train(
     overwrite: bool,
     callback: Option<Py<PyAny>>,
 ) -> PyResult<Py<PyDict>> {
-    let map = map.map(|p| p.display().to_string());
-    let config = resolve(
-        config,
-        Overrides {
-            map,
-            algo,
-            epochs: count(epochs, "epochs")?,
-            steps_per_epoch: count(steps_per_epoch, "steps_per_epoch")?,
-            seed: count(seed, "seed")?,
-            checkpoint_every: count(checkpoint_every, "checkpoint_every")?,
-        },
-    )?;
+    let overrides = overrides(map, algo, epochs, steps_per_epoch, seed, checkpoint_every)?;
+    let config = resolve(config, overrides)?;
     let options = RunOptions {
         out: out.clone(),
         overwrite,
@@ -300,17 +256,24 @@ pub fn resolve_config<'py>(
     seed: Option<&Bound<'_, PyAny>>,
     checkpoint_every: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let map = map.map(|p| p.display().to_string());
-    let config = resolve(
-        config,
-        Overrides {
-            map,
-            algo,
-            epochs: count(epochs, "epochs")?,
-            steps_per_epoch: count(steps_per_epoch, "steps_per_epoch")?,
-            seed: count(seed, "seed")?,
-            checkpoint_every: count(checkpoint_every, "checkpoint_every")?,
-        },
-    )?;
+    let overrides = overrides(map, algo, epochs, steps_per_epoch, seed, checkpoint_every)?;
+    let config = resolve(config, overrides)?;
     serialize_to_py(py, &config)
+}
+
+/// Read the run folder `dir` (what `rlnn train` or `rlnn.train(out=...)` wrote); returns the
+/// pieces of an `rlnn.Run` as a dict, as `train` does (`summary` is None for a run that did not
+/// finish).
+#[pyfunction]
+pub fn load_run(py: Python<'_>, dir: PathBuf) -> PyResult<Py<PyDict>> {
+    let run: SavedRun = detach_guarded(py, move || experiment::load_run(&dir))?.or_raise()?;
+    let parts = RunParts {
+        config: &run.config,
+        metrics: &run.metrics,
+        timing: &run.timing,
+        trajectories: &run.trajectories,
+        summary: run.summary.as_ref(),
+        dir: Some(&run.dir),
+    };
+    Ok(run_dict(py, parts, run.learner)?.unbind())
 }

@@ -3,34 +3,33 @@
 use std::path::PathBuf;
 
 use rlnn_core::Error;
-use rlnn_core::experiment::{self, Algo, ExperimentConfig, RunOptions, evaluate, load_run};
+use rlnn_core::experiment::{
+    self, Algo, Overrides, RunOptions, ValidConfig, evaluate, load_run_model,
+};
 use rlnn_core::world::Map;
 
 use super::{CommandResult, failure, outln};
 use crate::cli::{CompareArgs, EvalArgs, RunArgs, TrainArgs};
 use crate::progress::{ParallelProgress, RunProgress};
 
-/// The config of `args`: the file (or defaults), then the flags over it, validated.
-fn resolve_config(args: &RunArgs) -> Result<ExperimentConfig, Error> {
-    let mut config = match &args.config {
-        Some(path) => ExperimentConfig::load(path)?,
-        None => ExperimentConfig::default(),
+/// The config of `args`: the file (or defaults) with the flags over it (and `algo` and `seed`,
+/// which only `train` has), validated, and its map.
+fn resolve_config(
+    args: &RunArgs,
+    algo: Option<Algo>,
+    seed: Option<u64>,
+) -> Result<(ValidConfig, Map), Error> {
+    let overrides = Overrides {
+        map: args.map.clone(),
+        algo,
+        epochs: args.epochs,
+        steps_per_epoch: args.steps_per_epoch,
+        seed,
+        checkpoint_every: args.checkpoint_every,
     };
-    if let Some(map) = &args.map {
-        config.map = map.clone();
-    }
-    if let Some(epochs) = args.epochs {
-        config.epochs = epochs;
-    }
-    if let Some(steps) = args.steps_per_epoch {
-        config.steps_per_epoch = steps;
-    }
-    if let Some(k) = args.checkpoint_every {
-        config.checkpoint_every = k;
-    }
-    config.validate()?;
-    config.load_map()?;
-    Ok(config)
+    let config = overrides.resolve(args.config.as_deref())?;
+    let map = config.load_map()?;
+    Ok((config, map))
 }
 
 fn report_done(output: &experiment::RunOutput, quiet: bool) {
@@ -73,15 +72,8 @@ pub fn train(args: TrainArgs) -> CommandResult {
         report_done(&output, quiet);
         return Ok(());
     }
-    let mut config = resolve_config(&args.run).map_err(|e| e.to_string())?;
-    if let Some(algo) = args.algo {
-        config.algo = algo;
-    }
-    if let Some(seed) = args.seed {
-        config.seed = seed;
-    }
-    config.validate().map_err(|e| e.to_string())?;
-    let map = config.load_map().map_err(|e| e.to_string())?;
+    let (config, map) =
+        resolve_config(&args.run, args.algo, args.seed).map_err(|e| e.to_string())?;
     let out = args.out.unwrap_or_else(|| {
         PathBuf::from(format!(
             "runs/{}__{}__{}",
@@ -109,7 +101,7 @@ pub fn train(args: TrainArgs) -> CommandResult {
 }
 
 pub fn eval(args: EvalArgs) -> CommandResult {
-    let (config, learner) = load_run(&args.model).map_err(|e| e.to_string())?;
+    let (config, learner) = load_run_model(&args.model).map_err(|e| e.to_string())?;
     let map_name = args.map.unwrap_or(config.map.clone());
     let map = Map::resolve(&map_name).map_err(|e| e.to_string())?;
     let result = evaluate(
@@ -142,7 +134,7 @@ pub fn compare(args: CompareArgs) -> CommandResult {
     if args.seeds == 0 {
         return Err("--seeds must be at least 1".into());
     }
-    let config = resolve_config(&args.run).map_err(|e| e.to_string())?;
+    let (config, _) = resolve_config(&args.run, None, None).map_err(|e| e.to_string())?;
     let seeds: Vec<u64> = (0..args.seeds).collect();
     let jobs: Vec<(Algo, u64)> = Algo::ALL
         .iter()

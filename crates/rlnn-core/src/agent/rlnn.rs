@@ -12,7 +12,7 @@ use super::replay::{ReplayBatch, ReplayBuffer};
 use crate::nn::{Mlp, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig};
 use crate::{Error, Real, Result};
 
-/// Settings of an [`RlnnAgent`] (the `agent` table of a config).
+/// Settings of an [`RlnnAgent`] (the `rlnn` table of a config).
 ///
 /// Defaults will be tuned by the experiment owner; every one is set in [`Default`] below.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -81,14 +81,9 @@ impl RlnnConfig {
         }
     }
 
-    /// Checks every value; errors name the dotted key `agent.<field>`.
-    pub fn validate(&self) -> Result<()> {
-        self.validate_at("agent")
-    }
-
-    /// Checks every value; errors name the dotted key `<prefix>.<field>` (the table this
-    /// config was read from, e.g. `rlnn`).
-    pub fn validate_at(&self, prefix: &str) -> Result<()> {
+    /// Checks every value; errors name the dotted key `<prefix>.<field>`, `prefix` being the
+    /// table this config was read from (`rlnn` in an experiment config).
+    pub fn validate(&self, prefix: &str) -> Result<()> {
         let key = |field: &str| format!("{prefix}.{field}");
         self.network.validate(&key("network"))?;
         self.optimizer.validate(&key("optimizer"))?;
@@ -201,44 +196,44 @@ impl TryFrom<RlnnAgentState> for RlnnAgent {
     type Error = Error;
 
     fn try_from(s: RlnnAgentState) -> Result<Self> {
-        s.config.validate()?;
+        s.config.validate("rlnn")?;
         let shape = s.config.network;
         let bad = |what: String| Err(Error::InvalidArgument(format!("RLNN agent state: {what}")));
         if s.net.shape() != shape {
             return bad(format!(
-                "network shape {:?} differs from agent.network {shape:?}",
+                "network shape {:?} differs from rlnn.network {shape:?}",
                 s.net.shape()
             ));
         }
         match (&s.target, s.config.target_sync_every) {
             (Some(t), Some(_)) if t.shape() != shape => {
                 return bad(format!(
-                    "target network shape {:?} differs from agent.network {shape:?}",
+                    "target network shape {:?} differs from rlnn.network {shape:?}",
                     t.shape()
                 ));
             }
             (None, Some(_)) => {
-                return bad("agent.target_sync_every is set but there is no target network".into());
+                return bad("rlnn.target_sync_every is set but there is no target network".into());
             }
             (Some(_), None) => {
                 return bad(
-                    "a target network is stored but agent.target_sync_every is not set".into(),
+                    "a target network is stored but rlnn.target_sync_every is not set".into(),
                 );
             }
             _ => {}
         }
         if s.optimizer.config() != &s.config.optimizer {
-            return bad("optimizer settings differ from agent.optimizer".into());
+            return bad("optimizer settings differ from rlnn.optimizer".into());
         }
         if !s.optimizer.fits(shape) {
             return bad(format!(
-                "optimizer state does not fit agent.network {shape:?}"
+                "optimizer state does not fit rlnn.network {shape:?}"
             ));
         }
         if s.replay.obs_dim() != shape.inputs || s.replay.capacity() != s.config.replay_capacity {
             return bad(format!(
-                "replay buffer (obs_dim {}, capacity {}) does not fit agent.network.inputs = {} and \
-                 agent.replay_capacity = {}",
+                "replay buffer (obs_dim {}, capacity {}) does not fit rlnn.network.inputs = {} and \
+                 rlnn.replay_capacity = {}",
                 s.replay.obs_dim(),
                 s.replay.capacity(),
                 shape.inputs,
@@ -269,7 +264,7 @@ impl RlnnAgent {
     /// A fresh agent: validates `config`, initialises the network from `seed` (Glorot, see
     /// [`Mlp::new`]), copies it into the target network if one is configured.
     pub fn new(config: RlnnConfig, seed: u64) -> Result<Self> {
-        config.validate()?;
+        config.validate("rlnn")?;
         let mut rng = Pcg64::seed_from_u64(seed);
         let net = Mlp::new(config.network, &mut rng)?;
         let target = config.target_sync_every.map(|_| net.clone());
@@ -310,11 +305,11 @@ impl RlnnAgent {
 
     /// Replaces the network (e.g. loaded from a model file): also resets the target network to
     /// it and forgets the optimiser state, which belonged to the old weights. Keeps the replay
-    /// buffer and rng. Errors if the shape is not `agent.network`'s.
+    /// buffer and rng. Errors if the shape is not `rlnn.network`'s.
     pub fn set_network(&mut self, net: Mlp) -> Result<()> {
         if net.shape() != self.config.network {
             return Err(Error::InvalidArgument(format!(
-                "network shape {:?} does not match agent.network {:?}",
+                "network shape {:?} does not match rlnn.network {:?}",
                 net.shape(),
                 self.config.network
             )));

@@ -13,7 +13,7 @@ use crate::{Error, Real, Result};
 /// 320 MiB; beyond that the table would not fit in memory nor be visited enough to learn.
 pub const MAX_TABULAR_STATES: usize = 1 << 24;
 
-/// Settings of a [`TabularAgent`] (the `agent` table of a config).
+/// Settings of a [`TabularAgent`] (the `tabular` table of a config).
 ///
 /// Defaults will be tuned by the experiment owner; every one is set in [`Default`] below.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -49,14 +49,9 @@ impl Default for TabularConfig {
 }
 
 impl TabularConfig {
-    /// Checks every value; errors name the dotted key `agent.<field>`.
-    pub fn validate(&self) -> Result<()> {
-        self.validate_at("agent")
-    }
-
-    /// Checks every value; errors name the dotted key `<prefix>.<field>` (the table this
-    /// config was read from, e.g. `tabular`).
-    pub fn validate_at(&self, prefix: &str) -> Result<()> {
+    /// Checks every value; errors name the dotted key `<prefix>.<field>`, `prefix` being the
+    /// table this config was read from (`tabular` in an experiment config).
+    pub fn validate(&self, prefix: &str) -> Result<()> {
         let key = |field: &str| format!("{prefix}.{field}");
         if self.bins < 2 {
             return Err(Error::config(
@@ -106,14 +101,9 @@ impl TabularConfig {
         Ok(())
     }
 
-    /// Number of table states for `inputs` readings; errors (key `agent.bins`) above
-    /// [`MAX_TABULAR_STATES`].
-    pub fn num_states(&self, inputs: usize) -> Result<usize> {
-        self.num_states_at(inputs, "agent")
-    }
-
-    /// [`TabularConfig::num_states`] with errors naming `<prefix>.bins`.
-    pub fn num_states_at(&self, inputs: usize, prefix: &str) -> Result<usize> {
+    /// Number of table states for `inputs` readings; errors (key `<prefix>.bins`, `prefix` as
+    /// in [`TabularConfig::validate`]) above [`MAX_TABULAR_STATES`].
+    pub fn num_states(&self, inputs: usize, prefix: &str) -> Result<usize> {
         let key = |field: &str| format!("{prefix}.{field}");
         let exponent = u32::try_from(inputs).ok();
         match exponent.and_then(|e| self.bins.checked_pow(e)) {
@@ -193,13 +183,13 @@ impl TryFrom<TabularAgentState> for TabularAgent {
 impl TabularAgent {
     /// A zero table for `inputs` readings and `actions` actions; the rng is seeded from `seed`.
     pub fn new(config: TabularConfig, inputs: usize, actions: usize, seed: u64) -> Result<Self> {
-        config.validate()?;
+        config.validate("tabular")?;
         if inputs == 0 || actions == 0 {
             return Err(Error::InvalidArgument(format!(
                 "tabular agent needs at least one reading and one action, got {inputs} readings and {actions} actions"
             )));
         }
-        let states = config.num_states(inputs)?;
+        let states = config.num_states(inputs, "tabular")?;
         let edges = config.resolved_bin_edges();
         Ok(TabularAgent {
             config,

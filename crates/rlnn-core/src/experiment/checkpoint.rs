@@ -12,7 +12,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::config::ExperimentConfig;
+use super::config::{ExperimentConfig, ValidConfig};
 use super::runner::TrainerState;
 use crate::hash::{fnv1a, fnv1a_words};
 use crate::{Error, Result};
@@ -105,7 +105,7 @@ pub(super) fn checkpoint_bytes(
 
 /// Read a checkpoint: its config and trainer state. Every kind of damage is an error naming
 /// the file; nothing is half-loaded.
-pub fn load_checkpoint(path: &Path) -> Result<(ExperimentConfig, TrainerState)> {
+pub fn load_checkpoint(path: &Path) -> Result<(ValidConfig, TrainerState)> {
     let bytes = crate::input::read_binary(path)?;
     let bad = |m: &str| Error::bad_file(path, m.to_string());
     if bytes.len() < HEADER_LEN || &bytes[..8] != MAGIC {
@@ -151,12 +151,13 @@ mod tests {
     use super::*;
     use crate::experiment::Trainer;
 
-    fn trained() -> (ExperimentConfig, TrainerState) {
-        let config = ExperimentConfig {
+    fn trained() -> (ValidConfig, TrainerState) {
+        let config = ValidConfig::new(ExperimentConfig {
             epochs: 1,
             steps_per_epoch: 50,
             ..ExperimentConfig::default()
-        };
+        })
+        .unwrap();
         let map = config.load_map().unwrap();
         let mut trainer = Trainer::new(&config, &map).unwrap();
         trainer.run_epoch().unwrap();

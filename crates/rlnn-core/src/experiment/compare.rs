@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use rayon::prelude::*;
 
-use super::config::{Algo, ExperimentConfig};
+use super::config::{Algo, ExperimentConfig, ValidConfig};
 use super::metrics::EpochMetrics;
 use super::run::{RunOptions, RunOutput, train};
 use super::runner::{EpochReport, Observer};
@@ -66,18 +66,17 @@ pub fn compare(
         .iter()
         .flat_map(|a| seeds.iter().map(move |s| (*a, *s)))
         .collect();
-    let configs: Vec<ExperimentConfig> = jobs
-        .iter()
-        .map(|&(algo, seed)| ExperimentConfig {
-            algo,
-            seed,
-            ..config.clone()
-        })
-        .collect();
     // Validate everything before any run starts.
-    for c in &configs {
-        c.validate()?;
-    }
+    let configs: Vec<ValidConfig> = jobs
+        .iter()
+        .map(|&(algo, seed)| {
+            ValidConfig::new(ExperimentConfig {
+                algo,
+                seed,
+                ..config.clone()
+            })
+        })
+        .collect::<Result<_>>()?;
     config.load_map()?;
     // And every run folder: a folder that already holds a run used to stop the comparison only
     // when its job came up, after the others had trained (and printed their progress).

@@ -1,10 +1,13 @@
 //! The experiment's one configuration: every setting of a run, defaults in one place,
 //! validated once, written back resolved into every run folder.
 
+use std::ops::Deref;
 use std::path::Path;
+use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use super::seeding::random_map_of_epoch;
 use crate::agent::{RlnnConfig, TabularConfig, TemperatureSchedule};
 use crate::env::EnvConfig;
 use crate::world::{Map, MapGenerator};
@@ -32,6 +35,23 @@ impl Algo {
             Algo::Rlnn => "rlnn",
             Algo::Tabular => "tabular",
         }
+    }
+}
+
+impl FromStr for Algo {
+    type Err = Error;
+
+    /// The algo of its config name; any other name is an error naming the key `algo`.
+    fn from_str(name: &str) -> Result<Algo> {
+        Algo::ALL
+            .into_iter()
+            .find(|a| a.name() == name)
+            .ok_or_else(|| {
+                Error::config(
+                    "algo",
+                    format!("must be \"rlnn\" or \"tabular\", got {name:?}"),
+                )
+            })
     }
 }
 
@@ -114,19 +134,30 @@ impl Default for ExperimentConfig {
 }
 
 impl ExperimentConfig {
-    /// Parse a config from TOML text (missing keys take their defaults) and validate it.
-    pub fn from_toml_str(text: &str, source_name: &str) -> Result<ExperimentConfig> {
-        let config: ExperimentConfig =
-            toml::from_str(text).map_err(|e| crate::input::toml_error(&e, source_name))?;
-        config.validate().map_err(|e| e.in_source(source_name))?;
-        Ok(config)
+    /// Parse a config from TOML text (missing keys take their defaults): the schema only (an
+    /// unknown key, a wrong type), the values unchecked; [`ValidConfig::new`] checks them.
+    pub fn parse_toml(text: &str, source_name: &str) -> Result<ExperimentConfig> {
+        toml::from_str(text).map_err(|e| crate::input::toml_error(&e, source_name))
+    }
+
+    /// Read a config file, as [`ExperimentConfig::parse_toml`]: values unchecked.
+    pub fn read(path: impl AsRef<Path>) -> Result<ExperimentConfig> {
+        let path = path.as_ref();
+        let text = crate::input::read_text(path)?;
+        ExperimentConfig::parse_toml(&text, &path.display().to_string())
+    }
+
+    /// Parse and validate a config from TOML text; errors name `source_name`.
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<ValidConfig> {
+        ValidConfig::new(ExperimentConfig::parse_toml(text, source_name)?)
+            .map_err(|e| e.in_source(source_name))
     }
 
     /// Read and validate a config file.
-    pub fn load(path: impl AsRef<Path>) -> Result<ExperimentConfig> {
+    pub fn load(path: impl AsRef<Path>) -> Result<ValidConfig> {
         let path = path.as_ref();
-        let text = crate::input::read_text(path)?;
-        ExperimentConfig::from_toml_str(&text, &path.display().to_string())
+        ValidConfig::new(ExperimentConfig::read(path)?)
+            .map_err(|e| e.in_source(&path.display().to_string()))
     }
 
     /// The default config as TOML with a comment above every key (what `rlnn config` prints).
@@ -180,7 +211,9 @@ impl ExperimentConfig {
         toml::to_string(self).expect("the config always serialises")
     }
 
-    /// Check every value; errors name the dotted key.
+    /// Check every value; errors name the dotted key. The root of the config's checks: each
+    /// table's `validate(key)` checks its own keys, this adds the checks across tables. Hold the
+    /// result as a [`ValidConfig`] ([`ValidConfig::new`] calls this).
     pub fn validate(&self) -> Result<()> {
         if self.epochs == 0 {
             return Err(Error::config("epochs", "must be at least 1"));
@@ -196,8 +229,8 @@ impl ExperimentConfig {
         }
         self.exploration.validate("exploration")?;
         self.env.validate("env")?;
-        self.rlnn.validate_at("rlnn")?;
-        self.tabular.validate_at("tabular")?;
+        self.rlnn.validate("rlnn")?;
+        self.tabular.validate("tabular")?;
         if self.rlnn.network.inputs != self.env.sensors.angles_deg.len() {
             return Err(Error::config(
                 "rlnn.network.inputs",
@@ -219,12 +252,24 @@ impl ExperimentConfig {
         }
         if self.random_map_each_epoch {
             // The generator must be able to build maps for this robot: try the first one.
-            super::runner::random_map_of_epoch(self, 1)?;
+            self.map_of_epoch(1)?;
         }
         if self.algo == Algo::Tabular {
-            self.tabular.num_states(self.env.sensors.angles_deg.len())?;
+            self.tabular
+                .num_states(self.env.sensors.angles_deg.len(), "tabular")?;
         }
         Ok(())
+    }
+
+    /// The map of 1-based `epoch` when `random_map_each_epoch` is on: the generator's map for
+    /// this robot, seeded from the run seed and the epoch.
+    pub fn map_of_epoch(&self, epoch: usize) -> Result<Map> {
+        random_map_of_epoch(
+            &self.generator,
+            self.env.robot.radius(),
+            self.seed,
+            epoch,
+        )
     }
 
     /// The map this config names, loaded and validated for its robot.
@@ -232,6 +277,55 @@ impl ExperimentConfig {
         let map = Map::resolve(&self.map)?;
         map.validate(&self.map, self.env.robot.radius())?;
         Ok(map)
+    }
+}
+
+/// An [`ExperimentConfig`] whose every value passed [`ExperimentConfig::validate`]: what
+/// training, resuming and the learners take, so nothing downstream checks the config again.
+/// Read it through `Deref`; to change it, take it apart ([`ValidConfig::into_inner`]) and
+/// validate the result.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct ValidConfig(ExperimentConfig);
+
+impl ValidConfig {
+    /// `config`, if every value is valid; the error names the first key that is not.
+    pub fn new(config: ExperimentConfig) -> Result<ValidConfig> {
+        config.validate()?;
+        Ok(ValidConfig(config))
+    }
+
+    /// The plain config, to change or to store.
+    pub fn into_inner(self) -> ExperimentConfig {
+        self.0
+    }
+}
+
+impl Default for ValidConfig {
+    fn default() -> Self {
+        ValidConfig::new(ExperimentConfig::default()).expect("the defaults are valid")
+    }
+}
+
+impl Deref for ValidConfig {
+    type Target = ExperimentConfig;
+
+    fn deref(&self) -> &ExperimentConfig {
+        &self.0
+    }
+}
+
+impl AsRef<ExperimentConfig> for ValidConfig {
+    fn as_ref(&self) -> &ExperimentConfig {
+        &self.0
+    }
+}
+
+impl TryFrom<ExperimentConfig> for ValidConfig {
+    type Error = Error;
+
+    fn try_from(config: ExperimentConfig) -> Result<ValidConfig> {
+        ValidConfig::new(config)
     }
 }
 

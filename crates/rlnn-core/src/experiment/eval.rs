@@ -1,14 +1,9 @@
 //! Greedy evaluation of a trained learner (paper eq. 2): no exploration, no learning.
 
-use std::path::Path;
-
 use serde::Serialize;
 
-use super::config::ExperimentConfig;
 use super::coverage::CoverageGrid;
 use super::learner::Learner;
-use super::model::load_model;
-use super::run::files;
 use crate::agent::Agent;
 use crate::env::{Action, Env, EnvConfig};
 use crate::world::Map;
@@ -71,32 +66,4 @@ pub fn evaluate(
         steps,
         forward_share: forward as Real / steps as Real,
     })
-}
-
-/// The config and trained learner of a run folder (what `rlnn eval --model DIR` loads).
-pub fn load_run(dir: &Path) -> Result<(ExperimentConfig, Learner)> {
-    if !dir.is_dir() {
-        return Err(Error::io(
-            dir,
-            std::io::Error::new(std::io::ErrorKind::NotFound, "no such run folder"),
-        ));
-    }
-    let config = ExperimentConfig::load(dir.join(files::CONFIG))?;
-    let learner = load_model(
-        &dir.join(files::MODEL),
-        &config.rlnn,
-        &config.tabular,
-        config.env.sensors.angles_deg.len(),
-    )?;
-    if learner.algo() != config.algo {
-        return Err(Error::bad_file(
-            dir.join(files::MODEL),
-            format!(
-                "holds a {} model but config.toml says algo = {}",
-                learner.algo().name(),
-                config.algo.name()
-            ),
-        ));
-    }
-    Ok((config, learner))
 }

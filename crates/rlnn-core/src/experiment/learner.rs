@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::config::{Algo, ExperimentConfig};
+use super::config::{Algo, ValidConfig};
 use crate::agent::{Agent, RlnnAgent, TabularAgent};
 use crate::{Real, Result};
 
@@ -20,7 +20,7 @@ pub enum Learner {
 
 impl Learner {
     /// A fresh learner for `config.algo`, seeded with `seed`.
-    pub fn new(config: &ExperimentConfig, seed: u64) -> Result<Learner> {
+    pub fn new(config: &ValidConfig, seed: u64) -> Result<Learner> {
         Ok(match config.algo {
             Algo::Rlnn => Learner::Rlnn(RlnnAgent::new(config.rlnn.clone(), seed)?),
             Algo::Tabular => Learner::Tabular(TabularAgent::new(

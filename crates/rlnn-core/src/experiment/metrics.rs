@@ -9,7 +9,7 @@ use crate::Real;
 /// What one epoch of training measured. Everything here is a deterministic function of the
 /// config and seed; wall time is kept apart (see [`EpochTiming`]) so that `metrics.csv` is
 /// bit-identical across repeated and resumed runs.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EpochMetrics {
     /// 1-based epoch.
     pub epoch: usize,
@@ -92,9 +92,12 @@ pub struct EpochTiming {
     pub wall_seconds: f64,
 }
 
+/// The CSV header of `timing.csv`.
+pub const TIMING_CSV_HEADER: &str = "epoch,wall_seconds";
+
 /// The timing table as CSV text.
 pub fn timing_csv(rows: &[EpochTiming]) -> String {
-    let mut out = String::from("epoch,wall_seconds\n");
+    let mut out = format!("{TIMING_CSV_HEADER}\n");
     for row in rows {
         let _ = writeln!(out, "{},{}", row.epoch, row.wall_seconds);
     }

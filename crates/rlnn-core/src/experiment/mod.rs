@@ -1,31 +1,35 @@
-//! Experiments: configuration, the epoch runner, metrics, trajectories, checkpoints, models,
-//! evaluation, parallel comparison and sweeps.
+//! Experiments: configuration and its overrides, seeding, the epoch runner, metrics,
+//! trajectories, checkpoints, models, run folders, evaluation, parallel comparison and sweeps.
 
 mod checkpoint;
 mod compare;
 mod config;
 mod coverage;
 mod eval;
+mod folder;
 mod learner;
 mod metrics;
 mod model;
+mod overrides;
 mod run;
 mod runner;
+mod seeding;
 mod sweep;
 mod trajectory;
 
 pub use checkpoint::{load_checkpoint, payload_checksum, save_checkpoint, write_atomic};
 pub use compare::{ParallelObserver, compare, compare_csv, run_name};
-pub use config::{Algo, ExperimentConfig, KEY_DOCS, TrajectoryConfig, key_doc};
+pub use config::{Algo, ExperimentConfig, KEY_DOCS, TrajectoryConfig, ValidConfig, key_doc};
 pub use coverage::CoverageGrid;
-pub use eval::{EvalResult, evaluate, load_run};
+pub use eval::{EvalResult, evaluate};
+pub use folder::{SavedRun, load_learner, load_run, load_run_model};
 pub use learner::Learner;
-pub use metrics::{EpochMetrics, EpochTiming, metrics_csv, timing_csv};
-pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, model_bytes};
+pub use metrics::{EpochMetrics, EpochTiming, TIMING_CSV_HEADER, metrics_csv, timing_csv};
+pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file, model_bytes};
+pub use overrides::Overrides;
 pub use run::{RunOptions, RunOutput, Summary, WindowMeans, files, resume, train};
-pub use runner::{
-    EpochReport, Observer, Silent, Trainer, TrainerState, random_map_of_epoch, stream_seed,
-};
+pub use runner::{EpochReport, Observer, Silent, Trainer, TrainerState};
+pub use seeding::{AGENT_STREAM, ENV_STREAM, MAP_STREAM, random_map_of_epoch, stream_seed};
 pub use sweep::{
     Axis, MAX_TRIALS, SPEC_KEYS, SilentSweep, SweepObserver, SweepOptions, SweepReport, SweepSpec,
     TABLE_METRICS, Trial, TrialRun, TrialStatus, finished_status, mark_trial, run_sweep, run_trial,

@@ -17,7 +17,7 @@ use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
 use super::learner::Learner;
 use crate::agent::{RlnnAgent, RlnnConfig, TabularAgent, TabularConfig};
-use crate::env::Action;
+use crate::env::{Action, EnvConfig};
 use crate::nn::{Mlp, MlpShape};
 use crate::{Error, Real, Result};
 
@@ -138,12 +138,58 @@ pub fn load_model(
 ) -> Result<Learner> {
     let bytes = crate::input::read_binary(path)?;
     let (kind, tensors) = read_tensors(&bytes, path)?;
+    learner_of(path, &kind, &tensors, rlnn, tabular, inputs)
+}
+
+/// Load a model file without its run's config: the readings it takes are inferred from its
+/// tensors' shapes, the settings a file does not hold take their defaults.
+pub fn load_model_file(path: &Path) -> Result<Learner> {
+    let bytes = crate::input::read_binary(path)?;
+    let (kind, tensors) = read_tensors(&bytes, path)?;
+    // A file whose shapes say nothing is refused by `learner_of`, naming the tensor at fault
+    // against the default sensor count.
+    let inputs = inputs_of(&tensors).unwrap_or_else(|| EnvConfig::default().sensors.angles_deg.len());
+    learner_of(
+        path,
+        &kind,
+        &tensors,
+        &RlnnConfig::default(),
+        &TabularConfig::default(),
+        inputs,
+    )
+}
+
+/// The readings a model's tensors take: `w1`'s columns, or the `n` with `bins^n` rows of
+/// `q_table`; `None` if the shapes do not say.
+fn inputs_of(tensors: &TensorMap) -> Option<usize> {
+    if let Some((w1, _)) = tensors.get("w1") {
+        return (w1.len() == 2).then(|| w1[1]);
+    }
+    let states = *tensors.get("q_table")?.0.first()?;
+    let bins = tensors.get("bin_edges")?.0.first()? + 1;
+    let (mut inputs, mut n) = (0, 1usize);
+    while n < states && bins > 1 {
+        n = n.checked_mul(bins)?;
+        inputs += 1;
+    }
+    (n == states && inputs > 0).then_some(inputs)
+}
+
+/// The learner of a model file's `kind` and `tensors`, built from the given settings.
+fn learner_of(
+    path: &Path,
+    kind: &str,
+    tensors: &TensorMap,
+    rlnn: &RlnnConfig,
+    tabular: &TabularConfig,
+    inputs: usize,
+) -> Result<Learner> {
     let get = |name: &str| {
         tensors
             .get(name)
             .ok_or_else(|| Error::bad_file(path, format!("tensor `{name}` is missing")))
     };
-    match kind.as_str() {
+    match kind {
         "qnetwork" => {
             let (w1s, w1) = get("w1")?;
             let (_, b1) = get("b1")?;

@@ -6,10 +6,10 @@
 use std::path::{Path, PathBuf};
 use std::thread::JoinHandle;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::checkpoint::{checkpoint_bytes, load_checkpoint, write_atomic};
-use super::config::{Algo, ExperimentConfig};
+use super::config::{Algo, ValidConfig};
 use super::learner::Learner;
 use super::metrics::{EpochMetrics, EpochTiming, metrics_csv, timing_csv};
 use super::model::model_bytes;
@@ -40,7 +40,7 @@ pub mod files {
 #[derive(Debug)]
 pub struct RunOutput {
     /// The resolved config.
-    pub config: ExperimentConfig,
+    pub config: ValidConfig,
     /// One row per epoch.
     pub metrics: Vec<EpochMetrics>,
     /// Wall time per epoch.
@@ -56,7 +56,7 @@ pub struct RunOutput {
 }
 
 /// Means over windows of epochs, and costs.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Learner.
     pub algo: Algo,
@@ -79,7 +79,7 @@ pub struct Summary {
 }
 
 /// Means of the main metrics over some epochs.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WindowMeans {
     /// Epochs averaged.
     pub epochs: usize,
@@ -108,7 +108,7 @@ impl WindowMeans {
     }
 }
 
-fn summarise(config: &ExperimentConfig, map: &Map, state: &TrainerState) -> Summary {
+fn summarise(config: &ValidConfig, map: &Map, state: &TrainerState) -> Summary {
     let m = &state.metrics;
     let wall_seconds: f64 = state.timing.iter().map(|t| t.wall_seconds).sum();
     let steps: f64 = m.iter().map(|r| r.steps as f64).sum();
@@ -228,11 +228,10 @@ impl Drop for BackgroundWrites {
 
 /// Train `config` from scratch.
 pub fn train(
-    config: &ExperimentConfig,
+    config: &ValidConfig,
     options: &RunOptions,
     observer: &mut dyn Observer,
 ) -> Result<RunOutput> {
-    config.validate()?;
     let map = config.load_map()?;
     if let Some(dir) = &options.out {
         prepare_dir(dir, options.overwrite)?;
@@ -256,7 +255,7 @@ pub fn resume(dir: &Path, observer: &mut dyn Observer) -> Result<RunOutput> {
 /// checkpoint there may be up to `checkpoint_every - 1` epochs older (or absent); training is
 /// deterministic, so running again from it (or from scratch) to `good` rebuilds that epoch's
 /// state exactly. That costs those epochs once more, and only when a run diverges.
-fn keep_last_good(dir: &Path, config: &ExperimentConfig, good: usize) -> Result<()> {
+fn keep_last_good(dir: &Path, config: &ValidConfig, good: usize) -> Result<()> {
     let map = config.load_map()?;
     let mut trainer = match load_checkpoint(&dir.join(files::CHECKPOINT)) {
         Ok((_, state)) if state.epoch == good => return Ok(()),

@@ -6,47 +6,16 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::config::ExperimentConfig;
+use super::config::ValidConfig;
 use super::coverage::CoverageGrid;
 use super::learner::Learner;
 use super::metrics::{EpochAccumulator, EpochMetrics, EpochTiming};
+use super::seeding::{AGENT_STREAM, ENV_STREAM, stream_seed};
 use super::trajectory::{Trajectory, TrajectoryRecorder};
 use crate::agent::Agent;
 use crate::env::{Action, Env, EnvState};
 use crate::world::Map;
 use crate::{Error, Real, Result};
-
-/// Independent seeds for the run's random streams, derived from the run seed so that changing
-/// one stream's use never shifts another's (SplitMix64 finaliser of seed and stream id).
-pub fn stream_seed(seed: u64, stream: u64) -> u64 {
-    let mut z = seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-const AGENT_STREAM: u64 = 1;
-const ENV_STREAM: u64 = 2;
-const MAP_STREAM: u64 = 3;
-
-/// The map of 1-based `epoch` of a run with `random_map_each_epoch`. Rejection sampling can
-/// fail on an unlucky seed when the generator's settings are tight; the next derived seeds are
-/// tried then (still deterministic), and only a generator that fails 100 times is an error.
-pub fn random_map_of_epoch(config: &ExperimentConfig, epoch: usize) -> Result<Map> {
-    let generator = crate::world::MapGenerator {
-        robot_radius: config.env.robot.radius(),
-        ..config.generator.clone()
-    };
-    let base = stream_seed(stream_seed(config.seed, MAP_STREAM), epoch as u64);
-    let mut last = None;
-    for attempt in 0..100 {
-        match crate::world::generate_map(&generator, stream_seed(base, attempt)) {
-            Ok(map) => return Ok(map),
-            Err(e) => last = Some(e),
-        }
-    }
-    Err(last.expect("at least one attempt"))
-}
 
 /// What a progress observer sees after each epoch.
 #[derive(Debug)]
@@ -99,7 +68,7 @@ pub struct TrainerState {
 
 /// A training run in progress.
 pub struct Trainer {
-    config: ExperimentConfig,
+    config: ValidConfig,
     map: Map,
     env: Env,
     coverage: CoverageGrid,
@@ -109,9 +78,8 @@ pub struct Trainer {
 }
 
 impl Trainer {
-    /// A fresh run of `config` (validated here) on `map`.
-    pub fn new(config: &ExperimentConfig, map: &Map) -> Result<Trainer> {
-        config.validate()?;
+    /// A fresh run of `config` on `map`.
+    pub fn new(config: &ValidConfig, map: &Map) -> Result<Trainer> {
         let mut env = Env::new(map, &config.env)?;
         env.reset(Some(stream_seed(config.seed, ENV_STREAM)));
         let learner = Learner::new(config, stream_seed(config.seed, AGENT_STREAM))?;
@@ -127,12 +95,7 @@ impl Trainer {
     }
 
     /// A run continuing from `state` (a checkpoint's).
-    pub fn from_state(
-        config: &ExperimentConfig,
-        map: &Map,
-        state: TrainerState,
-    ) -> Result<Trainer> {
-        config.validate()?;
+    pub fn from_state(config: &ValidConfig, map: &Map, state: TrainerState) -> Result<Trainer> {
         if state.learner.algo() != config.algo {
             return Err(Error::config(
                 "algo",
@@ -149,7 +112,7 @@ impl Trainer {
     }
 
     fn with_state(
-        config: &ExperimentConfig,
+        config: &ValidConfig,
         map: &Map,
         env: Env,
         state: TrainerState,
@@ -173,7 +136,7 @@ impl Trainer {
     }
 
     /// The run's config.
-    pub fn config(&self) -> &ExperimentConfig {
+    pub fn config(&self) -> &ValidConfig {
         &self.config
     }
 
@@ -215,7 +178,7 @@ impl Trainer {
         let index = self.state.epoch; // 0-based
         let epoch = index + 1;
         if self.config.random_map_each_epoch {
-            self.switch_map(random_map_of_epoch(&self.config, epoch)?)?;
+            self.switch_map(self.config.map_of_epoch(epoch)?)?;
         }
         let temperature = self.config.exploration.at_epoch(index);
         let traj = &self.config.trajectories;

@@ -27,10 +27,11 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::checkpoint::write_atomic;
-use super::config::{Algo, ExperimentConfig};
+use super::config::{Algo, ExperimentConfig, ValidConfig};
 use super::metrics::EpochMetrics;
 use super::run::{RunOptions, WindowMeans, files, resume, train};
-use super::runner::{EpochReport, Observer, stream_seed};
+use super::runner::{EpochReport, Observer};
+use super::seeding::stream_seed;
 use crate::hash::fnv1a;
 use crate::world::Map;
 use crate::{Error, Result};
@@ -394,7 +395,7 @@ impl SweepSpec {
                     Some(dir) if Path::new(p).is_relative() => dir.join(p),
                     _ => PathBuf::from(p),
                 };
-                ExperimentConfig::load(&path).map_err(|e| match e {
+                ExperimentConfig::load(&path).map(ValidConfig::into_inner).map_err(|e| match e {
                     Error::Io { .. } => err("config", e.to_string()),
                     e => e,
                 })?
@@ -1058,7 +1059,7 @@ fn check_folder(dir: &Path, trial: &Trial) -> Result<()> {
     let config = dir.join(files::CONFIG);
     if config.exists() {
         let held = ExperimentConfig::load(&config)?;
-        if held != trial.config {
+        if *held != trial.config {
             return Err(Error::bad_file(
                 &config,
                 format!(
@@ -1097,7 +1098,7 @@ pub fn run_trial(trial: &Trial, out: &Path, observer: &mut dyn Observer) -> Resu
             out: Some(dir.clone()),
             overwrite: true,
         };
-        train(&trial.config, &options, observer)
+        train(&ValidConfig::new(trial.config.clone())?, &options, observer)
     };
     let status = match result {
         Ok(_) => TrialStatus::Done,
@@ -1858,7 +1859,9 @@ algos = ["rlnn", "tabular"]
     fn a_trial_rebuilt_from_its_parts_must_match_its_name() {
         let t = spec(TINY).unwrap().expand().unwrap().remove(1);
         let toml = t.config.to_toml_string();
-        let config = ExperimentConfig::from_toml_str(&toml, "t").unwrap();
+        let config = ExperimentConfig::from_toml_str(&toml, "t")
+            .unwrap()
+            .into_inner();
         let rebuilt =
             Trial::from_parts(t.index, &t.name, t.params.clone(), config.clone()).unwrap();
         assert_eq!(rebuilt, t);

@@ -29,7 +29,7 @@ impl TrajectoryKind {
 
 /// One recorded pose: where the robot was after step `step` of the epoch, or, with
 /// `collision`, where it was when a move hit something.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrajectoryPoint {
     /// 1-based step in the epoch (0: the pose the epoch began in).
     pub step: u32,

@@ -20,7 +20,7 @@ pub enum OptimizerKind {
     Adam,
 }
 
-/// Optimiser settings (the `agent.optimizer` table of a config).
+/// Optimiser settings (the `rlnn.optimizer` table of a config).
 ///
 /// Defaults will be tuned by the experiment owner; they are kept here, in one place.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -156,9 +156,10 @@ pub struct Optimizer {
 }
 
 impl Optimizer {
-    /// An optimiser with fresh state; errors if the config is invalid (keys `optimizer.*`).
+    /// An optimiser with fresh state; errors if the config is invalid (keys
+    /// `rlnn.optimizer.*`, the table it is read from).
     pub fn new(config: OptimizerConfig) -> Result<Self> {
-        config.validate("optimizer")?;
+        config.validate("rlnn.optimizer")?;
         Ok(Optimizer {
             config,
             first_moment: None,

@@ -1,0 +1,85 @@
+//! Settings given beside a config file, each replacing one key: the CLI's flags and the
+//! keywords of `rlnn.train`, resolved here once for both.
+
+use std::path::Path;
+
+use super::config::{Algo, ExperimentConfig, ValidConfig};
+use crate::{Error, Result};
+
+/// Values that replace their keys of a config (`None`: keep the config's).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// `map`: a built-in map name or a path to a map TOML file.
+    pub map: Option<String>,
+    /// `algo`.
+    pub algo: Option<Algo>,
+    /// `epochs`.
+    pub epochs: Option<usize>,
+    /// `steps_per_epoch`.
+    pub steps_per_epoch: Option<usize>,
+    /// `seed`.
+    pub seed: Option<u64>,
+    /// `checkpoint_every`.
+    pub checkpoint_every: Option<usize>,
+}
+
+impl Overrides {
+    /// The keys these overrides set.
+    pub fn keys(&self) -> Vec<&'static str> {
+        [
+            ("map", self.map.is_some()),
+            ("algo", self.algo.is_some()),
+            ("epochs", self.epochs.is_some()),
+            ("steps_per_epoch", self.steps_per_epoch.is_some()),
+            ("seed", self.seed.is_some()),
+            ("checkpoint_every", self.checkpoint_every.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(key, set)| set.then_some(key))
+        .collect()
+    }
+
+    /// `config` with these values over it, validated (once, after all of them are in). An
+    /// invalid value of a key set here is named as it was given; one of any other key also names
+    /// `source_name`, the file `config` was read from.
+    pub fn apply(self, config: ExperimentConfig, source_name: Option<&str>) -> Result<ValidConfig> {
+        let given = self.keys();
+        let mut c = config;
+        if let Some(map) = self.map {
+            c.map = map;
+        }
+        if let Some(algo) = self.algo {
+            c.algo = algo;
+        }
+        if let Some(epochs) = self.epochs {
+            c.epochs = epochs;
+        }
+        if let Some(steps) = self.steps_per_epoch {
+            c.steps_per_epoch = steps;
+        }
+        if let Some(seed) = self.seed {
+            c.seed = seed;
+        }
+        if let Some(every) = self.checkpoint_every {
+            c.checkpoint_every = every;
+        }
+        ValidConfig::new(c).map_err(|e| match (&e, source_name) {
+            (Error::InvalidConfig { key, .. }, Some(source)) if !given.contains(&key.as_str()) => {
+                e.in_source(source)
+            }
+            _ => e,
+        })
+    }
+
+    /// The config file at `path` (the defaults without one) with these values over it,
+    /// validated as [`Overrides::apply`] does.
+    pub fn resolve(self, path: Option<&Path>) -> Result<ValidConfig> {
+        match path {
+            None => self.apply(ExperimentConfig::default(), None),
+            Some(path) => {
+                let config = ExperimentConfig::read(path)?;
+                self.apply(config, Some(&path.display().to_string()))
+            }
+        }
+    }
+}
