@@ -9,10 +9,8 @@ a checkpoint of the last finished epoch, which :func:`resume` continues from, an
 
 from __future__ import annotations
 
-import csv
 import os
 import sys
-import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,20 +31,6 @@ __all__ = ["Run", "Trajectory", "train", "resume"]
 ConfigLike = Union[None, Mapping[str, Any], str, "os.PathLike[str]"]
 #: A progress callback: called after every epoch with that epoch's metrics as a dict.
 ProgressCallback = Callable[[dict[str, Any]], object]
-
-#: Column dtypes of ``metrics.csv``: counts as int64, the rest float32, the core's own types.
-METRIC_DTYPES: dict[str, type] = {
-    "epoch": np.int64,
-    "collisions": np.int64,
-    "reward": np.float32,
-    "mean_td_loss": np.float32,
-    "temperature": np.float32,
-    "forward_share": np.float32,
-    "longest_free_steps": np.int64,
-    "coverage": np.float32,
-    "steps": np.int64,
-}
-
 
 @dataclass(frozen=True)
 class Trajectory:
@@ -78,11 +62,13 @@ class Run:
         config: The resolved config, as the run folder's ``config.toml`` holds it.
         metrics: One row per epoch as numpy columns, in ``metrics.csv``'s order: ``epoch``,
             ``collisions``, ``reward``, ``mean_td_loss``, ``temperature``, ``forward_share``,
-            ``longest_free_steps``, ``coverage``, ``steps``.
+            ``longest_free_steps``, ``coverage``, ``steps`` (counts int64, the rest float32: the
+            core's own types).
         trajectories: The recorded trajectories (see ``config["trajectories"]``).
         model: The trained learner: a :class:`~rlnn.QNetwork` (``algo="rlnn"``) or a
             :class:`~rlnn.QTable` (``algo="tabular"``).
-        summary: Means over the first 10 and last 50 epochs, wall time, steps per second.
+        summary: Means over the first 10 and last 50 epochs, wall time, steps per second (empty
+            for a loaded run that did not finish).
         dir: The run folder, if the run wrote one.
         wall_seconds: Wall time of each epoch (apart from ``metrics``, which is deterministic).
     """
@@ -111,59 +97,12 @@ class Run:
     @classmethod
     def load(cls, dir: str | os.PathLike[str]) -> Run:
         """Read a run folder written by ``rlnn train`` or :func:`train` (``out=...``)."""
-        folder = Path(dir)
-        if not folder.is_dir():
-            raise _rlnn.MissingFileError(2, "no such run folder", str(folder))
-        with open(folder / "config.toml", "rb") as f:
-            config = tomllib.load(f)
-        metrics = _read_metrics(folder / "metrics.csv")
-        model: QNetwork | QTable
-        model = QTable.load(folder) if config.get("algo") == "tabular" else QNetwork.load(folder)
-        trajectories = _read_trajectories(folder / "trajectories.csv")
-        summary: dict[str, Any] = {}
-        if (folder / "summary.json").exists():
-            import json
-
-            summary = json.loads((folder / "summary.json").read_text())
-        return cls(config=config, metrics=metrics, trajectories=trajectories, model=model, summary=summary, dir=folder)
+        return _from_native(_rlnn.load_run(dir))
 
     def __repr__(self) -> str:
         algo = self.config.get("algo", "?")
         where = f", dir={str(self.dir)!r}" if self.dir else ""
         return f"Run(algo={algo!r}, seed={self.config.get('seed')}, epochs={self.epochs}{where})"
-
-
-def _read_metrics(path: Path) -> dict[str, npt.NDArray[Any]]:
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    return {name: np.array([r[name] for r in rows], dtype=np.float64).astype(dtype) for name, dtype in METRIC_DTYPES.items()}
-
-
-def _read_trajectories(path: Path) -> list[Trajectory]:
-    if not path.exists():
-        return []
-    groups: dict[tuple[int, str], list[dict[str, str]]] = {}
-    with open(path, newline="") as f:
-        for r in csv.DictReader(f):
-            groups.setdefault((int(r["epoch"]), r["kind"]), []).append(r)
-    out = []
-    for (epoch, kind), rows in groups.items():
-
-        def col(key: str, dtype: type, rows: list[dict[str, str]] = rows) -> npt.NDArray[Any]:
-            return np.array([float(r[key]) for r in rows], dtype=np.float64).astype(dtype)
-
-        out.append(
-            Trajectory(
-                epoch=epoch,
-                kind=kind,
-                step=col("step", np.int64),
-                x=col("x", np.float32),
-                y=col("y", np.float32),
-                theta=col("theta", np.float32),
-                collision=col("collision", np.int64).astype(bool),
-            )
-        )
-    return out
 
 
 def _from_native(raw: dict[str, Any]) -> Run:
@@ -172,7 +111,7 @@ def _from_native(raw: dict[str, Any]) -> Run:
         metrics=raw["metrics"],
         trajectories=[Trajectory(**t) for t in raw["trajectories"]],
         model=raw["model"],
-        summary=raw["summary"],
+        summary=raw["summary"] if raw["summary"] is not None else {},
         dir=Path(raw["dir"]) if raw["dir"] is not None else None,
         wall_seconds=raw["wall_seconds"],
     )

@@ -9,7 +9,8 @@ use rlnn_core::agent::Agent;
 use rlnn_core::env::{Action, Env};
 use rlnn_core::experiment::{
     Algo, EpochReport, ExperimentConfig, Observer, RunOptions, RunOutput, Silent, TrajectoryKind,
-    ValidConfig, compare, evaluate, files, load_model, load_run_model, model_bytes, resume,
+    ValidConfig, compare, evaluate, files, load_learner, load_model, load_model_file, load_run,
+    load_run_model, model_bytes, resume,
 };
 
 /// The core's `train` on a config built here (validated first, as every caller does).
@@ -242,6 +243,53 @@ fn model_files_round_trip_and_keep_the_documented_layout() {
             .unwrap_err()
             .to_string();
         assert!(err.contains("model.safetensors"), "{err}");
+    }
+}
+
+#[test]
+fn a_run_folder_reads_back_as_the_run_that_wrote_it() {
+    for algo in Algo::ALL {
+        let config = tiny(algo, 2);
+        let dir = tempdir(&format!("load-{}", algo.name()));
+        let out = train_into(&config, &dir).unwrap();
+        let saved = load_run(&dir).unwrap();
+        assert_eq!(saved.config, out.config);
+        assert_eq!(saved.metrics, out.metrics);
+        assert_eq!(saved.timing, out.timing);
+        assert_eq!(saved.trajectories, out.trajectories);
+        assert_eq!(saved.summary, Some(out.summary.clone()));
+        assert_eq!(model_bytes(&saved.learner), model_bytes(&out.learner));
+        // A run stopped before its end has no summary yet, and still loads.
+        std::fs::remove_file(dir.join(files::SUMMARY)).unwrap();
+        assert_eq!(load_run(&dir).unwrap().summary, None);
+        // A damaged table names its file and line.
+        let metrics = dir.join(files::METRICS);
+        let text = std::fs::read_to_string(&metrics).unwrap();
+        std::fs::write(&metrics, text.replacen("\n1,", "\n1,x", 1)).unwrap();
+        let err = load_run(&dir).unwrap_err().to_string();
+        assert!(err.contains("metrics.csv") && err.contains("line 2"), "{err}");
+    }
+}
+
+#[test]
+fn a_bare_model_file_loads_with_its_shapes_inferred() {
+    for algo in Algo::ALL {
+        let mut config = tiny(algo, 1);
+        config.epochs = 1;
+        config.env.sensors.angles_deg.truncate(6);
+        config.rlnn.network.inputs = 6;
+        config.rlnn.network.hidden = 7;
+        let out = train(&config, &RunOptions::default(), &mut Silent).unwrap();
+        let path = tempdir(&format!("bare-{}", algo.name())).with_extension("safetensors");
+        std::fs::write(&path, model_bytes(&out.learner)).unwrap();
+        let loaded = load_model_file(&path).unwrap();
+        assert_eq!(model_bytes(&loaded), model_bytes(&out.learner));
+        // The run folder's way and the bare file's way agree.
+        assert_eq!(
+            model_bytes(&load_learner(&path).unwrap()),
+            model_bytes(&out.learner)
+        );
+        let _ = std::fs::remove_file(&path);
     }
 }
 
