@@ -30,6 +30,7 @@ __all__ = [
     "train",
     "resume",
     "resolve_config",
+    "load_run",
     "expand_sweep",
     "sweep_local",
     "run_trial",
