@@ -6,9 +6,7 @@
 
 use std::path::Path;
 
-use rlnn_core::experiment::{
-    ExperimentConfig, Trainer, ValidConfig, load_checkpoint, model_bytes,
-};
+use rlnn_core::experiment::{ExperimentConfig, Trainer, ValidConfig, load_checkpoint, model_bytes};
 
 #[test]
 fn a_version_1_checkpoint_resumes_as_if_never_stopped() {

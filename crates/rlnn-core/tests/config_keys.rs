@@ -66,7 +66,12 @@ fn bad_values(value: &Value) -> Vec<Value> {
             .collect(),
         Value::Bool(b) => vec![Value::Bool(!b)],
         Value::Array(items) => {
-            let mut out = vec![json!([]), json!([0.5]), json!([0.7, 0.3]), json!([1.5, 2.5])];
+            let mut out = vec![
+                json!([]),
+                json!([0.5]),
+                json!([0.7, 0.3]),
+                json!([1.5, 2.5]),
+            ];
             if let Some(first) = items.first() {
                 for bad in bad_values(first) {
                     let mut v = items.clone();
@@ -132,8 +137,7 @@ fn every_validation_error_names_a_key_that_rlnn_config_prints() {
                     [
                         RlnnAgent::new(config.rlnn.clone(), 0).err(),
                         Optimizer::new(config.rlnn.optimizer.clone()).err(),
-                        TabularAgent::new(config.tabular.clone(), sensors, Action::COUNT, 0)
-                            .err(),
+                        TabularAgent::new(config.tabular.clone(), sensors, Action::COUNT, 0).err(),
                     ]
                     .into_iter()
                     .flatten()
@@ -173,7 +177,10 @@ fn key_docs_document_exactly_the_printed_keys() {
         .collect();
     assert!(undocumented.is_empty(), "undocumented: {undocumented:?}");
     let unknown: Vec<_> = documented.difference(&printed).collect();
-    assert!(unknown.is_empty(), "KEY_DOCS entries that are no key: {unknown:?}");
+    assert!(
+        unknown.is_empty(),
+        "KEY_DOCS entries that are no key: {unknown:?}"
+    );
 }
 
 #[test]

@@ -30,7 +30,12 @@ fn a_huge_learning_rate_stops_with_the_epoch_after_the_last_good_checkpoint() {
         out: Some(dir.clone()),
         overwrite: false,
     };
-    let err = train(&ValidConfig::new(diverging()).unwrap(), &options, &mut Silent).expect_err("must diverge");
+    let err = train(
+        &ValidConfig::new(diverging()).unwrap(),
+        &options,
+        &mut Silent,
+    )
+    .expect_err("must diverge");
     let Error::Diverged { epoch, ref message } = err else {
         panic!("expected Diverged, got {err}");
     };
@@ -68,7 +73,8 @@ fn diverged_with_checkpoints_every(k: usize, name: &str) -> (usize, String, Vec<
     };
     let mut config = diverging();
     config.checkpoint_every = k;
-    let err = train(&ValidConfig::new(config).unwrap(), &options, &mut Silent).expect_err("must diverge");
+    let err =
+        train(&ValidConfig::new(config).unwrap(), &options, &mut Silent).expect_err("must diverge");
     let Error::Diverged { epoch, message } = err else {
         panic!("expected Diverged, got {err}");
     };

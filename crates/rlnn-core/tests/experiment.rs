@@ -267,7 +267,10 @@ fn a_run_folder_reads_back_as_the_run_that_wrote_it() {
         let text = std::fs::read_to_string(&metrics).unwrap();
         std::fs::write(&metrics, text.replacen("\n1,", "\n1,x", 1)).unwrap();
         let err = load_run(&dir).unwrap_err().to_string();
-        assert!(err.contains("metrics.csv") && err.contains("line 2"), "{err}");
+        assert!(
+            err.contains("metrics.csv") && err.contains("line 2"),
+            "{err}"
+        );
     }
 }
 
@@ -457,10 +460,7 @@ fn a_fresh_random_map_each_epoch_is_seeded_and_resumable() {
     let first = config.map_of_epoch(1).unwrap();
     let second = config.map_of_epoch(2).unwrap();
     assert_ne!(first, second, "each epoch its own map");
-    assert_eq!(
-        first,
-        config.map_of_epoch(1).unwrap()
-    );
+    assert_eq!(first, config.map_of_epoch(1).unwrap());
     let whole = tempdir("random-whole");
     let parts = tempdir("random-parts");
     train_into(&config, &whole).unwrap();

@@ -308,7 +308,8 @@ fn config_errors_name_their_key() {
     };
     let err = bad_lr.validate("elsewhere").unwrap_err();
     assert!(
-        err.to_string().contains("elsewhere.optimizer.learning_rate"),
+        err.to_string()
+            .contains("elsewhere.optimizer.learning_rate"),
         "{err}"
     );
 }

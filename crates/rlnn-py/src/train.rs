@@ -161,7 +161,11 @@ struct RunParts<'a> {
     dir: Option<&'a std::path::Path>,
 }
 
-fn run_dict<'py>(py: Python<'py>, run: RunParts<'_>, learner: Learner) -> PyResult<Bound<'py, PyDict>> {
+fn run_dict<'py>(
+    py: Python<'py>,
+    run: RunParts<'_>,
+    learner: Learner,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("config", serialize_to_py(py, run.config)?)?;
     // The core's own types, so values are bit-identical to the CLI's files.

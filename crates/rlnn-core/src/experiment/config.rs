@@ -264,12 +264,7 @@ impl ExperimentConfig {
     /// The map of 1-based `epoch` when `random_map_each_epoch` is on: the generator's map for
     /// this robot, seeded from the run seed and the epoch.
     pub fn map_of_epoch(&self, epoch: usize) -> Result<Map> {
-        random_map_of_epoch(
-            &self.generator,
-            self.env.robot.radius(),
-            self.seed,
-            epoch,
-        )
+        random_map_of_epoch(&self.generator, self.env.robot.radius(), self.seed, epoch)
     }
 
     /// The map this config names, loaded and validated for its robot.

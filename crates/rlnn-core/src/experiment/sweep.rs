@@ -395,10 +395,12 @@ impl SweepSpec {
                     Some(dir) if Path::new(p).is_relative() => dir.join(p),
                     _ => PathBuf::from(p),
                 };
-                ExperimentConfig::load(&path).map(ValidConfig::into_inner).map_err(|e| match e {
-                    Error::Io { .. } => err("config", e.to_string()),
-                    e => e,
-                })?
+                ExperimentConfig::load(&path)
+                    .map(ValidConfig::into_inner)
+                    .map_err(|e| match e {
+                        Error::Io { .. } => err("config", e.to_string()),
+                        e => e,
+                    })?
             }
             Some(other) => {
                 return Err(err(
