@@ -31,6 +31,7 @@ __all__ = [
     "train",
     "resume",
     "resolve_config",
+    "load_run",
     "expand_sweep",
     "sweep_local",
     "run_trial",
@@ -241,6 +242,7 @@ def train(
     callback: Callable[[dict[str, Any]], object] | None = None,
 ) -> dict[str, Any]: ...
 def resume(dir: _Path, *, callback: Callable[[dict[str, Any]], object] | None = None) -> dict[str, Any]: ...
+def load_run(dir: _Path) -> dict[str, Any]: ...
 def resolve_config(
     config: _ConfigLike = None,
     *,

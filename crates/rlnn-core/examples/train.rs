@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release -p rlnn-core --example train [EPOCHS]` (default 5 epochs of 500 steps).
 
-use rlnn_core::experiment::{EpochMetrics, ExperimentConfig, Trainer};
+use rlnn_core::experiment::{EpochMetrics, ExperimentConfig, Trainer, ValidConfig};
 
 fn main() -> rlnn_core::Result<()> {
     let epochs = std::env::args()
@@ -16,14 +16,13 @@ fn main() -> rlnn_core::Result<()> {
 
 /// Train `epochs` epochs, printing and returning each epoch's metrics.
 pub fn train(epochs: usize) -> rlnn_core::Result<Vec<EpochMetrics>> {
-    // The paper's settings, with a shorter run.
-    let config = ExperimentConfig {
+    // The paper's settings, with a shorter run; training takes a validated config.
+    let config = ValidConfig::new(ExperimentConfig {
         epochs,
         steps_per_epoch: 500,
         seed: 1,
         ..ExperimentConfig::default()
-    };
-    config.validate()?;
+    })?;
     let map = config.load_map()?;
     let mut trainer = Trainer::new(&config, &map)?;
     let mut all = Vec::new();

@@ -10,7 +10,7 @@ use serde_json::Value;
 
 use super::axis::Axis;
 use super::keys::{closest, config_json, flatten, set, short, spec_error, type_name};
-use crate::experiment::{Algo, ExperimentConfig};
+use crate::experiment::{Algo, ExperimentConfig, ValidConfig};
 use crate::{Error, Result};
 
 /// More trials than this is almost surely a typo in a spec (a grid with one axis too many).
@@ -100,10 +100,12 @@ impl SweepSpec {
                     Some(dir) if Path::new(p).is_relative() => dir.join(p),
                     _ => PathBuf::from(p),
                 };
-                ExperimentConfig::load(&path).map_err(|e| match e {
-                    Error::Io { .. } => err("config", e.to_string()),
-                    e => e,
-                })?
+                ExperimentConfig::load(&path)
+                    .map(ValidConfig::into_inner)
+                    .map_err(|e| match e {
+                        Error::Io { .. } => err("config", e.to_string()),
+                        e => e,
+                    })?
             }
             Some(other) => {
                 return Err(err(
