@@ -28,11 +28,9 @@ import csv
 import os
 import sys
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Union
-
-import numpy as np
 
 from rlnn import _rlnn
 from rlnn.training import ConfigLike, ProgressCallback, Run
@@ -232,15 +230,6 @@ def _seed_list(seeds: int | Iterable[int]) -> list[int]:
     return listed
 
 
-def _load_run(dir: Path) -> Run:
-    """The run folder ``dir`` as :func:`~rlnn.train` returns it: the config resolved by the core
-    (every key, as ``train`` gives it), the wall times too."""
-    run = Run.load(dir)
-    with open(dir / "timing.csv", newline="") as f:
-        walls = np.array([float(r["wall_seconds"]) for r in csv.DictReader(f)], dtype=np.float64)
-    return replace(run, config=_rlnn.resolve_config(dir / "config.toml"), wall_seconds=walls)
-
-
 def compare(
     config: ConfigLike = None,
     *,
@@ -301,7 +290,7 @@ def compare(
         workers=workers,
         callback=callback,
     )
-    return [_load_run(Path(d)) for d in report["runs"]]
+    return [Run.load(d) for d in report["runs"]]
 
 
 def _write_parquet(table: Path) -> Path | None:
