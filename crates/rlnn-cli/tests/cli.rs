@@ -1,49 +1,26 @@
 //! The `rlnn` binary: commands succeed with exit 0, bad input ends with one line on stderr and
 //! exit code 2, never a panic.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn rlnn(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rlnn"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use common::{assert_usage_error, rlnn, rlnn_command, rlnn_ok, stderr, wait_for};
 
 fn tempdir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rlnn-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// Exit code 2 and exactly one line on stderr mentioning every needle.
-fn assert_usage_error(out: &Output, needles: &[&str]) {
-    let err = stderr(out);
-    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "`{n}` missing from: {err}");
-    }
+    common::tempdir("cli", name)
 }
 
 #[test]
 fn maps_and_map_check() {
-    let out = rlnn(&["maps"]);
-    assert!(out.status.success());
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = rlnn_ok(&["maps"]);
     assert!(
         text.contains("paper") && text.contains("15 obstacles"),
         "{text}"
     );
-    let out = rlnn(&["map", "check", "paper"]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = rlnn_ok(&["map", "check", "paper"]);
     assert!(
         text.contains("8 x 8 m") && text.contains("free area"),
         "{text}"
@@ -86,19 +63,28 @@ fn map_gen_writes_a_valid_map() {
         file.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let check = rlnn(&["map", "check", file.to_str().unwrap()]);
-    assert!(check.status.success());
-    assert!(String::from_utf8_lossy(&check.stdout).contains("obstacles  9"));
+    assert!(rlnn_ok(&["map", "check", file.to_str().unwrap()]).contains("obstacles  9"));
 }
 
 #[test]
 fn bench_env_prints_json() {
-    let out = rlnn(&["bench", "env", "--steps", "20000", "--json"]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let json = |args: &[&str]| -> serde_json::Value {
+        serde_json::from_str(&rlnn_ok(&[&["bench", "env", "--json"], args].concat())).unwrap()
+    };
+    let v = json(&["--steps", "20000"]);
     assert_eq!(v["steps"], 20000);
     assert_eq!(v["map"], "paper");
     assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
+    // The vector mode rounds up to whole calls of one step per world.
+    let v = json(&["--steps", "1000", "--worlds", "64"]);
+    assert_eq!(
+        (v["worlds"].clone(), v["steps"].clone()),
+        (64.into(), 1024.into())
+    );
+    assert_usage_error(
+        &rlnn(&["bench", "env", "--worlds", "0"]),
+        &["--worlds must be 1 to 65536, got 0"],
+    );
 }
 
 #[test]
@@ -170,28 +156,22 @@ fn bad_train_input_exits_2_before_training() {
     let dir = tempdir("badcfg");
     std::fs::create_dir_all(&dir).unwrap();
     let cfg = dir.join("c.toml");
-    std::fs::write(&cfg, "[rlnn]\ngama = 0.9\n").unwrap();
-    assert_usage_error(
-        &rlnn(&[
+    let out = dir.join("r");
+    let train_with = |config: &str| {
+        std::fs::write(&cfg, config).unwrap();
+        rlnn(&[
             "train",
             "--config",
             cfg.to_str().unwrap(),
             "--out",
-            dir.join("r").to_str().unwrap(),
-        ]),
+            out.to_str().unwrap(),
+        ])
+    };
+    assert_usage_error(
+        &train_with("[rlnn]\ngama = 0.9\n"),
         &["c.toml", "unknown field `gama`"],
     );
-    std::fs::write(&cfg, "[rlnn]\ngamma = 1.5\n").unwrap();
-    assert_usage_error(
-        &rlnn(&[
-            "train",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            dir.join("r").to_str().unwrap(),
-        ]),
-        &["rlnn.gamma"],
-    );
+    assert_usage_error(&train_with("[rlnn]\ngamma = 1.5\n"), &["rlnn.gamma"]);
     assert!(!dir.join("r").exists(), "nothing written before the error");
     assert_usage_error(
         &rlnn(&[
@@ -228,9 +208,7 @@ fn bad_train_input_exits_2_before_training() {
 
 #[test]
 fn config_prints_every_key_commented() {
-    let out = rlnn(&["config"]);
-    assert!(out.status.success());
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = rlnn_ok(&["config"]);
     assert!(
         text.contains("# Epochs to train [4.2: 500].\nepochs = 500"),
         "{text}"
@@ -255,24 +233,28 @@ fn ctrl_c_stops_at_an_epoch_boundary_and_the_run_resumes_bit_identically() {
             out.to_str().unwrap().to_string(),
         ]
     };
-    let child = Command::new(env!("CARGO_BIN_EXE_rlnn"))
+    let mut child = rlnn_command()
         .args(args(&stopped))
-        .stderr(std::process::Stdio::piped())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    // Ctrl-C goes once the first progress line is out: the handler is in place and epochs are
+    // left (the line comes well before the last epoch), so the signal comes before the end.
+    // (metrics.csv cannot tell: without checkpoints it is written only when the run stops.)
+    let mut progress = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut first = String::new();
+    std::io::BufRead::read_line(&mut progress, &mut first).unwrap();
+    assert!(first.contains("epoch"), "not a progress line: {first:?}");
     let status = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
-    let out = child.wait_with_output().unwrap();
-    let err = stderr(&out);
-    if out.status.success() {
-        // The machine was fast enough to finish first: nothing to resume, still a valid run.
-        return;
-    }
-    assert_eq!(out.status.code(), Some(130), "{err}");
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut progress, &mut rest).unwrap();
+    let code = child.wait().unwrap().code();
+    let err = first + &rest;
+    assert_eq!(code, Some(130), "{err}");
     assert!(
         err.contains("interrupted after epoch") && err.contains("--resume"),
         "{err}"
@@ -299,4 +281,43 @@ fn ctrl_c_stops_at_an_epoch_boundary_and_the_run_resumes_bit_identically() {
             "{f}"
         );
     }
+}
+
+/// Make a FIFO at `path` with mkfifo(1) (the tests deny unsafe code, so no libc call).
+fn mkfifo(path: &Path) {
+    let made = Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success(), "mkfifo {}", path.display());
+}
+
+#[test]
+fn a_fifo_given_as_any_input_file_is_refused_with_one_line() {
+    // Opening a FIFO for reading waits for a writer: every command given one hung forever.
+    let dir = tempdir("fifo");
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("input.toml");
+    mkfifo(&fifo);
+    let fifo = fifo.to_str().unwrap();
+    let out = dir.join("r");
+    let out = out.to_str().unwrap();
+    for args in [
+        vec!["train", "--config", fifo, "--out", out],
+        vec!["train", "--map", fifo, "--out", out],
+        vec!["map", "check", fifo],
+        vec!["sweep", fifo, "--out", out],
+    ] {
+        let child = rlnn_command()
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let done = wait_for(child, Duration::from_secs(30));
+        let done = done.unwrap_or_else(|| panic!("`rlnn {}` hung on a FIFO", args.join(" ")));
+        assert_usage_error(&done, &[fifo, "not a regular file"]);
+    }
+    assert!(!Path::new(out).exists(), "nothing written before the error");
+    let _ = std::fs::remove_dir_all(&dir);
 }

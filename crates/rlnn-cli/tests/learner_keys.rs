@@ -24,7 +24,7 @@ fn train_with(config: &str, name: &str) -> std::process::Output {
 fn bad_values_of_the_new_keys_exit_2_with_one_line_naming_the_key() {
     let cases = [
         ("[rlnn]\ncollision_share = 1.5\ncollision_memory = 100\n", "rlnn.collision_share"),
-        ("[rlnn]\ncollision_share = 0.5\n", "rlnn.collision_share"),
+        ("[rlnn]\ncollision_memory = 0\ncollision_share = 0.5\n", "rlnn.collision_share"),
         ("[rlnn]\nhuber_delta = -1.0\n", "rlnn.huber_delta"),
         ("[rlnn]\nloss = \"cubic\"\n", "loss"),
         ("[rlnn]\ndouble_q = true\ntarget_sync_every = 0\n", "rlnn.double_q"),

@@ -141,7 +141,7 @@ fn corrupt_rlnn_checkpoints_are_rejected() {
         "no target network"
     );
     let err = edit("gamma = 0.9", "gamma = 2.0").unwrap_err();
-    assert!(err.to_string().contains(".gamma"), "{err}");
+    assert!(err.to_string().contains("rlnn.gamma"), "{err}");
     // The first learning_rate is agent.optimizer's; the optimiser's own copy then disagrees.
     let err = edit("learning_rate = 0.05", "learning_rate = 0.5").unwrap_err();
     assert!(err.to_string().contains("optimizer"), "{err}");

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
     Algo, COMPARE_TABLE, ExperimentConfig, RunOptions, Silent, SilentSweep, SweepObserver,
-    SweepOptions, Trial, compare, compare_trials, files, train,
+    SweepOptions, Trial, ValidConfig, compare, compare_trials, files, train,
 };
 
 fn config() -> ExperimentConfig {
@@ -76,11 +76,12 @@ fn compare_runs_both_learners_and_writes_one_table_of_their_metrics() {
     // The same run alone gives the same files: the engine changes nothing.
     let alone = tempdir("alone");
     train(
-        &ExperimentConfig {
+        &ValidConfig::new(ExperimentConfig {
             algo: Algo::Tabular,
             seed: 1,
             ..config()
-        },
+        })
+        .unwrap(),
         &RunOptions {
             out: Some(alone.clone()),
             overwrite: false,

@@ -228,7 +228,7 @@ fn bad_values_of_the_new_keys_name_their_key() {
         ),
     ];
     for (config, key) in cases {
-        let message = config.validate_at("rlnn").unwrap_err().to_string();
+        let message = config.validate("rlnn").unwrap_err().to_string();
         assert!(message.contains(key), "{message} should name {key}");
     }
 }

@@ -521,7 +521,9 @@ fn a_diverging_trial_is_finished_as_diverged_and_the_sweep_goes_on() {
 fn a_trial_rebuilt_from_its_parts_must_match_its_name() {
     let t = spec(TINY).unwrap().expand().unwrap().remove(1);
     let toml = t.config.to_toml_string();
-    let config = ExperimentConfig::from_toml_str(&toml, "t").unwrap();
+    let config = ExperimentConfig::from_toml_str(&toml, "t")
+        .unwrap()
+        .into_inner();
     let rebuilt = Trial::from_parts(t.index, &t.name, t.params.clone(), config.clone()).unwrap();
     assert_eq!(rebuilt, t);
     assert!(Trial::from_parts(2, &t.name, t.params.clone(), config).is_err());
@@ -570,10 +572,18 @@ fn the_backend_options_are_distinct_and_require_only_options_of_the_table() {
     let flags: Vec<&str> = SWEEP_OPTIONS.iter().map(|o| o.flag).collect();
     for (i, o) in SWEEP_OPTIONS.iter().enumerate() {
         assert!(!flags[..i].contains(&o.flag), "{} twice", o.flag);
-        assert!(!o.flag.starts_with('-') && !o.flag.contains('_'), "{}", o.flag);
+        assert!(
+            !o.flag.starts_with('-') && !o.flag.contains('_'),
+            "{}",
+            o.flag
+        );
         assert_eq!(o.keyword(), o.flag.replace('-', "_"));
         if let Some(other) = o.requires {
-            assert!(flags.contains(&other), "{} requires unknown {other}", o.flag);
+            assert!(
+                flags.contains(&other),
+                "{} requires unknown {other}",
+                o.flag
+            );
         }
         if let OptionKind::Choice(words) = o.kind {
             assert!(!words.is_empty(), "{}", o.flag);

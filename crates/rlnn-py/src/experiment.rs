@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rlnn_core::experiment::{
     Algo, ExperimentConfig, SweepOptions, compare as compare_core, compare_trials,
-    evaluate as evaluate_core, load_run,
+    evaluate as evaluate_core, load_run_model,
 };
 use rlnn_core::world::{MapGenerator, generate_map as generate_core};
 
@@ -74,7 +74,7 @@ pub fn evaluate<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let map = map.map(resolve_map).transpose()?;
     let result = detach_guarded(py, move || -> rlnn_core::Result<_> {
-        let (config, learner) = load_run(&run_dir)?;
+        let (config, learner) = load_run_model(&run_dir)?;
         let map = match map {
             Some(m) => m,
             None => config.load_map()?,

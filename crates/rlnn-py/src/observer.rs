@@ -18,7 +18,7 @@ use rlnn_core::experiment::{
     EpochReport, Observer, SweepObserver, SweepReport, Trial, TrialRun, TrialStatus,
 };
 
-use crate::convert::serialize_to_py;
+use crate::columns::row_dict;
 use crate::errors::{CoreError, guarded};
 
 /// Progress callbacks and stops of a run, or of many runs at once (it is shared by the pool's
@@ -105,7 +105,7 @@ impl PyObserver {
             let outcome = py.check_signals().and_then(|()| match &self.on_epoch {
                 None => Ok(true),
                 Some(cb) => {
-                    let d = serialize_to_py(py, report.metrics)?.cast_into::<PyDict>()?;
+                    let d = row_dict(py, report.metrics)?;
                     d.set_item("epochs", report.epochs)?;
                     d.set_item("wall_seconds", report.wall_seconds)?;
                     tag(&d)?;

@@ -12,7 +12,8 @@ pub fn compare(args: CompareArgs) -> CommandResult {
     if args.seeds == 0 {
         return Err("--seeds must be at least 1".into());
     }
-    let config = super::train::resolve_config(&args.run).map_err(|e| e.to_string())?;
+    let (config, _) =
+        super::train::resolve_config(&args.run, None, None).map_err(|e| e.to_string())?;
     let seeds: Vec<u64> = (0..args.seeds).collect();
     let trials =
         experiment::compare_trials(&config, &Algo::ALL, &seeds).map_err(|e| e.to_string())?;

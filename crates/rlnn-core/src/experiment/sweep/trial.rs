@@ -9,7 +9,7 @@ use serde_json::Value;
 
 use super::{Trial, sweep_files};
 use crate::experiment::{
-    Algo, ExperimentConfig, Observer, RunOptions, files, resume, train, write_atomic,
+    Algo, ExperimentConfig, Observer, RunOptions, ValidConfig, files, resume, train, write_atomic,
 };
 use crate::{Error, Result};
 
@@ -102,7 +102,7 @@ pub(super) fn check_folder(dir: &Path, trial: &Trial) -> Result<()> {
     let config = dir.join(files::CONFIG);
     if config.exists() {
         let held = ExperimentConfig::load(&config)?;
-        if held != trial.config {
+        if *held != trial.config {
             return Err(Error::InvalidArgument(format!(
                 "{} already holds a run of another config than trial {}; remove the folder, or overwrite it, to rerun it",
                 dir.display(),
@@ -159,7 +159,7 @@ pub(super) fn run_trial_in(
             out: Some(dir.clone()),
             overwrite: true,
         };
-        train(&trial.config, &options, observer)
+        train(&ValidConfig::new(trial.config.clone())?, &options, observer)
     };
     let status = match result {
         Ok(_) => TrialStatus::Done,
