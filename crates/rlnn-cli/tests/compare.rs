@@ -89,7 +89,10 @@ fn compare_prints_and_writes_a_summary_with_intervals() {
     let printed = String::from_utf8_lossy(&run.stdout).into_owned();
     let written = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert_eq!(printed, written);
-    let rows: Vec<&str> = written.lines().filter(|l| l.starts_with("| rlnn") || l.starts_with("| tabular")).collect();
+    let rows: Vec<&str> = written
+        .lines()
+        .filter(|l| l.starts_with("| rlnn") || l.starts_with("| tabular"))
+        .collect();
     assert_eq!(rows.len(), 2, "{written}");
     for row in rows {
         // learner, runs, clean, then four "estimate [low, high]" cells.
@@ -97,13 +100,19 @@ fn compare_prints_and_writes_a_summary_with_intervals() {
         assert_eq!(cells[1], "2", "{row}");
         for cell in &cells[3..7] {
             let numbers: Vec<f64> = cell
-                .split(|c: char| c == '[' || c == ']' || c == ',')
+                .split(['[', ']', ','])
                 .filter_map(|n| n.trim().parse().ok())
                 .collect();
             assert_eq!(numbers.len(), 3, "{cell}");
-            assert!(numbers[1] <= numbers[0] && numbers[0] <= numbers[2], "{cell}");
+            assert!(
+                numbers[1] <= numbers[0] && numbers[0] <= numbers[2],
+                "{cell}"
+            );
         }
     }
-    assert!(written.contains("Probability that an RLNN run beats a tabular run"), "{written}");
+    assert!(
+        written.contains("Probability that an RLNN run beats a tabular run"),
+        "{written}"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -9,13 +9,23 @@ fn train_with(config: &str, name: &str) -> std::process::Output {
     let path = dir.join("config.toml");
     std::fs::write(&path, config).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_rlnn"))
-        .args(["train", "--epochs", "1", "--steps-per-epoch", "10", "--config"])
+        .args([
+            "train",
+            "--epochs",
+            "1",
+            "--steps-per-epoch",
+            "10",
+            "--config",
+        ])
         .arg(&path)
         .arg("--out")
         .arg(dir.join("run"))
         .output()
         .unwrap();
-    assert!(!dir.join("run").join("metrics.csv").exists(), "{name}: trained anyway");
+    assert!(
+        !dir.join("run").join("metrics.csv").exists(),
+        "{name}: trained anyway"
+    );
     let _ = std::fs::remove_dir_all(&dir);
     out
 }
@@ -23,12 +33,24 @@ fn train_with(config: &str, name: &str) -> std::process::Output {
 #[test]
 fn bad_values_of_the_new_keys_exit_2_with_one_line_naming_the_key() {
     let cases = [
-        ("[rlnn]\ncollision_share = 1.5\ncollision_memory = 100\n", "rlnn.collision_share"),
-        ("[rlnn]\ncollision_memory = 0\ncollision_share = 0.5\n", "rlnn.collision_share"),
+        (
+            "[rlnn]\ncollision_share = 1.5\ncollision_memory = 100\n",
+            "rlnn.collision_share",
+        ),
+        (
+            "[rlnn]\ncollision_memory = 0\ncollision_share = 0.5\n",
+            "rlnn.collision_share",
+        ),
         ("[rlnn]\nhuber_delta = -1.0\n", "rlnn.huber_delta"),
         ("[rlnn]\nloss = \"cubic\"\n", "loss"),
-        ("[rlnn]\ndouble_q = true\ntarget_sync_every = 0\n", "rlnn.double_q"),
-        ("[env.reward]\nright_forward = inf\n", "env.reward.right_forward"),
+        (
+            "[rlnn]\ndouble_q = true\ntarget_sync_every = 0\n",
+            "rlnn.double_q",
+        ),
+        (
+            "[env.reward]\nright_forward = inf\n",
+            "env.reward.right_forward",
+        ),
         ("[rlnn]\ncollision_memory = -3\n", "collision_memory"),
     ];
     for (i, (config, key)) in cases.iter().enumerate() {
@@ -48,14 +70,28 @@ fn the_new_keys_train_when_valid() {
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("c.toml"), config).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_rlnn"))
-        .args(["train", "-q", "--epochs", "2", "--steps-per-epoch", "50", "--config"])
+        .args([
+            "train",
+            "-q",
+            "--epochs",
+            "2",
+            "--steps-per-epoch",
+            "50",
+            "--config",
+        ])
         .arg(dir.join("c.toml"))
         .arg("--out")
         .arg(dir.join("run"))
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let resolved = std::fs::read_to_string(dir.join("run/config.toml")).unwrap();
-    assert!(resolved.contains("collision_memory = 100") && resolved.contains("right_forward = 0.0"));
+    assert!(
+        resolved.contains("collision_memory = 100") && resolved.contains("right_forward = 0.0")
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

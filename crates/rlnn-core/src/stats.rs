@@ -30,7 +30,11 @@ pub struct Interval {
 
 impl std::fmt::Display for Interval {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{:.3} [{:.3}, {:.3}]", self.estimate, self.low, self.high)
+        write!(
+            f,
+            "{:.3} [{:.3}, {:.3}]",
+            self.estimate, self.low, self.high
+        )
     }
 }
 
@@ -140,7 +144,10 @@ mod tests {
         let y = [0.0, 0.5, 0.2, 0.0, 1.0, 0.3, 0.0, 0.7, 0.0, 0.1];
         let close = |i: Interval, (e, lo, hi): (f64, f64, f64), tol: f64| {
             assert!((i.estimate - e).abs() < 1e-3, "{i} vs {e}");
-            assert!((i.low - lo).abs() < tol && (i.high - hi).abs() < tol, "{i} vs [{lo}, {hi}]");
+            assert!(
+                (i.low - lo).abs() < tol && (i.high - hi).abs() < tol,
+                "{i} vs [{lo}, {hi}]"
+            );
         };
         close(bootstrap(&x, mean, 1).unwrap(), (0.360, 0.050, 0.768), 0.04);
         close(bootstrap(&x, iqm, 1).unwrap(), (0.070, 0.000, 0.587), 0.06);

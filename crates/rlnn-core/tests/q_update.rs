@@ -200,7 +200,10 @@ fn learning_starts_delays_training() {
     let mut agent = RlnnAgent::new(cfg, 18).unwrap();
     let initial = agent.network().clone();
     for _ in 0..4 {
-        assert_eq!(agent.learn(Transition::new(&OBS, 0, 0.02, &NEXT, false)), 0.0);
+        assert_eq!(
+            agent.learn(Transition::new(&OBS, 0, 0.02, &NEXT, false)),
+            0.0
+        );
     }
     assert_eq!(agent.network(), &initial);
     assert_eq!(agent.updates(), 0);

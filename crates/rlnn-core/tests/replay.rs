@@ -13,7 +13,13 @@ fn obs(i: usize) -> [Real; 2] {
 fn filled(capacity: usize, pushes: usize) -> ReplayBuffer {
     let mut buffer = ReplayBuffer::new(2, capacity).unwrap();
     for i in 0..pushes {
-        buffer.push(Transition::new(&obs(i), i % 5, i as Real * 0.1, &obs(i + 1), i % 4 == 3));
+        buffer.push(Transition::new(
+            &obs(i),
+            i % 5,
+            i as Real * 0.1,
+            &obs(i + 1),
+            i % 4 == 3,
+        ));
     }
     buffer
 }

@@ -51,7 +51,9 @@ fn the_per_action_keys_parse_and_are_checked_by_name() {
     let keys: Vec<&String> = value["env"]["reward"].as_table().unwrap().keys().collect();
     assert_eq!(keys, ["collision", "forward", "rotation"]);
     assert_eq!(
-        ExperimentConfig::from_toml_str(&text, "test").unwrap().into_inner(),
+        ExperimentConfig::from_toml_str(&text, "test")
+            .unwrap()
+            .into_inner(),
         ExperimentConfig::default()
     );
     let err = ExperimentConfig::from_toml_str("[env.reward]\nleft_rotation = nan\n", "test")

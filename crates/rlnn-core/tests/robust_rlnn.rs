@@ -6,7 +6,9 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rlnn_core::Real;
 use rlnn_core::agent::{Agent, LossKind, RlnnAgent, RlnnConfig, Transition};
-use rlnn_core::nn::{Mlp, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig, TdLoss};
+use rlnn_core::nn::{
+    Mlp, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig, TdLoss,
+};
 
 fn random_obs(rng: &mut Pcg64) -> [Real; 8] {
     std::array::from_fn(|_| rng.random::<Real>())
@@ -115,12 +117,24 @@ fn double_q_values_the_trained_networks_choice_with_the_target_network() {
     let mut agent = RlnnAgent::new(config, 4).unwrap();
     let mut rng = Pcg64::seed_from_u64(8);
     feed(&mut agent, &mut rng, 300, 10);
-    let (net, target) = (agent.network().clone(), agent.target_network().unwrap().clone());
+    let (net, target) = (
+        agent.network().clone(),
+        agent.target_network().unwrap().clone(),
+    );
     let (x, y) = (random_obs(&mut rng), random_obs(&mut rng));
     let online_next = q(&net, &y);
-    let choice = (0..5).fold(0, |b, a| if online_next[a] > online_next[b] { a } else { b });
+    let choice = (0..5).fold(0, |b, a| {
+        if online_next[a] > online_next[b] {
+            a
+        } else {
+            b
+        }
+    });
     let target_next = q(&target, &y);
-    let best_by_target = target_next.iter().copied().fold(Real::NEG_INFINITY, Real::max);
+    let best_by_target = target_next
+        .iter()
+        .copied()
+        .fold(Real::NEG_INFINITY, Real::max);
     assert_ne!(
         target_next[choice], best_by_target,
         "pick a case where double Q-learning differs from eq. 4's max"
@@ -130,7 +144,11 @@ fn double_q_values_the_trained_networks_choice_with_the_target_network() {
 
     let loss = agent.learn(Transition::new(&x, 2, 0.02, &y, false));
 
-    assert!((loss - 0.5 * e * e).abs() < 1e-6, "loss {loss}, expected {}", 0.5 * e * e);
+    assert!(
+        (loss - 0.5 * e * e).abs() < 1e-6,
+        "loss {loss}, expected {}",
+        0.5 * e * e
+    );
 }
 
 #[test]
@@ -141,7 +159,10 @@ fn double_q_needs_a_target_network() {
         ..RlnnConfig::default()
     };
     let message = RlnnAgent::new(config, 0).unwrap_err().to_string();
-    assert!(message.contains("double_q") && message.contains("target_sync_every"), "{message}");
+    assert!(
+        message.contains("double_q") && message.contains("target_sync_every"),
+        "{message}"
+    );
 }
 
 /// Gradients of one sample whose TD error is `e`, under `loss`.
@@ -170,7 +191,10 @@ fn the_huber_loss_is_the_squared_loss_inside_delta_and_linear_beyond() {
     // The slope is clipped from 2 to 0.5: every gradient a quarter of the squared loss's.
     for (h, s) in big_h_grads.tensors().iter().zip(big_sq_grads.tensors()) {
         for (h, s) in h.iter().zip(s) {
-            assert!((h - s / 4.0).abs() <= 1e-6 * s.abs().max(1e-3), "{h} vs {s} / 4");
+            assert!(
+                (h - s / 4.0).abs() <= 1e-6 * s.abs().max(1e-3),
+                "{h} vs {s} / 4"
+            );
         }
     }
 }
@@ -208,20 +232,38 @@ fn the_learning_rate_halves_every_half_life() {
     }
     assert!((optimizer.learning_rate() - 0.01).abs() < 1e-7);
     let constant = Optimizer::new(OptimizerConfig::default()).unwrap();
-    assert_eq!(constant.learning_rate(), OptimizerConfig::default().learning_rate);
+    assert_eq!(
+        constant.learning_rate(),
+        OptimizerConfig::default().learning_rate
+    );
 }
 
 #[test]
 fn bad_values_of_the_new_keys_name_their_key() {
     let cases: Vec<(RlnnConfig, &str)> = vec![
-        (RlnnConfig { huber_delta: 0.0, ..RlnnConfig::default() }, "rlnn.huber_delta"),
-        (RlnnConfig { huber_delta: Real::NAN, ..RlnnConfig::default() }, "rlnn.huber_delta"),
+        (
+            RlnnConfig {
+                huber_delta: 0.0,
+                ..RlnnConfig::default()
+            },
+            "rlnn.huber_delta",
+        ),
+        (
+            RlnnConfig {
+                huber_delta: Real::NAN,
+                ..RlnnConfig::default()
+            },
+            "rlnn.huber_delta",
+        ),
         (with_memory(10, 1.0), "rlnn.collision_share"),
         (with_memory(10, -0.1), "rlnn.collision_share"),
         (with_memory(0, 0.25), "rlnn.collision_share"),
         (
             RlnnConfig {
-                optimizer: OptimizerConfig { lr_half_life: Some(0), ..OptimizerConfig::default() },
+                optimizer: OptimizerConfig {
+                    lr_half_life: Some(0),
+                    ..OptimizerConfig::default()
+                },
                 ..RlnnConfig::default()
             },
             "rlnn.optimizer.lr_half_life",

@@ -24,8 +24,20 @@ pub struct Transition<'a> {
 
 impl<'a> Transition<'a> {
     /// The transition from `obs` by `action` to `next_obs`.
-    pub fn new(obs: &'a [Real], action: usize, reward: Real, next_obs: &'a [Real], terminal: bool) -> Self {
-        Transition { obs, action, reward, next_obs, terminal }
+    pub fn new(
+        obs: &'a [Real],
+        action: usize,
+        reward: Real,
+        next_obs: &'a [Real],
+        terminal: bool,
+    ) -> Self {
+        Transition {
+            obs,
+            action,
+            reward,
+            next_obs,
+            terminal,
+        }
     }
 }
 

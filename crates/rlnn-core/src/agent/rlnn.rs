@@ -496,7 +496,12 @@ impl RlnnAgent {
                 best
             }));
             let q_next = bootstrap_net.forward_batch(&batch.next_obs, ws);
-            targets.extend(next_actions.iter().enumerate().map(|(b, &a)| q_next[(b, a)]));
+            targets.extend(
+                next_actions
+                    .iter()
+                    .enumerate()
+                    .map(|(b, &a)| q_next[(b, a)]),
+            );
         } else {
             let q_next = bootstrap_net.forward_batch(&batch.next_obs, ws);
             // max_a Q(next, a) of every sample, a column (contiguous over the batch) at a time;

@@ -6,8 +6,8 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use super::Agent;
-use super::replay::Transition;
 use super::boltzmann::{greedy, sample_boltzmann};
+use super::replay::Transition;
 use crate::{Error, Real, Result};
 
 /// Most states a table may have (2^24): 8 readings at 8 bins, times 5 actions of f32, is already

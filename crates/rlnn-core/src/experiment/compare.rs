@@ -133,7 +133,8 @@ pub fn compare_summary(trials: &[Trial], out: &Path) -> Result<String> {
         }
         let metrics = read_metrics(&dir.join(super::files::METRICS))?;
         let tail = &metrics[metrics.len().saturating_sub(LAST)..];
-        let mean = |f: fn(&EpochMetrics) -> f64| tail.iter().map(f).sum::<f64>() / tail.len() as f64;
+        let mean =
+            |f: fn(&EpochMetrics) -> f64| tail.iter().map(f).sum::<f64>() / tail.len() as f64;
         let collisions = mean(|m| m.collisions as f64);
         let reward = mean(|m| m.reward as f64);
         match by_algo.iter_mut().find(|(a, ..)| *a == trial.config.algo) {
