@@ -12,15 +12,26 @@ import pytest
 import rlnn
 from rlnn.experiments import paper, plotting
 
-EPOCHS, STEPS, SEEDS = 3, 100, 2
+EPOCHS, STEPS, SEEDS, FIRST = 3, 100, 2, 100
+SEED_LIST = list(range(FIRST, FIRST + SEEDS))
+# A small normal-RL table keeps the test fast; the coarse table beside it.
+NORMAL_BINS, COARSE_BINS = 4, 2
+#: Each learner of the figures and the folder its runs are in.
+FOLDERS = {"rlnn": ("runs", "rlnn"), "tabular": ("runs", "tabular"), "coarse": ("coarse", "tabular")}
 
 
 @pytest.fixture(scope="module")
 def reproduction(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("paper")
     argv = ["--seeds", str(SEEDS), "--epochs", str(EPOCHS), "--steps-per-epoch", str(STEPS), "--out", str(out), "--gif-steps", "20", "--quiet"]
+    argv += ["--normal-bins", str(NORMAL_BINS), "--coarse-bins", str(COARSE_BINS)]
     assert paper.main(argv) == 0
     return out
+
+
+def load(reproduction: Path, key: str, seed: int) -> rlnn.Run:
+    folder, algo = FOLDERS[key]
+    return rlnn.Run.load(reproduction / folder / f"{algo}-seed{seed}")
 
 
 def test_every_file_is_written(reproduction: Path) -> None:
@@ -37,26 +48,40 @@ def test_every_file_is_written(reproduction: Path) -> None:
         path = reproduction / name
         assert path.exists() and path.stat().st_size > 0, name
     assert (reproduction / "trained.gif").read_bytes()[:6] in (b"GIF87a", b"GIF89a")
-    for algo in paper.ALGOS:
-        for seed in range(SEEDS):
-            assert (reproduction / "runs" / f"{algo}-seed{seed}" / "metrics.csv").exists()
+    for folder, algo in FOLDERS.values():
+        for seed in SEED_LIST:
+            assert (reproduction / folder / f"{algo}-seed{seed}" / "metrics.csv").exists()
+    assert load(reproduction, "tabular", FIRST).config["tabular"]["bins"] == NORMAL_BINS
+    assert load(reproduction, "coarse", FIRST).config["tabular"]["bins"] == COARSE_BINS
 
 
 def test_figure_8_data_has_one_value_per_epoch_per_seed(reproduction: Path) -> None:
     with open(reproduction / "compare.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    assert len(rows) == len(paper.ALGOS) * SEEDS * EPOCHS
-    runs = {(a, s): rlnn.Run.load(reproduction / "runs" / f"{a}-seed{s}") for a in paper.ALGOS for s in range(SEEDS)}
+    assert len(rows) == 2 * SEEDS * EPOCHS  # RLNN and the normal RL
+    runs = {key: [load(reproduction, key, s) for s in SEED_LIST] for key in FOLDERS}
     for column in ("collisions", "reward", "coverage"):
         data = paper.series(runs, column)
-        for algo in paper.ALGOS:
-            assert data[algo].shape == (SEEDS, EPOCHS)
-            table = np.array([float(r[column]) for r in rows if r["algo"] == algo]).reshape(SEEDS, EPOCHS)
-            np.testing.assert_allclose(data[algo], table, rtol=1e-6)
+        for key in ("rlnn", "tabular"):
+            assert data[key].shape == (SEEDS, EPOCHS)
+            table = np.array([float(r[column]) for r in rows if r["algo"] == key]).reshape(SEEDS, EPOCHS)
+            np.testing.assert_allclose(data[key], table, rtol=1e-6)
+
+
+def test_figure_7_shows_the_seed_of_median_coverage() -> None:
+    class Fake:
+        def __init__(self, seed: int, coverage: float) -> None:
+            self.config = {"seed": seed}
+            self.metrics = {"coverage": np.full(60, coverage)}
+
+    runs = [Fake(1, 0.3), Fake(2, 0.1), Fake(3, 0.2), Fake(4, 0.4)]
+    # Coverage order 2, 3, 1, 4: the lower middle of four is seed 3.
+    assert paper.median_coverage_run(runs).config["seed"] == 3  # type: ignore[arg-type]
+    assert paper.median_coverage_run(runs[:3]).config["seed"] == 3  # type: ignore[arg-type]
 
 
 def test_figure_7_collision_marks_match_the_metrics(reproduction: Path) -> None:
-    run = rlnn.Run.load(reproduction / "runs" / "rlnn-seed0")
+    run = load(reproduction, "rlnn", FIRST)
     longest = sorted((t for t in run.trajectories if t.kind == "longest"), key=lambda t: t.epoch)
     assert [t.epoch for t in longest] == list(range(1, EPOCHS + 1))
     for t in longest:
@@ -67,14 +92,20 @@ def test_figure_7_collision_marks_match_the_metrics(reproduction: Path) -> None:
     assert int(full.collision.sum()) == run.metrics["collisions"][-1]
 
 
-def test_summary_states_the_claims_and_the_numbers(reproduction: Path) -> None:
+def test_summary_states_the_claims_the_numbers_and_their_intervals(reproduction: Path) -> None:
     text = (reproduction / "summary.md").read_text()
     assert "without undergoing any collision" in text and "better than" in text
-    for algo, label in (("rlnn", "| RLNN"), ("tabular", "| normal RL")):
-        runs = [rlnn.Run.load(reproduction / "runs" / f"{algo}-seed{s}") for s in range(SEEDS)]
+    assert "P(fewer collisions)" in text and "95% percentile bootstrap" in text
+    for key, label in (("rlnn", "| RLNN"), ("tabular", "| normal RL"), ("coarse", "| coarse table")):
+        runs = [load(reproduction, key, s) for s in SEED_LIST]
         first = np.mean([r.summary["first_10"]["collisions"] for r in runs])
         (row,) = [line for line in text.splitlines() if line.startswith(label)]
-        assert row.split("|")[2].strip() == f"{first:.2f}", row
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert cells[2] == f"{first:.2f}", row
+        last = np.mean([r.metrics["collisions"][-EPOCHS:].mean() for r in runs])
+        # The mean of the last epochs' collisions, then its interval, which holds it.
+        estimate, low, high = (float(v) for v in cells[6].replace("[", " ").replace("]", " ").replace(",", " ").split())
+        assert estimate == pytest.approx(last, abs=5e-4) and low <= estimate <= high, row
 
 
 def test_moving_average() -> None:

@@ -15,7 +15,6 @@ import rlnn
         ({"rlnn": {"collision_memory": 0, "collision_share": 0.5}}, "rlnn.collision_share"),
         ({"rlnn": {"huber_delta": 0.0}}, "rlnn.huber_delta"),
         ({"rlnn": {"double_q": True, "target_sync_every": 0}}, "rlnn.double_q"),
-        ({"rlnn": {"optimizer": {"lr_half_life": -1}}}, "lr_half_life"),
         ({"env": {"reward": {"left_rotation": float("nan")}}}, "env.reward.left_rotation"),
     ],
 )

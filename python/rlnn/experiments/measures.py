@@ -91,7 +91,7 @@ class RunOutcome:
 def hull_area(x: npt.ArrayLike, y: npt.ArrayLike) -> float:
     """Area in square metres of the convex hull of a path (``scipy.spatial.ConvexHull``, qhull):
     a robot circling one obstacle sweeps a few square metres, one that wanders the room tens."""
-    from scipy.spatial import ConvexHull, QhullError
+    from scipy.spatial import ConvexHull, QhullError  # type: ignore[import-untyped]
 
     points = np.column_stack([np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)])
     if len(np.unique(points, axis=0)) < 3:

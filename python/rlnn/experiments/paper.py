@@ -3,8 +3,9 @@ of autonomous mobile robot obstacle avoidance": RLNN and tabular ("normal") Q-le
 built-in ``paper`` map, many seeds in parallel, then Figures 7 and 8 and the numbers with 95%
 bootstrap intervals (``rlnn.stats``).
 
-The normal RL of Figure 8 is a table of ``--normal-bins`` bins per reading (7: the resolution the
-study in docs/RESULTS.md finds most faithful to the paper's argument that a table cannot cope
+The normal RL of Figure 8 is a table of ``--normal-bins`` bins per reading (6, 1.7 million
+states: the coarsest table at which the study in docs/RESULTS.md finds the paper's ordering,
+the table too large to be visited enough in 500 epochs, as the paper argues a table cannot cope
 with "the large number of state-action pairs"); the coarse table of ``--coarse-bins`` (3), which
 learns as fast as the network, is drawn beside it. The seeds are ``--first-seed`` on (100: apart
 from the tuning seeds 0 to 31 the defaults were chosen on).
@@ -57,7 +58,7 @@ class Args:
     """Seeds per learner (first_seed .. first_seed + seeds - 1)."""
     first_seed: int = 100
     """The first seed: 100 and on are apart from the tuning seeds 0 to 31."""
-    normal_bins: int = 7
+    normal_bins: int = 6
     """Bins per reading of Figure 8's normal RL (tabular.bins)."""
     coarse_bins: int = 3
     """Bins per reading of the coarse table drawn beside it; 0: none."""
@@ -165,7 +166,7 @@ def train_all(args: Args, out: Path) -> dict[str, list[rlnn.Run]]:
     the normal RL into ``out/runs/<algo>-seed<k>/`` with ``out/runs/compare.csv``, the coarse
     table into ``out/coarse/``."""
     seeds = seeds_of(args)
-    groups = [("runs", ("rlnn", "tabular"), args.normal_bins)]
+    groups: list[tuple[str, tuple[str, ...], int]] = [("runs", ("rlnn", "tabular"), args.normal_bins)]
     if args.coarse_bins:
         groups.append(("coarse", ("tabular",), args.coarse_bins))
     progress = Progress(sum(len(algos) for _, algos, _ in groups) * len(seeds), args.epochs, args.quiet)
@@ -367,7 +368,7 @@ def summary(runs: dict[str, list[rlnn.Run]], args: Args, wall: float) -> str:
         "",
         f"- *\"At last, the robot could move in the environment without undergoing any collision\"* (4.2): "
         f"{r['clean']} of {args.seeds} RLNN seeds end without a collision over their last {n50} epochs; the mean is "
-        f"{float(r['last'].mean()):.3f} collisions per epoch; {r['spinning']} of them avoid collisions by turning in place.",
+        f"{float(r['last'].mean()):.3f} collisions per epoch; {r['spinning']} of the {args.seeds} seeds avoid collisions by turning in place.",
         f"- *\"reinforcement learning neural network is better than the algorithm that adopts the normal reinforcement "
         f"learning\"* (4.2, Figure 8), against the {label('tabular', args)}: {improvement('tabular')} "
         f"(the probability that an RLNN seed's last {n50} epochs beat a normal-RL seed's; 0.5 is a tie). "
