@@ -6,7 +6,9 @@ use std::collections::BTreeSet;
 use rlnn_core::Error;
 use rlnn_core::agent::{RlnnAgent, TabularAgent};
 use rlnn_core::env::Action;
-use rlnn_core::experiment::{Algo, ExperimentConfig, KEY_DOCS, Overrides, ValidConfig};
+use rlnn_core::experiment::{
+    Algo, ExperimentConfig, KEY_DOCS, OPTIONAL_KEYS, Overrides, ValidConfig,
+};
 use rlnn_core::nn::Optimizer;
 use serde_json::{Value, json};
 
@@ -170,10 +172,11 @@ fn every_validation_error_names_a_key_that_rlnn_config_prints() {
 fn key_docs_document_exactly_the_printed_keys() {
     let printed = printed_keys();
     let documented: BTreeSet<String> = KEY_DOCS.iter().map(|(k, _)| k.to_string()).collect();
-    let optional = ["tabular.bin_edges"]; // documented beside its commented example
+    // Documented beside their commented examples.
+    let optional: BTreeSet<String> = OPTIONAL_KEYS.iter().map(|(k, ..)| k.to_string()).collect();
     let undocumented: Vec<_> = printed
         .iter()
-        .filter(|k| !documented.contains(*k) && !optional.contains(&k.as_str()))
+        .filter(|k| !documented.contains(*k) && !optional.contains(*k))
         .collect();
     assert!(undocumented.is_empty(), "undocumented: {undocumented:?}");
     let unknown: Vec<_> = documented.difference(&printed).collect();

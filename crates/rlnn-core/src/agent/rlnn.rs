@@ -2,14 +2,14 @@
 //! trained after every action on the newest transition plus replayed experience.
 
 use nalgebra::SimdPartialOrd;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use super::Agent;
 use super::boltzmann::{greedy, sample_boltzmann};
-use super::replay::{ReplayBatch, ReplayBuffer};
-use crate::nn::{Mlp, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig};
+use super::replay::{ReplayBatch, ReplayBuffer, Transition};
+use crate::nn::{Mlp, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig, TdLoss};
 use crate::{Error, Real, Result};
 
 /// Settings of an [`RlnnAgent`] (the `rlnn` table of a config).
@@ -42,6 +42,33 @@ pub struct RlnnConfig {
     /// Store transitions without training until the buffer holds this many (0 or 1: train from
     /// the first step, as the paper does).
     pub learning_starts: usize,
+    /// Double Q-learning targets (van Hasselt et al. 2016): the trained network picks the next
+    /// action, the target network values it. Needs `target_sync_every`. `false`: eq. 4's max.
+    pub double_q: bool,
+    /// The loss back-propagated over the TD errors: `"squared"` (the paper's) or `"huber"`.
+    pub loss: LossKind,
+    /// Where the Huber loss turns linear (`loss = "huber"`), > 0.
+    pub huber_delta: Real,
+    /// Collisions kept apart from the replay buffer, in a ring of their own that only
+    /// collisions enter (selective replay, Isele & Cosgun 2018; de Bruin et al. 2018): once the
+    /// robot stops colliding, the main buffer forgets what a collision looks like, and these
+    /// do not. 0: no collision memory (the paper's single buffer).
+    pub collision_memory: usize,
+    /// The least share of collisions in every minibatch, in [0, 1): when the replay buffer's own
+    /// share of collisions is lower, the shortfall (of the batch after its newest transition,
+    /// rounded at random) is drawn from the collision memory. 0: the batch is the buffer's alone.
+    pub collision_share: Real,
+}
+
+/// The loss of [`RlnnConfig::loss`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LossKind {
+    /// `e^2 / 2` (section 3.1's back-propagation of the squared error).
+    #[default]
+    Squared,
+    /// Huber's loss with `huber_delta`.
+    Huber,
 }
 
 impl Default for RlnnConfig {
@@ -63,6 +90,16 @@ impl Default for RlnnConfig {
             target_sync_every: Some(1000),
             terminal_on_collision: true,
             learning_starts: 0,
+            // Measured against the late collapse on the tuning seeds 0-15 (docs/RESULTS.md, "The
+            // late collapse"): neither double Q-learning nor the Huber loss helped.
+            double_q: false,
+            loss: LossKind::Squared,
+            huber_delta: 1.0,
+            // Ten epochs' worth of collisions, and a floor of 0.2% of each batch: about one
+            // collision in 500 transitions, what a robot that has nearly learned still meets.
+            // Floors of 1% and more taught every seed to spin in place.
+            collision_memory: 10_000,
+            collision_share: 0.002,
         }
     }
 }
@@ -77,7 +114,21 @@ impl RlnnConfig {
             gamma: 0.9,
             replay_capacity: 10_000,
             target_sync_every: None,
+            double_q: false,
+            loss: LossKind::Squared,
+            collision_memory: 0,
+            collision_share: 0.0,
             ..RlnnConfig::default()
+        }
+    }
+
+    /// The loss to back-propagate.
+    pub fn td_loss(&self) -> TdLoss {
+        match self.loss {
+            LossKind::Squared => TdLoss::Squared,
+            LossKind::Huber => TdLoss::Huber {
+                delta: self.huber_delta,
+            },
         }
     }
 
@@ -114,6 +165,32 @@ impl RlnnConfig {
                 "must be at least 1 (or absent for no target network)",
             ));
         }
+        if self.double_q && self.target_sync_every.is_none() {
+            return Err(Error::config(
+                key("double_q"),
+                format!(
+                    "needs a target network to value the next action: set {prefix}.target_sync_every"
+                ),
+            ));
+        }
+        if !(self.huber_delta.is_finite() && self.huber_delta > 0.0) {
+            return Err(Error::config(
+                key("huber_delta"),
+                format!("must be finite and > 0, got {}", self.huber_delta),
+            ));
+        }
+        if !(0.0..1.0).contains(&self.collision_share) {
+            return Err(Error::config(
+                key("collision_share"),
+                format!("must be in [0, 1), got {}", self.collision_share),
+            ));
+        }
+        if self.collision_share > 0.0 && self.collision_memory == 0 {
+            return Err(Error::config(
+                key("collision_share"),
+                format!("needs a collision memory to draw from: set {prefix}.collision_memory"),
+            ));
+        }
         if self.learning_starts > self.replay_capacity {
             return Err(Error::config(
                 key("learning_starts"),
@@ -136,11 +213,15 @@ impl RlnnConfig {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "RlnnAgentState")]
 pub struct RlnnAgent {
+    /// As TOML text in checkpoints (see `toml_text`).
+    #[serde(with = "crate::toml_text")]
     config: RlnnConfig,
     net: Mlp,
     target: Option<Mlp>,
     optimizer: Optimizer,
     replay: ReplayBuffer,
+    /// Collisions only, when `collision_memory > 0`.
+    collisions: Option<ReplayBuffer>,
     rng: Pcg64,
     updates: u64,
     #[serde(skip)]
@@ -154,6 +235,8 @@ struct Scratch {
     grads: MlpGradients,
     batch: ReplayBatch,
     targets: Vec<Real>,
+    /// Double Q-learning's next actions, picked by the trained network.
+    next_actions: Vec<usize>,
     q: Vec<Real>,
 }
 
@@ -174,6 +257,7 @@ impl Scratch {
             grads: MlpGradients::zeros(config.network),
             batch,
             targets: Vec::with_capacity(n),
+            next_actions: Vec::with_capacity(n),
             q: vec![0.0; config.network.outputs],
         }
     }
@@ -183,11 +267,13 @@ impl Scratch {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RlnnAgentState {
+    #[serde(with = "crate::toml_text")]
     config: RlnnConfig,
     net: Mlp,
     target: Option<Mlp>,
     optimizer: Optimizer,
     replay: ReplayBuffer,
+    collisions: Option<ReplayBuffer>,
     rng: Pcg64,
     updates: u64,
 }
@@ -246,6 +332,19 @@ impl TryFrom<RlnnAgentState> for RlnnAgent {
                 shape.outputs
             ));
         }
+        match (&s.collisions, s.config.collision_memory) {
+            (None, 0) => {}
+            (Some(m), capacity)
+                if m.capacity() == capacity
+                    && m.obs_dim() == shape.inputs
+                    && m.actions_below(shape.outputs) => {}
+            _ => {
+                return bad(format!(
+                    "the collision memory does not fit rlnn.collision_memory = {}",
+                    s.config.collision_memory
+                ));
+            }
+        }
         let scratch = Scratch::new(&s.config);
         Ok(RlnnAgent {
             config: s.config,
@@ -253,6 +352,7 @@ impl TryFrom<RlnnAgentState> for RlnnAgent {
             target: s.target,
             optimizer: s.optimizer,
             replay: s.replay,
+            collisions: s.collisions,
             rng: s.rng,
             updates: s.updates,
             scratch,
@@ -270,6 +370,10 @@ impl RlnnAgent {
         let target = config.target_sync_every.map(|_| net.clone());
         let optimizer = Optimizer::new(config.optimizer.clone())?;
         let replay = ReplayBuffer::new(config.network.inputs, config.replay_capacity)?;
+        let collisions = match config.collision_memory {
+            0 => None,
+            capacity => Some(ReplayBuffer::new(config.network.inputs, capacity)?),
+        };
         let scratch = Scratch::new(&config);
         Ok(RlnnAgent {
             config,
@@ -277,6 +381,7 @@ impl RlnnAgent {
             target,
             optimizer,
             replay,
+            collisions,
             rng,
             updates: 0,
             scratch,
@@ -327,6 +432,16 @@ impl RlnnAgent {
         &self.replay
     }
 
+    /// The collision memory, if `collision_memory > 0`.
+    pub fn collision_memory(&self) -> Option<&ReplayBuffer> {
+        self.collisions.as_ref()
+    }
+
+    /// The last minibatch trained on (empty before the first update).
+    pub fn last_batch(&self) -> &ReplayBatch {
+        &self.scratch.batch
+    }
+
     /// The optimiser and its state.
     pub fn optimizer(&self) -> &Optimizer {
         &self.optimizer
@@ -337,20 +452,65 @@ impl RlnnAgent {
         self.updates
     }
 
+    /// How many of this batch's transitions come from the collision memory: the replay
+    /// buffer's shortfall of collisions below `collision_share` (rounded at random, so that on
+    /// average the batch holds the share). The rng is drawn from only for a fractional shortfall:
+    /// while the buffer has collisions enough, training is exactly as without a memory.
+    fn collision_shortfall(&mut self) -> usize {
+        let batch = self.config.batch_size;
+        let Some(memory) = &self.collisions else {
+            return 0;
+        };
+        if memory.is_empty() || self.replay.len() <= batch {
+            return 0;
+        }
+        let own = self.replay.terminal_count() as Real / self.replay.len() as Real;
+        let wanted = (self.config.collision_share - own).max(0.0) * (batch - 1) as Real;
+        let whole = wanted.floor();
+        let extra = wanted > whole && self.rng.random::<Real>() < wanted - whole;
+        (whole as usize + usize::from(extra)).min(batch - 1)
+    }
+
     /// Bootstrap targets of eq. 4 for the gathered batch into `scratch.targets`.
     fn compute_targets(&mut self) {
         let Scratch {
-            ws, batch, targets, ..
+            ws,
+            batch,
+            targets,
+            next_actions,
+            ..
         } = &mut self.scratch;
         let bootstrap_net = self.target.as_ref().unwrap_or(&self.net);
-        let q_next = bootstrap_net.forward_batch(&batch.next_obs, ws);
-        // max_a Q(next, a) of every sample, a column (contiguous over the batch) at a time;
-        // nalgebra's `row(b).max()` folds the same way but through a strided iterator.
         targets.clear();
-        targets.extend_from_slice(q_next.column(0).as_slice());
-        for column in q_next.column_iter().skip(1) {
-            for (max, &q) in targets.iter_mut().zip(column.as_slice()) {
-                *max = max.simd_max(q);
+        if self.config.double_q {
+            // Double Q-learning: argmax from the trained network, value from the target.
+            let q_online = self.net.forward_batch(&batch.next_obs, ws);
+            next_actions.clear();
+            next_actions.extend(q_online.row_iter().map(|row| {
+                let (mut best, mut best_q) = (0, row[0]);
+                for (a, &q) in row.iter().enumerate().skip(1) {
+                    if q > best_q {
+                        (best, best_q) = (a, q);
+                    }
+                }
+                best
+            }));
+            let q_next = bootstrap_net.forward_batch(&batch.next_obs, ws);
+            targets.extend(
+                next_actions
+                    .iter()
+                    .enumerate()
+                    .map(|(b, &a)| q_next[(b, a)]),
+            );
+        } else {
+            let q_next = bootstrap_net.forward_batch(&batch.next_obs, ws);
+            // max_a Q(next, a) of every sample, a column (contiguous over the batch) at a time;
+            // nalgebra's `row(b).max()` folds the same way but through a strided iterator.
+            targets.extend_from_slice(q_next.column(0).as_slice());
+            for column in q_next.column_iter().skip(1) {
+                for (max, &q) in targets.iter_mut().zip(column.as_slice()) {
+                    *max = max.simd_max(q);
+                }
             }
         }
         for ((target, &r), &terminal) in
@@ -392,35 +552,40 @@ impl Agent for RlnnAgent {
         self.net.forward(obs, out);
     }
 
-    /// Pushes the transition, samples a batch that includes it (all stored transitions while
-    /// fewer than `batch_size`), computes eq. 4's targets from the target network (or the network
-    /// itself), and makes one back-propagation step. Returns the batch's loss before the step;
+    /// Pushes the transition (a collision into the collision memory too), samples a batch that
+    /// includes it (all stored transitions while fewer than `batch_size`; with a collision
+    /// memory, the buffer's shortfall of collisions drawn from there), computes eq. 4's targets from the
+    /// target network (or the network itself, or both for double Q-learning), and makes one
+    /// back-propagation step. Returns the batch's loss before the step;
     /// 0 while the buffer holds fewer than `learning_starts` transitions.
     ///
     /// # Panics
     /// If `action >= num_actions()` or an observation has the wrong length.
-    fn learn(
-        &mut self,
-        obs: &[Real],
-        action: usize,
-        reward: Real,
-        next_obs: &[Real],
-        terminal: bool,
-    ) -> Real {
+    fn learn(&mut self, t: Transition<'_>) -> Real {
         let outputs = self.config.network.outputs;
         assert!(
-            action < outputs,
-            "learn: action {action} out of range for {outputs} actions"
+            t.action < outputs,
+            "learn: action {} out of range for {outputs} actions",
+            t.action
         );
-        self.replay.push(obs, action, reward, next_obs, terminal);
+        self.replay.push(t);
+        if let Some(memory) = &mut self.collisions
+            && t.terminal
+        {
+            memory.push(t);
+        }
         if self.replay.len() < self.config.learning_starts {
             return 0.0;
         }
+        let remembered = self.collision_shortfall();
         self.replay.sample_into(
-            self.config.batch_size,
+            self.config.batch_size - remembered,
             &mut self.rng,
             &mut self.scratch.batch,
         );
+        if let Some(memory) = &self.collisions {
+            memory.append_sample(remembered, &mut self.rng, &mut self.scratch.batch);
+        }
         self.compute_targets();
         let Scratch {
             ws,
@@ -429,9 +594,14 @@ impl Agent for RlnnAgent {
             targets,
             ..
         } = &mut self.scratch;
-        let loss = self
-            .net
-            .backprop(&batch.obs, &batch.actions, targets, ws, grads);
+        let loss = self.net.backprop_with(
+            self.config.td_loss(),
+            &batch.obs,
+            &batch.actions,
+            targets,
+            ws,
+            grads,
+        );
         self.optimizer.step(&mut self.net, grads);
         self.updates += 1;
         if let (Some(target), Some(every)) = (&mut self.target, self.config.target_sync_every)

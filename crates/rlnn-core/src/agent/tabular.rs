@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Agent;
 use super::boltzmann::{greedy, sample_boltzmann};
+use super::replay::Transition;
 use crate::{Error, Real, Result};
 
 /// Most states a table may have (2^24): 8 readings at 8 bins, times 5 actions of f32, is already
@@ -138,6 +139,8 @@ impl TabularConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "TabularAgentState")]
 pub struct TabularAgent {
+    /// As TOML text in checkpoints (see `toml_text`).
+    #[serde(with = "crate::toml_text")]
     config: TabularConfig,
     inputs: usize,
     actions: usize,
@@ -152,6 +155,7 @@ pub struct TabularAgent {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct TabularAgentState {
+    #[serde(with = "crate::toml_text")]
     config: TabularConfig,
     inputs: usize,
     actions: usize,
@@ -301,14 +305,14 @@ impl Agent for TabularAgent {
     ///
     /// # Panics
     /// If `action >= num_actions()` or an observation has the wrong length.
-    fn learn(
-        &mut self,
-        obs: &[Real],
-        action: usize,
-        reward: Real,
-        next_obs: &[Real],
-        terminal: bool,
-    ) -> Real {
+    fn learn(&mut self, t: Transition<'_>) -> Real {
+        let Transition {
+            obs,
+            action,
+            reward,
+            next_obs,
+            terminal,
+        } = t;
         assert!(
             action < self.actions,
             "learn: action {action} out of range for {} actions",

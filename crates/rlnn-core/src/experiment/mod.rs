@@ -19,9 +19,12 @@ mod trajectory;
 
 pub use checkpoint::{load_checkpoint, payload_checksum, save_checkpoint, write_atomic};
 pub use compare::{
-    COMPARE_TABLE, compare, compare_table, compare_trials, run_name, write_compare_table,
+    COMPARE_TABLE, compare, compare_summary, compare_table, compare_trials, run_name,
+    write_compare_table,
 };
-pub use config::{Algo, ExperimentConfig, KEY_DOCS, TrajectoryConfig, ValidConfig, key_doc};
+pub use config::{
+    Algo, ExperimentConfig, KEY_DOCS, OPTIONAL_KEYS, TrajectoryConfig, ValidConfig, key_doc,
+};
 pub use coverage::CoverageGrid;
 pub use eval::{EvalResult, evaluate};
 pub use folder::{SavedRun, load_learner, load_run, load_run_model};
