@@ -7,7 +7,7 @@ use rand_pcg::Pcg64;
 use rlnn_core::Real;
 use rlnn_core::agent::{Agent, LossKind, RlnnAgent, RlnnConfig, Transition};
 use rlnn_core::nn::{
-    Mlp, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig, TdLoss,
+    Mlp, MlpBatch, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig, TdLoss,
 };
 
 fn random_obs(rng: &mut Pcg64) -> [Real; 8] {
@@ -37,6 +37,17 @@ fn with_memory(memory: usize, share: Real) -> RlnnConfig {
         collision_share: share,
         ..RlnnConfig::default()
     }
+}
+
+/// An agent without a collision memory and one with `memory` slots and `share`, both seeded 9
+/// and fed the same 700 transitions, one in `collision_every` a collision.
+fn plain_and_kept(memory: usize, share: Real, collision_every: usize) -> (RlnnAgent, RlnnAgent) {
+    let mut plain = RlnnAgent::new(with_memory(0, 0.0), 9).unwrap();
+    let mut kept = RlnnAgent::new(with_memory(memory, share), 9).unwrap();
+    let (mut r1, mut r2) = (Pcg64::seed_from_u64(1), Pcg64::seed_from_u64(1));
+    feed(&mut plain, &mut r1, 700, collision_every);
+    feed(&mut kept, &mut r2, 700, collision_every);
+    (plain, kept)
 }
 
 #[test]
@@ -72,11 +83,7 @@ fn the_collision_memory_holds_collisions_only_and_tops_every_batch_up_to_its_sha
 #[test]
 fn while_the_buffer_holds_its_share_of_collisions_the_memory_changes_nothing() {
     // One step in two collides: the buffer's own share (0.5) is above the floor (0.25).
-    let mut plain = RlnnAgent::new(with_memory(0, 0.0), 9).unwrap();
-    let mut kept = RlnnAgent::new(with_memory(64, 0.25), 9).unwrap();
-    let (mut r1, mut r2) = (Pcg64::seed_from_u64(1), Pcg64::seed_from_u64(1));
-    feed(&mut plain, &mut r1, 700, 2);
-    feed(&mut kept, &mut r2, 700, 2);
+    let (plain, kept) = plain_and_kept(64, 0.25, 2);
     assert_eq!(plain.network(), kept.network());
     assert_eq!(kept.replay().terminal_count(), 250);
 }
@@ -93,11 +100,7 @@ fn without_a_memory_the_batches_forget_collisions_once_the_buffer_has() {
 
 #[test]
 fn a_memory_with_no_share_trains_exactly_as_no_memory() {
-    let mut plain = RlnnAgent::new(with_memory(0, 0.0), 9).unwrap();
-    let mut kept = RlnnAgent::new(with_memory(64, 0.0), 9).unwrap();
-    let (mut r1, mut r2) = (Pcg64::seed_from_u64(1), Pcg64::seed_from_u64(1));
-    feed(&mut plain, &mut r1, 700, 7);
-    feed(&mut kept, &mut r2, 700, 7);
+    let (plain, kept) = plain_and_kept(64, 0.0, 7);
     assert_eq!(plain.network(), kept.network());
 }
 
@@ -173,7 +176,13 @@ fn one_sample_gradients(loss: TdLoss, e: Real) -> (Real, MlpGradients) {
     let target = q(&net, &x)[1] - e;
     let mut ws = MlpWorkspace::new(shape, 1);
     let mut grads = MlpGradients::zeros(shape);
-    let value = net.backprop_with(loss, &x, &[1], &[target], &mut ws, &mut grads);
+    let batch = MlpBatch {
+        loss,
+        x: &x,
+        actions: &[1],
+        targets: &[target],
+    };
+    let value = net.backprop_with(batch, &mut ws, &mut grads);
     (value, grads)
 }
 

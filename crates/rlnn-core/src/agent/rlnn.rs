@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 use super::Agent;
 use super::boltzmann::{greedy, sample_boltzmann};
 use super::replay::{ReplayBatch, ReplayBuffer, Transition};
-use crate::nn::{Mlp, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig, TdLoss};
+use crate::nn::{
+    Mlp, MlpBatch, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig, TdLoss,
+};
 use crate::{Error, Real, Result};
 
 /// Settings of an [`RlnnAgent`] (the `rlnn` table of a config).
@@ -594,14 +596,13 @@ impl Agent for RlnnAgent {
             targets,
             ..
         } = &mut self.scratch;
-        let loss = self.net.backprop_with(
-            self.config.td_loss(),
-            &batch.obs,
-            &batch.actions,
+        let td_batch = MlpBatch {
+            loss: self.config.td_loss(),
+            x: &batch.obs,
+            actions: &batch.actions,
             targets,
-            ws,
-            grads,
-        );
+        };
+        let loss = self.net.backprop_with(td_batch, ws, grads);
         self.optimizer.step(&mut self.net, grads);
         self.updates += 1;
         if let (Some(target), Some(every)) = (&mut self.target, self.config.target_sync_every)

@@ -151,6 +151,19 @@ pub struct MlpRowMajor {
     pub b2: Vec<Real>,
 }
 
+/// One batch for [`Mlp::backprop_with`]: its loss and the arguments of [`Mlp::backprop`].
+#[derive(Debug, Clone, Copy)]
+pub struct MlpBatch<'a> {
+    /// The loss over the TD errors.
+    pub loss: TdLoss,
+    /// Column-major inputs x batch.
+    pub x: &'a [Real],
+    /// The action whose output each sample trains.
+    pub actions: &'a [usize],
+    /// The target of each sample's output.
+    pub targets: &'a [Real],
+}
+
 impl Mlp {
     /// A freshly initialised network: weights uniform Glorot/Xavier, biases zero.
     ///
@@ -408,53 +421,51 @@ impl Mlp {
         ws: &mut MlpWorkspace,
         grads: &mut MlpGradients,
     ) -> Real {
-        self.backprop_with(TdLoss::Squared, x, actions, targets, ws, grads)
+        let batch = MlpBatch {
+            loss: TdLoss::Squared,
+            x,
+            actions,
+            targets,
+        };
+        self.backprop_with(batch, ws, grads)
     }
 
-    /// [`Mlp::backprop`] of another loss over the TD errors (the squared error's gradient is
+    /// [`Mlp::backprop`] of `batch.loss` over the TD errors (the squared error's gradient is
     /// `e`, Huber's is `e` clipped to its `delta`).
     #[allow(unsafe_code)] // AVX2 dispatch, see `wide_vectors`
     pub fn backprop_with(
         &self,
-        loss: TdLoss,
-        x: &[Real],
-        actions: &[usize],
-        targets: &[Real],
+        batch: MlpBatch<'_>,
         ws: &mut MlpWorkspace,
         grads: &mut MlpGradients,
     ) -> Real {
         #[cfg(target_arch = "x86_64")]
         if wide_vectors() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            return unsafe { self.backprop_avx2(loss, x, actions, targets, ws, grads) };
+            return unsafe { self.backprop_avx2(batch, ws, grads) };
         }
-        self.backprop_impl(loss, x, actions, targets, ws, grads)
+        self.backprop_impl(batch, ws, grads)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn backprop_avx2(
-        &self,
-        loss: TdLoss,
-        x: &[Real],
-        actions: &[usize],
-        targets: &[Real],
-        ws: &mut MlpWorkspace,
-        grads: &mut MlpGradients,
-    ) -> Real {
-        self.backprop_impl(loss, x, actions, targets, ws, grads)
+    fn backprop_avx2(&self, b: MlpBatch<'_>, ws: &mut MlpWorkspace, g: &mut MlpGradients) -> Real {
+        self.backprop_impl(b, ws, g)
     }
 
     #[inline(always)]
     fn backprop_impl(
         &self,
-        td_loss: TdLoss,
-        x: &[Real],
-        actions: &[usize],
-        targets: &[Real],
+        batch: MlpBatch<'_>,
         ws: &mut MlpWorkspace,
         grads: &mut MlpGradients,
     ) -> Real {
+        let MlpBatch {
+            loss: td_loss,
+            x,
+            actions,
+            targets,
+        } = batch;
         let shape = self.shape();
         let n = self.batch_len(x);
         assert_eq!(

@@ -5,5 +5,5 @@ mod mlp;
 mod optim;
 
 pub use loss::TdLoss;
-pub use mlp::{Mlp, MlpGradients, MlpRowMajor, MlpShape, MlpWorkspace, sigmoid};
+pub use mlp::{Mlp, MlpBatch, MlpGradients, MlpRowMajor, MlpShape, MlpWorkspace, sigmoid};
 pub use optim::{Optimizer, OptimizerConfig, OptimizerKind, none_as_zero, zero_as_none};
