@@ -3,16 +3,19 @@
 //! uninterrupted one; a bad spec ends with one line naming the key, before anything is written;
 //! `--backend ray` without a usable Python says how to get one.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant, SystemTime};
+
+use common::{assert_usage_error, stderr};
 
 /// 2 hidden sizes x 2 seeds, tiny budgets: the spec every suite's sweep tests run.
 const TINY: &str = include_str!("../../rlnn-core/tests/fixtures/tiny_sweep.toml");
 
 fn tempdir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rlnn-sweep-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = common::tempdir("sweep-cli", name);
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
@@ -63,20 +66,6 @@ fn fake_python(dir: &Path, body: &str) -> PathBuf {
     std::fs::write(&fake, format!("#!/bin/sh\n{body}")).unwrap();
     std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
     fake
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn assert_usage_error(out: &Output, needles: &[&str]) {
-    let err = stderr(out);
-    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "`{n}` missing from: {err}");
-    }
 }
 
 fn trial_dirs(out: &Path) -> Vec<PathBuf> {

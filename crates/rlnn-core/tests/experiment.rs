@@ -69,6 +69,18 @@ fn tempdir(name: &str) -> std::path::PathBuf {
     dir
 }
 
+/// Train `tiny(algo, seed)` into a fresh folder `<name>-<algo>`: the config, the folder, the run.
+fn train_tiny(
+    algo: Algo,
+    seed: u64,
+    name: &str,
+) -> (ExperimentConfig, std::path::PathBuf, RunOutput) {
+    let config = tiny(algo, seed);
+    let dir = tempdir(&format!("{name}-{}", algo.name()));
+    let out = train_into(&config, &dir).unwrap();
+    (config, dir, out)
+}
+
 #[test]
 fn same_config_and_seed_give_bit_identical_runs() {
     for algo in Algo::ALL {
@@ -207,9 +219,7 @@ fn a_short_training_collides_far_less_than_a_random_policy() {
 #[test]
 fn model_files_round_trip_and_keep_the_documented_layout() {
     for algo in Algo::ALL {
-        let config = tiny(algo, 5);
-        let dir = tempdir(&format!("model-{}", algo.name()));
-        let out = train_into(&config, &dir).unwrap();
+        let (config, dir, out) = train_tiny(algo, 5, "model");
         let bytes = read(&dir, files::MODEL);
         assert_eq!(bytes, model_bytes(&out.learner));
         let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
@@ -249,9 +259,7 @@ fn model_files_round_trip_and_keep_the_documented_layout() {
 #[test]
 fn a_run_folder_reads_back_as_the_run_that_wrote_it() {
     for algo in Algo::ALL {
-        let config = tiny(algo, 2);
-        let dir = tempdir(&format!("load-{}", algo.name()));
-        let out = train_into(&config, &dir).unwrap();
+        let (config, dir, out) = train_tiny(algo, 2, "load");
         let saved = load_run(&dir).unwrap();
         assert_eq!(saved.config, out.config);
         assert_eq!(saved.metrics, out.metrics);

@@ -214,77 +214,50 @@ fn learning_starts_delays_training() {
 
 #[test]
 fn config_errors_name_their_key() {
+    // The paper's config with one change.
+    let paper_with = |change: fn(&mut RlnnConfig)| {
+        let mut c = RlnnConfig::paper();
+        change(&mut c);
+        c
+    };
     let cases: Vec<(RlnnConfig, &str)> = vec![
+        (paper_with(|c| c.gamma = 1.0), "rlnn.gamma"),
+        (paper_with(|c| c.gamma = 0.0), "rlnn.gamma"),
+        (paper_with(|c| c.batch_size = 0), "rlnn.batch_size"),
+        (paper_with(|c| c.batch_size = 20_000), "rlnn.batch_size"),
         (
-            RlnnConfig {
-                gamma: 1.0,
-                ..RlnnConfig::paper()
-            },
-            "rlnn.gamma",
-        ),
-        (
-            RlnnConfig {
-                gamma: 0.0,
-                ..RlnnConfig::paper()
-            },
-            "rlnn.gamma",
-        ),
-        (
-            RlnnConfig {
-                batch_size: 0,
-                ..RlnnConfig::paper()
-            },
-            "rlnn.batch_size",
-        ),
-        (
-            RlnnConfig {
-                batch_size: 20_000,
-                ..RlnnConfig::paper()
-            },
-            "rlnn.batch_size",
-        ),
-        (
-            RlnnConfig {
-                replay_capacity: 0,
-                ..RlnnConfig::paper()
-            },
+            paper_with(|c| c.replay_capacity = 0),
             "rlnn.replay_capacity",
         ),
         (
-            RlnnConfig {
-                target_sync_every: Some(0),
-                ..RlnnConfig::paper()
-            },
+            paper_with(|c| c.target_sync_every = Some(0)),
             "rlnn.target_sync_every",
         ),
         (
-            RlnnConfig {
-                optimizer: OptimizerConfig {
+            paper_with(|c| {
+                c.optimizer = OptimizerConfig {
                     learning_rate: -1.0,
                     ..OptimizerConfig::paper()
-                },
-                ..RlnnConfig::paper()
-            },
+                }
+            }),
             "rlnn.optimizer.learning_rate",
         ),
         (
-            RlnnConfig {
-                optimizer: OptimizerConfig {
+            paper_with(|c| {
+                c.optimizer = OptimizerConfig {
                     beta2: 1.0,
                     ..OptimizerConfig::paper()
-                },
-                ..RlnnConfig::paper()
-            },
+                }
+            }),
             "rlnn.optimizer.beta2",
         ),
         (
-            RlnnConfig {
-                network: rlnn_core::nn::MlpShape {
+            paper_with(|c| {
+                c.network = rlnn_core::nn::MlpShape {
                     hidden: 0,
                     ..Default::default()
-                },
-                ..RlnnConfig::paper()
-            },
+                }
+            }),
             "rlnn.network.hidden",
         ),
     ];
@@ -295,20 +268,16 @@ fn config_errors_name_their_key() {
     }
     assert!(RlnnConfig::default().validate("rlnn").is_ok());
     // Read from another table, errors name that table.
-    let err = RlnnConfig {
-        gamma: 1.0,
-        ..RlnnConfig::paper()
-    }
-    .validate("elsewhere")
-    .unwrap_err();
+    let err = paper_with(|c| c.gamma = 1.0)
+        .validate("elsewhere")
+        .unwrap_err();
     assert!(err.to_string().contains("elsewhere.gamma"), "{err}");
-    let bad_lr = RlnnConfig {
-        optimizer: OptimizerConfig {
+    let bad_lr = paper_with(|c| {
+        c.optimizer = OptimizerConfig {
             learning_rate: 0.0,
             ..OptimizerConfig::paper()
-        },
-        ..RlnnConfig::paper()
-    };
+        }
+    });
     let err = bad_lr.validate("elsewhere").unwrap_err();
     assert!(
         err.to_string()

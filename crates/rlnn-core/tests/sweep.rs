@@ -286,46 +286,54 @@ fn the_spec_keys_are_the_ones_a_spec_accepts() {
 
 #[test]
 fn empty_lists_are_named() {
-    bad(
-        "[params]\n\"rlnn.gamma\" = []\n",
-        "params.rlnn.gamma",
-        "empty list",
-    );
-    bad("seeds = []\n", "seeds", "empty list");
-    bad("maps = []\n", "maps", "empty list");
-    bad("algos = []\n", "algos", "empty list");
-    bad(
-        "[params]\n\"rlnn.gamma\" = { choice = [] }\n",
-        "params.rlnn.gamma",
-        "empty list",
-    );
+    for (spec, key, message) in [
+        (
+            "[params]\n\"rlnn.gamma\" = []\n",
+            "params.rlnn.gamma",
+            "empty list",
+        ),
+        ("seeds = []\n", "seeds", "empty list"),
+        ("maps = []\n", "maps", "empty list"),
+        ("algos = []\n", "algos", "empty list"),
+        (
+            "[params]\n\"rlnn.gamma\" = { choice = [] }\n",
+            "params.rlnn.gamma",
+            "empty list",
+        ),
+    ] {
+        bad(spec, key, message);
+    }
 }
 
 #[test]
 fn wrong_types_are_named() {
-    bad(
-        "[params]\n\"rlnn.network.hidden\" = [8, \"big\"]\n",
-        "params.rlnn.network.hidden",
-        "\"big\" does not fit",
-    );
-    bad(
-        "[params]\n\"rlnn.network.hidden\" = [8.5]\n",
-        "params.rlnn.network.hidden",
-        "does not fit",
-    );
-    bad(
-        "[params]\n\"rlnn.gamma\" = 0.9\n",
-        "params.rlnn.gamma",
-        "must be a list",
-    );
-    bad("samples = \"two\"\n", "samples", "integer >= 1");
-    bad("samples = 0\n", "samples", "integer >= 1");
-    bad("seeds = [1, -1]\n", "seeds", "integers >= 0");
-    bad("seeds = [1, 1]\n", "seeds", "twice");
-    bad("algos = [\"dqn\"]\n", "algos", "\"rlnn\" or \"tabular\"");
-    bad("maps = [3]\n", "maps", "strings");
-    bad("[base]\nepochs = \"many\"\n", "base.epochs", "does not fit");
-    bad("params = [1]\n", "params", "must be a table");
+    for (spec, key, message) in [
+        (
+            "[params]\n\"rlnn.network.hidden\" = [8, \"big\"]\n",
+            "params.rlnn.network.hidden",
+            "\"big\" does not fit",
+        ),
+        (
+            "[params]\n\"rlnn.network.hidden\" = [8.5]\n",
+            "params.rlnn.network.hidden",
+            "does not fit",
+        ),
+        (
+            "[params]\n\"rlnn.gamma\" = 0.9\n",
+            "params.rlnn.gamma",
+            "must be a list",
+        ),
+        ("samples = \"two\"\n", "samples", "integer >= 1"),
+        ("samples = 0\n", "samples", "integer >= 1"),
+        ("seeds = [1, -1]\n", "seeds", "integers >= 0"),
+        ("seeds = [1, 1]\n", "seeds", "twice"),
+        ("algos = [\"dqn\"]\n", "algos", "\"rlnn\" or \"tabular\""),
+        ("maps = [3]\n", "maps", "strings"),
+        ("[base]\nepochs = \"many\"\n", "base.epochs", "does not fit"),
+        ("params = [1]\n", "params", "must be a table"),
+    ] {
+        bad(spec, key, message);
+    }
 }
 
 #[test]

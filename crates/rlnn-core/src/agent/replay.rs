@@ -292,43 +292,36 @@ impl ReplayBuffer {
     /// # Panics
     /// If an observation does not have `obs_dim` values.
     pub fn push(&mut self, t: Transition<'_>) {
-        let Transition {
-            obs,
-            action,
-            reward,
-            next_obs,
-            terminal,
-        } = t;
         let d = self.obs_dim;
         assert_eq!(
-            obs.len(),
+            t.obs.len(),
             d,
             "replay push: observation has {} values, expected {d}",
-            obs.len()
+            t.obs.len()
         );
         assert_eq!(
-            next_obs.len(),
+            t.next_obs.len(),
             d,
             "replay push: next observation has {} values, expected {d}",
-            next_obs.len()
+            t.next_obs.len()
         );
         let outcome = Outcome {
-            action,
-            reward,
-            terminal,
+            action: t.action,
+            reward: t.reward,
+            terminal: t.terminal,
         };
         if self.len() < self.capacity {
-            self.rows.extend_from_slice(obs);
-            self.rows.extend_from_slice(next_obs);
+            self.rows.extend_from_slice(t.obs);
+            self.rows.extend_from_slice(t.next_obs);
             self.outcomes.push(outcome);
-            self.terminals += usize::from(terminal);
+            self.terminals += usize::from(t.terminal);
         } else {
             let i = self.next;
             let row = &mut self.rows[i * 2 * d..(i + 1) * 2 * d];
-            row[..d].copy_from_slice(obs);
-            row[d..].copy_from_slice(next_obs);
+            row[..d].copy_from_slice(t.obs);
+            row[d..].copy_from_slice(t.next_obs);
             self.terminals -= usize::from(self.outcomes[i].terminal);
-            self.terminals += usize::from(terminal);
+            self.terminals += usize::from(t.terminal);
             self.outcomes[i] = outcome;
         }
         self.next = (self.next + 1) % self.capacity;

@@ -306,30 +306,24 @@ impl Agent for TabularAgent {
     /// # Panics
     /// If `action >= num_actions()` or an observation has the wrong length.
     fn learn(&mut self, t: Transition<'_>) -> Real {
-        let Transition {
-            obs,
-            action,
-            reward,
-            next_obs,
-            terminal,
-        } = t;
         assert!(
-            action < self.actions,
-            "learn: action {action} out of range for {} actions",
+            t.action < self.actions,
+            "learn: action {} out of range for {} actions",
+            t.action,
             self.actions
         );
-        let s = self.state_index(obs);
-        let target = if terminal && self.config.terminal_on_collision {
-            reward
+        let s = self.state_index(t.obs);
+        let target = if t.terminal && self.config.terminal_on_collision {
+            t.reward
         } else {
             let next_max = self
-                .row(self.state_index(next_obs))
+                .row(self.state_index(t.next_obs))
                 .iter()
                 .copied()
                 .fold(Real::NEG_INFINITY, Real::max);
-            reward + self.config.gamma * next_max
+            t.reward + self.config.gamma * next_max
         };
-        let q = &mut self.q[s * self.actions + action];
+        let q = &mut self.q[s * self.actions + t.action];
         let td = target - *q;
         *q += self.config.learning_rate * td;
         self.updates += 1;
