@@ -6,12 +6,8 @@ from __future__ import annotations
 
 import csv
 import inspect
-import select
-import signal
 import subprocess
 import sys
-import textwrap
-import time
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +15,7 @@ import numpy as np
 import pytest
 
 import rlnn
+from conftest import interrupt_after_first_report
 from rlnn import _rlnn
 
 BUDGET: dict[str, Any] = {"epochs": 3, "steps_per_epoch": 100}
@@ -110,31 +107,9 @@ def test_the_backend_options_come_from_one_table() -> None:
 def test_ctrl_c_stops_every_run_at_an_epoch_boundary_after_its_checkpoint(tmp_path: Path) -> None:
     """A real SIGINT to a process comparing with the runs on the core's threads."""
     out = tmp_path / "cmp"
-    script = textwrap.dedent(
-        f"""
-        import sys, rlnn
-        def report(r):
-            print(r["trial"], r["epoch"], flush=True)
-        try:
-            rlnn.compare(out={str(out)!r}, algos=["tabular"], seeds=2, workers=2, epochs=100000, steps_per_epoch=200, checkpoint_every=0, progress=report)
-        except KeyboardInterrupt as e:
-            print("interrupted:", e, flush=True)
-            sys.exit(3)
-        """
-    )
-    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
-    assert proc.stdout is not None
-    try:
-        ready, _, _ = select.select([proc.stdout], [], [], 60)
-        assert ready, "the comparison printed nothing in 60 s"
-        assert proc.stdout.readline().split()[1] == "1"  # an epoch is done: training is under way
-        time.sleep(0.2)
-        proc.send_signal(signal.SIGINT)
-        rest, _ = proc.communicate(timeout=60)
-        assert proc.returncode == 3, rest
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    call = f"rlnn.compare(out={str(out)!r}, algos=['tabular'], seeds=2, workers=2, epochs=100000, steps_per_epoch=200, checkpoint_every=0, progress=report)"
+    first, rest = interrupt_after_first_report('r["trial"], r["epoch"]', call, "comparison")
+    assert first.split()[1] == "1"  # an epoch was done: training was under way
     assert "interrupted: comparison interrupted with 2 of 2 runs unfinished" in rest, rest
     for seed in (0, 1):
         run = out / f"tabular-seed{seed}"

@@ -4,13 +4,9 @@ from __future__ import annotations
 
 import json
 import os
-import select
 import shutil
 import signal
 import subprocess
-import sys
-import textwrap
-import time
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -19,6 +15,7 @@ import numpy as np
 import pytest
 
 import rlnn
+from conftest import interrupt_after_first_report
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -216,32 +213,9 @@ def test_keyboard_interrupt_in_callback_then_resume_is_bit_identical(tmp_path: P
 def test_ctrl_c_from_outside_stops_at_an_epoch_boundary(tmp_path: Path) -> None:
     """A real SIGINT to a process training with the GIL released."""
     out = tmp_path / "run"
-    script = textwrap.dedent(
-        f"""
-        import sys, rlnn
-        def report(r):
-            print(r["epoch"], flush=True)
-        try:
-            rlnn.train(epochs=100000, steps_per_epoch=200, out={str(out)!r}, checkpoint_every=0, progress=report)
-        except KeyboardInterrupt as e:
-            print("interrupted:", e, flush=True)
-            sys.exit(3)
-        """
-    )
-    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
-    assert proc.stdout is not None
-    try:
-        ready, _, _ = select.select([proc.stdout], [], [], 60)
-        assert ready, "the training process printed nothing in 60 s"
-        first = proc.stdout.readline()  # the first epoch is done: training is under way
-        assert first.strip() == "1"
-        time.sleep(0.2)
-        proc.send_signal(signal.SIGINT)
-        rest, _ = proc.communicate(timeout=60)
-        assert proc.returncode == 3
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    call = f"rlnn.train(epochs=100000, steps_per_epoch=200, out={str(out)!r}, checkpoint_every=0, progress=report)"
+    first, rest = interrupt_after_first_report('r["epoch"]', call, "training process")
+    assert first.strip() == "1"  # the first epoch was done: training was under way
     assert "interrupted: training interrupted after epoch" in rest and str(out) in rest
     epochs_done = len((out / "metrics.csv").read_text().splitlines()) - 1
     assert epochs_done >= 1 and (out / "checkpoint.bin").exists()

@@ -74,6 +74,27 @@ def _as_runs(values: npt.ArrayLike, what: str) -> Floats:
     return x
 
 
+def _bootstrap(
+    samples: tuple[Floats, ...],
+    f: Callable[..., Floats],
+    estimate: float,
+    confidence: float,
+    resamples: int,
+    seed: int,
+) -> Interval:
+    """``estimate`` with the percentile-bootstrap interval of ``f`` over ``samples``."""
+    result = _scipy.bootstrap(
+        samples,
+        f,
+        confidence_level=confidence,
+        n_resamples=resamples,
+        method="percentile",
+        rng=np.random.default_rng(seed),
+    )
+    ci = result.confidence_interval
+    return Interval(estimate, float(ci.low), float(ci.high))
+
+
 def interval(
     values: npt.ArrayLike,
     statistic: Statistic = "iqm",
@@ -89,16 +110,7 @@ def interval(
     if np.all(x == x[0]):
         # Every resample is the sample: scipy would warn about a degenerate distribution.
         return Interval(estimate, estimate, estimate)
-    result = _scipy.bootstrap(
-        (x,),
-        f,
-        confidence_level=confidence,
-        n_resamples=resamples,
-        method="percentile",
-        rng=np.random.default_rng(seed),
-    )
-    ci = result.confidence_interval
-    return Interval(estimate, float(ci.low), float(ci.high))
+    return _bootstrap((x,), f, estimate, confidence, resamples, seed)
 
 
 def _improvement(x: Floats, y: Floats, axis: int = -1) -> Floats:
@@ -125,16 +137,7 @@ def probability_of_improvement(
     estimate = float(_improvement(x, y))
     if np.all(x == x[0]) and np.all(y == y[0]):
         return Interval(estimate, estimate, estimate)
-    result = _scipy.bootstrap(
-        (x, y),
-        _improvement,
-        confidence_level=confidence,
-        n_resamples=resamples,
-        method="percentile",
-        rng=np.random.default_rng(seed),
-    )
-    ci = result.confidence_interval
-    return Interval(estimate, float(ci.low), float(ci.high))
+    return _bootstrap((x, y), _improvement, estimate, confidence, resamples, seed)
 
 
 def band(
