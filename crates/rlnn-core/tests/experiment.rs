@@ -259,7 +259,7 @@ fn model_files_round_trip_and_keep_the_documented_layout() {
 #[test]
 fn a_run_folder_reads_back_as_the_run_that_wrote_it() {
     for algo in Algo::ALL {
-        let (config, dir, out) = train_tiny(algo, 2, "load");
+        let (_, dir, out) = train_tiny(algo, 2, "load");
         let saved = load_run(&dir).unwrap();
         assert_eq!(saved.config, out.config);
         assert_eq!(saved.metrics, out.metrics);

@@ -294,6 +294,16 @@ fn net_and_zero_gradients(
     (net, MlpGradients::zeros(shape))
 }
 
+/// `net0` after `steps` steps of a fresh optimiser with `cfg`, each on a copy of `g`.
+fn stepped(net0: &Mlp, g: &MlpGradients, cfg: OptimizerConfig, steps: usize) -> (Mlp, Optimizer) {
+    let mut opt = Optimizer::new(cfg).unwrap();
+    let mut net = net0.clone();
+    for _ in 0..steps {
+        opt.step(&mut net, &mut g.clone());
+    }
+    (net, opt)
+}
+
 #[test]
 fn momentum_and_adam_follow_their_formulas() {
     let (net0, mut g) = net_and_zero_gradients(2, 3, 2, 6);
@@ -308,10 +318,7 @@ fn momentum_and_adam_follow_their_formulas() {
         max_grad_norm: None,
         ..OptimizerConfig::paper()
     };
-    let mut opt = Optimizer::new(cfg).unwrap();
-    let mut net = net0.clone();
-    opt.step(&mut net, &mut g.clone());
-    opt.step(&mut net, &mut g.clone());
+    let (net, _) = stepped(&net0, &g, cfg, 2);
     let want = net0.b2()[0] - 0.1 * 0.5 - 0.1 * 1.5 * 0.5;
     assert!((net.b2()[0] - want).abs() < 1e-6);
     assert_eq!(net.b2()[1], net0.b2()[1]);
@@ -323,9 +330,7 @@ fn momentum_and_adam_follow_their_formulas() {
         max_grad_norm: None,
         ..OptimizerConfig::paper()
     };
-    let mut opt = Optimizer::new(cfg).unwrap();
-    let mut net = net0.clone();
-    opt.step(&mut net, &mut g.clone());
+    let (net, opt) = stepped(&net0, &g, cfg, 1);
     assert!((net.b2()[0] - (net0.b2()[0] - 0.01)).abs() < 1e-6);
     assert!((net.w1()[(1, 0)] - (net0.w1()[(1, 0)] + 0.01)).abs() < 1e-6);
     assert_eq!(net.w1()[(0, 0)], net0.w1()[(0, 0)]);
