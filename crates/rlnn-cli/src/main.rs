@@ -12,7 +12,7 @@ use rlnn_core::one_line;
 
 /// Every product of the batched passes goes through matrixmultiply, which allocates a 64-byte
 /// aligned packing buffer per call; glibc serves each such allocation by consolidating its
-/// free lists (7% of a paper run). mimalloc serves them from a per-thread free list.
+/// free lists (measured in docs/BENCHMARKS.md). mimalloc serves them from a per-thread free list.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

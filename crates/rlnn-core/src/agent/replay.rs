@@ -47,7 +47,7 @@ impl<'a> Transition<'a> {
 /// (action, reward, terminal): a minibatch is drawn at random from a buffer far larger than the
 /// CPU's caches, and this layout makes a drawn transition two or three cache lines instead of
 /// the six that one array per field costs (with the touch-first pass of
-/// [`ReplayBuffer::gather`], gathering went from 17% of a paper run to 10%). Once full, a push
+/// [`ReplayBuffer::gather`]; the measured effect is in docs/BENCHMARKS.md). Once full, a push
 /// overwrites the oldest transition.
 ///
 /// Serialised as one array per field (obs, next_obs, actions, rewards, terminals), the format

@@ -39,7 +39,7 @@ struct PayloadRef<'a> {
 /// The checksum a version-2 or 3 checkpoint's header holds for its payload: FNV-1a 64's steps over
 /// the payload as little-endian `u64` words (the last one zero-padded), then over its length.
 /// Not byte-wise FNV-1a as in version 1: a paper run writes ten checkpoints of 8 MB, and the
-/// byte loop took 2% of the run.
+/// byte loop was a visible share of the run (docs/BENCHMARKS.md).
 pub fn payload_checksum(bytes: &[u8]) -> u64 {
     fnv1a_words(bytes)
 }

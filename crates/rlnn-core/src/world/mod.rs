@@ -86,8 +86,8 @@ impl World {
         let mut handles: Vec<ColliderHandle> = Vec::new();
         let mut polygon_edges = Vec::new();
         for (pose, shape) in shapes {
-            // parry casts rays at convex polygons by GJK iterations, which took 40% of a step on
-            // the paper map; a ray from free space meets a convex polygon first at an edge, and
+            // parry casts rays at convex polygons by GJK iterations, most of a step's cost on the
+            // paper map (docs/BENCHMARKS.md); a ray from free space meets a convex polygon first at an edge, and
             // parry's 2-D segment cast is closed-form. The collider stays the solid polygon for
             // the overlap test.
             let mut user_data = 0;
