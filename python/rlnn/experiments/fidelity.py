@@ -14,7 +14,6 @@ and the table's size. The measures are defined in :mod:`rlnn.experiments.measure
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import sys
 from collections import defaultdict
@@ -52,13 +51,6 @@ def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
         out[prefix] = value
 
 
-def read_metrics(path: Path) -> dict[str, np.ndarray]:
-    """A run's ``metrics.csv`` as one float array per column."""
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
-
-
 def load_trials(folder: Path) -> list[Trial]:
     """The finished trials of a sweep folder, each labelled by the swept values that differ
     between its settings (``"defaults"`` where none does)."""
@@ -81,23 +73,17 @@ def load_trials(folder: Path) -> list[Trial]:
         label = ", ".join(changed) or "defaults"
         if info["algo"] != "rlnn" or len({i["algo"] for _, i, _ in raw}) > 1:
             label = f"{info['algo']}: {label}"
-        trials.append(Trial(run, int(info["seed"]), info["algo"], label, read_metrics(run / "metrics.csv")))
+        trials.append(Trial(run, int(info["seed"]), info["algo"], label, dict(rlnn.Run.load(run).metrics)))
     return trials
 
 
 def last_epoch_path(run: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """x, y and collision flags of the run's last epoch, kept whole in ``trajectories.csv``."""
-    with open(run / "trajectories.csv", newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r["kind"] == "full"]
-    if not rows:
+    """x, y and collision flags of the run's last epoch, kept whole in its trajectories."""
+    full = [t for t in rlnn.Run.load(run).trajectories if t.kind == "full"]
+    if not full:
         return None
-    last = max(int(r["epoch"]) for r in rows)
-    rows = [r for r in rows if int(r["epoch"]) == last]
-    return (
-        np.array([float(r["x"]) for r in rows]),
-        np.array([float(r["y"]) for r in rows]),
-        np.array([r["collision"] in ("1", "true") for r in rows]),
-    )
+    last = max(full, key=lambda t: t.epoch)
+    return np.asarray(last.x, dtype=np.float64), np.asarray(last.y, dtype=np.float64), np.asarray(last.collision, dtype=bool)
 
 
 def last_epoch_hull(run: Path) -> float:

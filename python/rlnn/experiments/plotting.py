@@ -21,6 +21,7 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from rlnn._rlnn import Map  # noqa: E402
+from rlnn.experiments.measures import trailing_mean  # noqa: E402
 from rlnn.envs import rendering  # noqa: E402
 
 #: One colour per learner, the same in every figure.
@@ -81,10 +82,7 @@ def moving_average(values: npt.ArrayLike, window: int) -> npt.NDArray[np.float64
     v = np.asarray(values, dtype=float)
     if window <= 1 or len(v) == 0:
         return v
-    sums = np.cumsum(np.insert(v, 0, 0.0))
-    lo = np.maximum(np.arange(len(v)) + 1 - window, 0)
-    hi = np.arange(len(v)) + 1
-    return np.asarray((sums[hi] - sums[lo]) / (hi - lo), dtype=np.float64)
+    return trailing_mean(v, window)
 
 
 def curve_figure(
