@@ -16,7 +16,7 @@ use crate::{Error, Real, Result};
 
 /// Settings of an [`RlnnAgent`] (the `rlnn` table of a config).
 ///
-/// Defaults will be tuned by the experiment owner; every one is set in [`Default`] below.
+/// Every default is set in [`Default`] below, with the reason for its value.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RlnnConfig {

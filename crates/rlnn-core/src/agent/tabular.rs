@@ -16,7 +16,7 @@ pub const MAX_TABULAR_STATES: usize = 1 << 24;
 
 /// Settings of a [`TabularAgent`] (the `tabular` table of a config).
 ///
-/// Defaults will be tuned by the experiment owner; every one is set in [`Default`] below.
+/// Every default is set in [`Default`] below, with the reason for its value.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TabularConfig {

@@ -22,7 +22,7 @@ pub enum OptimizerKind {
 
 /// Optimiser settings (the `rlnn.optimizer` table of a config).
 ///
-/// Defaults will be tuned by the experiment owner; they are kept here, in one place.
+/// Defaults are kept here, in one place, each with the reason for its value.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OptimizerConfig {
