@@ -231,12 +231,6 @@ def compare(
 def train(
     config: _ConfigLike = None,
     *,
-    map: _Path | None = None,
-    algo: str | None = None,
-    epochs: int | None = None,
-    steps_per_epoch: int | None = None,
-    seed: int | None = None,
-    checkpoint_every: int | None = None,
     out: _Path | None = None,
     overwrite: bool = False,
     callback: Callable[[dict[str, Any]], object] | None = None,

@@ -184,13 +184,10 @@ def train(
     overrides: dict[str, Any] = dict(
         map=map, algo=algo, epochs=epochs, steps_per_epoch=steps_per_epoch, seed=seed, checkpoint_every=checkpoint_every
     )
-    callback = None
-    if progress:
-        resolved = _rlnn.resolve_config(config, **overrides)
-        callback = _callback(progress, f"{resolved['algo']} seed {resolved['seed']}")
-    # The config goes to the core as given (not the resolved dict), so a TOML file is read
-    # exactly as the CLI reads it.
-    raw = _rlnn.train(config, **overrides, out=out, overwrite=overwrite, callback=callback)
+    # Resolved (read, overridden and validated) once, as the CLI does, then trained as resolved.
+    resolved = _rlnn.resolve_config(config, **overrides)
+    callback = _callback(progress, f"{resolved['algo']} seed {resolved['seed']}")
+    raw = _rlnn.train(resolved, out=out, overwrite=overwrite, callback=callback)
     return _from_native(raw)
 
 

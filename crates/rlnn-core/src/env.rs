@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::sensors::{IrSensors, SensorConfig};
 pub use crate::world::Action;
 use crate::world::{Map, Pose2, RobotConfig, World};
-use crate::{Error, Real, Result};
+use crate::{Real, Result, refuse_if};
 
 /// Rewards of paper eq. 5, per action.
 ///
@@ -119,12 +119,9 @@ impl EnvConfig {
         self.robot.validate(&format!("{prefix}.robot"))?;
         self.sensors.validate(&format!("{prefix}.sensors"))?;
         for (key, v) in self.reward.entries() {
-            if !v.is_finite() {
-                return Err(Error::config(
-                    format!("{prefix}.reward.{key}"),
-                    format!("must be finite, got {v}"),
-                ));
-            }
+            refuse_if(!v.is_finite(), format!("{prefix}.reward.{key}"), || {
+                format!("must be finite, got {v}")
+            })?;
         }
         Ok(())
     }
@@ -176,6 +173,12 @@ impl Env {
     /// The env of `map` with `config`; validates both (the start pose against this robot's size).
     pub fn new(map: &Map, config: &EnvConfig) -> Result<Env> {
         config.validate("env")?;
+        Env::with_valid_config(map, config)
+    }
+
+    /// [`Env::new`] for a config already validated (a run's, from `ValidConfig`): only the map
+    /// is checked, against this robot's size.
+    pub(crate) fn with_valid_config(map: &Map, config: &EnvConfig) -> Result<Env> {
         map.validate(&map.name, config.robot.radius())?;
         let world = World::new(map, config.robot.radius());
         let sensors = IrSensors::new(&config.sensors, config.robot.radius());

@@ -89,6 +89,19 @@ pub enum Error {
     },
 }
 
+/// The one shape of a `validate` check: an [`Error::InvalidConfig`] for `key` if `bad`, its
+/// `message` built only then.
+pub(crate) fn refuse_if<M: Into<String>>(
+    bad: bool,
+    key: impl Into<String>,
+    message: impl FnOnce() -> M,
+) -> Result<()> {
+    if bad {
+        return Err(Error::config(key, message()));
+    }
+    Ok(())
+}
+
 impl Error {
     /// An [`Error::InvalidConfig`] for `key`.
     pub fn config(key: impl Into<String>, message: impl Into<String>) -> Self {

@@ -28,6 +28,7 @@ mod toml_text;
 pub mod vec_env;
 pub mod world;
 
+pub(crate) use error::refuse_if;
 pub use error::{Error, Result, one_line};
 pub use vec_env::VecEnv;
 

@@ -5,7 +5,7 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use crate::world::{Pose2, World};
-use crate::{Error, Real, Result};
+use crate::{Error, Real, Result, refuse_if};
 
 /// How a distance becomes the reading the learner sees; both give 1.0 for nothing in range and
 /// 0.0 for an obstacle touching the body.
@@ -61,42 +61,37 @@ impl Default for SensorConfig {
 impl SensorConfig {
     /// Check every value; errors name the key under `prefix`.
     pub fn validate(&self, prefix: &str) -> Result<()> {
-        if self.angles_deg.is_empty() || self.angles_deg.len() > 64 {
-            return Err(Error::config(
-                format!("{prefix}.angles_deg"),
-                format!("need 1 to 64 sensors, got {}", self.angles_deg.len()),
-            ));
-        }
+        refuse_if(
+            self.angles_deg.is_empty() || self.angles_deg.len() > 64,
+            format!("{prefix}.angles_deg"),
+            || format!("need 1 to 64 sensors, got {}", self.angles_deg.len()),
+        )?;
         if let Some(a) = self.angles_deg.iter().find(|a| !a.is_finite()) {
             return Err(Error::config(
                 format!("{prefix}.angles_deg"),
                 format!("angles must be finite, got {a}"),
             ));
         }
-        if !(self.range.is_finite() && self.range > 0.0) {
-            return Err(Error::config(
-                format!("{prefix}.range"),
-                format!("must be a positive number of metres, got {}", self.range),
-            ));
-        }
-        if !(self.noise_std.is_finite() && self.noise_std >= 0.0) {
-            return Err(Error::config(
-                format!("{prefix}.noise_std"),
-                format!("must be >= 0, got {}", self.noise_std),
-            ));
-        }
-        if self.beam_rays == 0 || self.beam_rays > 16 {
-            return Err(Error::config(
-                format!("{prefix}.beam_rays"),
-                format!("need 1 to 16 rays per sensor, got {}", self.beam_rays),
-            ));
-        }
-        if !(self.beam_width_deg.is_finite() && (0.0..=180.0).contains(&self.beam_width_deg)) {
-            return Err(Error::config(
-                format!("{prefix}.beam_width_deg"),
-                format!("must be in [0, 180] degrees, got {}", self.beam_width_deg),
-            ));
-        }
+        refuse_if(
+            !(self.range.is_finite() && self.range > 0.0),
+            format!("{prefix}.range"),
+            || format!("must be a positive number of metres, got {}", self.range),
+        )?;
+        refuse_if(
+            !(self.noise_std.is_finite() && self.noise_std >= 0.0),
+            format!("{prefix}.noise_std"),
+            || format!("must be >= 0, got {}", self.noise_std),
+        )?;
+        refuse_if(
+            self.beam_rays == 0 || self.beam_rays > 16,
+            format!("{prefix}.beam_rays"),
+            || format!("need 1 to 16 rays per sensor, got {}", self.beam_rays),
+        )?;
+        refuse_if(
+            !(self.beam_width_deg.is_finite() && (0.0..=180.0).contains(&self.beam_width_deg)),
+            format!("{prefix}.beam_width_deg"),
+            || format!("must be in [0, 180] degrees, got {}", self.beam_width_deg),
+        )?;
         Ok(())
     }
 }

@@ -1,6 +1,9 @@
 //! One RLNN update (eq. 4, Figure 4): Q(x, a) moves toward its target, the output-layer weights
 //! of the actions not taken stay exactly as they were, terminal transitions do not bootstrap.
 
+mod common;
+
+use common::assert_half_squared;
 use rlnn_core::Real;
 use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, Transition};
 use rlnn_core::nn::{Mlp, OptimizerConfig};
@@ -54,10 +57,7 @@ fn bootstrap_update_moves_the_taken_q_toward_r_plus_gamma_max_next_q() {
 
     let loss = agent.learn(Transition::new(&OBS, action, reward, &NEXT, false));
 
-    assert!(
-        (loss - 0.5 * err_before * err_before).abs() < 1e-6,
-        "loss {loss} vs 0.5 * {err_before}^2"
-    );
+    assert_half_squared(loss, err_before, "eq. 4's target");
     let after = agent.network();
     let err_after = q(after, &OBS)[action] - target;
     assert!(
@@ -82,10 +82,7 @@ fn terminal_update_targets_the_reward_alone() {
 
     let loss = agent.learn(Transition::new(&OBS, action, reward, &NEXT, true));
 
-    assert!(
-        (loss - 0.5 * err_before * err_before).abs() < 1e-6,
-        "terminal target must be r: loss {loss}"
-    );
+    assert_half_squared(loss, err_before, "a terminal target must be r");
     let err_after = q(agent.network(), &OBS)[action] - reward;
     assert!(err_after.abs() < err_before.abs());
     assert_other_output_rows_unchanged(&before, agent.network(), &[action]);
@@ -102,11 +99,7 @@ fn without_terminal_on_collision_a_collision_still_bootstraps() {
     let target = -1.0 + 0.9 * max(&q(&before, &NEXT));
     let err = q(&before, &OBS)[1] - target;
     let loss = agent.learn(Transition::new(&OBS, 1, -1.0, &NEXT, true));
-    assert!(
-        (loss - 0.5 * err * err).abs() < 1e-6,
-        "loss {loss} vs bootstrapped {}",
-        0.5 * err * err
-    );
+    assert_half_squared(loss, err, "bootstrapped");
 }
 
 #[test]
@@ -184,11 +177,7 @@ fn learn_returns_the_frozen_target_loss() {
     agent.learn(Transition::new(&OBS, 0, 0.02, &NEXT, false));
     let err = q(agent.network(), &OBS)[0] - (0.02 + 0.9 * max(&q(&frozen, &NEXT)));
     let loss = agent.learn(Transition::new(&OBS, 0, 0.02, &NEXT, false));
-    assert!(
-        (loss - 0.5 * err * err).abs() < 1e-6,
-        "loss {loss} vs {}",
-        0.5 * err * err
-    );
+    assert_half_squared(loss, err, "the frozen target");
 }
 
 #[test]

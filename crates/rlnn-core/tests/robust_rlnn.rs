@@ -2,6 +2,9 @@
 //! collision memory and its share of every batch, double Q-learning targets, the Huber loss, a
 //! halving learning rate. Each is off in `RlnnConfig::paper()`, and each does what it says.
 
+mod common;
+
+use common::assert_half_squared;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rlnn_core::Real;
@@ -147,11 +150,7 @@ fn double_q_values_the_trained_networks_choice_with_the_target_network() {
 
     let loss = agent.learn(Transition::new(&x, 2, 0.02, &y, false));
 
-    assert!(
-        (loss - 0.5 * e * e).abs() < 1e-6,
-        "loss {loss}, expected {}",
-        0.5 * e * e
-    );
+    assert_half_squared(loss, e, "double Q-learning's target");
 }
 
 #[test]

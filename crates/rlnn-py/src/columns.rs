@@ -72,6 +72,16 @@ impl SerializeStruct for Fields {
     }
 }
 
+/// The integer serializers that widen to an int64 column without loss (u64 may not fit: it
+/// has its own).
+macro_rules! int_columns {
+    ($($method:ident: $int:ty),*) => {
+        $(fn $method(self, v: $int) -> Result<Scalar, Unsupported> {
+            Ok(Scalar::Int(v.into()))
+        })*
+    };
+}
+
 impl ser::Serializer for ToScalar {
     type Ok = Scalar;
     type Error = Unsupported;
@@ -86,27 +96,8 @@ impl ser::Serializer for ToScalar {
     fn serialize_bool(self, v: bool) -> Result<Scalar, Unsupported> {
         Ok(Scalar::Bool(v))
     }
-    fn serialize_i8(self, v: i8) -> Result<Scalar, Unsupported> {
-        Ok(Scalar::Int(v.into()))
-    }
-    fn serialize_i16(self, v: i16) -> Result<Scalar, Unsupported> {
-        Ok(Scalar::Int(v.into()))
-    }
-    fn serialize_i32(self, v: i32) -> Result<Scalar, Unsupported> {
-        Ok(Scalar::Int(v.into()))
-    }
-    fn serialize_i64(self, v: i64) -> Result<Scalar, Unsupported> {
-        Ok(Scalar::Int(v))
-    }
-    fn serialize_u8(self, v: u8) -> Result<Scalar, Unsupported> {
-        Ok(Scalar::Int(v.into()))
-    }
-    fn serialize_u16(self, v: u16) -> Result<Scalar, Unsupported> {
-        Ok(Scalar::Int(v.into()))
-    }
-    fn serialize_u32(self, v: u32) -> Result<Scalar, Unsupported> {
-        Ok(Scalar::Int(v.into()))
-    }
+    int_columns!(serialize_i8: i8, serialize_i16: i16, serialize_i32: i32, serialize_i64: i64);
+    int_columns!(serialize_u8: u8, serialize_u16: u16, serialize_u32: u32);
     fn serialize_u64(self, v: u64) -> Result<Scalar, Unsupported> {
         i64::try_from(v)
             .map(Scalar::Int)

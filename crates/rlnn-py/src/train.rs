@@ -55,27 +55,6 @@ fn count<T: TryFrom<i128>>(obj: Option<&Bound<'_, PyAny>>, key: &str) -> PyResul
     .transpose()
 }
 
-/// The keyword overrides of `rlnn.train` and `resolve_config`, as the CLI's flags.
-fn overrides(
-    map: Option<PathBuf>,
-    algo: Option<String>,
-    epochs: Option<&Bound<'_, PyAny>>,
-    steps_per_epoch: Option<&Bound<'_, PyAny>>,
-    seed: Option<&Bound<'_, PyAny>>,
-    checkpoint_every: Option<&Bound<'_, PyAny>>,
-) -> PyResult<Overrides> {
-    Ok(Overrides {
-        map: map.map(|p| p.display().to_string()),
-        algo: algo
-            .map(|name| name.parse::<Algo>().or_raise())
-            .transpose()?,
-        epochs: count(epochs, "epochs")?,
-        steps_per_epoch: count(steps_per_epoch, "steps_per_epoch")?,
-        seed: count(seed, "seed")?,
-        checkpoint_every: count(checkpoint_every, "checkpoint_every")?,
-    })
-}
-
 /// `config` with `overrides` over it, validated, its map checked to load.
 fn resolve(config: Option<&Bound<'_, PyAny>>, overrides: Overrides) -> PyResult<ValidConfig> {
     let (base, source) = base_config(config)?;
@@ -175,25 +154,19 @@ fn trajectories<'py>(py: Python<'py>, list: &[Trajectory]) -> PyResult<Bound<'py
     Ok(out)
 }
 
-/// Train a learner (the core of `rlnn.train`); returns the pieces of an `rlnn.Run` as a dict.
+/// Train a learner (the core of `rlnn.train`) from `config` (None, a dict or a TOML path, as
+/// `resolve_config` takes it; `rlnn.train` passes the dict that call returned with its keyword
+/// overrides in); returns the pieces of an `rlnn.Run` as a dict.
 #[pyfunction]
-#[pyo3(signature = (config = None, *, map = None, algo = None, epochs = None, steps_per_epoch = None, seed = None, checkpoint_every = None, out = None, overwrite = false, callback = None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (config = None, *, out = None, overwrite = false, callback = None))]
 pub fn train(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
-    map: Option<PathBuf>,
-    algo: Option<String>,
-    epochs: Option<&Bound<'_, PyAny>>,
-    steps_per_epoch: Option<&Bound<'_, PyAny>>,
-    seed: Option<&Bound<'_, PyAny>>,
-    checkpoint_every: Option<&Bound<'_, PyAny>>,
     out: Option<PathBuf>,
     overwrite: bool,
     callback: Option<Py<PyAny>>,
 ) -> PyResult<Py<PyDict>> {
-    let overrides = overrides(map, algo, epochs, steps_per_epoch, seed, checkpoint_every)?;
-    let config = resolve(config, overrides)?;
+    let config = resolve(config, Overrides::default())?;
     let options = RunOptions {
         out: out.clone(),
         overwrite,
@@ -227,7 +200,17 @@ pub fn resolve_config<'py>(
     seed: Option<&Bound<'_, PyAny>>,
     checkpoint_every: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let overrides = overrides(map, algo, epochs, steps_per_epoch, seed, checkpoint_every)?;
+    // The keyword overrides, as the CLI's flags (`rlnn.train` passes its own through here).
+    let overrides = Overrides {
+        map: map.map(|p| p.display().to_string()),
+        algo: algo
+            .map(|name| name.parse::<Algo>().or_raise())
+            .transpose()?,
+        epochs: count(epochs, "epochs")?,
+        steps_per_epoch: count(steps_per_epoch, "steps_per_epoch")?,
+        seed: count(seed, "seed")?,
+        checkpoint_every: count(checkpoint_every, "checkpoint_every")?,
+    };
     let config = resolve(config, overrides)?;
     serialize_to_py(py, &config)
 }

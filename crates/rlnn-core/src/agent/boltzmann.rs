@@ -4,7 +4,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::{Error, Real, Result};
+use crate::{Real, Result, refuse_if};
 
 /// Temperatures at or below this select greedily (eq. 2, ties to the lowest index).
 ///
@@ -46,27 +46,26 @@ impl TemperatureSchedule {
     /// Checks the values; errors name `<prefix>.<field>` (e.g. `exploration.decay`).
     pub fn validate(&self, prefix: &str) -> Result<()> {
         let key = |field: &str| format!("{prefix}.{field}");
-        if !(self.initial.is_finite() && self.initial > 0.0) {
-            return Err(Error::config(
-                key("initial"),
-                format!("must be finite and > 0, got {}", self.initial),
-            ));
-        }
-        if !(self.decay > 0.0 && self.decay <= 1.0) {
-            return Err(Error::config(
-                key("decay"),
-                format!("must be in (0, 1], got {}", self.decay),
-            ));
-        }
-        if !(self.floor >= 0.0 && self.floor <= self.initial) {
-            return Err(Error::config(
-                key("floor"),
+        refuse_if(
+            !(self.initial.is_finite() && self.initial > 0.0),
+            key("initial"),
+            || format!("must be finite and > 0, got {}", self.initial),
+        )?;
+        refuse_if(
+            !(self.decay > 0.0 && self.decay <= 1.0),
+            key("decay"),
+            || format!("must be in (0, 1], got {}", self.decay),
+        )?;
+        refuse_if(
+            !(self.floor >= 0.0 && self.floor <= self.initial),
+            key("floor"),
+            || {
                 format!(
                     "must be in [0, initial = {}], got {}",
                     self.initial, self.floor
-                ),
-            ));
-        }
+                )
+            },
+        )?;
         Ok(())
     }
 

@@ -1,5 +1,20 @@
 //! Q-learners: experience replay, Boltzmann exploration, the RLNN agent, the tabular baseline.
 
+/// `Serialize` for an agent as its `state` field alone: what its `TryFrom<state>` reads back (the
+/// scratch buffers beside it are not state).
+macro_rules! serialize_as_state {
+    ($agent:ty) => {
+        impl serde::Serialize for $agent {
+            fn serialize<S: serde::Serializer>(
+                &self,
+                serializer: S,
+            ) -> std::result::Result<S::Ok, S::Error> {
+                self.state.serialize(serializer)
+            }
+        }
+    };
+}
+
 mod boltzmann;
 mod replay;
 mod rlnn;

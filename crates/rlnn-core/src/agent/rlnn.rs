@@ -12,7 +12,7 @@ use super::replay::{ReplayBatch, ReplayBuffer, Transition};
 use crate::nn::{
     Mlp, MlpBatch, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig, TdLoss,
 };
-use crate::{Error, Real, Result};
+use crate::{Error, Real, Result, refuse_if};
 
 /// Settings of an [`RlnnAgent`] (the `rlnn` table of a config).
 ///
@@ -140,68 +140,70 @@ impl RlnnConfig {
         let key = |field: &str| format!("{prefix}.{field}");
         self.network.validate(&key("network"))?;
         self.optimizer.validate(&key("optimizer"))?;
-        if !(self.gamma > 0.0 && self.gamma < 1.0) {
-            return Err(Error::config(
-                key("gamma"),
-                format!("must be in (0, 1) (eq. 1), got {}", self.gamma),
-            ));
-        }
-        if self.replay_capacity == 0 {
-            return Err(Error::config(key("replay_capacity"), "must be at least 1"));
-        }
-        if self.batch_size == 0 {
-            return Err(Error::config(key("batch_size"), "must be at least 1"));
-        }
-        if self.batch_size > self.replay_capacity {
-            return Err(Error::config(
-                key("batch_size"),
+        refuse_if(
+            !(self.gamma > 0.0 && self.gamma < 1.0),
+            key("gamma"),
+            || format!("must be in (0, 1) (eq. 1), got {}", self.gamma),
+        )?;
+        refuse_if(
+            self.replay_capacity == 0,
+            key("replay_capacity"),
+            || "must be at least 1",
+        )?;
+        refuse_if(
+            self.batch_size == 0,
+            key("batch_size"),
+            || "must be at least 1",
+        )?;
+        refuse_if(
+            self.batch_size > self.replay_capacity,
+            key("batch_size"),
+            || {
                 format!(
                     "must not exceed {prefix}.replay_capacity = {}, got {}",
                     self.replay_capacity, self.batch_size
-                ),
-            ));
-        }
-        if self.target_sync_every == Some(0) {
-            return Err(Error::config(
-                key("target_sync_every"),
-                "must be at least 1 (or absent for no target network)",
-            ));
-        }
-        if self.double_q && self.target_sync_every.is_none() {
-            return Err(Error::config(
-                key("double_q"),
+                )
+            },
+        )?;
+        refuse_if(
+            self.target_sync_every == Some(0),
+            key("target_sync_every"),
+            || "must be at least 1 (or absent for no target network)",
+        )?;
+        refuse_if(
+            self.double_q && self.target_sync_every.is_none(),
+            key("double_q"),
+            || {
                 format!(
                     "needs a target network to value the next action: set {prefix}.target_sync_every"
-                ),
-            ));
-        }
-        if !(self.huber_delta.is_finite() && self.huber_delta > 0.0) {
-            return Err(Error::config(
-                key("huber_delta"),
-                format!("must be finite and > 0, got {}", self.huber_delta),
-            ));
-        }
-        if !(0.0..1.0).contains(&self.collision_share) {
-            return Err(Error::config(
-                key("collision_share"),
-                format!("must be in [0, 1), got {}", self.collision_share),
-            ));
-        }
-        if self.collision_share > 0.0 && self.collision_memory == 0 {
-            return Err(Error::config(
-                key("collision_share"),
-                format!("needs a collision memory to draw from: set {prefix}.collision_memory"),
-            ));
-        }
-        if self.learning_starts > self.replay_capacity {
-            return Err(Error::config(
-                key("learning_starts"),
+                )
+            },
+        )?;
+        refuse_if(
+            !(self.huber_delta.is_finite() && self.huber_delta > 0.0),
+            key("huber_delta"),
+            || format!("must be finite and > 0, got {}", self.huber_delta),
+        )?;
+        refuse_if(
+            !(0.0..1.0).contains(&self.collision_share),
+            key("collision_share"),
+            || format!("must be in [0, 1), got {}", self.collision_share),
+        )?;
+        refuse_if(
+            self.collision_share > 0.0 && self.collision_memory == 0,
+            key("collision_share"),
+            || format!("needs a collision memory to draw from: set {prefix}.collision_memory"),
+        )?;
+        refuse_if(
+            self.learning_starts > self.replay_capacity,
+            key("learning_starts"),
+            || {
                 format!(
                     "must not exceed {prefix}.replay_capacity = {} (training would never start), got {}",
                     self.replay_capacity, self.learning_starts
-                ),
-            ));
-        }
+                )
+            },
+        )?;
         Ok(())
     }
 }
@@ -212,9 +214,18 @@ impl RlnnConfig {
 /// Deterministic for a seed: the same seed and the same calls give bit-identical results on the
 /// same machine. Serialising it captures everything (network, target, optimiser state, replay,
 /// rng, counters), so a deserialised agent continues bit-identically.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(try_from = "RlnnAgentState")]
 pub struct RlnnAgent {
+    state: RlnnAgentState,
+    scratch: Scratch,
+}
+
+/// What a checkpoint holds of an [`RlnnAgent`]: everything but the scratch buffers. It is checked
+/// on the way in (`TryFrom`), so a deserialised agent always fits its config.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RlnnAgentState {
     /// As TOML text in checkpoints (see `toml_text`).
     #[serde(with = "crate::toml_text")]
     config: RlnnConfig,
@@ -226,9 +237,9 @@ pub struct RlnnAgent {
     collisions: Option<ReplayBuffer>,
     rng: Pcg64,
     updates: u64,
-    #[serde(skip)]
-    scratch: Scratch,
 }
+
+serialize_as_state!(RlnnAgent);
 
 /// Buffers reused by every update; no state, so checkpoints skip them.
 #[derive(Debug, Clone, Default)]
@@ -263,21 +274,6 @@ impl Scratch {
             q: vec![0.0; config.network.outputs],
         }
     }
-}
-
-/// The serialised form of an [`RlnnAgent`], checked on the way in.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RlnnAgentState {
-    #[serde(with = "crate::toml_text")]
-    config: RlnnConfig,
-    net: Mlp,
-    target: Option<Mlp>,
-    optimizer: Optimizer,
-    replay: ReplayBuffer,
-    collisions: Option<ReplayBuffer>,
-    rng: Pcg64,
-    updates: u64,
 }
 
 impl TryFrom<RlnnAgentState> for RlnnAgent {
@@ -348,17 +344,7 @@ impl TryFrom<RlnnAgentState> for RlnnAgent {
             }
         }
         let scratch = Scratch::new(&s.config);
-        Ok(RlnnAgent {
-            config: s.config,
-            net: s.net,
-            target: s.target,
-            optimizer: s.optimizer,
-            replay: s.replay,
-            collisions: s.collisions,
-            rng: s.rng,
-            updates: s.updates,
-            scratch,
-        })
+        Ok(RlnnAgent { state: s, scratch })
     }
 }
 
@@ -367,17 +353,22 @@ impl RlnnAgent {
     /// [`Mlp::new`]), copies it into the target network if one is configured.
     pub fn new(config: RlnnConfig, seed: u64) -> Result<Self> {
         config.validate("rlnn")?;
+        Self::from_valid(config, seed)
+    }
+
+    /// [`RlnnAgent::new`] for a config already validated (a run's, from `ValidConfig`).
+    pub(crate) fn from_valid(config: RlnnConfig, seed: u64) -> Result<Self> {
         let mut rng = Pcg64::seed_from_u64(seed);
         let net = Mlp::new(config.network, &mut rng)?;
         let target = config.target_sync_every.map(|_| net.clone());
-        let optimizer = Optimizer::new(config.optimizer.clone())?;
+        let optimizer = Optimizer::from_valid(config.optimizer.clone());
         let replay = ReplayBuffer::new(config.network.inputs, config.replay_capacity)?;
         let collisions = match config.collision_memory {
             0 => None,
             capacity => Some(ReplayBuffer::new(config.network.inputs, capacity)?),
         };
         let scratch = Scratch::new(&config);
-        Ok(RlnnAgent {
+        let state = RlnnAgentState {
             config,
             net,
             target,
@@ -386,57 +377,57 @@ impl RlnnAgent {
             collisions,
             rng,
             updates: 0,
-            scratch,
-        })
+        };
+        Ok(RlnnAgent { state, scratch })
     }
 
     /// The settings.
     pub fn config(&self) -> &RlnnConfig {
-        &self.config
+        &self.state.config
     }
 
     /// The network being trained.
     pub fn network(&self) -> &Mlp {
-        &self.net
+        &self.state.net
     }
 
     /// The frozen target network, if `target_sync_every` is set.
     pub fn target_network(&self) -> Option<&Mlp> {
-        self.target.as_ref()
+        self.state.target.as_ref()
     }
 
     /// The network, consuming the agent.
     pub fn into_network(self) -> Mlp {
-        self.net
+        self.state.net
     }
 
     /// Replaces the network (e.g. loaded from a model file): also resets the target network to
     /// it and forgets the optimiser state, which belonged to the old weights. Keeps the replay
     /// buffer and rng. Errors if the shape is not `rlnn.network`'s.
     pub fn set_network(&mut self, net: Mlp) -> Result<()> {
-        if net.shape() != self.config.network {
+        if net.shape() != self.state.config.network {
             return Err(Error::InvalidArgument(format!(
                 "network shape {:?} does not match rlnn.network {:?}",
                 net.shape(),
-                self.config.network
+                self.state.config.network
             )));
         }
-        if let Some(target) = &mut self.target {
+        if let Some(target) = &mut self.state.target {
             target.copy_parameters_from(&net);
         }
-        self.net = net;
-        self.optimizer.reset();
+        self.state.net = net;
+        self.state.optimizer.reset();
         Ok(())
     }
 
     /// The replay buffer.
     pub fn replay(&self) -> &ReplayBuffer {
-        &self.replay
+        &self.state.replay
     }
 
     /// The collision memory, if `collision_memory > 0`.
     pub fn collision_memory(&self) -> Option<&ReplayBuffer> {
-        self.collisions.as_ref()
+        self.state.collisions.as_ref()
     }
 
     /// The last minibatch trained on (empty before the first update).
@@ -446,12 +437,12 @@ impl RlnnAgent {
 
     /// The optimiser and its state.
     pub fn optimizer(&self) -> &Optimizer {
-        &self.optimizer
+        &self.state.optimizer
     }
 
     /// Network updates made so far.
     pub fn updates(&self) -> u64 {
-        self.updates
+        self.state.updates
     }
 
     /// How many of this batch's transitions come from the collision memory: the replay
@@ -459,17 +450,17 @@ impl RlnnAgent {
     /// average the batch holds the share). The rng is drawn from only for a fractional shortfall:
     /// while the buffer has collisions enough, training is exactly as without a memory.
     fn collision_shortfall(&mut self) -> usize {
-        let batch = self.config.batch_size;
-        let Some(memory) = &self.collisions else {
+        let batch = self.state.config.batch_size;
+        let Some(memory) = &self.state.collisions else {
             return 0;
         };
-        if memory.is_empty() || self.replay.len() <= batch {
+        if memory.is_empty() || self.state.replay.len() <= batch {
             return 0;
         }
-        let own = self.replay.terminal_count() as Real / self.replay.len() as Real;
-        let wanted = (self.config.collision_share - own).max(0.0) * (batch - 1) as Real;
+        let own = self.state.replay.terminal_count() as Real / self.state.replay.len() as Real;
+        let wanted = (self.state.config.collision_share - own).max(0.0) * (batch - 1) as Real;
         let whole = wanted.floor();
-        let extra = wanted > whole && self.rng.random::<Real>() < wanted - whole;
+        let extra = wanted > whole && self.state.rng.random::<Real>() < wanted - whole;
         (whole as usize + usize::from(extra)).min(batch - 1)
     }
 
@@ -482,11 +473,11 @@ impl RlnnAgent {
             next_actions,
             ..
         } = &mut self.scratch;
-        let bootstrap_net = self.target.as_ref().unwrap_or(&self.net);
+        let bootstrap_net = self.state.target.as_ref().unwrap_or(&self.state.net);
         targets.clear();
-        if self.config.double_q {
+        if self.state.config.double_q {
             // Double Q-learning: argmax from the trained network, value from the target.
-            let q_online = self.net.forward_batch(&batch.next_obs, ws);
+            let q_online = self.state.net.forward_batch(&batch.next_obs, ws);
             next_actions.clear();
             next_actions.extend(q_online.row_iter().map(|row| {
                 let (mut best, mut best_q) = (0, row[0]);
@@ -518,11 +509,11 @@ impl RlnnAgent {
         for ((target, &r), &terminal) in
             targets.iter_mut().zip(&batch.rewards).zip(&batch.terminals)
         {
-            let ends = terminal && self.config.terminal_on_collision;
+            let ends = terminal && self.state.config.terminal_on_collision;
             *target = if ends {
                 r
             } else {
-                r + self.config.gamma * *target
+                r + self.state.config.gamma * *target
             };
         }
     }
@@ -531,27 +522,27 @@ impl RlnnAgent {
 impl Agent for RlnnAgent {
     fn act(&mut self, obs: &[Real], temperature: Real) -> usize {
         let q = &mut self.scratch.q;
-        q.resize(self.config.network.outputs, 0.0);
-        self.net.forward(obs, q);
-        sample_boltzmann(q, temperature, &mut self.rng)
+        q.resize(self.state.config.network.outputs, 0.0);
+        self.state.net.forward(obs, q);
+        sample_boltzmann(q, temperature, &mut self.state.rng)
     }
 
     fn greedy_action(&self, obs: &[Real]) -> usize {
         let mut stack = [0.0; 16];
-        let outputs = self.config.network.outputs;
+        let outputs = self.state.config.network.outputs;
         if outputs <= stack.len() {
             let q = &mut stack[..outputs];
-            self.net.forward(obs, q);
+            self.state.net.forward(obs, q);
             greedy(q)
         } else {
             let mut q = vec![0.0; outputs];
-            self.net.forward(obs, &mut q);
+            self.state.net.forward(obs, &mut q);
             greedy(&q)
         }
     }
 
     fn q_values(&self, obs: &[Real], out: &mut [Real]) {
-        self.net.forward(obs, out);
+        self.state.net.forward(obs, out);
     }
 
     /// Pushes the transition (a collision into the collision memory too), samples a batch that
@@ -564,29 +555,29 @@ impl Agent for RlnnAgent {
     /// # Panics
     /// If `action >= num_actions()` or an observation has the wrong length.
     fn learn(&mut self, t: Transition<'_>) -> Real {
-        let outputs = self.config.network.outputs;
+        let outputs = self.state.config.network.outputs;
         assert!(
             t.action < outputs,
             "learn: action {} out of range for {outputs} actions",
             t.action
         );
-        self.replay.push(t);
-        if let Some(memory) = &mut self.collisions
+        self.state.replay.push(t);
+        if let Some(memory) = &mut self.state.collisions
             && t.terminal
         {
             memory.push(t);
         }
-        if self.replay.len() < self.config.learning_starts {
+        if self.state.replay.len() < self.state.config.learning_starts {
             return 0.0;
         }
         let remembered = self.collision_shortfall();
-        self.replay.sample_into(
-            self.config.batch_size - remembered,
-            &mut self.rng,
+        self.state.replay.sample_into(
+            self.state.config.batch_size - remembered,
+            &mut self.state.rng,
             &mut self.scratch.batch,
         );
-        if let Some(memory) = &self.collisions {
-            memory.append_sample(remembered, &mut self.rng, &mut self.scratch.batch);
+        if let Some(memory) = &self.state.collisions {
+            memory.append_sample(remembered, &mut self.state.rng, &mut self.scratch.batch);
         }
         self.compute_targets();
         let Scratch {
@@ -597,23 +588,24 @@ impl Agent for RlnnAgent {
             ..
         } = &mut self.scratch;
         let td_batch = MlpBatch {
-            loss: self.config.td_loss(),
+            loss: self.state.config.td_loss(),
             x: &batch.obs,
             actions: &batch.actions,
             targets,
         };
-        let loss = self.net.backprop_with(td_batch, ws, grads);
-        self.optimizer.step(&mut self.net, grads);
-        self.updates += 1;
-        if let (Some(target), Some(every)) = (&mut self.target, self.config.target_sync_every)
-            && self.updates.is_multiple_of(every as u64)
+        let loss = self.state.net.backprop_with(td_batch, ws, grads);
+        self.state.optimizer.step(&mut self.state.net, grads);
+        self.state.updates += 1;
+        if let (Some(target), Some(every)) =
+            (&mut self.state.target, self.state.config.target_sync_every)
+            && self.state.updates.is_multiple_of(every as u64)
         {
-            target.copy_parameters_from(&self.net);
+            target.copy_parameters_from(&self.state.net);
         }
         loss
     }
 
     fn num_actions(&self) -> usize {
-        self.config.network.outputs
+        self.state.config.network.outputs
     }
 }

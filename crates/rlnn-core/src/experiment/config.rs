@@ -11,7 +11,7 @@ use super::seeding::random_map_of_epoch;
 use crate::agent::{RlnnConfig, TabularConfig, TemperatureSchedule};
 use crate::env::EnvConfig;
 use crate::world::{Map, MapGenerator};
-use crate::{Error, Result};
+use crate::{Error, Result, refuse_if};
 
 /// Which learner a run trains.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
@@ -215,41 +215,42 @@ impl ExperimentConfig {
     /// table's `validate(key)` checks its own keys, this adds the checks across tables. Hold the
     /// result as a [`ValidConfig`] ([`ValidConfig::new`] calls this).
     pub fn validate(&self) -> Result<()> {
-        if self.epochs == 0 {
-            return Err(Error::config("epochs", "must be at least 1"));
-        }
-        if self.steps_per_epoch == 0 {
-            return Err(Error::config("steps_per_epoch", "must be at least 1"));
-        }
-        if !(self.coverage_cell.is_finite() && self.coverage_cell >= 0.0) {
-            return Err(Error::config(
-                "coverage_cell",
-                format!("must be >= 0 metres, got {}", self.coverage_cell),
-            ));
-        }
+        refuse_if(self.epochs == 0, "epochs", || "must be at least 1")?;
+        refuse_if(
+            self.steps_per_epoch == 0,
+            "steps_per_epoch",
+            || "must be at least 1",
+        )?;
+        refuse_if(
+            !(self.coverage_cell.is_finite() && self.coverage_cell >= 0.0),
+            "coverage_cell",
+            || format!("must be >= 0 metres, got {}", self.coverage_cell),
+        )?;
         self.exploration.validate("exploration")?;
         self.env.validate("env")?;
         self.rlnn.validate("rlnn")?;
         self.tabular.validate("tabular")?;
-        if self.rlnn.network.inputs != self.env.sensors.angles_deg.len() {
-            return Err(Error::config(
-                "rlnn.network.inputs",
+        refuse_if(
+            self.rlnn.network.inputs != self.env.sensors.angles_deg.len(),
+            "rlnn.network.inputs",
+            || {
                 format!(
                     "must equal the number of sensors (env.sensors.angles_deg has {}), got {}",
                     self.env.sensors.angles_deg.len(),
                     self.rlnn.network.inputs
-                ),
-            ));
-        }
-        if self.rlnn.network.outputs != crate::env::Action::COUNT {
-            return Err(Error::config(
-                "rlnn.network.outputs",
+                )
+            },
+        )?;
+        refuse_if(
+            self.rlnn.network.outputs != crate::env::Action::COUNT,
+            "rlnn.network.outputs",
+            || {
                 format!(
                     "must be 5, one per action, got {}",
                     self.rlnn.network.outputs
-                ),
-            ));
-        }
+                )
+            },
+        )?;
         if self.random_map_each_epoch {
             // The generator must be able to build maps for this robot: try the first one.
             self.map_of_epoch(1)?;

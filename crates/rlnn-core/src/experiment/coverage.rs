@@ -3,7 +3,7 @@
 
 use crate::env::Env;
 use crate::world::Pose2;
-use crate::{Error, Real, Result};
+use crate::{Real, Result, refuse_if};
 
 /// A grid over the arena marking the cells where the robot's whole body fits (free) and those
 /// its centre has visited since the last [`CoverageGrid::clear`].
@@ -34,15 +34,16 @@ impl CoverageGrid {
     pub fn new(env: &Env, width: Real, height: Real, cell: Real) -> Result<CoverageGrid> {
         let cols = (width / cell).ceil().max(1.0);
         let rows = (height / cell).ceil().max(1.0);
-        if !(cell > 0.0 && cols * rows <= Self::MAX_CELLS as Real) {
-            return Err(Error::config(
-                "coverage_cell",
+        refuse_if(
+            !(cell > 0.0 && cols * rows <= Self::MAX_CELLS as Real),
+            "coverage_cell",
+            || {
                 format!(
                     "a {width} x {height} m arena in cells of {cell} m needs {cols} x {rows} cells,                      more than {}; use larger cells",
                     Self::MAX_CELLS
-                ),
-            ));
-        }
+                )
+            },
+        )?;
         let (cols, rows) = (cols as usize, rows as usize);
         let mut free = vec![false; cols * rows];
         for r in 0..rows {

@@ -22,8 +22,8 @@ impl Learner {
     /// A fresh learner for `config.algo`, seeded with `seed`.
     pub fn new(config: &ValidConfig, seed: u64) -> Result<Learner> {
         Ok(match config.algo {
-            Algo::Rlnn => Learner::Rlnn(RlnnAgent::new(config.rlnn.clone(), seed)?),
-            Algo::Tabular => Learner::Tabular(TabularAgent::new(
+            Algo::Rlnn => Learner::Rlnn(RlnnAgent::from_valid(config.rlnn.clone(), seed)?),
+            Algo::Tabular => Learner::Tabular(TabularAgent::from_valid(
                 config.tabular.clone(),
                 config.env.sensors.angles_deg.len(),
                 crate::env::Action::COUNT,
@@ -44,7 +44,7 @@ impl Learner {
     pub fn is_finite(&self) -> bool {
         match self {
             Learner::Rlnn(a) => a.network().is_finite(),
-            Learner::Tabular(a) => a.q_table().iter().all(|v| v.is_finite()),
+            Learner::Tabular(a) => a.is_finite(),
         }
     }
 

@@ -45,24 +45,12 @@ impl Overrides {
     pub fn apply(self, config: ExperimentConfig, source_name: Option<&str>) -> Result<ValidConfig> {
         let given = self.keys();
         let mut c = config;
-        if let Some(map) = self.map {
-            c.map = map;
-        }
-        if let Some(algo) = self.algo {
-            c.algo = algo;
-        }
-        if let Some(epochs) = self.epochs {
-            c.epochs = epochs;
-        }
-        if let Some(steps) = self.steps_per_epoch {
-            c.steps_per_epoch = steps;
-        }
-        if let Some(seed) = self.seed {
-            c.seed = seed;
-        }
-        if let Some(every) = self.checkpoint_every {
-            c.checkpoint_every = every;
-        }
+        replace(&mut c.map, self.map);
+        replace(&mut c.algo, self.algo);
+        replace(&mut c.epochs, self.epochs);
+        replace(&mut c.steps_per_epoch, self.steps_per_epoch);
+        replace(&mut c.seed, self.seed);
+        replace(&mut c.checkpoint_every, self.checkpoint_every);
         ValidConfig::new(c).map_err(|e| match (&e, source_name) {
             (Error::InvalidConfig { key, .. }, Some(source)) if !given.contains(&key.as_str()) => {
                 e.in_source(source)
@@ -81,5 +69,12 @@ impl Overrides {
                 self.apply(config, Some(&path.display().to_string()))
             }
         }
+    }
+}
+
+/// `*slot = value` if there is one.
+fn replace<T>(slot: &mut T, value: Option<T>) {
+    if let Some(value) = value {
+        *slot = value;
     }
 }

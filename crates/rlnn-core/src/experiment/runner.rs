@@ -15,7 +15,7 @@ use super::trajectory::{Trajectory, TrajectoryRecorder};
 use crate::agent::{Agent, Transition};
 use crate::env::{Action, Env, EnvState};
 use crate::world::Map;
-use crate::{Error, Real, Result};
+use crate::{Error, Real, Result, refuse_if};
 
 /// What a progress observer sees after each epoch.
 #[derive(Debug)]
@@ -80,7 +80,7 @@ pub struct Trainer {
 impl Trainer {
     /// A fresh run of `config` on `map`.
     pub fn new(config: &ValidConfig, map: &Map) -> Result<Trainer> {
-        let mut env = Env::new(map, &config.env)?;
+        let mut env = Env::with_valid_config(map, &config.env)?;
         env.reset(Some(stream_seed(config.seed, ENV_STREAM)));
         let learner = Learner::new(config, stream_seed(config.seed, AGENT_STREAM))?;
         let state = TrainerState {
@@ -96,17 +96,14 @@ impl Trainer {
 
     /// A run continuing from `state` (a checkpoint's).
     pub fn from_state(config: &ValidConfig, map: &Map, state: TrainerState) -> Result<Trainer> {
-        if state.learner.algo() != config.algo {
-            return Err(Error::config(
-                "algo",
-                format!(
-                    "the checkpoint holds a {} learner, the config asks for {}",
-                    state.learner.algo().name(),
-                    config.algo.name()
-                ),
-            ));
-        }
-        let mut env = Env::new(map, &config.env)?;
+        refuse_if(state.learner.algo() != config.algo, "algo", || {
+            format!(
+                "the checkpoint holds a {} learner, the config asks for {}",
+                state.learner.algo().name(),
+                config.algo.name()
+            )
+        })?;
+        let mut env = Env::with_valid_config(map, &config.env)?;
         env.restore(&state.env);
         Self::with_state(config, map, env, state)
     }
@@ -245,7 +242,7 @@ impl Trainer {
     /// Move the robot into a new world (at its start pose), keeping the sensor-noise RNG.
     fn switch_map(&mut self, map: Map) -> Result<()> {
         let old = self.env.state();
-        let mut env = Env::new(&map, &self.config.env)?;
+        let mut env = Env::with_valid_config(&map, &self.config.env)?;
         env.restore(&EnvState {
             pose: map.start,
             steps: 0,

@@ -7,7 +7,7 @@ use rand::distr::{Distribution, Uniform};
 use serde::{Deserialize, Serialize};
 
 use super::loss::TdLoss;
-use crate::{Error, Real, Result};
+use crate::{Error, Real, Result, refuse_if};
 
 /// Layer sizes of an [`Mlp`].
 ///
@@ -48,12 +48,11 @@ impl MlpShape {
             ("hidden", self.hidden),
             ("outputs", self.outputs),
         ] {
-            if value == 0 || value > Self::MAX_LAYER {
-                return Err(Error::config(
-                    format!("{prefix}.{name}"),
-                    format!("must be in 1..={}, got {value}", Self::MAX_LAYER),
-                ));
-            }
+            refuse_if(
+                value == 0 || value > Self::MAX_LAYER,
+                format!("{prefix}.{name}"),
+                || format!("must be in 1..={}, got {value}", Self::MAX_LAYER),
+            )?;
         }
         Ok(())
     }

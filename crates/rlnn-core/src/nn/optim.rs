@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::mlp::{Mlp, MlpGradients, MlpShape};
-use crate::{Error, Real, Result};
+use crate::{Error, Real, Result, refuse_if};
 
 /// Which update rule an [`Optimizer`] applies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
@@ -115,30 +115,25 @@ impl OptimizerConfig {
     /// Checks every value is in range; errors name `<prefix>.<field>`.
     pub fn validate(&self, prefix: &str) -> Result<()> {
         let key = |field: &str| format!("{prefix}.{field}");
-        if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
-            return Err(Error::config(
-                key("learning_rate"),
-                format!("must be finite and > 0, got {}", self.learning_rate),
-            ));
-        }
+        refuse_if(
+            !(self.learning_rate.is_finite() && self.learning_rate > 0.0),
+            key("learning_rate"),
+            || format!("must be finite and > 0, got {}", self.learning_rate),
+        )?;
         for (field, value) in [
             ("momentum", self.momentum),
             ("beta1", self.beta1),
             ("beta2", self.beta2),
         ] {
-            if !(0.0..1.0).contains(&value) {
-                return Err(Error::config(
-                    key(field),
-                    format!("must be in [0, 1), got {value}"),
-                ));
-            }
+            refuse_if(!(0.0..1.0).contains(&value), key(field), || {
+                format!("must be in [0, 1), got {value}")
+            })?;
         }
-        if !(self.epsilon.is_finite() && self.epsilon > 0.0) {
-            return Err(Error::config(
-                key("epsilon"),
-                format!("must be finite and > 0, got {}", self.epsilon),
-            ));
-        }
+        refuse_if(
+            !(self.epsilon.is_finite() && self.epsilon > 0.0),
+            key("epsilon"),
+            || format!("must be finite and > 0, got {}", self.epsilon),
+        )?;
         if let Some(max) = self.max_grad_norm
             && !(max.is_finite() && max > 0.0)
         {
@@ -147,12 +142,11 @@ impl OptimizerConfig {
                 format!("must be finite and > 0 (or absent), got {max}"),
             ));
         }
-        if self.lr_half_life == Some(0) {
-            return Err(Error::config(
-                key("lr_half_life"),
-                "must be at least 1 update (or absent for a constant learning rate)",
-            ));
-        }
+        refuse_if(
+            self.lr_half_life == Some(0),
+            key("lr_half_life"),
+            || "must be at least 1 update (or absent for a constant learning rate)",
+        )?;
         Ok(())
     }
 }
@@ -178,12 +172,17 @@ impl Optimizer {
     /// `rlnn.optimizer.*`, the table it is read from).
     pub fn new(config: OptimizerConfig) -> Result<Self> {
         config.validate("rlnn.optimizer")?;
-        Ok(Optimizer {
+        Ok(Self::from_valid(config))
+    }
+
+    /// [`Optimizer::new`] for settings already validated (an agent's).
+    pub(crate) fn from_valid(config: OptimizerConfig) -> Self {
+        Optimizer {
             config,
             first_moment: None,
             second_moment: None,
             steps: 0,
-        })
+        }
     }
 
     /// The settings.

@@ -7,7 +7,7 @@ use rapier2d::parry::shape::SharedShape;
 use serde::{Deserialize, Serialize};
 
 use super::{Arena, Map, Obstacle, Pose2, RapierPose, Vector};
-use crate::{Error, Real, Result};
+use crate::{Error, Real, Result, refuse_if};
 
 /// Parameters of [`generate_map`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -55,37 +55,31 @@ pub const MAX_OBSTACLES: usize = 1_000;
 /// Fails if the parameters are invalid, or if the obstacles do not fit after many tries.
 pub fn generate_map(params: &MapGenerator, seed: u64) -> Result<Map> {
     let g = params;
-    if g.obstacles > MAX_OBSTACLES {
-        return Err(Error::config(
-            "generator.obstacles",
-            format!("must be at most {MAX_OBSTACLES}, got {}", g.obstacles),
-        ));
-    }
-    if !(g.min_size > 0.0 && g.max_size >= g.min_size && g.max_size.is_finite()) {
-        return Err(Error::config(
-            "generator.min_size",
+    refuse_if(g.obstacles > MAX_OBSTACLES, "generator.obstacles", || {
+        format!("must be at most {MAX_OBSTACLES}, got {}", g.obstacles)
+    })?;
+    refuse_if(
+        !(g.min_size > 0.0 && g.max_size >= g.min_size && g.max_size.is_finite()),
+        "generator.min_size",
+        || {
             format!(
                 "need 0 < min_size <= max_size, got {} and {}",
                 g.min_size, g.max_size
-            ),
-        ));
-    }
-    if !(g.min_gap >= 0.0 && g.min_gap.is_finite()) {
-        return Err(Error::config(
-            "generator.min_gap",
-            format!("must be >= 0, got {}", g.min_gap),
-        ));
-    }
+            )
+        },
+    )?;
+    refuse_if(
+        !(g.min_gap >= 0.0 && g.min_gap.is_finite()),
+        "generator.min_gap",
+        || format!("must be >= 0, got {}", g.min_gap),
+    )?;
     let side = super::map::MAX_ARENA_SIDE;
-    if g.width > side || g.height > side {
-        return Err(Error::config(
-            "generator.width",
-            format!(
-                "the arena {} x {} m is larger than {side} m a side",
-                g.width, g.height
-            ),
-        ));
-    }
+    refuse_if(g.width > side || g.height > side, "generator.width", || {
+        format!(
+            "the arena {} x {} m is larger than {side} m a side",
+            g.width, g.height
+        )
+    })?;
     let r = g.robot_radius;
     if !(g.width.is_finite()
         && g.height.is_finite()
@@ -169,19 +163,16 @@ pub fn generate_map(params: &MapGenerator, seed: u64) -> Result<Map> {
             obstacles.push(obstacle);
         }
     }
-    if obstacles.len() < g.obstacles {
-        return Err(Error::config(
-            "generator.obstacles",
-            format!(
-                "placed only {} of {} obstacles in a {} x {} m arena with gaps of {} m; ask for fewer or smaller obstacles, or a larger arena",
-                obstacles.len(),
-                g.obstacles,
-                g.width,
-                g.height,
-                g.min_gap
-            ),
-        ));
-    }
+    refuse_if(obstacles.len() < g.obstacles, "generator.obstacles", || {
+        format!(
+            "placed only {} of {} obstacles in a {} x {} m arena with gaps of {} m; ask for fewer or smaller obstacles, or a larger arena",
+            obstacles.len(),
+            g.obstacles,
+            g.width,
+            g.height,
+            g.min_gap
+        )
+    })?;
     let map = Map {
         name: format!("generated-{seed}"),
         arena: Arena {

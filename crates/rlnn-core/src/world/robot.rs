@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::Pose2;
-use crate::{Error, Real, Result};
+use crate::{Error, Real, Result, refuse_if};
 
 /// The five motion patterns of paper 4.1 / Figure 5(b), in the paper's order. The learner's
 /// action index is the discriminant.
@@ -186,35 +186,34 @@ impl RobotConfig {
             ("wheel_diameter", self.wheel_diameter),
             ("step_seconds", self.step_seconds),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::config(
-                    format!("{prefix}.{key}"),
-                    format!("must be a positive finite number, got {v}"),
-                ));
-            }
+            refuse_if(
+                !(v.is_finite() && v > 0.0),
+                format!("{prefix}.{key}"),
+                || format!("must be a positive finite number, got {v}"),
+            )?;
         }
         for action in Action::ALL {
             let speeds = self.wheel_speeds.of(action);
-            if !speeds.iter().all(|s| s.is_finite()) {
-                return Err(Error::config(
-                    format!("{prefix}.wheel_speeds"),
-                    format!("{} speeds must be finite, got {speeds:?}", action.name()),
-                ));
-            }
+            refuse_if(
+                !speeds.iter().all(|s| s.is_finite()),
+                format!("{prefix}.wheel_speeds"),
+                || format!("{} speeds must be finite, got {speeds:?}", action.name()),
+            )?;
             // End-pose collision tests need steps shorter than the robot's radius, or a step
             // could carry the body past a thin obstacle.
             let (v, _) = self.body_velocity(action);
             let travel = v.abs() * self.step_seconds;
-            if travel >= self.radius() {
-                return Err(Error::config(
-                    format!("{prefix}.wheel_speeds"),
+            refuse_if(
+                travel >= self.radius(),
+                format!("{prefix}.wheel_speeds"),
+                || {
                     format!(
                         "{} moves {travel:.3} m per step, more than the robot's radius {}; lower the speed or step_seconds",
                         action.name(),
                         self.radius()
-                    ),
-                ));
-            }
+                    )
+                },
+            )?;
         }
         Ok(())
     }

@@ -18,3 +18,13 @@ pub fn fuzz_config(default: u32) -> Config {
         ..Config::default()
     }
 }
+
+/// Asserts that `loss` is the squared TD loss `0.5 * td^2` of the TD error `td`, to 1e-6;
+/// `what` says which target the error was measured against.
+pub fn assert_half_squared(loss: rlnn_core::Real, td: rlnn_core::Real, what: &str) {
+    let expected = 0.5 * td * td;
+    assert!(
+        (loss - expected).abs() < 1e-6,
+        "loss {loss}, expected 0.5 * {td}^2 = {expected} ({what})"
+    );
+}
