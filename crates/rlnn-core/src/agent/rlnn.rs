@@ -97,11 +97,12 @@ impl Default for RlnnConfig {
             double_q: false,
             loss: LossKind::Squared,
             huber_delta: 1.0,
-            // Ten epochs' worth of collisions, and a floor of 0.2% of each batch: about one
-            // collision in 500 transitions, what a robot that has nearly learned still meets.
-            // Floors of 1% and more taught every seed to spin in place.
+            // Ten epochs' worth of collisions, and a floor of 0.3% of each batch: about one
+            // collision in 330 transitions, what a robot that has nearly learned still meets.
+            // On the tuning seeds 0.2% left 2 collapses of 32 and 0.3% one; floors of 1% and
+            // more taught most seeds to spin in place (docs/RESULTS.md, "The late collapse").
             collision_memory: 10_000,
-            collision_share: 0.002,
+            collision_share: 0.003,
         }
     }
 }

@@ -518,7 +518,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ),
     (
         "rlnn.collision_share",
-        "Share of every batch drawn from the collision memory, in [0, 1).",
+        "Least share of collisions in every batch, in [0, 1): when the replay buffer holds fewer, the shortfall is drawn from the collision memory; 0: the buffer alone.",
     ),
     (
         "rlnn.network",
