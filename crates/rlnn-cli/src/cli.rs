@@ -72,9 +72,14 @@ pub enum MapCommand {
 pub enum BenchCommand {
     /// Step the env with random actions and report steps per second.
     Env {
-        /// A built-in map name or a path to a .toml map.
-        #[arg(long, default_value = "paper")]
-        map: String,
+        /// An experiment config (TOML) whose `[env]` settings and map are stepped (e.g. one ray
+        /// per sensor: `[env.sensors] beam_rays = 1`); without one, the defaults of `rlnn config`.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// A built-in map name or a path to a .toml map [default: the config's map, `paper`
+        /// without a config].
+        #[arg(long)]
+        map: Option<String>,
         /// Steps to time (env steps in all, over every world).
         #[arg(long, default_value_t = 2_000_000)]
         steps: u64,

@@ -88,6 +88,42 @@ fn bench_env_prints_json() {
 }
 
 #[test]
+fn bench_env_steps_the_env_and_map_of_a_config() {
+    let dir = tempdir("bench-config");
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("one-ray.toml");
+    std::fs::write(&config, "map = \"empty\"\n[env.sensors]\nbeam_rays = 1\n").unwrap();
+    let config = config.to_str().unwrap();
+    let json = |args: &[&str]| -> serde_json::Value {
+        let base = ["bench", "env", "--json", "--steps", "5000"];
+        serde_json::from_str(&rlnn_ok(&[&base[..], args].concat())).unwrap()
+    };
+    let v = json(&["--config", config]);
+    assert_eq!(
+        (v["map"].clone(), v["rays_per_step"].clone()),
+        ("empty".into(), 8.into())
+    );
+    assert_eq!(v["config"], config);
+    let v = json(&["--config", config, "--map", "paper"]);
+    assert_eq!(
+        (v["map"].clone(), v["rays_per_step"].clone()),
+        ("paper".into(), 8.into())
+    );
+    let v = json(&[]);
+    assert_eq!(
+        (v["map"].clone(), v["rays_per_step"].clone()),
+        ("paper".into(), 24.into())
+    );
+
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[env.sensors]\nbeam_rays = 0\n").unwrap();
+    assert_usage_error(
+        &rlnn(&["bench", "env", "--config", bad.to_str().unwrap()]),
+        &["bad.toml", "env.sensors.beam_rays"],
+    );
+}
+
+#[test]
 fn train_eval_and_resume() {
     let dir = tempdir("train");
     let run = dir.join("run");

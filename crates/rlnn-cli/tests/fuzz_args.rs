@@ -326,7 +326,7 @@ fn own_flags(command: &[&str]) -> Vec<(&'static str, Kind)> {
             "--min-gap",
             "--out",
         ],
-        ["bench", "env"] => &["--map", "--worlds", "--json"],
+        ["bench", "env"] => &["--config", "--map", "--worlds", "--json"],
         ["train"] => &[
             "--config",
             "--map",

@@ -1,44 +1,59 @@
 //! `rlnn bench env`: env steps per second under uniformly random actions, for one `Env` stepped
-//! in a loop or for `--worlds N` stepped together as one `VecEnv`.
+//! in a loop or for `--worlds N` stepped together as one `VecEnv`, at the env settings of any
+//! experiment config.
 
+use std::path::Path;
 use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rlnn_core::VecEnv;
-use rlnn_core::env::{Action, Env, EnvConfig};
-use rlnn_core::world::Map;
+use rlnn_core::env::{Action, Env};
+use rlnn_core::experiment::Overrides;
 
 use super::{CommandResult, outln};
 
 /// Distinct actions drawn before timing (reused cyclically), so the timing covers only the env.
 const ACTION_POOL: u64 = 1 << 20;
 
-pub fn env(map_name: &str, steps: u64, worlds: usize, json: bool) -> CommandResult {
+pub fn env(
+    config_path: Option<&Path>,
+    map: Option<String>,
+    steps: u64,
+    worlds: usize,
+    json: bool,
+) -> CommandResult {
     if steps == 0 {
         return Err("--steps must be at least 1".into());
     }
     if !(1..=VecEnv::MAX_WORLDS).contains(&worlds) {
         return Err(format!("--worlds must be 1 to {}, got {worlds}", VecEnv::MAX_WORLDS).into());
     }
-    let map = Map::resolve(map_name).map_err(|e| e.to_string())?;
-    let config = EnvConfig::default();
+    // Resolved as `rlnn train` resolves its config and --map: validated once, errors naming keys.
+    let experiment = Overrides {
+        map,
+        ..Overrides::default()
+    }
+    .resolve(config_path)
+    .map_err(|e| e.to_string())?;
+    let map = experiment.load_map().map_err(|e| e.to_string())?;
+    let config = &experiment.env;
     let mut rng = Pcg64::seed_from_u64(0);
     let actions: Vec<Action> = (0..steps.min(ACTION_POOL))
         .map(|_| Action::ALL[rng.random_range(0..5)])
         .collect();
     let (seconds, steps, collisions) = if worlds == 1 {
-        let mut env = Env::new(&map, &config).map_err(|e| e.to_string())?;
+        let mut env = Env::new(&map, config).map_err(|e| e.to_string())?;
         time_single(&mut env, steps, &actions)
     } else {
-        let mut vec = VecEnv::new(&map, &config, worlds, 0).map_err(|e| e.to_string())?;
+        let mut vec = VecEnv::new(&map, config, worlds, 0).map_err(|e| e.to_string())?;
         time_vector(&mut vec, steps, &actions).map_err(|e| e.to_string())?
     };
     let rate = steps as f64 / seconds;
     if json {
         outln!(
             "{}",
-            serde_json::json!({"steps_per_s": rate, "steps": steps, "worlds": worlds, "map": map.name, "seconds": seconds, "collisions": collisions})
+            serde_json::json!({"steps_per_s": rate, "steps": steps, "worlds": worlds, "map": map.name, "config": config_path.map(|p| p.display().to_string()), "rays_per_step": config.sensors.angles_deg.len() * config.sensors.beam_rays, "seconds": seconds, "collisions": collisions})
         );
     } else {
         outln!(

@@ -83,11 +83,12 @@ pub fn run(cli: Cli) -> CommandResult {
             out,
         }) => maps::generate(seed, obstacles, width, height, min_gap, &out),
         Command::Bench(BenchCommand::Env {
+            config,
             map,
             steps,
             worlds,
             json,
-        }) => bench::env(&map, steps, worlds, json),
+        }) => bench::env(config.as_deref(), map, steps, worlds, json),
         Command::Train(args) => train::train(args),
         Command::Eval(args) => train::eval(args),
         Command::Compare(args) => compare::compare(args),
