@@ -70,3 +70,27 @@ def test_learning_comparison_refuses_partial_epochs() -> None:
     )
     assert r.returncode == 2
     assert "multiple of 1000" in r.stderr
+
+
+@pytest.mark.skipif(not RLNN_BIN.exists(), reason="needs target/release/rlnn (cargo build --release -p rlnn-cli)")
+def test_lean_numpy_env_agrees_with_rlnn_and_writes_its_section(tmp_path: Path) -> None:
+    out = tmp_path / "BENCHMARKS.md"
+    out.write_text("# Benchmarks\n\nkept as it was\n")
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "lean_numpy_env.py"), "--steps", "200", "--repeats", "1", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    text = out.read_text()
+    assert text.startswith("# Benchmarks\n\nkept as it was\n")
+    assert text.count("<!-- bench:lean:start -->") == 1 and "<!-- bench:lean:end -->" in text
+    # The peer is only a fair one if it steps the same scene: readings within f32 error, and
+    # not one collision where rlnn has none or the other way round.
+    assert "and they disagree on 0 of its" in text, text
+    worst = float(text.split("differ by at most ")[1].split(" ")[0])
+    assert worst < 1e-3
+    # Run again: the section is replaced, not appended.
+    subprocess.run([sys.executable, str(ROOT / "bench" / "lean_numpy_env.py"), "--steps", "200", "--repeats", "1", "--out", str(out)], check=True, capture_output=True)
+    assert out.read_text().count("<!-- bench:lean:start -->") == 1
