@@ -4,6 +4,7 @@ nothing takes the interpreter down."""
 from __future__ import annotations
 
 import errno
+import re
 from pathlib import Path
 from typing import Callable
 
@@ -49,8 +50,24 @@ def test_env_config_dict_with_unknown_key() -> None:
 
 
 def test_env_config_dict_with_wrong_type() -> None:
-    with pytest.raises(rlnn.ParseError, match="env config dict"):
+    with pytest.raises(rlnn.ParseError, match=r"env config dict: reward\.forward: invalid type"):
         rlnn.Env(config={"reward": {"forward": "a lot"}})
+
+
+@pytest.mark.parametrize(
+    ("config", "key"),
+    [
+        ({"rlnn": {"gamma": "x"}}, "rlnn.gamma"),
+        ({"rlnn": {"optimizer": {"learning_rate": [1]}}}, "rlnn.optimizer.learning_rate"),
+        ({"env": {"sensors": {"beam_rays": -1}}}, "env.sensors.beam_rays"),
+        ({"trajectories": {"longest_of_epochs": [1, "2"]}}, "trajectories.longest_of_epochs[1]"),
+        ({"epochs": 1.5}, "epochs"),
+    ],
+)
+def test_a_config_dict_value_of_the_wrong_type_names_its_dotted_key(config: dict, key: str) -> None:
+    # As a TOML file's error names its line: the key is what a user of a nested dict needs.
+    with pytest.raises(rlnn.ParseError, match=f"config dict: {re.escape(key)}: invalid "):
+        rlnn.resolve_config(config)
 
 
 def test_map_file_with_bad_toml(tmp_path: Path) -> None:

@@ -296,3 +296,29 @@ fn a_checkpointed_agent_with_a_collision_memory_continues_bit_identically() {
     assert_eq!(agent.network(), restored.network());
     assert_eq!(agent.collision_memory(), restored.collision_memory());
 }
+
+#[test]
+fn a_buffer_too_large_for_memory_is_a_config_error_naming_its_key() {
+    // 2^44 transitions of 16 values do not fit any address space, so the reservation fails on
+    // every machine, overcommit or not.
+    for (config, key) in [
+        (
+            RlnnConfig {
+                replay_capacity: 1 << 44,
+                ..RlnnConfig::default()
+            },
+            "rlnn.replay_capacity",
+        ),
+        (with_memory(1 << 44, 0.003), "rlnn.collision_memory"),
+    ] {
+        match RlnnAgent::new(config, 0) {
+            Err(rlnn_core::Error::InvalidConfig {
+                key: k, message, ..
+            }) => {
+                assert_eq!(k, key);
+                assert!(message.contains("lower the replay capacity"), "{message}");
+            }
+            other => panic!("{key}: expected a config error, got {other:?}"),
+        }
+    }
+}

@@ -238,10 +238,22 @@ fn an_update_to_a_non_finite_value_marks_the_table_not_finite_until_a_finite_tab
     let mut a = agent(3, 2);
     a.learn(Transition::new(&[0.1, 0.9], 1, 0.02, &[0.2, 0.8], false));
     assert!(a.is_finite());
-    a.learn(Transition::new(&[0.1, 0.9], 2, Real::INFINITY, &[0.2, 0.8], true));
-    assert!(!a.is_finite(), "an infinite reward makes its entry infinite");
+    a.learn(Transition::new(
+        &[0.1, 0.9],
+        2,
+        Real::INFINITY,
+        &[0.2, 0.8],
+        true,
+    ));
+    assert!(
+        !a.is_finite(),
+        "an infinite reward makes its entry infinite"
+    );
     a.learn(Transition::new(&[0.5, 0.5], 0, 0.02, &[0.2, 0.8], false));
-    assert!(!a.is_finite(), "later finite updates elsewhere do not clear it");
+    assert!(
+        !a.is_finite(),
+        "later finite updates elsewhere do not clear it"
+    );
     a.set_q_table(vec![0.0; 9 * 3]).unwrap();
     assert!(a.is_finite());
 }

@@ -134,10 +134,10 @@ pub fn serialize_to_py<'py, T: Serialize>(
 /// `rlnn.ParseError` naming `source_name`.
 pub fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, source_name: &str) -> PyResult<T> {
     let json = to_json(obj, "")?;
-    serde_json::from_value(json).map_err(|e| {
+    rlnn_core::input::from_json(json).map_err(|message| {
         CoreError(Error::Parse {
             source_name: source_name.to_string(),
-            message: e.to_string(),
+            message,
         })
         .into()
     })

@@ -363,10 +363,16 @@ impl RlnnAgent {
         let net = Mlp::new(config.network, &mut rng)?;
         let target = config.target_sync_every.map(|_| net.clone());
         let optimizer = Optimizer::from_valid(config.optimizer.clone());
-        let replay = ReplayBuffer::new(config.network.inputs, config.replay_capacity)?;
+        // A capacity too large for memory is refused when the buffer reserves it; named here by
+        // the key that asked for it.
+        let buffer = |capacity: usize, key: &str| {
+            ReplayBuffer::new(config.network.inputs, capacity)
+                .map_err(|e| Error::config(format!("rlnn.{key}"), e.to_string()))
+        };
+        let replay = buffer(config.replay_capacity, "replay_capacity")?;
         let collisions = match config.collision_memory {
             0 => None,
-            capacity => Some(ReplayBuffer::new(config.network.inputs, capacity)?),
+            capacity => Some(buffer(capacity, "collision_memory")?),
         };
         let scratch = Scratch::new(&config);
         let state = RlnnAgentState {

@@ -98,7 +98,7 @@ impl SweepSpec {
         json: Value,
         maps: &mut HashMap<String, Result<Map>>,
     ) -> Result<Trial> {
-        let config: ExperimentConfig = serde_json::from_value(json).map_err(|e| {
+        let config: ExperimentConfig = crate::input::from_json(json).map_err(|e| {
             spec_error(
                 &self.source_name,
                 "params",

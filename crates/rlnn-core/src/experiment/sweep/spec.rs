@@ -146,7 +146,7 @@ impl SweepSpec {
                 }
                 let mut json = spec.base_json.clone();
                 set(&mut json, "", &Value::Object(table.clone()));
-                base = serde_json::from_value(json.clone())
+                base = crate::input::from_json(json.clone())
                     .map_err(|e| err("base", format!("does not fit the config: {e}")))?;
                 spec.base = base.clone();
                 spec.base_json = config_json(&base);
