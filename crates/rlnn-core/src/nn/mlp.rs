@@ -651,7 +651,30 @@ impl Mlp {
 /// multiply and an add unless asked, so only the vector width changes, not the arithmetic.
 #[cfg(target_arch = "x86_64")]
 fn wide_vectors() -> bool {
-    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    WIDE_VECTORS_ALLOWED.load(std::sync::atomic::Ordering::Relaxed) && cpu_has_wide_vectors()
+}
+
+static WIDE_VECTORS_ALLOWED: std::sync::atomic::AtomicBool =
+    std::sync::atomic::AtomicBool::new(true);
+
+/// Whether the batched passes may run their AVX2 copies on a CPU that has AVX2 and FMA (the
+/// default: yes). `false` keeps every process-wide pass on the baseline copies, as on a CPU
+/// without AVX2, so that a test can check the two give the same bits (`tests/vector_width.rs`).
+pub fn allow_wide_vectors(allowed: bool) {
+    WIDE_VECTORS_ALLOWED.store(allowed, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Whether this CPU has what the AVX2 copies need (so whether [`allow_wide_vectors`] changes
+/// anything here).
+pub fn cpu_has_wide_vectors() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 /// Uniform Glorot/Xavier initialisation of a `rows x cols` weight matrix (fan_in = cols,
