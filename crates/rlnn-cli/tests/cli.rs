@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use common::{assert_usage_error, rlnn, rlnn_command, rlnn_ok, stderr, wait_for};
+use common::{assert_usage_error, rlnn, rlnn_command, rlnn_ok, stderr, wait_for, write_in};
 
 fn tempdir(name: &str) -> PathBuf {
     common::tempdir("cli", name)
@@ -90,9 +90,11 @@ fn bench_env_prints_json() {
 #[test]
 fn bench_env_steps_the_env_and_map_of_a_config() {
     let dir = tempdir("bench-config");
-    std::fs::create_dir_all(&dir).unwrap();
-    let config = dir.join("one-ray.toml");
-    std::fs::write(&config, "map = \"empty\"\n[env.sensors]\nbeam_rays = 1\n").unwrap();
+    let config = write_in(
+        &dir,
+        "one-ray.toml",
+        "map = \"empty\"\n[env.sensors]\nbeam_rays = 1\n",
+    );
     let config = config.to_str().unwrap();
     let json = |args: &[&str]| -> serde_json::Value {
         let base = ["bench", "env", "--json", "--steps", "5000"];
@@ -115,8 +117,7 @@ fn bench_env_steps_the_env_and_map_of_a_config() {
         ("paper".into(), 24.into())
     );
 
-    let bad = dir.join("bad.toml");
-    std::fs::write(&bad, "[env.sensors]\nbeam_rays = 0\n").unwrap();
+    let bad = write_in(&dir, "bad.toml", "[env.sensors]\nbeam_rays = 0\n");
     assert_usage_error(
         &rlnn(&["bench", "env", "--config", bad.to_str().unwrap()]),
         &["bad.toml", "env.sensors.beam_rays"],

@@ -3,16 +3,17 @@
 //!
 //! One test in a binary of its own: `allow_wide_vectors` is process-wide.
 
-use rlnn_core::experiment::{ExperimentConfig, Trainer, ValidConfig, model_bytes};
+use rlnn_core::experiment::{Overrides, Trainer, model_bytes};
 use rlnn_core::nn::{allow_wide_vectors, cpu_has_wide_vectors};
 
 #[test]
 fn a_run_on_the_baseline_copies_is_bit_identical_to_one_on_the_avx2_copies() {
-    let config = ValidConfig::new(ExperimentConfig {
-        epochs: 6,
-        steps_per_epoch: 500,
-        ..ExperimentConfig::default()
-    })
+    let config = Overrides {
+        epochs: Some(6),
+        steps_per_epoch: Some(500),
+        ..Overrides::default()
+    }
+    .resolve(None)
     .unwrap();
     let map = config.load_map().unwrap();
     let run = |wide: bool| {

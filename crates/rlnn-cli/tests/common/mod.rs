@@ -3,7 +3,7 @@
 // Each test binary compiles this whole module and uses only part of it.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output};
 use std::time::{Duration, Instant};
 
@@ -37,6 +37,14 @@ pub fn tempdir(group: &str, name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("rlnn-{group}-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     dir
+}
+
+/// Writes `text` to `dir/file`, creating `dir` first; returns the file's path.
+pub fn write_in(dir: &Path, file: &str, text: &str) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join(file);
+    std::fs::write(&path, text).unwrap();
+    path
 }
 
 /// The process's stderr as text.
