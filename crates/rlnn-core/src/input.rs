@@ -78,6 +78,21 @@ fn refuse_irregular(path: &Path) -> Result<()> {
     }
 }
 
+/// A value of `T` from a JSON value (a config dict from Python, a sweep trial), or the error as
+/// one line naming the dotted key it is at (`rlnn.gamma: invalid type: ...`), as TOML errors name
+/// their line.
+pub fn from_json<T: serde::de::DeserializeOwned>(
+    value: serde_json::Value,
+) -> std::result::Result<T, String> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        match path.as_str() {
+            "" | "." => e.into_inner().to_string(),
+            _ => format!("{path}: {}", e.into_inner()),
+        }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -113,19 +128,4 @@ mod tests {
             "{e}"
         );
     }
-}
-
-/// A value of `T` from a JSON value (a config dict from Python, a sweep trial), or the error as
-/// one line naming the dotted key it is at (`rlnn.gamma: invalid type: ...`), as TOML errors name
-/// their line.
-pub fn from_json<T: serde::de::DeserializeOwned>(
-    value: serde_json::Value,
-) -> std::result::Result<T, String> {
-    serde_path_to_error::deserialize(value).map_err(|e| {
-        let path = e.path().to_string();
-        match path.as_str() {
-            "" | "." => e.into_inner().to_string(),
-            _ => format!("{path}: {}", e.into_inner()),
-        }
-    })
 }
