@@ -650,7 +650,7 @@ impl Mlp {
 /// kernels) run twice as wide with AVX2. The results are the same bits: Rust never fuses a
 /// multiply and an add unless asked, so only the vector width changes, not the arithmetic.
 #[cfg(target_arch = "x86_64")]
-fn wide_vectors() -> bool {
+pub(crate) fn wide_vectors() -> bool {
     WIDE_VECTORS_ALLOWED.load(std::sync::atomic::Ordering::Relaxed) && cpu_has_wide_vectors()
 }
 
