@@ -79,8 +79,12 @@ fn single_update(
 
 fn check(shape: MlpShape, n: usize, rule: Rule, with_target: bool, lanes: usize) {
     let mut rng = Pcg64::seed_from_u64((shape.hidden * 1000 + n) as u64);
-    let nets: Vec<Mlp> = (0..lanes).map(|_| Mlp::new(shape, &mut rng).unwrap()).collect();
-    let targets: Vec<Mlp> = (0..lanes).map(|_| Mlp::new(shape, &mut rng).unwrap()).collect();
+    let nets: Vec<Mlp> = (0..lanes)
+        .map(|_| Mlp::new(shape, &mut rng).unwrap())
+        .collect();
+    let targets: Vec<Mlp> = (0..lanes)
+        .map(|_| Mlp::new(shape, &mut rng).unwrap())
+        .collect();
     let samples: Vec<Sample> = (0..lanes).map(|_| sample(shape, n, &mut rng)).collect();
     let config = OptimizerConfig {
         learning_rate: 0.05,
@@ -124,7 +128,11 @@ fn check(shape: MlpShape, n: usize, rule: Rule, with_target: bool, lanes: usize)
         let mut from_lane = nets[l].clone();
         lane_net.store(l, &mut from_lane);
         let what = format!("shape {shape:?}, batch {n}, lane {l}");
-        assert_eq!(loss.to_bits(), lane_loss[l].to_bits(), "loss differs: {what}");
+        assert_eq!(
+            loss.to_bits(),
+            lane_loss[l].to_bits(),
+            "loss differs: {what}"
+        );
         let bits = |m: &Mlp| {
             let p = m.to_row_major();
             [p.w1, p.b1, p.w2, p.b2]

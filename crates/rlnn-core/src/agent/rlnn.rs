@@ -452,6 +452,71 @@ impl RlnnAgent {
         self.state.updates
     }
 
+    /// Whether a lane group can train this config: plain SGD (the group applies the optimiser
+    /// itself) and eq. 4's max (no double Q-learning).
+    pub fn fits_lanes(config: &RlnnConfig) -> bool {
+        config.optimizer.kind == crate::nn::OptimizerKind::Sgd && !config.double_q
+    }
+
+    /// The first half of [`Agent::learn`]: stores the transition (a collision into the
+    /// collision memory too) and draws the update's batch into [`RlnnAgent::last_batch`];
+    /// false, and no batch, while the buffer holds fewer than `learning_starts` transitions.
+    ///
+    /// # Panics
+    /// If `action >= num_actions()` or an observation has the wrong length.
+    pub(crate) fn stage(&mut self, t: Transition<'_>) -> bool {
+        let outputs = self.state.config.network.outputs;
+        assert!(
+            t.action < outputs,
+            "learn: action {} out of range for {outputs} actions",
+            t.action
+        );
+        self.state.replay.push(t);
+        if let Some(memory) = &mut self.state.collisions
+            && t.terminal
+        {
+            memory.push(t);
+        }
+        if self.state.replay.len() < self.state.config.learning_starts {
+            return false;
+        }
+        let remembered = self.collision_shortfall();
+        self.state.replay.sample_into(
+            self.state.config.batch_size - remembered,
+            &mut self.state.rng,
+            &mut self.scratch.batch,
+        );
+        if let Some(memory) = &self.state.collisions {
+            memory.append_sample(remembered, &mut self.state.rng, &mut self.scratch.batch);
+        }
+        true
+    }
+
+    /// Counts an update made; true when the target network is due to be synced after it.
+    pub(crate) fn count_update(&mut self) -> bool {
+        self.state.updates += 1;
+        self.state
+            .config
+            .target_sync_every
+            .is_some_and(|every| self.state.updates.is_multiple_of(every as u64))
+    }
+
+    /// An action drawn by eq. 3 from Q-values computed elsewhere (a lane group's), with this
+    /// agent's rng, as [`Agent::act`] draws it.
+    pub(crate) fn sample_action(&mut self, q: &[Real], temperature: Real) -> usize {
+        sample_boltzmann(q, temperature, &mut self.state.rng)
+    }
+
+    /// The step size of this update, counted (a lane group applies the SGD step itself).
+    pub(crate) fn advance_optimizer(&mut self) -> Real {
+        self.state.optimizer.advance()
+    }
+
+    /// The network and the target network, for a lane group to write its lane back.
+    pub(crate) fn networks_mut(&mut self) -> (&mut Mlp, Option<&mut Mlp>) {
+        (&mut self.state.net, self.state.target.as_mut())
+    }
+
     /// How many of this batch's transitions come from the collision memory: the replay
     /// buffer's shortfall of collisions below `collision_share` (rounded at random, so that on
     /// average the batch holds the share). The rng is drawn from only for a fractional shortfall:
@@ -562,29 +627,8 @@ impl Agent for RlnnAgent {
     /// # Panics
     /// If `action >= num_actions()` or an observation has the wrong length.
     fn learn(&mut self, t: Transition<'_>) -> Real {
-        let outputs = self.state.config.network.outputs;
-        assert!(
-            t.action < outputs,
-            "learn: action {} out of range for {outputs} actions",
-            t.action
-        );
-        self.state.replay.push(t);
-        if let Some(memory) = &mut self.state.collisions
-            && t.terminal
-        {
-            memory.push(t);
-        }
-        if self.state.replay.len() < self.state.config.learning_starts {
+        if !self.stage(t) {
             return 0.0;
-        }
-        let remembered = self.collision_shortfall();
-        self.state.replay.sample_into(
-            self.state.config.batch_size - remembered,
-            &mut self.state.rng,
-            &mut self.scratch.batch,
-        );
-        if let Some(memory) = &self.state.collisions {
-            memory.append_sample(remembered, &mut self.state.rng, &mut self.scratch.batch);
         }
         self.compute_targets();
         let Scratch {
@@ -602,10 +646,8 @@ impl Agent for RlnnAgent {
         };
         let loss = self.state.net.backprop_with(td_batch, ws, grads);
         self.state.optimizer.step(&mut self.state.net, grads);
-        self.state.updates += 1;
-        if let (Some(target), Some(every)) =
-            (&mut self.state.target, self.state.config.target_sync_every)
-            && self.state.updates.is_multiple_of(every as u64)
+        if self.count_update()
+            && let Some(target) = &mut self.state.target
         {
             target.copy_parameters_from(&self.state.net);
         }

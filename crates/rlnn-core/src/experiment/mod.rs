@@ -7,6 +7,7 @@ mod config;
 mod coverage;
 mod eval;
 mod folder;
+mod lanes;
 mod learner;
 mod metrics;
 mod model;
@@ -28,11 +29,15 @@ pub use config::{
 pub use coverage::CoverageGrid;
 pub use eval::{EvalResult, evaluate};
 pub use folder::{SavedRun, load_learner, load_run, load_run_model};
+pub use lanes::{check_lanes, fits_lanes, lane_key, run_lane_epoch};
 pub use learner::Learner;
 pub use metrics::{EpochMetrics, EpochTiming, TIMING_CSV_HEADER, metrics_csv, timing_csv};
 pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file, model_bytes};
 pub use overrides::Overrides;
-pub use run::{RunOptions, RunOutput, Summary, WindowMeans, files, resume, train};
+pub use run::{
+    LaneRun, RunOptions, RunOutput, Summary, WindowMeans, drive_lanes, files, reopen_run, resume,
+    start_run, train,
+};
 pub use runner::{EpochReport, Observer, Silent, Trainer, TrainerState};
 pub use seeding::{AGENT_STREAM, ENV_STREAM, MAP_STREAM, random_map_of_epoch, stream_seed};
 pub use sweep::{

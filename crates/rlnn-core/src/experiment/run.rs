@@ -13,7 +13,7 @@ use super::config::{Algo, ValidConfig};
 use super::learner::Learner;
 use super::metrics::{EpochMetrics, EpochTiming, metrics_csv, timing_csv};
 use super::model::model_bytes;
-use super::runner::{Observer, Trainer, TrainerState};
+use super::runner::{EpochReport, Observer, Trainer, TrainerState};
 use super::trajectory::{Trajectory, trajectories_csv};
 use crate::world::Map;
 use crate::{Error, Result};
@@ -232,22 +232,32 @@ pub fn train(
     options: &RunOptions,
     observer: &mut dyn Observer,
 ) -> Result<RunOutput> {
+    let trainer = start_run(config, options)?;
+    drive(trainer, options.out.as_deref(), observer)
+}
+
+/// A fresh run of `config`, its folder (if any) prepared and its config written, not yet
+/// trained.
+pub fn start_run(config: &ValidConfig, options: &RunOptions) -> Result<Trainer> {
     let map = config.load_map()?;
     if let Some(dir) = &options.out {
         prepare_dir(dir, options.overwrite)?;
         write_atomic(&dir.join(files::CONFIG), config.to_toml_string().as_bytes())?;
     }
-    let trainer = Trainer::new(config, &map)?;
-    drive(trainer, options.out.as_deref(), observer)
+    Trainer::new(config, &map)
 }
 
 /// Continue the run in `dir` from its checkpoint to its configured epochs. The result is
 /// bit-identical to a run never interrupted.
 pub fn resume(dir: &Path, observer: &mut dyn Observer) -> Result<RunOutput> {
+    drive(reopen_run(dir)?, Some(dir), observer)
+}
+
+/// The run in `dir` as its checkpoint left it, not yet trained further.
+pub fn reopen_run(dir: &Path) -> Result<Trainer> {
     let (config, state) = load_checkpoint(&dir.join(files::CHECKPOINT))?;
     let map = config.load_map()?;
-    let trainer = Trainer::from_state(&config, &map, state)?;
-    drive(trainer, Some(dir), observer)
+    Trainer::from_state(&config, &map, state)
 }
 
 /// After a divergence in epoch `good + 1`, make the run folder's files those of epoch `good`,
@@ -268,46 +278,59 @@ fn keep_last_good(dir: &Path, config: &ValidConfig, good: usize) -> Result<()> {
     write_outputs(dir, &mut trainer)
 }
 
+/// The error of a run that diverged in `epoch`, its folder (if any) left at the last good
+/// epoch.
+fn diverged(dir: Option<&Path>, config: &ValidConfig, epoch: usize, message: String) -> Error {
+    let message = match dir {
+        Some(dir) if epoch > 1 => match keep_last_good(dir, config, epoch - 1) {
+            Ok(()) => format!(
+                "{message}; {} holds epoch {}, the last good one",
+                dir.join(files::CHECKPOINT).display(),
+                epoch - 1
+            ),
+            Err(e) => return e,
+        },
+        _ => message,
+    };
+    Error::Diverged { epoch, message }
+}
+
+/// Whether a periodic checkpoint is due after the trainer's last epoch.
+fn checkpoint_due(trainer: &Trainer) -> bool {
+    let every = trainer.config().checkpoint_every;
+    every > 0 && trainer.epoch() % every == 0 && !trainer.is_done()
+}
+
 fn drive(
     mut trainer: Trainer,
     dir: Option<&Path>,
     observer: &mut dyn Observer,
 ) -> Result<RunOutput> {
-    let every = trainer.config().checkpoint_every;
     let mut writes = BackgroundWrites::default();
     let outcome = trainer.run(observer, |t| match dir {
-        Some(dir) if every > 0 && t.epoch() % every == 0 && !t.is_done() => {
-            writes.start(output_files(dir, t)?)
-        }
+        Some(dir) if checkpoint_due(t) => writes.start(output_files(dir, t)?),
         _ => Ok(()),
     });
     // Before anything else reads or writes the folder, the last periodic checkpoint is on disk
     // (or its failure is the run's error).
     writes.wait()?;
     match outcome {
-        Ok(()) => {}
+        Ok(()) => finish_run(trainer, dir),
         Err(e @ Error::Interrupted { .. }) => {
             if let Some(dir) = dir {
                 write_outputs(dir, &mut trainer)?;
             }
-            return Err(e);
+            Err(e)
         }
         Err(Error::Diverged { epoch, message }) => {
-            let message = match dir {
-                Some(dir) if epoch > 1 => {
-                    keep_last_good(dir, trainer.config(), epoch - 1)?;
-                    format!(
-                        "{message}; {} holds epoch {}, the last good one",
-                        dir.join(files::CHECKPOINT).display(),
-                        epoch - 1
-                    )
-                }
-                _ => message,
-            };
-            return Err(Error::Diverged { epoch, message });
+            Err(diverged(dir, trainer.config(), epoch, message))
         }
-        Err(e) => return Err(e),
+        Err(e) => Err(e),
     }
+}
+
+/// The end of a run that ran all its epochs: its folder's files and summary written.
+fn finish_run(mut trainer: Trainer, dir: Option<&Path>) -> Result<RunOutput> {
     if let Some(dir) = dir {
         write_outputs(dir, &mut trainer)?;
     }
@@ -328,4 +351,101 @@ fn drive(
         dir: dir.map(Path::to_path_buf),
         summary,
     })
+}
+
+/// One run of a lane group: its trainer (from [`start_run`] or [`reopen_run`]), its folder,
+/// and who watches its epochs.
+pub struct LaneRun<'a> {
+    /// The run, fresh or resumed.
+    pub trainer: Trainer,
+    /// Its folder, if it writes one.
+    pub dir: Option<PathBuf>,
+    /// Sees each of its epochs; `Break` stops the whole group after a checkpoint.
+    pub observer: &'a mut dyn Observer,
+}
+
+/// Train `runs` as one lane group to their last epoch ([`super::lanes`]): each ends as
+/// [`train`] or [`resume`] would have ended it alone, with the same bits, the same folder
+/// files, periodic checkpoints and divergence handling. A run that diverges leaves the group;
+/// an observer's `Break` stops every run with [`Error::Interrupted`] after writing its
+/// checkpoint. Fails as a whole only if the runs cannot share a group (see
+/// [`super::check_lanes`]) or an epoch cannot start.
+pub fn drive_lanes(runs: Vec<LaneRun<'_>>) -> Result<Vec<Result<RunOutput>>> {
+    let mut results: Vec<Option<Result<RunOutput>>> = runs.iter().map(|_| None).collect();
+    let (mut indices, mut lanes): (Vec<usize>, Vec<LaneRun<'_>>) =
+        runs.into_iter().enumerate().unzip();
+    let mut trainers: Vec<Trainer> = Vec::new();
+    let mut rest: Vec<(Option<PathBuf>, &mut dyn Observer)> = Vec::new();
+    for lane in lanes.drain(..) {
+        trainers.push(lane.trainer);
+        rest.push((lane.dir, lane.observer));
+    }
+    super::lanes::check_lanes(&trainers)?;
+    let mut writes = BackgroundWrites::default();
+    while !trainers.is_empty() && !trainers[0].is_done() {
+        let outcomes = super::lanes::run_lane_epoch(&mut trainers)?;
+        let mut stop = false;
+        let mut keep = Vec::with_capacity(trainers.len());
+        for (k, outcome) in outcomes.into_iter().enumerate() {
+            match outcome {
+                Ok((metrics, wall_seconds)) => {
+                    let flow = rest[k].1.epoch_done(&EpochReport {
+                        metrics: &metrics,
+                        epochs: trainers[k].config().epochs,
+                        wall_seconds,
+                    });
+                    stop |= flow.is_break();
+                    keep.push(true);
+                }
+                Err(e) => {
+                    writes.wait()?;
+                    let e = match e {
+                        Error::Diverged { epoch, message } => {
+                            diverged(rest[k].0.as_deref(), trainers[k].config(), epoch, message)
+                        }
+                        e => e,
+                    };
+                    results[indices[k]] = Some(Err(e));
+                    keep.push(false);
+                }
+            }
+        }
+        let mut flags = keep.iter();
+        trainers.retain(|_| *flags.next().expect("one flag a lane"));
+        let mut flags = keep.iter();
+        rest.retain(|_| *flags.next().expect("one flag a lane"));
+        let mut flags = keep.iter();
+        indices.retain(|_| *flags.next().expect("one flag a lane"));
+        let mut files = Vec::new();
+        for (trainer, (dir, _)) in trainers.iter_mut().zip(&rest) {
+            if let Some(dir) = dir
+                && checkpoint_due(trainer)
+            {
+                files.extend(output_files(dir, trainer)?);
+            }
+        }
+        if !files.is_empty() {
+            writes.start(files)?;
+        }
+        if stop && trainers.first().is_some_and(|t| !t.is_done()) {
+            writes.wait()?;
+            for ((trainer, (dir, _)), &index) in trainers.iter_mut().zip(&rest).zip(&indices) {
+                if let Some(dir) = dir {
+                    write_outputs(dir, trainer)?;
+                }
+                results[index] = Some(Err(Error::Interrupted {
+                    epoch: trainer.epoch(),
+                }));
+            }
+            trainers.clear();
+        }
+    }
+    writes.wait()?;
+    for ((trainer, (dir, _)), index) in trainers.into_iter().zip(rest).zip(indices) {
+        results[index] = Some(finish_run(trainer, dir.as_deref()));
+    }
+    Ok(results
+        .into_iter()
+        .map(|r| r.expect("every run of the group ends"))
+        .collect())
 }

@@ -49,6 +49,31 @@ impl<F: FnMut(&EpochReport<'_>) -> ControlFlow<()>> Observer for F {
     }
 }
 
+/// An epoch being run (see [`Trainer::run_epoch`]).
+pub(crate) struct EpochInProgress {
+    started: Instant,
+    /// The Boltzmann temperature of this epoch.
+    pub(crate) temperature: Real,
+    recording: bool,
+    acc: EpochAccumulator,
+}
+
+impl EpochInProgress {
+    /// Counts a step of the epoch with its update's loss (0 without an update).
+    pub(crate) fn record(&mut self, step: StepRecord, loss: Real) {
+        self.acc
+            .record(step.reward, step.collided, step.forward, loss);
+    }
+}
+
+/// What an epoch's metrics keep of a step.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StepRecord {
+    reward: Real,
+    collided: bool,
+    forward: bool,
+}
+
 /// Everything of a run that changes as it trains: what a checkpoint holds.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct TrainerState {
@@ -171,13 +196,23 @@ impl Trainer {
 
     /// Run one epoch; fails if the learner diverged (non-finite parameters).
     pub fn run_epoch(&mut self) -> Result<(&EpochMetrics, f64)> {
+        let mut epoch = self.begin_epoch()?;
+        for step in 1..=self.config.steps_per_epoch as u32 {
+            let action = self.state.learner.act(&self.obs, epoch.temperature);
+            let (step, loss) = self.take_step(&mut epoch, step, action, Learner::learn);
+            epoch.record(step, loss);
+        }
+        self.finish_epoch(epoch)
+    }
+
+    /// Starts the next epoch: its map (when each epoch draws one), temperature, recorders.
+    pub(crate) fn begin_epoch(&mut self) -> Result<EpochInProgress> {
         let started = Instant::now();
         let index = self.state.epoch; // 0-based
         let epoch = index + 1;
         if self.config.random_map_each_epoch {
             self.switch_map(self.config.map_of_epoch(epoch)?)?;
         }
-        let temperature = self.config.exploration.at_epoch(index);
         let traj = &self.config.trajectories;
         let last = epoch == self.config.epochs;
         self.recorder.begin(
@@ -185,40 +220,71 @@ impl Trainer {
             traj.longest_of_epochs.contains(&epoch),
             traj.full_epochs.contains(&epoch) || (traj.full_last_epoch && last),
         );
-        let recording = self.recorder.is_recording();
         self.coverage.clear();
         self.coverage.visit(self.env.pose());
-        let mut acc = EpochAccumulator::default();
-        let learner = &mut self.state.learner;
-        for step in 1..=self.config.steps_per_epoch as u32 {
-            let action = learner.act(&self.obs, temperature);
-            let (next, out) = self.env.step(Action::ALL[action]);
-            let loss = learner.learn(Transition {
+        Ok(EpochInProgress {
+            started,
+            temperature: self.config.exploration.at_epoch(index),
+            recording: self.recorder.is_recording(),
+            acc: EpochAccumulator::default(),
+        })
+    }
+
+    /// Step `step` (1-based) of the epoch: `action` in the env, the transition handed to
+    /// `learn` (whose result is returned beside the step), the robot's path recorded. The
+    /// caller records the step into the epoch with its loss.
+    pub(crate) fn take_step<T>(
+        &mut self,
+        epoch: &mut EpochInProgress,
+        step: u32,
+        action: usize,
+        learn: impl FnOnce(&mut Learner, Transition<'_>) -> T,
+    ) -> (StepRecord, T) {
+        let (next, out) = self.env.step(Action::ALL[action]);
+        let learned = learn(
+            &mut self.state.learner,
+            Transition {
                 obs: &self.obs,
                 action,
                 reward: out.reward,
                 next_obs: next,
                 terminal: out.collided,
-            });
-            self.obs.copy_from_slice(next);
-            acc.record(
-                out.reward,
-                out.collided,
-                Action::ALL[action].is_forward(),
-                loss,
-            );
-            self.coverage.visit(out.pose);
-            if recording {
-                self.recorder.record(step, out.pose, out.collision_pose);
-            }
+            },
+        );
+        self.obs.copy_from_slice(next);
+        self.coverage.visit(out.pose);
+        if epoch.recording {
+            self.recorder.record(step, out.pose, out.collision_pose);
         }
-        if !learner.is_finite() {
+        let record = StepRecord {
+            reward: out.reward,
+            collided: out.collided,
+            forward: Action::ALL[action].is_forward(),
+        };
+        (record, learned)
+    }
+
+    /// The observation the next action is chosen from.
+    pub(crate) fn observation(&self) -> &[Real] {
+        &self.obs
+    }
+
+    /// The learner, to train outside [`Trainer::run_epoch`] (a lane group).
+    pub(crate) fn learner_mut(&mut self) -> &mut Learner {
+        &mut self.state.learner
+    }
+
+    /// Ends the epoch: fails if the learner diverged (non-finite parameters), else keeps its
+    /// metrics, trajectories and timing.
+    pub(crate) fn finish_epoch(&mut self, e: EpochInProgress) -> Result<(&EpochMetrics, f64)> {
+        let epoch = self.state.epoch + 1;
+        if !self.state.learner.is_finite() {
             return Err(Error::Diverged {
                 epoch,
                 message: "the Q-function has non-finite parameters; the learning rate is likely too high (try a lower rlnn.optimizer.learning_rate, or set rlnn.optimizer.max_grad_norm)".into(),
             });
         }
-        let metrics = acc.finish(epoch, temperature, self.coverage.coverage());
+        let metrics = e.acc.finish(epoch, e.temperature, self.coverage.coverage());
         if !(metrics.mean_td_loss.is_finite()) {
             return Err(Error::Diverged {
                 epoch,
@@ -226,7 +292,7 @@ impl Trainer {
             });
         }
         self.state.trajectories.extend(self.recorder.finish(epoch));
-        let wall_seconds = started.elapsed().as_secs_f64();
+        let wall_seconds = e.started.elapsed().as_secs_f64();
         self.state.timing.push(EpochTiming {
             epoch,
             wall_seconds,

@@ -17,8 +17,8 @@
 
 use nalgebra::SimdPartialOrd;
 
-use super::mlp::{Mlp, MlpShape, sigmoid, wide_vectors};
 use super::loss::TdLoss;
+use super::mlp::{Mlp, MlpShape, sigmoid, wide_vectors};
 use crate::Real;
 
 /// Networks per chunk: one 256-bit vector of f32.

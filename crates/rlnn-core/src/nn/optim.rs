@@ -206,6 +206,14 @@ impl Optimizer {
         }
     }
 
+    /// The step size of this step, counting the step: what [`Optimizer::step`] applies, and
+    /// what a lane group's SGD update takes for each of its lanes.
+    pub(crate) fn advance(&mut self) -> Real {
+        let lr = self.learning_rate();
+        self.steps += 1;
+        lr
+    }
+
     /// Forgets the state (velocity, moments, step count), e.g. after loading new weights.
     pub fn reset(&mut self) {
         self.first_moment = None;
@@ -238,8 +246,7 @@ impl Optimizer {
                 grads.scale(max / norm);
             }
         }
-        let lr = self.learning_rate();
-        self.steps += 1;
+        let lr = self.advance();
         match self.config.kind {
             OptimizerKind::Sgd => {
                 for (w, g) in net.tensors_mut().into_iter().zip(grads.tensors()) {

@@ -1,0 +1,210 @@
+//! Lane groups: lane k of a group ends bit-identical to a single run of seed k (metrics, model,
+//! checkpoint), for groups of 1, 3 and 11 lanes (11: a full chunk of 8 and a partial one), on the
+//! defaults and on the paper's learner; a group stopped and resumed ends as one never stopped.
+
+use std::ops::ControlFlow;
+use std::path::Path;
+
+use rlnn_core::Error;
+use rlnn_core::experiment::{
+    EpochReport, ExperimentConfig, LaneRun, Observer, RunOptions, Silent, ValidConfig, drive_lanes,
+    files, fits_lanes, load_checkpoint, reopen_run, start_run, train,
+};
+
+fn config(seed: u64, paper: bool) -> ValidConfig {
+    let base = if paper {
+        ExperimentConfig {
+            rlnn: rlnn_core::agent::RlnnConfig::paper(),
+            ..ExperimentConfig::default()
+        }
+    } else {
+        ExperimentConfig::default()
+    };
+    ValidConfig::new(ExperimentConfig {
+        seed,
+        epochs: 4,
+        steps_per_epoch: 400,
+        checkpoint_every: 2,
+        ..base
+    })
+    .unwrap()
+}
+
+/// A temporary folder of this test process, removed when dropped.
+struct Scratch(std::path::PathBuf);
+
+impl Scratch {
+    fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("rlnn-lanes-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Scratch(dir)
+    }
+
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn run_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out: Vec<(String, Vec<u8>)> = [files::METRICS, files::TRAJECTORIES, files::MODEL]
+        .iter()
+        .map(|name| (name.to_string(), std::fs::read(dir.join(name)).unwrap()))
+        .collect();
+    // The checkpoint also holds wall times, which differ from run to run: compare what it holds
+    // of the run itself.
+    let (_, state) = load_checkpoint(&dir.join(files::CHECKPOINT)).unwrap();
+    let held = (state.epoch, &state.learner, &state.env, &state.metrics);
+    out.push((
+        "checkpoint state".into(),
+        serde_json::to_vec(&held).unwrap(),
+    ));
+    out
+}
+
+fn assert_same(alone: &Path, grouped: &Path, what: &str) {
+    for ((name, a), (_, b)) in run_files(alone).into_iter().zip(run_files(grouped)) {
+        assert!(a == b, "{what}: {name} differs from the single run's");
+    }
+}
+
+fn single(seed: u64, paper: bool, dir: &Path) {
+    let options = RunOptions {
+        out: Some(dir.to_path_buf()),
+        overwrite: false,
+    };
+    train(&config(seed, paper), &options, &mut Silent).unwrap();
+}
+
+#[test]
+fn lane_k_is_bit_identical_to_the_single_run_of_seed_k() {
+    let tmp = Scratch::new("identical");
+    for (lanes, paper) in [(1, false), (3, true), (11, false)] {
+        let seeds: Vec<u64> = (0..lanes).map(|k| 5 + k as u64).collect();
+        let mut observers: Vec<Silent> = seeds.iter().map(|_| Silent).collect();
+        let runs = seeds
+            .iter()
+            .zip(&mut observers)
+            .map(|(&seed, observer)| {
+                let dir = tmp.path().join(format!("lanes{lanes}-{seed}"));
+                let options = RunOptions {
+                    out: Some(dir.clone()),
+                    overwrite: false,
+                };
+                LaneRun {
+                    trainer: start_run(&config(seed, paper), &options).unwrap(),
+                    dir: Some(dir),
+                    observer: observer as &mut dyn Observer,
+                }
+            })
+            .collect();
+        for result in drive_lanes(runs).unwrap() {
+            result.unwrap();
+        }
+        for &seed in &seeds {
+            let alone = tmp.path().join(format!("single{lanes}-{seed}"));
+            single(seed, paper, &alone);
+            let grouped = tmp.path().join(format!("lanes{lanes}-{seed}"));
+            assert_same(&alone, &grouped, &format!("{lanes} lanes, seed {seed}"));
+        }
+    }
+}
+
+/// Stops the group after `at` epochs.
+struct StopAt(usize);
+
+impl Observer for StopAt {
+    fn epoch_done(&mut self, report: &EpochReport<'_>) -> ControlFlow<()> {
+        if report.metrics.epoch >= self.0 {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+}
+
+#[test]
+fn a_group_stopped_and_resumed_ends_as_one_never_stopped() {
+    let tmp = Scratch::new("resume");
+    let seeds = [0_u64, 1, 2];
+    let dir = |seed: u64| tmp.path().join(format!("seed{seed}"));
+    // Stopped after epoch 3: between the periodic checkpoints of epochs 2 and 4.
+    let mut stops: Vec<StopAt> = seeds.iter().map(|_| StopAt(3)).collect();
+    let runs = seeds
+        .iter()
+        .zip(&mut stops)
+        .map(|(&seed, observer)| {
+            let options = RunOptions {
+                out: Some(dir(seed)),
+                overwrite: false,
+            };
+            LaneRun {
+                trainer: start_run(&config(seed, false), &options).unwrap(),
+                dir: Some(dir(seed)),
+                observer: observer as &mut dyn Observer,
+            }
+        })
+        .collect();
+    for result in drive_lanes(runs).unwrap() {
+        assert!(matches!(result, Err(Error::Interrupted { epoch: 3 })));
+    }
+    let mut silent: Vec<Silent> = seeds.iter().map(|_| Silent).collect();
+    let runs = seeds
+        .iter()
+        .zip(&mut silent)
+        .map(|(&seed, observer)| LaneRun {
+            trainer: reopen_run(&dir(seed)).unwrap(),
+            dir: Some(dir(seed)),
+            observer: observer as &mut dyn Observer,
+        })
+        .collect();
+    for result in drive_lanes(runs).unwrap() {
+        assert_eq!(result.unwrap().metrics.len(), 4);
+    }
+    for seed in seeds {
+        let alone = tmp.path().join(format!("alone{seed}"));
+        single(seed, false, &alone);
+        assert_same(&alone, &dir(seed), &format!("resumed group, seed {seed}"));
+    }
+}
+
+#[test]
+fn groups_refuse_runs_that_cannot_share_them() {
+    let other_gamma = ValidConfig::new(ExperimentConfig {
+        rlnn: rlnn_core::agent::RlnnConfig {
+            gamma: 0.9,
+            ..Default::default()
+        },
+        ..(*config(1, false)).clone()
+    })
+    .unwrap();
+    let mut observers = [Silent, Silent];
+    let [a, b] = &mut observers;
+    let runs = vec![
+        LaneRun {
+            trainer: start_run(&config(0, false), &RunOptions::default()).unwrap(),
+            dir: None,
+            observer: a,
+        },
+        LaneRun {
+            trainer: start_run(&other_gamma, &RunOptions::default()).unwrap(),
+            dir: None,
+            observer: b,
+        },
+    ];
+    let err = drive_lanes(runs).err().expect("configs differ");
+    assert!(err.to_string().contains("but for the seed"), "{err}");
+    let tabular = ValidConfig::new(ExperimentConfig {
+        algo: rlnn_core::experiment::Algo::Tabular,
+        ..(*config(0, false)).clone()
+    })
+    .unwrap();
+    assert!(!fits_lanes(&tabular));
+    assert!(fits_lanes(&config(0, false)));
+}
