@@ -226,6 +226,7 @@ def compare(
     seeds: Sequence[int],
     overwrite: bool = False,
     workers: int | None = None,
+    lanes: int | None = None,
     callback: Callable[[dict[str, Any]], object] | None = None,
 ) -> dict[str, Any]: ...
 def train(
@@ -254,6 +255,7 @@ def sweep_local(
     *,
     workers: int | None = None,
     max_trials: int | None = None,
+    lanes: int | None = None,
     callback: Callable[[dict[str, Any]], object] | None = None,
 ) -> dict[str, Any]: ...
 def run_trial(

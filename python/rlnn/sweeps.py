@@ -126,6 +126,7 @@ def sweep(
     *,
     workers: int | None = None,
     max_trials: int | None = None,
+    lanes: int | None = None,
     scheduler: Any = None,
     metric: str = "reward",
     mode: Literal["min", "max"] = "max",
@@ -146,6 +147,9 @@ def sweep(
         workers: Trials run at once; default one per core (local), every CPU Ray has (ray).
         max_trials: Run at most this many of the unfinished trials, then return (a rerun
             continues with the rest).
+        lanes: Local only: the most trials of one lane group (RLNN trials on SGD that share
+            their config but the seed train in lockstep, each bit-identical to the trial run
+            alone); 1 runs every trial alone; default 1.
         scheduler: Ray only: a Tune ``TrialScheduler``, or ``"asha"`` for ASHA over epochs
             (grace period a tenth of the run); trials it stops are recorded as ``stopped`` and
             not rerun.
@@ -164,7 +168,7 @@ def sweep(
     """
     if backend not in ("local", "ray"):
         raise _rlnn.ArgumentError(f"backend must be 'local' or 'ray', got {backend!r}")
-    for name, value in (("workers", workers), ("max_trials", max_trials), ("report_every", report_every)):
+    for name, value in (("workers", workers), ("max_trials", max_trials), ("lanes", lanes), ("report_every", report_every)):
         if value is not None and (not isinstance(value, int) or value < 1):
             raise _rlnn.ArgumentError(f"{name} must be an int >= 1, got {value!r}")
     folder = Path(out).absolute()
@@ -174,9 +178,11 @@ def sweep(
             if given is not None:
                 raise _rlnn.ArgumentError(f"{name} is a Ray option; use backend='ray'")
         lines = _TrialLines(len(trials)) if progress else None
-        report = _rlnn.sweep_local(spec, folder, workers=workers, max_trials=max_trials, callback=lines)
+        report = _rlnn.sweep_local(spec, folder, workers=workers, max_trials=max_trials, lanes=lanes, callback=lines)
         ran, skipped = report["ran"], report["skipped"]
     else:
+        if lanes is not None:
+            raise _rlnn.ArgumentError("lanes is a local option: the Ray backend runs every trial as a task of its own")
         options = RayOptions(address, workers, scheduler, metric, mode, report_every, progress)
         ran, skipped = _sweep_ray(trials, folder, options, max_trials)
     table = Path(_rlnn.write_sweep_table(spec, folder))
@@ -242,6 +248,7 @@ def compare(
     checkpoint_every: int | None = None,
     overwrite: bool = False,
     workers: int | None = None,
+    lanes: int | None = None,
     progress: bool | ProgressCallback = True,
 ) -> list[Run]:
     """Train every learner of ``algos`` with every seed of ``seeds`` from the same config, as
@@ -258,6 +265,9 @@ def compare(
             (not trained again) and interrupted ones continue from their checkpoint; a folder
             holding a run of another config raises ``ArgumentError`` before any training.
         workers: Runs trained at once; default one per core.
+        lanes: The most RLNN runs of one lane group: runs on SGD that share the config train in
+            lockstep, each bit-identical to the run alone; 1 trains every run alone; default
+            32.
         progress: True prints a line per run that finishes, False nothing; a callable is
             called after every epoch of every run (from the engine's threads, one call at a
             time) with that epoch's metrics, ``epochs``, ``wall_seconds``, ``trial`` (the run's
@@ -277,6 +287,8 @@ def compare(
     algo_list = [algos] if isinstance(algos, str) else list(algos)
     if workers is not None and (not isinstance(workers, int) or isinstance(workers, bool) or workers < 1):
         raise _rlnn.ArgumentError(f"workers must be an int >= 1, got {workers!r}")
+    if lanes is not None and (not isinstance(lanes, int) or isinstance(lanes, bool) or lanes < 1):
+        raise _rlnn.ArgumentError(f"lanes must be an int >= 1, got {lanes!r}")
     resolved = _rlnn.resolve_config(
         config, map=map, epochs=epochs, steps_per_epoch=steps_per_epoch, checkpoint_every=checkpoint_every
     )
@@ -288,6 +300,7 @@ def compare(
         seeds=seed_list,
         overwrite=overwrite,
         workers=workers,
+        lanes=lanes,
         callback=callback,
     )
     return [Run.load(d) for d in report["runs"]]

@@ -165,6 +165,10 @@ pub struct CompareArgs {
     /// Output folder.
     #[arg(long, default_value = "runs/compare")]
     pub out: PathBuf,
+    /// The most RLNN runs of one lane group (trained in lockstep, each bit-identical to the run
+    /// alone); 1 trains every run alone [default: 1].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub lanes: Option<u64>,
 }
 
 /// Where a sweep's trials run.

@@ -358,3 +358,32 @@ fn a_fifo_given_as_any_input_file_is_refused_with_one_line() {
     assert!(!Path::new(out).exists(), "nothing written before the error");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn compare_in_lane_groups_writes_the_table_of_its_runs_alone() {
+    let dir = tempdir("lanes");
+    let table = |lanes: &str| {
+        let out = dir.join(format!("lanes{lanes}"));
+        let out_arg = out.to_str().unwrap();
+        rlnn_ok(&[
+            "compare",
+            "--seeds",
+            "3",
+            "--epochs",
+            "2",
+            "--steps-per-epoch",
+            "200",
+            "--checkpoint-every",
+            "0",
+            "--lanes",
+            lanes,
+            "--out",
+            out_arg,
+            "--quiet",
+        ]);
+        std::fs::read(out.join("compare.csv")).unwrap()
+    };
+    assert!(table("3") == table("1"), "the tables differ");
+    let out = rlnn(&["compare", "--lanes", "0", "--out", dir.to_str().unwrap()]);
+    assert_usage_error(&out, &["--lanes"]);
+}

@@ -6,6 +6,7 @@ use std::ops::ControlFlow;
 use std::path::Path;
 
 use rlnn_core::Error;
+use rlnn_core::experiment::{Algo, SilentSweep, SweepOptions, compare};
 use rlnn_core::experiment::{
     EpochReport, ExperimentConfig, LaneRun, Observer, RunOptions, Silent, ValidConfig, drive_lanes,
     files, fits_lanes, load_checkpoint, reopen_run, start_run, train,
@@ -198,7 +199,7 @@ fn groups_refuse_runs_that_cannot_share_them() {
             observer: b,
         },
     ];
-    let err = drive_lanes(runs).err().expect("configs differ");
+    let err = drive_lanes(runs).expect_err("configs differ");
     assert!(err.to_string().contains("but for the seed"), "{err}");
     let tabular = ValidConfig::new(ExperimentConfig {
         algo: rlnn_core::experiment::Algo::Tabular,
@@ -207,4 +208,37 @@ fn groups_refuse_runs_that_cannot_share_them() {
     .unwrap();
     assert!(!fits_lanes(&tabular));
     assert!(fits_lanes(&config(0, false)));
+}
+
+#[test]
+fn a_comparison_in_lane_groups_writes_the_table_of_its_runs_alone() {
+    let tmp = Scratch::new("compare");
+    let base = ExperimentConfig {
+        epochs: 3,
+        steps_per_epoch: 300,
+        checkpoint_every: 0,
+        ..ExperimentConfig::default()
+    };
+    let table = |lanes: usize| {
+        let out = tmp.path().join(format!("lanes{lanes}"));
+        let options = SweepOptions {
+            workers: 2,
+            lanes,
+            ..SweepOptions::default()
+        };
+        let seeds = [0, 1, 2, 3, 4];
+        let report = compare(
+            &base,
+            &[Algo::Rlnn, Algo::Tabular],
+            &seeds,
+            &out,
+            &options,
+            &SilentSweep,
+        )
+        .unwrap();
+        assert!(report.complete && report.ran == 10);
+        std::fs::read(out.join("compare.csv")).unwrap()
+    };
+    // Lanes 3 on 2 threads: the five RLNN runs in groups of 3 and 2, the tabular runs alone.
+    assert!(table(3) == table(1), "the tables differ");
 }

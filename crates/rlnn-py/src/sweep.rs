@@ -85,23 +85,26 @@ pub fn expand_sweep<'py>(
 /// time (default: one per core), at most `max_trials` of them; write `sweep.csv`. `callback` is
 /// called with a dict for every trial that ends or is skipped as finished. Returns counts.
 #[pyfunction]
-#[pyo3(signature = (spec, out, *, workers = None, max_trials = None, callback = None))]
+#[pyo3(signature = (spec, out, *, workers = None, max_trials = None, lanes = None, callback = None))]
 pub fn sweep_local<'py>(
     py: Python<'py>,
     spec: &Bound<'py, PyAny>,
     out: PathBuf,
     workers: Option<usize>,
     max_trials: Option<usize>,
+    lanes: Option<usize>,
     callback: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = load_spec(spec)?;
     // Expanding checks every trial before the output folder is touched.
     expand(&spec)?;
-    if workers == Some(0) || max_trials == Some(0) {
+    if workers == Some(0) || max_trials == Some(0) || lanes == Some(0) {
         let key = if workers == Some(0) {
             "workers"
-        } else {
+        } else if max_trials == Some(0) {
             "max_trials"
+        } else {
+            "lanes"
         };
         return Err(argument_error(format!("{key} must be at least 1")));
     }
@@ -109,6 +112,7 @@ pub fn sweep_local<'py>(
         workers: workers.unwrap_or(0),
         max_trials,
         overwrite: false,
+        lanes: lanes.unwrap_or(0),
     };
     let observer = PyObserver::new(None, callback);
     let watched = run_watched(py, &observer, || {

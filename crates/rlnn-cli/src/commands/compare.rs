@@ -21,6 +21,7 @@ pub fn compare(args: CompareArgs) -> CommandResult {
     crate::progress::install_stop_handler();
     let options = SweepOptions {
         overwrite: args.run.overwrite,
+        lanes: args.lanes.map_or(0, |n| n as usize),
         ..SweepOptions::default()
     };
     let report = experiment::run_trials(

@@ -70,6 +70,7 @@ fn local(spec: &SweepSpec, count: usize, args: &SweepArgs) -> CommandResult {
         workers: args.options.count("workers").unwrap_or(0),
         max_trials: args.options.count("max-trials"),
         overwrite: false,
+        lanes: args.options.count("lanes").unwrap_or(0),
     };
     let progress = Lines {
         quiet: args.quiet,

@@ -202,9 +202,9 @@ pub fn run_lane_epoch(trainers: &mut [Trainer]) -> Result<Vec<Result<(EpochMetri
             if sync && let Some(target) = target {
                 target.clone_from(net);
             }
-            for slot in 0..lanes.len() {
+            for (slot, &loss) in loss.iter().enumerate().take(lanes.len()) {
                 let k = c * LANE_WIDTH + slot;
-                epochs[k].record(steps[k], loss[slot]);
+                epochs[k].record(steps[k], loss);
             }
         }
     }

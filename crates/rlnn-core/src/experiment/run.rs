@@ -298,7 +298,7 @@ fn diverged(dir: Option<&Path>, config: &ValidConfig, epoch: usize, message: Str
 /// Whether a periodic checkpoint is due after the trainer's last epoch.
 fn checkpoint_due(trainer: &Trainer) -> bool {
     let every = trainer.config().checkpoint_every;
-    every > 0 && trainer.epoch() % every == 0 && !trainer.is_done()
+    every > 0 && trainer.epoch().is_multiple_of(every) && !trainer.is_done()
 }
 
 fn drive(

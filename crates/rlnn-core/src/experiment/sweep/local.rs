@@ -8,9 +8,12 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use rayon::prelude::*;
 
 use super::table::write_sweep_table;
-use super::trial::{check_folder, run_trial_in};
+use super::trial::{TrialStart, check_folder, conclude_trial, fresh, open_trial, run_trial_in};
 use super::{SweepSpec, Trial, TrialRun, finished_status};
-use crate::experiment::{EpochReport, Observer};
+use crate::experiment::{
+    EpochReport, LaneRun, Observer, ValidConfig, drive_lanes, files, fits_lanes, lane_key,
+    load_checkpoint, reopen_run, start_run,
+};
 use crate::{Error, Result};
 
 /// Progress of a sweep's trials, called from the pool's threads.
@@ -54,6 +57,116 @@ pub struct SweepOptions {
     pub max_trials: Option<usize>,
     /// Train every trial from scratch, replacing what its folder holds, finished or not.
     pub overwrite: bool,
+    /// The most runs of one lane group ([`crate::experiment::drive_lanes`]): trials that share
+    /// their config but for the seed train in lockstep, lane k bit-identical to the trial run
+    /// alone. 0 or 1 (the default): every trial alone, since lane groups do not yet train
+    /// faster end to end (docs/BENCHMARKS.md, "Lanes") and hold every lane's replay buffer at
+    /// once.
+    pub lanes: usize,
+}
+
+/// A unit of the pool's work: one trial alone, or a lane group.
+enum Work<'a> {
+    Alone(&'a Trial),
+    Lanes(Vec<&'a Trial>),
+}
+
+/// The pending trials as work for `threads` threads: those that can share a lane group
+/// (RLNN on SGD, one config but the seed, fresh or checkpointed at the same epoch) in groups of
+/// at most the cap, split so that every thread gets one; the groups first, as the longest work.
+fn plan<'a>(
+    pending: &[&'a Trial],
+    out: &Path,
+    options: &SweepOptions,
+    threads: usize,
+) -> Vec<Work<'a>> {
+    let cap = options.lanes.max(1);
+    let mut alone = Vec::new();
+    let mut keyed: Vec<(String, Vec<&'a Trial>)> = Vec::new();
+    for &trial in pending {
+        let config = match ValidConfig::new(trial.config.clone()) {
+            Ok(config) if cap > 1 && fits_lanes(&config) => config,
+            // Refused configs fail alone, with their own message.
+            _ => {
+                alone.push(Work::Alone(trial));
+                continue;
+            }
+        };
+        let checkpoint = trial.dir(out).join(files::CHECKPOINT);
+        let epoch = if options.overwrite || !checkpoint.exists() {
+            0
+        } else {
+            match load_checkpoint(&checkpoint) {
+                Ok((_, state)) => state.epoch,
+                Err(_) => {
+                    alone.push(Work::Alone(trial));
+                    continue;
+                }
+            }
+        };
+        let key = format!("{epoch}\n{}", lane_key(&config));
+        match keyed.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, trials)) => trials.push(trial),
+            None => keyed.push((key, vec![trial])),
+        }
+    }
+    let mut work = Vec::new();
+    for (_, trials) in keyed {
+        let size = cap.min(trials.len().div_ceil(threads.max(1))).max(1);
+        for group in trials.chunks(size) {
+            work.push(match group {
+                [one] => Work::Alone(one),
+                many => Work::Lanes(many.to_vec()),
+            });
+        }
+    }
+    work.extend(alone);
+    work
+}
+
+/// Train a lane group of trials into their folders; each trial's outcome in order.
+fn run_group(
+    trials: &[&Trial],
+    out: &Path,
+    overwrite: bool,
+    observer: &dyn SweepObserver,
+) -> Result<Vec<(usize, Result<TrialRun>)>> {
+    let mut starts = Vec::new();
+    let mut outcomes = Vec::new();
+    for (k, &trial) in trials.iter().enumerate() {
+        match open_trial(trial, out, overwrite)? {
+            TrialStart::Finished(run) => outcomes.push((k, Ok(run))),
+            TrialStart::Resume => starts.push((k, true)),
+            TrialStart::Fresh => starts.push((k, false)),
+        }
+    }
+    let mut observers: Vec<TrialObserver<'_>> = starts
+        .iter()
+        .map(|&(k, _)| TrialObserver {
+            inner: observer,
+            trial: trials[k],
+        })
+        .collect();
+    let mut runs = Vec::with_capacity(starts.len());
+    for (&(k, resumed), tagged) in starts.iter().zip(&mut observers) {
+        let dir = trials[k].dir(out);
+        let trainer = if resumed {
+            reopen_run(&dir)?
+        } else {
+            start_run(&ValidConfig::new(trials[k].config.clone())?, &fresh(&dir))?
+        };
+        observer.trial_started(trials[k]);
+        runs.push(LaneRun {
+            trainer,
+            dir: Some(dir),
+            observer: tagged,
+        });
+    }
+    for (&(k, resumed), result) in starts.iter().zip(drive_lanes(runs)?) {
+        let run = conclude_trial(&trials[k].dir(out), result.map(|_| ()), resumed);
+        outcomes.push((k, run));
+    }
+    Ok(outcomes)
 }
 
 /// What [`run_sweep`] did.
@@ -146,33 +259,50 @@ pub fn run_trials(
     let ran = AtomicUsize::new(0);
     let resumed = AtomicUsize::new(0);
     let first_error: Mutex<Option<Error>> = Mutex::new(None);
+    let work = plan(pending, out, options, pool.current_num_threads());
+    let record = |trial: &Trial, outcome: Result<TrialRun>| match outcome {
+        Ok(run) => {
+            ran.fetch_add(1, Ordering::SeqCst);
+            resumed.fetch_add(usize::from(run.resumed), Ordering::SeqCst);
+            observer.trial_done(trial, &run);
+        }
+        Err(Error::Interrupted { .. }) => {
+            interrupted.store(true, Ordering::SeqCst);
+            stop.store(true, Ordering::SeqCst);
+        }
+        Err(e) => {
+            stop.store(true, Ordering::SeqCst);
+            let mut slot = first_error.lock().expect("error slot");
+            if slot.is_none() {
+                *slot = Some(e);
+            }
+        }
+    };
     pool.install(|| {
-        pending.par_iter().with_max_len(1).for_each(|trial| {
+        work.par_iter().with_max_len(1).for_each(|work| {
             if stop.load(Ordering::SeqCst) || observer.stop_requested() {
                 return;
             }
-            observer.trial_started(trial);
-            let mut tagged = TrialObserver {
-                inner: observer,
-                trial,
-            };
-            match run_trial_in(trial, out, options.overwrite, &mut tagged) {
-                Ok(run) => {
-                    ran.fetch_add(1, Ordering::SeqCst);
-                    resumed.fetch_add(usize::from(run.resumed), Ordering::SeqCst);
-                    observer.trial_done(trial, &run);
+            match work {
+                Work::Alone(trial) => {
+                    observer.trial_started(trial);
+                    let mut tagged = TrialObserver {
+                        inner: observer,
+                        trial,
+                    };
+                    record(
+                        trial,
+                        run_trial_in(trial, out, options.overwrite, &mut tagged),
+                    );
                 }
-                Err(Error::Interrupted { .. }) => {
-                    interrupted.store(true, Ordering::SeqCst);
-                    stop.store(true, Ordering::SeqCst);
-                }
-                Err(e) => {
-                    stop.store(true, Ordering::SeqCst);
-                    let mut slot = first_error.lock().expect("error slot");
-                    if slot.is_none() {
-                        *slot = Some(e);
+                Work::Lanes(group) => match run_group(group, out, options.overwrite, observer) {
+                    Ok(outcomes) => {
+                        for (k, outcome) in outcomes {
+                            record(group[k], outcome);
+                        }
                     }
-                }
+                    Err(e) => record(group[0], Err(e)),
+                },
             }
         });
     });

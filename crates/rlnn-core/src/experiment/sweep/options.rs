@@ -88,6 +88,14 @@ pub const SWEEP_OPTIONS: &[BackendOption] = &[
         requires: None,
     },
     BackendOption {
+        flag: "lanes",
+        help: "The most trials of one lane group: RLNN trials on SGD that share their config but the seed train in lockstep, each bit-identical to the trial alone; 1 runs every trial alone [default: 1]. Local backend only.",
+        kind: OptionKind::Count,
+        value_name: "N",
+        ray_only: false,
+        requires: None,
+    },
+    BackendOption {
         flag: "max-trials",
         help: "Run at most N of the unfinished trials, then stop (a rerun continues).",
         kind: OptionKind::Count,

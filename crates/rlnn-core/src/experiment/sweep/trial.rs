@@ -128,6 +128,37 @@ pub(super) fn run_trial_in(
     overwrite: bool,
     observer: &mut dyn Observer,
 ) -> Result<TrialRun> {
+    let resumed = match open_trial(trial, out, overwrite)? {
+        TrialStart::Finished(run) => return Ok(run),
+        TrialStart::Resume => true,
+        TrialStart::Fresh => false,
+    };
+    let dir = trial.dir(out);
+    let result = if resumed {
+        resume(&dir, observer)
+    } else {
+        train(
+            &ValidConfig::new(trial.config.clone())?,
+            &fresh(&dir),
+            observer,
+        )
+    };
+    conclude_trial(&dir, result.map(|_| ()), resumed)
+}
+
+/// How a trial's folder says it starts.
+pub(super) enum TrialStart {
+    /// It is finished: skipped.
+    Finished(TrialRun),
+    /// From its checkpoint.
+    Resume,
+    /// From scratch.
+    Fresh,
+}
+
+/// Prepares a trial's folder (its record written, end markers cleared with `overwrite`) and
+/// says how it starts.
+pub(super) fn open_trial(trial: &Trial, out: &Path, overwrite: bool) -> Result<TrialStart> {
     let dir = trial.dir(out);
     if overwrite {
         // The end markers go first, so a rerun stopped half way is not taken for finished.
@@ -138,34 +169,41 @@ pub(super) fn run_trial_in(
             }
         }
     } else if let Some(status) = finished_status(&dir)? {
-        return Ok(TrialRun {
+        return Ok(TrialStart::Finished(TrialRun {
             status,
             ran: false,
             resumed: false,
-        });
+        }));
     } else {
         check_folder(&dir, trial)?;
     }
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let record = serde_json::to_string_pretty(&trial.record()).expect("record serialises");
     write_atomic(&dir.join(sweep_files::TRIAL), record.as_bytes())?;
-    let resumed = !overwrite && dir.join(files::CHECKPOINT).exists();
-    let result = if resumed {
-        resume(&dir, observer)
+    Ok(if !overwrite && dir.join(files::CHECKPOINT).exists() {
+        TrialStart::Resume
     } else {
-        // Nothing worth keeping yet (at most a config.toml or a first metrics.csv), or the
-        // caller asked for a fresh run.
-        let options = RunOptions {
-            out: Some(dir.clone()),
-            overwrite: true,
-        };
-        train(&ValidConfig::new(trial.config.clone())?, &options, observer)
-    };
+        TrialStart::Fresh
+    })
+}
+
+/// Where a fresh trial trains: its folder, replacing what little an earlier start left there
+/// (at most a config.toml or a first metrics.csv), or all of it when the caller overwrites.
+pub(super) fn fresh(dir: &Path) -> RunOptions {
+    RunOptions {
+        out: Some(dir.to_path_buf()),
+        overwrite: true,
+    }
+}
+
+/// The trial's run after its training ended with `result`: divergence is a finished trial
+/// (marked in its folder), other errors are the caller's.
+pub(super) fn conclude_trial(dir: &Path, result: Result<()>, resumed: bool) -> Result<TrialRun> {
     let status = match result {
-        Ok(_) => TrialStatus::Done,
+        Ok(()) => TrialStatus::Done,
         Err(Error::Diverged { epoch, message }) => {
             let status = TrialStatus::Diverged { epoch, message };
-            mark_trial(&dir, &status)?;
+            mark_trial(dir, &status)?;
             status
         }
         Err(e) => return Err(e),
