@@ -419,34 +419,45 @@ pub fn lane_sgd_update(
 ) -> Lanes {
     assert!(batch.len > 0, "lane update: empty batch");
     assert_eq!(batch.inputs, net.shape.inputs, "lane update: inputs differ");
+    let args = UpdateArgs {
+        net,
+        bootstrap,
+        batch,
+        rule,
+        work,
+    };
     #[cfg(target_arch = "x86_64")]
     if wide_vectors() {
         // SAFETY: the CPU has AVX2 and FMA (checked just above).
-        return unsafe { update_avx2(net, bootstrap, batch, rule, work) };
+        return unsafe { update_avx2(args) };
     }
-    update_impl(net, bootstrap, batch, rule, work)
+    update_impl(args)
+}
+
+/// The arguments of [`lane_sgd_update`], passed on as one.
+struct UpdateArgs<'a> {
+    net: &'a mut LaneParams,
+    bootstrap: Option<&'a LaneParams>,
+    batch: &'a LaneBatch,
+    rule: &'a LaneUpdate,
+    work: &'a mut LaneWork,
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn update_avx2(
-    net: &mut LaneParams,
-    bootstrap: Option<&LaneParams>,
-    batch: &LaneBatch,
-    rule: &LaneUpdate,
-    work: &mut LaneWork,
-) -> Lanes {
-    update_impl(net, bootstrap, batch, rule, work)
+fn update_avx2(args: UpdateArgs<'_>) -> Lanes {
+    update_impl(args)
 }
 
 #[inline(always)]
-fn update_impl(
-    net: &mut LaneParams,
-    bootstrap: Option<&LaneParams>,
-    batch: &LaneBatch,
-    rule: &LaneUpdate,
-    work: &mut LaneWork,
-) -> Lanes {
+fn update_impl(args: UpdateArgs<'_>) -> Lanes {
+    let UpdateArgs {
+        net,
+        bootstrap,
+        batch,
+        rule,
+        work,
+    } = args;
     let shape = net.shape;
     let n = batch.len;
     let MlpShape {
