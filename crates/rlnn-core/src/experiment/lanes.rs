@@ -100,6 +100,7 @@ pub fn check_lanes(trainers: &[Trainer]) -> Result<()> {
 /// trainer's result, as [`Trainer::run_epoch`] would give it; fails as a whole if an epoch
 /// cannot start (its map cannot be built).
 pub fn run_lane_epoch(trainers: &mut [Trainer]) -> Result<Vec<Result<(EpochMetrics, f64)>>> {
+    check_lanes(trainers)?;
     let config = trainers[0].config().clone();
     let shape = config.rlnn.network;
     let has_target = config.rlnn.target_sync_every.is_some();
@@ -172,7 +173,10 @@ pub fn run_lane_epoch(trainers: &mut [Trainer]) -> Result<Vec<Result<(EpochMetri
             }
         }
         // Same config, same step: every lane trains, or none yet (learning_starts).
-        debug_assert!(staged == 0 || staged == trainers.len());
+        assert!(
+            staged == 0 || staged == trainers.len(),
+            "lanes of one config train at the same steps"
+        );
         if staged == 0 {
             for (epoch, &record) in epochs.iter_mut().zip(&steps) {
                 epoch.record(record, 0.0);
