@@ -74,6 +74,7 @@ class SweepResult:
             parameter (None with ``plot=False`` or before any trial finished).
         trials: Trials in the spec.
         ran: Trials run by this call.
+        in_lanes: Of those, trials trained in lane groups (``lanes``; 0 on Ray).
         skipped: Trials already finished, so not run again.
         complete: Every trial is finished.
         backend: ``"local"`` or ``"ray"``.
@@ -88,6 +89,7 @@ class SweepResult:
     skipped: int
     complete: bool
     backend: str
+    in_lanes: int = 0
 
     def rows(self) -> list[dict[str, str]]:
         """The table's rows, as strings keyed by column."""
@@ -179,12 +181,13 @@ def sweep(
                 raise _rlnn.ArgumentError(f"{name} is a Ray option; use backend='ray'")
         lines = _TrialLines(len(trials)) if progress else None
         report = _rlnn.sweep_local(spec, folder, workers=workers, max_trials=max_trials, lanes=lanes, callback=lines)
-        ran, skipped = report["ran"], report["skipped"]
+        ran, skipped, in_lanes = report["ran"], report["skipped"], report["in_lanes"]
     else:
         if lanes is not None:
             raise _rlnn.ArgumentError("lanes is a local option: the Ray backend runs every trial as a task of its own")
         options = RayOptions(address, workers, scheduler, metric, mode, report_every, progress)
         ran, skipped = _sweep_ray(trials, folder, options, max_trials)
+        in_lanes = 0
     table = Path(_rlnn.write_sweep_table(spec, folder))
     finished = sum(1 for t in _rlnn.expand_sweep(spec, folder) if t["status"] is not None)
     parquet = _write_parquet(table)
@@ -203,6 +206,7 @@ def sweep(
         skipped=skipped,
         complete=finished == len(trials),
         backend=backend,
+        in_lanes=in_lanes,
     )
 
 

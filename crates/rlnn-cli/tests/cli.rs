@@ -363,9 +363,8 @@ fn a_fifo_given_as_any_input_file_is_refused_with_one_line() {
 fn compare_in_lane_groups_writes_the_table_of_its_runs_alone() {
     let dir = tempdir("lanes");
     let table = |lanes: &str| {
-        let out = dir.join(format!("lanes{lanes}"));
-        let out_arg = out.to_str().unwrap();
-        rlnn_ok(&[
+        let folder = dir.join(format!("lanes{lanes}"));
+        let out = rlnn(&[
             "compare",
             "--seeds",
             "3",
@@ -378,10 +377,13 @@ fn compare_in_lane_groups_writes_the_table_of_its_runs_alone() {
             "--lanes",
             lanes,
             "--out",
-            out_arg,
-            "--quiet",
+            folder.to_str().unwrap(),
         ]);
-        std::fs::read(out.join("compare.csv")).unwrap()
+        assert!(out.status.success(), "{}", stderr(&out));
+        // On 2 threads or more the 3 RLNN runs go in groups of 2 and 1 (alone), or 3.
+        let grouped = stderr(&out).contains("in lane groups)");
+        assert_eq!(grouped, lanes != "1", "{}", stderr(&out));
+        std::fs::read(folder.join("compare.csv")).unwrap()
     };
     assert!(table("3") == table("1"), "the tables differ");
     let out = rlnn(&["compare", "--lanes", "0", "--out", dir.to_str().unwrap()]);

@@ -237,8 +237,10 @@ fn a_comparison_in_lane_groups_writes_the_table_of_its_runs_alone() {
         )
         .unwrap();
         assert!(report.complete && report.ran == 10);
+        // Lanes 3 on 2 threads: the five RLNN runs in groups of 3 and 2, the tabular runs alone.
+        let grouped = if lanes > 1 { 5 } else { 0 };
+        assert_eq!(report.in_lanes, grouped, "runs trained in lane groups");
         std::fs::read(out.join("compare.csv")).unwrap()
     };
-    // Lanes 3 on 2 threads: the five RLNN runs in groups of 3 and 2, the tabular runs alone.
     assert!(table(3) == table(1), "the tables differ");
 }

@@ -247,6 +247,7 @@ pub fn watched_outcome<'py>(
     d.set_item("ran", report.ran)?;
     d.set_item("skipped", report.skipped)?;
     d.set_item("resumed", report.resumed)?;
+    d.set_item("in_lanes", report.in_lanes)?;
     d.set_item("complete", report.complete)?;
     d.set_item("table", report.table.display().to_string())?;
     Ok(d)

@@ -45,9 +45,10 @@ pub fn compare(args: CompareArgs) -> CommandResult {
     experiment::write_atomic(&summary_path, summary.as_bytes()).map_err(|e| e.to_string())?;
     if !args.run.quiet {
         eprintln!(
-            "{} runs: {} trained, {} already finished; wrote {} and {}",
+            "{} runs: {} trained{}, {} already finished; wrote {} and {}",
             report.trials,
             report.ran,
+            super::in_lanes(report.in_lanes),
             report.skipped,
             report.table.display(),
             summary_path.display()

@@ -102,3 +102,12 @@ pub fn run(cli: Cli) -> CommandResult {
         }
     }
 }
+
+/// ` (N in lane groups)` for a report's summary line, or nothing when none ran in one.
+pub fn in_lanes(count: usize) -> String {
+    if count == 0 {
+        String::new()
+    } else {
+        format!(" ({count} in lane groups)")
+    }
+}

@@ -93,9 +93,10 @@ fn local(spec: &SweepSpec, count: usize, args: &SweepArgs) -> CommandResult {
             String::new()
         };
         eprintln!(
-            "{} trials: {} run, {} already finished{rest}; wrote {}",
+            "{} trials: {} run{}, {} already finished{rest}; wrote {}",
             report.trials,
             report.ran,
+            super::in_lanes(report.in_lanes),
             report.skipped,
             report.table.display()
         );

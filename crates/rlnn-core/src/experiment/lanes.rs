@@ -96,11 +96,10 @@ pub fn check_lanes(trainers: &[Trainer]) -> Result<()> {
     Ok(())
 }
 
-/// Run one epoch of every trainer (checked by [`check_lanes`]) in lockstep. Returns each
-/// trainer's result, as [`Trainer::run_epoch`] would give it; fails as a whole if an epoch
-/// cannot start (its map cannot be built).
-pub fn run_lane_epoch(trainers: &mut [Trainer]) -> Result<Vec<Result<(EpochMetrics, f64)>>> {
-    check_lanes(trainers)?;
+/// Run one epoch of every trainer in lockstep; the caller ([`super::drive_lanes`]) has checked
+/// them with [`check_lanes`]. Returns each trainer's result, as [`Trainer::run_epoch`] would
+/// give it; fails as a whole if an epoch cannot start (its map cannot be built).
+pub(crate) fn run_lane_epoch(trainers: &mut [Trainer]) -> Result<Vec<Result<(EpochMetrics, f64)>>> {
     let config = trainers[0].config().clone();
     let shape = config.rlnn.network;
     let has_target = config.rlnn.target_sync_every.is_some();
@@ -119,12 +118,12 @@ pub fn run_lane_epoch(trainers: &mut [Trainer]) -> Result<Vec<Result<(EpochMetri
             lanes.load(k % LANE_WIDTH, target);
         }
     }
-    let rule = |learning_rate: Real| LaneUpdate {
+    let mut rule = LaneUpdate {
         loss: config.rlnn.td_loss(),
         gamma: config.rlnn.gamma,
         terminal_on_collision: config.rlnn.terminal_on_collision,
         max_grad_norm: config.rlnn.optimizer.max_grad_norm,
-        learning_rate,
+        learning_rate: 0.0,
         fused: packed_products_fuse(),
     };
     let mut steps: Vec<StepRecord> = Vec::with_capacity(trainers.len());
@@ -188,11 +187,11 @@ pub fn run_lane_epoch(trainers: &mut [Trainer]) -> Result<Vec<Result<(EpochMetri
             .zip(trainers.chunks_mut(LANE_WIDTH))
             .enumerate()
         {
-            let mut learning_rate = 0.0;
+            // The lanes' optimisers and update counts move alike (one config, one step).
             let mut sync = false;
             for trainer in lanes.iter_mut() {
                 let agent = agent(trainer);
-                learning_rate = agent.advance_optimizer();
+                rule.learning_rate = agent.advance_optimizer();
                 sync = agent.count_update();
             }
             let Chunk {
@@ -202,7 +201,7 @@ pub fn run_lane_epoch(trainers: &mut [Trainer]) -> Result<Vec<Result<(EpochMetri
                 work,
                 ..
             } = chunk;
-            let loss = lane_sgd_update(net, target.as_ref(), batch, &rule(learning_rate), work);
+            let loss = lane_sgd_update(net, target.as_ref(), batch, &rule, work);
             if sync && let Some(target) = target {
                 target.clone_from(net);
             }

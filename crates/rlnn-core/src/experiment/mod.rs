@@ -29,7 +29,7 @@ pub use config::{
 pub use coverage::CoverageGrid;
 pub use eval::{EvalResult, evaluate};
 pub use folder::{SavedRun, load_learner, load_run, load_run_model};
-pub use lanes::{check_lanes, fits_lanes, lane_key, run_lane_epoch};
+pub use lanes::{check_lanes, fits_lanes, lane_key};
 pub use learner::Learner;
 pub use metrics::{EpochMetrics, EpochTiming, TIMING_CSV_HEADER, metrics_csv, timing_csv};
 pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file, model_bytes};

@@ -372,26 +372,27 @@ pub struct LaneRun<'a> {
 /// [`super::check_lanes`]) or an epoch cannot start.
 pub fn drive_lanes(runs: Vec<LaneRun<'_>>) -> Result<Vec<Result<RunOutput>>> {
     let mut results: Vec<Option<Result<RunOutput>>> = runs.iter().map(|_| None).collect();
-    let (mut indices, mut lanes): (Vec<usize>, Vec<LaneRun<'_>>) =
-        runs.into_iter().enumerate().unzip();
-    let mut trainers: Vec<Trainer> = Vec::new();
-    let mut rest: Vec<(Option<PathBuf>, &mut dyn Observer)> = Vec::new();
-    for lane in lanes.drain(..) {
-        trainers.push(lane.trainer);
-        rest.push((lane.dir, lane.observer));
-    }
+    // The trainers side by side, as an epoch takes them; beside them, each one's index in
+    // `runs`, folder and observer.
+    let (mut trainers, mut lanes): (Vec<Trainer>, Vec<_>) = runs
+        .into_iter()
+        .enumerate()
+        .map(|(k, run)| (run.trainer, (k, run.dir, run.observer)))
+        .unzip();
     super::lanes::check_lanes(&trainers)?;
     let mut writes = BackgroundWrites::default();
     while !trainers.is_empty() && !trainers[0].is_done() {
         let outcomes = super::lanes::run_lane_epoch(&mut trainers)?;
         let mut stop = false;
         let mut keep = Vec::with_capacity(trainers.len());
-        for (k, outcome) in outcomes.into_iter().enumerate() {
+        for ((outcome, trainer), (index, dir, observer)) in
+            outcomes.into_iter().zip(&trainers).zip(&mut lanes)
+        {
             match outcome {
                 Ok((metrics, wall_seconds)) => {
-                    let flow = rest[k].1.epoch_done(&EpochReport {
+                    let flow = observer.epoch_done(&EpochReport {
                         metrics: &metrics,
-                        epochs: trainers[k].config().epochs,
+                        epochs: trainer.config().epochs,
                         wall_seconds,
                     });
                     stop |= flow.is_break();
@@ -401,23 +402,21 @@ pub fn drive_lanes(runs: Vec<LaneRun<'_>>) -> Result<Vec<Result<RunOutput>>> {
                     writes.wait()?;
                     let e = match e {
                         Error::Diverged { epoch, message } => {
-                            diverged(rest[k].0.as_deref(), trainers[k].config(), epoch, message)
+                            diverged(dir.as_deref(), trainer.config(), epoch, message)
                         }
                         e => e,
                     };
-                    results[indices[k]] = Some(Err(e));
+                    results[*index] = Some(Err(e));
                     keep.push(false);
                 }
             }
         }
-        let mut flags = keep.iter();
-        trainers.retain(|_| *flags.next().expect("one flag a lane"));
-        let mut flags = keep.iter();
-        rest.retain(|_| *flags.next().expect("one flag a lane"));
-        let mut flags = keep.iter();
-        indices.retain(|_| *flags.next().expect("one flag a lane"));
+        let mut kept = keep.iter();
+        trainers.retain(|_| *kept.next().expect("one flag a lane"));
+        let mut kept = keep.iter();
+        lanes.retain(|_| *kept.next().expect("one flag a lane"));
         let mut files = Vec::new();
-        for (trainer, (dir, _)) in trainers.iter_mut().zip(&rest) {
+        for (trainer, (_, dir, _)) in trainers.iter_mut().zip(&lanes) {
             if let Some(dir) = dir
                 && checkpoint_due(trainer)
             {
@@ -429,11 +428,11 @@ pub fn drive_lanes(runs: Vec<LaneRun<'_>>) -> Result<Vec<Result<RunOutput>>> {
         }
         if stop && trainers.first().is_some_and(|t| !t.is_done()) {
             writes.wait()?;
-            for ((trainer, (dir, _)), &index) in trainers.iter_mut().zip(&rest).zip(&indices) {
+            for (trainer, (index, dir, _)) in trainers.iter_mut().zip(&lanes) {
                 if let Some(dir) = dir {
                     write_outputs(dir, trainer)?;
                 }
-                results[index] = Some(Err(Error::Interrupted {
+                results[*index] = Some(Err(Error::Interrupted {
                     epoch: trainer.epoch(),
                 }));
             }
@@ -441,7 +440,7 @@ pub fn drive_lanes(runs: Vec<LaneRun<'_>>) -> Result<Vec<Result<RunOutput>>> {
         }
     }
     writes.wait()?;
-    for ((trainer, (dir, _)), index) in trainers.into_iter().zip(rest).zip(indices) {
+    for (trainer, (index, dir, _)) in trainers.into_iter().zip(lanes) {
         results[index] = Some(finish_run(trainer, dir.as_deref()));
     }
     Ok(results

@@ -315,9 +315,12 @@ pub struct LaneBatch {
 }
 
 impl LaneBatch {
-    /// Sets the batch to `len` samples of `inputs` inputs (lanes not loaded after this hold
-    /// zeros, whose results are not used).
+    /// Sizes the batch for `len` samples of `inputs` inputs, allocating only when that changes.
+    /// Every lane in use is then loaded whole; what the others hold is computed on and not used.
     pub fn reset(&mut self, len: usize, inputs: usize) {
+        if (len, inputs) == (self.len, self.inputs) {
+            return;
+        }
         self.len = len;
         self.inputs = inputs;
         for v in [&mut self.obs, &mut self.next_obs] {

@@ -11,8 +11,8 @@ use super::table::write_sweep_table;
 use super::trial::{TrialStart, check_folder, conclude_trial, fresh, open_trial, run_trial_in};
 use super::{SweepSpec, Trial, TrialRun, finished_status};
 use crate::experiment::{
-    EpochReport, LaneRun, Observer, ValidConfig, drive_lanes, files, fits_lanes, lane_key,
-    load_checkpoint, reopen_run, start_run,
+    EpochReport, LaneRun, Observer, ValidConfig, drive_lanes, fits_lanes, lane_key, reopen_run,
+    start_run,
 };
 use crate::{Error, Result};
 
@@ -65,58 +65,42 @@ pub struct SweepOptions {
     pub lanes: usize,
 }
 
-/// A unit of the pool's work: one trial alone, or a lane group.
+/// A unit of the pool's work: one trial alone, or trials that may share lane groups (with
+/// their configs, validated once here).
 enum Work<'a> {
     Alone(&'a Trial),
-    Lanes(Vec<&'a Trial>),
+    Lanes(Vec<(&'a Trial, ValidConfig)>),
 }
 
 /// The pending trials as work for `threads` threads: those that can share a lane group
-/// (RLNN on SGD, one config but the seed, fresh or checkpointed at the same epoch) in groups of
-/// at most the cap, split so that every thread gets one; the groups first, as the longest work.
-fn plan<'a>(
-    pending: &[&'a Trial],
-    out: &Path,
-    options: &SweepOptions,
-    threads: usize,
-) -> Vec<Work<'a>> {
+/// (RLNN on SGD, one config but the seed) in groups of at most the cap, split so that every
+/// thread gets one; the groups first, as the longest work.
+fn plan<'a>(pending: &[&'a Trial], options: &SweepOptions, threads: usize) -> Vec<Work<'a>> {
     let cap = options.lanes.max(1);
     let mut alone = Vec::new();
-    let mut keyed: Vec<(String, Vec<&'a Trial>)> = Vec::new();
+    let mut keyed: Vec<(String, Vec<(&'a Trial, ValidConfig)>)> = Vec::new();
     for &trial in pending {
-        let config = match ValidConfig::new(trial.config.clone()) {
-            Ok(config) if cap > 1 && fits_lanes(&config) => config,
-            // Refused configs fail alone, with their own message.
-            _ => {
-                alone.push(Work::Alone(trial));
-                continue;
-            }
-        };
-        let checkpoint = trial.dir(out).join(files::CHECKPOINT);
-        let epoch = if options.overwrite || !checkpoint.exists() {
-            0
-        } else {
-            match load_checkpoint(&checkpoint) {
-                Ok((_, state)) => state.epoch,
-                Err(_) => {
-                    alone.push(Work::Alone(trial));
-                    continue;
+        match ValidConfig::new(trial.config.clone()) {
+            Ok(config) if cap > 1 && fits_lanes(&config) => {
+                let key = lane_key(&config);
+                match keyed.iter_mut().find(|(k, _)| *k == key) {
+                    Some((_, trials)) => trials.push((trial, config)),
+                    None => keyed.push((key, vec![(trial, config)])),
                 }
             }
-        };
-        let key = format!("{epoch}\n{}", lane_key(&config));
-        match keyed.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, trials)) => trials.push(trial),
-            None => keyed.push((key, vec![trial])),
+            // Refused configs fail alone, with their own message.
+            _ => alone.push(Work::Alone(trial)),
         }
     }
     let mut work = Vec::new();
     for (_, trials) in keyed {
-        let size = cap.min(trials.len().div_ceil(threads.max(1))).max(1);
-        for group in trials.chunks(size) {
-            work.push(match group {
-                [one] => Work::Alone(one),
-                many => Work::Lanes(many.to_vec()),
+        let size = cap.min(trials.len().div_ceil(threads.max(1)));
+        let mut trials = trials.into_iter().peekable();
+        while trials.peek().is_some() {
+            let group: Vec<_> = trials.by_ref().take(size).collect();
+            work.push(match <[_; 1]>::try_from(group) {
+                Ok([(one, _)]) => Work::Alone(one),
+                Err(many) => Work::Lanes(many),
             });
         }
     }
@@ -124,47 +108,53 @@ fn plan<'a>(
     work
 }
 
-/// Train a lane group of trials into their folders; each trial's outcome in order.
+/// Train trials of one config but the seed in lane groups, into their folders: each trial
+/// fresh or from its checkpoint, those at the same epoch in one group. Each trial's outcome,
+/// by its index in `trials`.
 fn run_group(
-    trials: &[&Trial],
+    trials: &[(&Trial, ValidConfig)],
     out: &Path,
     overwrite: bool,
     observer: &dyn SweepObserver,
 ) -> Result<Vec<(usize, Result<TrialRun>)>> {
-    let mut starts = Vec::new();
     let mut outcomes = Vec::new();
-    for (k, &trial) in trials.iter().enumerate() {
+    // (index, resumed, trainer), the trainer opened once: a checkpoint says its epoch.
+    let mut opened = Vec::new();
+    for (k, (trial, config)) in trials.iter().enumerate() {
+        let dir = trial.dir(out);
         match open_trial(trial, out, overwrite)? {
             TrialStart::Finished(run) => outcomes.push((k, Ok(run))),
-            TrialStart::Resume => starts.push((k, true)),
-            TrialStart::Fresh => starts.push((k, false)),
+            TrialStart::Resume => opened.push((k, true, reopen_run(&dir)?)),
+            TrialStart::Fresh => opened.push((k, false, start_run(config, &fresh(&dir))?)),
         }
     }
-    let mut observers: Vec<TrialObserver<'_>> = starts
-        .iter()
-        .map(|&(k, _)| TrialObserver {
-            inner: observer,
-            trial: trials[k],
-        })
-        .collect();
-    let mut runs = Vec::with_capacity(starts.len());
-    for (&(k, resumed), tagged) in starts.iter().zip(&mut observers) {
-        let dir = trials[k].dir(out);
-        let trainer = if resumed {
-            reopen_run(&dir)?
-        } else {
-            start_run(&ValidConfig::new(trials[k].config.clone())?, &fresh(&dir))?
-        };
-        observer.trial_started(trials[k]);
-        runs.push(LaneRun {
-            trainer,
-            dir: Some(dir),
-            observer: tagged,
-        });
-    }
-    for (&(k, resumed), result) in starts.iter().zip(drive_lanes(runs)?) {
-        let run = conclude_trial(&trials[k].dir(out), result.map(|_| ()), resumed);
-        outcomes.push((k, run));
+    while !opened.is_empty() {
+        let epoch = opened[0].2.epoch();
+        let (group, rest): (Vec<_>, Vec<_>) =
+            opened.into_iter().partition(|(_, _, t)| t.epoch() == epoch);
+        opened = rest;
+        let mut observers: Vec<TrialObserver<'_>> = group
+            .iter()
+            .map(|&(k, ..)| TrialObserver {
+                inner: observer,
+                trial: trials[k].0,
+            })
+            .collect();
+        let mut runs = Vec::with_capacity(group.len());
+        let mut started = Vec::with_capacity(group.len());
+        for ((k, resumed, trainer), tagged) in group.into_iter().zip(&mut observers) {
+            observer.trial_started(trials[k].0);
+            started.push((k, resumed));
+            runs.push(LaneRun {
+                trainer,
+                dir: Some(trials[k].0.dir(out)),
+                observer: tagged,
+            });
+        }
+        for ((k, resumed), result) in started.into_iter().zip(drive_lanes(runs)?) {
+            let run = conclude_trial(&trials[k].0.dir(out), result.map(|_| ()), resumed);
+            outcomes.push((k, run));
+        }
     }
     Ok(outcomes)
 }
@@ -180,6 +170,8 @@ pub struct SweepReport {
     pub ran: usize,
     /// Of those, continued from an interrupted sweep's checkpoint.
     pub resumed: usize,
+    /// Of those, trained in lane groups ([`SweepOptions::lanes`]).
+    pub in_lanes: usize,
     /// Every trial is finished.
     pub complete: bool,
     /// Stopped by the observer (Ctrl-C) before the end.
@@ -259,7 +251,8 @@ pub fn run_trials(
     let ran = AtomicUsize::new(0);
     let resumed = AtomicUsize::new(0);
     let first_error: Mutex<Option<Error>> = Mutex::new(None);
-    let work = plan(pending, out, options, pool.current_num_threads());
+    let in_lanes = AtomicUsize::new(0);
+    let work = plan(pending, options, pool.current_num_threads());
     let record = |trial: &Trial, outcome: Result<TrialRun>| match outcome {
         Ok(run) => {
             ran.fetch_add(1, Ordering::SeqCst);
@@ -298,10 +291,13 @@ pub fn run_trials(
                 Work::Lanes(group) => match run_group(group, out, options.overwrite, observer) {
                     Ok(outcomes) => {
                         for (k, outcome) in outcomes {
-                            record(group[k], outcome);
+                            if outcome.as_ref().is_ok_and(|run| run.ran) {
+                                in_lanes.fetch_add(1, Ordering::SeqCst);
+                            }
+                            record(group[k].0, outcome);
                         }
                     }
-                    Err(e) => record(group[0], Err(e)),
+                    Err(e) => record(group[0].0, Err(e)),
                 },
             }
         });
@@ -316,6 +312,7 @@ pub fn run_trials(
         skipped,
         ran,
         resumed: resumed.into_inner(),
+        in_lanes: in_lanes.into_inner(),
         complete: skipped + ran == trials.len(),
         interrupted: interrupted.into_inner()
             || (observer.stop_requested() && skipped + ran < trials.len()),
