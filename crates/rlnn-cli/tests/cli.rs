@@ -28,6 +28,38 @@ fn maps_and_map_check() {
 }
 
 #[test]
+fn map_check_reads_an_occupancy_grid_map_and_refuses_a_bad_one() {
+    let dir = tempdir("grid");
+    // 30 x 20 cells of 0.1 m: a room with walls one cell thick.
+    let mut image = b"P5\n30 20\n255\n".to_vec();
+    for r in 0..20 {
+        for c in 0..30 {
+            let wall = r == 0 || r == 19 || c == 0 || c == 29;
+            image.push(if wall { 0 } else { 254 });
+        }
+    }
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("room.pgm"), image).unwrap();
+    let yaml = "image: room.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+    write_in(&dir, "room.yaml", yaml);
+    let map = write_in(
+        &dir,
+        "room.toml",
+        "name = \"room\"\n[grid]\nyaml = \"room.yaml\"\n[start]\nx = 1.5\ny = 1.0\ntheta = 0.0\n",
+    );
+    let text = rlnn_ok(&["map", "check", map.to_str().unwrap()]);
+    assert!(
+        text.contains("3 x 2 m")
+            && text.contains("30 x 20 cells of 0.1 m")
+            && text.contains("504 free cells"),
+        "{text}"
+    );
+    write_in(&dir, "room.yaml", &yaml.replace("0.1", "-0.1"));
+    let out = rlnn(&["map", "check", map.to_str().unwrap()]);
+    assert_usage_error(&out, &["room.yaml", "resolution"]);
+}
+
+#[test]
 fn bad_maps_exit_2_with_one_line() {
     let dir = tempdir("badmap");
     std::fs::create_dir_all(&dir).unwrap();

@@ -68,7 +68,7 @@ const NOT_REGULAR: &str = "not a regular file (a folder, device or pipe)";
 
 /// An [`Error::Io`] (a folder given as a config was one before this check) unless `path`, after
 /// symlinks, is a regular file.
-fn refuse_irregular(path: &Path) -> Result<()> {
+pub(crate) fn refuse_irregular(path: &Path) -> Result<()> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.is_file() {
         Ok(())

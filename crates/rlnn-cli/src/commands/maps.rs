@@ -22,7 +22,7 @@ pub fn list() -> CommandResult {
 }
 
 pub fn check(name_or_path: &str) -> CommandResult {
-    let map = Map::resolve(name_or_path).map_err(|e| e.to_string())?;
+    let (map, occupancy) = Map::resolve_with_grid(name_or_path).map_err(|e| e.to_string())?;
     let env = Env::new(&map, &EnvConfig::default()).map_err(|e| e.to_string())?;
     // Free area: points of a 5 cm grid inside no obstacle; reachable: cells of the coverage
     // grid where the whole robot fits.
@@ -70,6 +70,22 @@ pub fn check(name_or_path: &str) -> CommandResult {
             kinds.join(", ")
         }
     );
+    if let Some(g) = &occupancy {
+        outln!(
+            "grid       {} x {} cells of {} m from {} (ROS origin [{}, {}, {}]): {} free cells \
+             ({:.2} m^2), the rest {} wall boxes",
+            g.width,
+            g.height,
+            g.resolution,
+            g.image.display(),
+            g.origin[0],
+            g.origin[1],
+            g.origin[2],
+            g.free_cells,
+            g.free_area(),
+            g.walls
+        );
+    }
     outln!(
         "free area  {:.2} m^2 ({:.1}% of the arena)",
         free_area,

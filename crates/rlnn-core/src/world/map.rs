@@ -7,6 +7,7 @@ use rapier2d::parry::shape::{Ball, SharedShape};
 use rapier2d::parry::transformation::convex_hull;
 use serde::{Deserialize, Serialize};
 
+use super::grid::{Grid, GridInfo, GridSource};
 use super::{Pose2, RapierPose, Vector};
 use crate::{Error, Real, Result};
 
@@ -26,6 +27,19 @@ pub struct Map {
     /// The obstacles, in file order (errors name them by this index).
     #[serde(default)]
     pub obstacles: Vec<Obstacle>,
+}
+
+/// A map file as written: its arena given by `[arena]`, or read from an occupancy grid
+/// (`[grid]`, see [`super::grid`]).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MapFile {
+    name: String,
+    arena: Option<Arena>,
+    grid: Option<GridSource>,
+    start: Pose2,
+    #[serde(default)]
+    obstacles: Vec<Obstacle>,
 }
 
 /// The walled rectangle `[0, width] x [0, height]`.
@@ -229,21 +243,114 @@ pub const MAX_ARENA_SIDE: Real = 1000.0;
 pub const DEFAULT_ROBOT_RADIUS: Real = 0.25;
 
 impl Map {
-    /// Parse and validate a map from TOML text; `source_name` names it in errors.
+    /// Parse and validate a map from TOML text; `source_name` names it in errors. A `[grid]`
+    /// YAML path is taken relative to the working directory.
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Map> {
-        let map: Map = toml::from_str(text).map_err(|e| Error::Parse {
-            source_name: source_name.to_string(),
-            message: one_line(&e.to_string()),
-        })?;
-        map.validate(source_name, DEFAULT_ROBOT_RADIUS)?;
-        Ok(map)
+        Ok(Map::parse(text, source_name, Path::new("."))?.0)
     }
 
     /// Read, parse and validate a map file.
     pub fn load(path: impl AsRef<Path>) -> Result<Map> {
+        Ok(Map::load_with_grid(path)?.0)
+    }
+
+    /// [`Map::load`], with what the map's occupancy grid was, if it has one (`[grid]`, its
+    /// YAML relative to the map file).
+    pub fn load_with_grid(path: impl AsRef<Path>) -> Result<(Map, Option<GridInfo>)> {
         let path = path.as_ref();
         let text = crate::input::read_text(path)?;
-        Map::from_toml_str(&text, &path.display().to_string())
+        let base = path.parent().unwrap_or(Path::new("."));
+        Map::parse(&text, &path.display().to_string(), base)
+    }
+
+    fn parse(text: &str, source_name: &str, base: &Path) -> Result<(Map, Option<GridInfo>)> {
+        let file: MapFile = toml::from_str(text).map_err(|e| Error::Parse {
+            source_name: source_name.to_string(),
+            message: one_line(&e.to_string()),
+        })?;
+        let err = |location: &str, message: String| Error::InvalidMap {
+            source_name: source_name.to_string(),
+            location: location.to_string(),
+            message,
+        };
+        let MapFile {
+            name,
+            arena,
+            grid,
+            start,
+            mut obstacles,
+        } = file;
+        let (map, info) = match (arena, grid) {
+            (Some(arena), None) => {
+                let map = Map {
+                    name,
+                    arena,
+                    start,
+                    obstacles,
+                };
+                (map, None)
+            }
+            (None, Some(source)) => {
+                let grid = Grid::load(&source, base)?;
+                let (width, height) = grid.extent();
+                if grid.blocked_at(start.x, start.y) {
+                    return Err(err(
+                        "start",
+                        format!(
+                            "({}, {}) is in a wall cell of the grid (occupied or unknown in {}); \
+                             start the robot in a free cell",
+                            start.x,
+                            start.y,
+                            grid.info.image.display()
+                        ),
+                    ));
+                }
+                let mut info = grid.info.clone();
+                info.first_wall = obstacles.len();
+                let walls = grid.wall_boxes();
+                info.walls = walls.len();
+                if let Some(i) = overlapping_start(&walls, start, DEFAULT_ROBOT_RADIUS) {
+                    let Obstacle::Box { center, .. } = &walls[i] else {
+                        unreachable!("grid walls are boxes")
+                    };
+                    return Err(err(
+                        "start",
+                        format!(
+                            "the robot (radius {DEFAULT_ROBOT_RADIUS} m) at ({}, {}) touches the grid's \
+                             walls near ({}, {}); move the start into the open",
+                            start.x, start.y, center[0], center[1]
+                        ),
+                    ));
+                }
+                obstacles.extend(walls);
+                let arena = Arena {
+                    width,
+                    height,
+                    wall_thickness: Arena::default_wall_thickness(),
+                };
+                let map = Map {
+                    name,
+                    arena,
+                    start,
+                    obstacles,
+                };
+                (map, Some(info))
+            }
+            (Some(_), Some(_)) => {
+                return Err(err(
+                    "grid",
+                    "a map takes its arena from `[arena]` or from `[grid]`, not both".into(),
+                ));
+            }
+            (None, None) => {
+                return Err(Error::Parse {
+                    source_name: source_name.to_string(),
+                    message: "missing `[arena]` (or `[grid]`, an occupancy-grid map)".into(),
+                });
+            }
+        };
+        map.validate(source_name, DEFAULT_ROBOT_RADIUS)?;
+        Ok((map, info))
     }
 
     /// A built-in map by name.
@@ -260,12 +367,17 @@ impl Map {
 
     /// A built-in map name, or else a path to a TOML file: what the CLI's `--map` takes.
     pub fn resolve(name_or_path: &str) -> Result<Map> {
+        Ok(Map::resolve_with_grid(name_or_path)?.0)
+    }
+
+    /// [`Map::resolve`], with what the map's occupancy grid was, if it has one.
+    pub fn resolve_with_grid(name_or_path: &str) -> Result<(Map, Option<GridInfo>)> {
         if BUILTIN_MAPS.iter().any(|(n, _)| *n == name_or_path) {
-            return Map::builtin(name_or_path);
+            return Ok((Map::builtin(name_or_path)?, None));
         }
         let path = Path::new(name_or_path);
         if path.extension().is_some() || path.components().count() > 1 || path.exists() {
-            Map::load(path)
+            Map::load_with_grid(path)
         } else {
             Err(Error::UnknownMap {
                 name: name_or_path.to_string(),
@@ -337,8 +449,6 @@ impl Map {
                 ),
             ));
         }
-        let robot = Ball::new(robot_radius);
-        let start_pose = pose_at([x, y], theta);
         for (i, obstacle) in self.obstacles.iter().enumerate() {
             let location = format!("obstacles[{i}] ({})", obstacle.kind());
             let (pose, shape) = obstacle.to_shape().map_err(|m| err(&location, m))?;
@@ -353,17 +463,16 @@ impl Map {
                     format!("lies entirely outside the {width} x {height} m arena"),
                 ));
             }
-            let overlap = query::intersection_test(&start_pose, &robot, &pose, shape.as_ref())
-                .map_or(true, |hit| hit.intersecting);
-            if overlap {
-                return Err(err(
-                    &location,
-                    format!(
-                        "overlaps the robot's start pose ({x}, {y}) (robot radius {robot_radius} m); \
-                         move the obstacle or the start"
-                    ),
-                ));
-            }
+        }
+        if let Some(i) = overlapping_start(&self.obstacles, self.start, robot_radius) {
+            let location = format!("obstacles[{i}] ({})", self.obstacles[i].kind());
+            return Err(err(
+                &location,
+                format!(
+                    "overlaps the robot's start pose ({x}, {y}) (robot radius {robot_radius} m); \
+                     move the obstacle or the start"
+                ),
+            ));
         }
         Ok(())
     }
@@ -372,6 +481,18 @@ impl Map {
     pub fn arena_area(&self) -> Real {
         self.arena.width * self.arena.height
     }
+}
+
+/// The first of `obstacles` (valid shapes) that a robot of `robot_radius` at `start` overlaps.
+fn overlapping_start(obstacles: &[Obstacle], start: Pose2, robot_radius: Real) -> Option<usize> {
+    let robot = Ball::new(robot_radius);
+    let start_pose = pose_at([start.x, start.y], start.theta);
+    obstacles.iter().position(|obstacle| {
+        obstacle.to_shape().is_ok_and(|(pose, shape)| {
+            query::intersection_test(&start_pose, &robot, &pose, shape.as_ref())
+                .map_or(true, |hit| hit.intersecting)
+        })
+    })
 }
 
 /// The names of the built-in maps.

@@ -4,10 +4,12 @@
 //! This is the only module that knows rapier; everything else sees [`Pose2`] and plain floats.
 
 mod generate;
+mod grid;
 mod map;
 mod robot;
 
 pub use generate::{MapGenerator, generate_map};
+pub use grid::{GridInfo, GridSource, MAX_GRID_SIDE};
 pub use map::{Arena, BUILTIN_MAPS, DEFAULT_ROBOT_RADIUS, Map, Obstacle, builtin_names};
 pub use robot::{Action, RobotConfig, WheelSpeeds, wrap_angle};
 

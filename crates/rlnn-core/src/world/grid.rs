@@ -1,0 +1,294 @@
+//! Maps from occupancy-grid images (issue 15): a ROS `map_server` YAML and its PGM or PNG image,
+//! read into the arena (the image's extent) and walls (boxes merged from runs of blocked cells).
+//!
+//! Cells are read as `map_server` reads them: the occupancy of a cell of grey value `v` is
+//! `(255 - v) / 255` (`v / 255` with `negate: 1`); above `occupied_thresh` it is occupied, below
+//! `free_thresh` free, and in between unknown. Occupied and unknown cells are both walls: a robot
+//! should not drive where the map does not know it can. The map frame puts the image's lower-left
+//! corner at (0, 0); the YAML's `origin` is kept to report, and moves nothing.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::map::{MAX_ARENA_SIDE, Obstacle};
+use crate::{Error, Real, Result};
+
+/// The most cells along either side of a grid image (16384: a 268 M-cell grid is far past any
+/// SLAM map of a building at 5 cm).
+pub const MAX_GRID_SIDE: u32 = 16_384;
+
+/// The `[grid]` table of a map file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSource {
+    /// The `map_server` YAML, relative to the map file.
+    pub yaml: String,
+}
+
+/// What a map read from a grid keeps of it, to report (`rlnn map check`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GridInfo {
+    /// The image the YAML names, as resolved.
+    pub image: PathBuf,
+    /// Cells across and down.
+    pub width: u32,
+    /// Cells down.
+    pub height: u32,
+    /// Metres per cell.
+    pub resolution: Real,
+    /// The YAML's `origin`: where ROS puts the image's lower-left corner, `[x, y, yaw]`.
+    pub origin: [f64; 3],
+    /// Cells that are free (the rest are walls).
+    pub free_cells: u64,
+    /// The index of the first wall box in the map's obstacles (those before are the file's own).
+    pub first_wall: usize,
+    /// Wall boxes made from the grid.
+    pub walls: usize,
+}
+
+impl GridInfo {
+    /// The free area in square metres.
+    pub fn free_area(&self) -> Real {
+        (self.free_cells as f64 * (self.resolution as f64).powi(2)) as Real
+    }
+}
+
+/// `map_server`'s YAML.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MapYaml {
+    image: String,
+    resolution: f64,
+    origin: [f64; 3],
+    #[serde(default)]
+    negate: u8,
+    occupied_thresh: f64,
+    free_thresh: f64,
+    #[serde(default)]
+    mode: Mode,
+}
+
+#[derive(Deserialize, Default, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum Mode {
+    #[default]
+    Trinary,
+    Scale,
+    Raw,
+}
+
+/// A grid read and decoded: which cells are walls, row 0 at the top of the image.
+pub(crate) struct Grid {
+    pub(crate) info: GridInfo,
+    blocked: Vec<bool>,
+}
+
+impl Grid {
+    /// Reads the YAML at `yaml` (relative to `base`), then its image; errors name the file at
+    /// fault, in one line.
+    pub(crate) fn load(source: &GridSource, base: &Path) -> Result<Grid> {
+        let yaml_path = base.join(&source.yaml);
+        let text = crate::input::read_text(&yaml_path)?;
+        let bad = |path: &Path, message: String| Error::InvalidMap {
+            source_name: path.display().to_string(),
+            location: "grid".into(),
+            message,
+        };
+        let yaml: MapYaml = serde_yaml_ng::from_str(&text)
+            .map_err(|e| bad(&yaml_path, format!("not a map_server YAML: {e}")))?;
+        if !(yaml.resolution.is_finite() && yaml.resolution > 0.0) {
+            return Err(bad(
+                &yaml_path,
+                format!(
+                    "`resolution` must be a positive number of metres per cell, got {}",
+                    yaml.resolution
+                ),
+            ));
+        }
+        if let Some(v) = yaml.origin.iter().find(|v| !v.is_finite()) {
+            return Err(bad(&yaml_path, format!("`origin` must be finite, got {v}")));
+        }
+        for (key, v) in [
+            ("occupied_thresh", yaml.occupied_thresh),
+            ("free_thresh", yaml.free_thresh),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(bad(
+                    &yaml_path,
+                    format!("`{key}` must be in [0, 1], got {v}"),
+                ));
+            }
+        }
+        if yaml.free_thresh > yaml.occupied_thresh {
+            return Err(bad(
+                &yaml_path,
+                format!(
+                    "`free_thresh` ({}) must not exceed `occupied_thresh` ({})",
+                    yaml.free_thresh, yaml.occupied_thresh
+                ),
+            ));
+        }
+        if yaml.negate > 1 {
+            return Err(bad(
+                &yaml_path,
+                format!("`negate` must be 0 or 1, got {}", yaml.negate),
+            ));
+        }
+        if yaml.mode == Mode::Raw {
+            return Err(bad(
+                &yaml_path,
+                "`mode: raw` (cell values as occupancy percentages) is not read; use trinary or scale".into(),
+            ));
+        }
+        let image_path = yaml_path.parent().unwrap_or(base).join(&yaml.image);
+        let grey = read_grey(&image_path)?;
+        let (width, height) = grey.dimensions();
+        for (side, cells) in [("width", width), ("height", height)] {
+            let metres = cells as f64 * yaml.resolution;
+            if metres > MAX_ARENA_SIDE as f64 {
+                return Err(bad(
+                    &image_path,
+                    format!(
+                        "the grid's {side} is {metres} m ({cells} cells of {} m), more than the {MAX_ARENA_SIDE} m an arena may have",
+                        yaml.resolution
+                    ),
+                ));
+            }
+        }
+        let blocked: Vec<bool> = grey
+            .as_raw()
+            .iter()
+            .map(|&v| {
+                let v = v as f64 / 255.0;
+                let occupancy = if yaml.negate == 1 { v } else { 1.0 - v };
+                // Free only below the free threshold; occupied and unknown cells are walls.
+                occupancy >= yaml.free_thresh
+            })
+            .collect();
+        let free_cells = blocked.iter().filter(|b| !**b).count() as u64;
+        Ok(Grid {
+            info: GridInfo {
+                image: image_path,
+                width,
+                height,
+                resolution: yaml.resolution as Real,
+                origin: yaml.origin,
+                free_cells,
+                first_wall: 0,
+                walls: 0,
+            },
+            blocked,
+        })
+    }
+
+    /// The arena's size in metres: the image's extent.
+    pub(crate) fn extent(&self) -> (Real, Real) {
+        let r = self.info.resolution;
+        (self.info.width as Real * r, self.info.height as Real * r)
+    }
+
+    /// Whether the cell holding the point `(x, y)` (map frame) is a wall; outside the image,
+    /// true.
+    pub(crate) fn blocked_at(&self, x: Real, y: Real) -> bool {
+        let r = self.info.resolution;
+        let (col, row_up) = ((x / r).floor(), (y / r).floor());
+        if col < 0.0 || row_up < 0.0 {
+            return true;
+        }
+        let (col, row_up) = (col as u64, row_up as u64);
+        if col >= self.info.width as u64 || row_up >= self.info.height as u64 {
+            return true;
+        }
+        let row = self.info.height as u64 - 1 - row_up;
+        self.blocked[(row * self.info.width as u64 + col) as usize]
+    }
+
+    /// The blocked cells as axis-aligned boxes: runs of blocked cells along each row, a run
+    /// merged with the same run of the rows below it. Every blocked cell is in exactly one box.
+    pub(crate) fn wall_boxes(&self) -> Vec<Obstacle> {
+        let (w, h) = (self.info.width as usize, self.info.height as usize);
+        let r = self.info.resolution;
+        // Open boxes by their column span: (first column, end column) -> first row.
+        let mut open: Vec<(usize, usize, usize)> = Vec::new();
+        let mut boxes = Vec::new();
+        let mut close = |c0: usize, c1: usize, row0: usize, row_end: usize| {
+            // Rows row0..row_end from the top: y from (h - row_end) * r to (h - row0) * r.
+            let (x0, x1) = (c0 as Real * r, c1 as Real * r);
+            let (y0, y1) = ((h - row_end) as Real * r, (h - row0) as Real * r);
+            boxes.push(Obstacle::Box {
+                center: [(x0 + x1) * 0.5, (y0 + y1) * 0.5],
+                half_extents: [(x1 - x0) * 0.5, (y1 - y0) * 0.5],
+                angle: 0.0,
+            });
+        };
+        let mut runs = Vec::new();
+        for row in 0..=h {
+            runs.clear();
+            if row < h {
+                let cells = &self.blocked[row * w..(row + 1) * w];
+                let mut c = 0;
+                while c < w {
+                    if cells[c] {
+                        let start = c;
+                        while c < w && cells[c] {
+                            c += 1;
+                        }
+                        runs.push((start, c));
+                    } else {
+                        c += 1;
+                    }
+                }
+            }
+            // Boxes whose span does not continue in this row end above it.
+            open.retain(|&(c0, c1, row0)| {
+                let continues = runs.contains(&(c0, c1));
+                if !continues {
+                    close(c0, c1, row0, row);
+                }
+                continues
+            });
+            for &(c0, c1) in &runs {
+                if !open.iter().any(|&(a, b, _)| (a, b) == (c0, c1)) {
+                    open.push((c0, c1, row));
+                }
+            }
+        }
+        boxes
+    }
+}
+
+/// The image at `path` as 8-bit grey, its size checked against [`MAX_GRID_SIDE`] before any
+/// pixel is decoded.
+fn read_grey(path: &Path) -> Result<image::GrayImage> {
+    let bad = |message: String| Error::InvalidMap {
+        source_name: path.display().to_string(),
+        location: "image".into(),
+        message,
+    };
+    let unreadable = |e: std::io::Error| bad(format!("cannot read the grid's image: {e}"));
+    crate::input::refuse_irregular(path).map_err(|e| match e {
+        Error::Io { source, .. } => unreadable(source),
+        e => e,
+    })?;
+    let mut reader = image::ImageReader::open(path)
+        .map_err(unreadable)?
+        .with_guessed_format()
+        .map_err(unreadable)?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_GRID_SIDE);
+    limits.max_image_height = Some(MAX_GRID_SIDE);
+    // A grid at the cap, 8 bits a cell, and room for a colour image's decoding.
+    limits.max_alloc = Some(4 * (MAX_GRID_SIDE as u64).pow(2));
+    reader.limits(limits);
+    let image = reader.decode().map_err(|e| match e {
+        image::ImageError::Limits(_) => bad(format!(
+            "the image is larger than {MAX_GRID_SIDE} x {MAX_GRID_SIDE} cells, the most a grid map may have"
+        )),
+        image::ImageError::Unsupported(_) => {
+            bad("not a PGM or PNG image (the formats a grid map is read from)".into())
+        }
+        e => bad(format!("cannot decode the image: {e}")),
+    })?;
+    Ok(image.into_luma8())
+}
