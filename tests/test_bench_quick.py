@@ -94,3 +94,17 @@ def test_lean_numpy_env_agrees_with_rlnn_and_writes_its_section(tmp_path: Path) 
     # Run again: the section is replaced, not appended.
     subprocess.run([sys.executable, str(ROOT / "bench" / "lean_numpy_env.py"), "--steps", "200", "--repeats", "1", "--out", str(out)], check=True, capture_output=True)
     assert out.read_text().count("<!-- bench:lean:start -->") == 1
+
+
+@pytest.mark.skipif(not RLNN_BIN.exists(), reason="needs target/release/rlnn (cargo build --release -p rlnn-cli)")
+def test_grid_step_benchmark_quick() -> None:
+    """bench/grid_step.py on small office grids: a row per size, each a valid map that steps."""
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "grid_step.py"), "--sizes", "100", "300", "--steps", "2000", "--rlnn", str(RLNN_BIN)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    rows = [line for line in r.stdout.splitlines() if line.startswith("| office")]
+    assert len(rows) == 2 and "100 x 100" in rows[0] and "300 x 300" in rows[1], r.stdout
