@@ -314,3 +314,34 @@ proptest::proptest! {
         }
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+
+    /// Random speckled grids: every wall cell in exactly one merged box, no free cell in any.
+    #[test]
+    fn merged_boxes_cover_exactly_the_wall_cells_of_random_grids(
+        cells in proptest::collection::vec(proptest::prelude::any::<bool>(), 20 * 16),
+    ) {
+        let (w, h) = (20, 16);
+        // The bottom-left 0.8 m square is free, for the robot to start in.
+        let rows: Vec<String> = (0..h)
+            .map(|r| {
+                (0..w)
+                    .map(|c| {
+                        let start_room = c < 8 && r >= h - 8;
+                        if !start_room && cells[r * w + c] { '#' } else { '.' }
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut image = format!("P5\n{w} {h}\n255\n").into_bytes();
+        image.extend(rows.iter().flat_map(|r| r.bytes().map(grey)));
+        let dir = Scratch::new("speckle");
+        let yaml = YAML.replace("0.5", "0.1");
+        let path = grid_map(&dir, "grid.pgm", &image, &yaml, (0.4, 0.4));
+        let (map, info) = Map::load_with_grid(&path).unwrap();
+        let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
+        assert_boxes_cover(&map, info.unwrap().first_wall, &rows, 0.1);
+    }
+}

@@ -209,7 +209,7 @@ impl Grid {
     pub(crate) fn wall_boxes(&self) -> Vec<Obstacle> {
         let (w, h) = (self.info.width as usize, self.info.height as usize);
         let r = self.info.resolution;
-        // Open boxes by their column span: (first column, end column) -> first row.
+        // Open boxes, by first column: (first column, end column, first row).
         let mut open: Vec<(usize, usize, usize)> = Vec::new();
         let mut boxes = Vec::new();
         let mut close = |c0: usize, c1: usize, row0: usize, row_end: usize| {
@@ -240,19 +240,34 @@ impl Grid {
                     }
                 }
             }
-            // Boxes whose span does not continue in this row end above it.
-            open.retain(|&(c0, c1, row0)| {
-                let continues = runs.contains(&(c0, c1));
-                if !continues {
-                    close(c0, c1, row0, row);
-                }
-                continues
-            });
+            // Both lists are sorted by first column and disjoint, so one pass pairs them: a box
+            // whose span does not continue in this row ends above it, a run no box continues
+            // starts one.
+            let mut next = Vec::with_capacity(runs.len());
+            let mut i = 0;
             for &(c0, c1) in &runs {
-                if !open.iter().any(|&(a, b, _)| (a, b) == (c0, c1)) {
-                    open.push((c0, c1, row));
+                while i < open.len() && open[i].0 < c0 {
+                    let (a, b, row0) = open[i];
+                    close(a, b, row0, row);
+                    i += 1;
+                }
+                match open.get(i) {
+                    Some(&(a, b, row0)) if (a, b) == (c0, c1) => {
+                        next.push((a, b, row0));
+                        i += 1;
+                    }
+                    Some(&(a, b, row0)) if a == c0 => {
+                        close(a, b, row0, row);
+                        next.push((c0, c1, row));
+                        i += 1;
+                    }
+                    _ => next.push((c0, c1, row)),
                 }
             }
+            for &(a, b, row0) in &open[i..] {
+                close(a, b, row0, row);
+            }
+            open = next;
         }
         boxes
     }
