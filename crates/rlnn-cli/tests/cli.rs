@@ -60,6 +60,23 @@ fn map_check_reads_an_occupancy_grid_map_and_refuses_a_bad_one() {
 }
 
 #[test]
+fn map_check_counts_the_movers_and_a_bad_motion_exits_2_naming_its_key() {
+    let dir = tempdir("movers");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = "name = \"movers\"\n[arena]\nwidth = 6.0\nheight = 6.0\n[start]\nx = 1.0\ny = 1.0\n\
+        [[obstacles]]\nshape = \"circle\"\ncenter = [3.0, 3.0]\nradius = 0.3\n\
+        [obstacles.motion]\nkind = \"bounce\"\nvelocity = [0.5, 0.2]\n\
+        [[obstacles]]\nshape = \"box\"\ncenter = [4.0, 5.0]\nhalf_extents = [0.2, 0.2]\n\
+        [obstacles.motion]\nkind = \"waypoints\"\npoints = [[4.0, 5.0], [5.0, 5.0]]\nspeed = 0.5\n";
+    let map = write_in(&dir, "movers.toml", text);
+    let out = rlnn_ok(&["map", "check", map.to_str().unwrap()]);
+    assert!(out.contains("movers     2 (1 bounce, 1 waypoints)"), "{out}");
+    write_in(&dir, "movers.toml", &text.replace("speed = 0.5", "speed = -0.5"));
+    let out = rlnn(&["map", "check", map.to_str().unwrap()]);
+    assert_usage_error(&out, &["movers.toml", "obstacles[1].motion.speed"]);
+}
+
+#[test]
 fn bad_maps_exit_2_with_one_line() {
     let dir = tempdir("badmap");
     std::fs::create_dir_all(&dir).unwrap();

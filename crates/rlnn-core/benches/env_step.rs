@@ -30,12 +30,14 @@ fn lattice_map(count: usize) -> Map {
                 Obstacle::Circle {
                     center,
                     radius: 0.3,
+                    motion: None,
                 }
             } else {
                 Obstacle::Box {
                     center,
                     half_extents: [0.3, 0.2],
                     angle: 0.4,
+                    motion: None,
                 }
             }
         })

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::sensors::{IrSensors, SensorConfig};
 pub use crate::world::Action;
-use crate::world::{Map, Pose2, RobotConfig, World};
+use crate::world::{Map, MoversState, Pose2, RobotConfig, World};
 use crate::{Real, Result, refuse_if};
 
 /// Rewards of paper eq. 5, per action.
@@ -198,20 +198,26 @@ impl Env {
         Ok(env)
     }
 
-    /// Put the robot at its start pose; `Some(seed)` reseeds the sensor-noise RNG.
+    /// Put the robot at its start pose and the moving obstacles where the map places them;
+    /// `Some(seed)` reseeds the sensor-noise RNG and the movers' random walks.
     pub fn reset(&mut self, seed: Option<u64>) -> &[Real] {
         if let Some(seed) = seed {
             self.rng = Pcg64::seed_from_u64(seed);
         }
+        self.world.reset_movers(seed);
         self.steps = 0;
         self.move_to(self.start);
         self.sense();
         &self.observation
     }
 
-    /// Hold `action` for one control step.
+    /// Hold `action` for one control step. The moving obstacles move over the same step, and
+    /// the robot collides if its new pose touches anything where it now is: a mover that runs
+    /// into a standing robot is a collision too. A collision sends the robot back to its start,
+    /// which movers never cross (the map's validation and their reflections see to it).
     pub fn step(&mut self, action: Action) -> (&[Real], StepOutcome) {
         self.steps += 1;
+        self.world.advance_movers(self.config.robot.step_seconds);
         let next = self.config.robot.advance(self.pose, action);
         let collided = self.world.robot_overlaps(next);
         let (reward, terminated, collision_pose) = if collided {
@@ -293,6 +299,12 @@ impl Env {
         !self.world.robot_overlaps(pose)
     }
 
+    /// Whether the robot's body at `pose` overlaps no wall and no static obstacle, wherever
+    /// the moving obstacles are.
+    pub fn robot_fits_among_static(&self, pose: Pose2) -> bool {
+        !self.world.robot_overlaps_static(pose)
+    }
+
     /// Distances in metres from the body's surface along each sensor ray (range = nothing
     /// seen), without noise: what drawings show.
     pub fn sensor_distances(&mut self) -> Vec<Real> {
@@ -321,6 +333,16 @@ impl Env {
         } else {
             self.sense();
         }
+    }
+
+    /// The moving obstacles' state, to save; `None` in a static world.
+    pub fn movers_state(&self) -> Option<MoversState> {
+        self.world.movers_state()
+    }
+
+    /// Continue the moving obstacles from a saved state (of an env on the same map).
+    pub fn restore_movers(&mut self, state: &MoversState) {
+        self.world.restore_movers(state);
     }
 
     /// The underlying world.

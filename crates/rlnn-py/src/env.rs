@@ -1,7 +1,8 @@
 //! `rlnn.Env`: one robot in one world, the paper's MDP with numpy observations; and what it
 //! shares with `rlnn.VecEnv` (vec_env.rs): the env settings, seeds and the default map.
 
-use numpy::PyArray1;
+use numpy::ndarray::Array2;
+use numpy::{PyArray1, PyArray2};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -44,6 +45,27 @@ pub(crate) fn map_or_paper(map: Option<&Bound<'_, PyAny>>) -> PyResult<Map> {
         Some(m) if !m.is_none() => resolve_map(m),
         _ => guarded(|| Map::builtin("paper").or_raise()),
     }
+}
+
+/// Points `[x, y]` as a float32 `(n, 2)` array.
+pub(crate) fn points_array<'py>(py: Python<'py>, points: &[[f32; 2]]) -> Bound<'py, PyArray2<f32>> {
+    let flat: Vec<f32> = points.iter().flatten().copied().collect();
+    let array = Array2::from_shape_vec((points.len(), 2), flat).expect("two values a point");
+    PyArray2::from_owned_array(py, array)
+}
+
+/// Each moving obstacle's reference point now, in obstacle order.
+pub(crate) fn mover_positions(env: &Env) -> Vec<[f32; 2]> {
+    env.world().mover_positions().map(|(_, p)| p).collect()
+}
+
+/// Where the map places each moving obstacle's reference point, in obstacle order.
+pub(crate) fn mover_origins(map: &Map) -> Vec<[f32; 2]> {
+    map.obstacles
+        .iter()
+        .filter(|o| o.motion().is_some())
+        .map(|o| o.reference_point())
+        .collect()
 }
 
 fn pose_tuple(p: Pose2) -> (f32, f32, f32) {
@@ -89,7 +111,8 @@ impl PyEnv {
         })
     }
 
-    /// Put the robot at its start pose; a seed reseeds the sensor noise. Returns the observation:
+    /// Put the robot at its start pose and the moving obstacles where the map places them; a
+    /// seed reseeds the sensor noise and the movers' random walks. Returns the observation:
     /// float32 readings in [0, 1], one per sensor (1 = nothing in range).
     #[pyo3(signature = (seed = None))]
     fn reset<'py>(
@@ -104,7 +127,8 @@ impl PyEnv {
     /// Hold action `action` (0..=4: FORWARD, RIGHT FORWARD, LEFT FORWARD, RIGHT ROTATION, LEFT
     /// ROTATION) for one control step. Returns `(obs, reward, collided, info)`; `info` holds
     /// `pose` (x, y, theta), `steps` since the reset, `terminated` (only with `on_collision =
-    /// "end-episode"`) and `collision_pose` (where the refused move started, or None).
+    /// "end-episode"`), `collision_pose` (where the refused move started, or None) and, on a
+    /// map with moving obstacles, `mover_positions` (as the method of that name).
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -124,6 +148,10 @@ impl PyEnv {
             intern!(py, "collision_pose"),
             out.collision_pose.map(pose_tuple),
         )?;
+        if self.env.world().mover_count() > 0 {
+            let movers = points_array(py, &mover_positions(&self.env));
+            info.set_item(intern!(py, "mover_positions"), movers)?;
+        }
         (obs, out.reward as f64, out.collided, info).into_pyobject(py)
     }
 
@@ -198,6 +226,27 @@ impl PyEnv {
     #[pyo3(signature = (x, y, theta = 0.0))]
     fn robot_fits(&self, x: f32, y: f32, theta: f32) -> PyResult<bool> {
         guarded(|| Ok(self.env.robot_fits(Pose2::new(x, y, theta))))
+    }
+
+    /// The indices in `map.obstacles` of the moving obstacles, in the order of
+    /// `mover_positions` (empty on a static map).
+    #[getter]
+    fn mover_indices(&self) -> Vec<usize> {
+        self.env.world().mover_positions().map(|(i, _)| i).collect()
+    }
+
+    /// Where each moving obstacle is now: float32 `(movers, 2)`, the `[x, y]` of its reference
+    /// point (a circle's or box's centre, a wall's midpoint, a polygon's vertex mean).
+    fn mover_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        points_array(py, &mover_positions(&self.env))
+    }
+
+    /// Where the map places each moving obstacle's reference point (its position at a reset):
+    /// float32 `(movers, 2)`. A drawing moves obstacle `mover_indices[k]` by
+    /// `mover_positions()[k] - mover_origins[k]`.
+    #[getter]
+    fn mover_origins<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        points_array(py, &mover_origins(&self.map))
     }
 
     /// The paper's names of the five actions, in index order.

@@ -290,6 +290,32 @@ impl PyVecEnv {
         Ok(PyArray1::from_vec(py, distances))
     }
 
+    /// Where the moving obstacles of world `index` are: float32 `(movers, 2)`, as
+    /// `Env.mover_positions`.
+    fn mover_positions<'py>(
+        &self,
+        py: Python<'py>,
+        index: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let n = self.len;
+        let out_of_range =
+            |v: &str| argument_error(format!("world index {v} is out of range 0..{n}"));
+        let index: usize = arrays::integer(index, "index", |v| out_of_range(&v))?;
+        let mut worlds = self.worlds(py);
+        let positions = guarded(|| {
+            worlds
+                .with_world(index, |env| crate::env::mover_positions(env))
+                .ok_or_else(|| out_of_range(&index.to_string()))
+        })?;
+        Ok(crate::env::points_array(py, &positions))
+    }
+
+    /// Where the map places each moving obstacle: float32 `(movers, 2)`, as `Env.mover_origins`.
+    #[getter]
+    fn mover_origins<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        crate::env::points_array(py, &crate::env::mover_origins(&self.map))
+    }
+
     fn __repr__(&self) -> String {
         format!("VecEnv(n={}, map={:?})", self.len, self.map.name)
     }

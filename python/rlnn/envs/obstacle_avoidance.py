@@ -104,7 +104,10 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
       also truncated after 1000 steps by ``gymnasium.make``.
 
     ``info`` holds ``collided`` (this step hit something), ``pose`` (float32 x, y, theta),
-    ``steps`` (since the reset) and ``collisions`` (since the reset: the epoch's count).
+    ``steps`` (since the reset) and ``collisions`` (since the reset: the epoch's count); on a
+    map with moving obstacles also ``mover_positions``, float32 ``(movers, 2)``: where each is
+    (``core.mover_indices`` says which obstacle each row is). A reset puts the movers back where
+    the map places them, and its seed reseeds their random walks.
 
     As under ``gymnasium.make``'s order checks, even when built directly: ``step`` before the
     first ``reset`` raises ``gymnasium.error.ResetNeeded``, and ``step`` or ``reset`` after
@@ -149,6 +152,7 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         self.mode = mode
         self.render_mode = render_mode
         self.core = Env(map, config=env_settings(config, mode))
+        self._has_movers = bool(self.core.mover_indices)
         self.observation_space = spaces.Box(0.0, 1.0, (self.core.observation_size,), np.float32)
         self.action_space = spaces.Discrete(self.core.num_actions)
         self._collisions = 0
@@ -159,12 +163,15 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         self._renderer: Renderer | None = None
 
     def _info(self, collided: bool, pose: tuple[float, float, float], steps: int) -> dict[str, Any]:
-        return {
+        info = {
             "collided": collided,
             "pose": np.array(pose, dtype=np.float32),
             "steps": steps,
             "collisions": self._collisions,
         }
+        if self._has_movers:
+            info["mover_positions"] = self.core.mover_positions()
+        return info
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -227,7 +234,8 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
                 sensors["range"],
                 interactive=self.render_mode == "human",
             )
-        self._renderer.draw(self.core.pose, self.core.sensor_distances(), list(self._trail))
+        offsets = self.core.mover_positions() - self.core.mover_origins
+        self._renderer.draw(self.core.pose, self.core.sensor_distances(), list(self._trail), offsets)
         if self.render_mode == "rgb_array":
             return self._renderer.rgb()
         self._renderer.show(self.metadata["render_fps"])

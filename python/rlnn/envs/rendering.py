@@ -45,23 +45,35 @@ def obstacle_outline(obstacle: dict[str, Any]) -> tuple[str, Any]:
     raise ValueError(f"unknown obstacle shape {shape!r}")
 
 
-def draw_map(ax: Axes, map: Map, *, obstacle_colour: str = "#777777") -> None:
+def draw_map(
+    ax: Axes, map: Map, *, obstacle_colour: str = "#777777", mover_colour: str = "#4c78a8"
+) -> list[Any]:
     """The arena to scale on ``ax``: the walls, the floor and every obstacle, with the axes
-    spanning the walls at equal aspect. Frames and figures both draw their map with it."""
+    spanning the walls at equal aspect. Frames and figures both draw their map with it.
+
+    Moving obstacles are drawn in ``mover_colour`` where the map places them; their patches are
+    returned, in obstacle order (the order of ``Env.mover_indices``), for a frame to move."""
     from matplotlib import patches
 
     t = map.wall_thickness
     ax.add_patch(patches.Rectangle((-t, -t), map.width + 2 * t, map.height + 2 * t, color="#555555", zorder=0))
     ax.add_patch(patches.Rectangle((0, 0), map.width, map.height, color="white", zorder=0))
+    movers = []
     for obstacle in map.obstacles:
         kind, geometry = obstacle_outline(obstacle)
+        colour = mover_colour if "motion" in obstacle else obstacle_colour
+        patch: patches.Patch
         if kind == "circle":
-            ax.add_patch(patches.Circle(geometry[0], geometry[1], color=obstacle_colour, zorder=1))
+            patch = patches.Circle(geometry[0], geometry[1], color=colour, zorder=1)
         else:
-            ax.add_patch(patches.Polygon(geometry, closed=True, color=obstacle_colour, zorder=1))
+            patch = patches.Polygon(geometry, closed=True, color=colour, zorder=1)
+        ax.add_patch(patch)
+        if "motion" in obstacle:
+            movers.append(patch)
     ax.set_xlim(-t, map.width + t)
     ax.set_ylim(-t, map.height + t)
     ax.set_aspect("equal")
+    return movers
 
 
 class Renderer:
@@ -97,7 +109,10 @@ class Renderer:
             FigureCanvasAgg(self.fig)
         ax = self.fig.add_axes((0.0, 0.0, 1.0, 1.0))
         ax.axis("off")
-        draw_map(ax, map)
+        # Each mover's patch with where the map draws it: frames move it by an offset.
+        self.movers = [
+            (p, p.center if isinstance(p, patches.Circle) else np.array(p.get_xy())) for p in draw_map(ax, map)
+        ]
         (self.trail,) = ax.plot([], [], color="#1f77b4", linewidth=1.0, alpha=0.6, zorder=2)
         self.rays = LineCollection([], linewidths=0.8, zorder=3)
         ax.add_collection(self.rays)
@@ -113,8 +128,17 @@ class Renderer:
         pose: Sequence[float],
         distances: npt.NDArray[np.float32],
         trail: Sequence[tuple[float, float]] = (),
+        mover_offsets: npt.ArrayLike | None = None,
     ) -> None:
-        """Move the robot to ``pose``, draw its rays to ``distances`` (metres from the body)."""
+        """Move the robot to ``pose``, draw its rays to ``distances`` (metres from the body), and
+        move each moving obstacle by its row of ``mover_offsets`` (``(movers, 2)`` metres from
+        where the map places it: ``Env.mover_positions() - Env.mover_origins``)."""
+        if mover_offsets is not None:
+            for (patch, origin), (dx, dy) in zip(self.movers, np.asarray(mover_offsets, dtype=np.float64)):
+                if isinstance(origin, tuple):
+                    patch.center = (origin[0] + dx, origin[1] + dy)
+                else:
+                    patch.set_xy(origin + (dx, dy))
         x, y, theta = (float(v) for v in pose)
         self.body.center = (x, y)
         self.heading.set_data([x, x + self.radius * math.cos(theta)], [y, y + self.radius * math.sin(theta)])

@@ -205,7 +205,8 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
         frames = []
         trails = self._trails or [deque() for _ in range(self.num_envs)]
         for i, pose in enumerate(self.core.poses):
-            self._renderer.draw(pose, self.core.sensor_distances(i), list(trails[i]))
+            offsets = self.core.mover_positions(i) - self.core.mover_origins
+            self._renderer.draw(pose, self.core.sensor_distances(i), list(trails[i]), offsets)
             frames.append(self._renderer.rgb())
         return tuple(frames)
 

@@ -70,6 +70,18 @@ pub fn check(name_or_path: &str) -> CommandResult {
             kinds.join(", ")
         }
     );
+    let mut motions = std::collections::BTreeMap::new();
+    for m in map.obstacles.iter().filter_map(|o| o.motion()) {
+        *motions.entry(m.kind()).or_insert(0) += 1;
+    }
+    if !motions.is_empty() {
+        let motions: Vec<String> = motions.iter().map(|(k, n)| format!("{n} {k}")).collect();
+        outln!(
+            "movers     {} ({}); the free area counts them where the map places them",
+            env.world().mover_count(),
+            motions.join(", ")
+        );
+    }
     if let Some(g) = &occupancy {
         outln!(
             "grid       {} x {} cells of {} m from {} (ROS origin [{}, {}, {}]): {} free cells \

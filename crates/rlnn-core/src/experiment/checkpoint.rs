@@ -8,6 +8,9 @@
 //! Version 3 stores each learner's settings as TOML text (`toml_text`), so that a settings key
 //! added later no longer changes the binary layout. Versions 1 and 2 stored them field by
 //! field; their learners lack this build's keys, and they are refused with a message saying so.
+//! Version 4 appends the moving obstacles' state ([`TrainerState::movers`]), the payload's last
+//! field: a version-3 payload reads as a version-4 one whose movers are `None` (postcard's one
+//! zero byte), so version-3 checkpoints still resume.
 
 use std::io::Write;
 use std::path::Path;
@@ -20,7 +23,7 @@ use crate::hash::fnv1a_words;
 use crate::{Error, Result};
 
 const MAGIC: &[u8; 8] = b"RLNNCKPT";
-const VERSION: u32 = 3;
+const VERSION: u32 = 4;
 const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
 #[derive(Deserialize)]
@@ -36,7 +39,7 @@ struct PayloadRef<'a> {
     state: &'a TrainerState,
 }
 
-/// The checksum a version-2 or 3 checkpoint's header holds for its payload: FNV-1a 64's steps over
+/// The checksum a checkpoint of version 2 or later's header holds for its payload: FNV-1a 64's steps over
 /// the payload as little-endian `u64` words (the last one zero-padded), then over its length.
 /// Not byte-wise FNV-1a as in version 1: a paper run writes ten checkpoints of 8 MB, and the
 /// byte loop was a visible share of the run (docs/BENCHMARKS.md).
@@ -115,7 +118,7 @@ pub fn load_checkpoint(path: &Path) -> Result<(ValidConfig, TrainerState)> {
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
     match version {
-        VERSION => {}
+        3 | VERSION => {}
         1 | 2 => {
             return Err(Error::bad_file(
                 path,
@@ -148,6 +151,13 @@ pub fn load_checkpoint(path: &Path) -> Result<(ValidConfig, TrainerState)> {
     if payload_checksum(body) != sum {
         return Err(bad("corrupted checkpoint: checksum mismatch"));
     }
+    let upgraded;
+    let body = if version == 3 {
+        upgraded = [body, &[0u8]].concat();
+        &upgraded[..]
+    } else {
+        body
+    };
     let payload: Payload = postcard::from_bytes(body)
         .map_err(|e| Error::bad_file(path, format!("undecodable checkpoint: {e}")))?;
     let config = ExperimentConfig::from_toml_str(

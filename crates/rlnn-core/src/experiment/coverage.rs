@@ -29,7 +29,7 @@ impl CoverageGrid {
     }
 
     /// The grid for `env`'s map, with square cells of `cell` metres. A cell is free when the
-    /// robot's body, centred in it, overlaps nothing. A grid of more than
+    /// robot's body, centred in it, overlaps no wall and no static obstacle (movers come and go). A grid of more than
     /// [`CoverageGrid::MAX_CELLS`] cells (a tiny `coverage_cell` or a huge arena) is an error.
     pub fn new(env: &Env, width: Real, height: Real, cell: Real) -> Result<CoverageGrid> {
         let cols = (width / cell).ceil().max(1.0);
@@ -39,7 +39,8 @@ impl CoverageGrid {
             "coverage_cell",
             || {
                 format!(
-                    "a {width} x {height} m arena in cells of {cell} m needs {cols} x {rows} cells,                      more than {}; use larger cells",
+                    "a {width} x {height} m arena in cells of {cell} m needs {cols} x {rows} cells, \
+                     more than {}; use larger cells",
                     Self::MAX_CELLS
                 )
             },
@@ -50,7 +51,7 @@ impl CoverageGrid {
             for c in 0..cols {
                 let centre = Pose2::new((c as Real + 0.5) * cell, (r as Real + 0.5) * cell, 0.0);
                 free[r * cols + c] =
-                    centre.x < width && centre.y < height && env.robot_fits(centre);
+                    centre.x < width && centre.y < height && env.robot_fits_among_static(centre);
             }
         }
         let free_count = free.iter().filter(|f| **f).count();

@@ -14,6 +14,7 @@ use super::seeding::{AGENT_STREAM, ENV_STREAM, stream_seed};
 use super::trajectory::{Trajectory, TrajectoryRecorder};
 use crate::agent::{Agent, Transition};
 use crate::env::{Action, Env, EnvState};
+use crate::world::MoversState;
 use crate::world::Map;
 use crate::{Error, Real, Result, refuse_if};
 
@@ -89,6 +90,10 @@ pub struct TrainerState {
     pub trajectories: Vec<Trajectory>,
     /// Wall time of the completed epochs.
     pub timing: Vec<EpochTiming>,
+    /// The moving obstacles' clock, positions and RNG; `None` in a static world. Last, so that
+    /// a checkpoint of format 3 (before movers) reads as one with `None` here.
+    #[serde(default)]
+    pub movers: Option<MoversState>,
 }
 
 /// A training run in progress.
@@ -115,6 +120,7 @@ impl Trainer {
             metrics: Vec::new(),
             trajectories: Vec::new(),
             timing: Vec::new(),
+            movers: env.movers_state(),
         };
         Self::with_state(config, map, env, state)
     }
@@ -130,6 +136,9 @@ impl Trainer {
         })?;
         let mut env = Env::with_valid_config(map, &config.env)?;
         env.restore(&state.env);
+        if let Some(movers) = &state.movers {
+            env.restore_movers(movers);
+        }
         Self::with_state(config, map, env, state)
     }
 
@@ -185,12 +194,14 @@ impl Trainer {
     /// The state, with the env's pose and RNG brought up to date: what a checkpoint saves.
     pub fn snapshot(&mut self) -> &TrainerState {
         self.state.env = self.env.state();
+        self.state.movers = self.env.movers_state();
         &self.state
     }
 
     /// Give up the trainer for its state.
     pub fn into_state(mut self) -> TrainerState {
         self.state.env = self.env.state();
+        self.state.movers = self.env.movers_state();
         self.state
     }
 

@@ -12,15 +12,9 @@ pub const AGENT_STREAM: u64 = 1;
 pub const ENV_STREAM: u64 = 2;
 /// The stream of the per-epoch maps of `random_map_each_epoch`.
 pub const MAP_STREAM: u64 = 3;
+// Stream 4 of the env's own seed drives its movers' random walks (`world::movers`).
 
-/// Independent seeds for the run's random streams, derived from the run seed so that changing
-/// one stream's use never shifts another's (SplitMix64 finaliser of seed and stream id).
-pub fn stream_seed(seed: u64, stream: u64) -> u64 {
-    let mut z = seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub use crate::hash::stream_seed;
 
 /// The map of 1-based `epoch` of a run seeded `run_seed` with `random_map_each_epoch`: `generator`
 /// with the start kept clear for a robot of `robot_radius`. Rejection sampling can fail on an

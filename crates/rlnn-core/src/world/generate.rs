@@ -124,11 +124,13 @@ pub fn generate_map(params: &MapGenerator, seed: u64) -> Result<Map> {
             0 => Obstacle::Circle {
                 center,
                 radius: size,
+                motion: None,
             },
             1 => Obstacle::Box {
                 center,
                 half_extents: [size, rng.random_range(g.min_size..=size)],
                 angle: rng.random_range(0.0..std::f32::consts::PI),
+                motion: None,
             },
             _ => {
                 let n = rng.random_range(3..=6);
@@ -139,7 +141,10 @@ pub fn generate_map(params: &MapGenerator, seed: u64) -> Result<Map> {
                         [center[0] + size * a.cos(), center[1] + size * a.sin()]
                     })
                     .collect();
-                Obstacle::Polygon { points }
+                Obstacle::Polygon {
+                    points,
+                    motion: None,
+                }
             }
         };
         let Ok(candidate) = obstacle.to_shape() else {

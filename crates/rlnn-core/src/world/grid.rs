@@ -220,6 +220,7 @@ impl Grid {
                 center: [(x0 + x1) * 0.5, (y0 + y1) * 0.5],
                 half_extents: [(x1 - x0) * 0.5, (y1 - y0) * 0.5],
                 angle: 0.0,
+                motion: None,
             });
         };
         let mut runs = Vec::new();

@@ -8,6 +8,7 @@ use rapier2d::parry::transformation::convex_hull;
 use serde::{Deserialize, Serialize};
 
 use super::grid::{Grid, GridInfo, GridSource};
+use super::motion::{Motion, WaypointPath};
 use super::{Pose2, RapierPose, Vector};
 use crate::{Error, Real, Result};
 
@@ -72,6 +73,9 @@ pub enum Obstacle {
         center: [Real; 2],
         /// Radius in metres.
         radius: Real,
+        /// How it moves, if it does ([`Motion`]); absent: it stays put.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        motion: Option<Motion>,
     },
     /// A rectangle, rotated by `angle` about its centre.
     Box {
@@ -82,11 +86,17 @@ pub enum Obstacle {
         /// Rotation in radians.
         #[serde(default)]
         angle: Real,
+        /// How it moves, if it does ([`Motion`]); absent: it stays put.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        motion: Option<Motion>,
     },
     /// A convex polygon, its vertices in either winding order.
     Polygon {
         /// At least three vertices `[x, y]`, strictly convex.
         points: Vec<[Real; 2]>,
+        /// How it moves, if it does ([`Motion`]); absent: it stays put.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        motion: Option<Motion>,
     },
     /// A straight wall segment of some thickness (a thin rotated box).
     Wall {
@@ -96,6 +106,9 @@ pub enum Obstacle {
         to: [Real; 2],
         /// Thickness in metres.
         thickness: Real,
+        /// How it moves, if it does ([`Motion`]); absent: it stays put.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        motion: Option<Motion>,
     },
 }
 
@@ -107,6 +120,34 @@ impl Obstacle {
             Obstacle::Box { .. } => "box",
             Obstacle::Polygon { .. } => "polygon",
             Obstacle::Wall { .. } => "wall",
+        }
+    }
+
+    /// How the obstacle moves, if it does.
+    pub fn motion(&self) -> Option<&Motion> {
+        match self {
+            Obstacle::Circle { motion, .. }
+            | Obstacle::Box { motion, .. }
+            | Obstacle::Polygon { motion, .. }
+            | Obstacle::Wall { motion, .. } => motion.as_ref(),
+        }
+    }
+
+    /// The point a motion moves and reported poses place: a circle's or box's centre, a wall's
+    /// midpoint, the mean of a polygon's vertices.
+    pub fn reference_point(&self) -> [Real; 2] {
+        match self {
+            Obstacle::Circle { center, .. } | Obstacle::Box { center, .. } => *center,
+            Obstacle::Polygon { points, .. } => {
+                let n = points.len().max(1) as Real;
+                let (sx, sy) = points
+                    .iter()
+                    .fold((0.0, 0.0), |(x, y), p| (x + p[0], y + p[1]));
+                [sx / n, sy / n]
+            }
+            Obstacle::Wall { from, to, .. } => {
+                [(from[0] + to[0]) * 0.5, (from[1] + to[1]) * 0.5]
+            }
         }
     }
 
@@ -131,7 +172,7 @@ impl Obstacle {
             }
         }
         match self {
-            Obstacle::Circle { center, radius } => {
+            Obstacle::Circle { center, radius, .. } => {
                 finite("center", center)?;
                 positive("radius", *radius)?;
                 Ok((pose_at(*center, 0.0), SharedShape::ball(*radius)))
@@ -140,6 +181,7 @@ impl Obstacle {
                 center,
                 half_extents,
                 angle,
+                ..
             } => {
                 finite("center", center)?;
                 finite("angle", &[*angle])?;
@@ -150,7 +192,7 @@ impl Obstacle {
                     SharedShape::cuboid(half_extents[0], half_extents[1]),
                 ))
             }
-            Obstacle::Polygon { points } => {
+            Obstacle::Polygon { points, .. } => {
                 if points.len() < 3 {
                     return Err(format!(
                         "a polygon needs at least 3 points, got {}",
@@ -186,6 +228,7 @@ impl Obstacle {
                 from,
                 to,
                 thickness,
+                ..
             } => {
                 finite("from", from)?;
                 finite("to", to)?;
@@ -473,6 +516,103 @@ impl Map {
                      move the obstacle or the start"
                 ),
             ));
+        }
+        for (i, obstacle) in self.obstacles.iter().enumerate() {
+            if let Some(motion) = obstacle.motion() {
+                self.check_mover(i, motion, robot_radius)
+                    .map_err(|(location, message)| err(&location, message))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The checks of a moving obstacle `i` beyond its shape: its motion's values, and that a
+    /// reset will find the start clear (a path keeps off the start disc; a reflecting mover
+    /// starts clear of what it reflects off, or it would be caught inside). Errors are a
+    /// location and a message.
+    fn check_mover(
+        &self,
+        i: usize,
+        motion: &Motion,
+        robot_radius: Real,
+    ) -> std::result::Result<(), (String, String)> {
+        let obstacle = &self.obstacles[i];
+        let (width, height) = (self.arena.width, self.arena.height);
+        motion
+            .check(obstacle.reference_point(), width, height)
+            .map_err(|(key, message)| (format!("obstacles[{i}].motion.{key}"), message))?;
+        let (pose, shape) = obstacle.to_shape().expect("checked before the motions");
+        let start = pose_at([self.start.x, self.start.y], self.start.theta);
+        let robot = Ball::new(robot_radius);
+        match motion {
+            Motion::Waypoints { points, mode, .. } => {
+                let at = obstacle.reference_point();
+                for (j, (a, b)) in WaypointPath::new(points, *mode).segments().enumerate() {
+                    let from = RapierPose::new(
+                        pose.translation + Vector::new(a[0] - at[0], a[1] - at[1]),
+                        pose.rotation.angle(),
+                    );
+                    let sweep = Vector::new(b[0] - a[0], b[1] - a[1]);
+                    let hit = query::cast_shapes(
+                        &from,
+                        sweep,
+                        shape.as_ref(),
+                        &start,
+                        Vector::ZERO,
+                        &robot,
+                        query::ShapeCastOptions::with_max_time_of_impact(1.0),
+                    )
+                    .map_or(true, |hit| hit.is_some());
+                    if hit {
+                        let to = (j + 1) % points.len();
+                        return Err((
+                            format!("obstacles[{i}].motion.points"),
+                            format!(
+                                "the path from points[{j}] to points[{to}] passes over the robot's \
+                                 start ({}, {}) (robot radius {robot_radius} m); keep paths clear \
+                                 of the start, so that a robot sent back there never lands on a mover",
+                                self.start.x, self.start.y
+                            ),
+                        ));
+                    }
+                }
+            }
+            Motion::Bounce { .. } | Motion::RandomWalk { .. } => {
+                let location = format!("obstacles[{i}] ({})", obstacle.kind());
+                let touches = |p: &RapierPose, other: &dyn rapier2d::parry::shape::Shape| {
+                    query::intersection_test(&pose, shape.as_ref(), p, other)
+                        .map_or(true, |hit| hit.intersecting)
+                };
+                if wall_shapes(&self.arena)
+                    .iter()
+                    .any(|(p, wall)| touches(p, wall.as_ref()))
+                {
+                    return Err((
+                        location,
+                        format!(
+                            "a {} mover must start clear of the arena's walls, and it touches them",
+                            motion.kind()
+                        ),
+                    ));
+                }
+                for (j, other) in self.obstacles.iter().enumerate() {
+                    if other.motion().is_some() {
+                        continue;
+                    }
+                    let (p, s) = other.to_shape().expect("checked before the motions");
+                    if touches(&p, s.as_ref()) {
+                        return Err((
+                            location,
+                            format!(
+                                "a {} mover must start clear of the static obstacles it bounces \
+                                 off, and it touches obstacles[{j}] ({})",
+                                motion.kind(),
+                                other.kind()
+                            ),
+                        ));
+                    }
+                }
+            }
         }
         Ok(())
     }

@@ -6,11 +6,15 @@
 mod generate;
 mod grid;
 mod map;
+mod motion;
+mod movers;
 mod robot;
 
 pub use generate::{MapGenerator, generate_map};
 pub use grid::{GridInfo, GridSource, MAX_GRID_SIDE};
 pub use map::{Arena, BUILTIN_MAPS, DEFAULT_ROBOT_RADIUS, Map, Obstacle, builtin_names};
+pub use motion::{MAX_MOVER_SPEED, Motion, PathMode};
+pub use movers::{MoverState, MoversState};
 pub use robot::{Action, RobotConfig, WheelSpeeds, wrap_angle};
 
 use rapier2d::prelude::{
@@ -56,9 +60,9 @@ impl Pose2 {
 /// The map built in rapier: a fixed body holding the walls and obstacles, and a kinematic body
 /// with the robot's disc. Scene queries run through the broad phase's BVH.
 ///
-/// Static worlds need no physics step: the BVH is filled once at construction, and the robot,
-/// excluded from its own queries, is moved by setting its pose. Moving obstacles would be
-/// kinematic bodies refreshed through the broad phase each step.
+/// Worlds need no physics step: the BVH is filled once at construction, and the robot,
+/// excluded from its own queries, is moved by setting its pose. Moving obstacles are kinematic
+/// bodies of their own, placed each step and refreshed through the broad phase (`movers`).
 pub struct World {
     bodies: RigidBodySet,
     colliders: ColliderSet,
@@ -70,6 +74,7 @@ pub struct World {
     /// The edges of each convex polygon, in its collider's frame; a polygon collider's
     /// `user_data` is its index here plus one (0 for every other shape).
     polygon_edges: Vec<Box<[Segment]>>,
+    movers: movers::Movers,
 }
 
 impl World {
@@ -80,14 +85,15 @@ impl World {
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
         let ground = bodies.insert(RigidBodyBuilder::fixed());
-        let shapes = map::wall_shapes(&map.arena).into_iter().chain(
-            map.obstacles
-                .iter()
-                .map(|o| o.to_shape().expect("a validated map has valid shapes")),
-        );
+        let walls = map::wall_shapes(&map.arena).map(|(pose, shape)| (None, pose, shape));
+        let shapes = walls.into_iter().chain(map.obstacles.iter().enumerate().map(|(i, o)| {
+            let (pose, shape) = o.to_shape().expect("a validated map has valid shapes");
+            (o.motion().map(|m| (i, m)), pose, shape)
+        }));
         let mut handles: Vec<ColliderHandle> = Vec::new();
         let mut polygon_edges = Vec::new();
-        for (pose, shape) in shapes {
+        let mut moving = Vec::new();
+        for (motion, pose, shape) in shapes {
             // parry casts rays at convex polygons by GJK iterations, most of a step's cost on the
             // paper map (docs/BENCHMARKS.md); a ray from free space meets a convex polygon first at an edge, and
             // parry's 2-D segment cast is closed-form. The collider stays the solid polygon for
@@ -101,10 +107,21 @@ impl World {
                 polygon_edges.push(edges);
                 user_data = polygon_edges.len() as u128;
             }
-            let collider = ColliderBuilder::new(shape)
-                .position(pose)
-                .user_data(user_data);
-            handles.push(colliders.insert_with_parent(collider, ground, &mut bodies));
+            let collider = ColliderBuilder::new(shape).user_data(user_data);
+            match motion {
+                None => {
+                    let collider = collider.position(pose);
+                    handles.push(colliders.insert_with_parent(collider, ground, &mut bodies));
+                }
+                Some((i, motion)) => {
+                    let body =
+                        bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(pose));
+                    let handle = colliders.insert_with_parent(collider, body, &mut bodies);
+                    handles.push(handle);
+                    let origin = map.obstacles[i].reference_point();
+                    moving.push(movers::Mover::new(i, body, handle, pose, origin, motion.clone()));
+                }
+            }
         }
         let robot =
             bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(map.start.to_rapier()));
@@ -116,7 +133,7 @@ impl World {
             let aabb = colliders[handle].compute_aabb();
             broad_phase.set_aabb(&params, handle, aabb);
         }
-        World {
+        let mut world = World {
             bodies,
             colliders,
             broad_phase,
@@ -125,7 +142,10 @@ impl World {
             robot_disc: Ball::new(robot_radius),
             obstacle_count: map.obstacles.len(),
             polygon_edges,
-        }
+            movers: movers::Movers::new(moving, map.start, robot_radius),
+        };
+        world.reset_movers(Some(0));
+        world
     }
 
     /// Number of map obstacles (the four walls not counted).
@@ -152,6 +172,21 @@ impl World {
     pub fn robot_overlaps(&self, pose: Pose2) -> bool {
         let queries = self.queries();
         queries
+            .intersect_shape(pose.to_rapier(), &self.robot_disc)
+            .next()
+            .is_some()
+    }
+
+    /// Whether the robot's disc at `pose` would overlap a wall or a static obstacle (the
+    /// moving ones not counted).
+    pub fn robot_overlaps_static(&self, pose: Pose2) -> bool {
+        self.broad_phase
+            .as_query_pipeline(
+                self.narrow_phase.query_dispatcher(),
+                &self.bodies,
+                &self.colliders,
+                QueryFilter::only_fixed(),
+            )
             .intersect_shape(pose.to_rapier(), &self.robot_disc)
             .next()
             .is_some()

@@ -1,0 +1,324 @@
+//! Moving obstacles in the world: each a rapier kinematic (position-based) body, moved once per
+//! control step, its collider and broad-phase leaf refreshed so that the robot's ray casts and
+//! overlap test see it where it is.
+//!
+//! Waypoint movers are placed in closed form from the step count; bounce and random-walk movers
+//! advance by parry shape casts against the static colliders (walls, static obstacles) and the
+//! robot's start disc, reflecting their velocity about the normal at each hit. Movers pass
+//! through one another, so each step's moves are independent of the order they are made in.
+
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64;
+use rapier2d::parry::query::{self, ShapeCastOptions};
+use rapier2d::parry::shape::Ball;
+use rapier2d::prelude::{
+    BroadPhasePairEvent, ColliderHandle, IntegrationParameters, QueryFilter, RigidBodyHandle,
+};
+use serde::{Deserialize, Serialize};
+
+use super::motion::{Motion, WaypointPath};
+use super::{Pose2, RapierPose, Vector, World};
+use crate::Real;
+use crate::hash::stream_seed;
+
+/// The movers' random stream of an env seed (random-walk headings), apart from the sensor
+/// noise's so that adding a mover never changes the noise.
+const MOVER_STREAM: u64 = 4;
+
+/// The gap a reflecting mover keeps from what it bounces off, in metres: parry's casts stop
+/// this short of contact, so the next cast starts clear of the surface it left.
+const SKIN: Real = 1e-4;
+
+/// Reflections resolved within one step; a mover wedged in a corner stops for the rest of it.
+const MAX_REFLECTIONS: usize = 4;
+
+/// Where one mover is and how fast it goes: what a checkpoint keeps of it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MoverState {
+    /// Its reference point `[x, y]`.
+    pub position: [Real; 2],
+    /// Its velocity `[vx, vy]` in m/s (bounce and random walk; zero for waypoints).
+    pub velocity: [Real; 2],
+}
+
+/// The state of all the movers of a world: steps since the last reset, the random-walk RNG,
+/// and each mover's position and velocity.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MoversState {
+    /// Steps since the last reset (the clock of the waypoint paths).
+    pub ticks: u64,
+    /// The random-walk heading RNG.
+    pub rng: Pcg64,
+    /// One per mover, in obstacle order.
+    pub movers: Vec<MoverState>,
+}
+
+/// A moving obstacle as the world holds it.
+pub(super) struct Mover {
+    /// Its index among the map's obstacles.
+    obstacle: usize,
+    body: RigidBodyHandle,
+    collider: ColliderHandle,
+    /// The collider's pose when the reference point is at `origin`.
+    base: RapierPose,
+    origin: [Real; 2],
+    motion: Motion,
+    path: Option<WaypointPath>,
+    state: MoverState,
+}
+
+impl Mover {
+    pub(super) fn new(
+        obstacle: usize,
+        body: RigidBodyHandle,
+        collider: ColliderHandle,
+        base: RapierPose,
+        origin: [Real; 2],
+        motion: Motion,
+    ) -> Mover {
+        let path = match &motion {
+            Motion::Waypoints { points, mode, .. } => Some(WaypointPath::new(points, *mode)),
+            _ => None,
+        };
+        Mover {
+            obstacle,
+            body,
+            collider,
+            base,
+            origin,
+            motion,
+            path,
+            state: MoverState {
+                position: origin,
+                velocity: [0.0; 2],
+            },
+        }
+    }
+
+    /// The collider's pose with the reference point at `position`.
+    fn pose_at(&self, position: [Real; 2]) -> RapierPose {
+        RapierPose::new(
+            self.base.translation
+                + Vector::new(position[0] - self.origin[0], position[1] - self.origin[1]),
+            self.base.rotation.angle(),
+        )
+    }
+}
+
+/// The movers of a world, with what their steps share.
+pub(super) struct Movers {
+    pub(super) list: Vec<Mover>,
+    ticks: u64,
+    rng: Pcg64,
+    /// The robot's start disc, which reflecting movers bounce off (a reset lands on it).
+    start: (RapierPose, Ball),
+    handles: Vec<ColliderHandle>,
+    events: Vec<BroadPhasePairEvent>,
+}
+
+impl Movers {
+    pub(super) fn new(list: Vec<Mover>, start: Pose2, robot_radius: Real) -> Movers {
+        let handles = list.iter().map(|m| m.collider).collect();
+        Movers {
+            list,
+            ticks: 0,
+            rng: Pcg64::seed_from_u64(0),
+            start: (start.to_rapier(), Ball::new(robot_radius)),
+            handles,
+            events: Vec::new(),
+        }
+    }
+}
+
+impl World {
+    /// Number of moving obstacles.
+    pub fn mover_count(&self) -> usize {
+        self.movers.list.len()
+    }
+
+    /// Each moving obstacle's index among the map's obstacles and its reference point now.
+    pub fn mover_positions(&self) -> impl Iterator<Item = (usize, [Real; 2])> + '_ {
+        self.movers
+            .list
+            .iter()
+            .map(|m| (m.obstacle, m.state.position))
+    }
+
+    /// Put every mover back where the map places it and restart the clock; `Some(seed)`
+    /// reseeds the random walks (from the env's seed, through their own stream). Random walks
+    /// draw a new heading.
+    pub fn reset_movers(&mut self, seed: Option<u64>) {
+        if self.movers.list.is_empty() {
+            return;
+        }
+        if let Some(seed) = seed {
+            self.movers.rng = Pcg64::seed_from_u64(stream_seed(seed, MOVER_STREAM));
+        }
+        self.movers.ticks = 0;
+        let Movers { list, rng, .. } = &mut self.movers;
+        for mover in list.iter_mut() {
+            let velocity = match mover.motion {
+                Motion::Waypoints { .. } => [0.0; 2],
+                Motion::Bounce { velocity } => velocity,
+                Motion::RandomWalk { speed, .. } => {
+                    let heading = rng.random_range(0.0..std::f32::consts::TAU);
+                    [speed * heading.cos(), speed * heading.sin()]
+                }
+            };
+            mover.state = MoverState {
+                position: mover.origin,
+                velocity,
+            };
+        }
+        self.place_movers();
+    }
+
+    /// Advance every mover by `dt` seconds (one control step).
+    pub fn advance_movers(&mut self, dt: Real) {
+        if self.movers.list.is_empty() {
+            return;
+        }
+        self.movers.ticks += 1;
+        let ticks = self.movers.ticks;
+        // All moves are worked out first, against the static colliders only (movers pass
+        // through one another), then written.
+        let statics = self.broad_phase.as_query_pipeline(
+            self.narrow_phase.query_dispatcher(),
+            &self.bodies,
+            &self.colliders,
+            QueryFilter::only_fixed(),
+        );
+        let Movers {
+            list, rng, start, ..
+        } = &mut self.movers;
+        for mover in list.iter_mut() {
+            let shape = self.colliders[mover.collider].shape();
+            mover.state = match &mover.motion {
+                Motion::Waypoints { speed, .. } => {
+                    let travelled = ticks as f64 * dt as f64 * *speed as f64;
+                    MoverState {
+                        position: mover
+                            .path
+                            .as_ref()
+                            .expect("waypoint movers have a path")
+                            .position_at(travelled),
+                        velocity: [0.0; 2],
+                    }
+                }
+                Motion::Bounce { .. } => reflect_along(mover, mover.state.velocity, dt, &statics, start, shape),
+                Motion::RandomWalk { speed, turn_sd_deg } => {
+                    let [vx, vy] = mover.state.velocity;
+                    let noise: Real = StandardNormal.sample(rng);
+                    let turn = noise * turn_sd_deg.to_radians() * dt.sqrt();
+                    let heading = vy.atan2(vx) + turn;
+                    let velocity = [speed * heading.cos(), speed * heading.sin()];
+                    reflect_along(mover, velocity, dt, &statics, start, shape)
+                }
+            };
+        }
+        self.place_movers();
+    }
+
+    /// The movers' state, to save; `None` in a world without movers.
+    pub fn movers_state(&self) -> Option<MoversState> {
+        (!self.movers.list.is_empty()).then(|| MoversState {
+            ticks: self.movers.ticks,
+            rng: self.movers.rng.clone(),
+            movers: self.movers.list.iter().map(|m| m.state).collect(),
+        })
+    }
+
+    /// Continue from a saved [`MoversState`] (of a world of the same map); a state of another
+    /// number of movers is ignored.
+    pub fn restore_movers(&mut self, state: &MoversState) {
+        if state.movers.len() != self.movers.list.len() {
+            return;
+        }
+        self.movers.ticks = state.ticks;
+        self.movers.rng = state.rng.clone();
+        for (mover, saved) in self.movers.list.iter_mut().zip(&state.movers) {
+            mover.state = *saved;
+        }
+        self.place_movers();
+    }
+
+    /// Write each mover's state into its body, its collider and the broad phase.
+    fn place_movers(&mut self) {
+        for mover in &self.movers.list {
+            let pose = mover.pose_at(mover.state.position);
+            self.bodies[mover.body].set_position(pose, false);
+            // The collider follows its body at the next physics step, which a world of
+            // scripted motion never takes: place it too.
+            self.colliders[mover.collider].set_position(pose);
+        }
+        // The broad phase's own update refits the moved leaves (and drains its record of them,
+        // which `set_aabb` alone lets grow); the pairs it reports are of no use here.
+        self.broad_phase.update(
+            &IntegrationParameters::default(),
+            &self.colliders,
+            &self.bodies,
+            &self.movers.handles,
+            &[],
+            &mut self.movers.events,
+        );
+        self.movers.events.clear();
+    }
+}
+
+/// The state after `dt` seconds of straight motion at `velocity` from the mover's position,
+/// reflected off the static colliders and the start disc at each contact.
+fn reflect_along(
+    mover: &Mover,
+    velocity: [Real; 2],
+    dt: Real,
+    statics: &rapier2d::prelude::QueryPipeline<'_>,
+    start: &(RapierPose, Ball),
+    shape: &dyn rapier2d::parry::shape::Shape,
+) -> MoverState {
+    let mut position = Vector::new(mover.state.position[0], mover.state.position[1]);
+    let mut v = Vector::new(velocity[0], velocity[1]);
+    let mut remaining = dt;
+    for _ in 0..MAX_REFLECTIONS {
+        if remaining <= 0.0 {
+            break;
+        }
+        let from = mover.pose_at([position.x, position.y]);
+        let options = ShapeCastOptions {
+            max_time_of_impact: remaining,
+            target_distance: SKIN,
+            stop_at_penetration: false,
+            compute_impact_geometry_on_penetration: true,
+        };
+        let wall = statics
+            .cast_shape(&from, v, shape, options)
+            .map(|(_, hit)| (hit.time_of_impact, hit.normal1));
+        let disc = query::cast_shapes(&from, v, shape, &start.0, Vector::ZERO, &start.1, options)
+            .ok()
+            .flatten()
+            // The disc's normal is in the mover's frame, which turns by its fixed rotation.
+            .map(|hit| (hit.time_of_impact, from.rotation * hit.normal2));
+        let hit = match (wall, disc) {
+            (Some(a), Some(b)) => Some(if b.0 < a.0 { b } else { a }),
+            (a, b) => a.or(b),
+        };
+        match hit {
+            None => {
+                position += v * remaining;
+                break;
+            }
+            Some((t, normal)) => {
+                position += v * t;
+                let along = v.dot(normal);
+                if along < 0.0 {
+                    v -= normal * (2.0 * along);
+                }
+                remaining -= t;
+            }
+        }
+    }
+    MoverState {
+        position: [position.x, position.y],
+        velocity: [v.x, v.y],
+    }
+}

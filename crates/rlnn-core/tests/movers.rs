@@ -1,0 +1,406 @@
+//! Moving obstacles (issue 15): waypoint movers are where the arithmetic puts them, bounces
+//! reflect where the wall is, random walks repeat per seed, the robot's sensors and collisions
+//! see movers, a reset never lands on one, a resumed run continues them exactly, and every bad
+//! motion table is refused in one line naming its key.
+
+mod common;
+
+use proptest::prelude::*;
+use rlnn_core::env::{Action, Env, EnvConfig};
+use rlnn_core::experiment::{ExperimentConfig, Trainer, ValidConfig, model_bytes};
+use rlnn_core::world::{Map, Pose2};
+
+const STEP: f32 = 0.1; // the default control step, seconds
+
+fn room(start: [f32; 2], obstacles: &str) -> Result<Map, String> {
+    let text = format!(
+        "name = \"room\"\n[arena]\nwidth = 6.0\nheight = 6.0\n[start]\nx = {}\ny = {}\ntheta = 0.0\n{obstacles}",
+        start[0], start[1]
+    );
+    Map::from_toml_str(&text, "room").map_err(|e| e.to_string())
+}
+
+fn single_rays() -> EnvConfig {
+    let mut config = EnvConfig::default();
+    config.sensors.beam_rays = 1;
+    config
+}
+
+fn positions(env: &Env) -> Vec<[f32; 2]> {
+    env.world().mover_positions().map(|(_, p)| p).collect()
+}
+
+fn close(a: [f32; 2], b: [f32; 2], tolerance: f32) -> bool {
+    (a[0] - b[0]).abs() <= tolerance && (a[1] - b[1]).abs() <= tolerance
+}
+
+const SQUARE_PATH: &str = "points = [[2.0, 2.0], [4.0, 2.0], [4.0, 4.0], [2.0, 4.0]]";
+
+#[test]
+fn a_waypoint_mover_is_at_its_analytic_position_after_k_steps_in_both_modes() {
+    for mode in ["loop", "pingpong"] {
+        let map = room(
+            [0.5, 0.5],
+            &format!(
+                "[[obstacles]]\nshape = \"circle\"\ncenter = [2.0, 2.0]\nradius = 0.2\n\
+                 [obstacles.motion]\nkind = \"waypoints\"\n{SQUARE_PATH}\nspeed = 0.3\nmode = \"{mode}\"\n"
+            ),
+        )
+        .unwrap();
+        let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
+        assert_eq!(positions(&env), vec![[2.0, 2.0]]);
+        for k in 1..=400u32 {
+            env.step(Action::RightRotation);
+            // 0.03 m a step along the 8 m loop, or 6 m there and back.
+            let s = 0.03 * k as f64;
+            let u = match mode {
+                "loop" => s % 8.0,
+                _ => {
+                    let u = s % 12.0;
+                    if u > 6.0 { 12.0 - u } else { u }
+                }
+            };
+            let (x, y) = match u {
+                u if u <= 2.0 => (2.0 + u, 2.0),
+                u if u <= 4.0 => (4.0, u),
+                u if u <= 6.0 => (8.0 - u, 4.0),
+                u => (2.0, 10.0 - u),
+            };
+            let want = [x as f32, y as f32];
+            assert!(
+                close(positions(&env)[0], want, 1e-5),
+                "{mode}, step {k}: {:?} vs {want:?}",
+                positions(&env)[0]
+            );
+        }
+    }
+}
+
+#[test]
+fn a_bounce_reflects_where_its_edge_meets_the_wall() {
+    // A 0.2 m disc from x = 3 at 1 m/s: its edge meets the wall at x = 6 after 2.8 s (step 28),
+    // then it comes back at the same speed: at step 40, x = 5.8 - 1.2 = 4.6.
+    let map = room(
+        [0.5, 0.5],
+        "[[obstacles]]\nshape = \"circle\"\ncenter = [3.0, 3.0]\nradius = 0.2\n\
+         [obstacles.motion]\nkind = \"bounce\"\nvelocity = [1.0, 0.0]\n",
+    )
+    .unwrap();
+    let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
+    for k in 1..=60u32 {
+        env.step(Action::LeftRotation);
+        let t = k as f32 * STEP;
+        let x = if t <= 2.8 { 3.0 + t } else { 5.8 - (t - 2.8) };
+        let got = positions(&env)[0];
+        // parry stops the cast 0.1 mm short of contact (the skin), once per reflection.
+        assert!(close(got, [x, 3.0], 3e-4), "step {k}: {got:?} vs x = {x}");
+    }
+    // A diagonal bounce off the corner region comes back along both axes.
+    let map = room(
+        [0.5, 0.5],
+        "[[obstacles]]\nshape = \"box\"\ncenter = [3.0, 3.0]\nhalf_extents = [0.2, 0.1]\n\
+         [obstacles.motion]\nkind = \"bounce\"\nvelocity = [1.0, 2.0]\n",
+    )
+    .unwrap();
+    let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
+    for k in 1..=28u32 {
+        env.step(Action::LeftRotation);
+        let t = k as f32 * STEP;
+        // y meets the top (6 - 0.1) at t = 1.45; x stays clear of 5.8 until t = 2.8.
+        let y = if t <= 1.45 { 3.0 + 2.0 * t } else { 5.9 - 2.0 * (t - 1.45) };
+        let got = positions(&env)[0];
+        assert!(close(got, [3.0 + t, y], 3e-4), "step {k}: {got:?}");
+    }
+}
+
+#[test]
+fn a_bounce_reflects_off_static_obstacles_too() {
+    // A box wall at x = 4.5 (its face at 4.4): the 0.2 m disc from x = 3 turns at x = 4.2.
+    let map = room(
+        [0.5, 0.5],
+        "[[obstacles]]\nshape = \"box\"\ncenter = [4.5, 3.0]\nhalf_extents = [0.1, 1.0]\n\
+         [[obstacles]]\nshape = \"circle\"\ncenter = [3.0, 3.0]\nradius = 0.2\n\
+         [obstacles.motion]\nkind = \"bounce\"\nvelocity = [1.0, 0.0]\n",
+    )
+    .unwrap();
+    let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
+    for _ in 0..24 {
+        env.step(Action::LeftRotation);
+    }
+    // 2.4 s: 1.2 m out, 1.2 m back.
+    assert!(close(positions(&env)[0], [3.0, 3.0], 3e-4), "{:?}", positions(&env));
+}
+
+fn walkers(seed_count: usize) -> Map {
+    let walkers: String = (0..seed_count)
+        .map(|k| {
+            format!(
+                "[[obstacles]]\nshape = \"circle\"\ncenter = [{}, 4.0]\nradius = 0.15\n\
+                 [obstacles.motion]\nkind = \"random_walk\"\nspeed = 0.8\nturn_sd_deg = 90.0\n",
+                1.0 + k as f32
+            )
+        })
+        .collect();
+    room([3.0, 1.5], &walkers).unwrap()
+}
+
+fn walk(map: &Map, seed: u64, steps: usize) -> Vec<[f32; 2]> {
+    let mut env = Env::new(map, &EnvConfig::default()).unwrap();
+    env.reset(Some(seed));
+    let mut trace = Vec::new();
+    for _ in 0..steps {
+        env.step(Action::RightRotation);
+        trace.extend(positions(&env));
+    }
+    trace
+}
+
+#[test]
+fn a_random_walk_is_the_same_for_the_same_seed_and_not_for_another() {
+    let map = walkers(4);
+    let a = walk(&map, 11, 300);
+    assert_eq!(a, walk(&map, 11, 300));
+    assert_ne!(a, walk(&map, 12, 300));
+    // It roams: the walkers cover much of the room, and stay inside it.
+    let (min_y, max_y) = a
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(lo, hi), p| (lo.min(p[1]), hi.max(p[1])));
+    assert!(max_y - min_y > 2.0, "{min_y}..{max_y}");
+    assert!(a.iter().all(|p| (0.15..=5.85).contains(&p[0]) && (0.15..=5.85).contains(&p[1])));
+}
+
+#[test]
+fn a_reset_never_lands_on_a_mover_and_reflecting_movers_keep_off_the_start() {
+    // Walkers and a bouncer in a small room around the start: over 20,000 steps the start disc
+    // is always clear, so a collision's return to the start never lands inside anything.
+    let map = room(
+        [2.0, 2.0],
+        "[[obstacles]]\nshape = \"circle\"\ncenter = [1.0, 1.0]\nradius = 0.3\n\
+         [obstacles.motion]\nkind = \"random_walk\"\nspeed = 1.5\nturn_sd_deg = 120.0\n\
+         [[obstacles]]\nshape = \"box\"\ncenter = [3.0, 3.0]\nhalf_extents = [0.3, 0.2]\nangle = 0.5\n\
+         [obstacles.motion]\nkind = \"bounce\"\nvelocity = [1.3, -0.9]\n",
+    )
+    .unwrap();
+    let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
+    env.reset(Some(3));
+    let mut collisions = 0;
+    for k in 0..20_000 {
+        let (_, outcome) = env.step(Action::ALL[k % 3]);
+        collisions += outcome.collided as u32;
+        assert!(env.robot_fits(env.start()), "step {k}: the start is covered");
+        if outcome.collided {
+            assert_eq!(outcome.pose, env.start());
+        }
+    }
+    assert!(collisions > 10, "{collisions} collisions: the movers never met the robot");
+}
+
+#[test]
+fn a_mover_running_into_a_standing_robot_is_a_collision_at_the_analytic_step() {
+    // The robot turns on the spot at (3, 3); a 0.2 m disc comes at it along y = 3 from
+    // x = 5.5 at 1 m/s. Edge to edge: 5.3 - 0.1 k against 3.25, first touching at k = 21.
+    let map = room(
+        [1.0, 1.0],
+        "[[obstacles]]\nshape = \"circle\"\ncenter = [5.5, 3.0]\nradius = 0.2\n\
+         [obstacles.motion]\nkind = \"waypoints\"\npoints = [[5.5, 3.0], [2.0, 3.0]]\nspeed = 1.0\n",
+    )
+    .unwrap();
+    let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
+    assert!(env.set_pose(Pose2::new(3.0, 3.0, 0.0)));
+    for k in 1..=21 {
+        let (_, outcome) = env.step(Action::RightRotation);
+        assert_eq!(outcome.collided, k == 21, "step {k}");
+        if k == 21 {
+            assert_eq!(outcome.reward, -1.0);
+            assert_eq!(outcome.pose, env.start());
+        }
+    }
+}
+
+#[test]
+fn the_sensors_read_a_mover_where_it_is() {
+    // Against a frozen map with the disc placed where the mover is, step by step, the readings
+    // agree: the broad phase and the colliders follow the movers.
+    let motion = "[obstacles.motion]\nkind = \"waypoints\"\npoints = [[4.5, 1.0], [4.5, 5.0]]\nspeed = 0.7\nmode = \"pingpong\"\n";
+    let map = room(
+        [1.0, 1.0],
+        &format!("[[obstacles]]\nshape = \"circle\"\ncenter = [4.5, 1.0]\nradius = 0.3\n{motion}"),
+    )
+    .unwrap();
+    let mut env = Env::new(&map, &single_rays()).unwrap();
+    let mut seen = 0;
+    for k in 0..120 {
+        env.step(Action::LeftRotation);
+        if k % 10 == 0 {
+            assert!(env.set_pose(Pose2::new(3.5, 3.0, 0.0)));
+        }
+        let at = positions(&env)[0];
+        let frozen = room(
+            [1.0, 1.0],
+            &format!(
+                "[[obstacles]]\nshape = \"circle\"\ncenter = [{}, {}]\nradius = 0.3\n",
+                at[0], at[1]
+            ),
+        )
+        .unwrap();
+        let mut still = Env::new(&frozen, &single_rays()).unwrap();
+        assert!(still.set_pose(env.pose()));
+        let (moving, fixed) = (env.sensor_distances(), still.sensor_distances());
+        assert_eq!(moving, fixed, "step {k}, mover at {at:?}");
+        seen += moving.iter().filter(|&&d| d < 0.8).count();
+    }
+    assert!(seen > 20, "the mover was in sight only {seen} times");
+}
+
+fn mover_config(map: &Map) -> ValidConfig {
+    let dir = std::env::temp_dir().join(format!("rlnn-movers-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("movers.toml");
+    std::fs::write(&path, map.to_toml_string()).unwrap();
+    ValidConfig::new(ExperimentConfig {
+        map: path.display().to_string(),
+        epochs: 3,
+        steps_per_epoch: 300,
+        seed: 9,
+        ..ExperimentConfig::default()
+    })
+    .unwrap()
+}
+
+#[test]
+fn a_run_among_movers_resumed_from_its_state_ends_as_one_never_stopped() {
+    let map = room(
+        [1.0, 1.0],
+        "[[obstacles]]\nshape = \"circle\"\ncenter = [3.0, 3.0]\nradius = 0.3\n\
+         [obstacles.motion]\nkind = \"random_walk\"\nspeed = 0.5\n\
+         [[obstacles]]\nshape = \"box\"\ncenter = [4.5, 2.0]\nhalf_extents = [0.3, 0.3]\n\
+         [obstacles.motion]\nkind = \"waypoints\"\npoints = [[4.5, 2.0], [4.5, 5.0]]\nspeed = 0.4\nmode = \"pingpong\"\n",
+    )
+    .unwrap();
+    let config = mover_config(&map);
+    let map = config.load_map().unwrap();
+    let mut fresh = Trainer::new(&config, &map).unwrap();
+    for _ in 0..3 {
+        fresh.run_epoch().unwrap();
+    }
+    let mut first = Trainer::new(&config, &map).unwrap();
+    first.run_epoch().unwrap();
+    first.run_epoch().unwrap();
+    let state = first.into_state();
+    assert!(state.movers.is_some());
+    let mut resumed = Trainer::from_state(&config, &map, state).unwrap();
+    resumed.run_epoch().unwrap();
+    assert_eq!(resumed.state().metrics, fresh.state().metrics);
+    assert_eq!(
+        model_bytes(&resumed.state().learner),
+        model_bytes(&fresh.state().learner)
+    );
+    assert_eq!(resumed.snapshot().movers, fresh.snapshot().movers);
+    // The movers did something to the run: the same run on the frozen map differs.
+    assert!(fresh.state().metrics.iter().map(|m| m.collisions).sum::<u32>() > 0);
+}
+
+fn refusal(obstacle: &str) -> String {
+    room([1.0, 1.0], &format!("[[obstacles]]\n{obstacle}")).unwrap_err()
+}
+
+#[test]
+fn bad_motion_tables_are_refused_in_one_line_naming_the_key() {
+    let circle = "shape = \"circle\"\ncenter = [3.0, 3.0]\nradius = 0.2\n[obstacles.motion]\n";
+    let cases = [
+        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [4.0, 3.0]]\nspeed = 0.0", "obstacles[0].motion.speed: must be a speed above 0"),
+        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [4.0, 3.0]]\nspeed = 6.0", "obstacles[0].motion.speed: must be a speed above 0 and at most 5 m/s, got 6"),
+        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [4.0, 3.0]]\nspeed = nan", "obstacles[0].motion.speed"),
+        ("kind = \"waypoints\"\npoints = [[3.0, 3.0]]\nspeed = 1.0", "obstacles[0].motion.points: a path needs at least 2 waypoints, got 1"),
+        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [7.0, 3.0]]\nspeed = 1.0", "obstacles[0].motion.points[1]: (7, 3) is outside the 6 x 6 m arena"),
+        ("kind = \"waypoints\"\npoints = [[2.0, 3.0], [4.0, 3.0]]\nspeed = 1.0", "obstacles[0].motion.points[0]: a mover starts at its first waypoint"),
+        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [3.0, 3.0]]\nspeed = 1.0", "obstacles[0].motion.points: the waypoints are all the same point"),
+        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [1.0, 1.0]]\nspeed = 1.0", "obstacles[0].motion.points: the path from points[0] to points[1] passes over the robot's start (1, 1)"),
+        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [3.0, 2.0], [0.4, 1.0]]\nspeed = 1.0\nmode = \"loop\"", "obstacles[0].motion.points: the path from points[1] to points[2] passes over"),
+        ("kind = \"bounce\"\nvelocity = [0.0, 0.0]", "obstacles[0].motion.velocity: must be nonzero"),
+        ("kind = \"bounce\"\nvelocity = [inf, 0.0]", "obstacles[0].motion.velocity: must be finite"),
+        ("kind = \"bounce\"\nvelocity = [4.0, 4.0]", "obstacles[0].motion.velocity: its speed 5.656854 m/s is above the cap of 5 m/s"),
+        ("kind = \"random_walk\"\nspeed = 1.0\nturn_sd_deg = -1.0", "obstacles[0].motion.turn_sd_deg: must be a finite number of degrees"),
+        ("kind = \"orbit\"\nspeed = 1.0", "unknown variant `orbit`, expected one of `waypoints`, `bounce`, `random_walk`"),
+        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [4.0, 3.0]]\nspeed = 1.0\nmode = \"reverse\"", "unknown variant `reverse`, expected `loop` or `pingpong`"),
+        ("kind = \"bounce\"\nvelocity = [1.0, 0.0]\nspeed = 2.0", "unknown field `speed`"),
+    ];
+    for (motion, want) in cases {
+        let message = refusal(&format!("{circle}{motion}\n"));
+        assert!(message.contains(want), "{motion:?}: {message}");
+        assert!(!message.contains('\n'), "{message}");
+    }
+    // A reflecting mover caught inside a wall or a static obstacle could never get out.
+    let message = refusal(
+        "shape = \"circle\"\ncenter = [3.0, 3.0]\nradius = 0.5\n\
+         [[obstacles]]\nshape = \"circle\"\ncenter = [3.4, 3.0]\nradius = 0.2\n\
+         [obstacles.motion]\nkind = \"bounce\"\nvelocity = [1.0, 0.0]\n",
+    );
+    assert!(
+        message.contains("obstacles[1] (circle): a bounce mover must start clear of the static obstacles it bounces off, and it touches obstacles[0] (circle)"),
+        "{message}"
+    );
+    let message = refusal(
+        "shape = \"box\"\ncenter = [5.9, 3.0]\nhalf_extents = [0.2, 0.2]\n\
+         [obstacles.motion]\nkind = \"random_walk\"\nspeed = 1.0\n",
+    );
+    assert!(message.contains("obstacles[0] (box): a random_walk mover must start clear of the arena's walls"), "{message}");
+}
+
+#[test]
+fn a_map_with_movers_round_trips_through_toml() {
+    let map = walkers(2);
+    let again = Map::from_toml_str(&map.to_toml_string(), "again").unwrap();
+    assert_eq!(again, map);
+    assert!(map.to_toml_string().contains("kind = \"random_walk\""));
+}
+
+proptest! {
+    #![proptest_config(common::fuzz_config(300))]
+
+    /// Random motion tables, valid or not, are refused in one line or step without panicking,
+    /// the movers staying inside the arena.
+    #[test]
+    fn fuzzed_motion_tables_never_panic(
+        kind in prop::sample::select(vec!["waypoints", "bounce", "random_walk", "spin"]),
+        speed in prop::sample::select(vec![-1.0f32, 0.0, 0.05, 0.7, 4.9, 5.0, 5.1, f32::NAN, f32::INFINITY]),
+        points in prop::collection::vec((-1.0f32..7.0, -1.0f32..7.0), 0..5),
+        velocity in (-6.0f32..6.0, -6.0f32..6.0),
+        shape in 0usize..4,
+        steps in 1usize..200,
+    ) {
+        let body = [
+            "shape = \"circle\"\ncenter = [3.0, 3.0]\nradius = 0.25\n",
+            "shape = \"box\"\ncenter = [3.0, 3.0]\nhalf_extents = [0.3, 0.1]\nangle = 0.7\n",
+            "shape = \"polygon\"\npoints = [[2.8, 2.8], [3.2, 2.8], [3.0, 3.4]]\n",
+            "shape = \"wall\"\nfrom = [2.5, 3.0]\nto = [3.5, 3.0]\nthickness = 0.1\n",
+        ][shape];
+        let start = Map::from_toml_str(
+            &format!("name = \"a\"\n[arena]\nwidth = 6.0\nheight = 6.0\n[start]\nx = 1.0\ny = 1.0\n[[obstacles]]\n{body}"),
+            "a",
+        ).unwrap().obstacles[0].reference_point();
+        let mut path = vec![format!("[{}, {}]", start[0], start[1])];
+        path.extend(points.iter().map(|(x, y)| format!("[{x}, {y}]")));
+        let number = |v: f32| if v.is_nan() { "nan".to_string() } else if v.is_infinite() { "inf".to_string() } else { format!("{v:?}") };
+        let motion = format!(
+            "[obstacles.motion]\nkind = \"{kind}\"\n{}",
+            match kind {
+                "waypoints" => format!("points = [{}]\nspeed = {}\n", path.join(", "), number(speed)),
+                "bounce" => format!("velocity = [{}, {}]\n", velocity.0, velocity.1),
+                _ => format!("speed = {}\n", number(speed)),
+            }
+        );
+        match room([1.0, 1.0], &format!("[[obstacles]]\n{body}{motion}")) {
+            Err(message) => prop_assert!(!message.contains('\n'), "{}", message),
+            Ok(map) => {
+                let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
+                for k in 0..steps {
+                    env.step(Action::ALL[k % 5]);
+                    for p in positions(&env) {
+                        prop_assert!((0.0..=6.0).contains(&p[0]) && (0.0..=6.0).contains(&p[1]), "{:?}", p);
+                    }
+                }
+            }
+        }
+    }
+}
