@@ -5,11 +5,13 @@ use rapier2d::parry::query;
 use rlnn_core::Error;
 use rlnn_core::world::{BUILTIN_MAPS, Map, MapGenerator, Obstacle, generate_map};
 
-/// The smallest gap between two obstacles, or an obstacle and the outer walls.
+/// The smallest gap between two static obstacles, or one and the outer walls (movers come and
+/// go: a robot waits or turns back).
 fn min_gap(map: &Map) -> f32 {
     let shapes: Vec<_> = map
         .obstacles
         .iter()
+        .filter(|o| o.motion().is_none())
         .map(|o| o.to_shape().unwrap())
         .collect();
     let mut gap = f32::INFINITY;

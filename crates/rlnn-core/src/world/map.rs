@@ -274,6 +274,7 @@ pub const BUILTIN_MAPS: &[(&str, &str)] = &[
     ("paper", include_str!("../../../../maps/paper.toml")),
     ("empty", include_str!("../../../../maps/empty.toml")),
     ("corridor", include_str!("../../../../maps/corridor.toml")),
+    ("warehouse", include_str!("../../../../maps/warehouse.toml")),
 ];
 
 /// The longest side an arena may have, in metres. The paper's room is 8 m; at the default

@@ -25,6 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Real;
 use rapier2d::parry::bounding_volume::Aabb;
+use rapier2d::parry::partitioning::{Bvh, BvhBuildStrategy};
 use rapier2d::parry::query::RayCast;
 use rapier2d::parry::shape::{Ball, Segment};
 
@@ -62,11 +63,17 @@ impl Pose2 {
 ///
 /// Worlds need no physics step: the BVH is filled once at construction, and the robot,
 /// excluded from its own queries, is moved by setting its pose. Moving obstacles are kinematic
-/// bodies of their own, placed each step and refreshed through the broad phase (`movers`).
+/// bodies of their own, placed each step and refreshed in a parry BVH of their own (`movers`):
+/// kept apart, the static tree never changes, and the movers' small tree is refitted in place.
+/// (rapier's `BroadPhaseBvh::update` re-inserts every leaf whose collider's change flags show
+/// a new parent, and only a pipeline step clears those flags: 3x the cost of a whole step.)
 pub struct World {
     bodies: RigidBodySet,
     colliders: ColliderSet,
+    /// The walls and static obstacles.
     broad_phase: BroadPhaseBvh,
+    /// The moving obstacles, leaves indexed as a broad phase indexes them (by collider index).
+    mover_bvh: Bvh,
     narrow_phase: NarrowPhase,
     robot: RigidBodyHandle,
     robot_disc: Ball,
@@ -91,6 +98,7 @@ impl World {
             (o.motion().map(|m| (i, m)), pose, shape)
         }));
         let mut handles: Vec<ColliderHandle> = Vec::new();
+        let mut mover_handles: Vec<ColliderHandle> = Vec::new();
         let mut polygon_edges = Vec::new();
         let mut moving = Vec::new();
         for (motion, pose, shape) in shapes {
@@ -117,7 +125,7 @@ impl World {
                     let body =
                         bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(pose));
                     let handle = colliders.insert_with_parent(collider, body, &mut bodies);
-                    handles.push(handle);
+                    mover_handles.push(handle);
                     let origin = map.obstacles[i].reference_point();
                     moving.push(movers::Mover::new(i, body, handle, pose, origin, motion.clone()));
                 }
@@ -133,10 +141,17 @@ impl World {
             let aabb = colliders[handle].compute_aabb();
             broad_phase.set_aabb(&params, handle, aabb);
         }
+        let mover_bvh = Bvh::from_iter(
+            BvhBuildStrategy::default(),
+            mover_handles
+                .iter()
+                .map(|h| (h.into_raw_parts().0 as usize, colliders[*h].compute_aabb())),
+        );
         let mut world = World {
             bodies,
             colliders,
             broad_phase,
+            mover_bvh,
             narrow_phase: NarrowPhase::new(),
             robot,
             robot_disc: Ball::new(robot_radius),
@@ -170,23 +185,18 @@ impl World {
 
     /// Whether the robot's disc at `pose` would overlap a wall or an obstacle.
     pub fn robot_overlaps(&self, pose: Pose2) -> bool {
-        let queries = self.queries();
-        queries
-            .intersect_shape(pose.to_rapier(), &self.robot_disc)
-            .next()
-            .is_some()
+        self.robot_overlaps_static(pose)
+            || self
+                .mover_queries()
+                .intersect_shape(pose.to_rapier(), &self.robot_disc)
+                .next()
+                .is_some()
     }
 
     /// Whether the robot's disc at `pose` would overlap a wall or a static obstacle (the
     /// moving ones not counted).
     pub fn robot_overlaps_static(&self, pose: Pose2) -> bool {
-        self.broad_phase
-            .as_query_pipeline(
-                self.narrow_phase.query_dispatcher(),
-                &self.bodies,
-                &self.colliders,
-                QueryFilter::only_fixed(),
-            )
+        self.queries()
             .intersect_shape(pose.to_rapier(), &self.robot_disc)
             .next()
             .is_some()
@@ -207,6 +217,7 @@ impl World {
     ) {
         const MAX_NEAR: usize = 32;
         let queries = self.queries();
+        let movers = self.mover_queries();
         let centre = Vector::new(origin[0], origin[1]);
         let reach = Aabb::new(
             centre - Vector::splat(max_distance),
@@ -214,7 +225,10 @@ impl World {
         );
         let mut near: [Option<(&rapier2d::prelude::Collider, Aabb)>; MAX_NEAR] = [None; MAX_NEAR];
         let mut count = 0;
-        for (_, collider) in queries.intersect_aabb_conservative(reach) {
+        let around = queries
+            .intersect_aabb_conservative(reach)
+            .chain(movers.intersect_aabb_conservative(reach));
+        for (_, collider) in around {
             if count == MAX_NEAR {
                 count = usize::MAX;
                 break;
@@ -225,10 +239,14 @@ impl World {
         for (dir, hit) in directions.iter().zip(out.iter_mut()) {
             let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
             *hit = if count == usize::MAX {
-                // A crowded neighbourhood: let the BVH prune per ray.
-                queries
-                    .cast_ray(&ray, max_distance, true)
-                    .map(|(_, toi)| toi)
+                // A crowded neighbourhood: let the BVHs prune per ray.
+                let cast = |q: &rapier2d::prelude::QueryPipeline<'_>| {
+                    q.cast_ray(&ray, max_distance, true).map(|(_, toi)| toi)
+                };
+                match (cast(&queries), cast(&movers)) {
+                    (Some(a), Some(b)) => Some(a.min(b)),
+                    (a, b) => a.or(b),
+                }
             } else {
                 near[..count]
                     .iter()
@@ -260,12 +278,13 @@ impl World {
 
     /// Whether the point `[x, y]` lies inside no wall or obstacle.
     pub fn point_is_free(&self, point: [Real; 2]) -> bool {
-        self.queries()
-            .intersect_point(Vector::new(point[0], point[1]))
-            .next()
-            .is_none()
+        let point = Vector::new(point[0], point[1]);
+        self.queries().intersect_point(point).next().is_none()
+            && self.mover_queries().intersect_point(point).next().is_none()
     }
 
+    /// Queries of the walls and static obstacles. The robot's collider is in neither broad
+    /// phase; the filter keeps it out should that change.
     fn queries(&self) -> rapier2d::prelude::QueryPipeline<'_> {
         self.broad_phase.as_query_pipeline(
             self.narrow_phase.query_dispatcher(),
@@ -273,6 +292,17 @@ impl World {
             &self.colliders,
             QueryFilter::default().exclude_rigid_body(self.robot),
         )
+    }
+
+    /// Queries of the moving obstacles.
+    fn mover_queries(&self) -> rapier2d::prelude::QueryPipeline<'_> {
+        rapier2d::prelude::QueryPipeline {
+            dispatcher: self.narrow_phase.query_dispatcher(),
+            bvh: &self.mover_bvh,
+            bodies: &self.bodies,
+            colliders: &self.colliders,
+            filter: QueryFilter::default().exclude_rigid_body(self.robot),
+        }
     }
 }
 

@@ -1,6 +1,6 @@
 //! Moving obstacles in the world: each a rapier kinematic (position-based) body, moved once per
-//! control step, its collider and broad-phase leaf refreshed so that the robot's ray casts and
-//! overlap test see it where it is.
+//! control step, its collider and its leaf of the movers' BVH refreshed so that the robot's ray
+//! casts and overlap test see it where it is.
 //!
 //! Waypoint movers are placed in closed form from the step count; bounce and random-walk movers
 //! advance by parry shape casts against the static colliders (walls, static obstacles) and the
@@ -10,10 +10,12 @@
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
+use rapier2d::parry::bounding_volume::BoundingVolume;
+use rapier2d::parry::partitioning::BvhWorkspace;
 use rapier2d::parry::query::{self, ShapeCastOptions};
 use rapier2d::parry::shape::Ball;
 use rapier2d::prelude::{
-    BroadPhasePairEvent, ColliderHandle, IntegrationParameters, QueryFilter, RigidBodyHandle,
+    ColliderHandle, QueryFilter, RigidBodyHandle,
 };
 use serde::{Deserialize, Serialize};
 
@@ -114,7 +116,7 @@ pub(super) struct Movers {
     /// The robot's start disc, which reflecting movers bounce off (a reset lands on it).
     start: (RapierPose, Ball),
     handles: Vec<ColliderHandle>,
-    events: Vec<BroadPhasePairEvent>,
+    workspace: BvhWorkspace,
 }
 
 impl Movers {
@@ -126,7 +128,7 @@ impl Movers {
             rng: Pcg64::seed_from_u64(0),
             start: (start.to_rapier(), Ball::new(robot_radius)),
             handles,
-            events: Vec::new(),
+            workspace: BvhWorkspace::default(),
         }
     }
 }
@@ -187,7 +189,7 @@ impl World {
             self.narrow_phase.query_dispatcher(),
             &self.bodies,
             &self.colliders,
-            QueryFilter::only_fixed(),
+            QueryFilter::default(),
         );
         let Movers {
             list, rng, start, ..
@@ -210,10 +212,11 @@ impl World {
                 Motion::RandomWalk { speed, turn_sd_deg } => {
                     let [vx, vy] = mover.state.velocity;
                     let noise: Real = StandardNormal.sample(rng);
-                    let turn = noise * turn_sd_deg.to_radians() * dt.sqrt();
-                    let heading = vy.atan2(vx) + turn;
-                    let velocity = [speed * heading.cos(), speed * heading.sin()];
-                    reflect_along(mover, velocity, dt, &statics, start, shape)
+                    let (sin, cos) = (noise * turn_sd_deg.to_radians() * dt.sqrt()).sin_cos();
+                    // The velocity turned by the draw, rescaled so rounding never drifts the speed.
+                    let (wx, wy) = (cos * vx - sin * vy, sin * vx + cos * vy);
+                    let scale = speed / wx.hypot(wy);
+                    reflect_along(mover, [wx * scale, wy * scale], dt, &statics, start, shape)
                 }
             };
         }
@@ -252,17 +255,12 @@ impl World {
             // scripted motion never takes: place it too.
             self.colliders[mover.collider].set_position(pose);
         }
-        // The broad phase's own update refits the moved leaves (and drains its record of them,
-        // which `set_aabb` alone lets grow); the pairs it reports are of no use here.
-        self.broad_phase.update(
-            &IntegrationParameters::default(),
-            &self.colliders,
-            &self.bodies,
-            &self.movers.handles,
-            &[],
-            &mut self.movers.events,
-        );
-        self.movers.events.clear();
+        for &handle in &self.movers.handles {
+            let aabb = self.colliders[handle].compute_aabb();
+            self.mover_bvh
+                .insert_or_update_partially(aabb, handle.into_raw_parts().0, 0.0);
+        }
+        self.mover_bvh.refit(&mut self.movers.workspace);
     }
 }
 
@@ -290,14 +288,27 @@ fn reflect_along(
             stop_at_penetration: false,
             compute_impact_geometry_on_penetration: true,
         };
-        let wall = statics
-            .cast_shape(&from, v, shape, options)
-            .map(|(_, hit)| (hit.time_of_impact, hit.normal1));
-        let disc = query::cast_shapes(&from, v, shape, &start.0, Vector::ZERO, &start.1, options)
-            .ok()
-            .flatten()
-            // The disc's normal is in the mover's frame, which turns by its fixed rotation.
-            .map(|hit| (hit.time_of_impact, from.rotation * hit.normal2));
+        // Most steps meet nothing: one look-up of the box the move sweeps spares the casts,
+        // whose BVH descent costs more than the rest of the step.
+        let box_now = shape.compute_aabb(&from);
+        let mut swept = box_now.merged(&box_now.translated(v * remaining));
+        swept.loosen(2.0 * SKIN);
+        let wall = if statics.intersect_aabb_conservative(swept).next().is_some() {
+            statics
+                .cast_shape(&from, v, shape, options)
+                .map(|(_, hit)| (hit.time_of_impact, hit.normal1))
+        } else {
+            None
+        };
+        let disc = if swept.intersects(&start.1.aabb(&start.0)) {
+            query::cast_shapes(&from, v, shape, &start.0, Vector::ZERO, &start.1, options)
+                .ok()
+                .flatten()
+                // The disc's normal is in the mover's frame, which turns by its fixed rotation.
+                .map(|hit| (hit.time_of_impact, from.rotation * hit.normal2))
+        } else {
+            None
+        };
         let hit = match (wall, disc) {
             (Some(a), Some(b)) => Some(if b.0 < a.0 { b } else { a }),
             (a, b) => a.or(b),
