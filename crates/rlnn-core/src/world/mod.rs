@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Real;
 use rapier2d::parry::bounding_volume::Aabb;
-use rapier2d::parry::partitioning::{Bvh, BvhBuildStrategy};
+use rapier2d::parry::partitioning::Bvh;
 use rapier2d::parry::query::RayCast;
 use rapier2d::parry::shape::{Ball, Segment};
 
@@ -141,12 +141,12 @@ impl World {
             let aabb = colliders[handle].compute_aabb();
             broad_phase.set_aabb(&params, handle, aabb);
         }
-        let mover_bvh = Bvh::from_iter(
-            BvhBuildStrategy::default(),
-            mover_handles
-                .iter()
-                .map(|h| (h.into_raw_parts().0 as usize, colliders[*h].compute_aabb())),
-        );
+        // Leaf by leaf: parry 0.31's `Bvh::from_iter` misplaces one or two leaves whose
+        // indices are not 0 and 1 (it indexes them as if they were).
+        let mut mover_bvh = Bvh::new();
+        for handle in &mover_handles {
+            mover_bvh.insert(colliders[*handle].compute_aabb(), handle.into_raw_parts().0);
+        }
         let mut world = World {
             bodies,
             colliders,

@@ -11,7 +11,6 @@ use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
 use rapier2d::parry::bounding_volume::BoundingVolume;
-use rapier2d::parry::partitioning::BvhWorkspace;
 use rapier2d::parry::query::{self, ShapeCastOptions};
 use rapier2d::parry::shape::Ball;
 use rapier2d::prelude::{
@@ -100,11 +99,11 @@ impl Mover {
 
     /// The collider's pose with the reference point at `position`.
     fn pose_at(&self, position: [Real; 2]) -> RapierPose {
-        RapierPose::new(
-            self.base.translation
-                + Vector::new(position[0] - self.origin[0], position[1] - self.origin[1]),
-            self.base.rotation.angle(),
-        )
+        // The base pose moved, its rotation kept as it is (rebuilding it from the angle would
+        // cost an atan2 and a sin_cos per mover and step).
+        let mut pose = self.base;
+        pose.translation += Vector::new(position[0] - self.origin[0], position[1] - self.origin[1]);
+        pose
     }
 }
 
@@ -116,7 +115,6 @@ pub(super) struct Movers {
     /// The robot's start disc, which reflecting movers bounce off (a reset lands on it).
     start: (RapierPose, Ball),
     handles: Vec<ColliderHandle>,
-    workspace: BvhWorkspace,
 }
 
 impl Movers {
@@ -128,7 +126,6 @@ impl Movers {
             rng: Pcg64::seed_from_u64(0),
             start: (start.to_rapier(), Ball::new(robot_radius)),
             handles,
-            workspace: BvhWorkspace::default(),
         }
     }
 }
@@ -260,7 +257,8 @@ impl World {
             self.mover_bvh
                 .insert_or_update_partially(aabb, handle.into_raw_parts().0, 0.0);
         }
-        self.mover_bvh.refit(&mut self.movers.workspace);
+        // In place: the tree's shape stays as built, and queries stay exact whatever it is.
+        self.mover_bvh.refit_without_opt();
     }
 }
 
