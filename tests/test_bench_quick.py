@@ -108,3 +108,17 @@ def test_grid_step_benchmark_quick() -> None:
     assert r.returncode == 0, r.stderr
     rows = [line for line in r.stdout.splitlines() if line.startswith("| office")]
     assert len(rows) == 2 and "100 x 100" in rows[0] and "300 x 300" in rows[1], r.stdout
+
+
+@pytest.mark.skipif(not RLNN_BIN.exists(), reason="needs target/release/rlnn (cargo build --release -p rlnn-cli)")
+def test_mover_step_benchmark_quick() -> None:
+    """bench/mover_step.py on small worlds: a row per mover count and one for the warehouse."""
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "mover_step.py"), "--movers", "0", "12", "--steps", "2000", "--rlnn", str(RLNN_BIN)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    rows = [line for line in r.stdout.splitlines() if line.startswith("| lattice") or line.startswith("| `warehouse`")]
+    assert len(rows) == 3 and "12 movers" in rows[1], r.stdout

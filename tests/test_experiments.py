@@ -150,3 +150,22 @@ def test_generalise_end_to_end(tmp_path: Path) -> None:
     assert float(row["reward"]) == pytest.approx(again["reward"])
     # The randomised variant really trained on other maps.
     assert rlnn.Run.load(out / "runs" / "rlnn-random-seed0").config["random_map_each_epoch"] is True
+
+
+def test_dynamic_end_to_end(tmp_path: Path) -> None:
+    from rlnn.experiments import dynamic
+
+    out = tmp_path / "dyn"
+    argv = ["--seeds", "2", "--epochs", "3", "--steps-per-epoch", "100", "--gif-steps", "20", "--smooth", "1", "--out", str(out), "--quiet"]
+    assert dynamic.main(argv) == 0
+    for name in ("fig_dynamic.png", "trained.gif", "summary.md"):
+        assert (out / name).stat().st_size > 0, name
+    summary = (out / "summary.md").read_text()
+    for world in ("warehouse", "warehouse-frozen", "office"):
+        assert f"| {world} | RLNN" in summary and f"| {world} | normal RL" in summary, world
+    # The frozen twin is the warehouse with nothing moving; the warehouse run saw movers.
+    frozen = rlnn.Map.load(out / "warehouse-frozen.toml")
+    assert len(frozen.obstacles) == len(rlnn.Map.builtin("warehouse").obstacles)
+    assert rlnn.Env(out / "warehouse-frozen.toml").mover_indices == []
+    run = rlnn.Run.load(out / "warehouse" / "rlnn-seed100")
+    assert run.config["map"] == "warehouse" and run.epochs == 3
