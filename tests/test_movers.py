@@ -127,3 +127,15 @@ def test_a_bad_motion_raises_map_error_naming_the_key(tmp_path):
     # A key the schema does not know is a parse error, as for every other table of a map.
     with pytest.raises(rlnn.ParseError, match="unknown variant `teleport`, expected one of `waypoints`"):
         rlnn.Map.load(str(path))
+
+
+def test_the_built_in_worlds_of_issue_15_move():
+    assert {"warehouse", "office"} <= set(rlnn.builtin_maps())
+    warehouse = rlnn.Env("warehouse", seed=0)
+    assert len(warehouse.mover_indices) == 6
+    kinds = sorted(rlnn.Map.builtin("warehouse").obstacles[i]["motion"]["kind"] for i in warehouse.mover_indices)
+    assert kinds == ["bounce", "bounce", "random_walk", "random_walk", "waypoints", "waypoints"]
+    # The office's walls come from its embedded grid image: far more boxes than its 2 movers.
+    office = rlnn.Map.builtin("office")
+    assert office.width == 12.0 and office.height == 8.0 and len(office.obstacles) > 20
+    assert rlnn.Env("office").mover_indices == [0, 1]

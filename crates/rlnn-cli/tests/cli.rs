@@ -74,6 +74,12 @@ fn map_check_counts_the_movers_and_a_bad_motion_exits_2_naming_its_key() {
     write_in(&dir, "movers.toml", &text.replace("speed = 0.5", "speed = -0.5"));
     let out = rlnn(&["map", "check", map.to_str().unwrap()]);
     assert_usage_error(&out, &["movers.toml", "obstacles[1].motion.speed"]);
+    // The built-in office is a grid map embedded with its YAML and image.
+    let out = rlnn_ok(&["map", "check", "office"]);
+    assert!(
+        out.contains("grid       240 x 160 cells of 0.05 m from office.pgm") && out.contains("movers     2"),
+        "{out}"
+    );
 }
 
 #[test]

@@ -5,8 +5,8 @@
 Trains both learners (the paper's RLNN and the tabular baseline) for ``N`` epochs of 1000 steps
 on three worlds: the built-in ``warehouse`` (racks, two forklifts on routes, two bouncing carts
 and two people walking at random), the same warehouse frozen (every obstacle where the map
-places it, none moving), and ``maps/office.toml`` (an occupancy-grid office with a walker in the
-corridor and one in a room). Seeds are the report seeds 100 .. 100+K-1: no default was tuned on
+places it, none moving), and the built-in ``office`` (``maps/office.toml``: an occupancy-grid
+office with a walker in the corridor and one in a room). Seeds are the report seeds 100 .. 100+K-1: no default was tuned on
 them. Writes to ``DIR`` (default ``results/dynamic/``):
 
 - ``fig_dynamic.png``: collisions and reward per epoch on each world, like Figures 7 and 8;
@@ -31,8 +31,6 @@ import rlnn
 from rlnn import stats
 from rlnn.experiments import _args, plotting
 
-#: The office map, shipped beside the built-in ones (its grid image cannot be embedded).
-OFFICE = Path(__file__).resolve().parents[3] / "maps" / "office.toml"
 #: The first report seed (docs/RESULTS.md: defaults were chosen on seeds 0-31).
 FIRST_SEED = 100
 #: Epochs at the end over which a run's outcome is averaged.
@@ -49,8 +47,8 @@ class Args:
     """Epochs per run (paper 4.2: 500)."""
     steps_per_epoch: int = 1000
     """Steps per epoch (paper 4.2: 1000)."""
-    office: str = str(OFFICE)
-    """The office map file."""
+    office: str = "office"
+    """The office map: the built-in one, or a map file."""
     gif_steps: int = 600
     """Greedy steps in trained.gif (0: no GIF)."""
     smooth: int = 10
@@ -141,7 +139,6 @@ def figure(results: dict[str, list[rlnn.Run]], args: Args, out: Path) -> Path:
         "band: 95% bootstrap interval of the mean",
         fontsize=9,
     )
-    fig.tight_layout()
     return plotting.save(fig, out / "fig_dynamic.png")
 
 

@@ -84,12 +84,48 @@ pub(crate) struct Grid {
     blocked: Vec<bool>,
 }
 
+/// Where a map's grid files are read from: a folder on disk, or the files embedded beside the
+/// built-in maps (by file name).
+#[derive(Clone, Copy)]
+pub(crate) enum GridFiles<'a> {
+    /// Paths relative to this folder.
+    Disk(&'a Path),
+    /// Files compiled into the binary.
+    Embedded(&'static [(&'static str, &'static [u8])]),
+}
+
+impl GridFiles<'_> {
+    fn embedded(files: &'static [(&'static str, &'static [u8])], path: &Path) -> Result<&'static [u8]> {
+        let name = path.to_string_lossy();
+        files
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, bytes)| *bytes)
+            .ok_or_else(|| Error::InvalidMap {
+                source_name: name.to_string(),
+                location: "grid".into(),
+                message: "no such file among the built-in maps' files".into(),
+            })
+    }
+}
+
 impl Grid {
     /// Reads the YAML at `yaml` (relative to `base`), then its image; errors name the file at
     /// fault, in one line.
-    pub(crate) fn load(source: &GridSource, base: &Path) -> Result<Grid> {
-        let yaml_path = base.join(&source.yaml);
-        let text = crate::input::read_text(&yaml_path)?;
+    pub(crate) fn load(source: &GridSource, files: GridFiles<'_>) -> Result<Grid> {
+        let (yaml_path, text) = match files {
+            GridFiles::Disk(base) => {
+                let path = base.join(&source.yaml);
+                let text = crate::input::read_text(&path)?;
+                (path, text)
+            }
+            GridFiles::Embedded(table) => {
+                let path = PathBuf::from(&source.yaml);
+                let bytes = GridFiles::embedded(table, &path)?;
+                (path, String::from_utf8_lossy(bytes).into_owned())
+            }
+        };
+        let base = Path::new(".");
         let bad = |path: &Path, message: String| Error::InvalidMap {
             source_name: path.display().to_string(),
             location: "grid".into(),
@@ -142,7 +178,16 @@ impl Grid {
             ));
         }
         let image_path = yaml_path.parent().unwrap_or(base).join(&yaml.image);
-        let grey = read_grey(&image_path)?;
+        let grey = match files {
+            GridFiles::Disk(_) => read_grey(&image_path)?,
+            GridFiles::Embedded(table) => {
+                let bytes = GridFiles::embedded(table, &image_path)?;
+                let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+                    .with_guessed_format()
+                    .expect("reading from memory cannot fail");
+                decode_grey(reader, &image_path)?
+            }
+        };
         let (width, height) = grey.dimensions();
         for (side, cells) in [("width", width), ("height", height)] {
             let metres = cells as f64 * yaml.resolution;
@@ -287,10 +332,23 @@ fn read_grey(path: &Path) -> Result<image::GrayImage> {
         Error::Io { source, .. } => unreadable(source),
         e => e,
     })?;
-    let mut reader = image::ImageReader::open(path)
+    let reader = image::ImageReader::open(path)
         .map_err(unreadable)?
         .with_guessed_format()
         .map_err(unreadable)?;
+    decode_grey(reader, path)
+}
+
+/// [`read_grey`]'s decoding, of an image from a file or from memory.
+fn decode_grey<R: std::io::BufRead + std::io::Seek>(
+    mut reader: image::ImageReader<R>,
+    path: &Path,
+) -> Result<image::GrayImage> {
+    let bad = |message: String| Error::InvalidMap {
+        source_name: path.display().to_string(),
+        location: "image".into(),
+        message,
+    };
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_GRID_SIDE);
     limits.max_image_height = Some(MAX_GRID_SIDE);

@@ -7,7 +7,7 @@ use rapier2d::parry::shape::{Ball, SharedShape};
 use rapier2d::parry::transformation::convex_hull;
 use serde::{Deserialize, Serialize};
 
-use super::grid::{Grid, GridInfo, GridSource};
+use super::grid::{Grid, GridFiles, GridInfo, GridSource};
 use super::motion::{Motion, WaypointPath};
 use super::{Pose2, RapierPose, Vector};
 use crate::{Error, Real, Result};
@@ -275,6 +275,13 @@ pub const BUILTIN_MAPS: &[(&str, &str)] = &[
     ("empty", include_str!("../../../../maps/empty.toml")),
     ("corridor", include_str!("../../../../maps/corridor.toml")),
     ("warehouse", include_str!("../../../../maps/warehouse.toml")),
+    ("office", include_str!("../../../../maps/office.toml")),
+];
+
+/// The files the built-in grid maps name (their `map_server` YAML and image), by file name.
+const BUILTIN_GRID_FILES: &[(&str, &[u8])] = &[
+    ("office.yaml", include_bytes!("../../../../maps/office.yaml")),
+    ("office.pgm", include_bytes!("../../../../maps/office.pgm")),
 ];
 
 /// The longest side an arena may have, in metres. The paper's room is 8 m; at the default
@@ -290,7 +297,7 @@ impl Map {
     /// Parse and validate a map from TOML text; `source_name` names it in errors. A `[grid]`
     /// YAML path is taken relative to the working directory.
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Map> {
-        Ok(Map::parse(text, source_name, Path::new("."))?.0)
+        Ok(Map::parse(text, source_name, GridFiles::Disk(Path::new(".")))?.0)
     }
 
     /// Read, parse and validate a map file.
@@ -304,10 +311,14 @@ impl Map {
         let path = path.as_ref();
         let text = crate::input::read_text(path)?;
         let base = path.parent().unwrap_or(Path::new("."));
-        Map::parse(&text, &path.display().to_string(), base)
+        Map::parse(&text, &path.display().to_string(), GridFiles::Disk(base))
     }
 
-    fn parse(text: &str, source_name: &str, base: &Path) -> Result<(Map, Option<GridInfo>)> {
+    fn parse(
+        text: &str,
+        source_name: &str,
+        files: GridFiles<'_>,
+    ) -> Result<(Map, Option<GridInfo>)> {
         let file: MapFile = toml::from_str(text).map_err(|e| Error::Parse {
             source_name: source_name.to_string(),
             message: one_line(&e.to_string()),
@@ -335,7 +346,7 @@ impl Map {
                 (map, None)
             }
             (None, Some(source)) => {
-                let grid = Grid::load(&source, base)?;
+                let grid = Grid::load(&source, files)?;
                 let (width, height) = grid.extent();
                 if grid.blocked_at(start.x, start.y) {
                     return Err(err(
@@ -399,6 +410,11 @@ impl Map {
 
     /// A built-in map by name.
     pub fn builtin(name: &str) -> Result<Map> {
+        Ok(Map::builtin_with_grid(name)?.0)
+    }
+
+    /// [`Map::builtin`], with what its occupancy grid was, if it has one (`office`).
+    pub fn builtin_with_grid(name: &str) -> Result<(Map, Option<GridInfo>)> {
         let (_, text) = BUILTIN_MAPS
             .iter()
             .find(|(n, _)| *n == name)
@@ -406,7 +422,8 @@ impl Map {
                 name: name.to_string(),
                 known: builtin_names().join(", "),
             })?;
-        Map::from_toml_str(text, &format!("built-in map `{name}`"))
+        let files = GridFiles::Embedded(BUILTIN_GRID_FILES);
+        Map::parse(text, &format!("built-in map `{name}`"), files)
     }
 
     /// A built-in map name, or else a path to a TOML file: what the CLI's `--map` takes.
@@ -417,7 +434,7 @@ impl Map {
     /// [`Map::resolve`], with what the map's occupancy grid was, if it has one.
     pub fn resolve_with_grid(name_or_path: &str) -> Result<(Map, Option<GridInfo>)> {
         if BUILTIN_MAPS.iter().any(|(n, _)| *n == name_or_path) {
-            return Ok((Map::builtin(name_or_path)?, None));
+            return Map::builtin_with_grid(name_or_path);
         }
         let path = Path::new(name_or_path);
         if path.extension().is_some() || path.components().count() > 1 || path.exists() {
