@@ -70,14 +70,22 @@ fn map_check_counts_the_movers_and_a_bad_motion_exits_2_naming_its_key() {
         [obstacles.motion]\nkind = \"waypoints\"\npoints = [[4.0, 5.0], [5.0, 5.0]]\nspeed = 0.5\n";
     let map = write_in(&dir, "movers.toml", text);
     let out = rlnn_ok(&["map", "check", map.to_str().unwrap()]);
-    assert!(out.contains("movers     2 (1 bounce, 1 waypoints)"), "{out}");
-    write_in(&dir, "movers.toml", &text.replace("speed = 0.5", "speed = -0.5"));
+    assert!(
+        out.contains("movers     2 (1 bounce, 1 waypoints)"),
+        "{out}"
+    );
+    write_in(
+        &dir,
+        "movers.toml",
+        &text.replace("speed = 0.5", "speed = -0.5"),
+    );
     let out = rlnn(&["map", "check", map.to_str().unwrap()]);
     assert_usage_error(&out, &["movers.toml", "obstacles[1].motion.speed"]);
     // The built-in office is a grid map embedded with its YAML and image.
     let out = rlnn_ok(&["map", "check", "office"]);
     assert!(
-        out.contains("grid       240 x 160 cells of 0.05 m from office.pgm") && out.contains("movers     2"),
+        out.contains("grid       240 x 160 cells of 0.05 m from office.pgm")
+            && out.contains("movers     2"),
         "{out}"
     );
 }

@@ -120,7 +120,10 @@ impl VoxelScene {
             *hit = queries.cast_ray(&ray, REACH, true).map(|(_, t)| t);
         }
         let pose = rapier2d::math::Pose::new(centre, 0.0);
-        queries.intersect_shape(pose, &Ball::new(0.25)).next().is_some()
+        queries
+            .intersect_shape(pose, &Ball::new(0.25))
+            .next()
+            .is_some()
     }
 }
 
@@ -171,16 +174,20 @@ fn grid_geometry(c: &mut Criterion) {
                 }
             }
         }
-        group.bench_with_input(BenchmarkId::new("merged_boxes", cells), &points, |b, points| {
-            b.iter(|| {
-                let mut blocked = 0;
-                for p in points {
-                    world.cast_rays(*p, &dirs, REACH, &mut out);
-                    blocked += world.robot_overlaps(Pose2::new(p[0], p[1], 0.0)) as u32;
-                }
-                blocked
-            })
-        });
+        group.bench_with_input(
+            BenchmarkId::new("merged_boxes", cells),
+            &points,
+            |b, points| {
+                b.iter(|| {
+                    let mut blocked = 0;
+                    for p in points {
+                        world.cast_rays(*p, &dirs, REACH, &mut out);
+                        blocked += world.robot_overlaps(Pose2::new(p[0], p[1], 0.0)) as u32;
+                    }
+                    blocked
+                })
+            },
+        );
         group.bench_with_input(BenchmarkId::new("voxels", cells), &points, |b, points| {
             b.iter(|| {
                 let mut blocked = 0;

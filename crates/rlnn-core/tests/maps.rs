@@ -42,10 +42,18 @@ fn builtin_maps_load_and_leave_room_for_the_robot() {
             // are the image's (1 m doors, a 1.5 m corridor): the robot fits in most of the floor.
             assert_eq!((grid.width, grid.height), (240, 160));
             let env = rlnn_core::env::Env::new(&map, &Default::default()).unwrap();
-            let coverage =
-                rlnn_core::experiment::CoverageGrid::new(&env, map.arena.width, map.arena.height, 0.25)
-                    .unwrap();
-            assert!(coverage.free_cells() > 700, "{name}: {} cells", coverage.free_cells());
+            let coverage = rlnn_core::experiment::CoverageGrid::new(
+                &env,
+                map.arena.width,
+                map.arena.height,
+                0.25,
+            )
+            .unwrap();
+            assert!(
+                coverage.free_cells() > 700,
+                "{name}: {} cells",
+                coverage.free_cells()
+            );
             continue;
         }
         // The robot is 0.5 m across: every passage must let it through with some margin.

@@ -107,7 +107,11 @@ fn a_bounce_reflects_where_its_edge_meets_the_wall() {
         env.step(Action::LeftRotation);
         let t = k as f32 * STEP;
         // y meets the top (6 - 0.1) at t = 1.45; x stays clear of 5.8 until t = 2.8.
-        let y = if t <= 1.45 { 3.0 + 2.0 * t } else { 5.9 - 2.0 * (t - 1.45) };
+        let y = if t <= 1.45 {
+            3.0 + 2.0 * t
+        } else {
+            5.9 - 2.0 * (t - 1.45)
+        };
         let got = positions(&env)[0];
         assert!(close(got, [3.0 + t, y], 3e-4), "step {k}: {got:?}");
     }
@@ -128,7 +132,11 @@ fn a_bounce_reflects_off_static_obstacles_too() {
         env.step(Action::LeftRotation);
     }
     // 2.4 s: 1.2 m out, 1.2 m back.
-    assert!(close(positions(&env)[0], [3.0, 3.0], 3e-4), "{:?}", positions(&env));
+    assert!(
+        close(positions(&env)[0], [3.0, 3.0], 3e-4),
+        "{:?}",
+        positions(&env)
+    );
 }
 
 fn walkers(seed_count: usize) -> Map {
@@ -162,11 +170,14 @@ fn a_random_walk_is_the_same_for_the_same_seed_and_not_for_another() {
     assert_eq!(a, walk(&map, 11, 300));
     assert_ne!(a, walk(&map, 12, 300));
     // It roams: the walkers cover much of the room, and stay inside it.
-    let (min_y, max_y) = a
-        .iter()
-        .fold((f32::MAX, f32::MIN), |(lo, hi), p| (lo.min(p[1]), hi.max(p[1])));
+    let (min_y, max_y) = a.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
+        (lo.min(p[1]), hi.max(p[1]))
+    });
     assert!(max_y - min_y > 2.0, "{min_y}..{max_y}");
-    assert!(a.iter().all(|p| (0.15..=5.85).contains(&p[0]) && (0.15..=5.85).contains(&p[1])));
+    assert!(
+        a.iter()
+            .all(|p| (0.15..=5.85).contains(&p[0]) && (0.15..=5.85).contains(&p[1]))
+    );
 }
 
 #[test]
@@ -187,12 +198,18 @@ fn a_reset_never_lands_on_a_mover_and_reflecting_movers_keep_off_the_start() {
     for k in 0..20_000 {
         let (_, outcome) = env.step(Action::ALL[k % 3]);
         collisions += outcome.collided as u32;
-        assert!(env.robot_fits(env.start()), "step {k}: the start is covered");
+        assert!(
+            env.robot_fits(env.start()),
+            "step {k}: the start is covered"
+        );
         if outcome.collided {
             assert_eq!(outcome.pose, env.start());
         }
     }
-    assert!(collisions > 10, "{collisions} collisions: the movers never met the robot");
+    assert!(
+        collisions > 10,
+        "{collisions} collisions: the movers never met the robot"
+    );
 }
 
 #[test]
@@ -297,7 +314,15 @@ fn a_run_among_movers_resumed_from_its_state_ends_as_one_never_stopped() {
     );
     assert_eq!(resumed.snapshot().movers, fresh.snapshot().movers);
     // The movers did something to the run: the same run on the frozen map differs.
-    assert!(fresh.state().metrics.iter().map(|m| m.collisions).sum::<u32>() > 0);
+    assert!(
+        fresh
+            .state()
+            .metrics
+            .iter()
+            .map(|m| m.collisions)
+            .sum::<u32>()
+            > 0
+    );
 }
 
 fn refusal(obstacle: &str) -> String {
@@ -308,22 +333,70 @@ fn refusal(obstacle: &str) -> String {
 fn bad_motion_tables_are_refused_in_one_line_naming_the_key() {
     let circle = "shape = \"circle\"\ncenter = [3.0, 3.0]\nradius = 0.2\n[obstacles.motion]\n";
     let cases = [
-        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [4.0, 3.0]]\nspeed = 0.0", "obstacles[0].motion.speed: must be a speed above 0"),
-        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [4.0, 3.0]]\nspeed = 6.0", "obstacles[0].motion.speed: must be a speed above 0 and at most 5 m/s, got 6"),
-        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [4.0, 3.0]]\nspeed = nan", "obstacles[0].motion.speed"),
-        ("kind = \"waypoints\"\npoints = [[3.0, 3.0]]\nspeed = 1.0", "obstacles[0].motion.points: a path needs at least 2 waypoints, got 1"),
-        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [7.0, 3.0]]\nspeed = 1.0", "obstacles[0].motion.points[1]: (7, 3) is outside the 6 x 6 m arena"),
-        ("kind = \"waypoints\"\npoints = [[2.0, 3.0], [4.0, 3.0]]\nspeed = 1.0", "obstacles[0].motion.points[0]: a mover starts at its first waypoint"),
-        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [3.0, 3.0]]\nspeed = 1.0", "obstacles[0].motion.points: the waypoints are all the same point"),
-        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [1.0, 1.0]]\nspeed = 1.0", "obstacles[0].motion.points: the path from points[0] to points[1] passes over the robot's start (1, 1)"),
-        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [3.0, 2.0], [0.4, 1.0]]\nspeed = 1.0\nmode = \"loop\"", "obstacles[0].motion.points: the path from points[1] to points[2] passes over"),
-        ("kind = \"bounce\"\nvelocity = [0.0, 0.0]", "obstacles[0].motion.velocity: must be nonzero"),
-        ("kind = \"bounce\"\nvelocity = [inf, 0.0]", "obstacles[0].motion.velocity: must be finite"),
-        ("kind = \"bounce\"\nvelocity = [4.0, 4.0]", "obstacles[0].motion.velocity: its speed 5.656854 m/s is above the cap of 5 m/s"),
-        ("kind = \"random_walk\"\nspeed = 1.0\nturn_sd_deg = -1.0", "obstacles[0].motion.turn_sd_deg: must be a finite number of degrees"),
-        ("kind = \"orbit\"\nspeed = 1.0", "unknown variant `orbit`, expected one of `waypoints`, `bounce`, `random_walk`"),
-        ("kind = \"waypoints\"\npoints = [[3.0, 3.0], [4.0, 3.0]]\nspeed = 1.0\nmode = \"reverse\"", "unknown variant `reverse`, expected `loop` or `pingpong`"),
-        ("kind = \"bounce\"\nvelocity = [1.0, 0.0]\nspeed = 2.0", "unknown field `speed`"),
+        (
+            "kind = \"waypoints\"\npoints = [[3.0, 3.0], [4.0, 3.0]]\nspeed = 0.0",
+            "obstacles[0].motion.speed: must be a speed above 0",
+        ),
+        (
+            "kind = \"waypoints\"\npoints = [[3.0, 3.0], [4.0, 3.0]]\nspeed = 6.0",
+            "obstacles[0].motion.speed: must be a speed above 0 and at most 5 m/s, got 6",
+        ),
+        (
+            "kind = \"waypoints\"\npoints = [[3.0, 3.0], [4.0, 3.0]]\nspeed = nan",
+            "obstacles[0].motion.speed",
+        ),
+        (
+            "kind = \"waypoints\"\npoints = [[3.0, 3.0]]\nspeed = 1.0",
+            "obstacles[0].motion.points: a path needs at least 2 waypoints, got 1",
+        ),
+        (
+            "kind = \"waypoints\"\npoints = [[3.0, 3.0], [7.0, 3.0]]\nspeed = 1.0",
+            "obstacles[0].motion.points[1]: (7, 3) is outside the 6 x 6 m arena",
+        ),
+        (
+            "kind = \"waypoints\"\npoints = [[2.0, 3.0], [4.0, 3.0]]\nspeed = 1.0",
+            "obstacles[0].motion.points[0]: a mover starts at its first waypoint",
+        ),
+        (
+            "kind = \"waypoints\"\npoints = [[3.0, 3.0], [3.0, 3.0]]\nspeed = 1.0",
+            "obstacles[0].motion.points: the waypoints are all the same point",
+        ),
+        (
+            "kind = \"waypoints\"\npoints = [[3.0, 3.0], [1.0, 1.0]]\nspeed = 1.0",
+            "obstacles[0].motion.points: the path from points[0] to points[1] passes over the robot's start (1, 1)",
+        ),
+        (
+            "kind = \"waypoints\"\npoints = [[3.0, 3.0], [3.0, 2.0], [0.4, 1.0]]\nspeed = 1.0\nmode = \"loop\"",
+            "obstacles[0].motion.points: the path from points[1] to points[2] passes over",
+        ),
+        (
+            "kind = \"bounce\"\nvelocity = [0.0, 0.0]",
+            "obstacles[0].motion.velocity: must be nonzero",
+        ),
+        (
+            "kind = \"bounce\"\nvelocity = [inf, 0.0]",
+            "obstacles[0].motion.velocity: must be finite",
+        ),
+        (
+            "kind = \"bounce\"\nvelocity = [4.0, 4.0]",
+            "obstacles[0].motion.velocity: its speed 5.656854 m/s is above the cap of 5 m/s",
+        ),
+        (
+            "kind = \"random_walk\"\nspeed = 1.0\nturn_sd_deg = -1.0",
+            "obstacles[0].motion.turn_sd_deg: must be a finite number of degrees",
+        ),
+        (
+            "kind = \"orbit\"\nspeed = 1.0",
+            "unknown variant `orbit`, expected one of `waypoints`, `bounce`, `random_walk`",
+        ),
+        (
+            "kind = \"waypoints\"\npoints = [[3.0, 3.0], [4.0, 3.0]]\nspeed = 1.0\nmode = \"reverse\"",
+            "unknown variant `reverse`, expected `loop` or `pingpong`",
+        ),
+        (
+            "kind = \"bounce\"\nvelocity = [1.0, 0.0]\nspeed = 2.0",
+            "unknown field `speed`",
+        ),
     ];
     for (motion, want) in cases {
         let message = refusal(&format!("{circle}{motion}\n"));
@@ -344,7 +417,12 @@ fn bad_motion_tables_are_refused_in_one_line_naming_the_key() {
         "shape = \"box\"\ncenter = [5.9, 3.0]\nhalf_extents = [0.2, 0.2]\n\
          [obstacles.motion]\nkind = \"random_walk\"\nspeed = 1.0\n",
     );
-    assert!(message.contains("obstacles[0] (box): a random_walk mover must start clear of the arena's walls"), "{message}");
+    assert!(
+        message.contains(
+            "obstacles[0] (box): a random_walk mover must start clear of the arena's walls"
+        ),
+        "{message}"
+    );
 }
 
 #[test]

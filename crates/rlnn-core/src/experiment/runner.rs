@@ -14,8 +14,8 @@ use super::seeding::{AGENT_STREAM, ENV_STREAM, stream_seed};
 use super::trajectory::{Trajectory, TrajectoryRecorder};
 use crate::agent::{Agent, Transition};
 use crate::env::{Action, Env, EnvState};
-use crate::world::MoversState;
 use crate::world::Map;
+use crate::world::MoversState;
 use crate::{Error, Real, Result, refuse_if};
 
 /// What a progress observer sees after each epoch.

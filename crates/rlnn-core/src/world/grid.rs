@@ -95,7 +95,10 @@ pub(crate) enum GridFiles<'a> {
 }
 
 impl GridFiles<'_> {
-    fn embedded(files: &'static [(&'static str, &'static [u8])], path: &Path) -> Result<&'static [u8]> {
+    fn embedded(
+        files: &'static [(&'static str, &'static [u8])],
+        path: &Path,
+    ) -> Result<&'static [u8]> {
         let name = path.to_string_lossy();
         files
             .iter()

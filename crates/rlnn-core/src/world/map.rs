@@ -145,9 +145,7 @@ impl Obstacle {
                     .fold((0.0, 0.0), |(x, y), p| (x + p[0], y + p[1]));
                 [sx / n, sy / n]
             }
-            Obstacle::Wall { from, to, .. } => {
-                [(from[0] + to[0]) * 0.5, (from[1] + to[1]) * 0.5]
-            }
+            Obstacle::Wall { from, to, .. } => [(from[0] + to[0]) * 0.5, (from[1] + to[1]) * 0.5],
         }
     }
 
@@ -280,7 +278,10 @@ pub const BUILTIN_MAPS: &[(&str, &str)] = &[
 
 /// The files the built-in grid maps name (their `map_server` YAML and image), by file name.
 const BUILTIN_GRID_FILES: &[(&str, &[u8])] = &[
-    ("office.yaml", include_bytes!("../../../../maps/office.yaml")),
+    (
+        "office.yaml",
+        include_bytes!("../../../../maps/office.yaml"),
+    ),
     ("office.pgm", include_bytes!("../../../../maps/office.pgm")),
 ];
 

@@ -93,10 +93,12 @@ impl World {
         let mut colliders = ColliderSet::new();
         let ground = bodies.insert(RigidBodyBuilder::fixed());
         let walls = map::wall_shapes(&map.arena).map(|(pose, shape)| (None, pose, shape));
-        let shapes = walls.into_iter().chain(map.obstacles.iter().enumerate().map(|(i, o)| {
-            let (pose, shape) = o.to_shape().expect("a validated map has valid shapes");
-            (o.motion().map(|m| (i, m)), pose, shape)
-        }));
+        let shapes = walls
+            .into_iter()
+            .chain(map.obstacles.iter().enumerate().map(|(i, o)| {
+                let (pose, shape) = o.to_shape().expect("a validated map has valid shapes");
+                (o.motion().map(|m| (i, m)), pose, shape)
+            }));
         let mut handles: Vec<ColliderHandle> = Vec::new();
         let mut mover_handles: Vec<ColliderHandle> = Vec::new();
         let mut polygon_edges = Vec::new();
@@ -127,7 +129,14 @@ impl World {
                     let handle = colliders.insert_with_parent(collider, body, &mut bodies);
                     mover_handles.push(handle);
                     let origin = map.obstacles[i].reference_point();
-                    moving.push(movers::Mover::new(i, body, handle, pose, origin, motion.clone()));
+                    moving.push(movers::Mover::new(
+                        i,
+                        body,
+                        handle,
+                        pose,
+                        origin,
+                        motion.clone(),
+                    ));
                 }
             }
         }

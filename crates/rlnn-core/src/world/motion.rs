@@ -96,7 +96,9 @@ impl Motion {
             } else {
                 Err((
                     key.into(),
-                    format!("must be a speed above 0 and at most {MAX_MOVER_SPEED} m/s, got {speed}"),
+                    format!(
+                        "must be a speed above 0 and at most {MAX_MOVER_SPEED} m/s, got {speed}"
+                    ),
                 ))
             }
         }
@@ -143,7 +145,10 @@ impl Motion {
             }
             Motion::Bounce { velocity } => {
                 if !(velocity[0].is_finite() && velocity[1].is_finite()) {
-                    return Err(("velocity".into(), format!("must be finite, got {velocity:?}")));
+                    return Err((
+                        "velocity".into(),
+                        format!("must be finite, got {velocity:?}"),
+                    ));
                 }
                 let speed = velocity[0].hypot(velocity[1]);
                 if speed == 0.0 {
@@ -212,7 +217,11 @@ impl WaypointPath {
             PathMode::Loop => distance.rem_euclid(self.length),
             PathMode::Pingpong => {
                 let u = distance.rem_euclid(2.0 * self.length);
-                if u > self.length { 2.0 * self.length - u } else { u }
+                if u > self.length {
+                    2.0 * self.length - u
+                } else {
+                    u
+                }
             }
         };
         // The segment holding s: the last whose start is at or before it.
@@ -222,7 +231,11 @@ impl WaypointPath {
             .clamp(1, self.points.len() - 1)
             - 1;
         let span = self.cumulative[i + 1] - self.cumulative[i];
-        let f = if span > 0.0 { (s - self.cumulative[i]) / span } else { 0.0 };
+        let f = if span > 0.0 {
+            (s - self.cumulative[i]) / span
+        } else {
+            0.0
+        };
         let (a, b) = (self.points[i], self.points[i + 1]);
         [
             (a[0] + (b[0] - a[0]) * f) as Real,

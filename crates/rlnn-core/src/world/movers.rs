@@ -13,9 +13,7 @@ use rand_pcg::Pcg64;
 use rapier2d::parry::bounding_volume::BoundingVolume;
 use rapier2d::parry::query::{self, ShapeCastOptions};
 use rapier2d::parry::shape::Ball;
-use rapier2d::prelude::{
-    ColliderHandle, QueryFilter, RigidBodyHandle,
-};
+use rapier2d::prelude::{ColliderHandle, QueryFilter, RigidBodyHandle};
 use serde::{Deserialize, Serialize};
 
 use super::motion::{Motion, WaypointPath};
@@ -205,7 +203,9 @@ impl World {
                         velocity: [0.0; 2],
                     }
                 }
-                Motion::Bounce { .. } => reflect_along(mover, mover.state.velocity, dt, &statics, start, shape),
+                Motion::Bounce { .. } => {
+                    reflect_along(mover, mover.state.velocity, dt, &statics, start, shape)
+                }
                 Motion::RandomWalk { speed, turn_sd_deg } => {
                     let [vx, vy] = mover.state.velocity;
                     let noise: Real = StandardNormal.sample(rng);
