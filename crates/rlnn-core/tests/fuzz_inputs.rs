@@ -178,7 +178,15 @@ fn mutate(seed: &str, edits: &[Mutation]) -> String {
 fn map_seeds() -> &'static [String] {
     static SEEDS: OnceLock<Vec<String>> = OnceLock::new();
     SEEDS.get_or_init(|| {
-        let mut seeds: Vec<String> = BUILTIN_MAPS.iter().map(|(_, t)| t.to_string()).collect();
+        // A grid map's walls come from its image, which a text alone cannot reach: it seeds the
+        // fuzzer written out in full (its wall boxes and movers as obstacles).
+        let mut seeds: Vec<String> = BUILTIN_MAPS
+            .iter()
+            .map(|(name, text)| match text.contains("[grid]") {
+                true => Map::builtin(name).unwrap().to_toml_string(),
+                false => text.to_string(),
+            })
+            .collect();
         let generated = generate_map(&MapGenerator::default(), 7).expect("the generator works");
         seeds.push(generated.to_toml_string());
         seeds
