@@ -146,23 +146,7 @@ def animation(run: rlnn.Run, map_: str, args: Args, out: Path) -> Path | None:
     """The trained robot acting greedily among the movers, sensor rays drawn."""
     if args.gif_steps <= 0:
         return None
-    from rlnn.envs.rendering import Renderer
-
-    env_cfg = run.config["env"]
-    env = rlnn.Env(map=map_, config=env_cfg, seed=0)
-    renderer = Renderer(env.map, env.robot_radius, env_cfg["sensors"]["angles_deg"], env_cfg["sensors"]["range"], width=480)
-    obs = env.reset(seed=0)
-    trail: list[tuple[float, float]] = []
-    frames = []
-    for step in range(args.gif_steps):
-        obs, _, collided, _ = env.step(int(run.model.act(obs)))
-        x, y, _ = env.pose
-        trail = [] if collided else [*trail[-150:], (x, y)]
-        if step % 2 == 0:
-            renderer.draw(env.pose, env.sensor_distances(), trail, env.mover_positions() - env.mover_origins)
-            frames.append(renderer.rgb())
-    renderer.close()
-    return plotting.animate(frames, out / "trained.gif", fps=15)
+    return plotting.greedy_gif(run, map_, out / "trained.gif", steps=args.gif_steps, width=480)
 
 
 def summary(results: dict[str, list[rlnn.Run]], args: Args, wall: float) -> str:

@@ -272,23 +272,7 @@ def animation(run: rlnn.Run, args: Args, out: Path) -> Path | None:
     """The trained robot acting greedily from its start pose, sensor rays drawn."""
     if args.gif_steps <= 0:
         return None
-    from rlnn.envs.rendering import Renderer
-
-    env_cfg = run.config["env"]
-    env = rlnn.Env(map=args.map, config=env_cfg, seed=0)
-    renderer = Renderer(env.map, env.robot_radius, env_cfg["sensors"]["angles_deg"], env_cfg["sensors"]["range"], width=360)
-    obs = env.reset(seed=0)
-    trail: list[tuple[float, float]] = []
-    frames = []
-    for step in range(args.gif_steps):
-        obs, _, collided, info = env.step(int(run.model.act(obs)))
-        x, y, _ = env.pose
-        trail = [] if collided else [*trail[-150:], (x, y)]
-        if step % 2 == 0:
-            renderer.draw(env.pose, env.sensor_distances(), trail)
-            frames.append(renderer.rgb())
-    renderer.close()
-    return plotting.animate(frames, out / "trained.gif", fps=15)
+    return plotting.greedy_gif(run, args.map, out / "trained.gif", steps=args.gif_steps, width=360)
 
 
 def _interval(values: np.ndarray, statistic: str) -> str:

@@ -130,6 +130,29 @@ def save(fig: Figure, path: Path) -> Path:
     return path
 
 
+def greedy_gif(run: Any, map: str, path: Path, *, steps: int, width: int) -> Path:
+    """The trained ``run`` (an ``rlnn.Run``) acting greedily on ``map`` from its start pose for
+    ``steps`` steps (sensor noise seed 0), a frame every second step: its rays, its last 150
+    positions, and the moving obstacles where they are."""
+    import rlnn
+
+    env_cfg = run.config["env"]
+    env = rlnn.Env(map=map, config=env_cfg, seed=0)
+    renderer = rendering.Renderer(env.map, env.robot_radius, env_cfg["sensors"]["angles_deg"], env_cfg["sensors"]["range"], width=width)
+    obs = env.reset(seed=0)
+    trail: list[tuple[float, float]] = []
+    frames = []
+    for step in range(steps):
+        obs, _, collided, _ = env.step(int(run.model.act(obs)))
+        x, y, _ = env.pose
+        trail = [] if collided else [*trail[-150:], (x, y)]
+        if step % 2 == 0:
+            renderer.draw(env.pose, env.sensor_distances(), trail, env.mover_positions() - env.mover_origins)
+            frames.append(renderer.rgb())
+    renderer.close()
+    return animate(frames, path, fps=15)
+
+
 def animate(frames: Sequence[npt.NDArray[np.uint8]], path: Path, fps: int = 20) -> Path:
     """Write RGB frames as a looping GIF (Pillow, which matplotlib depends on)."""
     from PIL import Image
