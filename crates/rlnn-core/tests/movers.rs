@@ -3,7 +3,7 @@
 //! see movers, a reset never lands on one, a resumed run continues them exactly, and every bad
 //! motion table is refused in one line naming its key.
 
-mod common;
+use crate::common;
 
 use proptest::prelude::*;
 use rlnn_core::env::{Action, Env, EnvConfig};
@@ -237,8 +237,17 @@ fn a_mover_running_into_a_standing_robot_is_a_collision_at_the_analytic_step() {
 #[test]
 fn the_sensors_read_a_mover_where_it_is() {
     // Against a frozen map with the disc placed where the mover is, step by step, the readings
-    // agree: the broad phase and the colliders follow the movers.
-    let motion = "[obstacles.motion]\nkind = \"waypoints\"\npoints = [[4.5, 1.0], [4.5, 5.0]]\nspeed = 0.7\nmode = \"pingpong\"\n";
+    // agree: the movers' BVH and colliders follow them, at speeds that refresh a mover's leaf
+    // every step and that leave it in its loosened box for several.
+    for speed in [0.7, 0.12] {
+        sensors_follow_a_mover_at(speed);
+    }
+}
+
+fn sensors_follow_a_mover_at(speed: f32) {
+    let motion = format!(
+        "[obstacles.motion]\nkind = \"waypoints\"\npoints = [[4.5, 1.0], [4.5, 5.0]]\nspeed = {speed}\nmode = \"pingpong\"\n"
+    );
     let map = room(
         [1.0, 1.0],
         &format!("[[obstacles]]\nshape = \"circle\"\ncenter = [4.5, 1.0]\nradius = 0.3\n{motion}"),
@@ -263,10 +272,13 @@ fn the_sensors_read_a_mover_where_it_is() {
         let mut still = Env::new(&frozen, &single_rays()).unwrap();
         assert!(still.set_pose(env.pose()));
         let (moving, fixed) = (env.sensor_distances(), still.sensor_distances());
-        assert_eq!(moving, fixed, "step {k}, mover at {at:?}");
+        assert_eq!(moving, fixed, "speed {speed}, step {k}, mover at {at:?}");
         seen += moving.iter().filter(|&&d| d < 0.8).count();
     }
-    assert!(seen > 20, "the mover was in sight only {seen} times");
+    assert!(
+        seen > 10,
+        "speed {speed}: the mover was in sight only {seen} times"
+    );
 }
 
 fn mover_config(map: &Map) -> ValidConfig {

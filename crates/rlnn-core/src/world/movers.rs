@@ -10,7 +10,7 @@
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
-use rapier2d::parry::bounding_volume::BoundingVolume;
+use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier2d::parry::query::{self, ShapeCastOptions};
 use rapier2d::parry::shape::Ball;
 use rapier2d::prelude::{ColliderHandle, QueryFilter, RigidBodyHandle};
@@ -31,6 +31,21 @@ const SKIN: Real = 1e-4;
 
 /// Reflections resolved within one step; a mover wedged in a corner stops for the rest of it.
 const MAX_REFLECTIONS: usize = 4;
+
+/// How far a mover may go before its BVH leaf is refreshed, in metres. Each leaf holds the
+/// mover's box loosened by this much (as rapier's broad phase loosens its boxes), so most steps
+/// move colliders without touching the tree; every query still tests the exact shape where it
+/// is, so what a ray or the robot meets is the same.
+const LEAF_MARGIN: Real = 0.1;
+
+/// Rounding room kept inside [`LEAF_MARGIN`]: a box computed at a shifted pose may differ from
+/// the shifted box by a few ulps.
+const LEAF_SLACK: Real = 1e-4;
+
+/// How far beyond a reflecting mover's swept box its look-up for static colliders reaches, in
+/// metres. A look-up that finds nothing leaves a box known clear of them (the static tree never
+/// changes), and moves inside it need no look-up.
+const CLEAR_MARGIN: Real = 0.25;
 
 /// Where one mover is and how fast it goes: what a checkpoint keeps of it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -65,6 +80,10 @@ pub(super) struct Mover {
     motion: Motion,
     path: Option<WaypointPath>,
     state: MoverState,
+    /// The position its BVH leaf was last computed at (`None`: the leaf is stale).
+    leaf_at: Option<[Real; 2]>,
+    /// A box known to meet no static collider (bounce and random walk).
+    clear: Option<Aabb>,
 }
 
 impl Mover {
@@ -92,7 +111,17 @@ impl Mover {
                 position: origin,
                 velocity: [0.0; 2],
             },
+            leaf_at: None,
+            clear: None,
         }
+    }
+
+    /// Whether the BVH leaf computed at `leaf_at` still holds the mover where it is now.
+    fn leaf_holds(&self) -> bool {
+        self.leaf_at.is_some_and(|[x, y]| {
+            let [px, py] = self.state.position;
+            (px - x).abs().max((py - y).abs()) <= LEAF_MARGIN - LEAF_SLACK
+        })
     }
 
     /// The collider's pose with the reference point at `position`.
@@ -112,18 +141,15 @@ pub(super) struct Movers {
     rng: Pcg64,
     /// The robot's start disc, which reflecting movers bounce off (a reset lands on it).
     start: (RapierPose, Ball),
-    handles: Vec<ColliderHandle>,
 }
 
 impl Movers {
     pub(super) fn new(list: Vec<Mover>, start: Pose2, robot_radius: Real) -> Movers {
-        let handles = list.iter().map(|m| m.collider).collect();
         Movers {
             list,
             ticks: 0,
             rng: Pcg64::seed_from_u64(0),
             start: (start.to_rapier(), Ball::new(robot_radius)),
-            handles,
         }
     }
 }
@@ -167,6 +193,7 @@ impl World {
                 position: mover.origin,
                 velocity,
             };
+            mover.leaf_at = None;
         }
         self.place_movers();
     }
@@ -191,9 +218,9 @@ impl World {
         } = &mut self.movers;
         for mover in list.iter_mut() {
             let shape = self.colliders[mover.collider].shape();
-            mover.state = match &mover.motion {
+            mover.state = match mover.motion {
                 Motion::Waypoints { speed, .. } => {
-                    let travelled = ticks as f64 * dt as f64 * *speed as f64;
+                    let travelled = ticks as f64 * dt as f64 * speed as f64;
                     MoverState {
                         position: mover
                             .path
@@ -204,7 +231,8 @@ impl World {
                     }
                 }
                 Motion::Bounce { .. } => {
-                    reflect_along(mover, mover.state.velocity, dt, &statics, start, shape)
+                    let velocity = mover.state.velocity;
+                    reflect_along(mover, velocity, dt, &statics, start, shape)
                 }
                 Motion::RandomWalk { speed, turn_sd_deg } => {
                     let [vx, vy] = mover.state.velocity;
@@ -239,33 +267,45 @@ impl World {
         self.movers.rng = state.rng.clone();
         for (mover, saved) in self.movers.list.iter_mut().zip(&state.movers) {
             mover.state = *saved;
+            mover.leaf_at = None;
         }
         self.place_movers();
     }
 
-    /// Write each mover's state into its body, its collider and the broad phase.
+    /// Write each mover's state into its body and its collider, and refresh the BVH leaves of
+    /// those that left their loosened boxes.
     fn place_movers(&mut self) {
-        for mover in &self.movers.list {
+        let mut refit = false;
+        for mover in &mut self.movers.list {
             let pose = mover.pose_at(mover.state.position);
-            self.bodies[mover.body].set_position(pose, false);
-            // The collider follows its body at the next physics step, which a world of
-            // scripted motion never takes: place it too.
-            self.colliders[mover.collider].set_position(pose);
+            // The body's target (a physics step, which scripted motion never takes, would move
+            // it there); `set_position` would also recompute its mass properties every step.
+            self.bodies[mover.body].set_next_kinematic_position(pose);
+            // What the queries see.
+            let collider = &mut self.colliders[mover.collider];
+            collider.set_position(pose);
+            if !mover.leaf_holds() {
+                let aabb = collider.compute_aabb().loosened(LEAF_MARGIN);
+                self.mover_bvh.insert_or_update_partially(
+                    aabb,
+                    mover.collider.into_raw_parts().0,
+                    0.0,
+                );
+                mover.leaf_at = Some(mover.state.position);
+                refit = true;
+            }
         }
-        for &handle in &self.movers.handles {
-            let aabb = self.colliders[handle].compute_aabb();
-            self.mover_bvh
-                .insert_or_update_partially(aabb, handle.into_raw_parts().0, 0.0);
+        if refit {
+            // In place: the tree's shape stays as built, and queries stay exact whatever it is.
+            self.mover_bvh.refit_without_opt();
         }
-        // In place: the tree's shape stays as built, and queries stay exact whatever it is.
-        self.mover_bvh.refit_without_opt();
     }
 }
 
 /// The state after `dt` seconds of straight motion at `velocity` from the mover's position,
 /// reflected off the static colliders and the start disc at each contact.
 fn reflect_along(
-    mover: &Mover,
+    mover: &mut Mover,
     velocity: [Real; 2],
     dt: Real,
     statics: &rapier2d::prelude::QueryPipeline<'_>,
@@ -291,12 +331,19 @@ fn reflect_along(
         let box_now = shape.compute_aabb(&from);
         let mut swept = box_now.merged(&box_now.translated(v * remaining));
         swept.loosen(2.0 * SKIN);
-        let wall = if statics.intersect_aabb_conservative(swept).next().is_some() {
+        let clear = mover.clear.is_some_and(|c| c.contains(&swept)) || {
+            let around = swept.loosened(CLEAR_MARGIN);
+            let clear = statics.intersect_aabb_conservative(around).next().is_none();
+            mover.clear = clear.then_some(around);
+            // Nothing near, or something near but perhaps not in the way.
+            clear || statics.intersect_aabb_conservative(swept).next().is_none()
+        };
+        let wall = if clear {
+            None
+        } else {
             statics
                 .cast_shape(&from, v, shape, options)
                 .map(|(_, hit)| (hit.time_of_impact, hit.normal1))
-        } else {
-            None
         };
         let disc = if swept.intersects(&start.1.aabb(&start.0)) {
             query::cast_shapes(&from, v, shape, &start.0, Vector::ZERO, &start.1, options)
