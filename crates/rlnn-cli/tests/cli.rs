@@ -1,7 +1,7 @@
 //! The `rlnn` binary: commands succeed with exit 0, bad input ends with one line on stderr and
 //! exit code 2, never a panic.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

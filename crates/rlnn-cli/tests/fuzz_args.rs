@@ -32,7 +32,7 @@ use std::time::{Duration, Instant};
 use proptest::prelude::*;
 use proptest::test_runner::{TestCaseError, TestRunner};
 
-mod common;
+use crate::common;
 
 use common::{BIN, rlnn as output};
 

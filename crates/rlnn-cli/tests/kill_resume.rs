@@ -21,7 +21,7 @@ const TRAIN: &[&str] = &[
     "--quiet",
 ];
 
-mod common;
+use crate::common;
 
 use common::rlnn_command;
 

@@ -1,7 +1,7 @@
 //! `rlnn train --out` at a folder that cannot be written: exit 2 with one line naming it,
 //! before any training starts. (How fast the refusal comes is measured by bench/refusal.py.)
 
-mod common;
+use crate::common;
 
 use std::process::Stdio;
 use std::time::Duration;

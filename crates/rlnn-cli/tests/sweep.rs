@@ -3,7 +3,7 @@
 //! uninterrupted one; a bad spec ends with one line naming the key, before anything is written;
 //! `--backend ray` without a usable Python says how to get one.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};

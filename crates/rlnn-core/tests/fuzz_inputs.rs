@@ -17,7 +17,7 @@ use rlnn_core::experiment::{
 };
 use rlnn_core::world::{BUILTIN_MAPS, Map, MapGenerator, generate_map};
 
-mod common;
+use crate::common;
 
 /// Cases per property: 64 unless `RLNN_FUZZ_CASES` says otherwise.
 fn config() -> Config {

@@ -1,7 +1,7 @@
 //! One RLNN update (eq. 4, Figure 4): Q(x, a) moves toward its target, the output-layer weights
 //! of the actions not taken stay exactly as they were, terminal transitions do not bootstrap.
 
-mod common;
+use crate::common;
 
 use common::assert_half_squared;
 use rlnn_core::Real;

@@ -2,7 +2,7 @@
 //! collision memory and its share of every batch, double Q-learning targets, the Huber loss, a
 //! halving learning rate. Each is off in `RlnnConfig::paper()`, and each does what it says.
 
-mod common;
+use crate::common;
 
 use common::assert_half_squared;
 use rand::{Rng, SeedableRng};

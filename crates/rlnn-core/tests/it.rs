@@ -1,0 +1,35 @@
+//! Every integration test of this crate in one binary: one link of the crate and its
+//! dependencies instead of one per file (a fresh build of the workspace's tests took 370 s
+//! with a binary per file, 244 s so).
+//! Each file stays a module of its own; run one with `cargo test --test it -- NAME::`.
+//! (`vector_width` keeps a binary of its own: the switch it flips is process-wide.)
+
+mod common;
+
+mod agent_determinism;
+mod agent_learning;
+mod boltzmann;
+mod checkpoint_compat;
+mod compare;
+mod config_keys;
+mod divergence;
+mod env_steps;
+mod examples;
+mod experiment;
+mod fuzz_inputs;
+mod fuzz_regressions;
+mod grid_maps;
+mod kinematics;
+mod lane_kernel;
+mod lanes;
+mod maps;
+mod mlp_gradients;
+mod movers;
+mod properties;
+mod q_update;
+mod replay;
+mod rewards;
+mod robust_rlnn;
+mod sensing;
+mod sweep;
+mod tabular;
