@@ -9,5 +9,6 @@ bash scripts/dev-setup.sh
 echo "== cargo test (workspace default members: rlnn-core, rlnn-cli)"
 cargo test --workspace --exclude rlnn-py --quiet
 
+# Two workers: the Ray and mypy tests mostly wait, and the rest spread over the cores.
 echo "== pytest"
-.venv/bin/python -m pytest -q tests
+.venv/bin/python -m pytest -q -n 2 tests
