@@ -4,7 +4,8 @@ network to the problem of autonomous mobile robot obstacle avoidance".
 The world (a rapier2d scene), the IR sensors, the networks and the training loop are Rust
 (``rlnn._rlnn``); this package adds a Gymnasium env, a native vector env and ``rlnn.train``.
 
-- :class:`Env`, :class:`VecEnv`: the step API, numpy in and out.
+- :class:`Env`, :class:`VecEnv`: the step API, numpy in and out; :class:`Swarm`: several
+  robots in one world (the PettingZoo env ``rlnn.envs.MultiRobotEnv`` is built on it).
 - :func:`train`, :func:`resume`, :class:`Run`: training runs, as ``rlnn train`` on the CLI.
 - :class:`QNetwork`, :class:`QTable`: trained models from safetensors files.
 - :class:`Map`, :func:`load_map`, :func:`builtin_maps`, :func:`generate_map`: maps.
@@ -32,6 +33,7 @@ from rlnn._rlnn import (
     QNetwork,
     QTable,
     RlnnError,
+    Swarm,
     VecEnv,
     __version__,
     builtin_maps,
@@ -63,6 +65,7 @@ __all__ = [
     "Run",
     "SweepResult",
     "Trajectory",
+    "Swarm",
     "VecEnv",
     "__version__",
     "builtin_maps",

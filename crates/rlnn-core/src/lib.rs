@@ -24,6 +24,7 @@ pub mod input;
 pub mod nn;
 pub mod sensors;
 pub mod stats;
+pub mod swarm;
 mod toml_text;
 pub mod vec_env;
 pub mod world;

@@ -31,5 +31,6 @@ mod replay;
 mod rewards;
 mod robust_rlnn;
 mod sensing;
+mod swarm;
 mod sweep;
 mod tabular;

@@ -25,6 +25,7 @@ mod experiment;
 mod maps;
 mod model;
 mod observer;
+mod swarm;
 mod sweep;
 mod train;
 mod vec_env;
@@ -58,6 +59,7 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<env::PyEnv>()?;
     m.add_class::<vec_env::PyVecEnv>()?;
+    m.add_class::<swarm::PySwarm>()?;
     m.add_class::<maps::PyMap>()?;
     m.add_class::<model::PyQNetwork>()?;
     m.add_class::<model::PyQTable>()?;

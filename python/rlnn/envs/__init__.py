@@ -3,6 +3,8 @@
 - :class:`ObstacleAvoidanceEnv`: one robot, ``gymnasium.Env``.
 - :class:`ObstacleAvoidanceVectorEnv`: n robots stepped together in Rust, a native
   ``gymnasium.vector.VectorEnv``.
+- :class:`MultiRobotEnv`: n robots in one world, a PettingZoo ``ParallelEnv`` (needs the
+  ``rlnn[multi]`` extra).
 
 Both are registered (by ``import rlnn``) as ``"rlnn/ObstacleAvoidance-v0"``::
 
@@ -18,7 +20,16 @@ import gymnasium
 from rlnn.envs.obstacle_avoidance import MODES, ObstacleAvoidanceEnv
 from rlnn.envs.vector import ObstacleAvoidanceVectorEnv
 
-__all__ = ["ENV_ID", "MAX_EPISODE_STEPS", "MODES", "ObstacleAvoidanceEnv", "ObstacleAvoidanceVectorEnv", "register_envs"]
+__all__ = ["ENV_ID", "MAX_EPISODE_STEPS", "MODES", "MultiRobotEnv", "ObstacleAvoidanceEnv", "ObstacleAvoidanceVectorEnv", "register_envs"]
+
+
+def __getattr__(name: str) -> object:
+    # The PettingZoo env imports PettingZoo (the optional extra rlnn[multi]): only when asked for.
+    if name == "MultiRobotEnv":
+        from rlnn.envs.multi_robot import MultiRobotEnv
+
+        return MultiRobotEnv
+    raise AttributeError(f"module 'rlnn.envs' has no attribute {name!r}")
 
 #: The Gymnasium id of the env.
 ENV_ID = "rlnn/ObstacleAvoidance-v0"

@@ -155,6 +155,41 @@ class Renderer:
         else:
             self.trail.set_data([], [])
 
+    def draw_robots(
+        self,
+        poses: npt.ArrayLike,
+        distances: Sequence[npt.NDArray[np.float32]],
+        trails: Sequence[Sequence[tuple[float, float]]] = (),
+        mover_offsets: npt.ArrayLike | None = None,
+    ) -> None:
+        """:meth:`draw` for several robots in one world: robot ``k`` at row ``k`` of ``poses``
+        with its rays to ``distances[k]`` and its trail ``trails[k]``; robot 0 keeps the
+        one-robot colours, the others take the next ones of matplotlib's cycle."""
+        from matplotlib import patches
+        from matplotlib.collections import LineCollection
+
+        poses = np.asarray(poses, dtype=np.float64)
+        if not hasattr(self, "_others"):
+            self._others: list[tuple[Any, Any, Any, Any]] = []
+        ax = self.fig.axes[0]
+        while len(self._others) < len(poses) - 1:
+            colour = f"C{(len(self._others) + 2) % 10}"
+            body = patches.Circle((0.0, 0.0), self.radius, facecolor=colour, edgecolor="black", zorder=4)
+            ax.add_patch(body)
+            (heading,) = ax.plot([], [], color="black", linewidth=1.5, zorder=5)
+            (trail,) = ax.plot([], [], color=colour, linewidth=1.0, alpha=0.6, zorder=2)
+            rays = LineCollection([], linewidths=0.8, zorder=3)
+            ax.add_collection(rays)
+            self._others.append((body, heading, trail, rays))
+        first_trail = trails[0] if len(trails) else ()
+        self.draw(poses[0], distances[0], first_trail, mover_offsets)
+        own = (self.body, self.heading, self.trail, self.rays)
+        for k, (x, y, theta) in enumerate(poses[1:], start=1):
+            body, heading, trail, rays = self._others[k - 1]
+            self.body, self.heading, self.trail, self.rays = body, heading, trail, rays
+            self.draw((x, y, theta), distances[k], trails[k] if k < len(trails) else ())
+        self.body, self.heading, self.trail, self.rays = own
+
     def rgb(self) -> npt.NDArray[np.uint8]:
         """The current frame, uint8 ``(height, width, 3)``."""
         canvas = self.fig.canvas

@@ -186,6 +186,7 @@ pub fn generate_map(params: &MapGenerator, seed: u64) -> Result<Map> {
             wall_thickness: 0.1,
         },
         start,
+        starts: Vec::new(),
         obstacles,
     };
     map.validate(&map.name, r)?;

@@ -23,12 +23,21 @@ pub struct Map {
     pub name: String,
     /// The arena the four walls enclose.
     pub arena: Arena,
-    /// Where the robot starts, and returns to after a collision (paper 3.3, step 7).
+    /// Where the robot starts, and returns to after a collision (paper 3.3, step 7). A map
+    /// that lists `[[starts]]` and no `[start]` starts one robot at the first of them.
     pub start: Pose2,
+    /// The starts of several robots in one world (`[[starts]]`): robot `k` starts at
+    /// `starts[k]`. Empty: one robot, at `start`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub starts: Vec<Pose2>,
     /// The obstacles, in file order (errors name them by this index).
     #[serde(default)]
     pub obstacles: Vec<Obstacle>,
 }
+
+/// The least clearance between the discs of two robots at their starts, in metres: starts
+/// closer than two robot radii and this could not all be taken at once.
+pub const START_CLEARANCE: Real = 0.05;
 
 /// A map file as written: its arena given by `[arena]`, or read from an occupancy grid
 /// (`[grid]`, see [`super::grid`]).
@@ -38,7 +47,9 @@ struct MapFile {
     name: String,
     arena: Option<Arena>,
     grid: Option<GridSource>,
-    start: Pose2,
+    start: Option<Pose2>,
+    #[serde(default)]
+    starts: Vec<Pose2>,
     #[serde(default)]
     obstacles: Vec<Obstacle>,
 }
@@ -274,6 +285,7 @@ pub const BUILTIN_MAPS: &[(&str, &str)] = &[
     ("corridor", include_str!("../../../../maps/corridor.toml")),
     ("warehouse", include_str!("../../../../maps/warehouse.toml")),
     ("office", include_str!("../../../../maps/office.toml")),
+    ("swarm", include_str!("../../../../maps/swarm.toml")),
 ];
 
 /// The files the built-in grid maps name (their `map_server` YAML and image), by file name.
@@ -334,14 +346,22 @@ impl Map {
             arena,
             grid,
             start,
+            starts,
             mut obstacles,
         } = file;
+        let Some(start) = start.or(starts.first().copied()) else {
+            return Err(err(
+                "start",
+                "a map needs a `[start]` pose (or `[[starts]]`, one per robot)".into(),
+            ));
+        };
         let (map, info) = match (arena, grid) {
             (Some(arena), None) => {
                 let map = Map {
                     name,
                     arena,
                     start,
+                    starts,
                     obstacles,
                 };
                 (map, None)
@@ -388,6 +408,7 @@ impl Map {
                     name,
                     arena,
                     start,
+                    starts,
                     obstacles,
                 };
                 (map, Some(info))
@@ -489,27 +510,12 @@ impl Map {
                 format!("`wall_thickness` must be positive, got {wall_thickness}"),
             ));
         }
-        let Pose2 { x, y, theta } = self.start;
-        if ![x, y, theta].iter().all(|v| v.is_finite()) {
-            return Err(err(
-                "start",
-                format!("x, y and theta must be finite, got ({x}, {y}, {theta})"),
-            ));
-        }
-        if x < robot_radius
-            || x > width - robot_radius
-            || y < robot_radius
-            || y > height - robot_radius
-        {
-            return Err(err(
-                "start",
-                format!(
-                    "the robot (radius {robot_radius} m) at ({x}, {y}) does not fit inside the \
-                     {width} x {height} m arena: keep x in [{robot_radius}, {}] and y in [{robot_radius}, {}]",
-                    width - robot_radius,
-                    height - robot_radius
-                ),
-            ));
+        self.check_start_fits(self.start, robot_radius)
+            .map_err(|m| err("start", m))?;
+        for (i, &pose) in self.starts.iter().enumerate() {
+            let location = format!("starts[{i}]");
+            self.check_start_fits(pose, robot_radius)
+                .map_err(|m| err(&location, m))?;
         }
         for (i, obstacle) in self.obstacles.iter().enumerate() {
             let location = format!("obstacles[{i}] ({})", obstacle.kind());
@@ -528,6 +534,7 @@ impl Map {
         }
         if let Some(i) = overlapping_start(&self.obstacles, self.start, robot_radius) {
             let location = format!("obstacles[{i}] ({})", self.obstacles[i].kind());
+            let Pose2 { x, y, .. } = self.start;
             return Err(err(
                 &location,
                 format!(
@@ -535,6 +542,35 @@ impl Map {
                      move the obstacle or the start"
                 ),
             ));
+        }
+        for (k, &pose) in self.starts.iter().enumerate() {
+            let location = format!("starts[{k}]");
+            if let Some(i) = overlapping_start(&self.obstacles, pose, robot_radius) {
+                return Err(err(
+                    &location,
+                    format!(
+                        "the robot (radius {robot_radius} m) at ({}, {}) overlaps obstacles[{i}] \
+                         ({}); move the start or the obstacle",
+                        pose.x,
+                        pose.y,
+                        self.obstacles[i].kind()
+                    ),
+                ));
+            }
+            let least = 2.0 * robot_radius + START_CLEARANCE;
+            for (j, other) in self.starts[..k].iter().enumerate() {
+                let gap = (pose.x - other.x).hypot(pose.y - other.y);
+                if !(gap >= least) {
+                    return Err(err(
+                        &location,
+                        format!(
+                            "({}, {}) is {gap:.3} m from starts[{j}] ({}, {}); starts must be at \
+                             least two robot radii and {START_CLEARANCE} m apart ({least} m)",
+                            pose.x, pose.y, other.x, other.y
+                        ),
+                    ));
+                }
+            }
         }
         for (i, obstacle) in self.obstacles.iter().enumerate() {
             if let Some(motion) = obstacle.motion() {
@@ -561,38 +597,40 @@ impl Map {
             .check(obstacle.reference_point(), width, height)
             .map_err(|(key, message)| (format!("obstacles[{i}].motion.{key}"), message))?;
         let (pose, shape) = obstacle.to_shape().expect("checked before the motions");
-        let start = pose_at([self.start.x, self.start.y], self.start.theta);
         let robot = Ball::new(robot_radius);
         match motion {
             Motion::Waypoints { points, mode, .. } => {
                 let at = obstacle.reference_point();
-                for (j, (a, b)) in WaypointPath::new(points, *mode).segments().enumerate() {
-                    let from = RapierPose::new(
-                        pose.translation + Vector::new(a[0] - at[0], a[1] - at[1]),
-                        pose.rotation.angle(),
-                    );
-                    let sweep = Vector::new(b[0] - a[0], b[1] - a[1]);
-                    let hit = query::cast_shapes(
-                        &from,
-                        sweep,
-                        shape.as_ref(),
-                        &start,
-                        Vector::ZERO,
-                        &robot,
-                        query::ShapeCastOptions::with_max_time_of_impact(1.0),
-                    )
-                    .map_or(true, |hit| hit.is_some());
-                    if hit {
-                        let to = (j + 1) % points.len();
-                        return Err((
-                            format!("obstacles[{i}].motion.points"),
-                            format!(
-                                "the path from points[{j}] to points[{to}] passes over the robot's \
-                                 start ({}, {}) (robot radius {robot_radius} m); keep paths clear \
-                                 of the start, so that a robot sent back there never lands on a mover",
-                                self.start.x, self.start.y
-                            ),
-                        ));
+                for start_pose in std::iter::once(self.start).chain(self.starts.iter().copied()) {
+                    let start = pose_at([start_pose.x, start_pose.y], start_pose.theta);
+                    for (j, (a, b)) in WaypointPath::new(points, *mode).segments().enumerate() {
+                        let from = RapierPose::new(
+                            pose.translation + Vector::new(a[0] - at[0], a[1] - at[1]),
+                            pose.rotation.angle(),
+                        );
+                        let sweep = Vector::new(b[0] - a[0], b[1] - a[1]);
+                        let hit = query::cast_shapes(
+                            &from,
+                            sweep,
+                            shape.as_ref(),
+                            &start,
+                            Vector::ZERO,
+                            &robot,
+                            query::ShapeCastOptions::with_max_time_of_impact(1.0),
+                        )
+                        .map_or(true, |hit| hit.is_some());
+                        if hit {
+                            let to = (j + 1) % points.len();
+                            return Err((
+                                format!("obstacles[{i}].motion.points"),
+                                format!(
+                                    "the path from points[{j}] to points[{to}] passes over the robot's \
+                                     start ({}, {}) (robot radius {robot_radius} m); keep paths clear \
+                                     of the start, so that a robot sent back there never lands on a mover",
+                                    start_pose.x, start_pose.y
+                                ),
+                            ));
+                        }
                     }
                 }
             }
@@ -632,6 +670,40 @@ impl Map {
                     }
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// The robots' starts: `starts`, or `[start]` alone when the map lists none.
+    pub fn robot_starts(&self) -> Vec<Pose2> {
+        if self.starts.is_empty() {
+            vec![self.start]
+        } else {
+            self.starts.clone()
+        }
+    }
+
+    /// Whether a robot of `robot_radius` at `pose` is finite and inside the arena; the error
+    /// message says how it is not.
+    fn check_start_fits(&self, pose: Pose2, robot_radius: Real) -> std::result::Result<(), String> {
+        let Pose2 { x, y, theta } = pose;
+        let (width, height) = (self.arena.width, self.arena.height);
+        if ![x, y, theta].iter().all(|v| v.is_finite()) {
+            return Err(format!(
+                "x, y and theta must be finite, got ({x}, {y}, {theta})"
+            ));
+        }
+        if x < robot_radius
+            || x > width - robot_radius
+            || y < robot_radius
+            || y > height - robot_radius
+        {
+            return Err(format!(
+                "the robot (radius {robot_radius} m) at ({x}, {y}) does not fit inside the \
+                 {width} x {height} m arena: keep x in [{robot_radius}, {}] and y in [{robot_radius}, {}]",
+                width - robot_radius,
+                height - robot_radius
+            ));
         }
         Ok(())
     }

@@ -24,7 +24,7 @@ use rapier2d::prelude::{
 use serde::{Deserialize, Serialize};
 
 use crate::Real;
-use rapier2d::parry::bounding_volume::Aabb;
+use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier2d::parry::partitioning::Bvh;
 use rapier2d::parry::query::RayCast;
 use rapier2d::parry::shape::{Ball, Segment};
@@ -75,7 +75,16 @@ pub struct World {
     /// The moving obstacles, leaves indexed as a broad phase indexes them (by collider index).
     mover_bvh: Bvh,
     narrow_phase: NarrowPhase,
+    /// The robot whose queries these are: its own body is left out of them.
     robot: RigidBodyHandle,
+    /// Which of `robot_bodies` `robot` is.
+    active: usize,
+    /// Every robot's body, in start order.
+    robot_bodies: Vec<RigidBodyHandle>,
+    /// With several robots, each one's collider is a leaf of the movers' BVH, so that the others
+    /// see it; with where that leaf was computed (loosened as the movers' are). Empty with one
+    /// robot, which no query needs to see.
+    robot_leaves: Vec<(ColliderHandle, Option<[Real; 2]>)>,
     robot_disc: Ball,
     obstacle_count: usize,
     /// The edges of each convex polygon, in its collider's frame; a polygon collider's
@@ -89,6 +98,13 @@ impl World {
     ///
     /// The map must be valid (see [`Map::validate`]); `Map`'s constructors ensure that.
     pub fn new(map: &Map, robot_radius: Real) -> World {
+        World::with_robots(map, robot_radius, 1)
+    }
+
+    /// The world of `map` with `robots` robots of radius `robot_radius`, robot `k` at the map's
+    /// `k`-th start ([`Map::robot_starts`]; the map must list that many). Queries are those of
+    /// robot 0 until [`World::select_robot`] picks another: each robot sees every other.
+    pub fn with_robots(map: &Map, robot_radius: Real, robots: usize) -> World {
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
         let ground = bodies.insert(RigidBodyBuilder::fixed());
@@ -140,9 +156,25 @@ impl World {
                 }
             }
         }
-        let robot =
-            bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(map.start.to_rapier()));
-        colliders.insert_with_parent(ColliderBuilder::ball(robot_radius), robot, &mut bodies);
+        let starts = if robots == 1 {
+            vec![map.start]
+        } else {
+            map.robot_starts()
+        };
+        let mut robot_bodies = Vec::with_capacity(robots);
+        let mut robot_colliders = Vec::with_capacity(robots);
+        for start in starts.iter().take(robots.max(1)) {
+            let body =
+                bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(start.to_rapier()));
+            let collider = colliders.insert_with_parent(
+                ColliderBuilder::ball(robot_radius),
+                body,
+                &mut bodies,
+            );
+            robot_bodies.push(body);
+            robot_colliders.push(collider);
+        }
+        let robot = robot_bodies[0];
 
         let mut broad_phase = BroadPhaseBvh::new();
         let params = IntegrationParameters::default();
@@ -156,6 +188,16 @@ impl World {
         for handle in &mover_handles {
             mover_bvh.insert(colliders[*handle].compute_aabb(), handle.into_raw_parts().0);
         }
+        let mut robot_leaves = Vec::new();
+        if robot_colliders.len() > 1 {
+            for (handle, start) in robot_colliders.iter().zip(&starts) {
+                let aabb = colliders[*handle]
+                    .compute_aabb()
+                    .loosened(movers::LEAF_MARGIN);
+                mover_bvh.insert(aabb, handle.into_raw_parts().0);
+                robot_leaves.push((*handle, Some([start.x, start.y])));
+            }
+        }
         let mut world = World {
             bodies,
             colliders,
@@ -163,10 +205,13 @@ impl World {
             mover_bvh,
             narrow_phase: NarrowPhase::new(),
             robot,
+            active: 0,
+            robot_bodies,
+            robot_leaves,
             robot_disc: Ball::new(robot_radius),
             obstacle_count: map.obstacles.len(),
             polygon_edges,
-            movers: movers::Movers::new(moving, map.start, robot_radius),
+            movers: movers::Movers::new(moving, map, robot_radius),
         };
         world.reset_movers(Some(0));
         world
@@ -177,9 +222,34 @@ impl World {
         self.obstacle_count
     }
 
-    /// Move the robot's body to `pose`.
+    /// Number of robots.
+    pub fn robot_count(&self) -> usize {
+        self.robot_bodies.len()
+    }
+
+    /// Make robot `k` the one that moves and queries (0 to [`World::robot_count`] - 1).
+    pub fn select_robot(&mut self, k: usize) {
+        self.active = k;
+        self.robot = self.robot_bodies[k];
+    }
+
+    /// Move the robot's body to `pose` (and, among several robots, its collider and its leaf,
+    /// so that the others see it there).
     pub fn set_robot_pose(&mut self, pose: Pose2) {
-        self.bodies[self.robot].set_position(pose.to_rapier(), false);
+        let rapier_pose = pose.to_rapier();
+        self.bodies[self.robot].set_position(rapier_pose, false);
+        let Some((handle, leaf_at)) = self.robot_leaves.get_mut(self.active) else {
+            return;
+        };
+        let collider = &mut self.colliders[*handle];
+        collider.set_position(rapier_pose);
+        if !movers::leaf_holds(*leaf_at, [pose.x, pose.y]) {
+            let aabb = collider.compute_aabb().loosened(movers::LEAF_MARGIN);
+            self.mover_bvh
+                .insert_or_update_partially(aabb, handle.into_raw_parts().0, 0.0);
+            *leaf_at = Some([pose.x, pose.y]);
+            self.mover_bvh.refit_without_opt();
+        }
     }
 
     /// The robot body's current pose.
@@ -200,6 +270,20 @@ impl World {
                 .intersect_shape(pose.to_rapier(), &self.robot_disc)
                 .next()
                 .is_some()
+    }
+
+    /// Whether the robot's disc at `pose` would overlap a wall or an obstacle, moving or not;
+    /// the other robots it would touch are appended to `robots` (by index).
+    pub fn robot_contacts(&self, pose: Pose2, robots: &mut Vec<usize>) -> bool {
+        let mut obstacle = self.robot_overlaps_static(pose);
+        let movers = self.mover_queries();
+        for (handle, _) in movers.intersect_shape(pose.to_rapier(), &self.robot_disc) {
+            match self.robot_leaves.iter().position(|(h, _)| *h == handle) {
+                Some(k) => robots.push(k),
+                None => obstacle = true,
+            }
+        }
+        obstacle
     }
 
     /// Whether the robot's disc at `pose` would overlap a wall or a static obstacle (the

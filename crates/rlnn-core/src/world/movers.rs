@@ -17,7 +17,7 @@ use rapier2d::prelude::{ColliderHandle, QueryFilter, RigidBodyHandle};
 use serde::{Deserialize, Serialize};
 
 use super::motion::{Motion, WaypointPath};
-use super::{Pose2, RapierPose, Vector, World};
+use super::{Map, Pose2, RapierPose, Vector, World};
 use crate::Real;
 use crate::hash::stream_seed;
 
@@ -36,7 +36,7 @@ const MAX_REFLECTIONS: usize = 4;
 /// mover's box loosened by this much (as rapier's broad phase loosens its boxes), so most steps
 /// move colliders without touching the tree; every query still tests the exact shape where it
 /// is, so what a ray or the robot meets is the same.
-const LEAF_MARGIN: Real = 0.1;
+pub(super) const LEAF_MARGIN: Real = 0.1;
 
 /// Rounding room kept inside [`LEAF_MARGIN`]: a box computed at a shifted pose may differ from
 /// the shifted box by a few ulps.
@@ -118,10 +118,7 @@ impl Mover {
 
     /// Whether the BVH leaf computed at `leaf_at` still holds the mover where it is now.
     fn leaf_holds(&self) -> bool {
-        self.leaf_at.is_some_and(|[x, y]| {
-            let [px, py] = self.state.position;
-            (px - x).abs().max((py - y).abs()) <= LEAF_MARGIN - LEAF_SLACK
-        })
+        leaf_holds(self.leaf_at, self.state.position)
     }
 
     /// The collider's pose with the reference point at `position`.
@@ -134,22 +131,35 @@ impl Mover {
     }
 }
 
+/// Whether a leaf loosened by [`LEAF_MARGIN`], computed with its shape at `leaf_at` (`None`:
+/// never), still holds the shape moved (not turned) to `position`.
+pub(super) fn leaf_holds(leaf_at: Option<[Real; 2]>, position: [Real; 2]) -> bool {
+    leaf_at.is_some_and(|[x, y]| {
+        (position[0] - x).abs().max((position[1] - y).abs()) <= LEAF_MARGIN - LEAF_SLACK
+    })
+}
+
 /// The movers of a world, with what their steps share.
 pub(super) struct Movers {
     pub(super) list: Vec<Mover>,
     ticks: u64,
     rng: Pcg64,
-    /// The robot's start disc, which reflecting movers bounce off (a reset lands on it).
-    start: (RapierPose, Ball),
+    /// The robots' start discs (`[start]` and every `[[starts]]`), which reflecting movers
+    /// bounce off (a reset lands on them).
+    starts: Vec<(RapierPose, Ball)>,
 }
 
 impl Movers {
-    pub(super) fn new(list: Vec<Mover>, start: Pose2, robot_radius: Real) -> Movers {
+    pub(super) fn new(list: Vec<Mover>, map: &Map, robot_radius: Real) -> Movers {
+        let disc = |start: &Pose2| (start.to_rapier(), Ball::new(robot_radius));
         Movers {
             list,
             ticks: 0,
             rng: Pcg64::seed_from_u64(0),
-            start: (start.to_rapier(), Ball::new(robot_radius)),
+            starts: std::iter::once(&map.start)
+                .chain(&map.starts)
+                .map(disc)
+                .collect(),
         }
     }
 }
@@ -214,7 +224,7 @@ impl World {
             QueryFilter::default(),
         );
         let Movers {
-            list, rng, start, ..
+            list, rng, starts, ..
         } = &mut self.movers;
         for mover in list.iter_mut() {
             let shape = self.colliders[mover.collider].shape();
@@ -232,7 +242,7 @@ impl World {
                 }
                 Motion::Bounce { .. } => {
                     let velocity = mover.state.velocity;
-                    reflect_along(mover, velocity, dt, &statics, start, shape)
+                    reflect_along(mover, velocity, dt, &statics, starts, shape)
                 }
                 Motion::RandomWalk { speed, turn_sd_deg } => {
                     let [vx, vy] = mover.state.velocity;
@@ -241,7 +251,7 @@ impl World {
                     // The velocity turned by the draw, rescaled so rounding never drifts the speed.
                     let (wx, wy) = (cos * vx - sin * vy, sin * vx + cos * vy);
                     let scale = speed / wx.hypot(wy);
-                    reflect_along(mover, [wx * scale, wy * scale], dt, &statics, start, shape)
+                    reflect_along(mover, [wx * scale, wy * scale], dt, &statics, starts, shape)
                 }
             };
         }
@@ -303,13 +313,13 @@ impl World {
 }
 
 /// The state after `dt` seconds of straight motion at `velocity` from the mover's position,
-/// reflected off the static colliders and the start disc at each contact.
+/// reflected off the static colliders and the start discs at each contact.
 fn reflect_along(
     mover: &mut Mover,
     velocity: [Real; 2],
     dt: Real,
     statics: &rapier2d::prelude::QueryPipeline<'_>,
-    start: &(RapierPose, Ball),
+    starts: &[(RapierPose, Ball)],
     shape: &dyn rapier2d::parry::shape::Shape,
 ) -> MoverState {
     let mut position = Vector::new(mover.state.position[0], mover.state.position[1]);
@@ -345,15 +355,22 @@ fn reflect_along(
                 .cast_shape(&from, v, shape, options)
                 .map(|(_, hit)| (hit.time_of_impact, hit.normal1))
         };
-        let disc = if swept.intersects(&start.1.aabb(&start.0)) {
-            query::cast_shapes(&from, v, shape, &start.0, Vector::ZERO, &start.1, options)
-                .ok()
-                .flatten()
-                // The disc's normal is in the mover's frame, which turns by its fixed rotation.
-                .map(|hit| (hit.time_of_impact, from.rotation * hit.normal2))
-        } else {
-            None
-        };
+        let disc = starts
+            .iter()
+            .filter(|(at, ball)| swept.intersects(&ball.aabb(at)))
+            .filter_map(|(at, ball)| {
+                query::cast_shapes(&from, v, shape, at, Vector::ZERO, ball, options)
+                    .ok()
+                    .flatten()
+                    // The disc's normal is in the mover's frame, which turns by its fixed
+                    // rotation.
+                    .map(|hit| (hit.time_of_impact, from.rotation * hit.normal2))
+            })
+            // The first disc met; the earlier of equal times, so the order is the map's.
+            .fold(None, |best: Option<(Real, Vector)>, hit| match best {
+                Some(b) if b.0 <= hit.0 => Some(b),
+                _ => Some(hit),
+            });
         let hit = match (wall, disc) {
             (Some(a), Some(b)) => Some(if b.0 < a.0 { b } else { a }),
             (a, b) => a.or(b),

@@ -1,0 +1,356 @@
+//! Several robots in one world. Each senses the walls, the obstacles and the other robots, and
+//! a contact between two robots is a collision for both.
+//!
+//! In a step the moving obstacles move first, then the robots one after another in start
+//! order, each against the world as the robots before it left it: no move is ever made into an
+//! overlap, so the robots never interpenetrate. A robot that collides goes back to its own
+//! start; if another robot stands there, to the free start nearest its own (in the map's
+//! order among equals); if every start is taken, it stays where it was, which is free. With
+//! one robot a `Swarm` is an [`Env`](crate::env::Env), step for step and bit for bit.
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+
+use crate::env::{Action, CollisionResponse, EnvConfig};
+use crate::hash::stream_seed;
+use crate::sensors::IrSensors;
+use crate::world::{Map, MoversState, Pose2, World};
+use crate::{Error, Real, Result, refuse_if};
+
+/// The sensor-noise streams of robots 1 and up derive from the env's seed through streams
+/// from this one on (robot 0 takes the seed itself, as a one-robot env does).
+const ROBOT_STREAM_BASE: u64 = 1 << 16;
+
+/// What one step did to one robot.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct SwarmOutcome {
+    /// Reward of eq. 5.
+    pub reward: Real,
+    /// The robot collided: its move would have overlapped a wall, an obstacle or a robot, or
+    /// another robot moved into it.
+    pub collided: bool,
+    /// The collision was with another robot (counted in `collided` too).
+    pub robot_collision: bool,
+    /// The episode ended (only with [`CollisionResponse::EndEpisode`]).
+    pub terminated: bool,
+    /// The robot's pose after the step.
+    pub pose: Pose2,
+    /// Where the robot was when it collided.
+    pub collision_pose: Option<Pose2>,
+}
+
+/// One robot of a swarm, as a checkpoint keeps it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SwarmRobotState {
+    /// Its pose.
+    pub pose: Pose2,
+    /// Its sensor-noise RNG.
+    pub rng: Pcg64,
+    /// Its last observation.
+    pub observation: Vec<Real>,
+}
+
+/// The part of a swarm that changes as it runs: enough to continue bit-identically.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SwarmState {
+    /// Steps since the last reset.
+    pub steps: u64,
+    /// One per robot.
+    pub robots: Vec<SwarmRobotState>,
+    /// The moving obstacles; `None` in a static world.
+    pub movers: Option<MoversState>,
+}
+
+/// N robots in one world.
+pub struct Swarm {
+    world: World,
+    sensors: IrSensors,
+    config: EnvConfig,
+    /// The map's starts; robot `k`'s own is `starts[k]`.
+    starts: Vec<Pose2>,
+    robots: Vec<SwarmRobotState>,
+    outcomes: Vec<SwarmOutcome>,
+    steps: u64,
+    rewards: [Real; Action::COUNT],
+    /// The robots a move touches (a scratch list).
+    touched: Vec<usize>,
+}
+
+impl Swarm {
+    /// `robots` robots on `map` with `config`; validates both. The map must list at least
+    /// that many starts (`[[starts]]`; a map with only `[start]` holds one robot).
+    pub fn new(map: &Map, config: &EnvConfig, robots: usize) -> Result<Swarm> {
+        config.validate("env")?;
+        let starts = map.robot_starts();
+        refuse_if(robots == 0, "robots", || {
+            "must be at least 1, got 0".to_string()
+        })?;
+        refuse_if(robots > starts.len(), "robots", || {
+            format!(
+                "the map `{}` has {} start{}, so it holds at most that many robots, got {robots}; \
+                 list one `[[starts]]` pose per robot in the map",
+                map.name,
+                starts.len(),
+                if starts.len() == 1 { "" } else { "s" }
+            )
+        })?;
+        map.validate(&map.name, config.robot.radius())?;
+        let world = World::with_robots(map, config.robot.radius(), robots);
+        let sensors = IrSensors::new(&config.sensors, config.robot.radius());
+        let n = sensors.len();
+        let robot_state = |pose: &Pose2| SwarmRobotState {
+            pose: *pose,
+            rng: Pcg64::seed_from_u64(0),
+            observation: vec![0.0; n],
+        };
+        let starts = if robots == 1 { vec![map.start] } else { starts };
+        let mut swarm = Swarm {
+            world,
+            sensors,
+            config: config.clone(),
+            robots: starts[..robots].iter().map(robot_state).collect(),
+            starts,
+            outcomes: vec![SwarmOutcome::default(); robots],
+            steps: 0,
+            rewards: Action::ALL.map(|a| config.reward.of(a)),
+            touched: Vec::new(),
+        };
+        swarm.reset(None);
+        Ok(swarm)
+    }
+
+    /// Number of robots.
+    pub fn robot_count(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// Put every robot at its start and the moving obstacles where the map places them;
+    /// `Some(seed)` reseeds the sensor noise (robot 0 from `seed`, as a one-robot env; the
+    /// others from streams of it) and the movers' random walks.
+    pub fn reset(&mut self, seed: Option<u64>) {
+        if let Some(seed) = seed {
+            for (k, robot) in self.robots.iter_mut().enumerate() {
+                robot.rng = Pcg64::seed_from_u64(if k == 0 {
+                    seed
+                } else {
+                    stream_seed(seed, ROBOT_STREAM_BASE + k as u64)
+                });
+            }
+        }
+        self.world.reset_movers(seed);
+        self.steps = 0;
+        for k in 0..self.robots.len() {
+            let start = self.starts[k];
+            self.move_robot(k, start);
+        }
+        self.sense_all();
+    }
+
+    /// Hold `actions[k]` (an index 0..5) for robot `k` for one control step; one outcome per
+    /// robot. Nothing moves unless every action is valid.
+    pub fn step(&mut self, actions: &[usize]) -> Result<&[SwarmOutcome]> {
+        refuse_if(actions.len() != self.robots.len(), "actions", || {
+            format!(
+                "one action per robot: expected {}, got {}",
+                self.robots.len(),
+                actions.len()
+            )
+        })?;
+        let mut chosen = Vec::with_capacity(actions.len());
+        for &a in actions {
+            chosen.push(Action::from_index(a)?);
+        }
+        self.steps += 1;
+        self.world.advance_movers(self.config.robot.step_seconds);
+        for (outcome, robot) in self.outcomes.iter_mut().zip(&self.robots) {
+            *outcome = SwarmOutcome {
+                pose: robot.pose,
+                ..SwarmOutcome::default()
+            };
+        }
+        for (k, &action) in chosen.iter().enumerate() {
+            if self.outcomes[k].collided {
+                // Hit by a robot that moved before it: it is back at a start already.
+                continue;
+            }
+            let at = self.robots[k].pose;
+            let next = self.config.robot.advance(at, action);
+            self.world.select_robot(k);
+            let mut touched = std::mem::take(&mut self.touched);
+            touched.clear();
+            let obstacle = self.world.robot_contacts(next, &mut touched);
+            if !obstacle && touched.is_empty() {
+                self.move_robot(k, next);
+                self.outcomes[k].reward = self.rewards[action as usize];
+            } else {
+                for &j in &touched {
+                    self.outcomes[j].robot_collision = true;
+                    if !self.outcomes[j].collided {
+                        self.collide(j);
+                    }
+                }
+                self.outcomes[k].robot_collision = !touched.is_empty();
+                self.collide(k);
+            }
+            self.touched = touched;
+        }
+        for (outcome, robot) in self.outcomes.iter_mut().zip(&self.robots) {
+            outcome.pose = robot.pose;
+        }
+        self.sense_all();
+        Ok(&self.outcomes)
+    }
+
+    /// Robot `k`'s current readings, in [0, 1].
+    pub fn observation(&self, k: usize) -> &[Real] {
+        &self.robots[k].observation
+    }
+
+    /// Number of sensors per robot.
+    pub fn observation_len(&self) -> usize {
+        self.sensors.len()
+    }
+
+    /// Robot `k`'s pose.
+    pub fn pose(&self, k: usize) -> Pose2 {
+        self.robots[k].pose
+    }
+
+    /// The starts robots return to (robot `k`'s own is the `k`-th).
+    pub fn starts(&self) -> &[Pose2] {
+        &self.starts
+    }
+
+    /// Steps since the last reset.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    /// Distances in metres from robot `k`'s surface along each sensor ray, without noise.
+    pub fn sensor_distances(&mut self, k: usize) -> Vec<Real> {
+        let mut out = vec![0.0; self.sensors.len()];
+        self.world.select_robot(k);
+        self.sensors
+            .distances(&self.world, self.robots[k].pose, &mut out);
+        out
+    }
+
+    /// Teleport robot `k` to `pose` if its body fits there (overlapping no wall, obstacle or
+    /// other robot); returns whether it moved. Every observation is refreshed.
+    pub fn set_pose(&mut self, k: usize, pose: Pose2) -> bool {
+        self.world.select_robot(k);
+        if self.world.robot_overlaps(pose) {
+            return false;
+        }
+        self.move_robot(k, pose);
+        self.sense_all();
+        true
+    }
+
+    /// The state to save for a later [`Swarm::restore`].
+    pub fn state(&self) -> SwarmState {
+        SwarmState {
+            steps: self.steps,
+            robots: self.robots.clone(),
+            movers: self.world.movers_state(),
+        }
+    }
+
+    /// Continue from a saved state (of a swarm of as many robots on the same map and config).
+    pub fn restore(&mut self, state: &SwarmState) -> Result<()> {
+        if state.robots.len() != self.robots.len()
+            || state
+                .robots
+                .iter()
+                .any(|r| r.observation.len() != self.sensors.len())
+        {
+            return Err(Error::config(
+                "robots",
+                format!(
+                    "the saved state holds {} robots with {} sensors, this swarm {} with {}",
+                    state.robots.len(),
+                    state.robots.first().map_or(0, |r| r.observation.len()),
+                    self.robots.len(),
+                    self.sensors.len()
+                ),
+            ));
+        }
+        self.steps = state.steps;
+        if let Some(movers) = &state.movers {
+            self.world.restore_movers(movers);
+        }
+        for (k, saved) in state.robots.iter().enumerate() {
+            self.move_robot(k, saved.pose);
+            self.robots[k] = saved.clone();
+        }
+        Ok(())
+    }
+
+    /// The underlying world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Robot `k` collided this step: its outcome says so, and it goes where the collision
+    /// response sends it.
+    fn collide(&mut self, k: usize) {
+        let at = self.robots[k].pose;
+        let response = self.config.on_collision;
+        let outcome = &mut self.outcomes[k];
+        outcome.collided = true;
+        outcome.reward = self.config.reward.collision;
+        outcome.collision_pose = Some(at);
+        outcome.terminated = response == CollisionResponse::EndEpisode;
+        if response == CollisionResponse::ResetToStart {
+            if let Some(start) = self.free_start(k) {
+                self.move_robot(k, start);
+            }
+        }
+    }
+
+    /// The start robot `k` returns to: its own if nothing stands there, else the free start
+    /// nearest its own; `None` when every start is taken.
+    fn free_start(&mut self, k: usize) -> Option<Pose2> {
+        self.world.select_robot(k);
+        let own = self.starts[k];
+        if !self.world.robot_overlaps(own) {
+            return Some(own);
+        }
+        let mut others: Vec<(Real, usize)> = self
+            .starts
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != k)
+            .map(|(i, s)| ((s.x - own.x).hypot(s.y - own.y), i))
+            .collect();
+        others.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        others
+            .into_iter()
+            .map(|(_, i)| self.starts[i])
+            .find(|&start| !self.world.robot_overlaps(start))
+    }
+
+    fn move_robot(&mut self, k: usize, pose: Pose2) {
+        self.robots[k].pose = pose;
+        self.world.select_robot(k);
+        self.world.set_robot_pose(pose);
+    }
+
+    fn sense_all(&mut self) {
+        for (k, robot) in self.robots.iter_mut().enumerate() {
+            self.world.select_robot(k);
+            self.sensors.read(
+                &self.world,
+                robot.pose,
+                &mut robot.rng,
+                &mut robot.observation,
+            );
+        }
+    }
+}

@@ -1,0 +1,279 @@
+//! `rlnn.Swarm`: several robots in one world, stepped together in one call with the GIL
+//! released; the PettingZoo env (`rlnn.envs.MultiRobotEnv`) is built on it.
+
+use numpy::ndarray::Array2;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use rlnn_core::env::Action;
+use rlnn_core::swarm::Swarm;
+use rlnn_core::world::{Map, Pose2};
+
+use crate::arrays;
+use crate::convert::serialize_to_py;
+use crate::env::{env_config, map_or_paper, mover_origins, points_array, seed_value};
+use crate::errors::{CoreResultExt, detach_guarded, guarded};
+use crate::maps::PyMap;
+
+/// `robots` robots in one world: each senses the walls, the obstacles and the other robots, and
+/// a contact between two robots is a collision for both.
+///
+/// `map` is a built-in name, a path or an `rlnn.Map` listing at least `robots` starts
+/// (`[[starts]]`); `config` and `seed` are as for `rlnn.Env`. In a step the robots move one
+/// after another in start order; one that collides goes back to its start, or, if a robot
+/// stands there, to the free start nearest it (staying where it was when none is free).
+#[pyclass(module = "rlnn", name = "Swarm")]
+pub struct PySwarm {
+    swarm: Swarm,
+    map: Map,
+}
+
+fn poses_array<'py>(
+    py: Python<'py>,
+    poses: impl Iterator<Item = Pose2>,
+) -> Bound<'py, PyArray2<f32>> {
+    let flat: Vec<f32> = poses.flat_map(|p| [p.x, p.y, p.theta]).collect();
+    let rows = flat.len() / 3;
+    PyArray2::from_owned_array(
+        py,
+        Array2::from_shape_vec((rows, 3), flat).expect("three values a pose"),
+    )
+}
+
+impl PySwarm {
+    fn observations<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let n = self.swarm.observation_len();
+        let flat: Vec<f32> = (0..self.swarm.robot_count())
+            .flat_map(|k| self.swarm.observation(k).iter().copied())
+            .collect();
+        let rows = self.swarm.robot_count();
+        PyArray2::from_owned_array(
+            py,
+            Array2::from_shape_vec((rows, n), flat).expect("one row a robot"),
+        )
+    }
+
+    fn poses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        poses_array(
+            py,
+            (0..self.swarm.robot_count()).map(|k| self.swarm.pose(k)),
+        )
+    }
+}
+
+#[pymethods]
+impl PySwarm {
+    #[new]
+    #[pyo3(signature = (map = None, robots = None, config = None, seed = None))]
+    fn new(
+        map: Option<&Bound<'_, PyAny>>,
+        robots: Option<&Bound<'_, PyAny>>,
+        config: Option<&Bound<'_, PyAny>>,
+        seed: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PySwarm> {
+        let map = map_or_paper(map)?;
+        let robots: usize = match robots {
+            Some(r) if !r.is_none() => arrays::integer(r, "robots", |v| {
+                crate::errors::argument_error(format!("robots must be a positive integer, got {v}"))
+            })?,
+            _ => 2,
+        };
+        let config = env_config(config)?;
+        let seed = seed.map(seed_value).transpose()?;
+        guarded(|| {
+            let mut swarm = Swarm::new(&map, &config, robots).or_raise()?;
+            swarm.reset(seed);
+            Ok(PySwarm { swarm, map })
+        })
+    }
+
+    /// Put every robot at its start and the movers where the map places them; a seed reseeds
+    /// the sensor noise and the movers' random walks. Returns the observations, float32
+    /// `(robots, sensors)`.
+    #[pyo3(signature = (seed = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let seed = seed.map(seed_value).transpose()?;
+        guarded(|| {
+            self.swarm.reset(seed);
+            Ok(())
+        })?;
+        Ok(self.observations(py))
+    }
+
+    /// Step every robot with its action (`actions`: one integer 0..=4 per robot). Returns
+    /// `(obs, rewards, collided, info)`: float32 `(robots, sensors)`, float32 and bool
+    /// `(robots,)`; `info` holds `robot_collision` and `terminated` (bool `(robots,)`),
+    /// `pose` (float32 `(robots, 3)`), `steps`, and on a map with movers `mover_positions`.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let actions: Vec<usize> = arrays::actions(actions, self.swarm.robot_count())?
+            .into_iter()
+            .map(Action::index)
+            .collect();
+        let swarm: &mut Swarm = &mut self.swarm; // a plain &mut is Send, for the detached work
+        let outcomes =
+            detach_guarded(py, || swarm.step(&actions).map(|o| o.to_vec()))?.or_raise()?;
+        let rewards: Vec<f32> = outcomes.iter().map(|o| o.reward).collect();
+        let collided: Vec<bool> = outcomes.iter().map(|o| o.collided).collect();
+        let info = PyDict::new(py);
+        info.set_item(
+            "robot_collision",
+            PyArray1::from_vec(py, outcomes.iter().map(|o| o.robot_collision).collect()),
+        )?;
+        info.set_item(
+            "terminated",
+            PyArray1::from_vec(py, outcomes.iter().map(|o| o.terminated).collect()),
+        )?;
+        info.set_item("pose", self.poses(py))?;
+        info.set_item("steps", self.swarm.steps())?;
+        if self.swarm.world().mover_count() > 0 {
+            let movers: Vec<[f32; 2]> = self
+                .swarm
+                .world()
+                .mover_positions()
+                .map(|(_, p)| p)
+                .collect();
+            info.set_item("mover_positions", points_array(py, &movers))?;
+        }
+        (
+            self.observations(py),
+            PyArray1::from_vec(py, rewards),
+            PyArray1::from_vec(py, collided),
+            info,
+        )
+            .into_pyobject(py)
+    }
+
+    /// Number of robots.
+    #[getter]
+    fn robots(&self) -> usize {
+        self.swarm.robot_count()
+    }
+
+    /// The current observations, float32 `(robots, sensors)` (a copy).
+    #[getter]
+    fn observation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        self.observations(py)
+    }
+
+    /// Every robot's pose, float32 `(robots, 3)`: x, y (metres), theta (radians).
+    #[getter]
+    fn pose<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        self.poses(py)
+    }
+
+    /// The starts robots return to, float32 `(starts, 3)`; robot `k`'s own is row `k`.
+    #[getter]
+    fn starts<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        poses_array(py, self.swarm.starts().iter().copied())
+    }
+
+    /// Steps since the last reset.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.swarm.steps()
+    }
+
+    /// Number of readings in one robot's observation.
+    #[getter]
+    fn observation_size(&self) -> usize {
+        self.swarm.observation_len()
+    }
+
+    /// Number of actions (5).
+    #[getter]
+    fn num_actions(&self) -> usize {
+        Action::COUNT
+    }
+
+    /// The robot body's radius in metres.
+    #[getter]
+    fn robot_radius(&self) -> f32 {
+        self.swarm.config().robot.radius()
+    }
+
+    /// The env settings in force, as a dict (`robot`, `sensors`, `reward`, `on_collision`).
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        serialize_to_py(py, self.swarm.config())
+    }
+
+    /// The map.
+    #[getter]
+    fn map(&self) -> PyMap {
+        PyMap {
+            inner: self.map.clone(),
+        }
+    }
+
+    /// Robot `k`'s distances in metres along each sensor ray, without noise.
+    fn sensor_distances<'py>(
+        &mut self,
+        py: Python<'py>,
+        k: usize,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        self.check_robot(k)?;
+        Ok(PyArray1::from_vec(py, self.swarm.sensor_distances(k)))
+    }
+
+    /// Teleport robot `k` to `(x, y, theta)` if its body fits there; returns whether it moved.
+    fn set_pose(&mut self, k: usize, x: f32, y: f32, theta: f32) -> PyResult<bool> {
+        self.check_robot(k)?;
+        guarded(|| Ok(self.swarm.set_pose(k, Pose2::new(x, y, theta))))
+    }
+
+    /// The indices in `map.obstacles` of the moving obstacles.
+    #[getter]
+    fn mover_indices(&self) -> Vec<usize> {
+        self.swarm
+            .world()
+            .mover_positions()
+            .map(|(i, _)| i)
+            .collect()
+    }
+
+    /// Where each moving obstacle is now, float32 `(movers, 2)`.
+    fn mover_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let movers: Vec<[f32; 2]> = self
+            .swarm
+            .world()
+            .mover_positions()
+            .map(|(_, p)| p)
+            .collect();
+        points_array(py, &movers)
+    }
+
+    /// Where the map places each moving obstacle, float32 `(movers, 2)`.
+    #[getter]
+    fn mover_origins<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        points_array(py, &mover_origins(&self.map))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Swarm(map={:?}, robots={}, steps={})",
+            self.map.name,
+            self.swarm.robot_count(),
+            self.swarm.steps()
+        )
+    }
+}
+
+impl PySwarm {
+    fn check_robot(&self, k: usize) -> PyResult<()> {
+        if k >= self.swarm.robot_count() {
+            return Err(pyo3::exceptions::PyIndexError::new_err(format!(
+                "robot {k} out of range: this swarm has {} robots",
+                self.swarm.robot_count()
+            )));
+        }
+        Ok(())
+    }
+}

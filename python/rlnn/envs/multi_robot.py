@@ -1,0 +1,159 @@
+"""Several robots in one world as a PettingZoo ``ParallelEnv`` (issue 16).
+
+Each robot is an agent, ``robot_0`` to ``robot_{N-1}``: it observes its own IR readings, acts
+with one of the paper's five actions, and is rewarded by eq. 5. The robots sense each other, and
+a contact between two is a collision for both. One step of every robot is one call into Rust,
+with the GIL released (:class:`rlnn.Swarm`).
+
+PettingZoo is the optional extra ``rlnn[multi]``: single-robot users never need it, and it
+brings nothing rlnn's own code uses.
+
+    from rlnn.envs import MultiRobotEnv
+    env = MultiRobotEnv(map="swarm", robots=4, seed=0)
+    obs, infos = env.reset(seed=0)
+    obs, rewards, terminations, truncations, infos = env.step({a: 0 for a in env.agents})
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+
+from rlnn import _rlnn
+
+try:
+    from pettingzoo import ParallelEnv
+except ImportError as e:  # pragma: no cover - exercised only without the extra
+    raise ImportError("rlnn.envs.MultiRobotEnv needs PettingZoo: pip install 'rlnn[multi]'") from e
+
+#: Longest trail drawn per robot, in poses.
+TRAIL_LENGTH = 200
+
+
+class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
+    """``robots`` robots on ``map`` (a built-in name, a path or an :class:`rlnn.Map` listing at
+    least that many ``[[starts]]``; default the built-in ``swarm`` hall of 8 starts).
+
+    - ``config``: None, a dict of env settings or an experiment TOML path, as for :class:`rlnn.Env`.
+    - ``seed``: the sensor-noise and mover seed until ``reset(seed=...)`` gives another.
+    - ``max_steps``: the episode's length, after which every agent is truncated (default 1000,
+      one epoch of the paper).
+    - ``render_mode``: None, ``"rgb_array"`` (frames drawing every robot, its rays and its
+      trail) or ``"human"``.
+
+    With ``on_collision = "end-episode"`` a robot that collides is terminated, and the episode
+    ends for all (the others truncated): the robots share one world, and stepping some of them
+    without the others is not a state the world has.
+    """
+
+    metadata = {"name": "rlnn_multi_robot_v0", "render_modes": ["human", "rgb_array"], "render_fps": 30, "is_parallelizable": True}
+
+    def __init__(
+        self,
+        map: Any = "swarm",
+        robots: int = 2,
+        config: Any = None,
+        seed: int | None = None,
+        max_steps: int = 1000,
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise _rlnn.ArgumentError(f"render_mode must be None, 'human' or 'rgb_array', got {render_mode!r}")
+        if isinstance(robots, bool) or not isinstance(robots, (int, np.integer)):
+            raise _rlnn.ArgumentError(f"robots must be an int, got {type(robots).__name__}")
+        if not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool) or max_steps < 1:
+            raise _rlnn.ArgumentError(f"max_steps must be a positive int, got {max_steps!r}")
+        self.core = _rlnn.Swarm(map, int(robots), config, seed)
+        self.render_mode = render_mode
+        self.max_steps = int(max_steps)
+        self.possible_agents = [f"robot_{k}" for k in range(self.core.robots)]
+        self.agents: list[str] = []
+        n = self.core.observation_size
+        self._observation_spaces = {a: spaces.Box(0.0, 1.0, (n,), np.float32) for a in self.possible_agents}
+        self._action_spaces = {a: spaces.Discrete(self.core.num_actions) for a in self.possible_agents}
+        self._steps = 0
+        self._trails: list[deque[tuple[float, float]]] = [deque(maxlen=TRAIL_LENGTH) for _ in self.possible_agents]
+        self._renderer: Any = None
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        """Every robot's readings: float32 in [0, 1], one per sensor."""
+        return self._observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Discrete:
+        """The paper's five actions."""
+        return self._action_spaces[agent]
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, npt.NDArray[np.float32]], dict[str, dict[str, Any]]]:
+        """Every robot back at its start (and the movers too); ``seed`` reseeds the noise."""
+        obs = self.core.reset(seed)
+        self.agents = list(self.possible_agents)
+        self._steps = 0
+        for trail, (x, y, _) in zip(self._trails, self.core.pose):
+            trail.clear()
+            trail.append((float(x), float(y)))
+        if self.render_mode == "human":
+            self.render()
+        return {a: obs[k] for k, a in enumerate(self.agents)}, {a: {} for a in self.agents}
+
+    def step(self, actions: dict[str, Any]) -> tuple[
+        dict[str, npt.NDArray[np.float32]], dict[str, float], dict[str, bool], dict[str, bool], dict[str, dict[str, Any]]
+    ]:
+        """One step of every robot: ``actions`` maps each live agent to its action (0..=4)."""
+        if not self.agents:
+            raise _rlnn.ArgumentError("the episode is over: call reset() before step()")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise _rlnn.ArgumentError(f"actions must hold one action per agent; missing {', '.join(missing)}")
+        obs, rewards, collided, info = self.core.step(np.array([actions[a] for a in self.agents], dtype=np.int64))
+        self._steps += 1
+        terminated = info["terminated"]
+        end = self._steps >= self.max_steps or bool(terminated.any())
+        agents = self.agents
+        poses = info["pose"]
+        for trail, (x, y, _) in zip(self._trails, poses):
+            trail.append((float(x), float(y)))
+        infos = {
+            a: {"collided": bool(collided[k]), "robot_collision": bool(info["robot_collision"][k]), "pose": tuple(float(v) for v in poses[k])}
+            for k, a in enumerate(agents)
+        }
+        out = (
+            {a: obs[k] for k, a in enumerate(agents)},
+            {a: float(rewards[k]) for k, a in enumerate(agents)},
+            {a: bool(terminated[k]) for k, a in enumerate(agents)},
+            {a: end and not bool(terminated[k]) for k, a in enumerate(agents)},
+            infos,
+        )
+        if end:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return out
+
+    def render(self) -> npt.NDArray[np.uint8] | None:
+        """A frame of every robot (``rgb_array``: uint8 ``(height, width, 3)``), or the window."""
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            from rlnn.envs.rendering import Renderer
+
+            settings = self.core.config["sensors"]
+            self._renderer = Renderer(
+                self.core.map, self.core.robot_radius, settings["angles_deg"], settings["range"], interactive=self.render_mode == "human"
+            )
+        offsets = self.core.mover_positions() - self.core.mover_origins
+        distances = [self.core.sensor_distances(k) for k in range(self.core.robots)]
+        self._renderer.draw_robots(self.core.pose, distances, [list(t) for t in self._trails], offsets)
+        if self.render_mode == "rgb_array":
+            return self._renderer.rgb()  # type: ignore[no-any-return]
+        self._renderer.show(self.metadata["render_fps"])
+        return None
+
+    def close(self) -> None:
+        """Close the render window, if any."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
