@@ -219,7 +219,11 @@ fn start_and_arena_errors() {
     let err = Map::from_toml_str(missing, "m.toml")
         .unwrap_err()
         .to_string();
-    assert!(err.contains("missing field `start`"), "{err}");
+    // Neither `[start]` nor `[[starts]]`: one line saying what a map needs.
+    assert!(
+        err.contains("start: a map needs a `[start]` pose") && !err.contains('\n'),
+        "{err}"
+    );
 }
 
 #[test]
