@@ -20,6 +20,7 @@ __all__ = [
     "DivergedError",
     "Env",
     "VecEnv",
+    "Swarm",
     "Map",
     "QNetwork",
     "QTable",

@@ -26,7 +26,7 @@ from gymnasium import spaces
 from rlnn import _rlnn
 
 try:
-    from pettingzoo import ParallelEnv
+    from pettingzoo import ParallelEnv  # type: ignore[import-untyped, unused-ignore]
 except ImportError as e:  # pragma: no cover - exercised only without the extra
     raise ImportError("rlnn.envs.MultiRobotEnv needs PettingZoo: pip install 'rlnn[multi]'") from e
 
@@ -50,7 +50,7 @@ class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
     without the others is not a state the world has.
     """
 
-    metadata = {"name": "rlnn_multi_robot_v0", "render_modes": ["human", "rgb_array"], "render_fps": 30, "is_parallelizable": True}
+    metadata: dict[str, Any] = {"name": "rlnn_multi_robot_v0", "render_modes": ["human", "rgb_array"], "render_fps": 30, "is_parallelizable": True}
 
     def __init__(
         self,
