@@ -452,3 +452,16 @@ fn compare_in_lane_groups_writes_the_table_of_its_runs_alone() {
     let out = rlnn(&["compare", "--lanes", "0", "--out", dir.to_str().unwrap()]);
     assert_usage_error(&out, &["--lanes"]);
 }
+
+#[test]
+fn map_check_counts_the_starts_and_a_crowded_start_exits_2_naming_it() {
+    let out = rlnn_ok(&["map", "check", "swarm"]);
+    assert!(out.contains("starts     8 (up to 8 robots"), "{out}");
+    let dir = tempdir("starts");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = "name = \"pair\"\n[arena]\nwidth = 6.0\nheight = 6.0\n\
+        [[starts]]\nx = 1.0\ny = 1.0\ntheta = 0.0\n[[starts]]\nx = 1.3\ny = 1.0\ntheta = 0.0\n";
+    let map = write_in(&dir, "pair.toml", text);
+    let out = rlnn(&["map", "check", map.to_str().unwrap()]);
+    assert_usage_error(&out, &["pair.toml", "starts[1]", "apart"]);
+}

@@ -61,6 +61,13 @@ pub fn check(name_or_path: &str) -> CommandResult {
         map.start.y,
         map.start.theta
     );
+    if !map.starts.is_empty() {
+        outln!(
+            "starts     {} (up to {} robots in one world)",
+            map.starts.len(),
+            map.starts.len()
+        );
+    }
     outln!(
         "obstacles  {} ({})",
         map.obstacles.len(),
