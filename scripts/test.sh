@@ -4,10 +4,18 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# The Rust tests build while dev-setup downloads and installs the Python side (pip waits on the
+# network, cargo on the cores); the extension's build then waits for cargo's lock. The examples
+# are compiled into the tests (tests/examples.rs), so their own binaries are not built.
+rust_tests=(cargo test --workspace --exclude rlnn-py --lib --bins --tests --quiet)
+echo "== cargo test --no-run (workspace default members: rlnn-core, rlnn-cli), in the background"
+"${rust_tests[@]}" --no-run &
+build=$!
 bash scripts/dev-setup.sh
+wait "$build"
 
-echo "== cargo test (workspace default members: rlnn-core, rlnn-cli)"
-cargo test --workspace --exclude rlnn-py --quiet
+echo "== cargo test"
+"${rust_tests[@]}"
 
 # Two workers: the Ray and mypy tests mostly wait, and the rest spread over the cores.
 echo "== pytest"

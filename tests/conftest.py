@@ -31,7 +31,10 @@ def interrupt_after_first_report(report: str, call: str, what: str) -> tuple[str
     output. The child must exit 3, having printed ``interrupted: <the error>``."""
     script = textwrap.dedent(
         f"""
-        import sys, rlnn
+        import signal, sys, rlnn
+        # A child of a background job starts with SIGINT ignored, and Python then installs no
+        # handler of its own: put back the one Ctrl-C reaches.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         def report(r):
             print({report}, flush=True)
         try:

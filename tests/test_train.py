@@ -201,8 +201,13 @@ def test_keyboard_interrupt_in_callback_then_resume_is_bit_identical(tmp_path: P
         if report["epoch"] == 3:
             signal.raise_signal(signal.SIGINT)
 
-    with pytest.raises(KeyboardInterrupt):
-        rlnn.train(config, out=tmp_path / "r", progress=ctrl_c_at_three)
+    # Under a background job SIGINT starts ignored, and Python installs no handler for it.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            rlnn.train(config, out=tmp_path / "r", progress=ctrl_c_at_three)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     resumed = rlnn.resume(tmp_path / "r", progress=False)
     whole = rlnn.train(config, progress=False)
     assert resumed.epochs == 6
