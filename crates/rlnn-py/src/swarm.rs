@@ -134,13 +134,7 @@ impl PySwarm {
         info.set_item("pose", self.poses(py))?;
         info.set_item("steps", self.swarm.steps())?;
         if self.swarm.world().mover_count() > 0 {
-            let movers: Vec<[f32; 2]> = self
-                .swarm
-                .world()
-                .mover_positions()
-                .map(|(_, p)| p)
-                .collect();
-            info.set_item("mover_positions", points_array(py, &movers))?;
+            info.set_item("mover_positions", self.mover_positions(py))?;
         }
         (
             self.observations(py),
