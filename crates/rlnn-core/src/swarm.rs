@@ -157,9 +157,8 @@ impl Swarm {
                 actions.len()
             )
         })?;
-        let mut chosen = Vec::with_capacity(actions.len());
         for &a in actions {
-            chosen.push(Action::from_index(a)?);
+            Action::from_index(a)?;
         }
         self.steps += 1;
         self.world.advance_movers(self.config.robot.step_seconds);
@@ -169,7 +168,8 @@ impl Swarm {
                 ..SwarmOutcome::default()
             };
         }
-        for (k, &action) in chosen.iter().enumerate() {
+        for (k, &index) in actions.iter().enumerate() {
+            let action = Action::ALL[index];
             if self.outcomes[k].collided {
                 // Hit by a robot that moved before it: it is back at a start already.
                 continue;
