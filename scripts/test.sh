@@ -7,8 +7,13 @@ cd "$(dirname "$0")/.."
 # The Rust tests build while dev-setup downloads and installs the Python side (pip waits on the
 # network, cargo on the cores); the extension's build then waits for cargo's lock. The examples
 # are compiled into the tests (tests/examples.rs), so their own binaries are not built.
-rust_tests=(cargo test --workspace --exclude rlnn-py --lib --bins --tests --quiet)
-echo "== cargo test --no-run (workspace default members: rlnn-core, rlnn-cli), in the background"
+#
+# Everything builds in the `ci` profile (Cargo.toml): the Rust tests, the extension and the CLI that
+# the Python tests drive then share one build of each dependency (crates/workspace-hack keeps their
+# features equal).
+export RLNN_CARGO_PROFILE=ci
+rust_tests=(cargo test --profile ci --workspace --exclude rlnn-py --exclude workspace-hack --lib --bins --tests --quiet)
+echo "== cargo test --profile ci --no-run (rlnn-core, rlnn-cli), in the background"
 "${rust_tests[@]}" --no-run &
 build=$!
 bash scripts/dev-setup.sh

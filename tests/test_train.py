@@ -32,11 +32,16 @@ full_epochs = [2]
 
 @lru_cache(maxsize=1)
 def cli_binary() -> Path:
-    """The `rlnn` binary of this checkout, built (or found up to date) by cargo."""
+    """The `rlnn` binary of this checkout, built (or found up to date) by cargo.
+
+    In the profile RLNN_CARGO_PROFILE names (release by default): scripts/test.sh sets `ci`, in
+    which the Rust tests have already built this binary.
+    """
     if shutil.which("cargo") is None:
         pytest.skip("cargo is not installed: cannot build the rlnn CLI to compare against")
+    profile = os.environ.get("RLNN_CARGO_PROFILE", "release")
     proc = subprocess.run(
-        ["cargo", "build", "--release", "-p", "rlnn-cli", "--message-format=json-render-diagnostics"],
+        ["cargo", "build", "--profile", profile, "-p", "rlnn-cli", "--message-format=json-render-diagnostics"],
         cwd=REPO,
         capture_output=True,
         text=True,
