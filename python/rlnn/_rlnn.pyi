@@ -291,6 +291,8 @@ def resolve_config(
     steps_per_epoch: int | None = None,
     seed: int | None = None,
     checkpoint_every: int | None = None,
+    robots: int | None = None,
+    learners: str | None = None,
 ) -> dict[str, Any]: ...
 def expand_sweep(spec: _SpecLike, out: _Path | None = None) -> list[dict[str, Any]]: ...
 def sweep_local(

@@ -63,7 +63,8 @@ class Run:
         metrics: One row per epoch as numpy columns, in ``metrics.csv``'s order: ``epoch``,
             ``collisions``, ``reward``, ``mean_td_loss``, ``temperature``, ``forward_share``,
             ``longest_free_steps``, ``coverage``, ``steps`` (counts int64, the rest float32: the
-            core's own types).
+            core's own types). A run of several robots sums them over the robots and adds
+            ``robot_collisions``, as its ``metrics.csv`` does.
         trajectories: The recorded trajectories (see ``config["trajectories"]``).
         model: The trained learner: a :class:`~rlnn.QNetwork` (``algo="rlnn"``) or a
             :class:`~rlnn.QTable` (``algo="tabular"``).
@@ -71,6 +72,9 @@ class Run:
             for a loaded run that did not finish).
         dir: The run folder, if the run wrote one.
         wall_seconds: Wall time of each epoch (apart from ``metrics``, which is deterministic).
+        robots: A run of several robots: one row per robot per epoch as numpy columns, as its
+            ``robots.csv`` holds them (``epoch``, ``robot``, ``collisions``,
+            ``robot_collisions``, ``reward``, ...); None for one robot.
     """
 
     config: dict[str, Any]
@@ -80,6 +84,7 @@ class Run:
     summary: dict[str, Any] = field(default_factory=dict)
     dir: Path | None = None
     wall_seconds: npt.NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    robots: dict[str, npt.NDArray[Any]] | None = None
 
     @property
     def epochs(self) -> int:
@@ -114,6 +119,7 @@ def _from_native(raw: dict[str, Any]) -> Run:
         summary=raw["summary"] if raw["summary"] is not None else {},
         dir=Path(raw["dir"]) if raw["dir"] is not None else None,
         wall_seconds=raw["wall_seconds"],
+        robots=raw["robots"],
     )
 
 
@@ -153,6 +159,8 @@ def train(
     steps_per_epoch: int | None = None,
     seed: int | None = None,
     checkpoint_every: int | None = None,
+    robots: int | None = None,
+    learners: Literal["shared", "independent"] | None = None,
     out: str | os.PathLike[str] | None = None,
     overwrite: bool = False,
     progress: bool | ProgressCallback = True,
@@ -168,6 +176,10 @@ def train(
         steps_per_epoch: Steps per epoch (overrides the config; the paper's is 1000).
         seed: Seed of every random stream of the run (overrides the config).
         checkpoint_every: Write the run folder every this many epochs (0: only at the end).
+        robots: Robots in one world, each at its own ``[[starts]]`` pose of the map (overrides
+            ``config["env"]["robots"]``; e.g. ``map="swarm"``, which has 8).
+        learners: With several robots, ``"shared"`` (one learner fed by every robot, the
+            default) or ``"independent"`` (one per robot); overrides ``config["learners"]``.
         out: A run folder to write (``config.toml``, ``metrics.csv``, ``model.safetensors``,
             ``checkpoint.bin``, ...); None keeps everything in memory.
         overwrite: Replace an earlier run in ``out`` (otherwise that raises ``ArgumentError``).
@@ -182,7 +194,8 @@ def train(
         KeyboardInterrupt: Ctrl-C; the run folder keeps the last finished epoch.
     """
     overrides: dict[str, Any] = dict(
-        map=map, algo=algo, epochs=epochs, steps_per_epoch=steps_per_epoch, seed=seed, checkpoint_every=checkpoint_every
+        map=map, algo=algo, epochs=epochs, steps_per_epoch=steps_per_epoch, seed=seed,
+        checkpoint_every=checkpoint_every, robots=robots, learners=learners,
     )
     # Resolved (read, overridden and validated) once, as the CLI does, then trained as resolved.
     resolved = _rlnn.resolve_config(config, **overrides)

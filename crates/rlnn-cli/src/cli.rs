@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use clap::builder::PossibleValuesParser;
 use clap::{Arg, ArgMatches, Args, FromArgMatches, Parser, Subcommand};
-use rlnn_core::experiment::{Algo, OptionKind, SWEEP_OPTIONS};
+use rlnn_core::experiment::{Algo, Learners, OptionKind, SWEEP_OPTIONS};
 
 /// Reinforcement-learning neural network for mobile-robot obstacle avoidance.
 #[derive(Debug, Parser)]
@@ -110,6 +110,14 @@ pub struct RunArgs {
     /// Checkpoint every K epochs (overrides the config's).
     #[arg(long)]
     pub checkpoint_every: Option<usize>,
+    /// Robots in one world, each at its own `[[starts]]` pose of the map (overrides env.robots;
+    /// e.g. `--map swarm`, which has 8).
+    #[arg(long)]
+    pub robots: Option<usize>,
+    /// With several robots: one learner fed by all (shared) or one per robot (overrides the
+    /// config's learners).
+    #[arg(long, value_enum)]
+    pub learners: Option<Learners>,
     /// Replace an earlier run in the output folder.
     #[arg(long)]
     pub overwrite: bool,
@@ -132,7 +140,7 @@ pub struct TrainArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Continue the run in DIR from its last checkpoint (takes no other settings).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["config", "map", "epochs", "steps_per_epoch", "checkpoint_every", "algo", "seed", "out"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["config", "map", "epochs", "steps_per_epoch", "checkpoint_every", "robots", "learners", "algo", "seed", "out"])]
     pub resume: Option<PathBuf>,
 }
 

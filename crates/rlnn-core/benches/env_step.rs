@@ -50,6 +50,7 @@ fn lattice_map(count: usize) -> Map {
             wall_thickness: 0.1,
         },
         start: Pose2::new(0.7, 0.7, 0.8),
+        starts: Vec::new(),
         obstacles,
     };
     map.validate(&map.name, 0.25).expect("lattice map is valid");

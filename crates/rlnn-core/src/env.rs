@@ -100,7 +100,7 @@ pub enum CollisionResponse {
 }
 
 /// Everything about the simulated robot and its rewards.
-#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EnvConfig {
     /// Body and drive.
@@ -111,11 +111,35 @@ pub struct EnvConfig {
     pub reward: RewardConfig,
     /// Response to a collision.
     pub on_collision: CollisionResponse,
+    /// Robots in the world, each at its own start of the map's `[[starts]]` (a training run's
+    /// count; an [`Env`] holds one, a [`crate::swarm::Swarm`] several). Left out of the
+    /// resolved config at 1, so one-robot run folders read as before it existed.
+    #[serde(skip_serializing_if = "is_one")]
+    pub robots: usize,
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        EnvConfig {
+            robot: RobotConfig::default(),
+            sensors: SensorConfig::default(),
+            reward: RewardConfig::default(),
+            on_collision: CollisionResponse::default(),
+            robots: 1,
+        }
+    }
 }
 
 impl EnvConfig {
     /// Check every value; errors name the key under `prefix` (normally `env`).
     pub fn validate(&self, prefix: &str) -> Result<()> {
+        refuse_if(self.robots == 0, format!("{prefix}.robots"), || {
+            "must be at least 1, got 0"
+        })?;
         self.robot.validate(&format!("{prefix}.robot"))?;
         self.sensors.validate(&format!("{prefix}.sensors"))?;
         for (key, v) in self.reward.entries() {
@@ -173,6 +197,13 @@ impl Env {
     /// The env of `map` with `config`; validates both (the start pose against this robot's size).
     pub fn new(map: &Map, config: &EnvConfig) -> Result<Env> {
         config.validate("env")?;
+        refuse_if(config.robots != 1, "env.robots", || {
+            format!(
+                "an Env holds one robot, got {}; several robots share a world in a Swarm \
+                 (rlnn.Swarm, rlnn.envs.MultiRobotEnv)",
+                config.robots
+            )
+        })?;
         Env::with_valid_config(map, config)
     }
 

@@ -202,6 +202,11 @@ impl Swarm {
         Ok(&self.outcomes)
     }
 
+    /// What the last [`Swarm::step`] did to each robot.
+    pub fn outcomes(&self) -> &[SwarmOutcome] {
+        &self.outcomes
+    }
+
     /// Robot `k`'s current readings, in [0, 1].
     pub fn observation(&self, k: usize) -> &[Real] {
         &self.robots[k].observation

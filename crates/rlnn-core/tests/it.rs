@@ -32,5 +32,6 @@ mod rewards;
 mod robust_rlnn;
 mod sensing;
 mod swarm;
+mod swarm_training;
 mod sweep;
 mod tabular;

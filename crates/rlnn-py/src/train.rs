@@ -10,8 +10,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
-    self, Algo, EpochMetrics, EpochTiming, ExperimentConfig, Learner, Observer, Overrides,
-    RunOptions, RunOutput, SavedRun, Summary, Trajectory, ValidConfig,
+    self, Algo, EpochMetrics, EpochTiming, ExperimentConfig, Learner, Learners, Observer,
+    Overrides, RobotEpochMetrics, RunOptions, RunOutput, SavedRun, Summary, Trajectory,
+    ValidConfig,
 };
 
 use crate::columns::columns;
@@ -101,6 +102,7 @@ fn run_detached(
 struct RunParts<'a> {
     config: &'a ValidConfig,
     metrics: &'a [EpochMetrics],
+    robots: &'a [RobotEpochMetrics],
     timing: &'a [EpochTiming],
     trajectories: &'a [Trajectory],
     summary: Option<&'a Summary>,
@@ -115,7 +117,22 @@ fn run_dict<'py>(
     let d = PyDict::new(py);
     d.set_item("config", serialize_to_py(py, run.config)?)?;
     // The core's own types, so values are bit-identical to the CLI's files.
-    d.set_item("metrics", columns(py, run.metrics)?)?;
+    let metrics = columns(py, run.metrics)?;
+    if !run.robots.is_empty() {
+        // As metrics.csv's last column: each epoch's robot-robot collisions over the robots.
+        let per_epoch = run.metrics.iter().map(|m| {
+            run.robots
+                .iter()
+                .filter(|r| r.epoch == m.epoch)
+                .map(|r| r.robot_collisions as i64)
+                .sum::<i64>()
+        });
+        metrics.set_item("robot_collisions", PyArray1::from_iter(py, per_epoch))?;
+        d.set_item("robots", columns(py, run.robots)?)?;
+    } else {
+        d.set_item("robots", py.None())?;
+    }
+    d.set_item("metrics", metrics)?;
     d.set_item(
         "wall_seconds",
         PyArray1::from_iter(py, run.timing.iter().map(|t| t.wall_seconds)),
@@ -134,6 +151,7 @@ fn output_dict(py: Python<'_>, output: RunOutput) -> PyResult<Bound<'_, PyDict>>
     let parts = RunParts {
         config: &output.config,
         metrics: &output.metrics,
+        robots: &output.robots,
         timing: &output.timing,
         trajectories: &output.trajectories,
         summary: Some(&output.summary),
@@ -186,9 +204,23 @@ pub fn resume(py: Python<'_>, dir: PathBuf, callback: Option<Py<PyAny>>) -> PyRe
     })
 }
 
+/// The learners of their config name; any other name is a `ConfigError` naming `learners`.
+fn learners_of(name: &str) -> PyResult<Learners> {
+    [Learners::Shared, Learners::Independent]
+        .into_iter()
+        .find(|l| l.name() == name)
+        .ok_or_else(|| {
+            CoreError(Error::config(
+                "learners",
+                format!("must be \"shared\" or \"independent\", got {name:?}"),
+            ))
+            .into()
+        })
+}
+
 /// The resolved config of `config` and the overrides, as a dict, without training.
 #[pyfunction]
-#[pyo3(signature = (config = None, *, map = None, algo = None, epochs = None, steps_per_epoch = None, seed = None, checkpoint_every = None))]
+#[pyo3(signature = (config = None, *, map = None, algo = None, epochs = None, steps_per_epoch = None, seed = None, checkpoint_every = None, robots = None, learners = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn resolve_config<'py>(
     py: Python<'py>,
@@ -199,6 +231,8 @@ pub fn resolve_config<'py>(
     steps_per_epoch: Option<&Bound<'_, PyAny>>,
     seed: Option<&Bound<'_, PyAny>>,
     checkpoint_every: Option<&Bound<'_, PyAny>>,
+    robots: Option<&Bound<'_, PyAny>>,
+    learners: Option<String>,
 ) -> PyResult<Bound<'py, PyAny>> {
     // The keyword overrides, as the CLI's flags (`rlnn.train` passes its own through here).
     let overrides = Overrides {
@@ -210,6 +244,8 @@ pub fn resolve_config<'py>(
         steps_per_epoch: count(steps_per_epoch, "steps_per_epoch")?,
         seed: count(seed, "seed")?,
         checkpoint_every: count(checkpoint_every, "checkpoint_every")?,
+        robots: count(robots, "env.robots")?,
+        learners: learners.map(|name| learners_of(&name)).transpose()?,
     };
     let config = resolve(config, overrides)?;
     serialize_to_py(py, &config)
@@ -224,6 +260,7 @@ pub fn load_run(py: Python<'_>, dir: PathBuf) -> PyResult<Py<PyDict>> {
     let parts = RunParts {
         config: &run.config,
         metrics: &run.metrics,
+        robots: &run.robots,
         timing: &run.timing,
         trajectories: &run.trajectories,
         summary: run.summary.as_ref(),

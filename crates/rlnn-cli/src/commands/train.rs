@@ -26,6 +26,8 @@ pub(super) fn resolve_config(
         steps_per_epoch: args.steps_per_epoch,
         seed,
         checkpoint_every: args.checkpoint_every,
+        robots: args.robots,
+        learners: args.learners,
     };
     let config = overrides.resolve(args.config.as_deref())?;
     let map = config.load_map()?;

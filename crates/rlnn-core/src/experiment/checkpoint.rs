@@ -10,7 +10,8 @@
 //! field; their learners lack this build's keys, and they are refused with a message saying so.
 //! Version 4 appends the moving obstacles' state ([`TrainerState::movers`]), the payload's last
 //! field: a version-3 payload reads as a version-4 one whose movers are `None` (postcard's one
-//! zero byte), so version-3 checkpoints still resume.
+//! zero byte), so version-3 checkpoints still resume. Version 5 appends several robots' state
+//! ([`TrainerState::robots`]) after it, read from older payloads as `None` in the same way.
 
 use std::io::Write;
 use std::path::Path;
@@ -23,7 +24,7 @@ use crate::hash::fnv1a_words;
 use crate::{Error, Result};
 
 const MAGIC: &[u8; 8] = b"RLNNCKPT";
-const VERSION: u32 = 4;
+const VERSION: u32 = 5;
 const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
 #[derive(Deserialize)]
@@ -118,7 +119,7 @@ pub fn load_checkpoint(path: &Path) -> Result<(ValidConfig, TrainerState)> {
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
     match version {
-        3 | VERSION => {}
+        3 | 4 | VERSION => {}
         1 | 2 => {
             return Err(Error::bad_file(
                 path,
@@ -151,9 +152,10 @@ pub fn load_checkpoint(path: &Path) -> Result<(ValidConfig, TrainerState)> {
     if payload_checksum(body) != sum {
         return Err(bad("corrupted checkpoint: checksum mismatch"));
     }
+    // Each field appended since (one `Option` each) reads as `None`: postcard's zero byte.
     let upgraded;
-    let body = if version == 3 {
-        upgraded = [body, &[0u8]].concat();
+    let body = if version < VERSION {
+        upgraded = [body, &vec![0u8; (VERSION - version) as usize]].concat();
         &upgraded[..]
     } else {
         body

@@ -55,6 +55,33 @@ impl FromStr for Algo {
     }
 }
 
+/// Who learns in a run of several robots (`env.robots > 1`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum Learners {
+    /// One learner (one Q-network or table, one replay buffer) fed by every robot's
+    /// transitions: parameter sharing, the common choice for homogeneous robots.
+    #[default]
+    Shared,
+    /// One learner per robot, each fed by its own robot only.
+    Independent,
+}
+
+impl Learners {
+    /// The lowercase name used in configs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Learners::Shared => "shared",
+            Learners::Independent => "independent",
+        }
+    }
+}
+
+fn is_shared(l: &Learners) -> bool {
+    *l == Learners::Shared
+}
+
 /// Which trajectories a run records (paper Figure 7).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -110,6 +137,10 @@ pub struct ExperimentConfig {
     pub random_map_each_epoch: bool,
     /// The generator of those maps.
     pub generator: MapGenerator,
+    /// With several robots: one learner for all of them or one each. Left out of the resolved
+    /// config at its default.
+    #[serde(skip_serializing_if = "is_shared")]
+    pub learners: Learners,
 }
 
 impl Default for ExperimentConfig {
@@ -129,6 +160,7 @@ impl Default for ExperimentConfig {
             trajectories: TrajectoryConfig::default(),
             random_map_each_epoch: false,
             generator: MapGenerator::default(),
+            learners: Learners::default(),
         }
     }
 }
@@ -174,6 +206,12 @@ impl ExperimentConfig {
                 continue;
             }
             if trimmed.starts_with('[') {
+                if table.is_empty() {
+                    // The last top-level key is behind: the optional top-level keys go here.
+                    for (key, example, doc) in optional_in("") {
+                        out.push_str(&format!("# {doc}\n# {key} = {example}\n"));
+                    }
+                }
                 table = trimmed.trim_matches(|c| c == '[' || c == ']').to_string();
                 out.push('\n');
                 if let Some(doc) = key_doc(&table) {
@@ -181,10 +219,7 @@ impl ExperimentConfig {
                 }
                 out.push_str(line);
                 out.push('\n');
-                for (key, example, doc) in OPTIONAL_KEYS
-                    .iter()
-                    .filter(|(k, _, _)| k.rsplit_once('.').map(|(t, _)| t) == Some(table.as_str()))
-                {
+                for (key, example, doc) in optional_in(&table) {
                     let name = key.rsplit_once('.').map_or(*key, |(_, n)| n);
                     out.push_str(&format!("# {doc}\n# {name} = {example}\n"));
                 }
@@ -251,6 +286,17 @@ impl ExperimentConfig {
                 )
             },
         )?;
+        refuse_if(
+            self.random_map_each_epoch && self.env.robots > 1,
+            "env.robots",
+            || {
+                format!(
+                    "a generated map has one start, so random_map_each_epoch trains one robot, \
+                     got {}; train several on a map with `[[starts]]` (rlnn maps: swarm)",
+                    self.env.robots
+                )
+            },
+        )?;
         if self.random_map_each_epoch {
             // The generator must be able to build maps for this robot: try the first one.
             self.map_of_epoch(1)?;
@@ -268,10 +314,21 @@ impl ExperimentConfig {
         random_map_of_epoch(&self.generator, self.env.robot.radius(), self.seed, epoch)
     }
 
-    /// The map this config names, loaded and validated for its robot.
+    /// The map this config names, loaded and validated for its robot and with a start for
+    /// each of `env.robots`.
     pub fn load_map(&self) -> Result<Map> {
         let map = Map::resolve(&self.map)?;
         map.validate(&self.map, self.env.robot.radius())?;
+        let starts = map.robot_starts().len();
+        refuse_if(self.env.robots > starts, "env.robots", || {
+            format!(
+                "the map `{}` has {starts} start{}, so it holds at most that many robots, got {}; \
+                 list one `[[starts]]` pose per robot in the map (rlnn maps: swarm has 8)",
+                self.map,
+                if starts == 1 { "" } else { "s" },
+                self.env.robots
+            )
+        })?;
         Ok(map)
     }
 }
@@ -325,6 +382,13 @@ impl TryFrom<ExperimentConfig> for ValidConfig {
     }
 }
 
+/// The keys of [`OPTIONAL_KEYS`] directly in `table` ("" for the top level).
+fn optional_in(table: &str) -> impl Iterator<Item = &'static (&'static str, &'static str, &'static str)> + '_ {
+    OPTIONAL_KEYS
+        .iter()
+        .filter(move |(k, _, _)| k.rsplit_once('.').map_or("", |(t, _)| t) == table)
+}
+
 /// Keys that are absent by default, with an example value and their doc (`rlnn config` prints
 /// them commented out).
 pub const OPTIONAL_KEYS: &[(&str, &str, &str)] = &[
@@ -332,6 +396,16 @@ pub const OPTIONAL_KEYS: &[(&str, &str, &str)] = &[
         "tabular.bin_edges",
         "[0.33, 0.66]",
         "Inner bin edges in (0, 1), bins - 1 increasing values (absent: evenly spaced).",
+    ),
+    (
+        "learners",
+        "\"independent\"",
+        "With several robots: \"shared\" (one learner fed by all, absent: the default) or \"independent\" (one each).",
+    ),
+    (
+        "env.robots",
+        "4",
+        "Robots in one world, each at its own [[starts]] pose of the map (absent: 1).",
     ),
     (
         "env.reward.right_forward",

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use super::config::{ExperimentConfig, ValidConfig};
 use super::learner::Learner;
-use super::metrics::{EpochMetrics, EpochTiming, TIMING_CSV_HEADER};
+use super::metrics::{EpochMetrics, EpochTiming, RobotEpochMetrics, TIMING_CSV_HEADER};
 use super::model::{load_model, load_model_file};
 use super::run::{Summary, files};
 use super::trajectory::{TRAJECTORY_CSV_HEADER, Trajectory, TrajectoryKind, TrajectoryPoint};
@@ -21,6 +21,8 @@ pub struct SavedRun {
     pub learner: Learner,
     /// One row per finished epoch (`metrics.csv`).
     pub metrics: Vec<EpochMetrics>,
+    /// One row per robot per finished epoch (`robots.csv`; empty for one robot).
+    pub robots: Vec<RobotEpochMetrics>,
     /// Wall time per epoch (`timing.csv`; empty if the file is absent).
     pub timing: Vec<EpochTiming>,
     /// Recorded trajectories (`trajectories.csv`; none if the file is absent).
@@ -77,9 +79,27 @@ pub fn load_learner(path: &Path) -> Result<Learner> {
 pub fn load_run(dir: &Path) -> Result<SavedRun> {
     let (config, learner) = load_run_model(dir)?;
     let metrics_path = dir.join(files::METRICS);
-    let metrics = rows(&metrics_path, EpochMetrics::CSV_HEADER, |row| {
-        EpochMetrics::from_csv_row(row)
-    })?;
+    let several = config.env.robots > 1;
+    let metrics = if several {
+        // The summed rows, then robot_collisions (which robots.csv holds robot by robot).
+        let header = format!("{},robot_collisions", EpochMetrics::CSV_HEADER);
+        rows(&metrics_path, &header, |row| {
+            EpochMetrics::from_csv_row(row.trim_end().rsplit_once(',')?.0)
+        })?
+    } else {
+        rows(&metrics_path, EpochMetrics::CSV_HEADER, |row| {
+            EpochMetrics::from_csv_row(row)
+        })?
+    };
+    let robots = if several {
+        rows(
+            &dir.join(files::ROBOTS),
+            RobotEpochMetrics::CSV_HEADER,
+            RobotEpochMetrics::from_csv_row,
+        )?
+    } else {
+        Vec::new()
+    };
     let timing_path = dir.join(files::TIMING);
     let timing = if timing_path.exists() {
         rows(&timing_path, TIMING_CSV_HEADER, |row| {
@@ -111,6 +131,7 @@ pub fn load_run(dir: &Path) -> Result<SavedRun> {
         config,
         learner,
         metrics,
+        robots,
         timing,
         trajectories,
         summary,

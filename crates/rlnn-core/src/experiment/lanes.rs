@@ -21,7 +21,7 @@ use crate::{Error, Real, Result};
 /// Whether runs of `config` can share a lane group: RLNN runs on plain SGD without double
 /// Q-learning ([`RlnnAgent::fits_lanes`]). Others train one at a time.
 pub fn fits_lanes(config: &ValidConfig) -> bool {
-    config.algo == Algo::Rlnn && RlnnAgent::fits_lanes(&config.rlnn)
+    config.algo == Algo::Rlnn && config.env.robots == 1 && RlnnAgent::fits_lanes(&config.rlnn)
 }
 
 /// The key that lanes of one group share: the config but its seed.
@@ -75,7 +75,7 @@ pub fn check_lanes(trainers: &[Trainer]) -> Result<()> {
     };
     if !fits_lanes(first.config()) {
         return Err(Error::InvalidArgument(
-            "lane groups train RLNN runs on plain SGD without double Q-learning".into(),
+            "lane groups train one-robot RLNN runs on plain SGD without double Q-learning".into(),
         ));
     }
     let key = lane_key(first.config());

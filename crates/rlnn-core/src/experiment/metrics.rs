@@ -83,6 +83,104 @@ pub fn metrics_csv(rows: &[EpochMetrics]) -> String {
     out
 }
 
+/// `metrics.csv` of a run of several robots: the summed rows, and after their columns
+/// `robot_collisions`, each epoch's robot-robot collisions summed over `robots` (a contact of two
+/// robots counts once for each).
+pub fn swarm_metrics_csv(rows: &[EpochMetrics], robots: &[RobotEpochMetrics]) -> String {
+    let mut out = String::with_capacity(72 * (rows.len() + 1));
+    let _ = writeln!(out, "{},robot_collisions", EpochMetrics::CSV_HEADER);
+    for row in rows {
+        let robot_collisions: u32 = robots
+            .iter()
+            .filter(|r| r.epoch == row.epoch)
+            .map(|r| r.robot_collisions)
+            .sum();
+        let _ = writeln!(out, "{},{robot_collisions}", row.csv_row());
+    }
+    out
+}
+
+/// One robot's share of an epoch of a run of several robots (a row of `robots.csv`). The
+/// summed row of `metrics.csv` adds these up: collisions, robot collisions, reward and steps
+/// summed, shares and the loss weighted by steps, the longest stretch the longest of any robot,
+/// coverage the share of free cells any robot visited.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RobotEpochMetrics {
+    /// 1-based epoch.
+    pub epoch: usize,
+    /// 0-based robot: its start is the map's `starts[robot]`.
+    pub robot: usize,
+    /// Collisions with walls, obstacles and robots.
+    pub collisions: u32,
+    /// Of those, collisions with another robot.
+    pub robot_collisions: u32,
+    /// Total reward.
+    pub reward: Real,
+    /// Mean TD loss of the updates made on this robot's transitions.
+    pub mean_td_loss: Real,
+    /// Share of the three forward actions among its actions.
+    pub forward_share: Real,
+    /// Its longest stretch of steps without a collision.
+    pub longest_free_steps: u32,
+    /// Share of the map's free cells its centre visited.
+    pub coverage: Real,
+    /// Its steps in the epoch.
+    pub steps: u32,
+}
+
+impl RobotEpochMetrics {
+    /// The CSV header of `robots.csv`.
+    pub const CSV_HEADER: &'static str = "epoch,robot,collisions,robot_collisions,reward,mean_td_loss,forward_share,longest_free_steps,coverage,steps";
+
+    /// One CSV row, floats in shortest round-trip form.
+    pub fn csv_row(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{},{},{}",
+            self.epoch,
+            self.robot,
+            self.collisions,
+            self.robot_collisions,
+            self.reward,
+            self.mean_td_loss,
+            self.forward_share,
+            self.longest_free_steps,
+            self.coverage,
+            self.steps
+        )
+    }
+
+    /// Parse a row written by [`RobotEpochMetrics::csv_row`] back, exactly; `None` if it is
+    /// not one.
+    pub fn from_csv_row(row: &str) -> Option<RobotEpochMetrics> {
+        let mut f = row.trim_end().split(',');
+        let mut next = || f.next();
+        let m = RobotEpochMetrics {
+            epoch: next()?.parse().ok()?,
+            robot: next()?.parse().ok()?,
+            collisions: next()?.parse().ok()?,
+            robot_collisions: next()?.parse().ok()?,
+            reward: next()?.parse().ok()?,
+            mean_td_loss: next()?.parse().ok()?,
+            forward_share: next()?.parse().ok()?,
+            longest_free_steps: next()?.parse().ok()?,
+            coverage: next()?.parse().ok()?,
+            steps: next()?.parse().ok()?,
+        };
+        next().is_none().then_some(m)
+    }
+}
+
+/// `robots.csv`: every robot's row of every epoch.
+pub fn robots_csv(rows: &[RobotEpochMetrics]) -> String {
+    let mut out = String::with_capacity(80 * (rows.len() + 1));
+    out.push_str(RobotEpochMetrics::CSV_HEADER);
+    out.push('\n');
+    for row in rows {
+        let _ = writeln!(out, "{}", row.csv_row());
+    }
+    out
+}
+
 /// Wall-clock cost of one epoch: varies from run to run, so it lives in `timing.csv`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EpochTiming {
@@ -129,6 +227,21 @@ impl EpochAccumulator {
             self.stretch += 1;
             self.longest = self.longest.max(self.stretch);
         }
+    }
+
+    /// The sums of several robots' epochs (in robot order): counts and sums added, the longest
+    /// stretch the longest of any.
+    pub fn merged(parts: &[EpochAccumulator]) -> EpochAccumulator {
+        let mut all = EpochAccumulator::default();
+        for p in parts {
+            all.collisions += p.collisions;
+            all.reward += p.reward;
+            all.loss_sum += p.loss_sum;
+            all.forward += p.forward;
+            all.steps += p.steps;
+            all.longest = all.longest.max(p.longest);
+        }
+        all
     }
 
     pub fn finish(&self, epoch: usize, temperature: Real, coverage: Real) -> EpochMetrics {

@@ -24,22 +24,29 @@ pub use compare::{
     write_compare_table,
 };
 pub use config::{
-    Algo, ExperimentConfig, KEY_DOCS, OPTIONAL_KEYS, TrajectoryConfig, ValidConfig, key_doc,
+    Algo, ExperimentConfig, KEY_DOCS, Learners, OPTIONAL_KEYS, TrajectoryConfig, ValidConfig,
+    key_doc,
 };
 pub use coverage::CoverageGrid;
 pub use eval::{EvalResult, evaluate};
 pub use folder::{SavedRun, load_learner, load_run, load_run_model};
 pub use lanes::{check_lanes, fits_lanes, lane_key};
 pub use learner::Learner;
-pub use metrics::{EpochMetrics, EpochTiming, TIMING_CSV_HEADER, metrics_csv, timing_csv};
+pub use metrics::{
+    EpochMetrics, EpochTiming, RobotEpochMetrics, TIMING_CSV_HEADER, metrics_csv, robots_csv,
+    swarm_metrics_csv, timing_csv,
+};
 pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file, model_bytes};
 pub use overrides::Overrides;
 pub use run::{
     LaneRun, RunOptions, RunOutput, Summary, WindowMeans, drive_lanes, files, reopen_run, resume,
     start_run, train,
 };
-pub use runner::{EpochReport, Observer, Silent, Trainer, TrainerState};
-pub use seeding::{AGENT_STREAM, ENV_STREAM, MAP_STREAM, random_map_of_epoch, stream_seed};
+pub use runner::{EpochReport, Observer, RobotsState, Silent, Trainer, TrainerState};
+pub use seeding::{
+    AGENT_STREAM, ENV_STREAM, MAP_STREAM, ROBOT_AGENT_STREAM_BASE, random_map_of_epoch,
+    robot_agent_seed, stream_seed,
+};
 pub use sweep::{
     Axis, BackendOption, MAX_TRIALS, OptionKind, SWEEP_OPTIONS, SilentSweep, SweepObserver,
     SweepOptions, SweepReport, SweepSpec, TABLE_METRICS, Trial, TrialRun, TrialStatus,

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use super::config::{Algo, ExperimentConfig, ValidConfig};
+use super::config::{Algo, ExperimentConfig, Learners, ValidConfig};
 use crate::{Error, Result};
 
 /// Values that replace their keys of a config (`None`: keep the config's).
@@ -21,6 +21,10 @@ pub struct Overrides {
     pub seed: Option<u64>,
     /// `checkpoint_every`.
     pub checkpoint_every: Option<usize>,
+    /// `env.robots`.
+    pub robots: Option<usize>,
+    /// `learners`.
+    pub learners: Option<Learners>,
 }
 
 impl Overrides {
@@ -33,6 +37,8 @@ impl Overrides {
             ("steps_per_epoch", self.steps_per_epoch.is_some()),
             ("seed", self.seed.is_some()),
             ("checkpoint_every", self.checkpoint_every.is_some()),
+            ("env.robots", self.robots.is_some()),
+            ("learners", self.learners.is_some()),
         ]
         .into_iter()
         .filter_map(|(key, set)| set.then_some(key))
@@ -51,6 +57,8 @@ impl Overrides {
         replace(&mut c.steps_per_epoch, self.steps_per_epoch);
         replace(&mut c.seed, self.seed);
         replace(&mut c.checkpoint_every, self.checkpoint_every);
+        replace(&mut c.env.robots, self.robots);
+        replace(&mut c.learners, self.learners);
         ValidConfig::new(c).map_err(|e| match (&e, source_name) {
             (Error::InvalidConfig { key, .. }, Some(source)) if !given.contains(&key.as_str()) => {
                 e.in_source(source)

@@ -1,7 +1,8 @@
 //! A training run end to end: the run folder, periodic checkpoints, resume, and the summary.
 //!
 //! A run folder holds `config.toml` (resolved), `metrics.csv`, `timing.csv`,
-//! `trajectories.csv`, `model.safetensors`, `checkpoint.bin` and `summary.json`.
+//! `trajectories.csv`, `model.safetensors`, `checkpoint.bin` and `summary.json`; a run of several
+//! robots adds `robots.csv`, and `metrics.csv` a `robot_collisions` column.
 
 use std::path::{Path, PathBuf};
 use std::thread::JoinHandle;
@@ -11,7 +12,10 @@ use serde::{Deserialize, Serialize};
 use super::checkpoint::{checkpoint_bytes, load_checkpoint, write_atomic};
 use super::config::{Algo, ValidConfig};
 use super::learner::Learner;
-use super::metrics::{EpochMetrics, EpochTiming, metrics_csv, timing_csv};
+use super::metrics::{
+    EpochMetrics, EpochTiming, RobotEpochMetrics, metrics_csv, robots_csv, swarm_metrics_csv,
+    timing_csv,
+};
 use super::model::model_bytes;
 use super::runner::{EpochReport, Observer, Trainer, TrainerState};
 use super::trajectory::{Trajectory, trajectories_csv};
@@ -24,6 +28,8 @@ pub mod files {
     pub const CONFIG: &str = "config.toml";
     /// One row per epoch.
     pub const METRICS: &str = "metrics.csv";
+    /// One row per robot per epoch, in a run of several robots.
+    pub const ROBOTS: &str = "robots.csv";
     /// Wall time per epoch.
     pub const TIMING: &str = "timing.csv";
     /// Recorded trajectories.
@@ -43,12 +49,16 @@ pub struct RunOutput {
     pub config: ValidConfig,
     /// One row per epoch.
     pub metrics: Vec<EpochMetrics>,
+    /// One row per robot per epoch (empty for one robot).
+    pub robots: Vec<RobotEpochMetrics>,
     /// Wall time per epoch.
     pub timing: Vec<EpochTiming>,
     /// Recorded trajectories.
     pub trajectories: Vec<Trajectory>,
-    /// The trained learner.
+    /// The trained learner (the shared one, or robot 0's with independent learners).
     pub learner: Learner,
+    /// With independent learners, those of robots 1 and up.
+    pub other_learners: Vec<Learner>,
     /// The run folder, if one was written.
     pub dir: Option<PathBuf>,
     /// Summary figures.
@@ -164,11 +174,24 @@ fn output_files(dir: &Path, trainer: &mut Trainer) -> Result<Vec<(PathBuf, Vec<u
     let state = trainer.snapshot();
     let checkpoint = dir.join(files::CHECKPOINT);
     let checkpoint_data = checkpoint_bytes(&checkpoint, &config, state)?;
-    Ok(vec![
-        (
+    let mut out = Vec::with_capacity(7);
+    match &state.robots {
+        None => out.push((
             dir.join(files::METRICS),
             metrics_csv(&state.metrics).into_bytes(),
-        ),
+        )),
+        Some(robots) => {
+            out.push((
+                dir.join(files::METRICS),
+                swarm_metrics_csv(&state.metrics, &robots.metrics).into_bytes(),
+            ));
+            out.push((
+                dir.join(files::ROBOTS),
+                robots_csv(&robots.metrics).into_bytes(),
+            ));
+        }
+    }
+    out.extend([
         (
             dir.join(files::TIMING),
             timing_csv(&state.timing).into_bytes(),
@@ -179,7 +202,8 @@ fn output_files(dir: &Path, trainer: &mut Trainer) -> Result<Vec<(PathBuf, Vec<u
         ),
         (dir.join(files::MODEL), model_bytes(&state.learner)),
         (checkpoint, checkpoint_data),
-    ])
+    ]);
+    Ok(out)
 }
 
 fn write_files(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
@@ -342,12 +366,18 @@ fn finish_run(mut trainer: Trainer, dir: Option<&Path>) -> Result<RunOutput> {
         let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
         write_atomic(&dir.join(files::SUMMARY), json.as_bytes())?;
     }
+    let (robots, other_learners) = state
+        .robots
+        .map(|r| (r.metrics, r.learners))
+        .unwrap_or_default();
     Ok(RunOutput {
         config,
         metrics: state.metrics,
+        robots,
         timing: state.timing,
         trajectories: state.trajectories,
         learner: state.learner,
+        other_learners,
         dir: dir.map(Path::to_path_buf),
         summary,
     })

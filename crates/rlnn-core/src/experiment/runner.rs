@@ -1,5 +1,12 @@
 //! The epoch runner: the robot wanders continuously, the learner learns after every action,
 //! and each epoch of `steps_per_epoch` steps yields its metrics (paper 4.2).
+//!
+//! With `env.robots > 1` the robots share one world (a [`Swarm`]): each world step, every robot
+//! acts (in robot order, each choosing from its own observation), the world moves them all, and
+//! each robot's transition goes to its learner in robot order, one update each. By default one
+//! learner takes every robot's transitions (`learners = "shared"`); with independent learners,
+//! robot `k` has its own. An epoch is `steps_per_epoch` world steps; its metrics sum the robots'
+//! (`robots.csv` keeps each robot's row), and trajectories follow robot 0.
 
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -8,14 +15,16 @@ use serde::{Deserialize, Serialize};
 
 use super::config::ValidConfig;
 use super::coverage::CoverageGrid;
+use super::config::Learners;
 use super::learner::Learner;
-use super::metrics::{EpochAccumulator, EpochMetrics, EpochTiming};
-use super::seeding::{AGENT_STREAM, ENV_STREAM, stream_seed};
+use super::metrics::{EpochAccumulator, EpochMetrics, EpochTiming, RobotEpochMetrics};
+use super::seeding::{AGENT_STREAM, ENV_STREAM, robot_agent_seed, stream_seed};
 use super::trajectory::{Trajectory, TrajectoryRecorder};
 use crate::agent::{Agent, Transition};
 use crate::env::{Action, Env, EnvState};
+use crate::swarm::{Swarm, SwarmState};
 use crate::world::Map;
-use crate::world::MoversState;
+use crate::world::{MoversState, Pose2};
 use crate::{Error, Real, Result, refuse_if};
 
 /// What a progress observer sees after each epoch.
@@ -94,17 +103,57 @@ pub struct TrainerState {
     /// a checkpoint of format 3 (before movers) reads as one with `None` here.
     #[serde(default)]
     pub movers: Option<MoversState>,
+    /// Several robots (`env.robots > 1`): their world, the other learners and the per-robot
+    /// rows; `None` for one robot. Then `env` is robot 0's, `learner` is the shared learner or
+    /// robot 0's, and `movers` is `None` (the world holds them). Last, so that a checkpoint of
+    /// format 4 (before several robots) reads as one with `None` here.
+    #[serde(default)]
+    pub robots: Option<RobotsState>,
+}
+
+/// The part of a run of several robots that a one-robot run has not.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RobotsState {
+    /// Every robot's pose, sensor RNG and observation, and the moving obstacles.
+    pub world: SwarmState,
+    /// With independent learners, those of robots 1 and up, in order (robot 0's is
+    /// [`TrainerState::learner`]); empty when the robots share one.
+    pub learners: Vec<Learner>,
+    /// Each robot's row of each completed epoch, epoch after epoch, robot after robot.
+    pub metrics: Vec<RobotEpochMetrics>,
+}
+
+/// The learner robot `k` acts and learns with.
+fn learner_of<'a>(shared: &'a mut Learner, others: &'a mut [Learner], k: usize) -> &'a mut Learner {
+    if k == 0 || others.is_empty() {
+        shared
+    } else {
+        &mut others[k - 1]
+    }
+}
+
+/// The world of a run of several robots, with what stepping it needs.
+struct SwarmRun {
+    swarm: Swarm,
+    /// Each robot's observation, robot after robot.
+    obs: Vec<Real>,
+    actions: Vec<usize>,
+    /// Each robot's coverage of the epoch (the trainer's grid holds them all).
+    coverage: Vec<CoverageGrid>,
 }
 
 /// A training run in progress.
 pub struct Trainer {
     config: ValidConfig,
     map: Map,
+    /// The robot's world; with several robots, only what tells free cells for the coverage grid.
     env: Env,
     coverage: CoverageGrid,
     state: TrainerState,
     recorder: TrajectoryRecorder,
     obs: Vec<Real>,
+    /// Several robots' world; `None` for one robot.
+    swarm: Option<Box<SwarmRun>>,
 }
 
 impl Trainer {
@@ -113,6 +162,24 @@ impl Trainer {
         let mut env = Env::with_valid_config(map, &config.env)?;
         env.reset(Some(stream_seed(config.seed, ENV_STREAM)));
         let learner = Learner::new(config, stream_seed(config.seed, AGENT_STREAM))?;
+        let robots = config.env.robots;
+        let robots = if robots > 1 {
+            let mut swarm = Swarm::new(map, &config.env, robots)?;
+            swarm.reset(Some(stream_seed(config.seed, ENV_STREAM)));
+            let learners = match config.learners {
+                Learners::Shared => Vec::new(),
+                Learners::Independent => (1..robots)
+                    .map(|k| Learner::new(config, robot_agent_seed(config.seed, k)))
+                    .collect::<Result<_>>()?,
+            };
+            Some(RobotsState {
+                world: swarm.state(),
+                learners,
+                metrics: Vec::new(),
+            })
+        } else {
+            None
+        };
         let state = TrainerState {
             epoch: 0,
             learner,
@@ -121,6 +188,7 @@ impl Trainer {
             trajectories: Vec::new(),
             timing: Vec::new(),
             movers: env.movers_state(),
+            robots,
         };
         Self::with_state(config, map, env, state)
     }
@@ -132,6 +200,21 @@ impl Trainer {
                 "the checkpoint holds a {} learner, the config asks for {}",
                 state.learner.algo().name(),
                 config.algo.name()
+            )
+        })?;
+        let robots = state.robots.as_ref().map_or(1, |r| r.world.robots.len());
+        refuse_if(robots != config.env.robots, "env.robots", || {
+            format!(
+                "the checkpoint holds {robots} robot(s), the config asks for {}",
+                config.env.robots
+            )
+        })?;
+        let learners = state.robots.as_ref().map_or(0, |r| r.learners.len());
+        let independent = config.learners == Learners::Independent && robots > 1;
+        refuse_if(learners != if independent { robots - 1 } else { 0 }, "learners", || {
+            format!(
+                "the checkpoint's robots do not match the config's learners = \"{}\"",
+                config.learners.name()
             )
         })?;
         let mut env = Env::with_valid_config(map, &config.env)?;
@@ -155,6 +238,20 @@ impl Trainer {
         };
         let coverage = CoverageGrid::new(&env, map.arena.width, map.arena.height, cell)?;
         let obs = env.observation().to_vec();
+        let swarm = match &state.robots {
+            None => None,
+            Some(robots) => {
+                let n = robots.world.robots.len();
+                let mut swarm = Swarm::new(map, &config.env, n)?;
+                swarm.restore(&robots.world)?;
+                Some(Box::new(SwarmRun {
+                    obs: (0..n).flat_map(|k| swarm.observation(k).to_vec()).collect(),
+                    actions: vec![0; n],
+                    coverage: vec![coverage.clone(); n],
+                    swarm,
+                }))
+            }
+        };
         Ok(Trainer {
             config: config.clone(),
             map: map.clone(),
@@ -163,6 +260,7 @@ impl Trainer {
             state,
             recorder: TrajectoryRecorder::default(),
             obs,
+            swarm,
         })
     }
 
@@ -193,26 +291,122 @@ impl Trainer {
 
     /// The state, with the env's pose and RNG brought up to date: what a checkpoint saves.
     pub fn snapshot(&mut self) -> &TrainerState {
-        self.state.env = self.env.state();
-        self.state.movers = self.env.movers_state();
+        self.sync_state();
         &self.state
     }
 
     /// Give up the trainer for its state.
     pub fn into_state(mut self) -> TrainerState {
-        self.state.env = self.env.state();
-        self.state.movers = self.env.movers_state();
+        self.sync_state();
         self.state
+    }
+
+    fn sync_state(&mut self) {
+        match (&self.swarm, &mut self.state.robots) {
+            (Some(run), Some(robots)) => {
+                robots.world = run.swarm.state();
+                let robot = &robots.world.robots[0];
+                self.state.env = EnvState {
+                    pose: robot.pose,
+                    steps: robots.world.steps,
+                    rng: robot.rng.clone(),
+                    observation: robot.observation.clone(),
+                };
+                self.state.movers = None;
+            }
+            _ => {
+                self.state.env = self.env.state();
+                self.state.movers = self.env.movers_state();
+            }
+        }
+    }
+
+    /// Where robot 0 is (the only robot, in a one-robot run).
+    fn pose(&self) -> Pose2 {
+        match &self.swarm {
+            Some(run) => run.swarm.pose(0),
+            None => self.env.pose(),
+        }
     }
 
     /// Run one epoch; fails if the learner diverged (non-finite parameters).
     pub fn run_epoch(&mut self) -> Result<(&EpochMetrics, f64)> {
+        if self.swarm.is_some() {
+            return self.run_swarm_epoch();
+        }
         let mut epoch = self.begin_epoch()?;
         for step in 1..=self.config.steps_per_epoch as u32 {
             let action = self.state.learner.act(&self.obs, epoch.temperature);
             let (step, loss) = self.take_step(&mut epoch, step, action, Learner::learn);
             epoch.record(step, loss);
         }
+        self.finish_epoch(epoch)
+    }
+
+    /// [`Trainer::run_epoch`] of several robots (see the module's doc).
+    fn run_swarm_epoch(&mut self) -> Result<(&EpochMetrics, f64)> {
+        let mut epoch = self.begin_epoch()?;
+        let (Some(run), Some(robots)) = (self.swarm.as_deref_mut(), self.state.robots.as_mut())
+        else {
+            unreachable!("a swarm run holds its robots' state");
+        };
+        let n = run.swarm.robot_count();
+        let m = run.swarm.observation_len();
+        let mut parts = vec![EpochAccumulator::default(); n];
+        let mut robot_collisions = vec![0u32; n];
+        let shared = &mut self.state.learner;
+        for step in 1..=self.config.steps_per_epoch as u32 {
+            for (k, (action, obs)) in run.actions.iter_mut().zip(run.obs.chunks(m)).enumerate() {
+                *action = learner_of(shared, &mut robots.learners, k).act(obs, epoch.temperature);
+            }
+            run.swarm.step(&run.actions)?;
+            let outcomes = run.swarm.outcomes();
+            for (k, (o, obs)) in outcomes.iter().zip(run.obs.chunks_mut(m)).enumerate() {
+                let action = run.actions[k];
+                let next = run.swarm.observation(k);
+                let loss = learner_of(shared, &mut robots.learners, k).learn(Transition {
+                    obs,
+                    action,
+                    reward: o.reward,
+                    next_obs: next,
+                    terminal: o.collided,
+                });
+                obs.copy_from_slice(next);
+                parts[k].record(o.reward, o.collided, Action::ALL[action].is_forward(), loss);
+                robot_collisions[k] += o.robot_collision as u32;
+                self.coverage.visit(o.pose);
+                run.coverage[k].visit(o.pose);
+                if k == 0 && epoch.recording {
+                    self.recorder.record(step, o.pose, o.collision_pose);
+                }
+            }
+        }
+        let index = self.state.epoch + 1;
+        if let Some(k) = robots.learners.iter().position(|l| !l.is_finite()) {
+            return Err(Error::Diverged {
+                epoch: index,
+                message: format!(
+                    "robot {}'s Q-function has non-finite parameters; the learning rate is likely too high (try a lower rlnn.optimizer.learning_rate, or set rlnn.optimizer.max_grad_norm)",
+                    k + 1
+                ),
+            });
+        }
+        for (k, part) in parts.iter().enumerate() {
+            let row = part.finish(index, epoch.temperature, run.coverage[k].coverage());
+            robots.metrics.push(RobotEpochMetrics {
+                epoch: index,
+                robot: k,
+                collisions: row.collisions,
+                robot_collisions: robot_collisions[k],
+                reward: row.reward,
+                mean_td_loss: row.mean_td_loss,
+                forward_share: row.forward_share,
+                longest_free_steps: row.longest_free_steps,
+                coverage: row.coverage,
+                steps: row.steps,
+            });
+        }
+        epoch.acc = EpochAccumulator::merged(&parts);
         self.finish_epoch(epoch)
     }
 
@@ -226,13 +420,22 @@ impl Trainer {
         }
         let traj = &self.config.trajectories;
         let last = epoch == self.config.epochs;
+        let pose = self.pose();
         self.recorder.begin(
-            self.env.pose(),
+            pose,
             traj.longest_of_epochs.contains(&epoch),
             traj.full_epochs.contains(&epoch) || (traj.full_last_epoch && last),
         );
         self.coverage.clear();
-        self.coverage.visit(self.env.pose());
+        self.coverage.visit(pose);
+        if let Some(run) = &mut self.swarm {
+            for (k, grid) in run.coverage.iter_mut().enumerate() {
+                let pose = run.swarm.pose(k);
+                grid.clear();
+                grid.visit(pose);
+                self.coverage.visit(pose);
+            }
+        }
         Ok(EpochInProgress {
             started,
             temperature: self.config.exploration.at_epoch(index),

@@ -13,6 +13,18 @@ pub const ENV_STREAM: u64 = 2;
 /// The stream of the per-epoch maps of `random_map_each_epoch`.
 pub const MAP_STREAM: u64 = 3;
 // Stream 4 of the env's own seed drives its movers' random walks (`world::movers`).
+/// With independent learners, robot `k >= 1`'s learner takes stream `ROBOT_AGENT_STREAM_BASE + k`
+/// (robot 0's is [`AGENT_STREAM`], as in a one-robot run).
+pub const ROBOT_AGENT_STREAM_BASE: u64 = 1 << 16;
+
+/// The seed of robot `k`'s learner in a run seeded `run_seed`.
+pub fn robot_agent_seed(run_seed: u64, k: usize) -> u64 {
+    if k == 0 {
+        stream_seed(run_seed, AGENT_STREAM)
+    } else {
+        stream_seed(run_seed, ROBOT_AGENT_STREAM_BASE + k as u64)
+    }
+}
 
 pub use crate::hash::stream_seed;
 
