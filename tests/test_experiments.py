@@ -169,3 +169,24 @@ def test_dynamic_end_to_end(tmp_path: Path) -> None:
     assert rlnn.Env(out / "warehouse-frozen.toml").mover_indices == []
     run = rlnn.Run.load(out / "warehouse" / "rlnn-seed100")
     assert run.config["map"] == "warehouse" and run.epochs == 3
+
+
+def test_multi_end_to_end(tmp_path: Path) -> None:
+    from rlnn.experiments import multi
+
+    out = tmp_path / "multi"
+    argv = ["--seeds", "2", "--epochs", "2", "--steps-per-epoch", "40", "--gif-steps", "10", "--smooth", "1", "--out", str(out), "--quiet"]
+    assert multi.main(argv) == 0
+    for name in ("fig_multi.png", "swarm.gif", "summary.md"):
+        assert (out / name).stat().st_size > 0, name
+    summary = (out / "summary.md").read_text()
+    for robots in (1, 2, 4, 8):
+        assert f"| {robots} | shared |" in summary, robots
+    assert "| 8 | independent |" in summary and "| 1 | independent |" not in summary
+    run = rlnn.Run.load(out / "runs" / "independent-8-101")
+    assert run.config["env"]["robots"] == 8 and run.config["learners"] == "independent"
+    assert run.robots is not None and len(run.robots["robot"]) == 2 * 8
+    # A second call reuses the finished runs instead of training them again.
+    before = (out / "runs" / "shared-4-100" / "metrics.csv").stat().st_mtime_ns
+    assert multi.main(argv) == 0
+    assert (out / "runs" / "shared-4-100" / "metrics.csv").stat().st_mtime_ns == before
