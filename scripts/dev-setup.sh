@@ -22,7 +22,7 @@ py="$VENV/bin/python"
 # everything is there).
 need=()
 "$py" -c 'import maturin' 2>/dev/null || need+=("maturin>=1.9.4,<2")
-"$py" -c 'import pytest, xdist, hypothesis, mypy, pandas, numpy, gymnasium, matplotlib, scipy, pettingzoo' 2>/dev/null || need+=(pytest pytest-xdist hypothesis mypy pandas numpy "gymnasium>=1.0" matplotlib scipy "pettingzoo>=1.24")
+"$py" -c 'import pytest, xdist, hypothesis, mypy, pandas, numpy, gymnasium, matplotlib, scipy, pettingzoo, onnxruntime, tensorboard' 2>/dev/null || need+=(pytest pytest-xdist hypothesis mypy pandas numpy "gymnasium>=1.0" matplotlib scipy "pettingzoo>=1.24" onnxruntime tensorboard)
 if [ ${#need[@]} -gt 0 ]; then
     echo "== installing ${need[*]}"
     "$py" -m pip install --quiet --upgrade pip

@@ -164,6 +164,7 @@ def train(
     out: str | os.PathLike[str] | None = None,
     overwrite: bool = False,
     progress: bool | ProgressCallback = True,
+    tensorboard: str | os.PathLike[str] | None = None,
 ) -> Run:
     """Train a learner, as ``rlnn train`` does, and return the :class:`Run`.
 
@@ -187,6 +188,9 @@ def train(
             called after every epoch with that epoch's metrics (plus ``epochs`` and
             ``wall_seconds``) as a dict; an exception it raises stops the run at that epoch
             boundary (after the checkpoint) and propagates.
+        tensorboard: A folder to write a TensorBoard event file to: each epoch's collisions,
+            reward, coverage, TD loss and temperature, tagged ``rlnn/...`` (as ``rlnn train
+            --tensorboard DIR``).
 
     Raises:
         ConfigError, ParseError, MapError: the config or map is invalid.
@@ -200,12 +204,17 @@ def train(
     # Resolved (read, overridden and validated) once, as the CLI does, then trained as resolved.
     resolved = _rlnn.resolve_config(config, **overrides)
     callback = _callback(progress, f"{resolved['algo']} seed {resolved['seed']}")
-    raw = _rlnn.train(resolved, out=out, overwrite=overwrite, callback=callback)
+    raw = _rlnn.train(resolved, out=out, overwrite=overwrite, callback=callback, tensorboard=tensorboard)
     return _from_native(raw)
 
 
-def resume(dir: str | os.PathLike[str], *, progress: bool | ProgressCallback = True) -> Run:
+def resume(
+    dir: str | os.PathLike[str],
+    *,
+    progress: bool | ProgressCallback = True,
+    tensorboard: str | os.PathLike[str] | None = None,
+) -> Run:
     """Continue the run in folder ``dir`` from its checkpoint to its configured epochs; the
-    result is bit-identical to a run never interrupted."""
-    raw = _rlnn.resume(dir, callback=_callback(progress, f"resume {os.fspath(dir)}"))
+    result is bit-identical to a run never interrupted. ``tensorboard`` as for :func:`train`."""
+    raw = _rlnn.resume(dir, callback=_callback(progress, f"resume {os.fspath(dir)}"), tensorboard=tensorboard)
     return _from_native(raw)

@@ -30,6 +30,8 @@ pub enum Command {
     Train(TrainArgs),
     /// Evaluate a trained model greedily.
     Eval(EvalArgs),
+    /// Export a trained Q-network for other runtimes (ONNX).
+    Export(ExportArgs),
     /// Train both learners on the same map and seeds, in parallel.
     Compare(CompareArgs),
     /// Print the default config as TOML, every key commented.
@@ -139,9 +141,24 @@ pub struct TrainArgs {
     /// Run folder [default: runs/<map>__<algo>__<seed>].
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also write each epoch's collisions, reward, coverage, TD loss and temperature as
+    /// TensorBoard scalars (tags rlnn/...) to an event file in DIR.
+    #[arg(long, value_name = "DIR")]
+    pub tensorboard: Option<PathBuf>,
     /// Continue the run in DIR from its last checkpoint (takes no other settings).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["config", "map", "epochs", "steps_per_epoch", "checkpoint_every", "robots", "learners", "algo", "seed", "out"])]
     pub resume: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// A run folder or a model file (model.safetensors).
+    #[arg(long, value_name = "RUN")]
+    pub model: PathBuf,
+    /// Write the Q-network as ONNX (opset 13): input `obs` [batch, 8] float32, output `q`
+    /// [batch, 5].
+    #[arg(long, value_name = "FILE")]
+    pub onnx: PathBuf,
 }
 
 #[derive(Debug, Args)]

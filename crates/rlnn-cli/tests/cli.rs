@@ -482,6 +482,10 @@ fn train_with_robots_writes_the_robots_table_and_bad_counts_exit_2() {
     assert!(metrics.lines().next().unwrap().ends_with(",robot_collisions"), "{metrics}");
     let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
     assert!(config.contains("robots = 3") && config.contains("learners = \"independent\""));
+    // Its model (robot 0's) evaluates as one robot on the map.
+    let eval = rlnn_ok(&["eval", "--model", dir.to_str().unwrap(), "--steps", "50", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&eval).unwrap();
+    assert_eq!(v["steps"], 50, "{v}");
     for (robots, key) in [("0", "at least 1"), ("9", "has 8 starts")] {
         let out = rlnn(&["train", "--map", "swarm", "--robots", robots, "--epochs", "1", "--quiet"]);
         assert_usage_error(&out, &["env.robots", key]);

@@ -2,22 +2,24 @@
 //!
 //! `fixtures/checkpoint_v3_paper_2x40.bin` was written by the first build of checkpoint format
 //! version 3 (learner settings as TOML text): `rlnn train --epochs 2 --steps-per-epoch 40` on
-//! the defaults of then. It embeds its own config, so later changes of the defaults do not
-//! touch it; a change of the binary layout of the trainer state does, and fails here.
+//! the defaults of then. `fixtures/checkpoint_v4_warehouse_2x40.bin` was written by the last
+//! build of format 4 (moving obstacles, before several robots), at c39a8fe: `rlnn train --map
+//! warehouse --epochs 2 --steps-per-epoch 40 --seed 3`. Each embeds its own config, so later
+//! changes of the defaults do not touch it; a change of the binary layout of the trainer state
+//! does, and fails here.
 
 use std::path::Path;
 
 use rlnn_core::experiment::{ExperimentConfig, Trainer, ValidConfig, load_checkpoint, model_bytes};
 
-#[test]
-fn a_version_3_checkpoint_of_an_earlier_build_resumes_as_if_never_stopped() {
-    let fixture =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/checkpoint_v3_paper_2x40.bin");
+fn resumes_as_if_never_stopped(fixture: &str) {
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(fixture);
     let (config, state) = load_checkpoint(&fixture).unwrap();
     assert_eq!(
         (config.epochs, config.steps_per_epoch, state.epoch),
         (2, 40, 2)
     );
+    assert!(state.robots.is_none(), "one robot, before several existed");
     let config = ValidConfig::new(ExperimentConfig {
         epochs: 3,
         ..config.into_inner()
@@ -36,4 +38,21 @@ fn a_version_3_checkpoint_of_an_earlier_build_resumes_as_if_never_stopped() {
         model_bytes(&resumed.state().learner),
         model_bytes(&fresh.state().learner)
     );
+}
+
+#[test]
+fn a_version_3_checkpoint_of_an_earlier_build_resumes_as_if_never_stopped() {
+    resumes_as_if_never_stopped("checkpoint_v3_paper_2x40.bin");
+}
+
+#[test]
+fn a_version_4_checkpoint_with_movers_resumes_as_if_never_stopped() {
+    let (config, state) = load_checkpoint(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/checkpoint_v4_warehouse_2x40.bin"),
+    )
+    .unwrap();
+    assert_eq!(config.map, "warehouse");
+    assert!(state.movers.is_some(), "the warehouse's movers are in it");
+    resumes_as_if_never_stopped("checkpoint_v4_warehouse_2x40.bin");
 }

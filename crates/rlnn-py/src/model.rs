@@ -7,7 +7,9 @@ use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, greedy};
 use rlnn_core::env::Action;
-use rlnn_core::experiment::{Learner, load_learner, model_bytes, write_atomic};
+use rlnn_core::experiment::{
+    Learner, load_learner, model_bytes, network_onnx_bytes, onnx_bytes, write_atomic,
+};
 use rlnn_core::nn::{Mlp, MlpShape};
 use rlnn_core::{Error, Real};
 
@@ -167,6 +169,12 @@ impl PyQNetwork {
         })
     }
 
+    /// Write the network as an ONNX model (opset 13, what `rlnn export --onnx` writes): input
+    /// `obs` float32 `(batch, inputs)`, output `q` float32 `(batch, outputs)`, for onnxruntime.
+    fn to_onnx(&self, path: PathBuf) -> PyResult<()> {
+        guarded(|| write_atomic(&path, &network_onnx_bytes(&self.net)).or_raise())
+    }
+
     /// `(inputs, hidden, outputs)`.
     #[getter]
     fn shape(&self) -> (usize, usize, usize) {
@@ -229,6 +237,12 @@ impl PyQTable {
             ))
             .into()),
         }
+    }
+
+    /// A table has no network to export: always raises `ArgumentError` (a `ValueError`)
+    /// saying so; the run's `model.safetensors` is its portable form.
+    fn to_onnx(&self, _path: PathBuf) -> PyResult<()> {
+        guarded(|| onnx_bytes(&Learner::Tabular(self.agent.clone())).or_raise().map(|_| ()))
     }
 
     /// Q-values of one observation `(inputs,)` or a batch `(batch, inputs)` (float32), as

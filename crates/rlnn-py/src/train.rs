@@ -11,8 +11,8 @@ use pyo3::types::{PyDict, PyList};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
     self, Algo, EpochMetrics, EpochTiming, ExperimentConfig, Learner, Learners, Observer,
-    Overrides, RobotEpochMetrics, RunOptions, RunOutput, SavedRun, Summary, Trajectory,
-    ValidConfig,
+    Overrides, RobotEpochMetrics, RunOptions, RunOutput, SavedRun, Summary, TensorBoard,
+    Trajectory, ValidConfig,
 };
 
 use crate::columns::columns;
@@ -68,14 +68,27 @@ fn resolve(config: Option<&Bound<'_, PyAny>>, overrides: Overrides) -> PyResult<
 
 /// Run `work` (a core training call) with the GIL released, then turn its result into the dict
 /// `rlnn.Run` is built from; a stop by Ctrl-C or by the callback raises after the checkpoint.
+/// With `tensorboard`, each epoch also goes to an event file in that folder.
 fn run_detached(
     py: Python<'_>,
     callback: Option<Py<PyAny>>,
     out: Option<PathBuf>,
+    tensorboard: Option<PathBuf>,
     work: impl FnOnce(&mut dyn Observer) -> rlnn_core::Result<RunOutput> + Send,
 ) -> PyResult<Py<PyDict>> {
     let observer = PyObserver::new(callback, None);
-    let result = detach_guarded(py, || work(&mut &observer))?;
+    let result = detach_guarded(py, || {
+        let mut watcher = &observer;
+        match &tensorboard {
+            None => work(&mut watcher),
+            Some(dir) => {
+                let mut events = TensorBoard::new(dir, &mut watcher)?;
+                let result = work(&mut events);
+                events.finish()?;
+                result
+            }
+        }
+    })?;
     match result {
         Ok(output) => Ok(output_dict(py, output)?.unbind()),
         Err(Error::Interrupted { epoch }) => {
@@ -176,30 +189,36 @@ fn trajectories<'py>(py: Python<'py>, list: &[Trajectory]) -> PyResult<Bound<'py
 /// `resolve_config` takes it; `rlnn.train` passes the dict that call returned with its keyword
 /// overrides in); returns the pieces of an `rlnn.Run` as a dict.
 #[pyfunction]
-#[pyo3(signature = (config = None, *, out = None, overwrite = false, callback = None))]
+#[pyo3(signature = (config = None, *, out = None, overwrite = false, callback = None, tensorboard = None))]
 pub fn train(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
     out: Option<PathBuf>,
     overwrite: bool,
     callback: Option<Py<PyAny>>,
+    tensorboard: Option<PathBuf>,
 ) -> PyResult<Py<PyDict>> {
     let config = resolve(config, Overrides::default())?;
     let options = RunOptions {
         out: out.clone(),
         overwrite,
     };
-    run_detached(py, callback, out, move |observer| {
+    run_detached(py, callback, out, tensorboard, move |observer| {
         experiment::train(&config, &options, observer)
     })
 }
 
 /// Continue the run in folder `dir` from its checkpoint to its configured epochs.
 #[pyfunction]
-#[pyo3(signature = (dir, *, callback = None))]
-pub fn resume(py: Python<'_>, dir: PathBuf, callback: Option<Py<PyAny>>) -> PyResult<Py<PyDict>> {
+#[pyo3(signature = (dir, *, callback = None, tensorboard = None))]
+pub fn resume(
+    py: Python<'_>,
+    dir: PathBuf,
+    callback: Option<Py<PyAny>>,
+    tensorboard: Option<PathBuf>,
+) -> PyResult<Py<PyDict>> {
     let out = Some(dir.clone());
-    run_detached(py, callback, out, move |observer| {
+    run_detached(py, callback, out, tensorboard, move |observer| {
         experiment::resume(&dir, observer)
     })
 }

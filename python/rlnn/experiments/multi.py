@@ -12,7 +12,7 @@ parameter sharing) and one learner per robot (``"independent"``). Seeds are the 
   (solid: shared, dashed: independent), mean over seeds with 95% bootstrap bands;
 - ``swarm.gif``: the first seed's trained 4-robot shared network driving all four robots
   greedily;
-- ``summary.md``: per robot count and learners, the first 50 and last 100 epochs' collisions
+- ``summary.md``: per robot count and learners, the first 20 and last 50 epochs' collisions
   per robot per epoch and the robot-robot share (IQM over seeds with 95% bootstrap intervals),
   and the probability that sharing beats independent learners;
 - ``runs/<learners>-<N>-<seed>/``: every run's folder.
@@ -39,7 +39,7 @@ FIRST_SEED = 100
 #: Robot counts of the figure.
 COUNTS = (1, 2, 4, 8)
 #: Epochs at the start and at the end over which a run's outcome is averaged.
-HEAD, TAIL = 50, 100
+HEAD, TAIL = 20, 50
 MAP = "swarm"
 
 
@@ -47,9 +47,9 @@ MAP = "swarm"
 class Args:
     """Settings; every field is also a command-line flag."""
 
-    seeds: int = 5
+    seeds: int = 6
     """Seeds per robot count and learners (report seeds from 100)."""
-    epochs: int = 300
+    epochs: int = 120
     """Epochs per run."""
     steps_per_epoch: int = 1000
     """World steps per epoch (every robot acts once per step)."""

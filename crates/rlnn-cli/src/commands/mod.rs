@@ -3,6 +3,7 @@
 
 mod bench;
 mod compare;
+mod export;
 mod maps;
 mod sweep;
 mod train;
@@ -91,6 +92,7 @@ pub fn run(cli: Cli) -> CommandResult {
         }) => bench::env(config.as_deref(), map, steps, worlds, json),
         Command::Train(args) => train::train(args),
         Command::Eval(args) => train::eval(args),
+        Command::Export(args) => export::export(args),
         Command::Compare(args) => compare::compare(args),
         Command::Sweep(args) => sweep::sweep(args),
         Command::Config => {

@@ -24,7 +24,8 @@ pub struct EvalResult {
     pub forward_share: Real,
 }
 
-/// Run `learner` greedily for `steps` steps on `map`, the env seeded with `seed`.
+/// Run `learner` greedily for `steps` steps on `map`, the env seeded with `seed`: one robot, at
+/// the map's start, whatever `env_config.robots` a run of several robots trained it with.
 pub fn evaluate(
     learner: &Learner,
     map: &Map,
@@ -38,7 +39,11 @@ pub fn evaluate(
             "evaluation needs at least 1 step".into(),
         ));
     }
-    let mut env = Env::new(map, env_config)?;
+    let one_robot = EnvConfig {
+        robots: 1,
+        ..env_config.clone()
+    };
+    let mut env = Env::new(map, &one_robot)?;
     env.reset(Some(seed));
     let cell = if coverage_cell > 0.0 {
         coverage_cell

@@ -11,11 +11,13 @@ mod lanes;
 mod learner;
 mod metrics;
 mod model;
+mod onnx;
 mod overrides;
 mod run;
 mod runner;
 mod seeding;
 mod sweep;
+mod tensorboard;
 mod trajectory;
 
 pub use checkpoint::{load_checkpoint, payload_checksum, save_checkpoint, write_atomic};
@@ -37,6 +39,7 @@ pub use metrics::{
     swarm_metrics_csv, timing_csv,
 };
 pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file, model_bytes};
+pub use onnx::{ONNX_OPSET, network_onnx_bytes, onnx_bytes};
 pub use overrides::Overrides;
 pub use run::{
     LaneRun, RunOptions, RunOutput, Summary, WindowMeans, drive_lanes, files, reopen_run, resume,
@@ -53,6 +56,7 @@ pub use sweep::{
     finished_status, mark_trial, run_sweep, run_trial, run_trials, spec_keys, sweep_files,
     sweep_table, write_sweep_table,
 };
+pub use tensorboard::{EventWriter, TensorBoard};
 pub use trajectory::{
     TRAJECTORY_CSV_HEADER, Trajectory, TrajectoryKind, TrajectoryPoint, trajectories_csv,
 };

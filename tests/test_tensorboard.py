@@ -1,0 +1,55 @@
+"""TensorBoard event files from `rlnn train --tensorboard DIR` and `rlnn.train(tensorboard=DIR)`,
+read back with TensorBoard's own EventAccumulator."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rlnn
+from test_train import cli_binary
+
+event_accumulator = pytest.importorskip("tensorboard.backend.event_processing.event_accumulator")
+
+TAGS = {
+    "rlnn/collisions": "collisions",
+    "rlnn/reward": "reward",
+    "rlnn/coverage": "coverage",
+    "rlnn/td_loss": "mean_td_loss",
+    "rlnn/temperature": "temperature",
+}
+
+
+def assert_scalars_match(folder: Path, run: rlnn.Run) -> None:
+    acc = event_accumulator.EventAccumulator(str(folder))
+    acc.Reload()
+    assert sorted(acc.Tags()["scalars"]) == sorted(TAGS)
+    for tag, column in TAGS.items():
+        events = acc.Scalars(tag)
+        assert [e.step for e in events] == list(run.metrics["epoch"]), tag
+        expected = np.asarray(run.metrics[column], dtype=np.float32)
+        assert np.array_equal(np.array([e.value for e in events], dtype=np.float32), expected), tag
+
+
+def test_python_training_writes_one_scalar_per_metric_per_epoch(tmp_path: Path) -> None:
+    run = rlnn.train(epochs=3, steps_per_epoch=150, seed=2, tensorboard=tmp_path / "tb", progress=False)
+    assert_scalars_match(tmp_path / "tb", run)
+
+
+def test_the_cli_writes_them_too_and_a_resume_adds_its_epochs(tmp_path: Path) -> None:
+    out, tb = tmp_path / "run", tmp_path / "tb"
+    subprocess.run(
+        [str(cli_binary()), "train", "--epochs", "3", "--steps-per-epoch", "150", "--seed", "2", "--out", str(out),
+         "--tensorboard", str(tb), "--quiet"],
+        check=True,
+    )
+    assert_scalars_match(tb, rlnn.Run.load(out))
+    refused = subprocess.run(
+        [str(cli_binary()), "train", "--epochs", "1", "--tensorboard", str(out / "metrics.csv"), "--quiet", "--out", str(tmp_path / "x")],
+        capture_output=True, text=True,
+    )
+    assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) == 1, refused.stderr
+    assert not (tmp_path / "x").exists(), "refused before any training"
