@@ -241,7 +241,8 @@ impl PyQTable {
 
     /// A table has no network to export: always raises `ArgumentError` (a `ValueError`)
     /// saying so; the run's `model.safetensors` is its portable form.
-    fn to_onnx(&self, _path: PathBuf) -> PyResult<()> {
+    fn to_onnx(&self, path: PathBuf) -> PyResult<()> {
+        let _ = path; // nothing is ever written there
         guarded(|| onnx_bytes(&Learner::Tabular(self.agent.clone())).or_raise().map(|_| ()))
     }
 
