@@ -470,24 +470,59 @@ fn map_check_counts_the_starts_and_a_crowded_start_exits_2_naming_it() {
 fn train_with_robots_writes_the_robots_table_and_bad_counts_exit_2() {
     let dir = tempdir("robots-run");
     let out = rlnn(&[
-        "train", "--map", "swarm", "--robots", "3", "--learners", "independent", "--epochs", "2",
-        "--steps-per-epoch", "60", "--seed", "4", "--quiet", "--out", dir.to_str().unwrap(),
+        "train",
+        "--map",
+        "swarm",
+        "--robots",
+        "3",
+        "--learners",
+        "independent",
+        "--epochs",
+        "2",
+        "--steps-per-epoch",
+        "60",
+        "--seed",
+        "4",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let robots = std::fs::read_to_string(dir.join("robots.csv")).unwrap();
     let mut lines = robots.lines();
-    assert!(lines.next().unwrap().starts_with("epoch,robot,collisions,robot_collisions,"));
+    assert!(
+        lines
+            .next()
+            .unwrap()
+            .starts_with("epoch,robot,collisions,robot_collisions,")
+    );
     assert_eq!(lines.count(), 2 * 3, "one row per robot per epoch");
     let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
-    assert!(metrics.lines().next().unwrap().ends_with(",robot_collisions"), "{metrics}");
+    assert!(
+        metrics
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with(",robot_collisions"),
+        "{metrics}"
+    );
     let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
     assert!(config.contains("robots = 3") && config.contains("learners = \"independent\""));
     // Its model (robot 0's) evaluates as one robot on the map.
-    let eval = rlnn_ok(&["eval", "--model", dir.to_str().unwrap(), "--steps", "50", "--json"]);
+    let eval = rlnn_ok(&[
+        "eval",
+        "--model",
+        dir.to_str().unwrap(),
+        "--steps",
+        "50",
+        "--json",
+    ]);
     let v: serde_json::Value = serde_json::from_str(&eval).unwrap();
     assert_eq!(v["steps"], 50, "{v}");
     for (robots, key) in [("0", "at least 1"), ("9", "has 8 starts")] {
-        let out = rlnn(&["train", "--map", "swarm", "--robots", robots, "--epochs", "1", "--quiet"]);
+        let out = rlnn(&[
+            "train", "--map", "swarm", "--robots", robots, "--epochs", "1", "--quiet",
+        ]);
         assert_usage_error(&out, &["env.robots", key]);
     }
     let out = rlnn(&["train", "--robots", "2", "--epochs", "1", "--quiet"]);

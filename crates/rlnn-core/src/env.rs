@@ -137,9 +137,11 @@ impl Default for EnvConfig {
 impl EnvConfig {
     /// Check every value; errors name the key under `prefix` (normally `env`).
     pub fn validate(&self, prefix: &str) -> Result<()> {
-        refuse_if(self.robots == 0, format!("{prefix}.robots"), || {
-            "must be at least 1, got 0"
-        })?;
+        refuse_if(
+            self.robots == 0,
+            format!("{prefix}.robots"),
+            || "must be at least 1, got 0",
+        )?;
         self.robot.validate(&format!("{prefix}.robot"))?;
         self.sensors.validate(&format!("{prefix}.sensors"))?;
         for (key, v) in self.reward.entries() {

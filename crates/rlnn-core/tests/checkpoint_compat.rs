@@ -13,7 +13,9 @@ use std::path::Path;
 use rlnn_core::experiment::{ExperimentConfig, Trainer, ValidConfig, load_checkpoint, model_bytes};
 
 fn resumes_as_if_never_stopped(fixture: &str) {
-    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(fixture);
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(fixture);
     let (config, state) = load_checkpoint(&fixture).unwrap();
     assert_eq!(
         (config.epochs, config.steps_per_epoch, state.epoch),

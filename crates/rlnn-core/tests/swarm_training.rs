@@ -51,11 +51,17 @@ fn the_summed_rows_add_up_the_robots_rows() {
     let out = run(&config, None).unwrap();
     assert_eq!(out.metrics.len(), 4);
     assert_eq!(out.robots.len(), 4 * 8);
-    assert!(out.other_learners.is_empty(), "a shared learner is one learner");
+    assert!(
+        out.other_learners.is_empty(),
+        "a shared learner is one learner"
+    );
     let mut robot_collisions = 0;
     for m in &out.metrics {
         let rows: Vec<_> = out.robots.iter().filter(|r| r.epoch == m.epoch).collect();
-        assert_eq!(rows.iter().map(|r| r.robot).collect::<Vec<_>>(), (0..8).collect::<Vec<_>>());
+        assert_eq!(
+            rows.iter().map(|r| r.robot).collect::<Vec<_>>(),
+            (0..8).collect::<Vec<_>>()
+        );
         assert_eq!(m.steps, 8 * 300, "each robot acts once per world step");
         assert!(rows.iter().all(|r| r.steps == 300));
         assert_eq!(m.collisions, rows.iter().map(|r| r.collisions).sum::<u32>());
@@ -92,7 +98,11 @@ fn runs_of_several_robots_are_bit_identical_and_resume_bit_identical() {
         let out = run(&config, Some(&whole)).unwrap();
         assert_eq!(
             out.other_learners.len(),
-            if learners == Learners::Independent { 2 } else { 0 },
+            if learners == Learners::Independent {
+                2
+            } else {
+                0
+            },
             "{name}"
         );
         run(&config, Some(&again)).unwrap();
@@ -119,11 +129,25 @@ fn runs_of_several_robots_are_bit_identical_and_resume_bit_identical() {
             files::MODEL,
             files::CONFIG,
         ] {
-            assert_eq!(read(&whole, file), read(&again, file), "{name} {file} twice");
-            assert_eq!(read(&whole, file), read(&parts, file), "{name} {file} resumed");
+            assert_eq!(
+                read(&whole, file),
+                read(&again, file),
+                "{name} {file} twice"
+            );
+            assert_eq!(
+                read(&whole, file),
+                read(&parts, file),
+                "{name} {file} resumed"
+            );
         }
         let metrics = String::from_utf8(read(&whole, files::METRICS)).unwrap();
-        assert!(metrics.lines().next().unwrap().ends_with(",steps,robot_collisions"));
+        assert!(
+            metrics
+                .lines()
+                .next()
+                .unwrap()
+                .ends_with(",steps,robot_collisions")
+        );
         let config_toml = String::from_utf8(read(&whole, files::CONFIG)).unwrap();
         assert!(config_toml.contains("robots = 3"), "{config_toml}");
         // The folder reads back as the run that wrote it.
@@ -153,7 +177,10 @@ fn a_one_robot_config_trains_as_before_and_writes_no_robots_file() {
     assert!(out.robots.is_empty());
     assert!(!dir.join(files::ROBOTS).exists());
     let config_toml = String::from_utf8(read(&dir, files::CONFIG)).unwrap();
-    assert!(!config_toml.contains("robots"), "the default is left out: {config_toml}");
+    assert!(
+        !config_toml.contains("robots"),
+        "the default is left out: {config_toml}"
+    );
     assert!(!config_toml.contains("learners"), "{config_toml}");
 }
 
@@ -167,17 +194,29 @@ fn bad_robot_counts_get_one_line_naming_the_key() {
         },
     };
     let zero = message(swarm_config(Algo::Rlnn, 0, Learners::Shared, 0));
-    assert!(zero.contains("env.robots") && zero.contains("at least 1"), "{zero}");
+    assert!(
+        zero.contains("env.robots") && zero.contains("at least 1"),
+        "{zero}"
+    );
     let nine = message(swarm_config(Algo::Rlnn, 9, Learners::Shared, 0));
-    assert!(nine.contains("env.robots") && nine.contains("has 8 starts"), "{nine}");
+    assert!(
+        nine.contains("env.robots") && nine.contains("has 8 starts"),
+        "{nine}"
+    );
     let mut paper = swarm_config(Algo::Rlnn, 2, Learners::Shared, 0);
     paper.map = "paper".into();
     let paper = message(paper);
-    assert!(paper.contains("has 1 start,") && paper.contains("[[starts]]"), "{paper}");
+    assert!(
+        paper.contains("has 1 start,") && paper.contains("[[starts]]"),
+        "{paper}"
+    );
     let mut random = swarm_config(Algo::Rlnn, 2, Learners::Shared, 0);
     random.random_map_each_epoch = true;
     let random = message(random);
-    assert!(random.contains("env.robots") && random.contains("random_map_each_epoch"), "{random}");
+    assert!(
+        random.contains("env.robots") && random.contains("random_map_each_epoch"),
+        "{random}"
+    );
     for m in [zero, nine, paper, random] {
         assert!(!m.contains('\n'), "one line: {m}");
     }

@@ -243,7 +243,11 @@ impl PyQTable {
     /// saying so; the run's `model.safetensors` is its portable form.
     fn to_onnx(&self, path: PathBuf) -> PyResult<()> {
         let _ = path; // nothing is ever written there
-        guarded(|| onnx_bytes(&Learner::Tabular(self.agent.clone())).or_raise().map(|_| ()))
+        guarded(|| {
+            onnx_bytes(&Learner::Tabular(self.agent.clone()))
+                .or_raise()
+                .map(|_| ())
+        })
     }
 
     /// Q-values of one observation `(inputs,)` or a batch `(batch, inputs)` (float32), as

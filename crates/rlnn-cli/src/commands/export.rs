@@ -9,6 +9,10 @@ pub fn export(args: ExportArgs) -> CommandResult {
     let learner = load_learner(&args.model).map_err(|e| e.to_string())?;
     let bytes = onnx_bytes(&learner).map_err(|e| format!("{}: {e}", args.model.display()))?;
     write_atomic(&args.onnx, &bytes).map_err(|e| e.to_string())?;
-    outln!("wrote {} ({} bytes, ONNX opset 13)", args.onnx.display(), bytes.len());
+    outln!(
+        "wrote {} ({} bytes, ONNX opset 13)",
+        args.onnx.display(),
+        bytes.len()
+    );
     Ok(())
 }

@@ -4,8 +4,7 @@ use std::path::{Path, PathBuf};
 
 use rlnn_core::Error;
 use rlnn_core::experiment::{
-    self, Algo, Observer, Overrides, RunOptions, TensorBoard, ValidConfig, evaluate,
-    load_run_model,
+    self, Algo, Observer, Overrides, RunOptions, TensorBoard, ValidConfig, evaluate, load_run_model,
 };
 use rlnn_core::world::Map;
 

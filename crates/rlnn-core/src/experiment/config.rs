@@ -383,7 +383,9 @@ impl TryFrom<ExperimentConfig> for ValidConfig {
 }
 
 /// The keys of [`OPTIONAL_KEYS`] directly in `table` ("" for the top level).
-fn optional_in(table: &str) -> impl Iterator<Item = &'static (&'static str, &'static str, &'static str)> + '_ {
+fn optional_in(
+    table: &str,
+) -> impl Iterator<Item = &'static (&'static str, &'static str, &'static str)> + '_ {
     OPTIONAL_KEYS
         .iter()
         .filter(move |(k, _, _)| k.rsplit_once('.').map_or("", |(t, _)| t) == table)

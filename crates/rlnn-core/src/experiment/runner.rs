@@ -13,9 +13,9 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use super::config::Learners;
 use super::config::ValidConfig;
 use super::coverage::CoverageGrid;
-use super::config::Learners;
 use super::learner::Learner;
 use super::metrics::{EpochAccumulator, EpochMetrics, EpochTiming, RobotEpochMetrics};
 use super::seeding::{AGENT_STREAM, ENV_STREAM, robot_agent_seed, stream_seed};
@@ -211,12 +211,16 @@ impl Trainer {
         })?;
         let learners = state.robots.as_ref().map_or(0, |r| r.learners.len());
         let independent = config.learners == Learners::Independent && robots > 1;
-        refuse_if(learners != if independent { robots - 1 } else { 0 }, "learners", || {
-            format!(
-                "the checkpoint's robots do not match the config's learners = \"{}\"",
-                config.learners.name()
-            )
-        })?;
+        refuse_if(
+            learners != if independent { robots - 1 } else { 0 },
+            "learners",
+            || {
+                format!(
+                    "the checkpoint's robots do not match the config's learners = \"{}\"",
+                    config.learners.name()
+                )
+            },
+        )?;
         let mut env = Env::with_valid_config(map, &config.env)?;
         env.restore(&state.env);
         if let Some(movers) = &state.movers {

@@ -49,7 +49,9 @@ struct SummaryValue {
 
 /// The CRC of TFRecord framing: CRC32C, rotated right by 15 bits, plus a constant.
 fn masked_crc(bytes: &[u8]) -> u32 {
-    crc32c::crc32c(bytes).rotate_right(15).wrapping_add(0xa282_ead8)
+    crc32c::crc32c(bytes)
+        .rotate_right(15)
+        .wrapping_add(0xa282_ead8)
 }
 
 fn now() -> f64 {
