@@ -133,13 +133,8 @@ fn run_dict<'py>(
     let metrics = columns(py, run.metrics)?;
     if !run.robots.is_empty() {
         // As metrics.csv's last column: each epoch's robot-robot collisions over the robots.
-        let per_epoch = run.metrics.iter().map(|m| {
-            run.robots
-                .iter()
-                .filter(|r| r.epoch == m.epoch)
-                .map(|r| r.robot_collisions as i64)
-                .sum::<i64>()
-        });
+        let per_epoch = experiment::robot_collisions_per_epoch(run.metrics, run.robots);
+        let per_epoch = per_epoch.into_iter().map(i64::from);
         metrics.set_item("robot_collisions", PyArray1::from_iter(py, per_epoch))?;
         d.set_item("robots", columns(py, run.robots)?)?;
     } else {

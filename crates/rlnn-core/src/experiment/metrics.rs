@@ -89,15 +89,25 @@ pub fn metrics_csv(rows: &[EpochMetrics]) -> String {
 pub fn swarm_metrics_csv(rows: &[EpochMetrics], robots: &[RobotEpochMetrics]) -> String {
     let mut out = String::with_capacity(72 * (rows.len() + 1));
     let _ = writeln!(out, "{},robot_collisions", EpochMetrics::CSV_HEADER);
-    for row in rows {
-        let robot_collisions: u32 = robots
-            .iter()
-            .filter(|r| r.epoch == row.epoch)
-            .map(|r| r.robot_collisions)
-            .sum();
+    for (row, robot_collisions) in rows.iter().zip(robot_collisions_per_epoch(rows, robots)) {
         let _ = writeln!(out, "{},{robot_collisions}", row.csv_row());
     }
     out
+}
+
+/// Each row's epoch's robot-robot collisions, summed over `robots` (one pass; rows of epochs
+/// not in `rows` are ignored): `metrics.csv`'s last column, and `Run.metrics`' in Python.
+pub fn robot_collisions_per_epoch(rows: &[EpochMetrics], robots: &[RobotEpochMetrics]) -> Vec<u32> {
+    let mut sums = vec![0u32; rows.len()];
+    let Some(first) = rows.first().map(|m| m.epoch) else {
+        return sums;
+    };
+    for r in robots {
+        if let Some(sum) = r.epoch.checked_sub(first).and_then(|i| sums.get_mut(i)) {
+            *sum += r.robot_collisions;
+        }
+    }
+    sums
 }
 
 /// One robot's share of an epoch of a run of several robots (a row of `robots.csv`). The

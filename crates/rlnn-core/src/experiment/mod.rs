@@ -35,8 +35,8 @@ pub use folder::{SavedRun, load_learner, load_run, load_run_model};
 pub use lanes::{check_lanes, fits_lanes, lane_key};
 pub use learner::Learner;
 pub use metrics::{
-    EpochMetrics, EpochTiming, RobotEpochMetrics, TIMING_CSV_HEADER, metrics_csv, robots_csv,
-    swarm_metrics_csv, timing_csv,
+    EpochMetrics, EpochTiming, RobotEpochMetrics, TIMING_CSV_HEADER, metrics_csv,
+    robot_collisions_per_epoch, robots_csv, swarm_metrics_csv, timing_csv,
 };
 pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file, model_bytes};
 pub use onnx::{ONNX_OPSET, network_onnx_bytes, onnx_bytes};
