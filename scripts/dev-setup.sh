@@ -39,6 +39,9 @@ fi
 # The extension: rebuilt when any Rust source, Cargo manifest or pyproject.toml is newer, or when
 # it was built in another profile (the stamp file records which).
 profile="${RLNN_CARGO_PROFILE:-release}"
+# The extension is built for CPython's stable ABI (_rlnn.abi3.so). A per-version build left by an
+# older checkout (_rlnn.cpython-3XX-*.so) would be imported first, so it goes.
+rm -f python/rlnn/_rlnn.cpython-*.so
 stamp="$VENV/.rlnn-cargo-profile"
 ext=$(ls python/rlnn/_rlnn*.so 2>/dev/null | head -n 1 || true)
 stale=1
