@@ -24,4 +24,4 @@ echo "== cargo test"
 
 # Two workers: the Ray and mypy tests mostly wait, and the rest spread over the cores.
 echo "== pytest"
-.venv/bin/python -m pytest -q -n 2 tests
+.venv/bin/python -m pytest -q -n 2 --durations=15 tests
