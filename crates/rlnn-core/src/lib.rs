@@ -10,6 +10,7 @@
 //! - [`agent`]: experience replay, Boltzmann exploration, the RLNN Q-learner, the tabular baseline.
 //! - [`experiment`]: configuration, the epoch runner, metrics, trajectories, checkpoints.
 //! - [`input`]: reading the files rlnn is given, with size and kind limits.
+//! - [`render`]: frames of a world as RGB pixels (tiny-skia), and GIF or MP4 files of them.
 //! - [`stats`]: interval statistics over seeds (IQM, bootstrap intervals), for reports.
 //!
 //! Nothing here prints or exits: progress reaches callers through observers.
@@ -22,6 +23,7 @@ pub mod experiment;
 mod hash;
 pub mod input;
 pub mod nn;
+pub mod render;
 pub mod sensors;
 pub mod stats;
 pub mod swarm;

@@ -27,6 +27,7 @@ mod mlp_gradients;
 mod movers;
 mod properties;
 mod q_update;
+mod rendering;
 mod replay;
 mod rewards;
 mod robust_rlnn;

@@ -1,0 +1,379 @@
+//! [`FrameRenderer`]: one map drawn to scale, the robots, their rays and trails on top.
+
+use tiny_skia::{
+    FillRule, LineCap, LineJoin, Paint, Path, PathBuilder, Pixmap, Rect, Stroke, Transform,
+};
+
+use super::style::{self, Colour};
+use crate::world::{Map, Obstacle, Pose2};
+use crate::{Error, Real, Result};
+
+/// The longest side of a frame in pixels: a frame is held in memory several times over (its
+/// background, the frame, its RGB copy), and 4096 x 4096 is 64 MiB each.
+pub const MAX_FRAME_SIDE: u32 = 4096;
+
+/// What one robot looks like in a frame.
+#[derive(Clone, Copy, Debug)]
+pub struct RobotView<'a> {
+    /// Where it is.
+    pub pose: Pose2,
+    /// Each sensor's distance from the body's surface in metres (the range where it sees
+    /// nothing), in the order of the renderer's sensor angles.
+    pub distances: &'a [Real],
+    /// Its past positions `[x, y]`, oldest first; a non-finite point breaks the line (a jump
+    /// back to the start).
+    pub trail: &'a [[Real; 2]],
+}
+
+/// Draws frames of one map: the walls, floor and static obstacles are rasterised once into a
+/// background; [`FrameRenderer::draw`] copies it and draws the moving obstacles, trails, rays
+/// and robots on top.
+///
+/// The picture is the one rlnn's matplotlib frames showed: grey walls and obstacles, movers in
+/// blue, each ray red where its sensor sees something and faint green where it does not, robot 0
+/// an orange disc with a black heading line and a blue trail. Frames are deterministic: the same
+/// inputs give the same bytes.
+pub struct FrameRenderer {
+    background: Pixmap,
+    frame: Pixmap,
+    /// Pixels per metre.
+    scale: f32,
+    /// The world point at pixel (0, 0): the top-left corner of the outer walls.
+    left: f32,
+    top: f32,
+    robot_radius: Real,
+    sensor_angles: Vec<Real>,
+    sensor_range: Real,
+    /// Each moving obstacle's outline where the map places it, in pixels.
+    movers: Vec<Path>,
+    mover_origins: Vec<[Real; 2]>,
+}
+
+impl FrameRenderer {
+    /// A renderer of `map` whose frames are `width` pixels wide and as high as the arena's aspect
+    /// ratio makes them (walls included); robots of `robot_radius` metres with sensors at
+    /// `sensor_angles_deg` (degrees from the heading) that reach `sensor_range` metres.
+    pub fn new(
+        map: &Map,
+        robot_radius: Real,
+        sensor_angles_deg: &[Real],
+        sensor_range: Real,
+        width: u32,
+    ) -> Result<FrameRenderer> {
+        let t = map.arena.wall_thickness;
+        let (span_x, span_y) = (map.arena.width + 2.0 * t, map.arena.height + 2.0 * t);
+        let height = (width as f64 * span_y as f64 / span_x as f64).round() as u32;
+        if !(1..=MAX_FRAME_SIDE).contains(&width) || !(1..=MAX_FRAME_SIDE).contains(&height) {
+            return Err(Error::InvalidArgument(format!(
+                "a frame of the map `{}` {width} pixels wide would be {width} x {height}; each side must be 1 to {MAX_FRAME_SIDE} pixels",
+                map.name
+            )));
+        }
+        for (name, v) in [
+            ("robot radius", robot_radius),
+            ("sensor range", sensor_range),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::InvalidArgument(format!(
+                    "{name} must be a finite number of metres >= 0, got {v}"
+                )));
+            }
+        }
+        if let Some(a) = sensor_angles_deg.iter().find(|a| !a.is_finite()) {
+            return Err(Error::InvalidArgument(format!(
+                "sensor angles must be finite, got {a}"
+            )));
+        }
+        let mut renderer = FrameRenderer {
+            background: Pixmap::new(width, height).expect("a size checked above"),
+            frame: Pixmap::new(width, height).expect("a size checked above"),
+            scale: width as f32 / span_x,
+            left: -t,
+            top: map.arena.height + t,
+            robot_radius,
+            sensor_angles: sensor_angles_deg.iter().map(|a| a.to_radians()).collect(),
+            sensor_range,
+            movers: Vec::new(),
+            mover_origins: Vec::new(),
+        };
+        renderer.draw_background(map);
+        Ok(renderer)
+    }
+
+    /// Frame width in pixels.
+    pub fn width(&self) -> u32 {
+        self.frame.width()
+    }
+
+    /// Frame height in pixels.
+    pub fn height(&self) -> u32 {
+        self.frame.height()
+    }
+
+    /// Where the map places each moving obstacle's reference point, in obstacle order: a frame
+    /// draws mover `k` moved by `position - mover_origins()[k]`.
+    pub fn mover_origins(&self) -> &[[Real; 2]] {
+        &self.mover_origins
+    }
+
+    /// A world point in pixels (x right, y down).
+    fn to_pixels(&self, x: Real, y: Real) -> (f32, f32) {
+        ((x - self.left) * self.scale, (self.top - y) * self.scale)
+    }
+
+    fn draw_background(&mut self, map: &Map) {
+        let (w, h) = (map.arena.width, map.arena.height);
+        let mut canvas = self.background.clone();
+        canvas.fill(colour(style::WALL));
+        let (x0, y0) = self.to_pixels(0.0, h);
+        let (x1, y1) = self.to_pixels(w, 0.0);
+        if let Some(floor) = Rect::from_ltrb(x0, y0, x1, y1) {
+            canvas.fill_rect(floor, &paint(style::FLOOR), Transform::identity(), None);
+        }
+        for obstacle in &map.obstacles {
+            let Some(path) = self.outline(obstacle) else {
+                continue;
+            };
+            if obstacle.motion().is_some() {
+                self.movers.push(path);
+                self.mover_origins.push(obstacle.reference_point());
+            } else {
+                canvas.fill_path(
+                    &path,
+                    &paint(style::OBSTACLE),
+                    FillRule::Winding,
+                    Transform::identity(),
+                    None,
+                );
+            }
+        }
+        self.background = canvas;
+    }
+
+    /// An obstacle's outline in pixels, as the map schema describes it (`None` for a shape too
+    /// small or degenerate to draw; the map's validation refuses those).
+    fn outline(&self, obstacle: &Obstacle) -> Option<Path> {
+        let polygon = |corners: &[[Real; 2]]| {
+            let mut pb = PathBuilder::new();
+            for (i, p) in corners.iter().enumerate() {
+                let (x, y) = self.to_pixels(p[0], p[1]);
+                if i == 0 {
+                    pb.move_to(x, y)
+                } else {
+                    pb.line_to(x, y)
+                }
+            }
+            pb.close();
+            pb.finish()
+        };
+        match obstacle {
+            Obstacle::Circle { center, radius, .. } => {
+                let (x, y) = self.to_pixels(center[0], center[1]);
+                PathBuilder::from_circle(x, y, radius * self.scale)
+            }
+            Obstacle::Box {
+                center,
+                half_extents: [hx, hy],
+                angle,
+                ..
+            } => {
+                let (s, c) = angle.sin_cos();
+                let corners = [(-hx, -hy), (*hx, -hy), (*hx, *hy), (-hx, *hy)]
+                    .map(|(x, y)| [center[0] + c * x - s * y, center[1] + s * x + c * y]);
+                polygon(&corners)
+            }
+            Obstacle::Polygon { points, .. } => polygon(points),
+            Obstacle::Wall {
+                from,
+                to,
+                thickness,
+                ..
+            } => {
+                let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
+                let length = dx.hypot(dy);
+                let (nx, ny) = (
+                    -dy / length * thickness / 2.0,
+                    dx / length * thickness / 2.0,
+                );
+                polygon(&[
+                    [from[0] + nx, from[1] + ny],
+                    [to[0] + nx, to[1] + ny],
+                    [to[0] - nx, to[1] - ny],
+                    [from[0] - nx, from[1] - ny],
+                ])
+            }
+        }
+    }
+
+    /// Draw a frame: the background, each moving obstacle moved by its row of `mover_offsets`
+    /// (metres from where the map places it; empty: all where the map places them), then every
+    /// robot's trail, rays, body and heading, robot 0 first. Read it with [`Self::rgb`].
+    pub fn draw(&mut self, robots: &[RobotView<'_>], mover_offsets: &[[Real; 2]]) -> Result<()> {
+        if !mover_offsets.is_empty() && mover_offsets.len() != self.movers.len() {
+            return Err(Error::InvalidArgument(format!(
+                "mover offsets: expected one per moving obstacle ({}), got {}",
+                self.movers.len(),
+                mover_offsets.len()
+            )));
+        }
+        for (k, robot) in robots.iter().enumerate() {
+            if robot.distances.len() != self.sensor_angles.len() {
+                return Err(Error::InvalidArgument(format!(
+                    "robot {k}: expected {} sensor distances (one per sensor), got {}",
+                    self.sensor_angles.len(),
+                    robot.distances.len()
+                )));
+            }
+        }
+        self.frame
+            .data_mut()
+            .copy_from_slice(self.background.data());
+        let mover_paint = paint(style::MOVER);
+        for (k, path) in self.movers.iter().enumerate() {
+            let [dx, dy] = mover_offsets.get(k).copied().unwrap_or([0.0; 2]);
+            let shift = Transform::from_translate(dx * self.scale, -dy * self.scale);
+            self.frame
+                .fill_path(path, &mover_paint, FillRule::Winding, shift, None);
+        }
+        // matplotlib's layers: every trail, then every robot's rays, bodies, headings.
+        for (k, robot) in robots.iter().enumerate() {
+            self.draw_trail(robot.trail, style::robot_trail(k));
+        }
+        for robot in robots {
+            self.draw_rays(robot);
+        }
+        for (k, robot) in robots.iter().enumerate() {
+            self.draw_body(robot.pose, style::robot_body(k));
+        }
+        for robot in robots {
+            self.draw_heading(robot.pose);
+        }
+        Ok(())
+    }
+
+    fn draw_trail(&mut self, trail: &[[Real; 2]], c: Colour) {
+        let mut pb = PathBuilder::new();
+        let mut open = false;
+        for p in trail {
+            if !(p[0].is_finite() && p[1].is_finite()) {
+                open = false;
+                continue;
+            }
+            let (x, y) = self.to_pixels(p[0], p[1]);
+            if open {
+                pb.line_to(x, y);
+            } else {
+                pb.move_to(x, y);
+                open = true;
+            }
+        }
+        // A trail of one point (or none) has no line to draw.
+        if let Some(path) = pb.finish() {
+            let c = Colour {
+                a: style::TRAIL_ALPHA,
+                ..c
+            };
+            let line = stroke(style::TRAIL_WIDTH, LineCap::Square);
+            self.frame
+                .stroke_path(&path, &paint(c), &line, Transform::identity(), None);
+        }
+    }
+
+    fn draw_rays(&mut self, robot: &RobotView<'_>) {
+        let Pose2 { x, y, theta } = robot.pose;
+        let (mut hits, mut clear) = (PathBuilder::new(), PathBuilder::new());
+        let (cx, cy) = self.to_pixels(x, y);
+        for (angle, distance) in self.sensor_angles.iter().zip(robot.distances) {
+            let reach = self.robot_radius + distance;
+            let (s, c) = (theta + angle).sin_cos();
+            let (ex, ey) = self.to_pixels(x + reach * c, y + reach * s);
+            // The same test as the matplotlib frames: a reading short of the range saw something.
+            let pb = if *distance < self.sensor_range - 1e-6 {
+                &mut hits
+            } else {
+                &mut clear
+            };
+            pb.move_to(cx, cy);
+            pb.line_to(ex, ey);
+        }
+        let line = stroke(style::RAY_WIDTH, LineCap::Butt);
+        for (pb, c) in [(clear, style::RAY_CLEAR), (hits, style::RAY_HIT)] {
+            if let Some(path) = pb.finish() {
+                self.frame
+                    .stroke_path(&path, &paint(c), &line, Transform::identity(), None);
+            }
+        }
+    }
+
+    fn draw_body(&mut self, pose: Pose2, c: Colour) {
+        let (x, y) = self.to_pixels(pose.x, pose.y);
+        if let Some(disc) = PathBuilder::from_circle(x, y, self.robot_radius * self.scale) {
+            let id = Transform::identity();
+            self.frame
+                .fill_path(&disc, &paint(c), FillRule::Winding, id, None);
+            let outline = stroke(style::OUTLINE_WIDTH, LineCap::Butt);
+            self.frame
+                .stroke_path(&disc, &paint(style::EDGE), &outline, id, None);
+        }
+    }
+
+    fn draw_heading(&mut self, pose: Pose2) {
+        let (s, c) = pose.theta.sin_cos();
+        let (x0, y0) = self.to_pixels(pose.x, pose.y);
+        let (x1, y1) = self.to_pixels(
+            pose.x + self.robot_radius * c,
+            pose.y + self.robot_radius * s,
+        );
+        let mut pb = PathBuilder::new();
+        pb.move_to(x0, y0);
+        pb.line_to(x1, y1);
+        if let Some(path) = pb.finish() {
+            let line = stroke(style::HEADING_WIDTH, LineCap::Square);
+            self.frame.stroke_path(
+                &path,
+                &paint(style::EDGE),
+                &line,
+                Transform::identity(),
+                None,
+            );
+        }
+    }
+
+    /// The last frame drawn as RGB bytes, row by row from the top: `height x width x 3`.
+    pub fn rgb(&self) -> Vec<u8> {
+        let mut out = Vec::new();
+        self.rgb_into(&mut out);
+        out
+    }
+
+    /// [`Self::rgb`] into `out` (cleared first), reusing its memory.
+    pub fn rgb_into(&self, out: &mut Vec<u8>) {
+        out.clear();
+        out.reserve(self.frame.data().len() / 4 * 3);
+        // Every pixel is opaque (the background covers the frame), so premultiplied RGBA is
+        // plain RGBA and the alpha byte can be dropped.
+        for px in self.frame.data().chunks_exact(4) {
+            out.extend_from_slice(&px[..3]);
+        }
+    }
+}
+
+fn colour(c: Colour) -> tiny_skia::Color {
+    tiny_skia::Color::from_rgba8(c.r, c.g, c.b, c.a)
+}
+
+fn paint(c: Colour) -> Paint<'static> {
+    let mut paint = Paint::default();
+    paint.set_color_rgba8(c.r, c.g, c.b, c.a);
+    paint.anti_alias = true;
+    paint
+}
+
+fn stroke(width: f32, cap: LineCap) -> Stroke {
+    Stroke {
+        width,
+        line_cap: cap,
+        line_join: LineJoin::Round,
+        ..Stroke::default()
+    }
+}

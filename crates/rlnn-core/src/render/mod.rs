@@ -1,0 +1,16 @@
+//! Frames of a world as RGB pixels, and animations of them as GIF or MP4 files.
+//!
+//! - [`FrameRenderer`]: the arena, obstacles, robots, sensor rays and trails, rasterised with
+//!   tiny-skia (anti-aliased); the static part is drawn once, each frame copies it.
+//! - [`GifWriter`]: frames as a looping GIF, on the renderer's fixed palette.
+//! - [`Mp4Writer`]: frames as H.264 MP4 through an `ffmpeg` found on `PATH`.
+//! - [`open_animation`]: one of the two, chosen by the file's extension.
+
+mod frame;
+mod gif;
+mod style;
+mod video;
+
+pub use frame::{FrameRenderer, MAX_FRAME_SIDE, RobotView};
+pub use gif::GifWriter;
+pub use video::{AnimationWriter, Mp4Writer, open_animation};
