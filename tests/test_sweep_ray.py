@@ -60,6 +60,18 @@ def test_a_ray_sweep_matches_the_local_backend_trial_for_trial(
     assert_same_trials(tmp_path, local_reference)
 
 
+def test_each_ray_trial_writes_its_own_event_files_and_no_result_changes(
+    tmp_path: Path, ray_instance: None, local_reference: rlnn.SweepResult
+) -> None:
+    """The events reach DIR/<trial name>/ on the driver through the trials' Tune checkpoints."""
+    pytest.importorskip("tensorboard")
+    from test_tensorboard import assert_each_trial_has_its_events
+
+    rlnn.sweep(TINY, tmp_path / "sweep", backend="ray", tensorboard=tmp_path / "tb", plot=False, progress=False)
+    assert_each_trial_has_its_events(tmp_path / "sweep", tmp_path / "tb")
+    assert_same_trials(tmp_path / "sweep", local_reference)
+
+
 def test_an_interrupted_ray_sweep_resumes_without_redoing_finished_trials(
     tmp_path: Path, ray_instance: None, local_reference: rlnn.SweepResult
 ) -> None:

@@ -1,5 +1,6 @@
-"""TensorBoard event files from `rlnn train --tensorboard DIR` and `rlnn.train(tensorboard=DIR)`,
-read back with TensorBoard's own EventAccumulator."""
+"""TensorBoard event files from `rlnn train --tensorboard DIR`, `rlnn.train(tensorboard=DIR)`, and
+each trial of `rlnn sweep --tensorboard DIR` / `rlnn.sweep(tensorboard=DIR)` (in DIR/<trial name>/),
+read back with TensorBoard's own EventAccumulator. (The Ray backend's: tests/test_sweep_ray.py.)"""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import numpy as np
 import pytest
 
 import rlnn
+from test_sweep import TINY, TINY_TOML
 from test_train import cli_binary
 
 event_accumulator = pytest.importorskip("tensorboard.backend.event_processing.event_accumulator")
@@ -53,3 +55,30 @@ def test_the_cli_writes_them_too_and_a_resume_adds_its_epochs(tmp_path: Path) ->
     )
     assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) == 1, refused.stderr
     assert not (tmp_path / "x").exists(), "refused before any training"
+
+
+def assert_each_trial_has_its_events(sweep: Path, events: Path) -> None:
+    names = [t["name"] for t in rlnn.expand_sweep(TINY)]
+    assert sorted(p.name for p in events.iterdir()) == sorted(names)
+    for name in names:
+        assert_scalars_match(events / name, rlnn.Run.load(sweep / name))
+
+
+@pytest.mark.parametrize("lanes", [1, 2])
+def test_each_trial_of_a_local_sweep_writes_its_own_events_and_no_result_changes(tmp_path: Path, lanes: int) -> None:
+    """One worker, so that lanes=2 really trains the seeds of each config as a lane group."""
+    plain = rlnn.sweep(TINY, tmp_path / "plain", workers=1, plot=False, progress=False)
+    watched = rlnn.sweep(TINY, tmp_path / "sweep", workers=1, lanes=lanes, tensorboard=tmp_path / "tb", plot=False, progress=False)
+    assert watched.in_lanes == (4 if lanes == 2 else 0)
+    assert_each_trial_has_its_events(tmp_path / "sweep", tmp_path / "tb")
+    assert watched.table.read_bytes() == plain.table.read_bytes()
+
+
+def test_the_cli_sweep_writes_them_too(tmp_path: Path) -> None:
+    spec = tmp_path / "s.toml"
+    spec.write_text(TINY_TOML)
+    subprocess.run(
+        [str(cli_binary()), "sweep", str(spec), "--out", str(tmp_path / "sweep"), "--tensorboard", str(tmp_path / "tb"), "--quiet"],
+        check=True,
+    )
+    assert_each_trial_has_its_events(tmp_path / "sweep", tmp_path / "tb")

@@ -8,6 +8,16 @@ still writing the trial's checkpoint. Here the core runs in a thread of the acto
 epoch's metrics to ``step`` and waiting for the answer; ``cleanup`` tells it to stop, and returns
 once the checkpoint is written.
 
+Where trials keep their files: no node but the driver ever sees the sweep folder. A trial works
+in a scratch folder on the node it runs on, and reaches the driver through Tune's checkpoints,
+which Tune copies to its ``storage_path`` (a path or a pyarrow URI such as ``s3://``). For a
+checkpoint, ``save_checkpoint`` stops the core at that epoch (it writes its own checkpoint and the
+run's files, as on Ctrl-C) and copies the trial folder; the next ``step`` resumes the core from
+it, bit-identically. So every Tune checkpoint is a whole trial folder at a reported epoch: a
+trial Tune retries on another node (its node lost) starts from it, and after ``Tuner.fit`` the
+driver copies each trial's last one into the sweep folder. Trials half done in the sweep folder
+(an interrupted sweep) reach their node through the object store (``seeds``).
+
 A trial stopped by Tune is interrupted, not finished, from the actor's point of view: whether it
 was the scheduler's decision (final: recorded as ``stopped`` so a rerun skips it) or the end of
 the experiment (Ctrl-C: resumable) is known only to the driver, which wraps the scheduler to see
@@ -16,10 +26,14 @@ its decisions and records them after ``Tuner.fit``.
 
 from __future__ import annotations
 
+import io
 import os
 import queue
+import shutil
 import signal
 import sys
+import tarfile
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -38,25 +52,83 @@ REPORTED = ["epoch", "collisions", "reward", "coverage", "forward_share", "mean_
 #: The reason recorded for trials a Tune scheduler stopped.
 STOP_REASON = "stopped early by the Ray Tune scheduler"
 
+#: The environment variable naming the folder trials work in on each node (default: the node's
+#: temporary folder); each node and sweep gets its own folder below it.
+SCRATCH_VAR = "RLNN_SCRATCH"
+
+#: In a Tune checkpoint: the trial's folder, and its TensorBoard event files.
+FOLDER, EVENTS = "trial", "tensorboard"
+
+#: How often Tune restarts a failed trial (a node lost) from its last checkpoint before giving up.
+MAX_FAILURES = 3
+
 
 class _Interrupt(Exception):
     """Raised in the core's epoch callback to stop a trial resumably (after its checkpoint)."""
 
 
+def _replace_folder(source: Path | None, target: Path) -> None:
+    """Make ``target`` a copy of ``source`` (absent when None or missing)."""
+    shutil.rmtree(target, ignore_errors=True)
+    if source is not None and source.is_dir():
+        shutil.copytree(source, target)
+
+
+def pack_folder(folder: Path) -> bytes:
+    """A folder as an uncompressed tar (its files are small or already dense)."""
+    buffer = io.BytesIO()
+    with tarfile.open(fileobj=buffer, mode="w") as tar:
+        tar.add(folder, arcname=".")
+    return buffer.getvalue()
+
+
+def _unpack_folder(data: bytes, folder: Path) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    with tarfile.open(fileobj=io.BytesIO(data), mode="r") as tar:
+        tar.extractall(folder, filter="data")
+
+
 class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
-    """One sweep trial as a Tune trainable: ``step`` is one epoch of the core's run."""
+    """One sweep trial as a Tune trainable: ``step`` is one epoch of the core's run (or several,
+    with ``report_every``)."""
 
     def setup(
-        self, config: dict[str, Any], trials: dict[int, dict[str, Any]] | None = None, out: str = "", report_every: int = 1
+        self,
+        config: dict[str, Any],
+        trials: dict[int, dict[str, Any]] | None = None,
+        experiment: str = "",
+        seeds: dict[int, bytes] | None = None,
+        tensorboard: bool = False,
+        report_every: int = 1,
     ) -> None:
         assert trials is not None
         self.trials = trials
+        self.seeds = seeds or {}
         self.every = report_every
-        self.trial = trials[config["index"]]
-        self.out = out
+        node = ray.get_runtime_context().get_node_id()
+        base = Path(os.environ.get(SCRATCH_VAR) or tempfile.gettempdir())
+        self.scratch = base / "rlnn-ray" / node / experiment
+        self.with_events = tensorboard
+        self._start(config["index"])
+
+    def _start(self, index: int) -> None:
+        """Take sweep trial ``index``: its scratch folder as the sweep folder left it (or empty)."""
+        self.trial = self.trials[index]
+        name = self.trial["name"]
+        self.out = self.scratch / "trials"  # run_trial's sweep folder; the trial's is out/name
+        self.folder = self.out / name
+        self.events = self.scratch / "tensorboard" / name if self.with_events else None
+        shutil.rmtree(self.folder, ignore_errors=True)
+        if self.events is not None:
+            shutil.rmtree(self.events, ignore_errors=True)
+        if index in self.seeds:
+            _unpack_folder(self.seeds[index], self.folder)
         self.results: queue.Queue[tuple[str, Any]] = queue.Queue()
         self.answers: queue.Queue[bool] = queue.Queue()
+        # Running means waiting for the answer to its last epoch.
         self.thread: threading.Thread | None = None
+        self.last_epoch = 0
+        self.saved_epoch: int | None = None
 
     def _run(self) -> None:
         def on_epoch(metrics: dict[str, Any]) -> bool:
@@ -66,11 +138,23 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
             return True
 
         try:
-            self.results.put(("end", _rlnn.run_trial(self.trial, self.out, callback=on_epoch)))
+            events = None if self.events is None else str(self.events)
+            self.results.put(("end", _rlnn.run_trial(self.trial, self.out, callback=on_epoch, tensorboard=events)))
         except _Interrupt:
             self.results.put(("end", {"status": "interrupted"}))
         except BaseException as e:  # noqa: BLE001 - handed to step, which raises it in Tune
             self.results.put(("error", e))
+
+    def _next(self) -> tuple[str, Any]:
+        """The core's next message; an ended run leaves no thread behind."""
+        assert self.thread is not None
+        kind, value = self.results.get()
+        if kind != "epoch":
+            self.thread.join()
+            self.thread = None
+        if kind == "error":
+            raise value
+        return kind, value
 
     def step(self) -> dict[str, Any]:
         if self.thread is None:
@@ -79,45 +163,87 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
         else:
             self.answers.put(True)
         while True:
-            kind, value = self.results.get()
-            if kind == "error":
-                raise value
-            if kind == "end":  # finished before this actor ran it
+            kind, value = self._next()
+            if kind == "end":  # finished (or diverged) without another epoch to report
                 return {"done": True, "trial": self.trial["name"]}
             if value["epoch"] % self.every == 0 or value["epoch"] >= value["epochs"]:
                 break
             self.answers.put(True)  # an epoch Tune is not told about: go on
+        epoch = value["epoch"]
+        if self.saved_epoch is None:
+            self.saved_epoch = epoch - 1  # where this run started
+        self.last_epoch = epoch
         metrics = {k: value[k] for k in REPORTED}
         metrics["trial"] = self.trial["name"]
-        # Done at its last epoch; the core then finishes the run's files during cleanup.
-        metrics["done"] = value["epoch"] >= value["epochs"]
+        # Done at its last epoch; Tune then saves the trial (checkpoint_at_end), which lets the
+        # core finish the run's files.
+        metrics["done"] = epoch >= value["epochs"]
+        # A Tune checkpoint as often as the core would write its own, so a lost node costs
+        # what a crash costs a local run.
+        every = self.trial["config"]["checkpoint_every"]
+        metrics["should_checkpoint"] = bool(every) and epoch - self.saved_epoch >= every
         return metrics
+
+    def _stop_core(self) -> None:
+        """Stop the core at its epoch boundary, after it has written the trial folder's files
+        (past the last epoch the answer is ignored and the run finishes instead)."""
+        if self.thread is None:
+            return
+        self.answers.put(False)
+        while self.thread is not None:
+            self._next()
 
     def reset_config(self, new_config: dict[str, Any]) -> bool:
         """Take the next trial in this actor (Tune reuses actors, calling this instead of
         ``cleanup``): end the last trial as ``cleanup`` does, then start afresh."""
         self.cleanup()
-        self.trial = self.trials[new_config["index"]]
-        self.results = queue.Queue()
-        self.answers = queue.Queue()
-        self.thread = None
+        self._start(new_config["index"])
         return True
 
-    def save_checkpoint(self, checkpoint_dir: str) -> dict[str, Any]:
-        """The trial's real checkpoint is its run folder, which the core keeps; Tune gets a
-        pointer to it."""
-        return {"trial": self.trial["name"], "dir": str(Path(self.out) / self.trial["name"])}
+    def save_checkpoint(self, checkpoint_dir: str) -> None:
+        """The trial folder (and its event files) as the core leaves them at this epoch; the next
+        ``step`` resumes the core from them."""
+        self._stop_core()
+        _replace_folder(self.folder, Path(checkpoint_dir) / FOLDER)
+        if self.events is not None:
+            _replace_folder(self.events, Path(checkpoint_dir) / EVENTS)
+        self.saved_epoch = self.last_epoch
 
     def load_checkpoint(self, checkpoint: Any) -> None:
-        """Nothing to load: the core resumes a trial from its run folder's checkpoint."""
+        """Put the trial folder back as a checkpoint holds it (a trial Tune restarts, perhaps on
+        another node); the core resumes from its own checkpoint in it."""
+        self._stop_core()
+        _replace_folder(Path(checkpoint) / FOLDER, self.folder)
+        if self.events is not None:
+            _replace_folder(Path(checkpoint) / EVENTS, self.events)
+        self.saved_epoch = None
 
     def cleanup(self) -> None:
-        if self.thread is None:
-            return
-        # Past the last epoch the answer is ignored and the run writes its final files; before
-        # it, the run stops after writing a checkpoint. Either way, wait for the files.
-        self.answers.put(False)
-        self.thread.join()
+        # Wait for the core's files, then drop them: what the driver gets is Tune's checkpoint.
+        self._stop_core()
+        shutil.rmtree(self.folder, ignore_errors=True)
+        if self.events is not None:
+            shutil.rmtree(self.events, ignore_errors=True)
+
+
+def _materialise(checkpoint: Any, trial: dict[str, Any], out: Path, tensorboard: Path | None) -> None:
+    """Copy a trial's Tune checkpoint into its folder under the sweep folder ``out`` (replacing
+    the folder whole) and its event files into ``tensorboard/<trial name>/``."""
+    name = trial["name"]
+    with tempfile.TemporaryDirectory(dir=out, prefix=f".{name}.") as tmp:
+        checkpoint.to_directory(tmp)
+        got = Path(tmp) / FOLDER
+        if got.is_dir():
+            target, old = out / name, Path(tmp) / "old"
+            if target.exists():
+                target.rename(old)
+            got.rename(target)
+        events = Path(tmp) / EVENTS
+        if tensorboard is not None and events.is_dir():
+            dest = tensorboard / name
+            dest.mkdir(parents=True, exist_ok=True)
+            for f in events.iterdir():
+                shutil.copy2(f, dest / f.name)
 
 
 class RecordingScheduler(TrialScheduler):  # type: ignore[misc, unused-ignore]
@@ -205,6 +331,13 @@ def asha(max_t: int) -> Any:
     return ASHAScheduler(time_attr="epoch", max_t=max_t, grace_period=max(1, max_t // 10), reduction_factor=3)
 
 
+def _storage_path(storage: str | None, out: Path) -> str:
+    """Tune's ``storage_path``: a URI as given, a path made absolute, ``out/_tune`` by default."""
+    if storage is None:
+        return str(out / "_tune")
+    return storage if "://" in storage else str(Path(storage).absolute())
+
+
 def run(
     pending: list[dict[str, Any]],
     out: Path,
@@ -213,8 +346,9 @@ def run(
     skipped: int,
     options: RayOptions,
 ) -> None:
-    """Run the ``pending`` trials (dicts from ``expand_sweep``) as one Tune experiment under the
-    sweep folder ``out``; ``ray.init`` first unless Ray is already up (then it is left up)."""
+    """Run the ``pending`` trials (dicts from ``expand_sweep``) as one Tune experiment, then copy
+    each one's last checkpoint into the sweep folder ``out`` (on this machine only);
+    ``ray.init`` first unless Ray is already up (then it is left up)."""
     address, workers, scheduler, progress = options.address, options.workers, options.scheduler, options.progress
     report_every = options.report_every
     # Trials run in the caller's working folder (relative map paths keep their meaning), not in
@@ -244,8 +378,21 @@ def run(
             # Every epoch for a scheduler to act on; without one, Tune only watches, and each
             # report costs some milliseconds: about 50 per trial then.
             report_every = 1 if recording is not None else max(1, max(t["epochs"] for t in pending) // 50)
+        # A fresh Tune experiment per call: a resumed sweep is resumed by rlnn (from the trial
+        # folders), not by Tune.
+        experiment = time.strftime("tune-%Y%m%d-%H%M%S-") + str(os.getpid())
+        # Half-done trials (an interrupted sweep) go to whichever node runs them.
+        seeds = {i: pack_folder(out / t["name"]) for i, t in by_index.items() if (out / t["name"]).is_dir()}
         trainable = tune.with_resources(
-            tune.with_parameters(RlnnTrial, trials=by_index, out=str(out), report_every=report_every), {"cpu": 1}
+            tune.with_parameters(
+                RlnnTrial,
+                trials=by_index,
+                experiment=experiment,
+                seeds=seeds,
+                tensorboard=options.tensorboard is not None,
+                report_every=report_every,
+            ),
+            {"cpu": 1},
         )
         tuner = tune.Tuner(
             trainable,
@@ -259,12 +406,13 @@ def run(
                 reuse_actors=True,
             ),
             run_config=tune.RunConfig(
-                # A fresh Tune experiment per call: a resumed sweep is resumed by rlnn (from the
-                # trial folders), not by Tune.
-                name=time.strftime("tune-%Y%m%d-%H%M%S-") + str(os.getpid()),
-                storage_path=str(out / "_tune"),
+                name=experiment,
+                storage_path=_storage_path(options.storage, out),
                 verbose=0,
-                checkpoint_config=tune.CheckpointConfig(checkpoint_at_end=False),
+                # Only the last checkpoint matters: each is a whole trial folder. One at the end
+                # (a scheduler's stop included) holds the trial's final files.
+                checkpoint_config=tune.CheckpointConfig(num_to_keep=1, checkpoint_at_end=True),
+                failure_config=tune.FailureConfig(max_failures=MAX_FAILURES),
                 callbacks=[TrialLines(by_index, total, skipped)] if progress else [],
             ),
         )
@@ -275,6 +423,10 @@ def run(
             results = tuner.fit()
         finally:
             _restore(handlers)
+        for k in range(len(results)):
+            result = results[k]
+            if result.checkpoint is not None and result.config is not None:
+                _materialise(result.checkpoint, by_index[result.config["index"]], out, options.tensorboard)
         if recording is not None:
             for index, epoch in recording.stopped.items():
                 _rlnn.mark_trial_stopped(by_index[index], out, epoch, STOP_REASON)

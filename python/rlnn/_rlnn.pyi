@@ -308,6 +308,7 @@ def sweep_local(
     max_trials: int | None = None,
     lanes: int | None = None,
     callback: Callable[[dict[str, Any]], object] | None = None,
+    tensorboard: _Path | None = None,
 ) -> dict[str, Any]: ...
 def run_trial(
     trial: dict[str, Any],
@@ -315,6 +316,7 @@ def run_trial(
     *,
     callback: Callable[[dict[str, Any]], object] | None = None,
     stop_reason: str | None = None,
+    tensorboard: _Path | None = None,
 ) -> dict[str, Any]: ...
 def write_sweep_table(spec: _SpecLike, out: _Path) -> str: ...
 def mark_trial_stopped(trial: dict[str, Any], out: _Path, epoch: int, reason: str) -> bool: ...

@@ -133,6 +133,8 @@ def sweep(
     metric: str = "reward",
     mode: Literal["min", "max"] = "max",
     report_every: int | None = None,
+    storage: str | os.PathLike[str] | None = None,
+    tensorboard: str | os.PathLike[str] | None = None,
     plot: bool = True,
     progress: bool = True,
 ) -> SweepResult:
@@ -160,6 +162,12 @@ def sweep(
         report_every: Ray only: report to Tune every this many epochs (and the last). Default:
             every epoch with a scheduler; without one, about 50 reports per trial (each costs
             Tune a few milliseconds; the trial's ``metrics.csv`` has every epoch anyway).
+        storage: Ray only: where Tune keeps each trial's checkpoints (its folder, handed back
+            to ``out`` on this machine): a path every node can write, or a pyarrow URI such as
+            ``s3://bucket/sweeps``, so the nodes need no shared disk. Default ``out/_tune``.
+        tensorboard: A folder for TensorBoard event files: each trial writes its epochs'
+            collisions, reward, coverage, TD loss and temperature to ``tensorboard/<trial
+            name>/`` (``tensorboard --logdir`` it to see the trials side by side).
         plot: Write ``sweep.png``.
         progress: Print a line per trial that ends.
 
@@ -174,18 +182,27 @@ def sweep(
         if value is not None and (not isinstance(value, int) or value < 1):
             raise _rlnn.ArgumentError(f"{name} must be an int >= 1, got {value!r}")
     folder = Path(out).absolute()
+    events = Path(tensorboard).absolute() if tensorboard is not None else None
     trials = _rlnn.expand_sweep(spec, folder)  # checks the whole spec before anything runs
     if backend == "local":
-        for name, given in (("address", address), ("scheduler", scheduler), ("report_every", report_every)):
+        for name, given in (
+            ("address", address),
+            ("scheduler", scheduler),
+            ("report_every", report_every),
+            ("storage", storage),
+        ):
             if given is not None:
                 raise _rlnn.ArgumentError(f"{name} is a Ray option; use backend='ray'")
         lines = _TrialLines(len(trials)) if progress else None
-        report = _rlnn.sweep_local(spec, folder, workers=workers, max_trials=max_trials, lanes=lanes, callback=lines)
+        report = _rlnn.sweep_local(
+            spec, folder, workers=workers, max_trials=max_trials, lanes=lanes, callback=lines, tensorboard=events
+        )
         ran, skipped, in_lanes = report["ran"], report["skipped"], report["in_lanes"]
     else:
         if lanes is not None:
             raise _rlnn.ArgumentError("lanes is a local option: the Ray backend runs every trial as a task of its own")
-        options = RayOptions(address, workers, scheduler, metric, mode, report_every, progress)
+        where = os.fspath(storage) if storage is not None else None
+        options = RayOptions(address, workers, scheduler, metric, mode, report_every, progress, where, events)
         ran, skipped = _sweep_ray(trials, folder, options, max_trials)
         in_lanes = 0
     table = Path(_rlnn.write_sweep_table(spec, folder))
@@ -335,6 +352,8 @@ class RayOptions:
     mode: str
     report_every: int | None
     progress: bool
+    storage: str | None = None
+    tensorboard: Path | None = None
 
 
 def _sweep_ray(trials: list[dict[str, Any]], out: Path, options: RayOptions, max_trials: int | None) -> tuple[int, int]:

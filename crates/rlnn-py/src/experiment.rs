@@ -144,6 +144,7 @@ pub fn compare<'py>(
         max_trials: None,
         overwrite,
         lanes: lanes.unwrap_or(0),
+        tensorboard: None,
     };
     let observer = PyObserver::new(callback, None);
     let watched = run_watched(py, &observer, || {

@@ -11,8 +11,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
-    ExperimentConfig, OptionKind, SWEEP_OPTIONS, SweepOptions, SweepSpec, Trial, TrialRun,
-    TrialStatus, finished_status, mark_trial, run_sweep, write_sweep_table as core_write_table,
+    ExperimentConfig, OptionKind, SWEEP_OPTIONS, SweepOptions, SweepSpec, TensorBoard, Trial,
+    TrialRun, TrialStatus, finished_status, mark_trial, run_sweep,
+    write_sweep_table as core_write_table,
 };
 use serde_json::Value;
 
@@ -83,9 +84,10 @@ pub fn expand_sweep<'py>(
 
 /// Run `spec`'s unfinished trials on this machine into the sweep folder `out`, `workers` at a
 /// time (default: one per core), at most `max_trials` of them; write `sweep.csv`. `callback` is
-/// called with a dict for every trial that ends or is skipped as finished. Returns counts.
+/// called with a dict for every trial that ends or is skipped as finished. With `tensorboard`,
+/// each trial's epochs also go to event files in `tensorboard/<trial name>/`. Returns counts.
 #[pyfunction]
-#[pyo3(signature = (spec, out, *, workers = None, max_trials = None, lanes = None, callback = None))]
+#[pyo3(signature = (spec, out, *, workers = None, max_trials = None, lanes = None, callback = None, tensorboard = None))]
 pub fn sweep_local<'py>(
     py: Python<'py>,
     spec: &Bound<'py, PyAny>,
@@ -94,6 +96,7 @@ pub fn sweep_local<'py>(
     max_trials: Option<usize>,
     lanes: Option<usize>,
     callback: Option<Py<PyAny>>,
+    tensorboard: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = load_spec(spec)?;
     // Expanding checks every trial before the output folder is touched.
@@ -113,6 +116,7 @@ pub fn sweep_local<'py>(
         max_trials,
         overwrite: false,
         lanes: lanes.unwrap_or(0),
+        tensorboard,
     };
     let observer = PyObserver::new(None, callback);
     let watched = run_watched(py, &observer, || {
@@ -155,22 +159,28 @@ fn trial_from_dict(trial: &Bound<'_, PyDict>) -> PyResult<Trial> {
 /// Run one trial (a dict from `expand_sweep`) into its folder under the sweep folder `out`:
 /// skipped when finished, resumed from its checkpoint when half done. `callback` gets every
 /// epoch's metrics; returning `False` stops the trial for good (recorded as `stopped`, with
-/// `stop_reason`, default "stopped by the caller"). Returns the trial's status.
+/// `stop_reason`, default "stopped by the caller"). With `tensorboard`, its epochs also go to an
+/// event file in that folder (the trial's own). Returns the trial's status.
 #[pyfunction]
-#[pyo3(signature = (trial, out, *, callback = None, stop_reason = None))]
+#[pyo3(signature = (trial, out, *, callback = None, stop_reason = None, tensorboard = None))]
 pub fn run_trial<'py>(
     py: Python<'py>,
     trial: &Bound<'py, PyDict>,
     out: PathBuf,
     callback: Option<Py<PyAny>>,
     stop_reason: Option<String>,
+    tensorboard: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let trial = trial_from_dict(trial)?;
     let observer = PyObserver::new(callback, None)
         .for_trial(&trial.name)
         .stopping_on_false();
     let result = detach_guarded(py, || {
-        rlnn_core::experiment::run_trial(&trial, &out, &mut &observer)
+        let mut watcher = &observer;
+        let mut board = TensorBoard::optional(tensorboard.as_deref(), &mut watcher)?;
+        let run = rlnn_core::experiment::run_trial(&trial, &out, &mut board);
+        // A failed event write stopped the trial; it is the trial's error.
+        board.finish().and(run)
     })?;
     let run = match result {
         Ok(run) => run,

@@ -2,6 +2,7 @@
 //! the core's rayon backend) or handed to Python and Ray Tune (`--backend ray`).
 
 use std::ops::ControlFlow;
+use std::path::PathBuf;
 use std::process::Command;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -71,6 +72,7 @@ fn local(spec: &SweepSpec, count: usize, args: &SweepArgs) -> CommandResult {
         max_trials: args.options.count("max-trials"),
         overwrite: false,
         lanes: args.options.count("lanes").unwrap_or(0),
+        tensorboard: args.options.given.get("tensorboard").map(PathBuf::from),
     };
     let progress = Lines {
         quiet: args.quiet,

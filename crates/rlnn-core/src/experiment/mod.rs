@@ -54,7 +54,7 @@ pub use sweep::{
     Axis, BackendOption, MAX_TRIALS, OptionKind, SWEEP_OPTIONS, SilentSweep, SweepObserver,
     SweepOptions, SweepReport, SweepSpec, TABLE_METRICS, Trial, TrialRun, TrialStatus,
     finished_status, mark_trial, run_sweep, run_trial, run_trials, spec_keys, sweep_files,
-    sweep_table, write_sweep_table,
+    sweep_table, trial_events_dir, write_sweep_table,
 };
 pub use tensorboard::{EventWriter, TensorBoard};
 pub use trajectory::{

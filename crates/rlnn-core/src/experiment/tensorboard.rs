@@ -144,7 +144,8 @@ impl EventWriter {
 /// An observer that writes each epoch to an event file, then hands the report on to `inner`. A
 /// failed write stops the run at that epoch boundary; [`TensorBoard::finish`] returns it.
 pub struct TensorBoard<'a> {
-    writer: EventWriter,
+    /// None: no event file, every report goes straight to `inner` ([`TensorBoard::optional`]).
+    writer: Option<EventWriter>,
     inner: &'a mut dyn Observer,
     failed: Option<Error>,
 }
@@ -152,8 +153,14 @@ pub struct TensorBoard<'a> {
 impl<'a> TensorBoard<'a> {
     /// Event files in `dir` for the epochs `inner` watches.
     pub fn new(dir: &Path, inner: &'a mut dyn Observer) -> Result<TensorBoard<'a>> {
+        TensorBoard::optional(Some(dir), inner)
+    }
+
+    /// [`TensorBoard::new`] when `dir` is given, else a plain pass-through to `inner` (so a
+    /// caller with an optional event folder has one code path).
+    pub fn optional(dir: Option<&Path>, inner: &'a mut dyn Observer) -> Result<TensorBoard<'a>> {
         Ok(TensorBoard {
-            writer: EventWriter::create(dir)?,
+            writer: dir.map(EventWriter::create).transpose()?,
             inner,
             failed: None,
         })
@@ -167,7 +174,7 @@ impl<'a> TensorBoard<'a> {
 
 impl Observer for TensorBoard<'_> {
     fn epoch_done(&mut self, report: &EpochReport<'_>) -> ControlFlow<()> {
-        if let Err(e) = self.writer.epoch(report.metrics) {
+        if let Some(Err(e)) = self.writer.as_mut().map(|w| w.epoch(report.metrics)) {
             self.failed = Some(e);
             let _ = self.inner.epoch_done(report);
             return ControlFlow::Break(());

@@ -11,8 +11,8 @@ use super::table::write_sweep_table;
 use super::trial::{TrialStart, check_folder, conclude_trial, fresh, open_trial, run_trial_in};
 use super::{SweepSpec, Trial, TrialRun, finished_status};
 use crate::experiment::{
-    EpochReport, LaneRun, Observer, ValidConfig, drive_lanes, fits_lanes, lane_key, reopen_run,
-    start_run,
+    EpochReport, LaneRun, Observer, TensorBoard, ValidConfig, drive_lanes, fits_lanes, lane_key,
+    reopen_run, start_run,
 };
 use crate::{Error, Result};
 
@@ -63,6 +63,14 @@ pub struct SweepOptions {
     /// faster end to end (docs/BENCHMARKS.md, "Lanes") and hold every lane's replay buffer at
     /// once.
     pub lanes: usize,
+    /// Write each trial's epochs to a TensorBoard event file in `<this folder>/<trial name>/`,
+    /// so TensorBoard shows the trials side by side. Events change no result.
+    pub tensorboard: Option<PathBuf>,
+}
+
+/// The folder of a trial's event files under the sweep's TensorBoard folder `root`.
+pub fn trial_events_dir(root: &Path, trial: &Trial) -> PathBuf {
+    root.join(&trial.name)
 }
 
 /// A unit of the pool's work: one trial alone, or trials that may share lane groups (with
@@ -114,9 +122,10 @@ fn plan<'a>(pending: &[&'a Trial], options: &SweepOptions, threads: usize) -> Ve
 fn run_group(
     trials: &[(&Trial, ValidConfig)],
     out: &Path,
-    overwrite: bool,
+    options: &SweepOptions,
     observer: &dyn SweepObserver,
 ) -> Result<Vec<(usize, Result<TrialRun>)>> {
+    let overwrite = options.overwrite;
     let mut outcomes = Vec::new();
     // (index, resumed, trainer), the trainer opened once: a checkpoint says its epoch.
     let mut opened = Vec::new();
@@ -140,19 +149,30 @@ fn run_group(
                 trial: trials[k].0,
             })
             .collect();
+        let mut boards = Vec::with_capacity(group.len());
+        for (&(k, ..), tagged) in group.iter().zip(&mut observers) {
+            let events = options
+                .tensorboard
+                .as_ref()
+                .map(|root| trial_events_dir(root, trials[k].0));
+            boards.push(TensorBoard::optional(events.as_deref(), tagged)?);
+        }
         let mut runs = Vec::with_capacity(group.len());
         let mut started = Vec::with_capacity(group.len());
-        for ((k, resumed, trainer), tagged) in group.into_iter().zip(&mut observers) {
+        for ((k, resumed, trainer), board) in group.into_iter().zip(&mut boards) {
             observer.trial_started(trials[k].0);
             started.push((k, resumed));
             runs.push(LaneRun {
                 trainer,
                 dir: Some(trials[k].0.dir(out)),
-                observer: tagged,
+                observer: board,
             });
         }
-        for ((k, resumed), result) in started.into_iter().zip(drive_lanes(runs)?) {
-            let run = conclude_trial(&trials[k].0.dir(out), result.map(|_| ()), resumed);
+        let results = drive_lanes(runs)?;
+        for (((k, resumed), result), board) in started.into_iter().zip(results).zip(boards) {
+            // A failed event write stopped the group; it is that trial's error.
+            let result = board.finish().and(result.map(|_| ()));
+            let run = conclude_trial(&trials[k].0.dir(out), result, resumed);
             outcomes.push((k, run));
         }
     }
@@ -283,12 +303,20 @@ pub fn run_trials(
                         inner: observer,
                         trial,
                     };
-                    record(
-                        trial,
-                        run_trial_in(trial, out, options.overwrite, &mut tagged),
+                    let events = options
+                        .tensorboard
+                        .as_ref()
+                        .map(|root| trial_events_dir(root, trial));
+                    let outcome = TensorBoard::optional(events.as_deref(), &mut tagged).and_then(
+                        |mut board| {
+                            let run = run_trial_in(trial, out, options.overwrite, &mut board);
+                            // A failed event write stopped the trial; it is the trial's error.
+                            board.finish().and(run)
+                        },
                     );
+                    record(trial, outcome);
                 }
-                Work::Lanes(group) => match run_group(group, out, options.overwrite, observer) {
+                Work::Lanes(group) => match run_group(group, out, options, observer) {
                     Ok(outcomes) => {
                         for (k, outcome) in outcomes {
                             if outcome.as_ref().is_ok_and(|run| run.ran) {
