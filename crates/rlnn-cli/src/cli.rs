@@ -32,6 +32,8 @@ pub enum Command {
     Eval(EvalArgs),
     /// Export a trained Q-network for other runtimes (ONNX).
     Export(ExportArgs),
+    /// Write a GIF or MP4 of a trained model driving greedily, or of a recorded trajectory.
+    Render(RenderArgs),
     /// Train both learners on the same map and seeds, in parallel.
     Compare(CompareArgs),
     /// Print the default config as TOML, every key commented.
@@ -178,6 +180,40 @@ pub struct EvalArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// A run folder (config.toml and model.safetensors; trajectories.csv with --trajectory).
+    #[arg(long, value_name = "DIR")]
+    pub model: PathBuf,
+    /// Output file: .gif, or .mp4 (through an ffmpeg on PATH).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Draw the run's recorded trajectory (trajectories.csv) instead of driving the model.
+    #[arg(long)]
+    pub trajectory: bool,
+    /// The epoch whose trajectory to draw [default: the last recorded].
+    #[arg(long, requires = "trajectory")]
+    pub epoch: Option<usize>,
+    /// Map to drive on [default: the run's].
+    #[arg(long)]
+    pub map: Option<String>,
+    /// Steps driven (or at most replayed).
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub steps: u64,
+    /// Seed of the env (sensor noise, moving obstacles).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// A frame every this many steps.
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..))]
+    pub every: u64,
+    /// Frame width in pixels (the height follows the arena).
+    #[arg(long, default_value_t = 480, value_parser = clap::value_parser!(u32).range(16..=4096))]
+    pub width: u32,
+    /// Frames per second.
+    #[arg(long, default_value_t = 15.0)]
+    pub fps: f64,
 }
 
 #[derive(Debug, Args)]

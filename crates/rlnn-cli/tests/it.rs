@@ -11,4 +11,5 @@ mod fuzz_args;
 mod kill_resume;
 mod learner_keys;
 mod output_folder;
+mod render;
 mod sweep;

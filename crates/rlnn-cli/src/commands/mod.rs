@@ -5,6 +5,7 @@ mod bench;
 mod compare;
 mod export;
 mod maps;
+mod render;
 mod sweep;
 mod train;
 
@@ -93,6 +94,7 @@ pub fn run(cli: Cli) -> CommandResult {
         Command::Train(args) => train::train(args),
         Command::Eval(args) => train::eval(args),
         Command::Export(args) => export::export(args),
+        Command::Render(args) => render::render(args),
         Command::Compare(args) => compare::compare(args),
         Command::Sweep(args) => sweep::sweep(args),
         Command::Config => {

@@ -5,12 +5,15 @@
 //! - [`GifWriter`]: frames as a looping GIF, on the renderer's fixed palette.
 //! - [`Mp4Writer`]: frames as H.264 MP4 through an `ffmpeg` found on `PATH`.
 //! - [`open_animation`]: one of the two, chosen by the file's extension.
+//! - [`animate_policy`], [`animate_trajectory`]: one robot's run as an animation.
 
+mod animation;
 mod frame;
 mod gif;
 mod style;
 mod video;
 
+pub use animation::{AnimationOptions, animate_policy, animate_trajectory, renderer_for};
 pub use frame::{FrameRenderer, MAX_FRAME_SIDE, RobotView};
 pub use gif::GifWriter;
 pub use video::{AnimationWriter, Mp4Writer, open_animation};

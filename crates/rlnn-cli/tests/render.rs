@@ -1,0 +1,180 @@
+//! `rlnn render`: a GIF of a run's model driving greedily or of its recorded trajectory, an MP4
+//! through ffmpeg, and the inputs it refuses.
+
+use crate::common;
+
+use std::path::{Path, PathBuf};
+
+use common::{assert_usage_error, rlnn, rlnn_command, rlnn_ok, stderr, write_in};
+
+/// A run of 2 short epochs (its trajectories recorded by default).
+fn trained_run(name: &str) -> PathBuf {
+    let run = common::tempdir("render", name).join("run");
+    let out = rlnn(&[
+        "train",
+        "--epochs",
+        "2",
+        "--steps-per-epoch",
+        "100",
+        "--out",
+        run.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    run
+}
+
+fn s(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+#[test]
+fn render_writes_a_gif_of_the_model_driving_and_of_its_trajectory() {
+    let run = trained_run("gif");
+    let gif = run.join("drive.gif");
+    let text = rlnn_ok(&[
+        "render",
+        "--model",
+        s(&run),
+        "--out",
+        s(&gif),
+        "--steps",
+        "40",
+    ]);
+    // A frame every second step of 40; the paper map is square.
+    assert!(text.contains("20 frames, 480 x 480"), "{text}");
+    let bytes = std::fs::read(&gif).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+    assert_eq!(u16::from_le_bytes([bytes[6], bytes[7]]), 480);
+    assert_eq!(bytes.last(), Some(&0x3b), "the GIF trailer");
+
+    let replay = run.join("replay.gif");
+    let text = rlnn_ok(&[
+        "render",
+        "--model",
+        s(&run),
+        "--trajectory",
+        "--out",
+        s(&replay),
+        "--width",
+        "200",
+        "--every",
+        "1",
+        "--steps",
+        "30",
+    ]);
+    assert!(text.contains("30 frames, 200 x 200"), "{text}");
+    assert_eq!(&std::fs::read(&replay).unwrap()[..6], b"GIF89a");
+}
+
+#[test]
+fn render_refuses_what_it_cannot_draw_in_one_line() {
+    let run = trained_run("bad");
+    let out = |name: &str| s(&run.join(name)).to_string();
+    assert_usage_error(
+        &rlnn(&["render", "--model", s(&run), "--out", &out("x.png")]),
+        &["x.png", ".gif or .mp4"],
+    );
+    assert_usage_error(
+        &rlnn(&[
+            "render",
+            "--model",
+            s(&run),
+            "--trajectory",
+            "--epoch",
+            "99",
+            "--out",
+            &out("x.gif"),
+        ]),
+        &["no trajectory of epoch 99"],
+    );
+    assert!(!run.join("x.gif").exists());
+    assert_usage_error(
+        &rlnn(&[
+            "render",
+            "--model",
+            s(&run),
+            "--epoch",
+            "1",
+            "--out",
+            &out("x.gif"),
+        ]),
+        &["--trajectory"],
+    );
+    assert_usage_error(
+        &rlnn(&[
+            "render",
+            "--model",
+            s(&run.join("missing")),
+            "--out",
+            &out("x.gif"),
+        ]),
+        &["missing"],
+    );
+    assert_usage_error(
+        &rlnn(&[
+            "render",
+            "--model",
+            s(&run),
+            "--width",
+            "0",
+            "--out",
+            &out("x.gif"),
+        ]),
+        &["--width"],
+    );
+    // No ffmpeg on an empty PATH.
+    let empty = run.join("no-bin");
+    std::fs::create_dir_all(&empty).unwrap();
+    let missing = rlnn_command()
+        .args(["render", "--model", s(&run), "--out", &out("x.mp4")])
+        .env("PATH", &empty)
+        .output()
+        .unwrap();
+    assert_usage_error(&missing, &["x.mp4", "ffmpeg", "PATH"]);
+}
+
+/// A stand-in ffmpeg that saves what it is piped: the frames reach it as raw RGB, whole.
+#[cfg(unix)]
+#[test]
+fn render_pipes_raw_rgb_frames_to_ffmpeg_for_an_mp4() {
+    use std::os::unix::fs::PermissionsExt;
+    let run = trained_run("mp4");
+    let bin = run.join("bin");
+    let script = write_in(
+        &bin,
+        "ffmpeg",
+        "#!/bin/sh\nfor a in \"$@\"; do last=\"$a\"; done\necho \"$@\" > \"$last.args\"\ncat > \"$last\"\n",
+    );
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let mp4 = run.join("drive.mp4");
+    let out = rlnn_command()
+        .args([
+            "render",
+            "--model",
+            s(&run),
+            "--out",
+            s(&mp4),
+            "--steps",
+            "10",
+            "--width",
+            "100",
+        ])
+        .env("PATH", prepend_path(&bin))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(std::fs::metadata(&mp4).unwrap().len(), 5 * 100 * 100 * 3);
+    let args = std::fs::read_to_string(run.join("drive.mp4.args")).unwrap();
+    assert!(
+        args.contains("-f rawvideo -pix_fmt rgb24 -video_size 100x100 -framerate 15"),
+        "{args}"
+    );
+}
+
+#[cfg(unix)]
+fn prepend_path(dir: &Path) -> std::ffi::OsString {
+    let mut dirs = vec![dir.to_path_buf()];
+    dirs.extend(std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()));
+    std::env::join_paths(dirs).unwrap()
+}
