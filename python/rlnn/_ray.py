@@ -105,7 +105,7 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
         self.trials = trials
         self.seeds = seeds or {}
         self.every = report_every
-        node = ray.get_runtime_context().get_node_id()
+        self.node = node = ray.get_runtime_context().get_node_id()
         base = Path(os.environ.get(SCRATCH_VAR) or tempfile.gettempdir())
         self.scratch = base / "rlnn-ray" / node / experiment
         self.with_events = tensorboard
@@ -175,6 +175,7 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
         self.last_epoch = epoch
         metrics = {k: value[k] for k in REPORTED}
         metrics["trial"] = self.trial["name"]
+        metrics["node"] = self.node  # where each epoch ran, in Tune's records
         # Done at its last epoch; Tune then saves the trial (checkpoint_at_end), which lets the
         # core finish the run's files.
         metrics["done"] = epoch >= value["epochs"]
@@ -355,6 +356,9 @@ def run(
     # Tune's per-trial folders.
     env = {"RAY_CHDIR_TO_TRIAL_DIR": "0"}
     os.environ.update(env)
+    # Tune warns when trials checkpoint often; keeping one checkpoint a trial makes every save
+    # snapshot the experiment, which is cheap here (a few kB of state).
+    os.environ.setdefault("TUNE_WARN_EXCESSIVE_EXPERIMENT_CHECKPOINT_SYNC_THRESHOLD_S", "0")
     started_here = not ray.is_initialized()
     if started_here:
         if address is None:
