@@ -9,6 +9,7 @@ module; budgets are tiny (4 trials x 3 epochs x 100 steps)."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -86,6 +87,29 @@ def test_an_interrupted_ray_sweep_resumes_without_redoing_finished_trials(
     # Finished by one backend, skipped by the other.
     local = rlnn.sweep(TINY, tmp_path, plot=False, progress=False)
     assert (local.ran, local.skipped) == (0, 4)
+
+
+def test_a_trial_half_done_in_the_sweep_folder_continues_on_ray_from_its_checkpoint(
+    tmp_path: Path, ray_instance: None, local_reference: rlnn.SweepResult
+) -> None:
+    """The folder reaches the trial's node through the object store, not through the disk."""
+    trial = rlnn.expand_sweep(TINY)[1]
+
+    def stop_after_epoch_2(metrics: dict[str, Any]) -> bool:
+        if metrics["epoch"] == 2:
+            raise KeyboardInterrupt  # a resumable stop: the core writes its checkpoint first
+        return True
+
+    with pytest.raises(KeyboardInterrupt):
+        rlnn._rlnn.run_trial(trial, tmp_path, callback=stop_after_epoch_2)
+    assert (tmp_path / trial["name"] / "checkpoint.bin").exists()
+    assert not (tmp_path / trial["name"] / "summary.json").exists()
+    result = rlnn.sweep(TINY, tmp_path, backend="ray", plot=False, progress=False)
+    assert (result.ran, result.complete) == (4, True)
+    assert_same_trials(tmp_path, local_reference)
+    # It went on from epoch 2: Tune's first result for it is epoch 3's.
+    (record,) = (tmp_path / "_tune").glob("*/*_index=1_*/result.json")
+    assert json.loads(record.read_text().splitlines()[0])["epoch"] == 3
 
 
 def test_the_cli_hands_the_ray_backend_to_python_which_joins_a_running_cluster(

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rlnn_core::experiment::{
     Algo, EpochMetrics, EpochReport, ExperimentConfig, Silent, SilentSweep, SweepObserver,
     SweepOptions, SweepSpec, TABLE_METRICS, Trial, TrialStatus, files, finished_status, run_sweep,
-    run_trial, spec_keys, sweep_files,
+    run_trial, spec_keys, sweep_files, trial_events_dir,
 };
 use rlnn_core::{Error, Result};
 use serde_json::Value;
@@ -605,6 +605,46 @@ fn the_backend_options_are_distinct_and_require_only_options_of_the_table() {
         .collect();
     assert_eq!(
         ray_only,
-        ["address", "scheduler", "metric", "mode", "report-every"]
+        [
+            "address",
+            "scheduler",
+            "metric",
+            "mode",
+            "storage",
+            "report-every"
+        ]
     );
+}
+
+#[test]
+fn each_trial_writes_its_events_in_its_own_folder_and_no_result_changes() {
+    let s = spec(TINY).unwrap();
+    let plain = tempdir("events-plain");
+    run_sweep(&s, &plain, &SweepOptions::default(), &SilentSweep).unwrap();
+    let (out, events) = (tempdir("events-out"), tempdir("events"));
+    for lanes in [1, 2] {
+        let _ = std::fs::remove_dir_all(&out);
+        let _ = std::fs::remove_dir_all(&events);
+        let options = SweepOptions {
+            workers: 1,
+            lanes,
+            tensorboard: Some(events.clone()),
+            ..SweepOptions::default()
+        };
+        let report = run_sweep(&s, &out, &options, &SilentSweep).unwrap();
+        assert_eq!(report.in_lanes, if lanes == 2 { 4 } else { 0 });
+        for t in s.expand().unwrap() {
+            let files: Vec<_> = std::fs::read_dir(trial_events_dir(&events, &t))
+                .unwrap()
+                .map(|e| e.unwrap().file_name().into_string().unwrap())
+                .collect();
+            assert!(
+                files.len() == 1 && files[0].starts_with("events.out.tfevents."),
+                "{}: {files:?}",
+                t.name
+            );
+        }
+        let table = |dir: &Path| std::fs::read(dir.join(sweep_files::TABLE)).unwrap();
+        assert_eq!(table(&out), table(&plain), "lanes {lanes}");
+    }
 }
