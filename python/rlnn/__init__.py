@@ -10,6 +10,8 @@ The world (a rapier2d scene), the IR sensors, the networks and the training loop
 - :class:`QNetwork`, :class:`QTable`: trained models from safetensors files.
 - :class:`Map`, :func:`load_map`, :func:`builtin_maps`, :func:`generate_map`: maps.
 - :func:`evaluate`: a trained run's greedy policy on any map.
+- :class:`FrameRenderer`, :func:`write_gif`: frames of a world as numpy arrays (drawn in Rust),
+  and GIFs of them.
 - :func:`sweep`, :func:`expand_sweep`, :func:`plot_sweep`: sweeps of parameters, maps and seeds,
   on this machine or on Ray (docs/SWEEPS.md); :func:`compare`: both learners over seeds.
 - :mod:`rlnn.envs`: ``ObstacleAvoidanceEnv`` and ``ObstacleAvoidanceVectorEnv``, registered on
@@ -26,6 +28,7 @@ from rlnn._rlnn import (
     Env,
     FileError,
     FileFormatError,
+    FrameRenderer,
     Map,
     MapError,
     MissingFileError,
@@ -41,6 +44,7 @@ from rlnn._rlnn import (
     generate_map,
     load_map,
     resolve_config,
+    write_gif,
 )
 from rlnn import envs
 from rlnn.sweeps import SweepResult, compare, expand_sweep, plot_sweep, sweep
@@ -55,6 +59,7 @@ __all__ = [
     "Env",
     "FileError",
     "FileFormatError",
+    "FrameRenderer",
     "Map",
     "MapError",
     "MissingFileError",
@@ -80,4 +85,5 @@ __all__ = [
     "resume",
     "sweep",
     "train",
+    "write_gif",
 ]

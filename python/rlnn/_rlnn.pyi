@@ -1,6 +1,7 @@
 """Type stubs of rlnn's native module (crates/rlnn-py), checked against it by mypy.stubtest."""
 
 import os
+import pathlib
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, final
 
@@ -24,6 +25,8 @@ __all__ = [
     "Map",
     "QNetwork",
     "QTable",
+    "FrameRenderer",
+    "write_gif",
     "load_map",
     "builtin_maps",
     "generate_map",
@@ -251,6 +254,31 @@ class QTable:
     @property
     def inputs(self) -> int: ...
 
+@final
+class FrameRenderer:
+    """Frames of one map drawn by the core: the arena, obstacles, robots, rays and trails."""
+
+    def __new__(
+        cls,
+        map: _MapLike,
+        robot_radius: float,
+        sensor_angles_deg: Sequence[float],
+        sensor_range: float,
+        width: int = 480,
+    ) -> FrameRenderer: ...
+    def draw(
+        self,
+        poses: Sequence[Sequence[float]] | npt.ArrayLike,
+        distances: Sequence[Sequence[float]] | Sequence[_F32],
+        trails: Sequence[Sequence[Sequence[float]]] = ...,
+        mover_offsets: npt.ArrayLike | None = None,
+    ) -> npt.NDArray[np.uint8]: ...
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+
+def write_gif(path: _Path, frames: Sequence[npt.NDArray[np.uint8]], fps: float = 15.0) -> pathlib.Path: ...
 def load_map(map: _MapLike) -> Map: ...
 def builtin_maps() -> list[str]: ...
 def generate_map(

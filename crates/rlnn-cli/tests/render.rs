@@ -175,6 +175,8 @@ fn render_pipes_raw_rgb_frames_to_ffmpeg_for_an_mp4() {
 #[cfg(unix)]
 fn prepend_path(dir: &Path) -> std::ffi::OsString {
     let mut dirs = vec![dir.to_path_buf()];
-    dirs.extend(std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()));
+    dirs.extend(std::env::split_paths(
+        &std::env::var_os("PATH").unwrap_or_default(),
+    ));
     std::env::join_paths(dirs).unwrap()
 }

@@ -56,9 +56,9 @@ fn a_frame_is_as_wide_as_asked_and_as_high_as_the_arena_with_its_walls() {
     )
     .unwrap();
     let wide = FrameRenderer::new(&map, 0.25, &[0.0], 0.8, 480).unwrap();
-    // 480 * 5.2 / 10.2 = 244.7
-    assert_eq!((wide.width(), wide.height()), (480, 245));
-    assert_eq!(wide.rgb().len(), 480 * 245 * 3);
+    // 480 * 5.2 / 10.2 = 244.7, rounded down as matplotlib sized its canvases.
+    assert_eq!((wide.width(), wide.height()), (480, 244));
+    assert_eq!(wide.rgb().len(), 480 * 244 * 3);
 }
 
 #[test]

@@ -8,6 +8,7 @@
 //! - [`maps`]: `Map`, `load_map`, `builtin_maps`.
 //! - [`experiment`]: `generate_map`, `evaluate` (a trained run's greedy policy on any map),
 //!   `compare` (both learners over seeds on the core's sweep engine).
+//! - [`render`]: `FrameRenderer` (frames as numpy arrays, drawn by the core) and `write_gif`.
 //! - [`observer`]: the one observer of long calls: progress callbacks, Ctrl-C.
 //! - [`errors`]: the one mapping from the core's errors to Python exceptions, and panic guards.
 //! - [`sweep`]: `expand_sweep`, `sweep_local`, `run_trial`, `write_sweep_table`,
@@ -25,6 +26,7 @@ mod experiment;
 mod maps;
 mod model;
 mod observer;
+mod render;
 mod swarm;
 mod sweep;
 mod train;
@@ -63,6 +65,8 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<maps::PyMap>()?;
     m.add_class::<model::PyQNetwork>()?;
     m.add_class::<model::PyQTable>()?;
+    m.add_class::<render::PyFrameRenderer>()?;
+    m.add_function(wrap_pyfunction!(render::write_gif, m)?)?;
     m.add_function(wrap_pyfunction!(maps::load_map, m)?)?;
     m.add_function(wrap_pyfunction!(maps::builtin_maps, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::generate_map, m)?)?;

@@ -1,5 +1,6 @@
-"""Drawing a world with matplotlib: the arena and its obstacles, the robot, its sensor rays and
-its trail. ``rgb_array`` frames come from an Agg canvas (no window); ``human`` uses pyplot."""
+"""Drawing a world: :class:`Renderer` makes the envs' frames (drawn in Rust by
+:class:`rlnn.FrameRenderer`; ``human`` mode shows them in a pyplot window), and :func:`draw_map`
+draws the map on matplotlib axes for figures."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from rlnn._rlnn import Map
+from rlnn._rlnn import FrameRenderer, Map
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -18,9 +19,6 @@ if TYPE_CHECKING:
 #: Frame width in pixels (the height follows the arena's aspect ratio).
 FRAME_WIDTH = 480
 _DPI = 100
-#: Ray colours (RGBA): red where the sensor sees something, faint green where it sees nothing.
-_RAY_HIT = (0.84, 0.15, 0.16, 1.0)
-_RAY_CLEAR = (0.17, 0.63, 0.17, 0.5)
 
 
 def obstacle_outline(obstacle: dict[str, Any]) -> tuple[str, Any]:
@@ -77,7 +75,9 @@ def draw_map(
 
 
 class Renderer:
-    """One figure of one map; :meth:`draw` moves the robot, rays and trail and returns a frame."""
+    """Frames of one map, drawn by the core (:class:`rlnn.FrameRenderer`); :meth:`draw` places
+    the robot, its rays and trail and the moving obstacles, :meth:`rgb` returns the frame and
+    :meth:`show` puts it in a matplotlib window (``human`` mode)."""
 
     def __init__(
         self,
@@ -89,39 +89,19 @@ class Renderer:
         interactive: bool = False,
         width: int = FRAME_WIDTH,
     ) -> None:
-        from matplotlib import patches
-        from matplotlib.collections import LineCollection
-
         self.interactive = interactive
-        t = map.wall_thickness
-        span_x, span_y = map.width + 2 * t, map.height + 2 * t
-        size = (width / _DPI, width * span_y / span_x / _DPI)
+        self.frames = FrameRenderer(map, robot_radius, list(sensor_angles_deg), sensor_range, width)
+        # The bare map until the first draw.
+        self.frame = self.frames.draw([], [])
+        self.fig: Any = None
         if interactive:
             import matplotlib.pyplot as plt
 
             plt.ion()
-            self.fig = plt.figure(figsize=size, dpi=_DPI)
-        else:
-            from matplotlib.backends.backend_agg import FigureCanvasAgg
-            from matplotlib.figure import Figure
-
-            self.fig = Figure(figsize=size, dpi=_DPI)
-            FigureCanvasAgg(self.fig)
-        ax = self.fig.add_axes((0.0, 0.0, 1.0, 1.0))
-        ax.axis("off")
-        # Each mover's patch with where the map draws it: frames move it by an offset.
-        self.movers = [
-            (p, p.center if isinstance(p, patches.Circle) else np.array(p.get_xy())) for p in draw_map(ax, map)
-        ]
-        (self.trail,) = ax.plot([], [], color="#1f77b4", linewidth=1.0, alpha=0.6, zorder=2)
-        self.rays = LineCollection([], linewidths=0.8, zorder=3)
-        ax.add_collection(self.rays)
-        self.body = patches.Circle((0.0, 0.0), robot_radius, facecolor="#ff7f0e", edgecolor="black", zorder=4)
-        ax.add_patch(self.body)
-        (self.heading,) = ax.plot([], [], color="black", linewidth=1.5, zorder=5)
-        self.radius = robot_radius
-        self.angles = np.radians(np.asarray(sensor_angles_deg, dtype=np.float64))
-        self.range = sensor_range
+            self.fig = plt.figure(figsize=(self.frames.width / _DPI, self.frames.height / _DPI), dpi=_DPI)
+            ax = self.fig.add_axes((0.0, 0.0, 1.0, 1.0))
+            ax.axis("off")
+            self.image = ax.imshow(self.frame, interpolation="nearest")
 
     def draw(
         self,
@@ -133,27 +113,7 @@ class Renderer:
         """Move the robot to ``pose``, draw its rays to ``distances`` (metres from the body), and
         move each moving obstacle by its row of ``mover_offsets`` (``(movers, 2)`` metres from
         where the map places it: ``Env.mover_positions() - Env.mover_origins``)."""
-        if mover_offsets is not None:
-            for (patch, origin), (dx, dy) in zip(self.movers, np.asarray(mover_offsets, dtype=np.float64)):
-                if isinstance(origin, tuple):
-                    patch.center = (origin[0] + dx, origin[1] + dy)
-                else:
-                    patch.set_xy(origin + (dx, dy))
-        x, y, theta = (float(v) for v in pose)
-        self.body.center = (x, y)
-        self.heading.set_data([x, x + self.radius * math.cos(theta)], [y, y + self.radius * math.sin(theta)])
-        bearings = theta + self.angles
-        reach = self.radius + np.asarray(distances, dtype=np.float64)
-        ends = np.stack([x + reach * np.cos(bearings), y + reach * np.sin(bearings)], axis=1)
-        starts = np.broadcast_to([x, y], ends.shape)
-        self.rays.set_segments(list(np.stack([starts, ends], axis=1)))
-        seen = np.asarray(distances) < self.range - 1e-6
-        self.rays.set_colors([_RAY_HIT if s else _RAY_CLEAR for s in seen])
-        if len(trail):
-            xs, ys = zip(*trail)
-            self.trail.set_data(xs, ys)
-        else:
-            self.trail.set_data([], [])
+        self.draw_robots([pose], [distances], [trail], mover_offsets)
 
     def draw_robots(
         self,
@@ -165,47 +125,30 @@ class Renderer:
         """:meth:`draw` for several robots in one world: robot ``k`` at row ``k`` of ``poses``
         with its rays to ``distances[k]`` and its trail ``trails[k]``; robot 0 keeps the
         one-robot colours, the others take the next ones of matplotlib's cycle."""
-        from matplotlib import patches
-        from matplotlib.collections import LineCollection
-
-        poses = np.asarray(poses, dtype=np.float64)
-        if not hasattr(self, "_others"):
-            self._others: list[tuple[Any, Any, Any, Any]] = []
-        ax = self.fig.axes[0]
-        while len(self._others) < len(poses) - 1:
-            colour = f"C{(len(self._others) + 2) % 10}"
-            body = patches.Circle((0.0, 0.0), self.radius, facecolor=colour, edgecolor="black", zorder=4)
-            ax.add_patch(body)
-            (heading,) = ax.plot([], [], color="black", linewidth=1.5, zorder=5)
-            (trail,) = ax.plot([], [], color=colour, linewidth=1.0, alpha=0.6, zorder=2)
-            rays = LineCollection([], linewidths=0.8, zorder=3)
-            ax.add_collection(rays)
-            self._others.append((body, heading, trail, rays))
-        first_trail = trails[0] if len(trails) else ()
-        self.draw(poses[0], distances[0], first_trail, mover_offsets)
-        own = (self.body, self.heading, self.trail, self.rays)
-        for k, (x, y, theta) in enumerate(poses[1:], start=1):
-            body, heading, trail, rays = self._others[k - 1]
-            self.body, self.heading, self.trail, self.rays = body, heading, trail, rays
-            self.draw((x, y, theta), distances[k], trails[k] if k < len(trails) else ())
-        self.body, self.heading, self.trail, self.rays = own
+        offsets = None if mover_offsets is None else np.asarray(mover_offsets, dtype=np.float32).reshape(-1, 2).tolist()
+        self.frame = self.frames.draw(
+            np.asarray(poses, dtype=np.float32).reshape(-1, 3).tolist(),
+            [np.asarray(d, dtype=np.float32).tolist() for d in distances],
+            [list(t) for t in trails],
+            offsets,
+        )
 
     def rgb(self) -> npt.NDArray[np.uint8]:
         """The current frame, uint8 ``(height, width, 3)``."""
-        canvas = self.fig.canvas
-        canvas.draw()
-        return np.asarray(canvas.buffer_rgba())[..., :3].copy()  # type: ignore[attr-defined]
+        return self.frame
 
     def show(self, fps: float) -> None:
         """Show the frame in the window (``human`` mode), at about ``fps`` frames per second."""
         import matplotlib.pyplot as plt
 
+        self.image.set_data(self.frame)
         self.fig.canvas.draw_idle()
         plt.pause(1.0 / fps)
 
     def close(self) -> None:
-        """Close the figure."""
-        if self.interactive:
+        """Close the window, if any."""
+        if self.fig is not None:
             import matplotlib.pyplot as plt
 
             plt.close(self.fig)
+            self.fig = None

@@ -1,6 +1,6 @@
 """Figures for the experiments, drawn with matplotlib's Agg backend (no window): the map to
 scale, trajectories with collision marks (paper Figure 7), per-epoch curves with a bootstrap band
-over seeds (Figure 8), and an animation of a trained robot."""
+over seeds (Figure 8); and an animation of a trained robot, its frames and GIF made in Rust."""
 
 from __future__ import annotations
 
@@ -154,10 +154,8 @@ def greedy_gif(run: Any, map: str, path: Path, *, steps: int, width: int) -> Pat
 
 
 def animate(frames: Sequence[npt.NDArray[np.uint8]], path: Path, fps: int = 20) -> Path:
-    """Write RGB frames as a looping GIF (Pillow, which matplotlib depends on)."""
-    from PIL import Image
+    """Write RGB frames as a looping GIF (the core's encoder, :func:`rlnn.write_gif`)."""
+    import rlnn
 
-    images = [Image.fromarray(f).convert("P", palette=Image.Palette.ADAPTIVE, colors=64) for f in frames]
     path.parent.mkdir(parents=True, exist_ok=True)
-    images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0, optimize=True)
-    return path
+    return Path(rlnn.write_gif(path, frames, fps))

@@ -62,7 +62,9 @@ impl FrameRenderer {
     ) -> Result<FrameRenderer> {
         let t = map.arena.wall_thickness;
         let (span_x, span_y) = (map.arena.width + 2.0 * t, map.arena.height + 2.0 * t);
-        let height = (width as f64 * span_y as f64 / span_x as f64).round() as u32;
+        // Rounded down, as matplotlib sizes a canvas (the frames rlnn drew before had these
+        // sizes); the epsilon keeps an exact ratio such as 480 x 8.2 / 8.2 from falling short.
+        let height = (width as f64 * span_y as f64 / span_x as f64 + 1e-6).floor() as u32;
         if !(1..=MAX_FRAME_SIDE).contains(&width) || !(1..=MAX_FRAME_SIDE).contains(&height) {
             return Err(Error::InvalidArgument(format!(
                 "a frame of the map `{}` {width} pixels wide would be {width} x {height}; each side must be 1 to {MAX_FRAME_SIDE} pixels",
@@ -273,7 +275,12 @@ impl FrameRenderer {
                 a: style::TRAIL_ALPHA,
                 ..c
             };
-            let line = stroke(style::TRAIL_WIDTH, LineCap::Square);
+            // Miter joins: at 1.4 pixels they look like round ones, which cost a curve at each
+            // of the trail's points.
+            let line = Stroke {
+                line_join: LineJoin::Miter,
+                ..stroke(style::TRAIL_WIDTH, LineCap::Square)
+            };
             self.frame
                 .stroke_path(&path, &paint(c), &line, Transform::identity(), None);
         }
@@ -348,12 +355,30 @@ impl FrameRenderer {
 
     /// [`Self::rgb`] into `out` (cleared first), reusing its memory.
     pub fn rgb_into(&self, out: &mut Vec<u8>) {
+        let data = self.frame.data();
         out.clear();
-        out.reserve(self.frame.data().len() / 4 * 3);
+        out.resize(data.len() / 4 * 3, 0);
         // Every pixel is opaque (the background covers the frame), so premultiplied RGBA is
         // plain RGBA and the alpha byte can be dropped.
-        for px in self.frame.data().chunks_exact(4) {
-            out.extend_from_slice(&px[..3]);
+        // Four pixels at a time, as fixed-size arrays: no bounds checks, and the compiler can
+        // shuffle them in vector registers.
+        let mut rgb = out.chunks_exact_mut(12);
+        let mut rgba = data.chunks_exact(16);
+        for (dst, src) in (&mut rgb).zip(&mut rgba) {
+            let src: &[u8; 16] = src.try_into().expect("16 bytes");
+            let dst: &mut [u8; 12] = dst.try_into().expect("12 bytes");
+            for p in 0..4 {
+                dst[3 * p] = src[4 * p];
+                dst[3 * p + 1] = src[4 * p + 1];
+                dst[3 * p + 2] = src[4 * p + 2];
+            }
+        }
+        for (dst, src) in rgb
+            .into_remainder()
+            .chunks_exact_mut(3)
+            .zip(rgba.remainder().chunks_exact(4))
+        {
+            dst.copy_from_slice(&src[..3]);
         }
     }
 }

@@ -1,0 +1,102 @@
+"""Frames drawn in Rust (rlnn.FrameRenderer) as the envs' rgb_array frames, GIFs of them
+(rlnn.write_gif), and `rlnn render` writing a GIF of a trained run."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import rlnn
+from rlnn.envs import ObstacleAvoidanceEnv
+from rlnn.envs.rendering import Renderer
+from test_train import cli_binary
+
+ORANGE = (0xFF, 0x7F, 0x0E)
+
+
+def robot_pixel(env: ObstacleAvoidanceEnv, frame: np.ndarray) -> tuple[int, ...]:
+    """The frame's pixel half a radius behind the robot's centre (inside its body, off its
+    heading line), for the paper map (8 m and 0.1 m walls across the frame)."""
+    x, y, theta = env.unwrapped.core.pose
+    r = env.unwrapped.core.robot_radius
+    px, py = x - 0.5 * r * np.cos(theta), y - 0.5 * r * np.sin(theta)
+    scale = frame.shape[1] / 8.2
+    return tuple(int(v) for v in frame[int((8.1 - py) * scale), int((px + 0.1) * scale)])
+
+
+def test_rgb_array_frames_are_uint8_and_follow_the_robot() -> None:
+    env = ObstacleAvoidanceEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    first = env.render()
+    assert first is not None and first.dtype == np.uint8 and first.shape == (480, 480, 3)
+    assert robot_pixel(env, first) == ORANGE
+    for _ in range(15):
+        env.step(0)  # FORWARD
+    later = env.render()
+    assert later is not None and robot_pixel(env, later) == ORANGE
+    assert (first != later).any(axis=2).sum() > 200
+    # Drawing the same state again gives the same bytes.
+    again = env.render()
+    assert again is not None
+    np.testing.assert_array_equal(later, again)
+    env.close()
+
+
+def test_the_env_frames_are_the_rust_renderers_frames() -> None:
+    env = rlnn.Env(seed=0)
+    sensors = env.config["sensors"]
+    direct = rlnn.FrameRenderer(env.map, env.robot_radius, sensors["angles_deg"], sensors["range"])
+    wrapped = Renderer(env.map, env.robot_radius, sensors["angles_deg"], sensors["range"])
+    trail = [(1.0, 1.0), (1.2, 1.1), (float("nan"), float("nan")), (2.0, 2.0), (2.1, 2.3)]
+    wrapped.draw(env.pose, env.sensor_distances(), trail)
+    frame = direct.draw([env.pose], [env.sensor_distances()], [trail])
+    assert (direct.width, direct.height) == (480, 480)
+    np.testing.assert_array_equal(wrapped.rgb(), frame)
+
+
+def test_frame_renderer_refuses_what_does_not_fit() -> None:
+    env = rlnn.Env(seed=0)
+    renderer = rlnn.FrameRenderer("paper", env.robot_radius, [0.0, 90.0], 0.8)
+    with pytest.raises(rlnn.ArgumentError, match="expected 2 sensor distances"):
+        renderer.draw([env.pose], [[0.8]])
+    with pytest.raises(rlnn.ArgumentError, match="one row of distances per pose"):
+        renderer.draw([env.pose], [])
+    with pytest.raises(rlnn.ArgumentError, match="4096"):
+        rlnn.FrameRenderer("paper", 0.25, [0.0], 0.8, width=10_000)
+
+
+def test_write_gif_writes_every_frame(tmp_path: Path) -> None:
+    env = ObstacleAvoidanceEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    frames = []
+    for _ in range(6):
+        env.step(2)
+        frame = env.render()
+        assert frame is not None
+        frames.append(frame)
+    path = rlnn.write_gif(tmp_path / "run.gif", frames, fps=10)
+    with Image.open(path) as gif:
+        assert gif.format == "GIF" and gif.n_frames == 6 and gif.size == (480, 480)
+        assert gif.convert("RGB").getpixel((240, 2)) == (0x55, 0x55, 0x55)  # the top wall
+    with pytest.raises(rlnn.ArgumentError, match="one size"):
+        rlnn.write_gif(tmp_path / "bad.gif", [frames[0], frames[0][:100]])
+    assert not (tmp_path / "bad.gif").exists()
+    env.close()
+
+
+def test_rlnn_render_writes_a_gif_of_a_trained_run(tmp_path: Path, tiny_config: dict[str, Any]) -> None:
+    run = tmp_path / "run"
+    rlnn.train(tiny_config, out=run, progress=False)
+    gif = tmp_path / "run.gif"
+    proc = subprocess.run(
+        [str(cli_binary()), "render", "--model", str(run), "--out", str(gif), "--steps", "30"],
+        capture_output=True, text=True,
+    )
+    assert proc.returncode == 0, proc.stderr
+    with Image.open(gif) as image:
+        assert image.format == "GIF" and image.n_frames == 15 and image.size == (480, 480)
