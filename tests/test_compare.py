@@ -91,7 +91,9 @@ def test_bad_arguments_are_refused_before_anything_is_written(tmp_path: Path, kw
 
 def test_the_backend_options_come_from_one_table() -> None:
     flags = [o["flag"] for o in _rlnn.SWEEP_OPTIONS]
-    assert flags == ["address", "scheduler", "metric", "mode", "report-every", "workers", "lanes", "max-trials"]
+    assert flags == [
+        "address", "scheduler", "metric", "mode", "storage", "report-every", "workers", "lanes", "tensorboard", "max-trials"
+    ]
     # rlnn.sweep takes each as a keyword, and `python -m rlnn sweep` as a flag.
     keywords = set(inspect.signature(rlnn.sweep).parameters)
     assert {o["keyword"] for o in _rlnn.SWEEP_OPTIONS} <= keywords

@@ -97,7 +97,7 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
         config: dict[str, Any],
         trials: dict[int, dict[str, Any]] | None = None,
         experiment: str = "",
-        seeds: dict[int, bytes] | None = None,
+        seeds: dict[int, Any] | None = None,
         tensorboard: bool = False,
         report_every: int = 1,
     ) -> None:
@@ -122,7 +122,7 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
         if self.events is not None:
             shutil.rmtree(self.events, ignore_errors=True)
         if index in self.seeds:
-            _unpack_folder(self.seeds[index], self.folder)
+            _unpack_folder(ray.get(self.seeds[index]), self.folder)
         self.results: queue.Queue[tuple[str, Any]] = queue.Queue()
         self.answers: queue.Queue[bool] = queue.Queue()
         # Running means waiting for the answer to its last epoch.
@@ -385,8 +385,9 @@ def run(
         # A fresh Tune experiment per call: a resumed sweep is resumed by rlnn (from the trial
         # folders), not by Tune.
         experiment = time.strftime("tune-%Y%m%d-%H%M%S-") + str(os.getpid())
-        # Half-done trials (an interrupted sweep) go to whichever node runs them.
-        seeds = {i: pack_folder(out / t["name"]) for i, t in by_index.items() if (out / t["name"]).is_dir()}
+        # Half-done trials (an interrupted sweep) go to whichever node runs them, each its own
+        # object, so that an actor fetches only the folders of the trials it runs.
+        seeds = {i: ray.put(pack_folder(out / t["name"])) for i, t in by_index.items() if (out / t["name"]).is_dir()}
         trainable = tune.with_resources(
             tune.with_parameters(
                 RlnnTrial,
