@@ -360,18 +360,20 @@ impl FrameRenderer {
         out.resize(data.len() / 4 * 3, 0);
         // Every pixel is opaque (the background covers the frame), so premultiplied RGBA is
         // plain RGBA and the alpha byte can be dropped.
-        // Four pixels at a time, as fixed-size arrays: no bounds checks, and the compiler can
-        // shuffle them in vector registers.
+        // Four pixels (16 bytes) as one little-endian u128, their alpha bytes squeezed out by
+        // shifts and masks into its low 12 bytes: a handful of register operations, where
+        // byte-by-byte stores (and 32-bit words through a loop) left the copy most of an empty
+        // frame's cost.
+        const RGB: u128 = 0x00ff_ffff;
         let mut rgb = out.chunks_exact_mut(12);
         let mut rgba = data.chunks_exact(16);
         for (dst, src) in (&mut rgb).zip(&mut rgba) {
-            let src: &[u8; 16] = src.try_into().expect("16 bytes");
-            let dst: &mut [u8; 12] = dst.try_into().expect("12 bytes");
-            for p in 0..4 {
-                dst[3 * p] = src[4 * p];
-                dst[3 * p + 1] = src[4 * p + 1];
-                dst[3 * p + 2] = src[4 * p + 2];
-            }
+            let v = u128::from_le_bytes(src.try_into().expect("16 bytes"));
+            let packed = (v & RGB)
+                | ((v >> 8) & (RGB << 24))
+                | ((v >> 16) & (RGB << 48))
+                | ((v >> 24) & (RGB << 72));
+            dst.copy_from_slice(&packed.to_le_bytes()[..12]);
         }
         for (dst, src) in rgb
             .into_remainder()
@@ -400,5 +402,44 @@ fn stroke(width: f32, cap: LineCap) -> Stroke {
         line_cap: cap,
         line_join: LineJoin::Round,
         ..Stroke::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `rgb` is the frame's pixels without their alpha, every pixel of them, for frames whose
+    /// pixel count is a multiple of four and for those it leaves one to three over.
+    #[test]
+    fn rgb_drops_only_the_alpha_of_every_pixel() {
+        let mut left_over = std::collections::BTreeSet::new();
+        for (map, width) in ["paper", "warehouse"]
+            .into_iter()
+            .flat_map(|name| (96..104).map(move |w| (name, w)))
+        {
+            let map = Map::builtin(map).unwrap();
+            let mut renderer =
+                FrameRenderer::new(&map, 0.25, &[-90.0, 0.0, 45.0], 0.8, width).unwrap();
+            left_over.insert(width * renderer.height() % 4);
+            let trail = [[1.0, 1.0], [2.0, 1.5], [3.0, 3.0]];
+            let robot = RobotView {
+                pose: Pose2::new(3.0, 3.0, 0.7),
+                distances: &[0.3, 0.8, 0.5],
+                trail: &trail,
+            };
+            renderer.draw(&[robot], &[]).unwrap();
+            let rgb = renderer.rgb();
+            let pixels = renderer.frame.pixels();
+            assert_eq!(rgb.len(), pixels.len() * 3);
+            for (i, p) in pixels.iter().enumerate() {
+                assert_eq!(p.alpha(), 255, "pixel {i} is opaque");
+                assert_eq!(
+                    &rgb[3 * i..3 * i + 3],
+                    &[p.red(), p.green(), p.blue()],
+                    "width {width}, pixel {i}"
+                );
+            }
+        }
     }
 }
