@@ -210,3 +210,65 @@ fn a_gif_of_frames_decodes_to_as_many_frames_with_the_colours_drawn() {
     }
     assert_eq!(frames, 6);
 }
+
+/// Each frame of a sequence is the same bytes as that frame drawn by a fresh renderer: a draw
+/// redraws only where the last frame drew and where it draws, so what the last frame left must
+/// never show. Random states on a map with movers, with one to three robots, trails broken by
+/// jumps, rays of every length, robots at the walls, and a frame with no robot at all.
+#[test]
+fn frames_drawn_in_sequence_equal_frames_drawn_from_scratch() {
+    use rand::{Rng, SeedableRng};
+    let map = Map::builtin("warehouse").unwrap();
+    let angles = [-90.0, -45.0, -15.0, 0.0, 15.0, 45.0, 90.0, 180.0];
+    let new = || FrameRenderer::new(&map, 0.25, &angles, 0.8, 240).unwrap();
+    let movers = map
+        .obstacles
+        .iter()
+        .filter(|o| o.motion().is_some())
+        .count();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    let mut sequence = new();
+    let (w, h) = (map.arena.width, map.arena.height);
+    for frame in 0..60 {
+        let robots = if frame % 17 == 16 {
+            0
+        } else {
+            rng.random_range(1..=3)
+        };
+        let states: Vec<(Pose2, Vec<Real>, Vec<[Real; 2]>)> = (0..robots)
+            .map(|_| {
+                let pose = Pose2::new(
+                    rng.random_range(-0.2..w + 0.2),
+                    rng.random_range(-0.2..h + 0.2),
+                    rng.random_range(-4.0..4.0),
+                );
+                let distances = angles.iter().map(|_| rng.random_range(0.0..0.8)).collect();
+                let mut trail: Vec<[Real; 2]> = (0..rng.random_range(0..40))
+                    .map(|_| [rng.random_range(0.0..w), rng.random_range(0.0..h)])
+                    .collect();
+                if trail.len() > 3 {
+                    trail[2] = [Real::NAN; 2];
+                }
+                (pose, distances, trail)
+            })
+            .collect();
+        let views: Vec<RobotView<'_>> = states
+            .iter()
+            .map(|(pose, distances, trail)| RobotView {
+                pose: *pose,
+                distances,
+                trail,
+            })
+            .collect();
+        let offsets: Vec<[Real; 2]> = (0..movers)
+            .map(|_| [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)])
+            .collect();
+        sequence.draw(&views, &offsets).unwrap();
+        let mut scratch = new();
+        scratch.draw(&views, &offsets).unwrap();
+        assert!(
+            sequence.rgb() == scratch.rgb(),
+            "frame {frame} differs from the same frame drawn from scratch"
+        );
+    }
+}

@@ -36,6 +36,10 @@ pub struct RobotView<'a> {
 pub struct FrameRenderer {
     background: Pixmap,
     frame: Pixmap,
+    /// The frame as RGB, kept up to date where each draw changes it.
+    rgb: Vec<u8>,
+    /// Where the last frame drew over the background (empty before the first).
+    drawn: Region,
     /// Pixels per metre.
     scale: f32,
     /// The world point at pixel (0, 0): the top-left corner of the outer walls.
@@ -89,6 +93,8 @@ impl FrameRenderer {
         let mut renderer = FrameRenderer {
             background: Pixmap::new(width, height).expect("a size checked above"),
             frame: Pixmap::new(width, height).expect("a size checked above"),
+            rgb: Vec::new(),
+            drawn: Region::EMPTY,
             scale: width as f32 / span_x,
             left: -t,
             top: map.arena.height + t,
@@ -99,6 +105,12 @@ impl FrameRenderer {
             mover_origins: Vec::new(),
         };
         renderer.draw_background(map);
+        renderer
+            .frame
+            .data_mut()
+            .copy_from_slice(renderer.background.data());
+        renderer.rgb = vec![0; width as usize * height as usize * 3];
+        renderer.refresh_rgb(Region::all(width, height));
         Ok(renderer)
     }
 
@@ -227,9 +239,14 @@ impl FrameRenderer {
                 )));
             }
         }
-        self.frame
-            .data_mut()
-            .copy_from_slice(self.background.data());
+        // Only what the last frame drew over and what this one will draw change: the background
+        // is put back there, the frame drawn, and that region alone converted to RGB. Outside it
+        // the frame is the background already, so each frame is the same bytes as one drawn
+        // from scratch (tests/rendering.rs draws sequences both ways).
+        let now = self.region_of(robots, mover_offsets);
+        let changed = now.union(self.drawn);
+        self.restore_background(changed);
+        self.drawn = now;
         let mover_paint = paint(style::MOVER);
         for (k, path) in self.movers.iter().enumerate() {
             let [dx, dy] = mover_offsets.get(k).copied().unwrap_or([0.0; 2]);
@@ -250,7 +267,82 @@ impl FrameRenderer {
         for robot in robots {
             self.draw_heading(robot.pose);
         }
+        self.refresh_rgb(changed);
         Ok(())
+    }
+
+    /// Where a frame of `robots` and movers at `mover_offsets` draws, in pixels: the bounds of
+    /// each moving obstacle, of each trail, and of each robot's rays and body, widened by
+    /// [`DRAW_MARGIN`].
+    fn region_of(&self, robots: &[RobotView<'_>], mover_offsets: &[[Real; 2]]) -> Region {
+        let (w, h) = (self.width(), self.height());
+        let mut region = Region::EMPTY;
+        for (k, path) in self.movers.iter().enumerate() {
+            let [dx, dy] = mover_offsets.get(k).copied().unwrap_or([0.0; 2]);
+            let b = path.bounds();
+            let (sx, sy) = (dx * self.scale, -dy * self.scale);
+            region = region.union(Region::around(
+                [b.left() + sx, b.top() + sy, b.right() + sx, b.bottom() + sy],
+                w,
+                h,
+            ));
+        }
+        for robot in robots {
+            let mut trail = [
+                f32::INFINITY,
+                f32::INFINITY,
+                f32::NEG_INFINITY,
+                f32::NEG_INFINITY,
+            ];
+            for p in robot
+                .trail
+                .iter()
+                .filter(|p| p[0].is_finite() && p[1].is_finite())
+            {
+                let (x, y) = self.to_pixels(p[0], p[1]);
+                trail = [
+                    trail[0].min(x),
+                    trail[1].min(y),
+                    trail[2].max(x),
+                    trail[3].max(y),
+                ];
+            }
+            region = region.union(Region::around(trail, w, h));
+            // The body, and each ray from the centre to `radius + distance` (behind it for a
+            // negative distance).
+            let reach = robot.distances.iter().fold(self.robot_radius, |m, d| {
+                m.max((self.robot_radius + d).abs())
+            });
+            let r = reach * self.scale;
+            let (x, y) = self.to_pixels(robot.pose.x, robot.pose.y);
+            region = region.union(Region::around([x - r, y - r, x + r, y + r], w, h));
+        }
+        region
+    }
+
+    /// Put the background back in `region` of the frame.
+    fn restore_background(&mut self, region: Region) {
+        let stride = self.width() as usize * 4;
+        let (from, to) = (region.x0 as usize * 4, region.x1 as usize * 4);
+        let background = self.background.data();
+        let frame = self.frame.data_mut();
+        for row in region.y0 as usize..region.y1 as usize {
+            let span = row * stride + from..row * stride + to;
+            frame[span.clone()].copy_from_slice(&background[span]);
+        }
+    }
+
+    /// Bring the RGB copy of the frame up to date in `region`.
+    fn refresh_rgb(&mut self, region: Region) {
+        let (rgba_stride, rgb_stride) = (self.width() as usize * 4, self.width() as usize * 3);
+        let data = self.frame.data();
+        for row in region.y0 as usize..region.y1 as usize {
+            let src = &data[row * rgba_stride + region.x0 as usize * 4
+                ..row * rgba_stride + region.x1 as usize * 4];
+            let dst = &mut self.rgb[row * rgb_stride + region.x0 as usize * 3
+                ..row * rgb_stride + region.x1 as usize * 3];
+            rgba_to_rgb(src, dst);
+        }
     }
 
     fn draw_trail(&mut self, trail: &[[Real; 2]], c: Colour) {
@@ -355,32 +447,107 @@ impl FrameRenderer {
 
     /// [`Self::rgb`] into `out` (cleared first), reusing its memory.
     pub fn rgb_into(&self, out: &mut Vec<u8>) {
-        let data = self.frame.data();
         out.clear();
-        out.resize(data.len() / 4 * 3, 0);
-        // Every pixel is opaque (the background covers the frame), so premultiplied RGBA is
-        // plain RGBA and the alpha byte can be dropped.
-        // Four pixels (16 bytes) as one little-endian u128, their alpha bytes squeezed out by
-        // shifts and masks into its low 12 bytes: a handful of register operations, where
-        // byte-by-byte stores (and 32-bit words through a loop) left the copy most of an empty
-        // frame's cost.
-        const RGB: u128 = 0x00ff_ffff;
-        let mut rgb = out.chunks_exact_mut(12);
-        let mut rgba = data.chunks_exact(16);
-        for (dst, src) in (&mut rgb).zip(&mut rgba) {
-            let v = u128::from_le_bytes(src.try_into().expect("16 bytes"));
-            let packed = (v & RGB)
-                | ((v >> 8) & (RGB << 24))
-                | ((v >> 16) & (RGB << 48))
-                | ((v >> 24) & (RGB << 72));
-            dst.copy_from_slice(&packed.to_le_bytes()[..12]);
+        out.extend_from_slice(&self.rgb);
+    }
+}
+
+/// Every pixel is opaque (the background covers the frame), so premultiplied RGBA is plain
+/// RGBA and the alpha byte can be dropped: `src` RGBA pixels into `dst` RGB ones.
+fn rgba_to_rgb(src: &[u8], dst: &mut [u8]) {
+    // Four pixels (16 bytes) as one little-endian u128, their alpha bytes squeezed out by
+    // shifts and masks into its low 12 bytes: a handful of register operations, where
+    // byte-by-byte stores left the copy most of an empty frame's cost.
+    const RGB: u128 = 0x00ff_ffff;
+    let mut rgb = dst.chunks_exact_mut(12);
+    let mut rgba = src.chunks_exact(16);
+    for (dst, src) in (&mut rgb).zip(&mut rgba) {
+        let v = u128::from_le_bytes(src.try_into().expect("16 bytes"));
+        let packed = (v & RGB)
+            | ((v >> 8) & (RGB << 24))
+            | ((v >> 16) & (RGB << 48))
+            | ((v >> 24) & (RGB << 72));
+        dst.copy_from_slice(&packed.to_le_bytes()[..12]);
+    }
+    for (dst, src) in rgb
+        .into_remainder()
+        .chunks_exact_mut(3)
+        .zip(rgba.remainder().chunks_exact(4))
+    {
+        dst.copy_from_slice(&src[..3]);
+    }
+}
+
+/// How far beyond the geometry a frame's drawing can reach, in pixels: half the widest stroke
+/// (the heading's 2.1 px) with its square cap, a trail's miter spikes (4 half-widths of its
+/// 1.4 px), and a pixel of anti-aliasing, rounded up generously.
+const DRAW_MARGIN: f32 = 6.0;
+
+/// A rectangle of pixels, `x0..x1` by `y0..y1`, inside the frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Region {
+    x0: u32,
+    y0: u32,
+    x1: u32,
+    y1: u32,
+}
+
+impl Region {
+    const EMPTY: Region = Region {
+        x0: 0,
+        y0: 0,
+        x1: 0,
+        y1: 0,
+    };
+
+    fn all(width: u32, height: u32) -> Region {
+        Region {
+            x0: 0,
+            y0: 0,
+            x1: width,
+            y1: height,
         }
-        for (dst, src) in rgb
-            .into_remainder()
-            .chunks_exact_mut(3)
-            .zip(rgba.remainder().chunks_exact(4))
-        {
-            dst.copy_from_slice(&src[..3]);
+    }
+
+    fn is_empty(self) -> bool {
+        self.x0 >= self.x1 || self.y0 >= self.y1
+    }
+
+    /// The pixels within [`DRAW_MARGIN`] of the box `[left, top, right, bottom]` (pixel
+    /// coordinates), clipped to a `width` x `height` frame; a box that is not finite covers
+    /// the whole frame, an inverted one (nothing in it) none.
+    fn around([left, top, right, bottom]: [f32; 4], width: u32, height: u32) -> Region {
+        if left > right || top > bottom {
+            return Region::EMPTY;
+        }
+        if ![left, top, right, bottom].iter().all(|v| v.is_finite()) {
+            return Region::all(width, height);
+        }
+        let clip = |v: f32, max: u32| v.clamp(0.0, max as f32) as u32;
+        let region = Region {
+            x0: clip((left - DRAW_MARGIN).floor(), width),
+            y0: clip((top - DRAW_MARGIN).floor(), height),
+            x1: clip((right + DRAW_MARGIN).ceil(), width),
+            y1: clip((bottom + DRAW_MARGIN).ceil(), height),
+        };
+        if region.is_empty() {
+            Region::EMPTY
+        } else {
+            region
+        }
+    }
+
+    /// The smallest region holding both.
+    fn union(self, other: Region) -> Region {
+        match (self.is_empty(), other.is_empty()) {
+            (true, _) => other,
+            (_, true) => self,
+            _ => Region {
+                x0: self.x0.min(other.x0),
+                y0: self.y0.min(other.y0),
+                x1: self.x1.max(other.x1),
+                y1: self.y1.max(other.y1),
+            },
         }
     }
 }
