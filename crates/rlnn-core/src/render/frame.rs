@@ -38,8 +38,8 @@ pub struct FrameRenderer {
     frame: Pixmap,
     /// The frame as RGB, kept up to date where each draw changes it.
     rgb: Vec<u8>,
-    /// Where the last frame drew over the background (empty before the first).
-    drawn: Region,
+    /// Where the last frame drew over the background (none before the first).
+    drawn: Regions,
     /// Pixels per metre.
     scale: f32,
     /// The world point at pixel (0, 0): the top-left corner of the outer walls.
@@ -94,7 +94,7 @@ impl FrameRenderer {
             background: Pixmap::new(width, height).expect("a size checked above"),
             frame: Pixmap::new(width, height).expect("a size checked above"),
             rgb: Vec::new(),
-            drawn: Region::EMPTY,
+            drawn: Regions::default(),
             scale: width as f32 / span_x,
             left: -t,
             top: map.arena.height + t,
@@ -110,7 +110,7 @@ impl FrameRenderer {
             .data_mut()
             .copy_from_slice(renderer.background.data());
         renderer.rgb = vec![0; width as usize * height as usize * 3];
-        renderer.refresh_rgb(Region::all(width, height));
+        renderer.refresh_rgb(&Regions(vec![Region::all(width, height)]));
         Ok(renderer)
     }
 
@@ -243,10 +243,9 @@ impl FrameRenderer {
         // is put back there, the frame drawn, and that region alone converted to RGB. Outside it
         // the frame is the background already, so each frame is the same bytes as one drawn
         // from scratch (tests/rendering.rs draws sequences both ways).
-        let now = self.region_of(robots, mover_offsets);
-        let changed = now.union(self.drawn);
-        self.restore_background(changed);
-        self.drawn = now;
+        let now = self.regions_of(robots, mover_offsets);
+        let changed = std::mem::replace(&mut self.drawn, now.clone()).with(now);
+        self.restore_background(&changed);
         let mover_paint = paint(style::MOVER);
         for (k, path) in self.movers.iter().enumerate() {
             let [dx, dy] = mover_offsets.get(k).copied().unwrap_or([0.0; 2]);
@@ -267,21 +266,21 @@ impl FrameRenderer {
         for robot in robots {
             self.draw_heading(robot.pose);
         }
-        self.refresh_rgb(changed);
+        self.refresh_rgb(&changed);
         Ok(())
     }
 
     /// Where a frame of `robots` and movers at `mover_offsets` draws, in pixels: the bounds of
     /// each moving obstacle, of each trail, and of each robot's rays and body, widened by
     /// [`DRAW_MARGIN`].
-    fn region_of(&self, robots: &[RobotView<'_>], mover_offsets: &[[Real; 2]]) -> Region {
+    fn regions_of(&self, robots: &[RobotView<'_>], mover_offsets: &[[Real; 2]]) -> Regions {
         let (w, h) = (self.width(), self.height());
-        let mut region = Region::EMPTY;
+        let mut region = Regions::default();
         for (k, path) in self.movers.iter().enumerate() {
             let [dx, dy] = mover_offsets.get(k).copied().unwrap_or([0.0; 2]);
             let b = path.bounds();
             let (sx, sy) = (dx * self.scale, -dy * self.scale);
-            region = region.union(Region::around(
+            region.add(Region::around(
                 [b.left() + sx, b.top() + sy, b.right() + sx, b.bottom() + sy],
                 w,
                 h,
@@ -307,7 +306,7 @@ impl FrameRenderer {
                     trail[3].max(y),
                 ];
             }
-            region = region.union(Region::around(trail, w, h));
+            region.add(Region::around(trail, w, h));
             // The body, and each ray from the centre to `radius + distance` (behind it for a
             // negative distance).
             let reach = robot.distances.iter().fold(self.robot_radius, |m, d| {
@@ -315,33 +314,37 @@ impl FrameRenderer {
             });
             let r = reach * self.scale;
             let (x, y) = self.to_pixels(robot.pose.x, robot.pose.y);
-            region = region.union(Region::around([x - r, y - r, x + r, y + r], w, h));
+            region.add(Region::around([x - r, y - r, x + r, y + r], w, h));
         }
         region
     }
 
-    /// Put the background back in `region` of the frame.
-    fn restore_background(&mut self, region: Region) {
+    /// Put the background back in `regions` of the frame.
+    fn restore_background(&mut self, regions: &Regions) {
         let stride = self.width() as usize * 4;
-        let (from, to) = (region.x0 as usize * 4, region.x1 as usize * 4);
-        let background = self.background.data();
-        let frame = self.frame.data_mut();
-        for row in region.y0 as usize..region.y1 as usize {
-            let span = row * stride + from..row * stride + to;
-            frame[span.clone()].copy_from_slice(&background[span]);
+        for region in &regions.0 {
+            let (from, to) = (region.x0 as usize * 4, region.x1 as usize * 4);
+            let background = self.background.data();
+            let frame = self.frame.data_mut();
+            for row in region.y0 as usize..region.y1 as usize {
+                let span = row * stride + from..row * stride + to;
+                frame[span.clone()].copy_from_slice(&background[span]);
+            }
         }
     }
 
-    /// Bring the RGB copy of the frame up to date in `region`.
-    fn refresh_rgb(&mut self, region: Region) {
+    /// Bring the RGB copy of the frame up to date in `regions`.
+    fn refresh_rgb(&mut self, regions: &Regions) {
         let (rgba_stride, rgb_stride) = (self.width() as usize * 4, self.width() as usize * 3);
         let data = self.frame.data();
-        for row in region.y0 as usize..region.y1 as usize {
-            let src = &data[row * rgba_stride + region.x0 as usize * 4
-                ..row * rgba_stride + region.x1 as usize * 4];
-            let dst = &mut self.rgb[row * rgb_stride + region.x0 as usize * 3
-                ..row * rgb_stride + region.x1 as usize * 3];
-            rgba_to_rgb(src, dst);
+        for region in &regions.0 {
+            for row in region.y0 as usize..region.y1 as usize {
+                let src = &data[row * rgba_stride + region.x0 as usize * 4
+                    ..row * rgba_stride + region.x1 as usize * 4];
+                let dst = &mut self.rgb[row * rgb_stride + region.x0 as usize * 3
+                    ..row * rgb_stride + region.x1 as usize * 3];
+                rgba_to_rgb(src, dst);
+            }
         }
     }
 
@@ -483,6 +486,42 @@ fn rgba_to_rgb(src: &[u8], dst: &mut [u8]) {
 /// 1.4 px), and a pixel of anti-aliasing, rounded up generously.
 const DRAW_MARGIN: f32 = 6.0;
 
+/// Where a frame draws: a few rectangles, which may overlap (restoring or converting a pixel
+/// twice gives the same bytes). Beyond [`MAX_REGIONS`] they merge into their bounding box, so
+/// that a map of many movers costs one pass over at most the frame.
+#[derive(Clone, Debug, Default)]
+struct Regions(Vec<Region>);
+
+/// Rectangles kept apart before they merge into one.
+const MAX_REGIONS: usize = 24;
+
+impl Regions {
+    /// Add `region`, merged with every rectangle it overlaps (so that no pixel is restored and
+    /// converted many times over where a robot's rays, its trail and the last frame's meet).
+    fn add(&mut self, mut region: Region) {
+        if region.is_empty() {
+            return;
+        }
+        while let Some(k) = self.0.iter().position(|r| r.overlaps(region)) {
+            region = region.union(self.0.swap_remove(k));
+        }
+        if self.0.len() >= MAX_REGIONS {
+            let all = self.0.iter().fold(region, |a, r| a.union(*r));
+            self.0 = vec![all];
+        } else {
+            self.0.push(region);
+        }
+    }
+
+    /// These and `other`'s.
+    fn with(mut self, other: Regions) -> Regions {
+        for r in other.0 {
+            self.add(r);
+        }
+        self
+    }
+}
+
 /// A rectangle of pixels, `x0..x1` by `y0..y1`, inside the frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Region {
@@ -535,6 +574,10 @@ impl Region {
         } else {
             region
         }
+    }
+
+    fn overlaps(self, other: Region) -> bool {
+        self.x0 < other.x1 && other.x0 < self.x1 && self.y0 < other.y1 && other.y0 < self.y1
     }
 
     /// The smallest region holding both.
