@@ -26,13 +26,13 @@ pub struct RobotView<'a> {
 }
 
 /// Draws frames of one map: the walls, floor and static obstacles are rasterised once into a
-/// background; [`FrameRenderer::draw`] copies it and draws the moving obstacles, trails, rays
-/// and robots on top.
+/// background; [`FrameRenderer::draw`] puts it back where the last frame drew and draws the
+/// moving obstacles, trails, rays and robots on top.
 ///
 /// The picture is the one rlnn's matplotlib frames showed: grey walls and obstacles, movers in
 /// blue, each ray red where its sensor sees something and faint green where it does not, robot 0
 /// an orange disc with a black heading line and a blue trail. Frames are deterministic: the same
-/// inputs give the same bytes.
+/// inputs give the same bytes, whatever was drawn before.
 pub struct FrameRenderer {
     background: Pixmap,
     frame: Pixmap,
@@ -275,12 +275,12 @@ impl FrameRenderer {
     /// [`DRAW_MARGIN`].
     fn regions_of(&self, robots: &[RobotView<'_>], mover_offsets: &[[Real; 2]]) -> Regions {
         let (w, h) = (self.width(), self.height());
-        let mut region = Regions::default();
+        let mut regions = Regions::default();
         for (k, path) in self.movers.iter().enumerate() {
             let [dx, dy] = mover_offsets.get(k).copied().unwrap_or([0.0; 2]);
             let b = path.bounds();
             let (sx, sy) = (dx * self.scale, -dy * self.scale);
-            region.add(Region::around(
+            regions.add(Region::around(
                 [b.left() + sx, b.top() + sy, b.right() + sx, b.bottom() + sy],
                 w,
                 h,
@@ -306,7 +306,7 @@ impl FrameRenderer {
                     trail[3].max(y),
                 ];
             }
-            region.add(Region::around(trail, w, h));
+            regions.add(Region::around(trail, w, h));
             // The body, and each ray from the centre to `radius + distance` (behind it for a
             // negative distance).
             let reach = robot.distances.iter().fold(self.robot_radius, |m, d| {
@@ -314,9 +314,9 @@ impl FrameRenderer {
             });
             let r = reach * self.scale;
             let (x, y) = self.to_pixels(robot.pose.x, robot.pose.y);
-            region.add(Region::around([x - r, y - r, x + r, y + r], w, h));
+            regions.add(Region::around([x - r, y - r, x + r, y + r], w, h));
         }
-        region
+        regions
     }
 
     /// Put the background back in `regions` of the frame.
@@ -486,9 +486,9 @@ fn rgba_to_rgb(src: &[u8], dst: &mut [u8]) {
 /// 1.4 px), and a pixel of anti-aliasing, rounded up generously.
 const DRAW_MARGIN: f32 = 6.0;
 
-/// Where a frame draws: a few rectangles, which may overlap (restoring or converting a pixel
-/// twice gives the same bytes). Beyond [`MAX_REGIONS`] they merge into their bounding box, so
-/// that a map of many movers costs one pass over at most the frame.
+/// Where a frame draws: a few disjoint rectangles (each added one merges with those it
+/// overlaps). Beyond [`MAX_REGIONS`] they merge into their bounding box, so that a map of many
+/// movers costs one pass over at most the frame.
 #[derive(Clone, Debug, Default)]
 struct Regions(Vec<Region>);
 
