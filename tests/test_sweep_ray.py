@@ -9,6 +9,7 @@ module; budgets are tiny (4 trials x 3 epochs x 100 steps)."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -58,6 +59,10 @@ def test_a_ray_sweep_matches_the_local_backend_trial_for_trial(
     # Tune's own Ctrl-C handler is not left behind (it broke a later test's KeyboardInterrupt).
     assert signal.getsignal(signal.SIGINT) is sigint
     assert_same_trials(tmp_path, local_reference)
+    # Each trial ran once, epoch by epoch: none failed and was retried by Tune (a trial whose
+    # folder another actor emptied did, and still ended with the right bytes).
+    records = sorted((tmp_path / "_tune").glob("*/*/result.json"))
+    assert [[json.loads(line)["epoch"] for line in r.read_text().splitlines()] for r in records] == [[1, 2, 3]] * 4
 
 
 def test_each_ray_trial_writes_its_own_event_files_and_no_result_changes(
@@ -106,9 +111,9 @@ def test_a_trial_half_done_in_the_sweep_folder_continues_on_ray_from_its_checkpo
     result = rlnn.sweep(TINY, tmp_path, backend="ray", plot=False, progress=False)
     assert (result.ran, result.complete) == (4, True)
     assert_same_trials(tmp_path, local_reference)
-    # Whether it went on from epoch 2 (Tune's first result for it epoch 3's) is not asserted:
-    # in one CI run of 2026-12-16 of two, its first result was epoch 1's, the same bytes at the
-    # end but the first two epochs trained again. Not understood yet (see the session note).
+    # It went on from epoch 2: Tune's first result for it is epoch 3's.
+    (record,) = (tmp_path / "_tune").glob("*/*_index=1_*/result.json")
+    assert json.loads(record.read_text().splitlines()[0])["epoch"] == 3
 
 
 def test_the_cli_hands_the_ray_backend_to_python_which_joins_a_running_cluster(

@@ -2,7 +2,7 @@
 cluster"), emulated on this machine by ``ray.cluster_utils.Cluster``: a head node with no CPUs
 (so trials run on the workers only) and two worker nodes of one CPU each. No node but the driver
 is told the sweep folder: each trial works in a folder of its node's own (under
-``RLNN_SCRATCH/rlnn-ray/<node id>/``) and comes back through Tune's checkpoints in a storage
+``RLNN_SCRATCH/rlnn-ray/<node id>/``, one per actor) and comes back through Tune's checkpoints in a storage
 folder apart from the sweep folder, standing in for a bucket (``s3://...``).
 
 - A sweep runs across both nodes and its ``sweep.csv`` (and every trial's ``metrics.csv``) equals
@@ -51,8 +51,8 @@ class RayCluster:
     def trial_folders(self) -> dict[str, str]:
         """Trial name -> the id of the node whose scratch holds its folder now."""
         found = {}
-        for folder in (self.scratch / "rlnn-ray").glob("*/*/trials/*"):
-            found[folder.name] = folder.parents[2].name
+        for folder in (self.scratch / "rlnn-ray").glob("*/*/*/trials/*"):
+            found[folder.name] = folder.parents[3].name
         return found
 
 
@@ -119,8 +119,8 @@ def test_a_worker_node_killed_mid_sweep_leaves_the_sweep_to_finish_the_same(
         while time.monotonic() < deadline:
             for name, node_id in cluster.trial_folders().items():
                 work = cluster.scratch / "rlnn-ray" / node_id
-                events = list(work.glob(f"*/tensorboard/{name}/events.out.tfevents.*"))
-                finished = any(work.glob(f"*/trials/{name}/summary.json"))
+                events = list(work.glob(f"*/*/tensorboard/{name}/events.out.tfevents.*"))
+                finished = any(work.glob(f"*/*/trials/{name}/summary.json"))
                 node = next((w for w in cluster.workers if w.node_id == node_id), None)
                 if node is not None and len(events) >= 2 and not finished:
                     cluster.cluster.remove_node(node, allow_graceful=False)

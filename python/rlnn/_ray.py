@@ -10,7 +10,11 @@ once the checkpoint is written.
 
 Where trials keep their files: no node but the driver ever sees the sweep folder. A trial works
 in a scratch folder on the node it runs on, and reaches the driver through Tune's checkpoints,
-which Tune copies to its ``storage_path`` (a path or a pyarrow URI such as ``s3://``). For a
+which Tune copies to its ``storage_path`` (a path or a pyarrow URI such as ``s3://``). Each actor
+has a scratch folder of its own: Tune may start an actor for a trial, then hand the trial to a
+cached actor instead and stop the first, whose setup and cleanup would otherwise empty the
+folder the trial works in (trials failed on a missing file, or trained a half-done trial again
+from scratch). For a
 checkpoint, ``save_checkpoint`` stops the core at that epoch (it writes its own checkpoint and the
 run's files, as on Ctrl-C) and copies the trial folder; the next ``step`` resumes the core from
 it, bit-identically. So every Tune checkpoint is a whole trial folder at a reported epoch: a
@@ -105,9 +109,11 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
         self.trials = trials
         self.seeds = seeds or {}
         self.every = report_every
-        self.node = node = ray.get_runtime_context().get_node_id()
+        context = ray.get_runtime_context()
+        self.node = node = context.get_node_id()
         base = Path(os.environ.get(SCRATCH_VAR) or tempfile.gettempdir())
-        self.scratch = base / "rlnn-ray" / node / experiment
+        # This actor's own folder: another actor may have been started for the same trial.
+        self.scratch = base / "rlnn-ray" / node / experiment / (context.get_actor_id() or f"pid-{os.getpid()}")
         self.with_events = tensorboard
         self._start(config["index"])
 
@@ -222,9 +228,7 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
     def cleanup(self) -> None:
         # Wait for the core's files, then drop them: what the driver gets is Tune's checkpoint.
         self._stop_core()
-        shutil.rmtree(self.folder, ignore_errors=True)
-        if self.events is not None:
-            shutil.rmtree(self.events, ignore_errors=True)
+        shutil.rmtree(self.scratch, ignore_errors=True)
 
 
 def _materialise(checkpoint: Any, trial: dict[str, Any], out: Path, tensorboard: Path | None) -> None:
