@@ -74,9 +74,10 @@ fn the_robot_is_orange_at_its_pose_a_seeing_ray_red_and_empty_floor_white() {
     let rgb = renderer.rgb();
     // Behind the centre (the heading line points the other way): the body.
     assert_eq!(pixel(&renderer, &rgb, pose.x + 0.125, pose.y), ORANGE);
-    // Halfway along the front ray, between the body and the wall.
+    // Halfway along the front ray, between the body and the wall (a one-pixel anti-aliased
+    // line over a row of pixels: nearly, not exactly, the ray's colour).
     let ray = pixel(&renderer, &rgb, 0.505, pose.y);
-    assert!(near(ray, RED, 2), "front ray {ray:?}");
+    assert!(near(ray, RED, 4), "front ray {ray:?}");
     // The left ray (facing -x, left is -y) sees nothing: faint green over the floor.
     let clear = pixel(&renderer, &rgb, pose.x, pose.y - 0.6);
     assert!(

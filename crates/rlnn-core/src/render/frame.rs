@@ -409,13 +409,18 @@ impl FrameRenderer {
 
     fn draw_body(&mut self, pose: Pose2, c: Colour) {
         let (x, y) = self.to_pixels(pose.x, pose.y);
-        if let Some(disc) = PathBuilder::from_circle(x, y, self.robot_radius * self.scale) {
-            let id = Transform::identity();
-            self.frame
-                .fill_path(&disc, &paint(c), FillRule::Winding, id, None);
-            let outline = stroke(style::OUTLINE_WIDTH, LineCap::Butt);
-            self.frame
-                .stroke_path(&disc, &paint(style::EDGE), &outline, id, None);
+        // The outline as a black disc under a smaller one of the body's colour: the same ring as
+        // a stroke of the rim, for less than tiny-skia's stroked circle costs (`render_parts/body`).
+        let (r, half) = (self.robot_radius * self.scale, style::OUTLINE_WIDTH / 2.0);
+        if r <= 0.0 {
+            return; // no body to outline
+        }
+        let id = Transform::identity();
+        for (radius, c) in [(r + half, style::EDGE), (r - half, c)] {
+            if let Some(disc) = PathBuilder::from_circle(x, y, radius) {
+                self.frame
+                    .fill_path(&disc, &paint(c), FillRule::Winding, id, None);
+            }
         }
     }
 

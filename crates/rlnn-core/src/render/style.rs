@@ -95,8 +95,11 @@ pub(crate) fn solid_colours() -> Vec<[u8; 3]> {
 const PX_PER_POINT: f32 = 100.0 / 72.0;
 /// The trail (1 pt).
 pub(crate) const TRAIL_WIDTH: f32 = 1.0 * PX_PER_POINT;
-/// Each sensor ray (0.8 pt).
-pub(crate) const RAY_WIDTH: f32 = 0.8 * PX_PER_POINT;
+/// Each sensor ray: one pixel, a little under matplotlib's 0.8 pt (1.11 px). tiny-skia draws a
+/// line of at most a pixel as an anti-aliased hairline, which costs a frame's eight rays about a
+/// third of what their filled stroke outline does (the `render_parts/rays` pair of
+/// crates/rlnn-core/benches/render_frame.rs), and the tenth of a pixel does not show.
+pub(crate) const RAY_WIDTH: f32 = 1.0;
 /// The body's outline (1 pt).
 pub(crate) const OUTLINE_WIDTH: f32 = 1.0 * PX_PER_POINT;
 /// The heading line from the centre to the rim (1.5 pt).
