@@ -71,54 +71,35 @@ pub fn animate_policy(
     options: &AnimationOptions,
     out: &mut dyn AnimationWriter,
 ) -> Result<usize> {
-    options.validate()?;
-    let one_robot = EnvConfig {
-        robots: 1,
-        ..config.clone()
-    };
-    let mut env = Env::new(map, &one_robot)?;
-    env.reset(Some(options.seed));
-    let mut renderer = renderer_for(map, &one_robot, options.width)?;
-    let (mut trail, mut rgb, mut offsets) = (Vec::new(), Vec::new(), Vec::new());
-    let mut frames = 0;
+    let mut film = Film::new(map, config, options)?;
+    let mut offsets = Vec::new();
     for step in 0..options.steps {
-        let action = policy(env.observation());
+        let action = policy(film.env.observation());
         let action = *Action::ALL.get(action).ok_or_else(|| {
             Error::InvalidArgument(format!(
                 "the policy chose action {action}; actions are 0..=4"
             ))
         })?;
-        let (_, outcome) = env.step(action);
-        if outcome.collided {
-            trail.clear();
-        } else {
-            keep_last(&mut trail, options.trail, [outcome.pose.x, outcome.pose.y]);
-        }
+        let (_, outcome) = film.env.step(action);
+        film.moved_to([outcome.pose.x, outcome.pose.y], outcome.collided);
         if outcome.terminated {
-            env.reset(None);
+            film.env.reset(None);
         }
         if step % options.every != 0 {
             continue;
         }
         offsets.clear();
         offsets.extend(
-            env.world()
+            film.env
+                .world()
                 .mover_positions()
-                .zip(renderer.mover_origins())
+                .zip(film.renderer.mover_origins())
                 .map(|((_, p), o)| [p[0] - o[0], p[1] - o[1]]),
         );
-        let distances = env.sensor_distances();
-        let robot = RobotView {
-            pose: env.pose(),
-            distances: &distances,
-            trail: &trail,
-        };
-        renderer.draw(&[robot], &offsets)?;
-        renderer.rgb_into(&mut rgb);
-        out.add_frame(&rgb)?;
-        frames += 1;
+        let pose = film.env.pose();
+        film.shoot(pose, &offsets, out)?;
     }
-    Ok(frames)
+    Ok(film.frames)
 }
 
 /// A recorded trajectory (`trajectories.csv`'s points of one epoch) replayed on `map`: the
@@ -132,46 +113,85 @@ pub fn animate_trajectory(
     options: &AnimationOptions,
     out: &mut dyn AnimationWriter,
 ) -> Result<usize> {
-    options.validate()?;
     if points.is_empty() {
         return Err(Error::InvalidArgument(
             "the trajectory has no points to draw".into(),
         ));
     }
-    let one_robot = EnvConfig {
-        robots: 1,
-        ..config.clone()
-    };
-    let mut env = Env::new(map, &one_robot)?;
-    env.reset(Some(options.seed));
-    let mut renderer = renderer_for(map, &one_robot, options.width)?;
-    let (mut trail, mut rgb) = (Vec::new(), Vec::new());
-    let mut frames = 0;
+    let mut film = Film::new(map, config, options)?;
     for (i, p) in points.iter().take(options.steps).enumerate() {
-        let pose = crate::world::Pose2::new(p.x, p.y, p.theta);
-        if p.collision {
-            trail.clear();
-        } else {
-            keep_last(&mut trail, options.trail, [p.x, p.y]);
-        }
+        film.moved_to([p.x, p.y], p.collision);
         if i % options.every != 0 {
             continue;
         }
         // A pose where the body does not fit (a map other than the run's) keeps the rays of
         // the last pose that did.
-        env.set_pose(pose);
-        let distances = env.sensor_distances();
+        let pose = crate::world::Pose2::new(p.x, p.y, p.theta);
+        film.env.set_pose(pose);
+        film.shoot(pose, &[], out)?;
+    }
+    Ok(film.frames)
+}
+
+/// What both animations share: one robot's env seeded from the options, a renderer for it, the
+/// trail and the frames written.
+struct Film {
+    env: Env,
+    renderer: FrameRenderer,
+    trail: Vec<[Real; 2]>,
+    keep: usize,
+    rgb: Vec<u8>,
+    frames: usize,
+}
+
+impl Film {
+    fn new(map: &Map, config: &EnvConfig, options: &AnimationOptions) -> Result<Film> {
+        options.validate()?;
+        let one_robot = EnvConfig {
+            robots: 1,
+            ..config.clone()
+        };
+        let mut env = Env::new(map, &one_robot)?;
+        env.reset(Some(options.seed));
+        Ok(Film {
+            renderer: renderer_for(map, &one_robot, options.width)?,
+            env,
+            trail: Vec::new(),
+            keep: options.trail,
+            rgb: Vec::new(),
+            frames: 0,
+        })
+    }
+
+    /// The robot is at `point` now; a collision clears the trail instead of extending it.
+    fn moved_to(&mut self, point: [Real; 2], collided: bool) {
+        if collided {
+            self.trail.clear();
+        } else {
+            keep_last(&mut self.trail, self.keep, point);
+        }
+    }
+
+    /// A frame of the robot at `pose` (its rays as the env senses now) and the movers at
+    /// `offsets`, written to `out`.
+    fn shoot(
+        &mut self,
+        pose: crate::world::Pose2,
+        offsets: &[[Real; 2]],
+        out: &mut dyn AnimationWriter,
+    ) -> Result<()> {
+        let distances = self.env.sensor_distances();
         let robot = RobotView {
             pose,
             distances: &distances,
-            trail: &trail,
+            trail: &self.trail,
         };
-        renderer.draw(&[robot], &[])?;
-        renderer.rgb_into(&mut rgb);
-        out.add_frame(&rgb)?;
-        frames += 1;
+        self.renderer.draw(&[robot], offsets)?;
+        self.renderer.rgb_into(&mut self.rgb);
+        out.add_frame(&self.rgb)?;
+        self.frames += 1;
+        Ok(())
     }
-    Ok(frames)
 }
 
 fn keep_last(trail: &mut Vec<[Real; 2]>, keep: usize, point: [Real; 2]) {
