@@ -60,7 +60,10 @@ fn parts(c: &mut Criterion) {
     paint.set_color_rgba8(214, 38, 41, 255);
     // Rays of 15 to 61 px, as a robot of 0.25 m sees at 58 px a metre.
     let mut rays = PathBuilder::new();
-    for (k, a) in [-90.0f32, -45.0, -12.0, 12.0, 45.0, 90.0, 135.0, -135.0].iter().enumerate() {
+    for (k, a) in [-90.0f32, -45.0, -12.0, 12.0, 45.0, 90.0, 135.0, -135.0]
+        .iter()
+        .enumerate()
+    {
         let (s, co) = (a.to_radians() + 0.3).sin_cos();
         let r = 14.6 + 46.0 * ((k * 37 % 10) as f32 / 10.0);
         rays.move_to(cx, cy);

@@ -312,10 +312,10 @@ impl Swarm {
         outcome.reward = self.config.reward.collision;
         outcome.collision_pose = Some(at);
         outcome.terminated = response == CollisionResponse::EndEpisode;
-        if response == CollisionResponse::ResetToStart {
-            if let Some(start) = self.free_start(k) {
-                self.move_robot(k, start);
-            }
+        if response == CollisionResponse::ResetToStart
+            && let Some(start) = self.free_start(k)
+        {
+            self.move_robot(k, start);
         }
     }
 

@@ -88,6 +88,7 @@ pub fn expand_sweep<'py>(
 /// each trial's epochs also go to event files in `tensorboard/<trial name>/`. Returns counts.
 #[pyfunction]
 #[pyo3(signature = (spec, out, *, workers = None, max_trials = None, lanes = None, callback = None, tensorboard = None))]
+#[allow(clippy::too_many_arguments)] // one parameter per keyword of the Python call
 pub fn sweep_local<'py>(
     py: Python<'py>,
     spec: &Bound<'py, PyAny>,

@@ -560,7 +560,7 @@ impl Map {
             let least = 2.0 * robot_radius + START_CLEARANCE;
             for (j, other) in self.starts[..k].iter().enumerate() {
                 let gap = (pose.x - other.x).hypot(pose.y - other.y);
-                if !(gap >= least) {
+                if gap.is_nan() || gap < least {
                     return Err(err(
                         &location,
                         format!(
