@@ -4,6 +4,7 @@ read back with TensorBoard's own EventAccumulator. (The Ray backend's: tests/tes
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -15,6 +16,10 @@ from test_sweep import TINY, TINY_TOML
 from test_train import cli_binary
 
 event_accumulator = pytest.importorskip("tensorboard.backend.event_processing.event_accumulator")
+# The accumulator of TensorBoard's Python load path (`--load_fast=false`); it keeps the first
+# SessionLog START of a run and takes any later one as a restart.
+plugin_event_accumulator = pytest.importorskip("tensorboard.backend.event_processing.plugin_event_accumulator")
+tensor_util = pytest.importorskip("tensorboard.util.tensor_util")
 
 TAGS = {
     "rlnn/collisions": "collisions",
@@ -34,6 +39,34 @@ def assert_scalars_match(folder: Path, run: rlnn.Run) -> None:
         assert [e.step for e in events] == list(run.metrics["epoch"]), tag
         expected = np.asarray(run.metrics[column], dtype=np.float32)
         assert np.array_equal(np.array([e.value for e in events], dtype=np.float32), expected), tag
+
+
+def plugin_scalars(folder: Path, tag: str) -> list[tuple[int, float]]:
+    acc = plugin_event_accumulator.EventAccumulator(str(folder))
+    acc.Reload()
+    return [(e.step, float(tensor_util.make_ndarray(e.tensor_proto))) for e in acc.Tensors(tag)]
+
+
+def test_a_run_resumed_from_an_older_checkpoint_shows_each_epoch_once(tmp_path: Path) -> None:
+    """What a crash leaves behind: event files reaching past the run's checkpoint. The second
+    resume below trains epochs 3 and 4 again from the epoch-2 checkpoint; TensorBoard must show
+    each epoch once, with both accumulators."""
+    out, copy, tb = tmp_path / "run", tmp_path / "copy", tmp_path / "tb"
+
+    def stop_at_epoch_2(m: dict) -> None:
+        if m["epoch"] == 2:
+            raise RuntimeError("stop")
+
+    with pytest.raises(RuntimeError, match="stop"):
+        rlnn.train(epochs=4, steps_per_epoch=150, seed=2, checkpoint_every=2, out=out, tensorboard=tb, progress=stop_at_epoch_2)
+    shutil.copytree(out, copy)  # the checkpoint of epoch 2
+    rlnn.resume(out, tensorboard=tb, progress=False)  # epochs 3 and 4
+    resumed = rlnn.resume(copy, tensorboard=tb, progress=False)  # epochs 3 and 4 again
+    assert list(resumed.metrics["epoch"]) == [1, 2, 3, 4]
+    assert len(list(tb.iterdir())) == 3, "each session writes a file of its own"
+    assert_scalars_match(tb, resumed)
+    expected = [(int(e), float(np.float32(v))) for e, v in zip(resumed.metrics["epoch"], resumed.metrics["reward"])]
+    assert plugin_scalars(tb, "rlnn/reward") == expected
 
 
 def test_python_training_writes_one_scalar_per_metric_per_epoch(tmp_path: Path) -> None:

@@ -7,6 +7,11 @@
 //! one naming the file version, then one per epoch whose `Summary` holds the scalars as
 //! `simple_value`s at `step` = the epoch. The messages are the few fields of those files this
 //! needs, with their field numbers, encoded by prost; the CRC is the crc32c crate's.
+//!
+//! Before its first epoch a file records a `SessionLog` START at that epoch's step. TensorBoard
+//! takes a START after the first of a run as a restart and drops the run's earlier events at
+//! that step and later, so a run resumed from a checkpoint older than its last event shows the
+//! epochs it trains again once, not twice.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -31,7 +36,18 @@ struct Event {
     file_version: Option<String>,
     #[prost(message, optional, tag = "5")]
     summary: Option<Summary>,
+    #[prost(message, optional, tag = "7")]
+    session_log: Option<SessionLog>,
 }
+
+#[derive(Clone, PartialEq, Message)]
+struct SessionLog {
+    /// `SessionLog.SessionStatus`: START is 1.
+    #[prost(int32, tag = "1")]
+    status: i32,
+}
+
+const SESSION_START: i32 = 1;
 
 #[derive(Clone, PartialEq, Message)]
 struct Summary {
@@ -67,6 +83,8 @@ static FILES: AtomicUsize = AtomicUsize::new(0);
 pub struct EventWriter {
     file: BufWriter<File>,
     path: PathBuf,
+    /// Whether the session's START is written (before the first epoch).
+    started: bool,
 }
 
 impl EventWriter {
@@ -84,12 +102,13 @@ impl EventWriter {
         let mut writer = EventWriter {
             file: BufWriter::new(file),
             path,
+            started: false,
         };
         writer.record(&Event {
             wall_time,
             step: 0,
             file_version: Some("brain.Event:2".into()),
-            summary: None,
+            ..Event::default()
         })?;
         Ok(writer)
     }
@@ -115,8 +134,20 @@ impl EventWriter {
         self.file.flush().map_err(io)
     }
 
-    /// The epoch's scalars, at step = its 1-based epoch.
+    /// The epoch's scalars, at step = its 1-based epoch; the first epoch of this file starts
+    /// the session at its step (see the module docs).
     pub fn epoch(&mut self, m: &EpochMetrics) -> Result<()> {
+        if !self.started {
+            self.record(&Event {
+                wall_time: now(),
+                step: m.epoch as i64,
+                session_log: Some(SessionLog {
+                    status: SESSION_START,
+                }),
+                ..Event::default()
+            })?;
+            self.started = true;
+        }
         let scalars = [
             ("rlnn/collisions", m.collisions as f32),
             ("rlnn/reward", m.reward),
@@ -127,7 +158,6 @@ impl EventWriter {
         self.record(&Event {
             wall_time: now(),
             step: m.epoch as i64,
-            file_version: None,
             summary: Some(Summary {
                 value: scalars
                     .iter()
@@ -137,6 +167,7 @@ impl EventWriter {
                     })
                     .collect(),
             }),
+            ..Event::default()
         })
     }
 }
