@@ -14,12 +14,11 @@ which Tune copies to its ``storage_path`` (a path or a pyarrow URI such as ``s3:
 has a scratch folder of its own: Tune may start an actor for a trial, then hand the trial to a
 cached actor instead and stop the first, whose setup and cleanup would otherwise empty the
 folder the trial works in (trials failed on a missing file, or trained a half-done trial again
-from scratch). For a
-checkpoint, ``save_checkpoint`` stops the core at that epoch (it writes its own checkpoint and the
-run's files, as on Ctrl-C) and copies the trial folder; the next ``step`` resumes the core from
-it, bit-identically. So every Tune checkpoint is a whole trial folder at a reported epoch: a
-trial Tune retries on another node (its node lost) starts from it, and after ``Tuner.fit`` the
-driver copies each trial's last one into the sweep folder. Trials half done in the sweep folder
+from scratch). For a checkpoint, ``save_checkpoint`` stops the core at that epoch (it writes its
+own checkpoint and the run's files, as on Ctrl-C) and copies the trial folder; the next ``step``
+resumes the core from it, bit-identically. So every Tune checkpoint is a whole trial folder at a
+reported epoch: a trial Tune retries on another node (its node lost) starts from it, and after
+``Tuner.fit`` the driver copies each trial's last one into the sweep folder. Trials half done in the sweep folder
 (an interrupted sweep) reach their node through the object store (``seeds``).
 
 A trial stopped by Tune is interrupted, not finished, from the actor's point of view: whether it
