@@ -4,7 +4,8 @@
 //! version 3 (learner settings as TOML text): `rlnn train --epochs 2 --steps-per-epoch 40` on
 //! the defaults of then. `fixtures/checkpoint_v4_warehouse_2x40.bin` was written by the last
 //! build of format 4 (moving obstacles, before several robots), at c39a8fe: `rlnn train --map
-//! warehouse --epochs 2 --steps-per-epoch 40 --seed 3`. Each embeds its own config, so later
+//! warehouse --epochs 2 --steps-per-epoch 40 --seed 3`; its movers moved step by step, which
+//! format 6 replaced with legs, so it is refused. Each embeds its own config, so later
 //! changes of the defaults do not touch it; a change of the binary layout of the trainer state
 //! does, and fails here.
 
@@ -48,13 +49,20 @@ fn a_version_3_checkpoint_of_an_earlier_build_resumes_as_if_never_stopped() {
 }
 
 #[test]
-fn a_version_4_checkpoint_with_movers_resumes_as_if_never_stopped() {
-    let (config, state) = load_checkpoint(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("tests/fixtures/checkpoint_v4_warehouse_2x40.bin"),
-    )
-    .unwrap();
-    assert_eq!(config.map, "warehouse");
-    assert!(state.movers.is_some(), "the warehouse's movers are in it");
-    resumes_as_if_never_stopped("checkpoint_v4_warehouse_2x40.bin");
+fn a_version_4_checkpoint_with_movers_is_refused_saying_why() {
+    // Format 4 and 5 hold each mover's position and velocity of the step-by-step motion that
+    // legs replaced: such a run cannot continue, and the message says so and what still works.
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/checkpoint_v4_warehouse_2x40.bin");
+    let message = load_checkpoint(&fixture).unwrap_err().to_string();
+    for part in [
+        "checkpoint_v4_warehouse_2x40.bin",
+        "format version 4",
+        "moving obstacles",
+        "model files are still usable",
+        "train it again",
+    ] {
+        assert!(message.contains(part), "{part:?} not in {message:?}");
+    }
+    assert_eq!(message.lines().count(), 1, "{message}");
 }

@@ -178,6 +178,18 @@ fn a_random_walk_is_the_same_for_the_same_seed_and_not_for_another() {
         a.iter()
             .all(|p| (0.15..=5.85).contains(&p[0]) && (0.15..=5.85).contains(&p[1]))
     );
+    // It goes straight for a second at a time and then turns: the four walkers' first ten
+    // steps (clear of the walls at 0.8 m/s) are equal moves, and the eleventh is not.
+    let step = |k: usize, w: usize| {
+        let (p, q) = (a[4 * k + w], a[4 * (k + 1) + w]);
+        [q[0] - p[0], q[1] - p[1]]
+    };
+    for w in 0..4 {
+        for k in 0..8 {
+            assert!(close(step(k, w), step(0, w), 1e-5), "walker {w}, step {k}");
+        }
+        assert!(!close(step(10, w), step(0, w), 1e-3), "walker {w} never turned");
+    }
 }
 
 #[test]
@@ -278,6 +290,95 @@ fn sensors_follow_a_mover_at(speed: f32) {
     assert!(
         seen > 10,
         "speed {speed}: the mover was in sight only {seen} times"
+    );
+}
+
+/// A mover of the test below: its obstacle with the reference point moved by `[dx, dy]`.
+type Shifted = fn(f32, f32) -> String;
+
+#[test]
+fn every_kind_of_mover_is_seen_and_touched_where_its_leg_puts_it() {
+    // Movers are looked up through leaves that hold their whole legs and are placed where the
+    // leg says at the step's time: at every step, sensors and overlap tests near each mover
+    // agree with a frozen map of the same shapes put where the movers are. Long paths (legs
+    // that end mid-segment and round corners, one of them acute: a leg's ends alone do not
+    // box it), a bounce, a walk; a disc, a turned box, a polygon.
+    let movers: [(Shifted, &str); 4] = [
+        (
+            |dx, dy| format!("shape = \"circle\"\ncenter = [{}, {}]\nradius = 0.25\n", 1.5 + dx, 1.5 + dy),
+            "kind = \"waypoints\"\npoints = [[1.5, 1.5], [4.5, 1.5], [4.5, 4.5], [1.5, 4.5]]\nspeed = 0.7\nmode = \"loop\"\n",
+        ),
+        (
+            |dx, dy| {
+                format!(
+                    "shape = \"box\"\ncenter = [{}, {}]\nhalf_extents = [0.3, 0.15]\nangle = 0.4\n",
+                    3.0 + dx,
+                    3.0 + dy
+                )
+            },
+            "kind = \"bounce\"\nvelocity = [0.8, -0.5]\n",
+        ),
+        (
+            |dx, dy| {
+                let p = |x: f32, y: f32| format!("[{}, {}]", x + dx, y + dy);
+                format!(
+                    "shape = \"polygon\"\npoints = [{}, {}, {}]\n",
+                    p(2.0, 3.9),
+                    p(2.6, 3.9),
+                    p(2.3, 4.5)
+                )
+            },
+            "kind = \"random_walk\"\nspeed = 0.6\nturn_sd_deg = 90.0\n",
+        ),
+        (
+            |dx, dy| format!("shape = \"circle\"\ncenter = [{}, {}]\nradius = 0.2\n", 4.5 + dx, 3.0 + dy),
+            "kind = \"waypoints\"\npoints = [[4.5, 3.0], [4.5, 5.2], [4.1, 4.0]]\nspeed = 0.5\nmode = \"pingpong\"\n",
+        ),
+    ];
+    let text: String = movers
+        .iter()
+        .map(|(shape, motion)| format!("[[obstacles]]\n{}[obstacles.motion]\n{motion}", shape(0.0, 0.0)))
+        .collect();
+    let map = room([0.5, 0.5], &text).unwrap();
+    let origins: Vec<[f32; 2]> = map.obstacles.iter().map(|o| o.reference_point()).collect();
+    let mut env = Env::new(&map, &single_rays()).unwrap();
+    env.reset(Some(5));
+    let (mut seen, mut compared, mut touching) = (0, 0, 0);
+    for k in 0..600 {
+        env.step(Action::LeftRotation);
+        let at = positions(&env);
+        let frozen: String = movers
+            .iter()
+            .zip(&at)
+            .zip(&origins)
+            .map(|(((shape, _), p), o)| format!("[[obstacles]]\n{}", shape(p[0] - o[0], p[1] - o[1])))
+            .collect();
+        let mut still = Env::new(&room([0.5, 0.5], &frozen).unwrap(), &single_rays()).unwrap();
+        let j = k % movers.len();
+        let a = k as f32 * 0.7;
+        for reach in [0.3, 0.45, 0.7] {
+            let pose = Pose2::new(
+                at[j][0] + reach * a.cos(),
+                at[j][1] + reach * a.sin(),
+                a + std::f32::consts::PI,
+            );
+            let fits = env.robot_fits(pose);
+            assert_eq!(fits, still.robot_fits(pose), "step {k}, mover {j}, {pose:?}");
+            touching += !fits as u32;
+            if fits && env.set_pose(pose) {
+                assert!(still.set_pose(pose));
+                let (moving, fixed) = (env.sensor_distances(), still.sensor_distances());
+                for (m, f) in moving.iter().zip(&fixed) {
+                    assert!((m - f).abs() < 1e-4, "step {k}, mover {j}: {moving:?} vs {fixed:?}");
+                }
+                seen += moving.iter().filter(|&&d| d < 0.8).count();
+                compared += 1;
+            }
+        }
+    }
+    assert!(
+        seen > 1000 && compared > 500 && touching > 300,
+        "{seen} readings of movers in {compared} poses, {touching} touching"
     );
 }
 

@@ -12,6 +12,9 @@
 //! field: a version-3 payload reads as a version-4 one whose movers are `None` (postcard's one
 //! zero byte), so version-3 checkpoints still resume. Version 5 appends several robots' state
 //! ([`TrainerState::robots`]) after it, read from older payloads as `None` in the same way.
+//! Version 6 keeps each mover's leg instead of its step-by-step position (movers move in legs
+//! since): a version-4 or 5 checkpoint of a map with movers is refused with a message saying so,
+//! and one of a static map reads as before.
 
 use std::io::Write;
 use std::path::Path;
@@ -24,7 +27,7 @@ use crate::hash::fnv1a_words;
 use crate::{Error, Result};
 
 const MAGIC: &[u8; 8] = b"RLNNCKPT";
-const VERSION: u32 = 5;
+const VERSION: u32 = 6;
 const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
 #[derive(Deserialize)]
@@ -119,7 +122,7 @@ pub fn load_checkpoint(path: &Path) -> Result<(ValidConfig, TrainerState)> {
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
     match version {
-        3 | 4 | VERSION => {}
+        3..=VERSION => {}
         1 | 2 => {
             return Err(Error::bad_file(
                 path,
@@ -152,6 +155,9 @@ pub fn load_checkpoint(path: &Path) -> Result<(ValidConfig, TrainerState)> {
     if payload_checksum(body) != sum {
         return Err(bad("corrupted checkpoint: checksum mismatch"));
     }
+    if (4..6).contains(&version) {
+        refuse_old_movers(path, version, body)?;
+    }
     // Each field appended since (one `Option` each) reads as `None`: postcard's zero byte.
     let upgraded;
     let body = if version < VERSION {
@@ -167,6 +173,33 @@ pub fn load_checkpoint(path: &Path) -> Result<(ValidConfig, TrainerState)> {
         &format!("{} (embedded config)", path.display()),
     )?;
     Ok((config, payload.state))
+}
+
+/// Refuse a checkpoint of format 4 or 5 (`body`, its checksum checked) whose map has movers:
+/// those formats hold each mover's position and velocity of a step-by-step motion, which this
+/// build no longer has.
+fn refuse_old_movers(path: &Path, version: u32, body: &[u8]) -> Result<()> {
+    let Ok((config_toml, _)) = postcard::take_from_bytes::<String>(body) else {
+        return Ok(()); // the full decode says what is wrong
+    };
+    let Ok(config) = ExperimentConfig::from_toml_str(&config_toml, "embedded config") else {
+        return Ok(());
+    };
+    let has_movers = config
+        .load_map()
+        .is_ok_and(|map| map.obstacles.iter().any(|o| o.motion().is_some()));
+    if has_movers {
+        return Err(Error::bad_file(
+            path,
+            format!(
+                "checkpoint format version {version} holds moving obstacles as an older rlnn moved \
+                 them, step by step; this build works their motion out in legs (format {VERSION}) \
+                 and cannot continue them: its metrics and model files are still usable, but the \
+                 run cannot be resumed: train it again"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -25,9 +25,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::Real;
 use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
-use rapier2d::parry::partitioning::Bvh;
-use rapier2d::parry::query::RayCast;
-use rapier2d::parry::shape::{Ball, Segment};
+use rapier2d::parry::partitioning::{Bvh, BvhBuildStrategy};
+use rapier2d::parry::query::{self, RayCast};
+use rapier2d::parry::shape::{Ball, Segment, Shape};
+
+/// A collider near a sensor ring: its shape, its pose now, its box there and its user data.
+type Near<'a> = (&'a dyn Shape, RapierPose, Aabb, u128);
 
 /// rapier's planar pose (glam-based since rapier 0.32). The one alias of it in the crate.
 pub(crate) type RapierPose = rapier2d::math::Pose;
@@ -63,8 +66,10 @@ impl Pose2 {
 ///
 /// Worlds need no physics step: the BVH is filled once at construction, and the robot,
 /// excluded from its own queries, is moved by setting its pose. Moving obstacles are kinematic
-/// bodies of their own, placed each step and refreshed in a parry BVH of their own (`movers`):
-/// kept apart, the static tree never changes, and the movers' small tree is refitted in place.
+/// bodies of their own, their motion worked out ahead in legs, each leg's swept box a leaf of
+/// a parry BVH of their own (`movers`): kept apart, the static tree never changes, and the
+/// movers' tree is refitted along the paths of the leaves whose leg ended. Queries place a
+/// mover's shape where its leg puts it now.
 /// (rapier's `BroadPhaseBvh::update` re-inserts every leaf whose collider's change flags show
 /// a new parent, and only a pipeline step clears those flags: 3x the cost of a whole step.)
 pub struct World {
@@ -72,7 +77,8 @@ pub struct World {
     colliders: ColliderSet,
     /// The walls and static obstacles.
     broad_phase: BroadPhaseBvh,
-    /// The moving obstacles, leaves indexed as a broad phase indexes them (by collider index).
+    /// The moving obstacles' legs, leaf `k` mover `k`; with several robots, then the robots,
+    /// leaf `movers + j` robot `j`.
     mover_bvh: Bvh,
     narrow_phase: NarrowPhase,
     /// The robot whose queries these are: its own body is left out of them.
@@ -119,6 +125,7 @@ impl World {
         let mut mover_handles: Vec<ColliderHandle> = Vec::new();
         let mut polygon_edges = Vec::new();
         let mut moving = Vec::new();
+        let mut mover_shapes = Vec::new();
         for (motion, pose, shape) in shapes {
             // parry casts rays at convex polygons by GJK iterations, most of a step's cost on the
             // paper map (docs/BENCHMARKS.md); a ray from free space meets a convex polygon first at an edge, and
@@ -133,7 +140,7 @@ impl World {
                 polygon_edges.push(edges);
                 user_data = polygon_edges.len() as u128;
             }
-            let collider = ColliderBuilder::new(shape).user_data(user_data);
+            let collider = ColliderBuilder::new(shape.clone()).user_data(user_data);
             match motion {
                 None => {
                     let collider = collider.position(pose);
@@ -147,12 +154,12 @@ impl World {
                     let origin = map.obstacles[i].reference_point();
                     moving.push(movers::Mover::new(
                         i,
-                        body,
-                        handle,
                         pose,
                         origin,
                         motion.clone(),
+                        user_data,
                     ));
+                    mover_shapes.push(shape);
                 }
             }
         }
@@ -184,17 +191,21 @@ impl World {
         }
         // Leaf by leaf: parry 0.31's `Bvh::from_iter` misplaces one or two leaves whose
         // indices are not 0 and 1 (it indexes them as if they were).
-        let mut mover_bvh = Bvh::new();
-        for handle in &mover_handles {
-            mover_bvh.insert(colliders[*handle].compute_aabb(), handle.into_raw_parts().0);
-        }
+        // Built at once (binned SAH) rather than leaf by leaf, for a shallow tree: each leg's
+        // refit walks its leaf's path to the root. (parry 0.31's bulk build misindexes leaves
+        // whose indices are not 0, 1, ...: these are.)
+        let boxes: Vec<Aabb> = mover_handles
+            .iter()
+            .map(|h| colliders[*h].compute_aabb())
+            .collect();
+        let mut mover_bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &boxes);
         let mut robot_leaves = Vec::new();
         if robot_colliders.len() > 1 {
-            for (handle, start) in robot_colliders.iter().zip(&starts) {
+            for (j, (handle, start)) in robot_colliders.iter().zip(&starts).enumerate() {
                 let aabb = colliders[*handle]
                     .compute_aabb()
                     .loosened(movers::LEAF_MARGIN);
-                mover_bvh.insert(aabb, handle.into_raw_parts().0);
+                mover_bvh.insert(aabb, (mover_handles.len() + j) as u32);
                 robot_leaves.push((*handle, Some([start.x, start.y])));
             }
         }
@@ -211,7 +222,7 @@ impl World {
             robot_disc: Ball::new(robot_radius),
             obstacle_count: map.obstacles.len(),
             polygon_edges,
-            movers: movers::Movers::new(moving, map, robot_radius),
+            movers: movers::Movers::new(moving, mover_shapes, map, robot_radius),
         };
         world.reset_movers(Some(0));
         world
@@ -245,10 +256,10 @@ impl World {
         collider.set_position(rapier_pose);
         if !movers::leaf_holds(*leaf_at, [pose.x, pose.y]) {
             let aabb = collider.compute_aabb().loosened(movers::LEAF_MARGIN);
-            self.mover_bvh
-                .insert_or_update_partially(aabb, handle.into_raw_parts().0, 0.0);
+            let leaf = (self.movers.list.len() + self.active) as u32;
+            self.mover_bvh.insert_or_update_partially(aabb, leaf, 0.0);
             *leaf_at = Some([pose.x, pose.y]);
-            self.mover_bvh.refit_without_opt();
+            self.mover_bvh.refit_partial(&[], &[leaf]);
         }
     }
 
@@ -264,26 +275,57 @@ impl World {
 
     /// Whether the robot's disc at `pose` would overlap a wall or an obstacle.
     pub fn robot_overlaps(&self, pose: Pose2) -> bool {
-        self.robot_overlaps_static(pose)
-            || self
-                .mover_queries()
-                .intersect_shape(pose.to_rapier(), &self.robot_disc)
-                .next()
-                .is_some()
+        self.robot_overlaps_static(pose) || self.moving_contacts(pose).next().is_some()
     }
 
     /// Whether the robot's disc at `pose` would overlap a wall or an obstacle, moving or not;
     /// the other robots it would touch are appended to `robots` (by index).
     pub fn robot_contacts(&self, pose: Pose2, robots: &mut Vec<usize>) -> bool {
         let mut obstacle = self.robot_overlaps_static(pose);
-        let movers = self.mover_queries();
-        for (handle, _) in movers.intersect_shape(pose.to_rapier(), &self.robot_disc) {
-            match self.robot_leaves.iter().position(|(h, _)| *h == handle) {
+        let movers = self.movers.list.len();
+        for leaf in self.moving_contacts(pose) {
+            match (leaf as usize).checked_sub(movers) {
                 Some(k) => robots.push(k),
                 None => obstacle = true,
             }
         }
         obstacle
+    }
+
+    /// The leaves of the movers' BVH (movers, other robots) that the robot's disc at `pose`
+    /// would overlap.
+    fn moving_contacts(&self, pose: Pose2) -> impl Iterator<Item = u32> + '_ {
+        let pose = pose.to_rapier();
+        let reach = self.robot_disc.compute_aabb(&pose);
+        self.mover_bvh
+            .leaves(move |node| node.aabb().intersects(&reach))
+            .filter(move |&leaf| {
+                self.moving_leaf(leaf).is_some_and(|(shape, at, _)| {
+                    query::intersection_test(&pose, &self.robot_disc, &at, shape)
+                        .is_ok_and(|hit| hit.intersecting)
+                })
+            })
+    }
+
+    /// Leaf `leaf` of the movers' BVH where it is now: its shape, pose and collider user data;
+    /// `None` for the robot whose queries these are.
+    fn moving_leaf(&self, leaf: u32) -> Option<(&dyn Shape, RapierPose, u128)> {
+        let leaf = leaf as usize;
+        match leaf.checked_sub(self.movers.list.len()) {
+            None => {
+                let mover = &self.movers.list[leaf];
+                Some((
+                    &*self.movers.shapes[leaf],
+                    mover.pose_now(self.movers.now),
+                    mover.user_data,
+                ))
+            }
+            Some(k) if k == self.active => None,
+            Some(k) => {
+                let collider = &self.colliders[self.robot_leaves[k].0];
+                Some((collider.shape(), *collider.position(), collider.user_data))
+            }
+        }
     }
 
     /// Whether the robot's disc at `pose` would overlap a wall or a static obstacle (the
@@ -310,33 +352,46 @@ impl World {
     ) {
         const MAX_NEAR: usize = 32;
         let queries = self.queries();
-        let movers = self.mover_queries();
         let centre = Vector::new(origin[0], origin[1]);
         let reach = Aabb::new(
             centre - Vector::splat(max_distance),
             centre + Vector::splat(max_distance),
         );
-        let mut near: [Option<(&rapier2d::prelude::Collider, Aabb)>; MAX_NEAR] = [None; MAX_NEAR];
+        let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
         let mut count = 0;
-        let around = queries
+        let statics = queries
             .intersect_aabb_conservative(reach)
-            .chain(movers.intersect_aabb_conservative(reach));
-        for (_, collider) in around {
+            .map(|(_, co)| (co.shape(), *co.position(), co.user_data));
+        let moving = self
+            .mover_bvh
+            .intersect_aabb(&reach)
+            .filter_map(|leaf| self.moving_leaf(leaf));
+        for (shape, pose, user_data) in statics.chain(moving) {
+            let aabb = shape.compute_aabb(&pose);
+            // A mover's leaf holds its whole leg: where it is now may be out of reach.
+            if !aabb.intersects(&reach) {
+                continue;
+            }
             if count == MAX_NEAR {
                 count = usize::MAX;
                 break;
             }
-            near[count] = Some((collider, collider.compute_aabb()));
+            near[count] = Some((shape, pose, aabb, user_data));
             count += 1;
         }
         for (dir, hit) in directions.iter().zip(out.iter_mut()) {
             let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
             *hit = if count == usize::MAX {
                 // A crowded neighbourhood: let the BVHs prune per ray.
-                let cast = |q: &rapier2d::prelude::QueryPipeline<'_>| {
-                    q.cast_ray(&ray, max_distance, true).map(|(_, toi)| toi)
-                };
-                match (cast(&queries), cast(&movers)) {
+                let fixed = queries.cast_ray(&ray, max_distance, true).map(|(_, t)| t);
+                let moving = self
+                    .mover_bvh
+                    .cast_ray(&ray, max_distance, |leaf, best| {
+                        let (shape, pose, _) = self.moving_leaf(leaf)?;
+                        shape.cast_ray(&pose, &ray, best, true)
+                    })
+                    .map(|(_, t)| t);
+                match (fixed, moving) {
                     (Some(a), Some(b)) => Some(a.min(b)),
                     (a, b) => a.or(b),
                 }
@@ -344,16 +399,16 @@ impl World {
                 near[..count]
                     .iter()
                     .flatten()
-                    .fold(None, |best: Option<Real>, (co, aabb)| {
+                    .fold(None, |best: Option<Real>, (shape, pose, aabb, user_data)| {
                         let limit = best.unwrap_or(max_distance);
                         // The box test first: most rays miss most neighbours.
                         if aabb.cast_local_ray(&ray, limit, true).is_none() {
                             return best;
                         }
-                        let hit = match co.user_data {
-                            0 => co.shape().cast_ray(co.position(), &ray, limit, true),
+                        let hit = match *user_data {
+                            0 => shape.cast_ray(pose, &ray, limit, true),
                             k => {
-                                let local = ray.inverse_transform_by(co.position());
+                                let local = ray.inverse_transform_by(pose);
                                 self.polygon_edges[k as usize - 1]
                                     .iter()
                                     .filter_map(|e| e.cast_local_ray(&local, limit, true))
@@ -373,7 +428,11 @@ impl World {
     pub fn point_is_free(&self, point: [Real; 2]) -> bool {
         let point = Vector::new(point[0], point[1]);
         self.queries().intersect_point(point).next().is_none()
-            && self.mover_queries().intersect_point(point).next().is_none()
+            && self
+                .mover_bvh
+                .intersect_aabb(&Aabb::new(point, point))
+                .filter_map(|leaf| self.moving_leaf(leaf))
+                .all(|(shape, pose, _)| !shape.contains_point(&pose, point))
     }
 
     /// Queries of the walls and static obstacles. The robot's collider is in neither broad
@@ -385,17 +444,6 @@ impl World {
             &self.colliders,
             QueryFilter::default().exclude_rigid_body(self.robot),
         )
-    }
-
-    /// Queries of the moving obstacles.
-    fn mover_queries(&self) -> rapier2d::prelude::QueryPipeline<'_> {
-        rapier2d::prelude::QueryPipeline {
-            dispatcher: self.narrow_phase.query_dispatcher(),
-            bvh: &self.mover_bvh,
-            bodies: &self.bodies,
-            colliders: &self.colliders,
-            filter: QueryFilter::default().exclude_rigid_body(self.robot),
-        }
     }
 }
 

@@ -42,9 +42,10 @@ pub enum Motion {
     RandomWalk {
         /// Metres per second.
         speed: Real,
-        /// Standard deviation of the heading's change over one second, in degrees; a step of
-        /// `dt` seconds turns by a normal draw of deviation `turn_sd_deg * sqrt(dt)`, so the
-        /// heading diffuses at the same rate whatever the step length.
+        /// Standard deviation of the heading's change over one second, in degrees. The walk
+        /// goes in straight legs and turns once a second (`TURN_SECONDS`), by a normal draw of
+        /// this deviation, whatever the control step: a walker's legs are worked out ahead, not
+        /// step by step (`world::movers`).
         #[serde(default = "Motion::default_turn_sd_deg")]
         turn_sd_deg: Real,
     },
@@ -243,6 +244,51 @@ impl WaypointPath {
         ]
     }
 
+    /// The waypoints (the first again at the end of a loop).
+    pub(crate) fn points(&self) -> impl Iterator<Item = [Real; 2]> + '_ {
+        self.points.iter().map(|p| [p[0] as Real, p[1] as Real])
+    }
+
+    /// The larger side of the waypoints' bounding box, in metres.
+    pub(crate) fn extent(&self) -> f64 {
+        let (lo, hi) = self.points.iter().fold(
+            ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+            |(lo, hi), p| {
+                (
+                    [lo[0].min(p[0]), lo[1].min(p[1])],
+                    [hi[0].max(p[0]), hi[1].max(p[1])],
+                )
+            },
+        );
+        (hi[0] - lo[0]).max(hi[1] - lo[1])
+    }
+
+    /// The waypoints passed between `from` and `to` metres travelled (exclusive).
+    pub(crate) fn corners_between(&self, from: f64, to: f64) -> impl Iterator<Item = [Real; 2]> + '_ {
+        // A corner's distance: `cumulative[i]` into each lap, and for pingpong also on the way
+        // back, `2 * length - cumulative[i]`.
+        let period = match self.mode {
+            PathMode::Loop => self.length,
+            PathMode::Pingpong => 2.0 * self.length,
+        };
+        let laps = (from / period).floor() as i64..=(to / period).floor() as i64;
+        let back = self.mode == PathMode::Pingpong;
+        // A loop's closing point is the next lap's first.
+        let corners = self.points.len() - usize::from(!back);
+        laps.flat_map(move |lap| {
+            let base = lap as f64 * period;
+            let out = self.cumulative[..corners].iter().map(move |&c| base + c);
+            // The way back passes the inner points only: its ends are the way out's.
+            let inner = if back { 1..self.points.len() - 1 } else { 0..0 };
+            let home = self.cumulative[inner.clone()]
+                .iter()
+                .map(move |&c| base + period - c);
+            out.zip(&self.points).chain(home.zip(&self.points[inner]))
+        })
+        .filter(move |(d, _)| *d > from && *d < to)
+        .map(|(_, p)| [p[0] as Real, p[1] as Real])
+    }
+
     /// The path's segments, as point pairs (the closing one included for a loop).
     pub(crate) fn segments(&self) -> impl Iterator<Item = ([Real; 2], [Real; 2])> + '_ {
         self.points.windows(2).map(|w| {
@@ -273,6 +319,22 @@ mod tests {
         assert_eq!(back.position_at(3.5), [0.5, 1.0]);
         assert_eq!(back.position_at(5.75), [0.25, 0.0]);
         assert_eq!(back.position_at(6.0), [0.0, 0.0]);
+    }
+
+    #[test]
+    fn the_corners_passed_between_two_distances_are_the_path_s_own() {
+        let square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        let lap = WaypointPath::new(&square, PathMode::Loop);
+        let between = |p: &WaypointPath, a, b| p.corners_between(a, b).collect::<Vec<_>>();
+        assert_eq!(between(&lap, 0.5, 2.5), vec![[1.0, 0.0], [1.0, 1.0]]);
+        // Round the end of a lap: the closing corner, the first point, the next.
+        assert_eq!(between(&lap, 3.5, 5.5), vec![[0.0, 0.0], [1.0, 0.0]]);
+        assert_eq!(between(&lap, 1.0, 2.0), Vec::<[Real; 2]>::new(), "exclusive");
+        let back = WaypointPath::new(&square, PathMode::Pingpong);
+        // Out to the last point (3 m) and back past the one before it.
+        assert_eq!(between(&back, 2.5, 4.5), vec![[0.0, 1.0], [1.0, 1.0]]);
+        assert_eq!(between(&back, 5.5, 6.5), vec![[0.0, 0.0]]);
+        assert_eq!(lap.extent(), 1.0);
     }
 
     #[test]

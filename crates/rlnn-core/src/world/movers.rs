@@ -1,19 +1,33 @@
-//! Moving obstacles in the world: each a rapier kinematic (position-based) body, moved once per
-//! control step, its collider and its leaf of the movers' BVH refreshed so that the robot's ray
-//! casts and overlap test see it where it is.
+//! Moving obstacles in the world: each a rapier kinematic (position-based) body whose motion is
+//! worked out ahead as a sequence of straight legs, so that a step costs a mover nothing until
+//! its leg ends. The body and its collider stay where the map places them: the queries read
+//! a mover's leg, not its body, so nothing moves them.
 //!
-//! Waypoint movers are placed in closed form from the step count; bounce and random-walk movers
-//! advance by parry shape casts against the static colliders (walls, static obstacles) and the
-//! robot's start disc, reflecting their velocity about the normal at each hit. Movers pass
-//! through one another, so each step's moves are independent of the order they are made in.
+//! A leg is where a mover goes over a span of time. A waypoint mover's legs are [`LEG_METRES`]
+//! of its path, its position closed form from the clock (a path whose box is that small is one
+//! leg for ever). A bounce or random-walk mover's leg is a straight line at constant velocity,
+//! from a parry shape cast against the static colliders (walls, static obstacles) and the
+//! robots' start discs, ending at the first contact, at the walk's next turn (once every
+//! [`TURN_SECONDS`]) or after [`LEG_METRES`], whichever comes first; at a contact its velocity
+//! reflects about the normal there.
+//!
+//! Each mover's leaf in the movers' BVH holds the box its shape sweeps over its leg, and the
+//! queries (ray casts, the robot's overlap test) place its shape where its leg puts it at the
+//! step's time. A step works only on the movers whose leg ended: a queue keyed by leg end hands
+//! them out, each gets its next legs, and only their leaves' paths to the root are refitted.
+//! Movers pass through one another, so each mover's legs depend on nothing but its own motion,
+//! the static world and its own random stream: the order movers are worked on changes nothing.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
 
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
 use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier2d::parry::query::{self, ShapeCastOptions};
-use rapier2d::parry::shape::Ball;
-use rapier2d::prelude::{ColliderHandle, QueryFilter, RigidBodyHandle};
+use rapier2d::parry::shape::{Ball, Shape, SharedShape};
+use rapier2d::prelude::{QueryFilter, QueryPipeline};
 use serde::{Deserialize, Serialize};
 
 use super::motion::{Motion, WaypointPath};
@@ -21,49 +35,87 @@ use super::{Map, Pose2, RapierPose, Vector, World};
 use crate::Real;
 use crate::hash::stream_seed;
 
-/// The movers' random stream of an env seed (random-walk headings), apart from the sensor
-/// noise's so that adding a mover never changes the noise.
+/// The movers' random streams of an env seed (random-walk headings), apart from the sensor
+/// noise's so that adding a mover never changes the noise; mover `k` draws from stream `k` of
+/// it, so that its walk is its own whatever the others do.
 const MOVER_STREAM: u64 = 4;
 
 /// The gap a reflecting mover keeps from what it bounces off, in metres: parry's casts stop
 /// this short of contact, so the next cast starts clear of the surface it left.
 const SKIN: Real = 1e-4;
 
-/// Reflections resolved within one step; a mover wedged in a corner stops for the rest of it.
+/// Legs of no length in a row (a mover wedged in a corner) before it rests until the next step.
 const MAX_REFLECTIONS: usize = 4;
 
-/// How far a mover may go before its BVH leaf is refreshed, in metres. Each leaf holds the
-/// mover's box loosened by this much (as rapier's broad phase loosens its boxes), so most steps
-/// move colliders without touching the tree; every query still tests the exact shape where it
-/// is, so what a ray or the robot meets is the same.
+/// The longest leg, in metres travelled: the box a leg sweeps, which every query near it
+/// gathers, stays about this size, and a mover at 0.3 m/s starts a new leg every 33 steps.
+pub(super) const LEG_METRES: f64 = 1.0;
+
+/// How often a random walk turns, in seconds: by a normal draw of deviation `turn_sd_deg`.
+pub const TURN_SECONDS: f64 = 1.0;
+
+/// How far the robots' leaves (several robots) may move before they are refreshed, in metres.
+/// Each holds its disc's box loosened by this much, as rapier's broad phase loosens its boxes;
+/// every query still tests the exact shape where it is.
 pub(super) const LEAF_MARGIN: Real = 0.1;
 
-/// Rounding room kept inside [`LEAF_MARGIN`]: a box computed at a shifted pose may differ from
-/// the shifted box by a few ulps.
+/// Rounding room around every leaf: a box computed at a shifted pose may differ from the
+/// shifted box by a few ulps, and a leg's clock from the step's by as little.
 const LEAF_SLACK: Real = 1e-4;
+
+/// How much larger than its leg's box a mover's leaf is, in metres: a next leg that stays
+/// inside it leaves the tree as it is (a random walker's second-long legs mostly do).
+const LEAF_ROOM: Real = 0.3;
 
 /// How far beyond a reflecting mover's swept box its look-up for static colliders reaches, in
 /// metres. A look-up that finds nothing leaves a box known clear of them (the static tree never
-/// changes), and moves inside it need no look-up.
+/// changes), and legs inside it need no look-up.
 const CLEAR_MARGIN: Real = 0.25;
 
-/// Where one mover is and how fast it goes: what a checkpoint keeps of it.
+/// One straight piece of a mover's motion.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct MoverState {
-    /// Its reference point `[x, y]`.
-    pub position: [Real; 2],
-    /// Its velocity `[vx, vy]` in m/s (bounce and random walk; zero for waypoints).
-    pub velocity: [Real; 2],
+pub struct Leg {
+    /// When it starts, in seconds since the last reset.
+    pub start: f64,
+    /// When it ends (`f64::INFINITY`: a short waypoint path, one leg for ever).
+    pub end: f64,
+    /// The reference point at `start` (bounce and random walk; a waypoint's is closed form).
+    pub from: [f64; 2],
+    /// The velocity along it in m/s (bounce and random walk; zero while a wedged mover rests).
+    pub velocity: [f64; 2],
 }
 
-/// The state of all the movers of a world: steps since the last reset, the random-walk RNG,
-/// and each mover's position and velocity.
+impl Leg {
+    /// The reference point of a straight leg at `t` seconds.
+    fn at(&self, t: f64) -> [f64; 2] {
+        let dt = t - self.start;
+        [
+            self.from[0] + self.velocity[0] * dt,
+            self.from[1] + self.velocity[1] * dt,
+        ]
+    }
+}
+
+/// Where one mover is going: what a checkpoint keeps of it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MoverState {
+    /// The leg it is on.
+    pub leg: Leg,
+    /// Its velocity once the leg ends: the leg's, reflected if the leg ends at a contact.
+    pub next_velocity: [f64; 2],
+    /// When a random walk turns next, in seconds since the last reset.
+    pub next_turn: f64,
+    /// Its random-walk heading stream.
+    pub rng: Pcg64,
+}
+
+/// The state of all the movers of a world: the clock, and each mover's leg and stream.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MoversState {
-    /// Steps since the last reset (the clock of the waypoint paths).
+    /// Steps since the last reset.
     pub ticks: u64,
-    /// The random-walk heading RNG.
-    pub rng: Pcg64,
+    /// Seconds since the last reset.
+    pub seconds: f64,
     /// One per mover, in obstacle order.
     pub movers: Vec<MoverState>,
 }
@@ -72,62 +124,111 @@ pub struct MoversState {
 pub(super) struct Mover {
     /// Its index among the map's obstacles.
     obstacle: usize,
-    body: RigidBodyHandle,
-    collider: ColliderHandle,
+    /// The collider's user data, kept here with its shape (in [`Movers`]): a leg and a query
+    /// then read the movers alone, not rapier's collider arena too (at 1000 movers, a cache
+    /// miss each).
+    pub(super) user_data: u128,
     /// The collider's pose when the reference point is at `origin`.
     base: RapierPose,
     origin: [Real; 2],
     motion: Motion,
     path: Option<WaypointPath>,
     state: MoverState,
-    /// The position its BVH leaf was last computed at (`None`: the leaf is stale).
-    leaf_at: Option<[Real; 2]>,
     /// A box known to meet no static collider (bounce and random walk).
     clear: Option<Aabb>,
+    /// The box its BVH leaf holds (`None`: to be set), its leg's loosened by [`LEAF_ROOM`].
+    leaf: Option<Aabb>,
 }
 
 impl Mover {
     pub(super) fn new(
         obstacle: usize,
-        body: RigidBodyHandle,
-        collider: ColliderHandle,
         base: RapierPose,
         origin: [Real; 2],
         motion: Motion,
+        user_data: u128,
     ) -> Mover {
         let path = match &motion {
             Motion::Waypoints { points, mode, .. } => Some(WaypointPath::new(points, *mode)),
             _ => None,
         };
+        let here = [origin[0] as f64, origin[1] as f64];
         Mover {
             obstacle,
-            body,
-            collider,
+            user_data,
             base,
             origin,
             motion,
             path,
             state: MoverState {
-                position: origin,
-                velocity: [0.0; 2],
+                leg: Leg {
+                    start: 0.0,
+                    end: 0.0,
+                    from: here,
+                    velocity: [0.0; 2],
+                },
+                next_velocity: [0.0; 2],
+                next_turn: TURN_SECONDS,
+                rng: Pcg64::seed_from_u64(0),
             },
-            leaf_at: None,
             clear: None,
+            leaf: None,
         }
-    }
-
-    /// Whether the BVH leaf computed at `leaf_at` still holds the mover where it is now.
-    fn leaf_holds(&self) -> bool {
-        leaf_holds(self.leaf_at, self.state.position)
     }
 
     /// The collider's pose with the reference point at `position`.
     fn pose_at(&self, position: [Real; 2]) -> RapierPose {
         // The base pose moved, its rotation kept as it is (rebuilding it from the angle would
-        // cost an atan2 and a sin_cos per mover and step).
+        // cost an atan2 and a sin_cos per mover and look-up).
         let mut pose = self.base;
         pose.translation += Vector::new(position[0] - self.origin[0], position[1] - self.origin[1]);
         pose
+    }
+
+    /// The reference point at `t` seconds since the last reset (within the current leg).
+    pub(super) fn position_at(&self, t: f64) -> [Real; 2] {
+        match (&self.motion, &self.path) {
+            (Motion::Waypoints { speed, .. }, Some(path)) => path.position_at(t * *speed as f64),
+            _ => {
+                let [x, y] = self.state.leg.at(t);
+                [x as Real, y as Real]
+            }
+        }
+    }
+
+    /// The collider's pose at `t` seconds since the last reset (within the current leg).
+    pub(super) fn pose_now(&self, t: f64) -> RapierPose {
+        self.pose_at(self.position_at(t))
+    }
+
+    /// The box the shape sweeps over the current leg, with rounding room.
+    fn leg_box(&self, shape: &dyn Shape) -> Aabb {
+        let leg = &self.state.leg;
+        let box_at = |p: [Real; 2]| shape.compute_aabb(&self.pose_at(p));
+        let swept = match (&self.motion, &self.path) {
+            (Motion::Waypoints { speed, .. }, Some(path)) => {
+                let speed = *speed as f64;
+                if leg.end.is_infinite() {
+                    path.points()
+                        .map(box_at)
+                        .reduce(|a, b| a.merged(&b))
+                        .expect("a path has points")
+                } else {
+                    let (d0, d1) = (leg.start * speed, leg.end * speed);
+                    path.corners_between(d0, d1)
+                        .chain([path.position_at(d0), path.position_at(d1)])
+                        .map(box_at)
+                        .reduce(|a, b| a.merged(&b))
+                        .expect("two ends")
+                }
+            }
+            _ => {
+                let end = leg.at(leg.end);
+                let from = [leg.from[0] as Real, leg.from[1] as Real];
+                box_at(from).merged(&box_at([end[0] as Real, end[1] as Real]))
+            }
+        };
+        swept.loosened(LEAF_SLACK)
     }
 }
 
@@ -139,29 +240,50 @@ pub(super) fn leaf_holds(leaf_at: Option<[Real; 2]>, position: [Real; 2]) -> boo
     })
 }
 
-/// The movers of a world, with what their steps share.
+/// The movers of a world, with what their legs share.
 pub(super) struct Movers {
     pub(super) list: Vec<Mover>,
+    /// Each mover's shape (its collider's), apart from `list` so that a leg can read it while
+    /// its mover changes.
+    pub(super) shapes: Vec<SharedShape>,
     ticks: u64,
-    rng: Pcg64,
+    /// Seconds since the last reset: the time every query places the movers at.
+    pub(super) now: f64,
+    /// Each mover whose leg ends, by the end's bits (ends are positive, so their bits sort as
+    /// they do) and its index; movers on a leg without end are not in it.
+    ends: BinaryHeap<Reverse<(u64, u32)>>,
+    /// The movers given new legs by the last step.
+    changed: Vec<u32>,
+    /// Those of them whose leaves changed (and are refitted).
+    refit: Vec<u32>,
     /// The robots' start discs (`[start]` and every `[[starts]]`), which reflecting movers
     /// bounce off (a reset lands on them).
     starts: Vec<(RapierPose, Ball)>,
 }
 
 impl Movers {
-    pub(super) fn new(list: Vec<Mover>, map: &Map, robot_radius: Real) -> Movers {
+    pub(super) fn new(
+        list: Vec<Mover>,
+        shapes: Vec<SharedShape>,
+        map: &Map,
+        robot_radius: Real,
+    ) -> Movers {
         let disc = |start: &Pose2| (start.to_rapier(), Ball::new(robot_radius));
         Movers {
             list,
+            shapes,
             ticks: 0,
-            rng: Pcg64::seed_from_u64(0),
+            now: 0.0,
+            ends: BinaryHeap::new(),
+            changed: Vec::new(),
+            refit: Vec::new(),
             starts: std::iter::once(&map.start)
                 .chain(&map.starts)
                 .map(disc)
                 .collect(),
         }
     }
+
 }
 
 impl World {
@@ -172,98 +294,68 @@ impl World {
 
     /// Each moving obstacle's index among the map's obstacles and its reference point now.
     pub fn mover_positions(&self) -> impl Iterator<Item = (usize, [Real; 2])> + '_ {
+        let now = self.movers.now;
         self.movers
             .list
             .iter()
-            .map(|m| (m.obstacle, m.state.position))
+            .map(move |m| (m.obstacle, m.position_at(now)))
     }
 
     /// Put every mover back where the map places it and restart the clock; `Some(seed)`
-    /// reseeds the random walks (from the env's seed, through their own stream). Random walks
-    /// draw a new heading.
+    /// reseeds the random walks (from the env's seed, mover `k` from stream `k` of the movers'
+    /// stream). Random walks draw a new heading.
     pub fn reset_movers(&mut self, seed: Option<u64>) {
         if self.movers.list.is_empty() {
             return;
         }
-        if let Some(seed) = seed {
-            self.movers.rng = Pcg64::seed_from_u64(stream_seed(seed, MOVER_STREAM));
-        }
+        let base = seed.map(|seed| stream_seed(seed, MOVER_STREAM));
         self.movers.ticks = 0;
-        let Movers { list, rng, .. } = &mut self.movers;
-        for mover in list.iter_mut() {
+        self.movers.now = 0.0;
+        for (k, mover) in self.movers.list.iter_mut().enumerate() {
+            if let Some(base) = base {
+                mover.state.rng = Pcg64::seed_from_u64(stream_seed(base, k as u64));
+            }
             let velocity = match mover.motion {
                 Motion::Waypoints { .. } => [0.0; 2],
-                Motion::Bounce { velocity } => velocity,
+                Motion::Bounce { velocity } => [velocity[0] as f64, velocity[1] as f64],
                 Motion::RandomWalk { speed, .. } => {
-                    let heading = rng.random_range(0.0..std::f32::consts::TAU);
+                    let heading: f64 = mover.state.rng.random_range(0.0..std::f64::consts::TAU);
+                    let speed = speed as f64;
                     [speed * heading.cos(), speed * heading.sin()]
                 }
             };
-            mover.state = MoverState {
-                position: mover.origin,
-                velocity,
+            let here = [mover.origin[0] as f64, mover.origin[1] as f64];
+            // A leg of no length ending at 0: the first catch-up starts the mover from here.
+            mover.state.leg = Leg {
+                start: 0.0,
+                end: 0.0,
+                from: here,
+                velocity: [0.0; 2],
             };
-            mover.leaf_at = None;
+            mover.state.next_velocity = velocity;
+            mover.state.next_turn = TURN_SECONDS;
         }
-        self.place_movers();
+        self.start_legs(true, true);
     }
 
-    /// Advance every mover by `dt` seconds (one control step).
+    /// Advance the clock by `dt` seconds (one control step), giving a new leg to every mover
+    /// whose leg has ended by then.
     pub fn advance_movers(&mut self, dt: Real) {
         if self.movers.list.is_empty() {
             return;
         }
         self.movers.ticks += 1;
-        let ticks = self.movers.ticks;
-        // All moves are worked out first, against the static colliders only (movers pass
-        // through one another), then written.
-        let statics = self.broad_phase.as_query_pipeline(
-            self.narrow_phase.query_dispatcher(),
-            &self.bodies,
-            &self.colliders,
-            QueryFilter::default(),
-        );
-        let Movers {
-            list, rng, starts, ..
-        } = &mut self.movers;
-        for mover in list.iter_mut() {
-            let shape = self.colliders[mover.collider].shape();
-            mover.state = match mover.motion {
-                Motion::Waypoints { speed, .. } => {
-                    let travelled = ticks as f64 * dt as f64 * speed as f64;
-                    MoverState {
-                        position: mover
-                            .path
-                            .as_ref()
-                            .expect("waypoint movers have a path")
-                            .position_at(travelled),
-                        velocity: [0.0; 2],
-                    }
-                }
-                Motion::Bounce { .. } => {
-                    let velocity = mover.state.velocity;
-                    reflect_along(mover, velocity, dt, &statics, starts, shape)
-                }
-                Motion::RandomWalk { speed, turn_sd_deg } => {
-                    let [vx, vy] = mover.state.velocity;
-                    let noise: Real = StandardNormal.sample(rng);
-                    let (sin, cos) = (noise * turn_sd_deg.to_radians() * dt.sqrt()).sin_cos();
-                    // The velocity turned by the draw, rescaled so rounding never drifts the speed.
-                    let (wx, wy) = (cos * vx - sin * vy, sin * vx + cos * vy);
-                    let scale = speed / wx.hypot(wy);
-                    reflect_along(mover, [wx * scale, wy * scale], dt, &statics, starts, shape)
-                }
-            };
-        }
-        self.place_movers();
+        // The clock as the waypoint paths have always had it: steps times the step length.
+        self.movers.now = self.movers.ticks as f64 * dt as f64;
+        self.start_legs(false, false);
     }
 
     /// The movers' state, to save; `None` in a world without movers.
     pub fn movers_state(&self) -> Option<MoversState> {
         (!self.movers.list.is_empty()).then(|| MoversState {
             ticks: self.movers.ticks,
-            rng: self.movers.rng.clone(),
-            movers: self.movers.list.iter().map(|m| m.state).collect(),
+            seconds: self.movers.now,
+            movers: self.movers.list.iter().map(|m| m.state.clone()).collect(),
         })
     }
 
@@ -274,124 +366,234 @@ impl World {
             return;
         }
         self.movers.ticks = state.ticks;
-        self.movers.rng = state.rng.clone();
+        self.movers.now = state.seconds;
         for (mover, saved) in self.movers.list.iter_mut().zip(&state.movers) {
-            mover.state = *saved;
-            mover.leaf_at = None;
+            mover.state = saved.clone();
         }
-        self.place_movers();
+        self.start_legs(true, false);
     }
 
-    /// Write each mover's state into its body and its collider, and refresh the BVH leaves of
-    /// those that left their loosened boxes.
-    fn place_movers(&mut self) {
-        let mut refit = false;
-        for mover in &mut self.movers.list {
-            let pose = mover.pose_at(mover.state.position);
-            // The body's target (a physics step, which scripted motion never takes, would move
-            // it there); `set_position` would also recompute its mass properties every step.
-            self.bodies[mover.body].set_next_kinematic_position(pose);
-            // What the queries see.
-            let collider = &mut self.colliders[mover.collider];
-            collider.set_position(pose);
-            if !mover.leaf_holds() {
-                let aabb = collider.compute_aabb().loosened(LEAF_MARGIN);
-                self.mover_bvh.insert_or_update_partially(
-                    aabb,
-                    mover.collider.into_raw_parts().0,
-                    0.0,
-                );
-                mover.leaf_at = Some(mover.state.position);
-                refit = true;
+    /// Give every mover whose leg ended before now its next legs, up to one that holds now,
+    /// and refresh their leaves. `all`: every mover (after a reset or a restore), whose queue
+    /// is rebuilt; `fresh`: after a reset, each mover's first leg starts now.
+    fn start_legs(&mut self, all: bool, fresh: bool) {
+        let statics = self.broad_phase.as_query_pipeline(
+            self.narrow_phase.query_dispatcher(),
+            &self.bodies,
+            &self.colliders,
+            QueryFilter::default(),
+        );
+        let Movers {
+            list,
+            shapes,
+            now,
+            ends,
+            changed,
+            refit,
+            starts,
+            ..
+        } = &mut self.movers;
+        let now = *now;
+        changed.clear();
+        refit.clear();
+        if all {
+            ends.clear();
+            changed.extend(0..list.len() as u32);
+            for mover in list.iter_mut() {
+                mover.leaf = None;
+            }
+        } else {
+            while let Some(&Reverse((end, k))) = ends.peek() {
+                if f64::from_bits(end) >= now {
+                    break;
+                }
+                ends.pop();
+                changed.push(k);
+            }
+            if changed.is_empty() {
+                return;
             }
         }
-        if refit {
-            // In place: the tree's shape stays as built, and queries stay exact whatever it is.
+        for &k in changed.iter() {
+            let (mover, shape) = (&mut list[k as usize], &*shapes[k as usize]);
+            catch_up(mover, now, fresh, &statics, starts, shape);
+            let leg = mover.leg_box(shape);
+            if !mover.leaf.is_some_and(|leaf| leaf.contains(&leg)) {
+                let leaf = leg.loosened(LEAF_ROOM);
+                self.mover_bvh.insert_or_update_partially(leaf, k, 0.0);
+                mover.leaf = Some(leaf);
+                refit.push(k);
+            }
+            let end = mover.state.leg.end;
+            if end.is_finite() {
+                ends.push(Reverse((end.to_bits(), k)));
+            }
+        }
+        if all {
             self.mover_bvh.refit_without_opt();
+        } else {
+            // Only the changed leaves' paths to the root: the tree's shape stays as built, and
+            // queries stay exact whatever it is.
+            self.mover_bvh.refit_partial(&[], refit);
         }
     }
 }
 
-/// The state after `dt` seconds of straight motion at `velocity` from the mover's position,
-/// reflected off the static colliders and the start discs at each contact.
-fn reflect_along(
+/// Give `mover` legs from the end of its current one until one holds `now`.
+fn catch_up(
     mover: &mut Mover,
-    velocity: [Real; 2],
-    dt: Real,
-    statics: &rapier2d::prelude::QueryPipeline<'_>,
+    now: f64,
+    mut fresh: bool,
+    statics: &QueryPipeline<'_>,
     starts: &[(RapierPose, Ball)],
-    shape: &dyn rapier2d::parry::shape::Shape,
-) -> MoverState {
-    let mut position = Vector::new(mover.state.position[0], mover.state.position[1]);
-    let mut v = Vector::new(velocity[0], velocity[1]);
-    let mut remaining = dt;
-    for _ in 0..MAX_REFLECTIONS {
-        if remaining <= 0.0 {
+    shape: &dyn Shape,
+) {
+    let mut empty = 0;
+    while fresh || mover.state.leg.end < now {
+        fresh = false;
+        let t = mover.state.leg.end;
+        let (speed, turn_sd_deg) = match mover.motion {
+            Motion::Waypoints { speed, .. } => {
+                let path = mover.path.as_ref().expect("waypoint movers have a path");
+                mover.state.leg.start = t;
+                mover.state.leg.end = if path.extent() <= LEG_METRES {
+                    f64::INFINITY
+                } else {
+                    t + LEG_METRES / speed as f64
+                };
+                continue;
+            }
+            Motion::Bounce { velocity } => (norm([velocity[0] as f64, velocity[1] as f64]), None),
+            Motion::RandomWalk { speed, turn_sd_deg } => (speed as f64, Some(turn_sd_deg)),
+        };
+        let from = mover.state.leg.at(t);
+        let mut velocity = mover.state.next_velocity;
+        let mut horizon = t + LEG_METRES / speed;
+        if let Some(sd) = turn_sd_deg {
+            while mover.state.next_turn <= t {
+                let noise: f64 = StandardNormal.sample(&mut mover.state.rng);
+                // The turn in f32 (half the cost of f64's sin_cos), applied in f64.
+                let turn = (noise * (sd as f64).to_radians() * TURN_SECONDS.sqrt()) as Real;
+                let (sin, cos) = turn.sin_cos();
+                let (sin, cos) = (sin as f64, cos as f64);
+                let [vx, vy] = velocity;
+                let (wx, wy) = (cos * vx - sin * vy, sin * vx + cos * vy);
+                // Rescaled, so that rounding never drifts the speed.
+                let scale = speed / norm([wx, wy]);
+                velocity = [wx * scale, wy * scale];
+                mover.state.next_turn += TURN_SECONDS;
+            }
+            horizon = horizon.min(mover.state.next_turn);
+        }
+        empty = if mover.state.leg.end > mover.state.leg.start {
+            0
+        } else {
+            empty + 1
+        };
+        if empty > MAX_REFLECTIONS {
+            // Wedged: rest here until the next step, then try again.
+            mover.state.leg = Leg {
+                start: t,
+                end: now,
+                from,
+                velocity: [0.0; 2],
+            };
+            mover.state.next_velocity = velocity;
             break;
         }
-        let from = mover.pose_at([position.x, position.y]);
-        let options = ShapeCastOptions {
-            max_time_of_impact: remaining,
-            target_distance: SKIN,
-            stop_at_penetration: false,
-            compute_impact_geometry_on_penetration: true,
+        let (end, next_velocity) =
+            first_contact(mover, t, from, velocity, horizon, statics, starts, shape);
+        mover.state.leg = Leg {
+            start: t,
+            end,
+            from,
+            velocity,
         };
-        // Most steps meet nothing: one look-up of the box the move sweeps spares the casts,
-        // whose BVH descent costs more than the rest of the step.
-        let box_now = shape.compute_aabb(&from);
-        let mut swept = box_now.merged(&box_now.translated(v * remaining));
-        swept.loosen(2.0 * SKIN);
-        let clear = mover.clear.is_some_and(|c| c.contains(&swept)) || {
-            let around = swept.loosened(CLEAR_MARGIN);
-            let clear = statics.intersect_aabb_conservative(around).next().is_none();
-            mover.clear = clear.then_some(around);
-            // Nothing near, or something near but perhaps not in the way.
-            clear || statics.intersect_aabb_conservative(swept).next().is_none()
-        };
-        let wall = if clear {
-            None
-        } else {
-            statics
-                .cast_shape(&from, v, shape, options)
-                .map(|(_, hit)| (hit.time_of_impact, hit.normal1))
-        };
-        let disc = starts
-            .iter()
-            .filter(|(at, ball)| swept.intersects(&ball.aabb(at)))
-            .filter_map(|(at, ball)| {
-                query::cast_shapes(&from, v, shape, at, Vector::ZERO, ball, options)
-                    .ok()
-                    .flatten()
-                    // The disc's normal is in the mover's frame, which turns by its fixed
-                    // rotation.
-                    .map(|hit| (hit.time_of_impact, from.rotation * hit.normal2))
-            })
-            // The first disc met; the earlier of equal times, so the order is the map's.
-            .fold(None, |best: Option<(Real, Vector)>, hit| match best {
-                Some(b) if b.0 <= hit.0 => Some(b),
-                _ => Some(hit),
-            });
-        let hit = match (wall, disc) {
-            (Some(a), Some(b)) => Some(if b.0 < a.0 { b } else { a }),
-            (a, b) => a.or(b),
-        };
-        match hit {
-            None => {
-                position += v * remaining;
-                break;
-            }
-            Some((t, normal)) => {
-                position += v * t;
-                let along = v.dot(normal);
-                if along < 0.0 {
-                    v -= normal * (2.0 * along);
-                }
-                remaining -= t;
-            }
+        mover.state.next_velocity = next_velocity;
+    }
+}
+
+/// Where a straight leg from `from` at `velocity`, starting at `t` and ending at `horizon` at
+/// the latest, ends, and the velocity after it: reflected about the normal at the first contact
+/// with a static collider or a start disc, if it meets one.
+#[allow(clippy::too_many_arguments)]
+fn first_contact(
+    mover: &mut Mover,
+    t: f64,
+    from: [f64; 2],
+    velocity: [f64; 2],
+    horizon: f64,
+    statics: &QueryPipeline<'_>,
+    starts: &[(RapierPose, Ball)],
+    shape: &dyn Shape,
+) -> (f64, [f64; 2]) {
+    let duration = (horizon - t) as Real;
+    let pose = mover.pose_at([from[0] as Real, from[1] as Real]);
+    let v = Vector::new(velocity[0] as Real, velocity[1] as Real);
+    let options = ShapeCastOptions {
+        max_time_of_impact: duration,
+        target_distance: SKIN,
+        stop_at_penetration: false,
+        compute_impact_geometry_on_penetration: true,
+    };
+    // Most legs meet nothing: one look-up of the box the leg sweeps spares the casts, whose
+    // BVH descent costs more than the rest.
+    let box_now = shape.compute_aabb(&pose);
+    let mut swept = box_now.merged(&box_now.translated(v * duration));
+    swept.loosen(2.0 * SKIN);
+    let clear = mover.clear.is_some_and(|c| c.contains(&swept)) || {
+        let around = swept.loosened(CLEAR_MARGIN);
+        let clear = statics.intersect_aabb_conservative(around).next().is_none();
+        mover.clear = clear.then_some(around);
+        // Nothing near, or something near but perhaps not in the way.
+        clear || statics.intersect_aabb_conservative(swept).next().is_none()
+    };
+    let wall = if clear {
+        None
+    } else {
+        statics
+            .cast_shape(&pose, v, shape, options)
+            .map(|(_, hit)| (hit.time_of_impact, hit.normal1))
+    };
+    let disc = starts
+        .iter()
+        .filter(|(at, ball)| swept.intersects(&ball.aabb(at)))
+        .filter_map(|(at, ball)| {
+            query::cast_shapes(&pose, v, shape, at, Vector::ZERO, ball, options)
+                .ok()
+                .flatten()
+                // The disc's normal is in the mover's frame, which turns by its fixed rotation.
+                .map(|hit| (hit.time_of_impact, pose.rotation * hit.normal2))
+        })
+        // The first disc met; the earlier of equal times, so the order is the map's.
+        .fold(None, |best: Option<(Real, Vector)>, hit| match best {
+            Some(b) if b.0 <= hit.0 => Some(b),
+            _ => Some(hit),
+        });
+    let hit = match (wall, disc) {
+        (Some(a), Some(b)) => Some(if b.0 < a.0 { b } else { a }),
+        (a, b) => a.or(b),
+    };
+    match hit {
+        None => (horizon, velocity),
+        Some((toi, normal)) => {
+            let (nx, ny) = (normal.x as f64, normal.y as f64);
+            let along = velocity[0] * nx + velocity[1] * ny;
+            let reflected = if along < 0.0 {
+                [
+                    velocity[0] - 2.0 * along * nx,
+                    velocity[1] - 2.0 * along * ny,
+                ]
+            } else {
+                velocity
+            };
+            ((t + toi as f64).min(horizon), reflected)
         }
     }
-    MoverState {
-        position: [position.x, position.y],
-        velocity: [v.x, v.y],
-    }
+}
+
+/// The length of `v` (its parts are metres or m/s: no overflow for `hypot` to guard against,
+/// and libm's `hypot` costs several times a square root).
+fn norm(v: [f64; 2]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1]).sqrt()
 }
