@@ -5,7 +5,8 @@
 //! the defaults of then. `fixtures/checkpoint_v4_warehouse_2x40.bin` was written by the last
 //! build of format 4 (moving obstacles, before several robots), at c39a8fe: `rlnn train --map
 //! warehouse --epochs 2 --steps-per-epoch 40 --seed 3`; its movers moved step by step, which
-//! format 6 replaced with legs, so it is refused. Each embeds its own config, so later
+//! format 6 replaced with legs, so it is refused. `fixtures/checkpoint_v6_warehouse_2x40.bin`
+//! is the same run by the first build of format 6 (movers in legs). Each embeds its own config, so later
 //! changes of the defaults do not touch it; a change of the binary layout of the trainer state
 //! does, and fails here.
 
@@ -65,4 +66,16 @@ fn a_version_4_checkpoint_with_movers_is_refused_saying_why() {
         assert!(message.contains(part), "{part:?} not in {message:?}");
     }
     assert_eq!(message.lines().count(), 1, "{message}");
+}
+
+#[test]
+fn a_version_6_checkpoint_with_movers_resumes_as_if_never_stopped() {
+    let (config, state) = load_checkpoint(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/checkpoint_v6_warehouse_2x40.bin"),
+    )
+    .unwrap();
+    assert_eq!(config.map, "warehouse");
+    assert!(state.movers.is_some(), "the warehouse's movers are in it");
+    resumes_as_if_never_stopped("checkpoint_v6_warehouse_2x40.bin");
 }
