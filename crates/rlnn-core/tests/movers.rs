@@ -188,7 +188,10 @@ fn a_random_walk_is_the_same_for_the_same_seed_and_not_for_another() {
         for k in 0..8 {
             assert!(close(step(k, w), step(0, w), 1e-5), "walker {w}, step {k}");
         }
-        assert!(!close(step(10, w), step(0, w), 1e-3), "walker {w} never turned");
+        assert!(
+            !close(step(10, w), step(0, w), 1e-3),
+            "walker {w} never turned"
+        );
     }
 }
 
@@ -305,7 +308,13 @@ fn every_kind_of_mover_is_seen_and_touched_where_its_leg_puts_it() {
     // box it), a bounce, a walk; a disc, a turned box, a polygon.
     let movers: [(Shifted, &str); 4] = [
         (
-            |dx, dy| format!("shape = \"circle\"\ncenter = [{}, {}]\nradius = 0.25\n", 1.5 + dx, 1.5 + dy),
+            |dx, dy| {
+                format!(
+                    "shape = \"circle\"\ncenter = [{}, {}]\nradius = 0.25\n",
+                    1.5 + dx,
+                    1.5 + dy
+                )
+            },
             "kind = \"waypoints\"\npoints = [[1.5, 1.5], [4.5, 1.5], [4.5, 4.5], [1.5, 4.5]]\nspeed = 0.7\nmode = \"loop\"\n",
         ),
         (
@@ -331,13 +340,24 @@ fn every_kind_of_mover_is_seen_and_touched_where_its_leg_puts_it() {
             "kind = \"random_walk\"\nspeed = 0.6\nturn_sd_deg = 90.0\n",
         ),
         (
-            |dx, dy| format!("shape = \"circle\"\ncenter = [{}, {}]\nradius = 0.2\n", 4.5 + dx, 3.0 + dy),
+            |dx, dy| {
+                format!(
+                    "shape = \"circle\"\ncenter = [{}, {}]\nradius = 0.2\n",
+                    4.5 + dx,
+                    3.0 + dy
+                )
+            },
             "kind = \"waypoints\"\npoints = [[4.5, 3.0], [4.5, 5.2], [4.1, 4.0]]\nspeed = 0.5\nmode = \"pingpong\"\n",
         ),
     ];
     let text: String = movers
         .iter()
-        .map(|(shape, motion)| format!("[[obstacles]]\n{}[obstacles.motion]\n{motion}", shape(0.0, 0.0)))
+        .map(|(shape, motion)| {
+            format!(
+                "[[obstacles]]\n{}[obstacles.motion]\n{motion}",
+                shape(0.0, 0.0)
+            )
+        })
         .collect();
     let map = room([0.5, 0.5], &text).unwrap();
     let origins: Vec<[f32; 2]> = map.obstacles.iter().map(|o| o.reference_point()).collect();
@@ -351,7 +371,9 @@ fn every_kind_of_mover_is_seen_and_touched_where_its_leg_puts_it() {
             .iter()
             .zip(&at)
             .zip(&origins)
-            .map(|(((shape, _), p), o)| format!("[[obstacles]]\n{}", shape(p[0] - o[0], p[1] - o[1])))
+            .map(|(((shape, _), p), o)| {
+                format!("[[obstacles]]\n{}", shape(p[0] - o[0], p[1] - o[1]))
+            })
             .collect();
         let mut still = Env::new(&room([0.5, 0.5], &frozen).unwrap(), &single_rays()).unwrap();
         let j = k % movers.len();
@@ -363,13 +385,20 @@ fn every_kind_of_mover_is_seen_and_touched_where_its_leg_puts_it() {
                 a + std::f32::consts::PI,
             );
             let fits = env.robot_fits(pose);
-            assert_eq!(fits, still.robot_fits(pose), "step {k}, mover {j}, {pose:?}");
+            assert_eq!(
+                fits,
+                still.robot_fits(pose),
+                "step {k}, mover {j}, {pose:?}"
+            );
             touching += !fits as u32;
             if fits && env.set_pose(pose) {
                 assert!(still.set_pose(pose));
                 let (moving, fixed) = (env.sensor_distances(), still.sensor_distances());
                 for (m, f) in moving.iter().zip(&fixed) {
-                    assert!((m - f).abs() < 1e-4, "step {k}, mover {j}: {moving:?} vs {fixed:?}");
+                    assert!(
+                        (m - f).abs() < 1e-4,
+                        "step {k}, mover {j}: {moving:?} vs {fixed:?}"
+                    );
                 }
                 seen += moving.iter().filter(|&&d| d < 0.8).count();
                 compared += 1;

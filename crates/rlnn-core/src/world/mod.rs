@@ -14,7 +14,7 @@ pub use generate::{MapGenerator, generate_map};
 pub use grid::{GridInfo, GridSource, MAX_GRID_SIDE};
 pub use map::{Arena, BUILTIN_MAPS, DEFAULT_ROBOT_RADIUS, Map, Obstacle, builtin_names};
 pub use motion::{MAX_MOVER_SPEED, Motion, PathMode};
-pub use movers::{MoverState, MoversState};
+pub use movers::{Leg, MoverState, MoversState, TURN_SECONDS};
 pub use robot::{Action, RobotConfig, WheelSpeeds, wrap_angle};
 
 use rapier2d::prelude::{
@@ -396,10 +396,9 @@ impl World {
                     (a, b) => a.or(b),
                 }
             } else {
-                near[..count]
-                    .iter()
-                    .flatten()
-                    .fold(None, |best: Option<Real>, (shape, pose, aabb, user_data)| {
+                near[..count].iter().flatten().fold(
+                    None,
+                    |best: Option<Real>, (shape, pose, aabb, user_data)| {
                         let limit = best.unwrap_or(max_distance);
                         // The box test first: most rays miss most neighbours.
                         if aabb.cast_local_ray(&ray, limit, true).is_none() {
@@ -419,7 +418,8 @@ impl World {
                             Some(t) if t <= limit => Some(t),
                             _ => best,
                         }
-                    })
+                    },
+                )
             };
         }
     }

@@ -264,7 +264,11 @@ impl WaypointPath {
     }
 
     /// The waypoints passed between `from` and `to` metres travelled (exclusive).
-    pub(crate) fn corners_between(&self, from: f64, to: f64) -> impl Iterator<Item = [Real; 2]> + '_ {
+    pub(crate) fn corners_between(
+        &self,
+        from: f64,
+        to: f64,
+    ) -> impl Iterator<Item = [Real; 2]> + '_ {
         // A corner's distance: `cumulative[i]` into each lap, and for pingpong also on the way
         // back, `2 * length - cumulative[i]`.
         let period = match self.mode {
@@ -329,7 +333,11 @@ mod tests {
         assert_eq!(between(&lap, 0.5, 2.5), vec![[1.0, 0.0], [1.0, 1.0]]);
         // Round the end of a lap: the closing corner, the first point, the next.
         assert_eq!(between(&lap, 3.5, 5.5), vec![[0.0, 0.0], [1.0, 0.0]]);
-        assert_eq!(between(&lap, 1.0, 2.0), Vec::<[Real; 2]>::new(), "exclusive");
+        assert_eq!(
+            between(&lap, 1.0, 2.0),
+            Vec::<[Real; 2]>::new(),
+            "exclusive"
+        );
         let back = WaypointPath::new(&square, PathMode::Pingpong);
         // Out to the last point (3 m) and back past the one before it.
         assert_eq!(between(&back, 2.5, 4.5), vec![[0.0, 1.0], [1.0, 1.0]]);

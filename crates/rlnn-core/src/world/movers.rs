@@ -283,7 +283,6 @@ impl Movers {
                 .collect(),
         }
     }
-
 }
 
 impl World {
