@@ -88,7 +88,7 @@ pub struct World {
     /// Every robot's body, in start order.
     robot_bodies: Vec<RigidBodyHandle>,
     /// With several robots, each one's collider is a leaf of the movers' BVH, so that the others
-    /// see it; with where that leaf was computed (loosened as the movers' are). Empty with one
+    /// see it; with where that leaf was computed (loosened by `movers::LEAF_MARGIN`). Empty with one
     /// robot, which no query needs to see.
     robot_leaves: Vec<(ColliderHandle, Option<[Real; 2]>)>,
     robot_disc: Ball,
