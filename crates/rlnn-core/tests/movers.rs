@@ -118,6 +118,32 @@ fn a_bounce_reflects_where_its_edge_meets_the_wall() {
 }
 
 #[test]
+fn a_bounce_reflects_off_the_start_disc_about_its_normal_whatever_the_start_heading() {
+    // A 0.2 m disc along y = 3 at 1 m/s, head-on at the start disc (0.25 m) at (3, 3), which
+    // faces 1 rad: it touches at x = 2.55 after 1.55 s and comes straight back (the normal is
+    // along x in the world, not turned by the start's heading).
+    let map = Map::from_toml_str(
+        "name = \"room\"\n[arena]\nwidth = 6.0\nheight = 6.0\n[start]\nx = 3.0\ny = 3.0\ntheta = 1.0\n\
+         [[obstacles]]\nshape = \"circle\"\ncenter = [1.0, 3.0]\nradius = 0.2\n\
+         [obstacles.motion]\nkind = \"bounce\"\nvelocity = [1.0, 0.0]\n",
+        "room",
+    )
+    .unwrap();
+    let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
+    for k in 1..=30u32 {
+        env.step(Action::LeftRotation);
+        let t = k as f32 * STEP;
+        let x = if t <= 1.55 {
+            1.0 + t
+        } else {
+            2.55 - (t - 1.55)
+        };
+        let got = positions(&env)[0];
+        assert!(close(got, [x, 3.0], 3e-4), "step {k}: {got:?} vs x = {x}");
+    }
+}
+
+#[test]
 fn a_bounce_reflects_off_static_obstacles_too() {
     // A box wall at x = 4.5 (its face at 4.4): the 0.2 m disc from x = 3 turns at x = 4.2.
     let map = room(

@@ -561,8 +561,8 @@ fn first_contact(
             query::cast_shapes(&pose, v, shape, at, Vector::ZERO, ball, options)
                 .ok()
                 .flatten()
-                // The disc's normal is in the mover's frame, which turns by its fixed rotation.
-                .map(|hit| (hit.time_of_impact, pose.rotation * hit.normal2))
+                // parry gives the disc's normal in the disc's own frame: the start's heading.
+                .map(|hit| (hit.time_of_impact, at.rotation * hit.normal2))
         })
         // The first disc met; the earlier of equal times, so the order is the map's.
         .fold(None, |best: Option<(Real, Vector)>, hit| match best {
