@@ -76,6 +76,17 @@ fn a_waypoint_mover_is_at_its_analytic_position_after_k_steps_in_both_modes() {
     }
 }
 
+/// Where a coordinate starting at `from` and moving at `speed` is after `t` seconds, if it
+/// reflects (comes back at the same speed) at `hit` seconds.
+fn there_and_back(from: f32, speed: f32, hit: f32, t: f32) -> f32 {
+    let turn = from + speed * hit;
+    if t <= hit {
+        from + speed * t
+    } else {
+        turn - speed * (t - hit)
+    }
+}
+
 #[test]
 fn a_bounce_reflects_where_its_edge_meets_the_wall() {
     // A 0.2 m disc from x = 3 at 1 m/s: its edge meets the wall at x = 6 after 2.8 s (step 28),
@@ -90,7 +101,7 @@ fn a_bounce_reflects_where_its_edge_meets_the_wall() {
     for k in 1..=60u32 {
         env.step(Action::LeftRotation);
         let t = k as f32 * STEP;
-        let x = if t <= 2.8 { 3.0 + t } else { 5.8 - (t - 2.8) };
+        let x = there_and_back(3.0, 1.0, 2.8, t);
         let got = positions(&env)[0];
         // parry stops the cast 0.1 mm short of contact (the skin), once per reflection.
         assert!(close(got, [x, 3.0], 3e-4), "step {k}: {got:?} vs x = {x}");
@@ -107,11 +118,7 @@ fn a_bounce_reflects_where_its_edge_meets_the_wall() {
         env.step(Action::LeftRotation);
         let t = k as f32 * STEP;
         // y meets the top (6 - 0.1) at t = 1.45; x stays clear of 5.8 until t = 2.8.
-        let y = if t <= 1.45 {
-            3.0 + 2.0 * t
-        } else {
-            5.9 - 2.0 * (t - 1.45)
-        };
+        let y = there_and_back(3.0, 2.0, 1.45, t);
         let got = positions(&env)[0];
         assert!(close(got, [3.0 + t, y], 3e-4), "step {k}: {got:?}");
     }
@@ -133,11 +140,7 @@ fn a_bounce_reflects_off_the_start_disc_about_its_normal_whatever_the_start_head
     for k in 1..=30u32 {
         env.step(Action::LeftRotation);
         let t = k as f32 * STEP;
-        let x = if t <= 1.55 {
-            1.0 + t
-        } else {
-            2.55 - (t - 1.55)
-        };
+        let x = there_and_back(1.0, 1.0, 1.55, t);
         let got = positions(&env)[0];
         assert!(close(got, [x, 3.0], 3e-4), "step {k}: {got:?} vs x = {x}");
     }
