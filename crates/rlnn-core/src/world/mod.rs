@@ -301,8 +301,11 @@ impl World {
             .leaves(move |node| node.aabb().intersects(&reach))
             .filter(move |&leaf| {
                 self.moving_leaf(leaf).is_some_and(|(shape, at, _)| {
-                    query::intersection_test(&pose, &self.robot_disc, &at, shape)
-                        .is_ok_and(|hit| hit.intersecting)
+                    // The box where it is now first: a leaf holds a whole leg, and the exact
+                    // test's dispatch costs more than the box.
+                    shape.compute_aabb(&at).intersects(&reach)
+                        && query::intersection_test(&pose, &self.robot_disc, &at, shape)
+                            .is_ok_and(|hit| hit.intersecting)
                 })
             })
     }

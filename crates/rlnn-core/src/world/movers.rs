@@ -13,13 +13,10 @@
 //!
 //! Each mover's leaf in the movers' BVH holds the box its shape sweeps over its leg, and the
 //! queries (ray casts, the robot's overlap test) place its shape where its leg puts it at the
-//! step's time. A step works only on the movers whose leg ended: a queue keyed by leg end hands
-//! them out, each gets its next legs, and only their leaves' paths to the root are refitted.
+//! step's time. A step works only on the movers whose leg ended: a scan of the legs' ends finds
+//! them, each gets its next legs, and only their leaves' paths to the root are refitted.
 //! Movers pass through one another, so each mover's legs depend on nothing but its own motion,
 //! the static world and its own random stream: the order movers are worked on changes nothing.
-
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
@@ -70,7 +67,7 @@ const LEAF_ROOM: Real = 0.3;
 /// How far beyond a reflecting mover's swept box its look-up for static colliders reaches, in
 /// metres. A look-up that finds nothing leaves a box known clear of them (the static tree never
 /// changes), and legs inside it need no look-up.
-const CLEAR_MARGIN: Real = 0.25;
+const CLEAR_MARGIN: Real = 1.0;
 
 /// One straight piece of a mover's motion.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -249,16 +246,18 @@ pub(super) struct Movers {
     ticks: u64,
     /// Seconds since the last reset: the time every query places the movers at.
     pub(super) now: f64,
-    /// Each mover whose leg ends, by the end's bits (ends are positive, so their bits sort as
-    /// they do) and its index; movers on a leg without end are not in it.
-    ends: BinaryHeap<Reverse<(u64, u32)>>,
+    /// Each mover's leg end (`f64::INFINITY`: a leg without end), and the soonest of them. A
+    /// step scans them for the ended ones: a few compares a mover, where a heap's pop and push
+    /// cost a hundred instructions a leg.
+    ends: Vec<f64>,
+    soonest: f64,
     /// The movers given new legs by the last step.
     changed: Vec<u32>,
     /// Those of them whose leaves changed (and are refitted).
     refit: Vec<u32>,
     /// The robots' start discs (`[start]` and every `[[starts]]`), which reflecting movers
-    /// bounce off (a reset lands on them).
-    starts: Vec<(RapierPose, Ball)>,
+    /// bounce off (a reset lands on them), with their boxes.
+    starts: Vec<(RapierPose, Ball, Aabb)>,
 }
 
 impl Movers {
@@ -268,13 +267,17 @@ impl Movers {
         map: &Map,
         robot_radius: Real,
     ) -> Movers {
-        let disc = |start: &Pose2| (start.to_rapier(), Ball::new(robot_radius));
+        let disc = |start: &Pose2| {
+            let (at, ball) = (start.to_rapier(), Ball::new(robot_radius));
+            (at, ball, ball.aabb(&at))
+        };
         Movers {
             list,
             shapes,
             ticks: 0,
             now: 0.0,
-            ends: BinaryHeap::new(),
+            ends: Vec::new(),
+            soonest: f64::INFINITY,
             changed: Vec::new(),
             refit: Vec::new(),
             starts: std::iter::once(&map.start)
@@ -387,6 +390,7 @@ impl World {
             shapes,
             now,
             ends,
+            soonest,
             changed,
             refit,
             starts,
@@ -397,21 +401,17 @@ impl World {
         refit.clear();
         if all {
             ends.clear();
+            ends.resize(list.len(), f64::INFINITY);
             changed.extend(0..list.len() as u32);
             for mover in list.iter_mut() {
                 mover.leaf = None;
             }
         } else {
-            while let Some(&Reverse((end, k))) = ends.peek() {
-                if f64::from_bits(end) >= now {
-                    break;
-                }
-                ends.pop();
-                changed.push(k);
-            }
-            if changed.is_empty() {
+            if *soonest >= now {
                 return;
             }
+            let ended = ends.iter().enumerate().filter(|&(_, &end)| end < now);
+            changed.extend(ended.map(|(k, _)| k as u32));
         }
         for &k in changed.iter() {
             let (mover, shape) = (&mut list[k as usize], &*shapes[k as usize]);
@@ -423,11 +423,12 @@ impl World {
                 mover.leaf = Some(leaf);
                 refit.push(k);
             }
-            let end = mover.state.leg.end;
-            if end.is_finite() {
-                ends.push(Reverse((end.to_bits(), k)));
-            }
+            ends[k as usize] = mover.state.leg.end;
         }
+        // The select form of min, which vectorises (ends are never NaN).
+        *soonest = ends
+            .iter()
+            .fold(f64::INFINITY, |a, &b| if b < a { b } else { a });
         if all {
             self.mover_bvh.refit_without_opt();
         } else {
@@ -444,7 +445,7 @@ fn catch_up(
     now: f64,
     mut fresh: bool,
     statics: &QueryPipeline<'_>,
-    starts: &[(RapierPose, Ball)],
+    starts: &[(RapierPose, Ball, Aabb)],
     shape: &dyn Shape,
 ) {
     let mut empty = 0;
@@ -523,7 +524,7 @@ fn first_contact(
     velocity: [f64; 2],
     horizon: f64,
     statics: &QueryPipeline<'_>,
-    starts: &[(RapierPose, Ball)],
+    starts: &[(RapierPose, Ball, Aabb)],
     shape: &dyn Shape,
 ) -> (f64, [f64; 2]) {
     let duration = (horizon - t) as Real;
@@ -541,11 +542,15 @@ fn first_contact(
     let mut swept = box_now.merged(&box_now.translated(v * duration));
     swept.loosen(2.0 * SKIN);
     let clear = mover.clear.is_some_and(|c| c.contains(&swept)) || {
+        // One look-up around the leg; the boxes of what it finds then tell whether the leg
+        // itself is clear of them (a cast meets only what its swept box meets).
         let around = swept.loosened(CLEAR_MARGIN);
-        let clear = statics.intersect_aabb_conservative(around).next().is_none();
-        mover.clear = clear.then_some(around);
-        // Nothing near, or something near but perhaps not in the way.
-        clear || statics.intersect_aabb_conservative(swept).next().is_none()
+        let mut near = statics
+            .intersect_aabb_conservative(around)
+            .map(|(_, co)| co.compute_aabb());
+        let first = near.next();
+        mover.clear = first.is_none().then_some(around);
+        first.is_none_or(|b| !b.intersects(&swept)) && near.all(|b| !b.intersects(&swept))
     };
     let wall = if clear {
         None
@@ -556,8 +561,8 @@ fn first_contact(
     };
     let disc = starts
         .iter()
-        .filter(|(at, ball)| swept.intersects(&ball.aabb(at)))
-        .filter_map(|(at, ball)| {
+        .filter(|(_, _, aabb)| swept.intersects(aabb))
+        .filter_map(|(at, ball, _)| {
             query::cast_shapes(&pose, v, shape, at, Vector::ZERO, ball, options)
                 .ok()
                 .flatten()
