@@ -636,7 +636,7 @@ fn forward_batch(
         outputs,
     } = net.shape;
     // Rows walked as chunks of their exact lengths, so that the sums' indexing needs no
-    // bounds checks (they were a third of an update's instructions).
+    // bounds checks (here and in dW1, indexing cost 16% of an update's instructions).
     let hidden_sum = product_sum([hidden, n, hidden, inputs], fused);
     let rows = x.chunks_exact(inputs).zip(h.chunks_exact_mut(hidden));
     for (x_b, h_b) in rows.take(n) {

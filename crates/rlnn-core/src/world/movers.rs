@@ -247,8 +247,8 @@ pub(super) struct Movers {
     /// Seconds since the last reset: the time every query places the movers at.
     pub(super) now: f64,
     /// Each mover's leg end (`f64::INFINITY`: a leg without end), and the soonest of them. A
-    /// step scans them for the ended ones: a few compares a mover, where a heap's pop and push
-    /// cost a hundred instructions a leg.
+    /// step scans them for the ended ones: a compare or two a mover, where a heap's pop and
+    /// push cost about 150 instructions a leg.
     ends: Vec<f64>,
     soonest: f64,
     /// The movers given new legs by the last step.
@@ -425,7 +425,7 @@ impl World {
             }
             ends[k as usize] = mover.state.leg.end;
         }
-        // The select form of min, which vectorises (ends are never NaN).
+        // Ends are never NaN, so a plain compare finds the least.
         *soonest = ends
             .iter()
             .fold(f64::INFINITY, |a, &b| if b < a { b } else { a });
