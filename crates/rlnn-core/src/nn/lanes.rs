@@ -67,6 +67,54 @@ fn product_sum([nrows1, ncols1, nrows2, ncols2]: [usize; 4], fused: bool) -> Sum
     }
 }
 
+/// A network's sizes as the loops read them: [`PaperDims`] are known when compiled, so the
+/// compiler unrolls the short loops over inputs, hidden units and actions whole and keeps their
+/// sums in registers; [`AnyDims`] reads them at run time. Both do the same arithmetic.
+trait Dims: Copy {
+    fn shape(self) -> MlpShape;
+}
+
+/// The sizes of any shape, read at run time.
+#[derive(Clone, Copy)]
+struct AnyDims(MlpShape);
+
+impl Dims for AnyDims {
+    #[inline(always)]
+    fn shape(self) -> MlpShape {
+        self.0
+    }
+}
+
+/// The paper's 8-16-5 (section 4.2, [`MlpShape::default`]), as constants.
+#[derive(Clone, Copy)]
+struct PaperDims;
+
+const PAPER_SHAPE: MlpShape = MlpShape {
+    inputs: 8,
+    hidden: 16,
+    outputs: 5,
+};
+
+impl Dims for PaperDims {
+    #[inline(always)]
+    fn shape(self) -> MlpShape {
+        PAPER_SHAPE
+    }
+}
+
+/// Runs `body` with the sizes of `shape`: constants for the paper's, run-time values otherwise.
+macro_rules! with_dims {
+    ($shape:expr, |$dims:ident| $body:expr) => {
+        if $shape == PAPER_SHAPE {
+            let $dims = PaperDims;
+            $body
+        } else {
+            let $dims = AnyDims($shape);
+            $body
+        }
+    };
+}
+
 #[inline(always)]
 fn splat(x: Real) -> Lanes {
     [x; WIDTH]
@@ -279,11 +327,16 @@ impl LaneParams {
 
     #[inline(always)]
     fn forward_one_impl(&self, x: &[Lanes], q: &mut [Lanes]) {
+        with_dims!(self.shape, |dims| self.forward_one_sized(dims, x, q))
+    }
+
+    #[inline(always)]
+    fn forward_one_sized(&self, dims: impl Dims, x: &[Lanes], q: &mut [Lanes]) {
         let MlpShape {
             inputs,
             hidden,
             outputs,
-        } = self.shape;
+        } = dims.shape();
         let (x, q) = (&x[..inputs], &mut q[..outputs]);
         // Mlp::forward: q = b2, then each hidden unit's `h * W2[:, j]` added in turn; the
         // unit's input a dot product from zero (nalgebra's `tr_dot`).
@@ -455,6 +508,11 @@ fn update_avx2(args: UpdateArgs<'_>) -> Lanes {
 
 #[inline(always)]
 fn update_impl(args: UpdateArgs<'_>) -> Lanes {
+    with_dims!(args.net.shape, |dims| update_sized(args, dims))
+}
+
+#[inline(always)]
+fn update_sized(args: UpdateArgs<'_>, dims: impl Dims) -> Lanes {
     let UpdateArgs {
         net,
         bootstrap,
@@ -462,13 +520,12 @@ fn update_impl(args: UpdateArgs<'_>) -> Lanes {
         rule,
         work,
     } = args;
-    let shape = net.shape;
     let n = batch.len;
     let MlpShape {
         inputs,
         hidden,
         outputs,
-    } = shape;
+    } = dims.shape();
     for (v, len) in [
         (&mut work.h, n * hidden),
         (&mut work.q, n * outputs),
@@ -482,6 +539,7 @@ fn update_impl(args: UpdateArgs<'_>) -> Lanes {
     // Eq. 4's targets (RlnnAgent::compute_targets): the max over the next Q-values, action by
     // action.
     forward_batch(
+        dims,
         bootstrap.unwrap_or(net),
         &batch.next_obs,
         n,
@@ -504,7 +562,7 @@ fn update_impl(args: UpdateArgs<'_>) -> Lanes {
     }
 
     // The forward pass of the batch, then Mlp::backprop_impl's output error.
-    forward_batch(net, &batch.obs, n, rule.fused, &mut work.h, &mut work.q);
+    forward_batch(dims, net, &batch.obs, n, rule.fused, &mut work.h, &mut work.q);
     let LaneWork {
         h,
         q,
@@ -573,7 +631,7 @@ fn update_impl(args: UpdateArgs<'_>) -> Lanes {
 
     // Optimizer::step, SGD: clip each lane's gradient to the norm, then step.
     if let Some(max) = rule.max_grad_norm {
-        let norm = gradient_norm(grads);
+        let norm = gradient_norm(dims, grads);
         let mut clipped = [false; WIDTH];
         let mut factor = splat(1.0);
         for l in 0..WIDTH {
@@ -596,12 +654,12 @@ fn update_impl(args: UpdateArgs<'_>) -> Lanes {
 /// Each lane's [`super::MlpGradients::norm`]: nalgebra's `norm_squared` of each tensor (a dot
 /// per column of its column-major matrix, added in turn), summed, square-rooted.
 #[inline(always)]
-fn gradient_norm(g: &LaneParams) -> Lanes {
+fn gradient_norm(dims: impl Dims, g: &LaneParams) -> Lanes {
     let MlpShape {
         inputs,
         hidden,
         outputs,
-    } = g.shape;
+    } = dims.shape();
     let square = |v: Lanes| mul(v, v);
     let mut w1 = splat(0.0);
     for i in 0..inputs {
@@ -623,6 +681,7 @@ fn gradient_norm(g: &LaneParams) -> Lanes {
 /// Mlp::forward_into_impl for every lane: `h[b * hidden + j]`, `q[b * outputs + a]`.
 #[inline(always)]
 fn forward_batch(
+    dims: impl Dims,
     net: &LaneParams,
     x: &[Lanes],
     n: usize,
@@ -634,7 +693,7 @@ fn forward_batch(
         inputs,
         hidden,
         outputs,
-    } = net.shape;
+    } = dims.shape();
     // Rows walked as chunks of their exact lengths, so that the sums' indexing needs no
     // bounds checks (here and in dW1, indexing cost 16% of an update's instructions).
     let hidden_sum = product_sum([hidden, n, hidden, inputs], fused);
