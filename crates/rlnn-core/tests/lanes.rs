@@ -1,6 +1,7 @@
 //! Lane groups: lane k of a group ends bit-identical to a single run of seed k (metrics, model,
-//! checkpoint), for groups of 1, 3 and 11 lanes (11: a full chunk of 8 and a partial one), on the
-//! defaults and on the paper's learner; a group stopped and resumed ends as one never stopped.
+//! checkpoint), for groups of 1, 3, 5 and 11 lanes (11: a full chunk of 8 and a partial one), on
+//! the defaults, on the paper's learner and with batches drawn partly from the collision memory;
+//! a group stopped and resumed ends as one never stopped.
 
 use std::ops::ControlFlow;
 use std::path::Path;
@@ -12,14 +13,28 @@ use rlnn_core::experiment::{
     files, fits_lanes, load_checkpoint, reopen_run, start_run, train,
 };
 
-fn config(seed: u64, paper: bool) -> ValidConfig {
-    let base = if paper {
-        ExperimentConfig {
-            rlnn: rlnn_core::agent::RlnnConfig::paper(),
-            ..ExperimentConfig::default()
-        }
-    } else {
-        ExperimentConfig::default()
+/// The learner of a test's runs.
+#[derive(Clone, Copy)]
+enum Learner {
+    Defaults,
+    Paper,
+    /// A quarter of every batch owed to collisions, so that most batches end with transitions
+    /// of the collision memory (a lane group gathers those after the replay buffer's).
+    Memory,
+}
+
+fn config(seed: u64, learner: Learner) -> ValidConfig {
+    let rlnn = match learner {
+        Learner::Defaults => rlnn_core::agent::RlnnConfig::default(),
+        Learner::Paper => rlnn_core::agent::RlnnConfig::paper(),
+        Learner::Memory => rlnn_core::agent::RlnnConfig {
+            collision_share: 0.25,
+            ..rlnn_core::agent::RlnnConfig::default()
+        },
+    };
+    let base = ExperimentConfig {
+        rlnn,
+        ..ExperimentConfig::default()
     };
     ValidConfig::new(ExperimentConfig {
         seed,
@@ -75,18 +90,23 @@ fn assert_same(alone: &Path, grouped: &Path, what: &str) {
     }
 }
 
-fn single(seed: u64, paper: bool, dir: &Path) {
+fn single(seed: u64, learner: Learner, dir: &Path) {
     let options = RunOptions {
         out: Some(dir.to_path_buf()),
         overwrite: false,
     };
-    train(&config(seed, paper), &options, &mut Silent).unwrap();
+    train(&config(seed, learner), &options, &mut Silent).unwrap();
 }
 
 #[test]
 fn lane_k_is_bit_identical_to_the_single_run_of_seed_k() {
     let tmp = Scratch::new("identical");
-    for (lanes, paper) in [(1, false), (3, true), (11, false)] {
+    for (lanes, learner) in [
+        (1, Learner::Defaults),
+        (3, Learner::Paper),
+        (5, Learner::Memory),
+        (11, Learner::Defaults),
+    ] {
         let seeds: Vec<u64> = (0..lanes).map(|k| 5 + k as u64).collect();
         let mut observers: Vec<Silent> = seeds.iter().map(|_| Silent).collect();
         let runs = seeds
@@ -99,7 +119,7 @@ fn lane_k_is_bit_identical_to_the_single_run_of_seed_k() {
                     overwrite: false,
                 };
                 LaneRun {
-                    trainer: start_run(&config(seed, paper), &options).unwrap(),
+                    trainer: start_run(&config(seed, learner), &options).unwrap(),
                     dir: Some(dir),
                     observer: observer as &mut dyn Observer,
                 }
@@ -110,7 +130,7 @@ fn lane_k_is_bit_identical_to_the_single_run_of_seed_k() {
         }
         for &seed in &seeds {
             let alone = tmp.path().join(format!("single{lanes}-{seed}"));
-            single(seed, paper, &alone);
+            single(seed, learner, &alone);
             let grouped = tmp.path().join(format!("lanes{lanes}-{seed}"));
             assert_same(&alone, &grouped, &format!("{lanes} lanes, seed {seed}"));
         }
@@ -146,7 +166,7 @@ fn a_group_stopped_and_resumed_ends_as_one_never_stopped() {
                 overwrite: false,
             };
             LaneRun {
-                trainer: start_run(&config(seed, false), &options).unwrap(),
+                trainer: start_run(&config(seed, Learner::Defaults), &options).unwrap(),
                 dir: Some(dir(seed)),
                 observer: observer as &mut dyn Observer,
             }
@@ -170,7 +190,7 @@ fn a_group_stopped_and_resumed_ends_as_one_never_stopped() {
     }
     for seed in seeds {
         let alone = tmp.path().join(format!("alone{seed}"));
-        single(seed, false, &alone);
+        single(seed, Learner::Defaults, &alone);
         assert_same(&alone, &dir(seed), &format!("resumed group, seed {seed}"));
     }
 }
@@ -182,14 +202,14 @@ fn groups_refuse_runs_that_cannot_share_them() {
             gamma: 0.9,
             ..Default::default()
         },
-        ..(*config(1, false)).clone()
+        ..(*config(1, Learner::Defaults)).clone()
     })
     .unwrap();
     let mut observers = [Silent, Silent];
     let [a, b] = &mut observers;
     let runs = vec![
         LaneRun {
-            trainer: start_run(&config(0, false), &RunOptions::default()).unwrap(),
+            trainer: start_run(&config(0, Learner::Defaults), &RunOptions::default()).unwrap(),
             dir: None,
             observer: a,
         },
@@ -203,11 +223,11 @@ fn groups_refuse_runs_that_cannot_share_them() {
     assert!(err.to_string().contains("but for the seed"), "{err}");
     let tabular = ValidConfig::new(ExperimentConfig {
         algo: rlnn_core::experiment::Algo::Tabular,
-        ..(*config(0, false)).clone()
+        ..(*config(0, Learner::Defaults)).clone()
     })
     .unwrap();
     assert!(!fits_lanes(&tabular));
-    assert!(fits_lanes(&config(0, false)));
+    assert!(fits_lanes(&config(0, Learner::Defaults)));
 }
 
 #[test]

@@ -399,20 +399,42 @@ impl ReplayBuffer {
         rng: &mut R,
         batch: &mut ReplayBatch,
     ) {
-        if self.is_empty() {
-            return;
-        }
+        let start = batch.indices.len();
+        self.append_indices(count, rng, &mut batch.indices);
         let d = self.obs_dim;
-        for _ in 0..count {
-            let i = rng.random_range(0..self.len());
+        for &i in &batch.indices[start..] {
             let (o, next_o) = self.rows[i * 2 * d..(i + 1) * 2 * d].split_at(d);
             let outcome = self.outcomes[i];
-            batch.indices.push(i);
             batch.obs.extend_from_slice(o);
             batch.next_obs.extend_from_slice(next_o);
             batch.actions.push(outcome.action);
             batch.rewards.push(outcome.reward);
             batch.terminals.push(outcome.terminal);
+        }
+    }
+
+    /// The indices [`ReplayBuffer::append_sample`] draws, with the same draws of `rng`,
+    /// appended to `out`; nothing is gathered.
+    pub fn append_indices<R: Rng + ?Sized>(&self, count: usize, rng: &mut R, out: &mut Vec<usize>) {
+        if self.is_empty() {
+            return;
+        }
+        for _ in 0..count {
+            out.push(rng.random_range(0..self.len()));
+        }
+    }
+
+    /// Asks the CPU to bring the cache lines of the transitions at `indices` in, without waiting
+    /// for them. A lane group draws a lane's batch, steps the other lanes' worlds while the
+    /// lines arrive, and only then reads them: its lanes' buffers together are far larger than
+    /// the caches, and a read that misses holds the CPU up where a prefetch does not.
+    pub fn prefetch(&self, indices: &[usize]) {
+        let row = 2 * self.obs_dim;
+        for &i in indices {
+            // wrapping_add: a prefetch reads nothing, so its address need only be computed.
+            prefetch_line(self.rows.as_ptr().wrapping_add(i * row).cast());
+            prefetch_line(self.rows.as_ptr().wrapping_add((i + 1) * row - 1).cast());
+            prefetch_line(self.outcomes.as_ptr().wrapping_add(i).cast());
         }
     }
 
@@ -454,4 +476,18 @@ impl ReplayBuffer {
             terminals.push(outcome.terminal);
         }
     }
+}
+
+/// A hint that the cache line holding `p` will be read soon (a no-op where no hint is wired).
+#[inline(always)]
+#[allow(unsafe_code)] // a prefetch instruction
+fn prefetch_line(p: *const i8) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE is part of every x86-64 CPU, and a prefetch never faults or reads `p`, so
+    // any address is sound.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }

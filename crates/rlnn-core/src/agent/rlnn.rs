@@ -252,6 +252,8 @@ struct Scratch {
     /// Double Q-learning's next actions, picked by the trained network.
     next_actions: Vec<usize>,
     q: Vec<Real>,
+    /// Of the indices [`RlnnAgent::stage_indices`] drew, how many are the replay buffer's.
+    from_replay: usize,
 }
 
 impl Scratch {
@@ -273,6 +275,7 @@ impl Scratch {
             targets: Vec::with_capacity(n),
             next_actions: Vec::with_capacity(n),
             q: vec![0.0; config.network.outputs],
+            from_replay: 0,
         }
     }
 }
@@ -465,19 +468,7 @@ impl RlnnAgent {
     /// # Panics
     /// If `action >= num_actions()` or an observation has the wrong length.
     pub(crate) fn stage(&mut self, t: Transition<'_>) -> bool {
-        let outputs = self.state.config.network.outputs;
-        assert!(
-            t.action < outputs,
-            "learn: action {} out of range for {outputs} actions",
-            t.action
-        );
-        self.state.replay.push(t);
-        if let Some(memory) = &mut self.state.collisions
-            && t.terminal
-        {
-            memory.push(t);
-        }
-        if self.state.replay.len() < self.state.config.learning_starts {
+        if !self.store(t) {
             return false;
         }
         let remembered = self.collision_shortfall();
@@ -490,6 +481,63 @@ impl RlnnAgent {
             memory.append_sample(remembered, &mut self.state.rng, &mut self.scratch.batch);
         }
         true
+    }
+
+    /// [`RlnnAgent::stage`] for a lane group, without the gather: the same transition stored and
+    /// the same rng draws, but only the batch's indices kept, and the CPU asked to fetch their
+    /// rows. [`RlnnAgent::staged`] reads the batch once they have arrived. Leaves
+    /// [`RlnnAgent::last_batch`]'s data as it was.
+    pub(crate) fn stage_indices(&mut self, t: Transition<'_>) -> bool {
+        if !self.store(t) {
+            return false;
+        }
+        let remembered = self.collision_shortfall();
+        let indices = &mut self.scratch.batch.indices;
+        let size = self.state.config.batch_size - remembered;
+        self.state
+            .replay
+            .sample_indices(size, &mut self.state.rng, indices);
+        self.state.replay.prefetch(indices);
+        self.scratch.from_replay = indices.len();
+        if let Some(memory) = &self.state.collisions {
+            memory.append_indices(remembered, &mut self.state.rng, indices);
+            memory.prefetch(&indices[self.scratch.from_replay..]);
+        }
+        true
+    }
+
+    /// The batch [`RlnnAgent::stage_indices`] drew, in the order [`RlnnAgent::stage`] gathers
+    /// it: the replay buffer's transitions, then the collision memory's.
+    pub(crate) fn staged(&self) -> impl Iterator<Item = Transition<'_>> {
+        let (replay, memory) = self
+            .scratch
+            .batch
+            .indices
+            .split_at(self.scratch.from_replay);
+        let replay = replay.iter().map(|&i| self.state.replay.get(i));
+        let memory = memory.iter().map(|&i| {
+            let memory = self.state.collisions.as_ref();
+            memory.expect("drawn from the collision memory").get(i)
+        });
+        replay.chain(memory)
+    }
+
+    /// Stores `t` (a collision into the collision memory too); whether the buffer now holds
+    /// `learning_starts` transitions, so that an update follows.
+    fn store(&mut self, t: Transition<'_>) -> bool {
+        let outputs = self.state.config.network.outputs;
+        assert!(
+            t.action < outputs,
+            "learn: action {} out of range for {outputs} actions",
+            t.action
+        );
+        self.state.replay.push(t);
+        if let Some(memory) = &mut self.state.collisions
+            && t.terminal
+        {
+            memory.push(t);
+        }
+        self.state.replay.len() >= self.state.config.learning_starts
     }
 
     /// Counts an update made; true when the target network is due to be synced after it.

@@ -151,24 +151,10 @@ pub(crate) fn run_lane_epoch(trainers: &mut [Trainer]) -> Result<Vec<Result<(Epo
                     let Learner::Rlnn(agent) = learner else {
                         unreachable!("checked by check_lanes")
                     };
-                    agent.stage(t)
+                    agent.stage_indices(t)
                 });
                 steps.push(record);
-                if learns {
-                    staged += 1;
-                    let batch = agent(trainer).last_batch();
-                    if slot == 0 {
-                        chunk.batch.reset(batch.actions.len(), shape.inputs);
-                    }
-                    chunk.batch.load(
-                        slot,
-                        &batch.obs,
-                        &batch.next_obs,
-                        &batch.actions,
-                        &batch.rewards,
-                        &batch.terminals,
-                    );
-                }
+                staged += usize::from(learns);
             }
         }
         // Same config, same step: every lane trains, or none yet (learning_starts).
@@ -181,6 +167,20 @@ pub(crate) fn run_lane_epoch(trainers: &mut [Trainer]) -> Result<Vec<Result<(Epo
                 epoch.record(record, 0.0);
             }
             continue;
+        }
+        // Each lane's batch, read only now: its rows were asked for when it was drawn, and
+        // have arrived while the other lanes stepped their worlds.
+        for (chunk, lanes) in chunks.iter_mut().zip(trainers.chunks_mut(LANE_WIDTH)) {
+            for (slot, trainer) in lanes.iter_mut().enumerate() {
+                let agent = agent(trainer);
+                if slot == 0 {
+                    chunk.batch.reset(agent.staged().count(), shape.inputs);
+                }
+                for (b, t) in agent.staged().enumerate() {
+                    let outcome = (t.action, t.reward, t.terminal);
+                    chunk.batch.set(slot, b, t.obs, t.next_obs, outcome);
+                }
+            }
         }
         for (c, (chunk, lanes)) in chunks
             .iter_mut()

@@ -389,6 +389,37 @@ impl LaneBatch {
         self.terminals.resize(len, [false; WIDTH]);
     }
 
+    /// Sample `b` of lane `lane`: its observation, next observation, and its action, reward and
+    /// terminal flag.
+    ///
+    /// # Panics
+    /// If `b` is not below the batch's length or the observations' lengths are not its inputs.
+    pub fn set(
+        &mut self,
+        lane: usize,
+        b: usize,
+        obs: &[Real],
+        next_obs: &[Real],
+        (action, reward, terminal): (usize, Real, bool),
+    ) {
+        let rows = b * self.inputs..(b + 1) * self.inputs;
+        assert!(
+            b < self.len && obs.len() == self.inputs && next_obs.len() == self.inputs,
+            "lane batch: sample {b} or its lengths out of the batch's"
+        );
+        for ((x, y), (&o, &p)) in self.obs[rows.clone()]
+            .iter_mut()
+            .zip(&mut self.next_obs[rows])
+            .zip(obs.iter().zip(next_obs))
+        {
+            x[lane] = o;
+            y[lane] = p;
+        }
+        self.actions[b][lane] = action as u32;
+        self.rewards[b][lane] = reward;
+        self.terminals[b][lane] = terminal;
+    }
+
     /// Lane `lane` takes one sample set: observations column-major `inputs x len` as in a
     /// `ReplayBatch`.
     ///
@@ -562,7 +593,15 @@ fn update_sized(args: UpdateArgs<'_>, dims: impl Dims) -> Lanes {
     }
 
     // The forward pass of the batch, then Mlp::backprop_impl's output error.
-    forward_batch(dims, net, &batch.obs, n, rule.fused, &mut work.h, &mut work.q);
+    forward_batch(
+        dims,
+        net,
+        &batch.obs,
+        n,
+        rule.fused,
+        &mut work.h,
+        &mut work.q,
+    );
     let LaneWork {
         h,
         q,
@@ -702,8 +741,15 @@ fn forward_batch(
         let units = net.w1.chunks_exact(inputs).zip(&net.b1).zip(h_b);
         for ((w, &b1), h) in units {
             let z = sum_products(hidden_sum, inputs, |i| (w[i], x_b[i]));
-            *h = sigmoids(add(z, b1));
+            *h = add(z, b1);
         }
+    }
+    // The sigmoids in a pass of their own: each is a long chain of dependent operations (the
+    // exponential's polynomial, a division), and a loop of nothing but independent ones lets
+    // the CPU overlap many, where after each unit's sum it overlapped few (the hidden layer was
+    // half of an update's time, latency-bound).
+    for h in &mut h[..n * hidden] {
+        *h = sigmoids(*h);
     }
     let q_sum = product_sum([n, outputs, n, hidden], fused);
     let rows = h.chunks_exact(hidden).zip(q.chunks_exact_mut(outputs));
