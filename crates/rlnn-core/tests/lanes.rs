@@ -264,3 +264,71 @@ fn a_comparison_in_lane_groups_writes_the_table_of_its_runs_alone() {
     };
     assert!(table(3) == table(1), "the tables differ");
 }
+
+/// Records, trial by trial, when each started and finished.
+#[derive(Default)]
+struct Timeline(std::sync::Mutex<Vec<(Algo, bool, std::time::Instant)>>);
+
+impl rlnn_core::experiment::SweepObserver for Timeline {
+    fn trial_started(&self, trial: &rlnn_core::experiment::Trial) {
+        let now = std::time::Instant::now();
+        self.0.lock().unwrap().push((trial.config.algo, true, now));
+    }
+
+    fn trial_done(
+        &self,
+        trial: &rlnn_core::experiment::Trial,
+        _run: &rlnn_core::experiment::TrialRun,
+    ) {
+        let now = std::time::Instant::now();
+        self.0.lock().unwrap().push((trial.config.algo, false, now));
+    }
+}
+
+#[test]
+fn lane_groups_start_before_the_runs_alone() {
+    // Two lane groups and four short tabular runs on two threads: both groups must start at
+    // once. A parallel iterator's halves put the second group behind the tabular runs of its
+    // thread's half, where it started only after they had finished.
+    let tmp = Scratch::new("order");
+    let base = ExperimentConfig {
+        epochs: 2,
+        steps_per_epoch: 400,
+        checkpoint_every: 0,
+        ..ExperimentConfig::default()
+    };
+    let options = SweepOptions {
+        workers: 2,
+        lanes: 2,
+        ..SweepOptions::default()
+    };
+    let timeline = Timeline::default();
+    let seeds = [0, 1, 2, 3];
+    let report = compare(
+        &base,
+        &[Algo::Rlnn, Algo::Tabular],
+        &seeds,
+        tmp.path(),
+        &options,
+        &timeline,
+    )
+    .unwrap();
+    assert!(report.complete && report.in_lanes == 4);
+    let events = timeline.0.into_inner().unwrap();
+    let last_lane_start = events
+        .iter()
+        .filter(|&&(algo, started, _)| algo == Algo::Rlnn && started)
+        .map(|&(_, _, at)| at)
+        .max()
+        .unwrap();
+    let first_alone_end = events
+        .iter()
+        .filter(|&&(algo, started, _)| algo == Algo::Tabular && !started)
+        .map(|&(_, _, at)| at)
+        .min()
+        .unwrap();
+    assert!(
+        last_lane_start < first_alone_end,
+        "a lane group waited for a run alone to finish"
+    );
+}

@@ -5,8 +5,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use rayon::prelude::*;
-
 use super::table::write_sweep_table;
 use super::trial::{TrialStart, check_folder, conclude_trial, fresh, open_trial, run_trial_in};
 use super::{SweepSpec, Trial, TrialRun, finished_status};
@@ -291,10 +289,15 @@ pub fn run_trials(
             }
         }
     };
-    pool.install(|| {
-        work.par_iter().with_max_len(1).for_each(|work| {
+    // Every thread takes the next piece of work in the plan's order, so the longest (the lane
+    // groups) start first. A parallel iterator splits the list in halves instead, and a group
+    // late in one half waited for the other thread to finish the short trials of its own half:
+    // a 32-seed comparison in groups of 16 took 15.5 s where its work fits in 13.
+    let next = AtomicUsize::new(0);
+    pool.broadcast(|_| {
+        while let Some(work) = work.get(next.fetch_add(1, Ordering::SeqCst)) {
             if stop.load(Ordering::SeqCst) || observer.stop_requested() {
-                return;
+                continue;
             }
             match work {
                 Work::Alone(trial) => {
@@ -328,7 +331,7 @@ pub fn run_trials(
                     Err(e) => record(group[0].0, Err(e)),
                 },
             }
-        });
+        }
     });
     let table = table(trials, out)?;
     if let Some(e) = first_error.into_inner().expect("error slot") {
