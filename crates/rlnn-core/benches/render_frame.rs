@@ -55,8 +55,10 @@ fn parts(c: &mut Criterion) {
     let mut canvas = Pixmap::new(480, 480).unwrap();
     let id = Transform::identity();
     let (cx, cy) = (240.0f32, 240.0f32);
-    let mut paint = Paint::default();
-    paint.anti_alias = true;
+    let mut paint = Paint {
+        anti_alias: true,
+        ..Paint::default()
+    };
     paint.set_color_rgba8(214, 38, 41, 255);
     // Rays of 15 to 61 px, as a robot of 0.25 m sees at 58 px a metre.
     let mut rays = PathBuilder::new();

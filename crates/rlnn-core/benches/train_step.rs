@@ -123,5 +123,39 @@ fn tabular_learn(c: &mut Criterion) {
     bench_learn(c, "tabular_learn", &mut agent);
 }
 
-criterion_group!(benches, rlnn_learn, rlnn_act, lane_update, tabular_learn);
+/// Minibatches of 32 drawn from 16 full replay buffers of the default 100,000 transitions (8 MB
+/// each, as a lane group of 16 holds them: together far larger than the caches), one batch from
+/// each buffer: divide by 16 for one draw and gather.
+fn replay_gather(c: &mut Criterion) {
+    use rlnn_core::agent::{ReplayBatch, ReplayBuffer};
+    let data = transitions();
+    let buffers: Vec<ReplayBuffer> = (0..16)
+        .map(|_| {
+            let mut buffer = ReplayBuffer::new(8, 100_000).unwrap();
+            for (o, a, r, n, t) in data.iter().cycle().take(100_000) {
+                buffer.push(Transition::new(o, *a, *r, n, *t));
+            }
+            buffer
+        })
+        .collect();
+    let mut rng = Pcg64::seed_from_u64(1);
+    let mut batch = ReplayBatch::default();
+    c.bench_function("replay_gather_batch32_16_buffers", |b| {
+        b.iter(|| {
+            for buffer in &buffers {
+                buffer.sample_into(32, &mut rng, &mut batch);
+                black_box(&batch);
+            }
+        })
+    });
+}
+
+criterion_group!(
+    benches,
+    rlnn_learn,
+    rlnn_act,
+    lane_update,
+    tabular_learn,
+    replay_gather
+);
 criterion_main!(benches);

@@ -45,8 +45,9 @@ impl<'a> Transition<'a> {
 ///
 /// Each transition is one row `[obs, next_obs]` of `2 * obs_dim` values beside one outcome
 /// (action, reward, terminal): a minibatch is drawn at random from a buffer far larger than the
-/// CPU's caches, and this layout makes a drawn transition two or three cache lines instead of
-/// the six that one array per field costs (with the touch-first pass of
+/// CPU's caches, and this layout makes a drawn transition two cache lines (the paper's 8
+/// readings make a row of 64 bytes, and the rows start on a line) instead of the six that one
+/// array per field costs (with the touch-first pass of
 /// [`ReplayBuffer::gather`]; the measured effect is in docs/BENCHMARKS.md). Once full, a push
 /// overwrites the oldest transition.
 ///
@@ -60,7 +61,7 @@ pub struct ReplayBuffer {
     /// Slot the next push writes.
     next: usize,
     /// Transition `i` is `rows[i*2d..(i+1)*2d]`: its observation, then its next observation.
-    rows: Vec<Real>,
+    rows: LineAligned,
     outcomes: Vec<Outcome>,
     /// Stored transitions that are terminal (collisions).
     terminals: usize,
@@ -146,7 +147,7 @@ impl TryFrom<ReplayBufferState> for ReplayBuffer {
 impl Serialize for ReplayBuffer {
     fn serialize<S: Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
         let d = self.obs_dim;
-        let rows = || self.rows.chunks_exact(2 * d);
+        let rows = || self.rows.as_slice().chunks_exact(2 * d);
         let len = self.len();
         let mut state = serializer.serialize_struct("ReplayBufferState", 8)?;
         state.serialize_field("obs_dim", &self.obs_dim)?;
@@ -228,7 +229,7 @@ impl ReplayBuffer {
             obs_dim,
             capacity,
             next: 0,
-            rows: Vec::new(),
+            rows: LineAligned::default(),
             outcomes: Vec::new(),
             terminals: 0,
         };
@@ -247,8 +248,8 @@ impl ReplayBuffer {
             ))
         };
         let values = missing.checked_mul(2 * self.obs_dim).ok_or_else(too_big)?;
-        let ok = self.rows.try_reserve_exact(values).is_ok()
-            && self.outcomes.try_reserve_exact(missing).is_ok();
+        let ok =
+            self.rows.try_reserve_exact(values) && self.outcomes.try_reserve_exact(missing).is_ok();
         if ok { Ok(()) } else { Err(too_big()) }
     }
 
@@ -317,7 +318,7 @@ impl ReplayBuffer {
             self.terminals += usize::from(t.terminal);
         } else {
             let i = self.next;
-            let row = &mut self.rows[i * 2 * d..(i + 1) * 2 * d];
+            let row = &mut self.rows.as_mut_slice()[i * 2 * d..(i + 1) * 2 * d];
             row[..d].copy_from_slice(t.obs);
             row[d..].copy_from_slice(t.next_obs);
             self.terminals -= usize::from(self.outcomes[i].terminal);
@@ -333,7 +334,7 @@ impl ReplayBuffer {
     /// If `i >= len`.
     pub fn get(&self, i: usize) -> Transition<'_> {
         let d = self.obs_dim;
-        let (obs, next_obs) = self.rows[i * 2 * d..(i + 1) * 2 * d].split_at(d);
+        let (obs, next_obs) = self.rows.as_slice()[i * 2 * d..(i + 1) * 2 * d].split_at(d);
         let outcome = self.outcomes[i];
         Transition {
             obs,
@@ -403,7 +404,7 @@ impl ReplayBuffer {
         self.append_indices(count, rng, &mut batch.indices);
         let d = self.obs_dim;
         for &i in &batch.indices[start..] {
-            let (o, next_o) = self.rows[i * 2 * d..(i + 1) * 2 * d].split_at(d);
+            let (o, next_o) = self.rows.as_slice()[i * 2 * d..(i + 1) * 2 * d].split_at(d);
             let outcome = self.outcomes[i];
             batch.obs.extend_from_slice(o);
             batch.next_obs.extend_from_slice(next_o);
@@ -432,8 +433,9 @@ impl ReplayBuffer {
         let row = 2 * self.obs_dim;
         for &i in indices {
             // wrapping_add: a prefetch reads nothing, so its address need only be computed.
-            prefetch_line(self.rows.as_ptr().wrapping_add(i * row).cast());
-            prefetch_line(self.rows.as_ptr().wrapping_add((i + 1) * row - 1).cast());
+            let rows = self.rows.as_slice().as_ptr();
+            prefetch_line(rows.wrapping_add(i * row).cast());
+            prefetch_line(rows.wrapping_add((i + 1) * row - 1).cast());
             prefetch_line(self.outcomes.as_ptr().wrapping_add(i).cast());
         }
     }
@@ -461,13 +463,13 @@ impl ReplayBuffer {
         // CPU fetches all the rows from memory at once; the copies below then hit the cache
         // instead of stalling on one miss after another.
         let mut touched = 0.0;
+        let rows = self.rows.as_slice();
         for &i in indices.iter() {
-            touched +=
-                self.rows[i * 2 * d] + self.rows[(i + 1) * 2 * d - 1] + self.outcomes[i].reward;
+            touched += rows[i * 2 * d] + rows[(i + 1) * 2 * d - 1] + self.outcomes[i].reward;
         }
         std::hint::black_box(touched);
         for &i in indices.iter() {
-            let (o, next_o) = self.rows[i * 2 * d..(i + 1) * 2 * d].split_at(d);
+            let (o, next_o) = self.rows.as_slice()[i * 2 * d..(i + 1) * 2 * d].split_at(d);
             obs.extend_from_slice(o);
             next_obs.extend_from_slice(next_o);
             let outcome = self.outcomes[i];
@@ -490,4 +492,57 @@ fn prefetch_line(p: *const i8) {
     };
     #[cfg(not(target_arch = "x86_64"))]
     let _ = p;
+}
+
+/// Values in whole cache lines, so that the first starts on a line: the replay rows' storage.
+#[derive(Clone, Debug, Default)]
+struct LineAligned {
+    lines: Vec<Line>,
+    /// Values in use, from the first line's start; the rest of the last line is zeros.
+    len: usize,
+}
+
+/// One cache line of values.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Line([Real; LINE]);
+
+/// Values in a [`Line`].
+const LINE: usize = 64 / std::mem::size_of::<Real>();
+
+impl LineAligned {
+    #[allow(unsafe_code)] // a view of whole lines as their values
+    fn as_slice(&self) -> &[Real] {
+        // SAFETY: a `Line` is `LINE` values with no padding (`repr(C)`, its size is its
+        // alignment), so `lines` is `lines.len() * LINE` initialised values in a row, and `len`
+        // never exceeds that.
+        unsafe { std::slice::from_raw_parts(self.lines.as_ptr().cast(), self.len) }
+    }
+
+    #[allow(unsafe_code)] // as `as_slice`
+    fn as_mut_slice(&mut self) -> &mut [Real] {
+        // SAFETY: as in `as_slice`; the borrow of `self` is unique.
+        unsafe { std::slice::from_raw_parts_mut(self.lines.as_mut_ptr().cast(), self.len) }
+    }
+
+    /// Room for `values` more values without allocating; false if memory is short.
+    fn try_reserve_exact(&mut self, values: usize) -> bool {
+        let lines = (self.len + values).div_ceil(LINE);
+        let more = lines.saturating_sub(self.lines.len());
+        self.lines.try_reserve_exact(more).is_ok()
+    }
+
+    fn extend_from_slice(&mut self, values: &[Real]) {
+        let len = self.len + values.len();
+        self.lines.resize(len.div_ceil(LINE), Line([0.0; LINE]));
+        let start = self.len;
+        self.len = len;
+        self.as_mut_slice()[start..].copy_from_slice(values);
+    }
+}
+
+impl PartialEq for LineAligned {
+    fn eq(&self, other: &Self) -> bool {
+        self.as_slice() == other.as_slice()
+    }
 }
