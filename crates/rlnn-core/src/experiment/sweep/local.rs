@@ -57,9 +57,9 @@ pub struct SweepOptions {
     pub overwrite: bool,
     /// The most runs of one lane group ([`crate::experiment::drive_lanes`]): trials that share
     /// their config but for the seed train in lockstep, lane k bit-identical to the trial run
-    /// alone. 0 or 1 (the default): every trial alone, since lane groups do not yet train
-    /// faster end to end (docs/BENCHMARKS.md, "Lanes") and hold every lane's replay buffer at
-    /// once.
+    /// alone. 0 or 1 (the default): every trial alone, since lane groups train at best 1.1x
+    /// faster end to end and about even on full runs (docs/BENCHMARKS.md, "Lanes"), and hold
+    /// every lane's replay buffer at once.
     pub lanes: usize,
     /// Write each trial's epochs to a TensorBoard event file in `<this folder>/<trial name>/`,
     /// so TensorBoard shows the trials side by side. Events change no result.
