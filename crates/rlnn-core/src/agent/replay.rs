@@ -431,9 +431,9 @@ impl ReplayBuffer {
     /// the caches, and a read that misses holds the CPU up where a prefetch does not.
     pub fn prefetch(&self, indices: &[usize]) {
         let row = 2 * self.obs_dim;
+        let rows = self.rows.as_slice().as_ptr();
         for &i in indices {
             // wrapping_add: a prefetch reads nothing, so its address need only be computed.
-            let rows = self.rows.as_slice().as_ptr();
             prefetch_line(rows.wrapping_add(i * row).cast());
             prefetch_line(rows.wrapping_add((i + 1) * row - 1).cast());
             prefetch_line(self.outcomes.as_ptr().wrapping_add(i).cast());
