@@ -7,7 +7,9 @@ use std::ops::ControlFlow;
 use std::path::Path;
 
 use rlnn_core::Error;
-use rlnn_core::experiment::{Algo, SilentSweep, SweepOptions, compare};
+use rlnn_core::experiment::{
+    Algo, SilentSweep, SweepObserver, SweepOptions, SweepReport, Trial, TrialRun, compare,
+};
 use rlnn_core::experiment::{
     EpochReport, ExperimentConfig, LaneRun, Observer, RunOptions, Silent, ValidConfig, drive_lanes,
     files, fits_lanes, load_checkpoint, reopen_run, start_run, train,
@@ -230,32 +232,37 @@ fn groups_refuse_runs_that_cannot_share_them() {
     assert!(fits_lanes(&config(0, Learner::Defaults)));
 }
 
-#[test]
-fn a_comparison_in_lane_groups_writes_the_table_of_its_runs_alone() {
-    let tmp = Scratch::new("compare");
+/// Both learners over seeds `0..seeds`, `epochs` of `steps` steps each without checkpoints, on
+/// two workers in lane groups of at most `lanes`, into `out`.
+fn compare_both(
+    out: &Path,
+    seeds: u64,
+    (epochs, steps): (usize, usize),
+    lanes: usize,
+    observer: &dyn SweepObserver,
+) -> SweepReport {
     let base = ExperimentConfig {
-        epochs: 3,
-        steps_per_epoch: 300,
+        epochs,
+        steps_per_epoch: steps,
         checkpoint_every: 0,
         ..ExperimentConfig::default()
     };
+    let options = SweepOptions {
+        workers: 2,
+        lanes,
+        ..SweepOptions::default()
+    };
+    let seeds: Vec<u64> = (0..seeds).collect();
+    let algos = [Algo::Rlnn, Algo::Tabular];
+    compare(&base, &algos, &seeds, out, &options, observer).unwrap()
+}
+
+#[test]
+fn a_comparison_in_lane_groups_writes_the_table_of_its_runs_alone() {
+    let tmp = Scratch::new("compare");
     let table = |lanes: usize| {
         let out = tmp.path().join(format!("lanes{lanes}"));
-        let options = SweepOptions {
-            workers: 2,
-            lanes,
-            ..SweepOptions::default()
-        };
-        let seeds = [0, 1, 2, 3, 4];
-        let report = compare(
-            &base,
-            &[Algo::Rlnn, Algo::Tabular],
-            &seeds,
-            &out,
-            &options,
-            &SilentSweep,
-        )
-        .unwrap();
+        let report = compare_both(&out, 5, (3, 300), lanes, &SilentSweep);
         assert!(report.complete && report.ran == 10);
         // Lanes 3 on 2 threads: the five RLNN runs in groups of 3 and 2, the tabular runs alone.
         let grouped = if lanes > 1 { 5 } else { 0 };
@@ -269,17 +276,13 @@ fn a_comparison_in_lane_groups_writes_the_table_of_its_runs_alone() {
 #[derive(Default)]
 struct Timeline(std::sync::Mutex<Vec<(Algo, bool, std::time::Instant)>>);
 
-impl rlnn_core::experiment::SweepObserver for Timeline {
-    fn trial_started(&self, trial: &rlnn_core::experiment::Trial) {
+impl SweepObserver for Timeline {
+    fn trial_started(&self, trial: &Trial) {
         let now = std::time::Instant::now();
         self.0.lock().unwrap().push((trial.config.algo, true, now));
     }
 
-    fn trial_done(
-        &self,
-        trial: &rlnn_core::experiment::Trial,
-        _run: &rlnn_core::experiment::TrialRun,
-    ) {
+    fn trial_done(&self, trial: &Trial, _run: &TrialRun) {
         let now = std::time::Instant::now();
         self.0.lock().unwrap().push((trial.config.algo, false, now));
     }
@@ -291,28 +294,8 @@ fn lane_groups_start_before_the_runs_alone() {
     // once. A parallel iterator's halves put the second group behind the tabular runs of its
     // thread's half, where it started only after they had finished.
     let tmp = Scratch::new("order");
-    let base = ExperimentConfig {
-        epochs: 2,
-        steps_per_epoch: 400,
-        checkpoint_every: 0,
-        ..ExperimentConfig::default()
-    };
-    let options = SweepOptions {
-        workers: 2,
-        lanes: 2,
-        ..SweepOptions::default()
-    };
     let timeline = Timeline::default();
-    let seeds = [0, 1, 2, 3];
-    let report = compare(
-        &base,
-        &[Algo::Rlnn, Algo::Tabular],
-        &seeds,
-        tmp.path(),
-        &options,
-        &timeline,
-    )
-    .unwrap();
+    let report = compare_both(tmp.path(), 4, (2, 400), 2, &timeline);
     assert!(report.complete && report.in_lanes == 4);
     let events = timeline.0.into_inner().unwrap();
     let last_lane_start = events
