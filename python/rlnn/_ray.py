@@ -1,5 +1,7 @@
 """The Ray backend of :func:`rlnn.sweep`: each sweep trial is one Ray Tune trial, a class
-trainable whose epochs are the core's (imported only with ``backend="ray"``; needs Ray).
+trainable whose epochs are the core's (imported only with ``backend="ray"``; needs Ray). With
+``lanes``, each lane group is one Tune trial instead: its trials train in lockstep in one task, as
+the local backend trains them, and Tune sees the group's epochs (its lanes' mean metrics).
 
 Why a class trainable and not a function: when Tune stops a trial (a scheduler's decision, or the
 experiment ending), it calls the trainable's ``cleanup`` and waits for it before the actor goes;
@@ -59,8 +61,9 @@ STOP_REASON = "stopped early by the Ray Tune scheduler"
 #: temporary folder); each node and sweep gets its own folder below it.
 SCRATCH_VAR = "RLNN_SCRATCH"
 
-#: In a Tune checkpoint: the trial's folder, and its TensorBoard event files.
-FOLDER, EVENTS = "trial", "tensorboard"
+#: In a Tune checkpoint: the folders of its sweep trials, and their TensorBoard event files,
+#: each under the trial's name.
+FOLDERS, EVENTS = "trials", "tensorboard"
 
 #: How often Tune restarts a failed trial (a node lost) from its last checkpoint before giving up.
 MAX_FAILURES = 3
@@ -92,20 +95,22 @@ def _unpack_folder(data: bytes, folder: Path) -> None:
 
 
 class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
-    """One sweep trial as a Tune trainable: ``step`` is one epoch of the core's run (or several,
-    with ``report_every``)."""
+    """One Tune trial: one sweep trial, or one lane group of them (``lanes``) trained in
+    lockstep; ``step`` is one epoch of the core's run (or several, with ``report_every``)."""
 
     def setup(
         self,
         config: dict[str, Any],
         trials: dict[int, dict[str, Any]] | None = None,
+        units: dict[int, list[int]] | None = None,
         experiment: str = "",
         seeds: dict[int, Any] | None = None,
         tensorboard: bool = False,
         report_every: int = 1,
     ) -> None:
-        assert trials is not None
+        assert trials is not None and units is not None
         self.trials = trials
+        self.units = units
         self.seeds = seeds or {}
         self.every = report_every
         context = ray.get_runtime_context()
@@ -117,34 +122,44 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
         self._start(config["index"])
 
     def _start(self, index: int) -> None:
-        """Take sweep trial ``index``: its scratch folder as the sweep folder left it (or empty)."""
-        self.trial = self.trials[index]
-        name = self.trial["name"]
-        self.out = self.scratch / "trials"  # run_trial's sweep folder; the trial's is out/name
-        self.folder = self.out / name
-        self.events = self.scratch / "tensorboard" / name if self.with_events else None
-        shutil.rmtree(self.folder, ignore_errors=True)
-        if self.events is not None:
-            shutil.rmtree(self.events, ignore_errors=True)
-        if index in self.seeds:
-            _unpack_folder(ray.get(self.seeds[index]), self.folder)
+        """Take Tune trial ``index`` (its sweep trials): their folders in scratch as the sweep
+        folder left them (or none)."""
+        self.group = [self.trials[i] for i in self.units[index]]
+        self.label = ",".join(t["name"] for t in self.group)
+        self.out = self.scratch / "trials"  # the core's sweep folder: a trial's is out/<name>
+        self.events = self.scratch / "tensorboard" if self.with_events else None  # events/<name>
+        for folder in (self.out, self.events):
+            if folder is not None:
+                shutil.rmtree(folder, ignore_errors=True)
+        for t in self.group:
+            if t["index"] in self.seeds:
+                _unpack_folder(ray.get(self.seeds[t["index"]]), self.out / t["name"])
         self.results: queue.Queue[tuple[str, Any]] = queue.Queue()
         self.answers: queue.Queue[bool] = queue.Queue()
         # Running means waiting for the answer to its last epoch.
         self.thread: threading.Thread | None = None
-        self.last_epoch = 0
-        self.saved_epoch: int | None = None
+        self.since_saved = 0  # epochs trained since the last Tune checkpoint (or the start)
 
     def _run(self) -> None:
         def on_epoch(metrics: dict[str, Any]) -> bool:
             self.results.put(("epoch", metrics))
+            # A lane group reports each lane's epoch in turn: wait for the answer after its
+            # last one, at the group's epoch boundary.
+            if metrics.get("lane", 0) + 1 < metrics.get("lanes", 1):
+                return True
             if not self.answers.get():
                 raise _Interrupt
             return True
 
         try:
-            events = None if self.events is None else str(self.events)
-            self.results.put(("end", _rlnn.run_trial(self.trial, self.out, callback=on_epoch, tensorboard=events)))
+            if len(self.group) == 1:
+                (trial,) = self.group
+                events = None if self.events is None else str(self.events / trial["name"])
+                end = _rlnn.run_trial(trial, self.out, callback=on_epoch, tensorboard=events)
+            else:
+                events = None if self.events is None else str(self.events)
+                end = _rlnn.run_lane_group(self.group, self.out, callback=on_epoch, tensorboard=events)
+            self.results.put(("end", end))
         except _Interrupt:
             self.results.put(("end", {"status": "interrupted"}))
         except BaseException as e:  # noqa: BLE001 - handed to step, which raises it in Tune
@@ -163,35 +178,44 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
 
     def step(self) -> dict[str, Any]:
         if self.thread is None:
-            self.thread = threading.Thread(target=self._run, name=f"rlnn-{self.trial['name']}", daemon=True)
+            self.thread = threading.Thread(target=self._run, name=f"rlnn-{self.label}", daemon=True)
             self.thread.start()
         else:
             self.answers.put(True)
+        lanes: list[dict[str, Any]] = []
         while True:
             kind, value = self._next()
             if kind == "end":  # finished (or diverged) without another epoch to report
-                return {"done": True, "trial": self.trial["name"]}
+                return {"done": True, "trial": self.label}
+            lanes.append(value)
+            if value.get("lane", 0) + 1 < value.get("lanes", 1):
+                continue  # the group's epoch goes on with its next lane
+            self.since_saved += 1
             if value["epoch"] % self.every == 0 or value["epoch"] >= value["epochs"]:
                 break
+            lanes.clear()
             self.answers.put(True)  # an epoch Tune is not told about: go on
         epoch = value["epoch"]
-        if self.saved_epoch is None:
-            self.saved_epoch = epoch - 1  # where this run started
-        self.last_epoch = epoch
-        metrics = {k: value[k] for k in REPORTED}
-        metrics["trial"] = self.trial["name"]
+        # A lane group's metrics are its lanes' means (its trials' own are in their folders).
+        if len(lanes) == 1:
+            metrics: dict[str, Any] = {k: value[k] for k in REPORTED}
+        else:
+            metrics = {k: sum(m[k] for m in lanes) / len(lanes) for k in REPORTED}
+            metrics["epoch"] = epoch
+        metrics["trial"] = self.label
         metrics["node"] = self.node  # where each epoch ran, in Tune's records
-        # Done at its last epoch; Tune then saves the trial (checkpoint_at_end), which lets the
-        # core finish the run's files.
-        metrics["done"] = epoch >= value["epochs"]
+        # A trial alone is done at its last epoch; Tune then saves it (checkpoint_at_end), which
+        # lets the core finish the run's files. A group may train a second part (trials resumed
+        # at another epoch) after its last epoch, so it is done when the core ends.
+        metrics["done"] = len(self.group) == 1 and epoch >= value["epochs"]
         # A Tune checkpoint as often as the core would write its own, so a lost node costs
         # what a crash costs a local run.
-        every = self.trial["config"]["checkpoint_every"]
-        metrics["should_checkpoint"] = bool(every) and epoch - self.saved_epoch >= every
+        every = self.group[0]["config"]["checkpoint_every"]
+        metrics["should_checkpoint"] = bool(every) and self.since_saved >= every
         return metrics
 
     def _stop_core(self) -> None:
-        """Stop the core at its epoch boundary, after it has written the trial folder's files
+        """Stop the core at its epoch boundary, after it has written the trial folders' files
         (past the last epoch the answer is ignored and the run finishes instead)."""
         if self.thread is None:
             return
@@ -207,22 +231,22 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
         return True
 
     def save_checkpoint(self, checkpoint_dir: str) -> None:
-        """The trial folder (and its event files) as the core leaves them at this epoch; the next
-        ``step`` resumes the core from them."""
+        """The trial folders (and their event files) as the core leaves them at this epoch; the
+        next ``step`` resumes the core from them."""
         self._stop_core()
-        _replace_folder(self.folder, Path(checkpoint_dir) / FOLDER)
+        _replace_folder(self.out, Path(checkpoint_dir) / FOLDERS)
         if self.events is not None:
             _replace_folder(self.events, Path(checkpoint_dir) / EVENTS)
-        self.saved_epoch = self.last_epoch
+        self.since_saved = 0
 
     def load_checkpoint(self, checkpoint: Any) -> None:
-        """Put the trial folder back as a checkpoint holds it (a trial Tune restarts, perhaps on
-        another node); the core resumes from its own checkpoint in it."""
+        """Put the trial folders back as a checkpoint holds them (a trial Tune restarts, perhaps
+        on another node); the core resumes from its own checkpoints in them."""
         self._stop_core()
-        _replace_folder(Path(checkpoint) / FOLDER, self.folder)
+        _replace_folder(Path(checkpoint) / FOLDERS, self.out)
         if self.events is not None:
             _replace_folder(Path(checkpoint) / EVENTS, self.events)
-        self.saved_epoch = None
+        self.since_saved = 0
 
     def cleanup(self) -> None:
         # Wait for the core's files, then drop them: what the driver gets is Tune's checkpoint.
@@ -230,24 +254,26 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
         shutil.rmtree(self.scratch, ignore_errors=True)
 
 
-def _materialise(checkpoint: Any, trial: dict[str, Any], out: Path, tensorboard: Path | None) -> None:
-    """Copy a trial's Tune checkpoint into its folder under the sweep folder ``out`` (replacing
-    the folder whole) and its event files into ``tensorboard/<trial name>/``."""
-    name = trial["name"]
-    with tempfile.TemporaryDirectory(dir=out, prefix=f".{name}.") as tmp:
+def _materialise(checkpoint: Any, group: list[dict[str, Any]], out: Path, tensorboard: Path | None) -> None:
+    """Copy the folders of a Tune trial's sweep trials from its checkpoint into the sweep folder
+    ``out`` (each replacing the trial's folder whole) and their event files into
+    ``tensorboard/<trial name>/``."""
+    with tempfile.TemporaryDirectory(dir=out, prefix=".checkpoint.") as tmp:
         checkpoint.to_directory(tmp)
-        got = Path(tmp) / FOLDER
-        if got.is_dir():
-            target, old = out / name, Path(tmp) / "old"
-            if target.exists():
-                target.rename(old)
-            got.rename(target)
-        events = Path(tmp) / EVENTS
-        if tensorboard is not None and events.is_dir():
-            dest = tensorboard / name
-            dest.mkdir(parents=True, exist_ok=True)
-            for f in events.iterdir():
-                shutil.copy2(f, dest / f.name)
+        for trial in group:
+            name = trial["name"]
+            got = Path(tmp) / FOLDERS / name
+            if got.is_dir():
+                target, old = out / name, Path(tmp) / f"old-{name}"
+                if target.exists():
+                    target.rename(old)
+                got.rename(target)
+            events = Path(tmp) / EVENTS / name
+            if tensorboard is not None and events.is_dir():
+                dest = tensorboard / name
+                dest.mkdir(parents=True, exist_ok=True)
+                for f in events.iterdir():
+                    shutil.copy2(f, dest / f.name)
 
 
 class RecordingScheduler(TrialScheduler):  # type: ignore[misc, unused-ignore]
@@ -303,18 +329,21 @@ class RecordingScheduler(TrialScheduler):  # type: ignore[misc, unused-ignore]
 
 
 class TrialLines(tune.Callback):  # type: ignore[misc, unused-ignore]
-    """A line on stderr per Tune trial that ends, named by its sweep trial."""
+    """A line on stderr per Tune trial that ends, naming its sweep trials."""
 
-    def __init__(self, trials: dict[int, dict[str, Any]], total: int, skipped: int) -> None:
+    def __init__(self, trials: dict[int, dict[str, Any]], units: dict[int, list[int]], total: int, skipped: int) -> None:
         self.trials = trials
+        self.units = units
         self.total = total
         self.done = skipped
 
     def on_trial_complete(self, iteration: int, trials: list[Any], trial: Any, **info: Any) -> None:
-        self.done += 1
-        name = self.trials[trial.config["index"]]["name"]
+        unit = self.units[trial.config["index"]]
+        self.done += len(unit)
+        names = ", ".join(self.trials[i]["name"] for i in unit)
         epoch = (trial.last_result or {}).get("epoch", "?")
-        sys.stderr.write(f"[{self.done}/{self.total}] {name} ended at epoch {epoch}\n")
+        what = f"{names} (a lane group)" if len(unit) > 1 else names
+        sys.stderr.write(f"[{self.done}/{self.total}] {what} ended at epoch {epoch}\n")
         sys.stderr.flush()
 
 
@@ -349,10 +378,12 @@ def run(
     total: int,
     skipped: int,
     options: RayOptions,
-) -> None:
+) -> int:
     """Run the ``pending`` trials (dicts from ``expand_sweep``) as one Tune experiment, then copy
     each one's last checkpoint into the sweep folder ``out`` (on this machine only);
-    ``ray.init`` first unless Ray is already up (then it is left up)."""
+    ``ray.init`` first unless Ray is already up (then it is left up). With ``options.lanes``,
+    trials that can share a lane group train in groups, one Tune trial each, split as the local
+    backend splits them for the CPUs the trials may use. Returns how many trained in groups."""
     address, workers, scheduler, progress = options.address, options.workers, options.scheduler, options.progress
     report_every = options.report_every
     # Trials run in the caller's working folder (relative map paths keep their meaning), not in
@@ -378,6 +409,13 @@ def run(
             ray.init(address=address, log_to_driver=progress, runtime_env={"env_vars": env})
     try:
         by_index = {t["index"]: t for t in pending}
+        # Tune trials: each a sweep trial, or a lane group keyed by its first trial's index.
+        units = {t["index"]: [t["index"]] for t in pending}
+        lanes = options.lanes or 1
+        if lanes > 1:
+            cpus = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+            groups = _rlnn.lane_groups(pending, lanes, cpus)
+            units = {pending[g[0]]["index"]: [pending[k]["index"] for k in g] for g in groups}
         if scheduler == "asha":
             scheduler = asha(max(t["epochs"] for t in pending))
         recording = RecordingScheduler(scheduler, {i: t["epochs"] for i, t in by_index.items()}) if scheduler is not None else None
@@ -395,6 +433,7 @@ def run(
             tune.with_parameters(
                 RlnnTrial,
                 trials=by_index,
+                units=units,
                 experiment=experiment,
                 seeds=seeds,
                 tensorboard=options.tensorboard is not None,
@@ -404,7 +443,7 @@ def run(
         )
         tuner = tune.Tuner(
             trainable,
-            param_space={"index": tune.grid_search(sorted(by_index))},
+            param_space={"index": tune.grid_search(sorted(units))},
             tune_config=tune.TuneConfig(
                 scheduler=recording,
                 metric=options.metric if recording is not None else None,
@@ -417,11 +456,11 @@ def run(
                 name=experiment,
                 storage_path=_storage_path(options.storage, out),
                 verbose=0,
-                # Only the last checkpoint matters: each is a whole trial folder. One at the end
+                # Only the last checkpoint matters: each holds whole trial folders. One at the end
                 # (a scheduler's stop included) holds the trial's final files.
                 checkpoint_config=tune.CheckpointConfig(num_to_keep=1, checkpoint_at_end=True),
                 failure_config=tune.FailureConfig(max_failures=MAX_FAILURES),
-                callbacks=[TrialLines(by_index, total, skipped)] if progress else [],
+                callbacks=[TrialLines(by_index, units, total, skipped)] if progress else [],
             ),
         )
         # Tune replaces the SIGINT handler for the run (Ctrl-C ends the run gracefully) and does
@@ -434,7 +473,8 @@ def run(
         for k in range(len(results)):
             result = results[k]
             if result.checkpoint is not None and result.config is not None:
-                _materialise(result.checkpoint, by_index[result.config["index"]], out, options.tensorboard)
+                group = [by_index[i] for i in units[result.config["index"]]]
+                _materialise(result.checkpoint, group, out, options.tensorboard)
         if recording is not None:
             for index, epoch in recording.stopped.items():
                 _rlnn.mark_trial_stopped(by_index[index], out, epoch, STOP_REASON)
@@ -453,6 +493,7 @@ def run(
             raise KeyboardInterrupt(
                 f"sweep interrupted with {unfinished} trials unfinished; {out} keeps them: run the same sweep again to continue"
             )
+        return sum(len(unit) for unit in units.values() if len(unit) > 1)
     finally:
         if started_here:
             ray.shutdown()

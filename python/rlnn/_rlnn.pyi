@@ -39,6 +39,8 @@ __all__ = [
     "expand_sweep",
     "sweep_local",
     "run_trial",
+    "lane_groups",
+    "run_lane_group",
     "write_sweep_table",
     "mark_trial_stopped",
     "trial_status",
@@ -346,6 +348,14 @@ def run_trial(
     stop_reason: str | None = None,
     tensorboard: _Path | None = None,
 ) -> dict[str, Any]: ...
+def lane_groups(trials: list[dict[str, Any]], lanes: int, workers: int) -> list[list[int]]: ...
+def run_lane_group(
+    trials: list[dict[str, Any]],
+    out: _Path,
+    *,
+    callback: Callable[[dict[str, Any]], object] | None = None,
+    tensorboard: _Path | None = None,
+) -> dict[str, str | None]: ...
 def write_sweep_table(spec: _SpecLike, out: _Path) -> str: ...
 def mark_trial_stopped(trial: dict[str, Any], out: _Path, epoch: int, reason: str) -> bool: ...
 def trial_status(trial: dict[str, Any], out: _Path) -> str | None: ...

@@ -74,7 +74,7 @@ class SweepResult:
             parameter (None with ``plot=False`` or before any trial finished).
         trials: Trials in the spec.
         ran: Trials run by this call.
-        in_lanes: Of those, trials trained in lane groups (``lanes``; 0 on Ray).
+        in_lanes: Of those, trials trained in lane groups (``lanes``).
         skipped: Trials already finished, so not run again.
         complete: Every trial is finished.
         backend: ``"local"`` or ``"ray"``.
@@ -151,9 +151,10 @@ def sweep(
         workers: Trials run at once; default one per core (local), every CPU Ray has (ray).
         max_trials: Run at most this many of the unfinished trials, then return (a rerun
             continues with the rest).
-        lanes: Local only: the most trials of one lane group (RLNN trials on SGD that share
-            their config but the seed train in lockstep, each bit-identical to the trial run
-            alone); 1 runs every trial alone; default 1.
+        lanes: The most trials of one lane group (RLNN trials on SGD that share their config but
+            the seed train in lockstep, each bit-identical to the trial run alone); 1 runs every
+            trial alone; default 1. On Ray each group is one Tune trial (one task) whose metrics
+            are its lanes' means; not with a ``scheduler``, which stops trials one by one.
         scheduler: Ray only: a Tune ``TrialScheduler``, or ``"asha"`` for ASHA over epochs
             (grace period a tenth of the run); trials it stops are recorded as ``stopped`` and
             not rerun.
@@ -199,12 +200,14 @@ def sweep(
         )
         ran, skipped, in_lanes = report["ran"], report["skipped"], report["in_lanes"]
     else:
-        if lanes is not None:
-            raise _rlnn.ArgumentError("lanes is a local option: the Ray backend runs every trial as a task of its own")
+        if lanes is not None and lanes > 1 and scheduler is not None:
+            raise _rlnn.ArgumentError(
+                "lanes > 1 and a scheduler do not mix: a scheduler stops trials one by one, and a lane group"
+                " trains its trials in lockstep as one Ray task; pass lanes=1 (or no lanes) with a scheduler"
+            )
         where = os.fspath(storage) if storage is not None else None
-        options = RayOptions(address, workers, scheduler, metric, mode, report_every, progress, where, events)
-        ran, skipped = _sweep_ray(trials, folder, options, max_trials)
-        in_lanes = 0
+        options = RayOptions(address, workers, scheduler, metric, mode, report_every, progress, where, events, lanes)
+        ran, skipped, in_lanes = _sweep_ray(trials, folder, options, max_trials)
     table = Path(_rlnn.write_sweep_table(spec, folder))
     finished = sum(1 for t in _rlnn.expand_sweep(spec, folder) if t["status"] is not None)
     parquet = _write_parquet(table)
@@ -354,9 +357,13 @@ class RayOptions:
     progress: bool
     storage: str | None = None
     tensorboard: Path | None = None
+    lanes: int | None = None
 
 
-def _sweep_ray(trials: list[dict[str, Any]], out: Path, options: RayOptions, max_trials: int | None) -> tuple[int, int]:
+def _sweep_ray(
+    trials: list[dict[str, Any]], out: Path, options: RayOptions, max_trials: int | None
+) -> tuple[int, int, int]:
+    """Run the unfinished trials (at most ``max_trials``) on Ray: (ran, skipped, in lanes)."""
     try:
         from rlnn import _ray
     except ImportError as e:
@@ -366,10 +373,10 @@ def _sweep_ray(trials: list[dict[str, Any]], out: Path, options: RayOptions, max
     if max_trials is not None:
         pending = pending[:max_trials]
     if not pending:
-        return 0, skipped
+        return 0, skipped, 0
     out.mkdir(parents=True, exist_ok=True)
-    _ray.run(pending, out, total=len(trials), skipped=skipped, options=options)
-    return len(pending), skipped
+    in_lanes = _ray.run(pending, out, total=len(trials), skipped=skipped, options=options)
+    return len(pending), skipped, in_lanes
 
 
 def _column(rows: list[dict[str, str]], key: str) -> list[Any]:

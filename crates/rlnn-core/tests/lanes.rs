@@ -315,3 +315,102 @@ fn lane_groups_start_before_the_runs_alone() {
         "a lane group waited for a run alone to finish"
     );
 }
+
+/// Each report's epoch, and its place among the group's reports of the epoch and their count.
+type Seen = Vec<(usize, Option<(usize, usize)>)>;
+
+/// Records where each epoch report of a group falls among the group's reports.
+struct Places<'a>(&'a std::cell::RefCell<Seen>);
+
+impl Observer for Places<'_> {
+    fn epoch_done(&mut self, report: &EpochReport<'_>) -> ControlFlow<()> {
+        let slot = report.lane.map(|s| (s.index, s.count));
+        self.0.borrow_mut().push((report.metrics.epoch, slot));
+        ControlFlow::Continue(())
+    }
+}
+
+#[test]
+fn each_lane_report_says_its_place_among_the_epochs_reports() {
+    let seen = std::cell::RefCell::new(Vec::new());
+    let mut observers: Vec<Places<'_>> = (0..3).map(|_| Places(&seen)).collect();
+    let runs = observers
+        .iter_mut()
+        .enumerate()
+        .map(|(seed, observer)| LaneRun {
+            trainer: start_run(
+                &config(seed as u64, Learner::Defaults),
+                &RunOptions::default(),
+            )
+            .unwrap(),
+            dir: None,
+            observer: observer as &mut dyn Observer,
+        })
+        .collect();
+    for result in drive_lanes(runs).unwrap() {
+        result.unwrap();
+    }
+    let expected: Vec<_> = (1..=4)
+        .flat_map(|epoch| (0..3).map(move |k| (epoch, Some((k, 3)))))
+        .collect();
+    assert_eq!(*seen.borrow(), expected);
+    assert!(
+        rlnn_core::experiment::LaneSlot { index: 2, count: 3 }.is_last()
+            && !rlnn_core::experiment::LaneSlot { index: 1, count: 3 }.is_last()
+    );
+    // A run alone is in no group.
+    seen.borrow_mut().clear();
+    train(
+        &config(0, Learner::Defaults),
+        &RunOptions::default(),
+        &mut Places(&seen),
+    )
+    .unwrap();
+    assert_eq!(
+        *seen.borrow(),
+        (1..=4).map(|e| (e, None)).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn lane_groups_split_each_config_over_the_workers_and_leave_the_rest_alone() {
+    let spec = rlnn_core::experiment::SweepSpec::from_toml_str(
+        "seeds = [0, 1, 2, 3, 4]\nalgos = [\"rlnn\", \"tabular\"]\n[params]\n\"rlnn.network.hidden\" = [8, 16]\n",
+        "spec",
+        None,
+    )
+    .unwrap();
+    let trials = spec.expand().unwrap();
+    let pending: Vec<&Trial> = trials.iter().collect();
+    let groups = rlnn_core::experiment::lane_groups(&pending, 4, 2);
+    let described: Vec<Vec<(&str, usize, u64)>> = groups
+        .iter()
+        .map(|g| {
+            g.iter()
+                .map(|&i| {
+                    let c = &trials[i].config;
+                    (c.algo.name(), c.rlnn.network.hidden, c.seed)
+                })
+                .collect()
+        })
+        .collect();
+    // Five seeds of a config on two workers: groups of three and two (at most the cap of 4).
+    let rlnn = |hidden, seeds: &[u64]| seeds.iter().map(|&s| ("rlnn", hidden, s)).collect();
+    let expected_groups: Vec<Vec<_>> = vec![
+        rlnn(8, &[0, 1, 2]),
+        rlnn(8, &[3, 4]),
+        rlnn(16, &[0, 1, 2]),
+        rlnn(16, &[3, 4]),
+    ];
+    assert_eq!(described[..4], expected_groups[..]);
+    // The tabular trials after them, each alone, in the sweep's order.
+    let alone: Vec<usize> = groups[4..].iter().map(|g| g[0]).collect();
+    assert!(groups[4..].iter().all(|g| g.len() == 1));
+    let tabular: Vec<usize> = (0..trials.len())
+        .filter(|&i| trials[i].config.algo.name() == "tabular")
+        .collect();
+    assert_eq!(alone, tabular);
+    // A cap of 1: every trial alone, in order.
+    let one = rlnn_core::experiment::lane_groups(&pending, 1, 2);
+    assert_eq!(one, (0..trials.len()).map(|i| vec![i]).collect::<Vec<_>>());
+}

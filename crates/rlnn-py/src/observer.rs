@@ -108,6 +108,10 @@ impl PyObserver {
                     let d = row_dict(py, report.metrics)?;
                     d.set_item("epochs", report.epochs)?;
                     d.set_item("wall_seconds", report.wall_seconds)?;
+                    if let Some(slot) = report.lane {
+                        d.set_item("lane", slot.index)?;
+                        d.set_item("lanes", slot.count)?;
+                    }
                     tag(&d)?;
                     let answer = cb.call1(py, (d,))?;
                     let answer = answer.bind(py);

@@ -45,7 +45,7 @@ pub use run::{
     LaneRun, RunOptions, RunOutput, Summary, WindowMeans, drive_lanes, files, reopen_run, resume,
     start_run, train,
 };
-pub use runner::{EpochReport, Observer, RobotsState, Silent, Trainer, TrainerState};
+pub use runner::{EpochReport, LaneSlot, Observer, RobotsState, Silent, Trainer, TrainerState};
 pub use seeding::{
     AGENT_STREAM, ENV_STREAM, MAP_STREAM, ROBOT_AGENT_STREAM_BASE, random_map_of_epoch,
     robot_agent_seed, stream_seed,
@@ -53,8 +53,8 @@ pub use seeding::{
 pub use sweep::{
     Axis, BackendOption, MAX_TRIALS, OptionKind, SWEEP_OPTIONS, SilentSweep, SweepObserver,
     SweepOptions, SweepReport, SweepSpec, TABLE_METRICS, Trial, TrialRun, TrialStatus,
-    finished_status, mark_trial, run_sweep, run_trial, run_trials, spec_keys, sweep_files,
-    sweep_table, trial_events_dir, write_sweep_table,
+    finished_status, lane_groups, mark_trial, run_sweep, run_trial, run_trials, spec_keys,
+    sweep_files, sweep_table, trial_events_dir, write_sweep_table,
 };
 pub use tensorboard::{EventWriter, TensorBoard};
 pub use trajectory::{

@@ -17,7 +17,7 @@ use super::metrics::{
     timing_csv,
 };
 use super::model::model_bytes;
-use super::runner::{EpochReport, Observer, Trainer, TrainerState};
+use super::runner::{EpochReport, LaneSlot, Observer, Trainer, TrainerState};
 use super::trajectory::{Trajectory, trajectories_csv};
 use crate::world::Map;
 use crate::{Error, Result};
@@ -413,6 +413,8 @@ pub fn drive_lanes(runs: Vec<LaneRun<'_>>) -> Result<Vec<Result<RunOutput>>> {
     let mut writes = BackgroundWrites::default();
     while !trainers.is_empty() && !trainers[0].is_done() {
         let outcomes = super::lanes::run_lane_epoch(&mut trainers)?;
+        let reporting = outcomes.iter().filter(|o| o.is_ok()).count();
+        let mut reported = 0;
         let mut stop = false;
         let mut keep = Vec::with_capacity(trainers.len());
         for ((outcome, trainer), (index, dir, observer)) in
@@ -424,7 +426,12 @@ pub fn drive_lanes(runs: Vec<LaneRun<'_>>) -> Result<Vec<Result<RunOutput>>> {
                         metrics: &metrics,
                         epochs: trainer.config().epochs,
                         wall_seconds,
+                        lane: Some(LaneSlot {
+                            index: reported,
+                            count: reporting,
+                        }),
                     });
+                    reported += 1;
                     stop |= flow.is_break();
                     keep.push(true);
                 }

@@ -36,6 +36,27 @@ pub struct EpochReport<'a> {
     pub epochs: usize,
     /// Seconds this epoch took.
     pub wall_seconds: f64,
+    /// In a lane group ([`super::drive_lanes`]): where this run's report falls among the
+    /// group's reports of this epoch, so a watcher of the whole group knows when it has them
+    /// all. None for a run alone.
+    pub lane: Option<LaneSlot>,
+}
+
+/// Where a lane's epoch report falls among its group's reports of that epoch (the lanes still
+/// running, in order: a lane that diverged reports no more).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LaneSlot {
+    /// This report's place, from 0.
+    pub index: usize,
+    /// How many lanes report this epoch.
+    pub count: usize,
+}
+
+impl LaneSlot {
+    /// The group's last report of the epoch: after it the group trains the next one.
+    pub fn is_last(&self) -> bool {
+        self.index + 1 == self.count
+    }
 }
 
 /// Receives progress; returning `Break` stops the run at this epoch boundary.
@@ -559,6 +580,7 @@ impl Trainer {
                 metrics,
                 epochs,
                 wall_seconds,
+                lane: None,
             });
             on_epoch(self)?;
             if flow.is_break() && !self.is_done() {

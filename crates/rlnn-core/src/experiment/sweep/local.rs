@@ -78,39 +78,64 @@ enum Work<'a> {
     Lanes(Vec<(&'a Trial, ValidConfig)>),
 }
 
-/// The pending trials as work for `threads` threads: those that can share a lane group
-/// (RLNN on SGD, one config but the seed) in groups of at most the cap, split so that every
-/// thread gets one; the groups first, as the longest work.
-fn plan<'a>(pending: &[&'a Trial], options: &SweepOptions, threads: usize) -> Vec<Work<'a>> {
-    let cap = options.lanes.max(1);
+/// The pending trials in lane groups for `threads` workers, by their index in `pending`: those
+/// that can share a group (RLNN on SGD, one config but the seed, [`fits_lanes`]) in groups of at
+/// most `cap`, split so that every worker gets one; then every other trial alone (a config the
+/// core refuses fails alone, with its own message). Each group keeps its trials' validated
+/// configs.
+fn grouped(
+    pending: &[&Trial],
+    cap: usize,
+    threads: usize,
+) -> (Vec<Vec<(usize, ValidConfig)>>, Vec<usize>) {
     let mut alone = Vec::new();
-    let mut keyed: Vec<(String, Vec<(&'a Trial, ValidConfig)>)> = Vec::new();
-    for &trial in pending {
+    let mut keyed: Vec<(String, Vec<(usize, ValidConfig)>)> = Vec::new();
+    for (i, &trial) in pending.iter().enumerate() {
         match ValidConfig::new(trial.config.clone()) {
             Ok(config) if cap > 1 && fits_lanes(&config) => {
                 let key = lane_key(&config);
                 match keyed.iter_mut().find(|(k, _)| *k == key) {
-                    Some((_, trials)) => trials.push((trial, config)),
-                    None => keyed.push((key, vec![(trial, config)])),
+                    Some((_, trials)) => trials.push((i, config)),
+                    None => keyed.push((key, vec![(i, config)])),
                 }
             }
-            // Refused configs fail alone, with their own message.
-            _ => alone.push(Work::Alone(trial)),
+            _ => alone.push(i),
         }
     }
-    let mut work = Vec::new();
+    let mut groups = Vec::new();
     for (_, trials) in keyed {
         let size = cap.min(trials.len().div_ceil(threads.max(1)));
         let mut trials = trials.into_iter().peekable();
         while trials.peek().is_some() {
-            let group: Vec<_> = trials.by_ref().take(size).collect();
-            work.push(match <[_; 1]>::try_from(group) {
-                Ok([(one, _)]) => Work::Alone(one),
-                Err(many) => Work::Lanes(many),
-            });
+            groups.push(trials.by_ref().take(size).collect());
         }
     }
-    work.extend(alone);
+    (groups, alone)
+}
+
+/// How a sweep backend splits `pending` trials for `threads` workers when a lane group may hold
+/// up to `cap` of them: groups of indices into `pending`, the lane groups first (the longest
+/// work), then every trial that trains alone as a group of one. The local backend's plan; the
+/// Ray backend runs each group as one Tune trial.
+pub fn lane_groups(pending: &[&Trial], cap: usize, threads: usize) -> Vec<Vec<usize>> {
+    let (groups, alone) = grouped(pending, cap, threads);
+    let groups = groups
+        .into_iter()
+        .map(|group| group.into_iter().map(|(i, _)| i).collect());
+    groups.chain(alone.into_iter().map(|i| vec![i])).collect()
+}
+
+/// The pending trials as work for `threads` threads ([`lane_groups`]).
+fn plan<'a>(pending: &[&'a Trial], options: &SweepOptions, threads: usize) -> Vec<Work<'a>> {
+    let (groups, alone) = grouped(pending, options.lanes.max(1), threads);
+    let mut work: Vec<Work<'a>> = groups
+        .into_iter()
+        .map(|group| match <[_; 1]>::try_from(group) {
+            Ok([(one, _)]) => Work::Alone(pending[one]),
+            Err(many) => Work::Lanes(many.into_iter().map(|(i, c)| (pending[i], c)).collect()),
+        })
+        .collect();
+    work.extend(alone.into_iter().map(|i| Work::Alone(pending[i])));
     work
 }
 

@@ -26,7 +26,8 @@ mod trial;
 pub use axis::Axis;
 pub use expand::Trial;
 pub use local::{
-    SilentSweep, SweepObserver, SweepOptions, SweepReport, run_sweep, run_trials, trial_events_dir,
+    SilentSweep, SweepObserver, SweepOptions, SweepReport, lane_groups, run_sweep, run_trials,
+    trial_events_dir,
 };
 pub use options::{BackendOption, OptionKind, SWEEP_OPTIONS};
 pub use spec::{MAX_TRIALS, SweepSpec, spec_keys};
