@@ -101,7 +101,7 @@ def test_a_sweep_runs_across_the_nodes_and_equals_the_local_backend(
     nodes = {p.name for p in (cluster.scratch / "rlnn-ray").iterdir()}
     assert nodes == {w.node_id for w in cluster.workers}
     assert cluster.trial_folders() == {}, "each node drops a trial's folder once Tune has it"
-    assert list(storage.glob("*/*/checkpoint_*/trial/summary.json")), "no checkpoint in the storage"
+    assert list(storage.glob("*/*/checkpoint_*/trials/*/summary.json")), "no checkpoint in the storage"
     assert not (tmp_path / "out" / "_tune").exists()
 
 
