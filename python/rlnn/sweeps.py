@@ -290,8 +290,7 @@ def compare(
             holding a run of another config raises ``ArgumentError`` before any training.
         workers: Runs trained at once; default one per core.
         lanes: The most RLNN runs of one lane group: runs on SGD that share the config train in
-            lockstep, each bit-identical to the run alone; 1 trains every run alone; default
-            32.
+            lockstep, each bit-identical to the run alone; 1 trains every run alone; default 1.
         progress: True prints a line per run that finishes, False nothing; a callable is
             called after every epoch of every run (from the engine's threads, one call at a
             time) with that epoch's metrics, ``epochs``, ``wall_seconds``, ``trial`` (the run's
