@@ -209,6 +209,26 @@ def test_the_cli_hands_the_ray_backend_to_python_which_joins_a_running_cluster(
     assert_same_trials(out, local_reference)
 
 
+def test_the_cli_hands_lanes_to_the_ray_backend_and_names_each_group_as_it_ends(
+    tmp_path: Path, ray_instance: None, local_reference: rlnn.SweepResult
+) -> None:
+    spec = tmp_path / "s.toml"
+    spec.write_text(TINY_TOML)
+    out = tmp_path / "out"
+    env = {**os.environ, "RLNN_PYTHON": sys.executable}
+    address = ray.get_runtime_context().gcs_address
+    args = ["sweep", str(spec), "--out", str(out), "--backend", "ray", "--address", address, "--lanes", "2", "--workers", "1"]
+    proc = subprocess.run([str(cli_binary()), *args], capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    names = [t["name"] for t in rlnn.expand_sweep(TINY)]
+    lines = [line for line in proc.stderr.splitlines() if line.startswith("[")]
+    assert lines == [
+        f"[2/4] {names[0]}, {names[1]} (a lane group) ended at epoch 3",
+        f"[4/4] {names[2]}, {names[3]} (a lane group) ended at epoch 3",
+    ], proc.stderr[-3000:]
+    assert_same_trials(out, local_reference)
+
+
 class StopOddTrialsAtEpoch2(tune.schedulers.FIFOScheduler):  # type: ignore[misc]
     """A scheduler that stops trials 1 and 3 after their second epoch: Tune's stop path, made
     deterministic."""

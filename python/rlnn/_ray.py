@@ -336,12 +336,20 @@ class TrialLines(tune.Callback):  # type: ignore[misc, unused-ignore]
         self.units = units
         self.total = total
         self.done = skipped
+        # Each Tune trial's last reported epoch: a lane group's last result (its core's end)
+        # reports none.
+        self.epochs: dict[int, int] = {}
+
+    def on_trial_result(self, iteration: int, trials: list[Any], trial: Any, result: dict[str, Any], **info: Any) -> None:
+        if "epoch" in result:
+            self.epochs[trial.config["index"]] = result["epoch"]
 
     def on_trial_complete(self, iteration: int, trials: list[Any], trial: Any, **info: Any) -> None:
-        unit = self.units[trial.config["index"]]
+        index = trial.config["index"]
+        unit = self.units[index]
         self.done += len(unit)
         names = ", ".join(self.trials[i]["name"] for i in unit)
-        epoch = (trial.last_result or {}).get("epoch", "?")
+        epoch = self.epochs.get(index, "?")
         what = f"{names} (a lane group)" if len(unit) > 1 else names
         sys.stderr.write(f"[{self.done}/{self.total}] {what} ended at epoch {epoch}\n")
         sys.stderr.flush()
