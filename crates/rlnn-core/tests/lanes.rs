@@ -354,10 +354,6 @@ fn each_lane_report_says_its_place_among_the_epochs_reports() {
         .flat_map(|epoch| (0..3).map(move |k| (epoch, Some((k, 3)))))
         .collect();
     assert_eq!(*seen.borrow(), expected);
-    assert!(
-        rlnn_core::experiment::LaneSlot { index: 2, count: 3 }.is_last()
-            && !rlnn_core::experiment::LaneSlot { index: 1, count: 3 }.is_last()
-    );
     // A run alone is in no group.
     seen.borrow_mut().clear();
     train(

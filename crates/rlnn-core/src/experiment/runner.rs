@@ -52,13 +52,6 @@ pub struct LaneSlot {
     pub count: usize,
 }
 
-impl LaneSlot {
-    /// The group's last report of the epoch: after it the group trains the next one.
-    pub fn is_last(&self) -> bool {
-        self.index + 1 == self.count
-    }
-}
-
 /// Receives progress; returning `Break` stops the run at this epoch boundary.
 pub trait Observer {
     /// Called after every epoch.
