@@ -94,6 +94,12 @@ def _unpack_folder(data: bytes, folder: Path) -> None:
         tar.extractall(folder, filter="data")
 
 
+def _ends_epoch(metrics: dict[str, Any]) -> bool:
+    """Whether an epoch report is its run's last of the epoch: a run alone's, or a lane group's
+    last lane's (the core says each lane report's place, ``lane`` of ``lanes``)."""
+    return bool(metrics.get("lane", 0) + 1 >= metrics.get("lanes", 1))
+
+
 class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
     """One Tune trial: one sweep trial, or one lane group of them (``lanes``) trained in
     lockstep; ``step`` is one epoch of the core's run (or several, with ``report_every``)."""
@@ -145,7 +151,7 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
             self.results.put(("epoch", metrics))
             # A lane group reports each lane's epoch in turn: wait for the answer after its
             # last one, at the group's epoch boundary.
-            if metrics.get("lane", 0) + 1 < metrics.get("lanes", 1):
+            if not _ends_epoch(metrics):
                 return True
             if not self.answers.get():
                 raise _Interrupt
@@ -188,7 +194,7 @@ class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
             if kind == "end":  # finished (or diverged) without another epoch to report
                 return {"done": True, "trial": self.label}
             lanes.append(value)
-            if value.get("lane", 0) + 1 < value.get("lanes", 1):
+            if not _ends_epoch(value):
                 continue  # the group's epoch goes on with its next lane
             self.since_saved += 1
             if value["epoch"] % self.every == 0 or value["epoch"] >= value["epochs"]:
