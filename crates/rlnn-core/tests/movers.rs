@@ -440,10 +440,10 @@ fn every_kind_of_mover_is_seen_and_touched_where_its_leg_puts_it() {
     );
 }
 
-fn mover_config(map: &Map) -> ValidConfig {
+fn mover_config(map: &Map, name: &str) -> ValidConfig {
     let dir = std::env::temp_dir().join(format!("rlnn-movers-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("movers.toml");
+    let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, map.to_toml_string()).unwrap();
     ValidConfig::new(ExperimentConfig {
         map: path.display().to_string(),
@@ -457,15 +457,17 @@ fn mover_config(map: &Map) -> ValidConfig {
 
 #[test]
 fn a_run_among_movers_resumed_from_its_state_ends_as_one_never_stopped() {
+    let circle = "[[obstacles]]\nshape = \"circle\"\ncenter = [3.0, 3.0]\nradius = 0.3\n";
+    let square = "[[obstacles]]\nshape = \"box\"\ncenter = [4.5, 2.0]\nhalf_extents = [0.3, 0.3]\n";
     let map = room(
         [1.0, 1.0],
-        "[[obstacles]]\nshape = \"circle\"\ncenter = [3.0, 3.0]\nradius = 0.3\n\
-         [obstacles.motion]\nkind = \"random_walk\"\nspeed = 0.5\n\
-         [[obstacles]]\nshape = \"box\"\ncenter = [4.5, 2.0]\nhalf_extents = [0.3, 0.3]\n\
-         [obstacles.motion]\nkind = \"waypoints\"\npoints = [[4.5, 2.0], [4.5, 5.0]]\nspeed = 0.4\nmode = \"pingpong\"\n",
+        &format!(
+            "{circle}[obstacles.motion]\nkind = \"random_walk\"\nspeed = 0.5\n\
+             {square}[obstacles.motion]\nkind = \"waypoints\"\npoints = [[4.5, 2.0], [4.5, 5.0]]\nspeed = 0.4\nmode = \"pingpong\"\n"
+        ),
     )
     .unwrap();
-    let config = mover_config(&map);
+    let config = mover_config(&map, "movers");
     let map = config.load_map().unwrap();
     let mut fresh = Trainer::new(&config, &map).unwrap();
     for _ in 0..3 {
@@ -484,16 +486,24 @@ fn a_run_among_movers_resumed_from_its_state_ends_as_one_never_stopped() {
         model_bytes(&fresh.state().learner)
     );
     assert_eq!(resumed.snapshot().movers, fresh.snapshot().movers);
-    // The movers did something to the run: the same run on the frozen map differs.
+    // The movers did something to the run: the same run on the frozen map (the same obstacles
+    // where they start, without motion) differs in every epoch.
+    let frozen = room([1.0, 1.0], &format!("{circle}{square}")).unwrap();
+    let frozen_config = mover_config(&frozen, "frozen");
+    let mut still = Trainer::new(&frozen_config, &frozen_config.load_map().unwrap()).unwrap();
+    for _ in 0..3 {
+        still.run_epoch().unwrap();
+    }
     assert!(
-        fresh
-            .state()
-            .metrics
-            .iter()
-            .map(|m| m.collisions)
-            .sum::<u32>()
-            > 0
+        still.snapshot().movers.is_none(),
+        "the frozen map has no movers"
     );
+    let (moving, frozen) = (&fresh.state().metrics, &still.state().metrics);
+    assert_eq!(moving.len(), 3);
+    assert_eq!(frozen.len(), 3);
+    for (m, f) in moving.iter().zip(frozen) {
+        assert_ne!(m, f, "epoch {}: movers or not, the same row", m.epoch);
+    }
 }
 
 fn refusal(obstacle: &str) -> String {

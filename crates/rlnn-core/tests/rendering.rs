@@ -14,6 +14,7 @@ const ORANGE: [u8; 3] = [0xff, 0x7f, 0x0e];
 const RED: [u8; 3] = [0xd6, 0x26, 0x29];
 const WALL: [u8; 3] = [0x55; 3];
 const WHITE: [u8; 3] = [0xff; 3];
+const MOVER: [u8; 3] = [0x4c, 0x78, 0xa8];
 
 /// A renderer of the empty map with two sensors: straight ahead and 90 degrees left.
 fn empty_room() -> FrameRenderer {
@@ -137,16 +138,47 @@ fn the_same_inputs_give_the_same_bytes_and_a_frame_keeps_nothing_of_the_last() {
 
 #[test]
 fn moving_obstacles_are_drawn_where_their_offsets_put_them() {
-    let map = Map::builtin("warehouse").unwrap();
-    let mut renderer = FrameRenderer::new(&map, 0.25, &[0.0], 0.8, 480).unwrap();
-    let movers = renderer.mover_origins().len();
-    assert!(movers > 0);
+    // The empty room (so the pixel arithmetic above holds) with one 0.4 m square mover.
+    let map = Map::from_toml_str(
+        "name = \"one-mover\"\n[arena]\nwidth = 5.0\nheight = 5.0\n[start]\nx = 2.5\ny = 4.0\n\
+         [[obstacles]]\nshape = \"box\"\ncenter = [1.505, 2.505]\nhalf_extents = [0.2, 0.2]\n\
+         [obstacles.motion]\nkind = \"waypoints\"\npoints = [[1.505, 2.505], [3.505, 2.505]]\nspeed = 0.5\n",
+        "one-mover",
+    )
+    .unwrap();
+    let mut renderer = FrameRenderer::new(&map, 0.25, &[0.0], 0.8, 520).unwrap();
+    assert_eq!(renderer.mover_origins(), &[[1.505, 2.505]]);
+    let (home, away) = ((1.505, 2.505), (3.505, 3.005));
     renderer.draw(&[], &[]).unwrap();
-    let home = renderer.rgb();
-    renderer.draw(&[], &vec![[0.5, 0.0]; movers]).unwrap();
-    assert_ne!(renderer.rgb(), home);
-    renderer.draw(&[], &vec![[0.0, 0.0]; movers]).unwrap();
-    assert_eq!(renderer.rgb(), home);
+    let at_home = renderer.rgb();
+    assert_eq!(pixel(&renderer, &at_home, home.0, home.1), MOVER);
+    assert_eq!(pixel(&renderer, &at_home, away.0, away.1), WHITE);
+    // Moved by (2, 0.5): drawn there, to its edges, and gone from home.
+    renderer.draw(&[], &[[2.0, 0.5]]).unwrap();
+    let moved = renderer.rgb();
+    assert_eq!(pixel(&renderer, &moved, home.0, home.1), WHITE);
+    for (dx, dy) in [
+        (0.0, 0.0),
+        (0.15, 0.0),
+        (-0.15, 0.0),
+        (0.0, 0.15),
+        (0.0, -0.15),
+    ] {
+        assert_eq!(
+            pixel(&renderer, &moved, away.0 + dx, away.1 + dy),
+            MOVER,
+            "inside, {dx} {dy} from its centre"
+        );
+    }
+    for (dx, dy) in [(0.25, 0.0), (-0.25, 0.0), (0.0, 0.25), (0.0, -0.25)] {
+        assert_eq!(
+            pixel(&renderer, &moved, away.0 + dx, away.1 + dy),
+            WHITE,
+            "outside, {dx} {dy} from its centre"
+        );
+    }
+    renderer.draw(&[], &[[0.0, 0.0]]).unwrap();
+    assert_eq!(renderer.rgb(), at_home);
 }
 
 #[test]
