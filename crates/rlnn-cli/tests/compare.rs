@@ -81,6 +81,40 @@ fn compare_writes_every_run_and_the_table_and_a_rerun_keeps_them() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// Per-run means of collisions and reward over the last 50 epochs (the summary's window) of
+/// `dir/metrics.csv`, summed in epoch order as the summary sums them.
+fn last_50_means(dir: &Path) -> (f64, f64) {
+    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (c, r) = (column("collisions"), column("reward"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let tail = &rows[rows.len().saturating_sub(50)..];
+    let mean = |i: usize| {
+        tail.iter()
+            .map(|row| row[i].parse::<f32>().unwrap() as f64)
+            .sum::<f64>()
+            / tail.len() as f64
+    };
+    (mean(c), mean(r))
+}
+
+/// `estimate [low, high]` as three numbers.
+fn interval(cell: &str) -> [f64; 3] {
+    let numbers: Vec<f64> = cell
+        .split(['[', ']', ','])
+        .filter_map(|n| n.trim().parse().ok())
+        .collect();
+    assert_eq!(numbers.len(), 3, "{cell}");
+    [numbers[0], numbers[1], numbers[2]]
+}
+
+/// `printed` is `value` to the summary's 3 decimals.
+fn shows(printed: f64, value: f64) -> bool {
+    (printed - value).abs() <= 0.0005 + 1e-9
+}
+
 #[test]
 fn compare_prints_and_writes_a_summary_with_intervals() {
     let out = tempdir("summary");
@@ -89,30 +123,82 @@ fn compare_prints_and_writes_a_summary_with_intervals() {
     let printed = String::from_utf8_lossy(&run.stdout).into_owned();
     let written = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert_eq!(printed, written);
-    let rows: Vec<&str> = written
-        .lines()
-        .filter(|l| l.starts_with("| rlnn") || l.starts_with("| tabular"))
-        .collect();
-    assert_eq!(rows.len(), 2, "{written}");
-    for row in rows {
-        // learner, runs, clean, then four "estimate [low, high]" cells.
+    let mut runs = Vec::new();
+    for algo in ["rlnn", "tabular"] {
+        let means: Vec<(f64, f64)> = (0..2)
+            .map(|seed| last_50_means(&out.join(format!("{algo}-seed{seed}"))))
+            .collect();
+        let row = written
+            .lines()
+            .find(|l| l.starts_with(&format!("| {algo} |")))
+            .unwrap_or_else(|| panic!("no {algo} row in {written}"));
+        // learner, runs, clean, then mean and IQM of collisions, mean and IQM of reward.
         let cells: Vec<&str> = row.trim_matches('|').split('|').map(str::trim).collect();
+        assert_eq!(cells.len(), 7, "{row}");
         assert_eq!(cells[1], "2", "{row}");
-        for cell in &cells[3..7] {
-            let numbers: Vec<f64> = cell
-                .split(['[', ']', ','])
-                .filter_map(|n| n.trim().parse().ok())
-                .collect();
-            assert_eq!(numbers.len(), 3, "{cell}");
+        let clean = means.iter().filter(|(c, _)| *c == 0.0).count();
+        assert_eq!(cells[2], format!("{clean}/2"), "{row}");
+        for (k, pick) in [(3, 0), (4, 0), (5, 1), (6, 1)] {
+            let values: Vec<f64> = means.iter().map(|m| [m.0, m.1][pick]).collect();
+            let [estimate, low, high] = interval(cells[k]);
+            // Of two runs, the mean and the interquartile mean are both their mean; a bootstrap
+            // interval of either lies between the two runs' values.
+            let mean = (values[0] + values[1]) / 2.0;
             assert!(
-                numbers[1] <= numbers[0] && numbers[0] <= numbers[2],
-                "{cell}"
+                shows(estimate, mean),
+                "{algo} cell {k}: {row}, runs {values:?}"
+            );
+            let (least, most) = (values[0].min(values[1]), values[0].max(values[1]));
+            assert!(
+                low <= estimate && estimate <= high,
+                "{algo} cell {k}: {row}"
+            );
+            assert!(
+                low >= least - 0.0005 && high <= most + 0.0005,
+                "{algo} cell {k}: {row}, runs {values:?}"
             );
         }
+        runs.push(means);
     }
+    // The probability of improvement: over the 4 pairs of an RLNN and a tabular run, the share
+    // the RLNN run wins, ties counting half.
+    let share = |better: fn(f64, f64) -> Option<bool>, pick: fn(&(f64, f64)) -> f64| {
+        let mut wins = 0.0;
+        for r in &runs[0] {
+            for t in &runs[1] {
+                wins += match better(pick(r), pick(t)) {
+                    Some(true) => 1.0,
+                    Some(false) => 0.0,
+                    None => 0.5,
+                };
+            }
+        }
+        wins / 4.0
+    };
+    let fewer = share(|a, b| (a != b).then_some(a < b), |m| m.0);
+    let more = share(|a, b| (a != b).then_some(a > b), |m| m.1);
+    let sentence = written
+        .lines()
+        .find(|l| l.starts_with("Probability that an RLNN run beats a tabular run"))
+        .unwrap_or_else(|| panic!("no probability of improvement in {written}"));
+    let after = |what: &str| {
+        interval(
+            sentence
+                .split(what)
+                .nth(1)
+                .unwrap()
+                .split(']')
+                .next()
+                .unwrap(),
+        )
+    };
     assert!(
-        written.contains("Probability that an RLNN run beats a tabular run"),
-        "{written}"
+        shows(after("fewer collisions ")[0], fewer),
+        "{sentence}: fewer collisions {fewer}"
+    );
+    assert!(
+        shows(after("more reward ")[0], more),
+        "{sentence}: more reward {more}"
     );
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -114,11 +114,19 @@ fn killed_runs_resume_bit_identically() {
         );
         assert_only_known_files(&dir);
         // Whatever the moment, the checkpoint there is whole.
-        let (_, state) = load_checkpoint(&checkpoint)
+        let (config, state) = load_checkpoint(&checkpoint)
             .unwrap_or_else(|e| panic!("kill point {i}: a torn checkpoint: {e}"));
         eprintln!(
             "kill point {i} (+{delay_ms} ms): checkpoint at epoch {}",
             state.epoch
+        );
+        // A kill after the last epoch's checkpoint would leave nothing to resume, and the
+        // comparison below would pass without a resume having been tested.
+        assert!(
+            state.epoch < config.epochs,
+            "kill point {i}: the kill landed after the run ended (checkpoint at epoch {} of {})",
+            state.epoch,
+            config.epochs
         );
         let out = resume(&dir);
         assert!(

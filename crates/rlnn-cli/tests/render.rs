@@ -67,6 +67,108 @@ fn render_writes_a_gif_of_the_model_driving_and_of_its_trajectory() {
     assert_eq!(&std::fs::read(&replay).unwrap()[..6], b"GIF89a");
 }
 
+/// Every frame of `gif`, composited as a viewer shows it (each frame after the first holds
+/// only the rectangle that changed), as RGB rows.
+fn decoded_frames(gif: &Path) -> (usize, Vec<Vec<u8>>) {
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options
+        .read_info(std::fs::File::open(gif).unwrap())
+        .unwrap();
+    let width = decoder.width() as usize;
+    let mut canvas = vec![0u8; width * decoder.height() as usize * 3];
+    let mut frames = Vec::new();
+    while let Some(frame) = decoder.read_next_frame().unwrap() {
+        let (left, top, w) = (
+            frame.left as usize,
+            frame.top as usize,
+            frame.width as usize,
+        );
+        for (i, p) in frame.buffer.chunks_exact(4).enumerate() {
+            if p[3] == 0 {
+                continue; // transparent: the frame before shows through
+            }
+            let at = ((top + i / w) * width + left + i % w) * 3;
+            canvas[at..at + 3].copy_from_slice(&p[..3]);
+        }
+        frames.push(canvas.clone());
+    }
+    (width, frames)
+}
+
+#[test]
+fn render_trajectory_draws_the_robot_at_each_recorded_position() {
+    let run = trained_run("replay");
+    let replay = run.join("replay.gif");
+    let steps = 30;
+    rlnn_ok(&[
+        "render",
+        "--model",
+        s(&run),
+        "--trajectory",
+        "--out",
+        s(&replay),
+        "--width",
+        "400",
+        "--every",
+        "1",
+        "--steps",
+        &steps.to_string(),
+    ]);
+    // What it replays: the last epoch's full trajectory (a run of 2 epochs records epoch 2
+    // whole), one frame a row.
+    let csv = std::fs::read_to_string(run.join("trajectories.csv")).unwrap();
+    let rows: Vec<[f32; 2]> = csv
+        .lines()
+        .filter(|l| l.starts_with("2,full,"))
+        .take(steps)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            [f[3].parse().unwrap(), f[4].parse().unwrap()]
+        })
+        .collect();
+    assert_eq!(rows.len(), steps);
+    let (width, frames) = decoded_frames(&replay);
+    assert_eq!(frames.len(), steps);
+
+    // World metres to pixels as the renderer maps them: the walls' band around the arena.
+    let map = rlnn_core::world::Map::builtin("paper").unwrap();
+    let t = map.arena.wall_thickness;
+    let scale = width as f32 / (map.arena.width + 2.0 * t);
+    let to_pixels = |[x, y]: [f32; 2]| ((x + t) * scale, (map.arena.height + t - y) * scale);
+    // The robot's body colour (render/style.rs: robot 0 is orange); no other part of a
+    // one-robot frame has it.
+    const BODY: [u8; 3] = [0xff, 0x7f, 0x0e];
+    let mut travelled: f32 = 0.0;
+    for (k, (rgb, row)) in frames.iter().zip(&rows).enumerate() {
+        let (mut n, mut sx, mut sy) = (0usize, 0f64, 0f64);
+        for (i, p) in rgb.chunks_exact(3).enumerate() {
+            if p == BODY {
+                n += 1;
+                // Pixel centres.
+                sx += (i % width) as f64 + 0.5;
+                sy += (i / width) as f64 + 0.5;
+            }
+        }
+        assert!(n > 100, "frame {k}: {n} body pixels");
+        let (cx, cy) = ((sx / n as f64) as f32, (sy / n as f64) as f32);
+        let (px, py) = to_pixels(*row);
+        // The heading line covers a strip of the body from its centre out, which pulls the
+        // centroid of the rest back by a third of a pixel.
+        assert!(
+            (cx - px).abs() <= 1.5 && (cy - py).abs() <= 1.5,
+            "frame {k}: the body's centre at pixel ({cx:.1}, {cy:.1}), row {k} of the trajectory at ({px:.1}, {py:.1})"
+        );
+        let (x0, y0) = to_pixels(rows[0]);
+        travelled = travelled.max((px - x0).hypot(py - y0));
+    }
+    // A replay of one pose, repeated, would not be told apart from one that follows the rows.
+    assert!(
+        travelled > 5.0,
+        "the robot moved {travelled} pixels in {steps} steps"
+    );
+}
+
 #[test]
 fn render_refuses_what_it_cannot_draw_in_one_line() {
     let run = trained_run("bad");
