@@ -124,8 +124,7 @@ def lean_rate(env: LeanEnv, steps: int, actions: np.ndarray) -> float:
     return steps / (time.perf_counter() - started)
 
 
-def rlnn_rate(map_path: Path, config_path: Path, steps: int) -> float:
-    binary = ROOT / "target" / "release" / "rlnn"
+def rlnn_rate(binary: Path, map_path: Path, config_path: Path, steps: int) -> float:
     out = subprocess.run(
         [str(binary), "bench", "env", "--json", "--steps", str(steps), "--config", str(config_path), "--map", str(map_path)],
         check=True, capture_output=True, text=True,
@@ -138,6 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=50_000, help="steps of the lean env (rlnn takes 100x as many)")
     ap.add_argument("--repeats", type=int, default=3, help="timed repeats of each; the best is kept")
     ap.add_argument("--out", type=Path, default=None, help="a markdown file whose bench:lean section to rewrite")
+    ap.add_argument("--rlnn", type=Path, default=ROOT / "target" / "release" / "rlnn", help="the rlnn binary to measure")
     a = ap.parse_args(argv)
     m = rlnn.load_map("paper")
     discs = bounding_discs(m.obstacles)
@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
         config_path.write_text("[env.sensors]\nbeam_rays = 1\n")
         worst, collisions, disagree = agreement(map_path, env)
         lean = max(lean_rate(env, a.steps, actions) for _ in range(a.repeats))
-        ours = max(rlnn_rate(map_path, config_path, 100 * a.steps) for _ in range(a.repeats))
+        ours = max(rlnn_rate(a.rlnn, map_path, config_path, 100 * a.steps) for _ in range(a.repeats))
     ratio = ours / lean
     when = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     text = (

@@ -58,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="every bench, tiny (CI smoke; no timing asserted)")
     ap.add_argument("--out", default=str(ROOT / "docs" / "BENCHMARKS.md"), help="markdown file to update")
     ap.add_argument("--no-build", action="store_true", help="use target/release/rlnn as it is")
+    ap.add_argument("--rlnn", type=Path, default=None, help="measure this rlnn binary as it is (the tests pass their build's)")
     ap.add_argument("--max-epochs", type=int, default=2000, help="largest run of the epochs curve")
     ap.add_argument("--curve-steps", type=int, default=30_000, help="env steps of the SB3 runs and learning curves")
     ap.add_argument("--no-criterion", action="store_true", help="skip the Rust criterion benches")
@@ -68,7 +69,9 @@ def main(argv: list[str] | None = None) -> int:
     out_md = Path(a.out)
     fig_dir = out_md.parent / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
-    build = "target/release/rlnn as found (--no-build)" if a.no_build else ensure_cli(q)
+    if a.rlnn is not None:
+        measure.RLNN_BIN = a.rlnn
+    build = f"{a.rlnn} as given (--rlnn)" if a.rlnn else "target/release/rlnn as found (--no-build)" if a.no_build else ensure_cli(q)
     rng = np.random.default_rng(0)
     N = 2_000 if q else 200_000
     actions = rng.integers(0, 5, size=N + 1)

@@ -1,4 +1,8 @@
-"""The benchmark suite still runs: `bench/run.py --quick` end to end, timing asserted nowhere."""
+"""The benchmark suite still runs: `bench/run.py --quick` end to end, timing asserted nowhere.
+
+The benches measure the `rlnn` CLI of this checkout, as the other tests find it (`cli_binary`:
+the build in the profile RLNN_CARGO_PROFILE names, `ci` under scripts/test.sh), passed with
+`--rlnn`, so that they run wherever the suite does."""
 
 from __future__ import annotations
 
@@ -6,18 +10,16 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
+from test_train import cli_binary
 
 ROOT = Path(__file__).resolve().parent.parent
-RLNN_BIN = ROOT / "target" / "release" / "rlnn"
 
 
-@pytest.mark.skipif(not RLNN_BIN.exists(), reason="needs target/release/rlnn (cargo build --release -p rlnn-cli)")
 def test_bench_quick_writes_the_table(tmp_path: Path) -> None:
     out = tmp_path / "BENCHMARKS.md"
-    # --no-build: the suite must not rebuild (or touch the network) from inside the tests.
+    # --rlnn: the suite's own build, not a release build made (or found stale) from inside the tests.
     r = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "run.py"), "--quick", "--no-build", "--out", str(out)],
+        [sys.executable, str(ROOT / "bench" / "run.py"), "--quick", "--rlnn", str(cli_binary()), "--out", str(out)],
         capture_output=True,
         text=True,
         timeout=120,
@@ -72,12 +74,11 @@ def test_learning_comparison_refuses_partial_epochs() -> None:
     assert "multiple of 1000" in r.stderr
 
 
-@pytest.mark.skipif(not RLNN_BIN.exists(), reason="needs target/release/rlnn (cargo build --release -p rlnn-cli)")
 def test_lean_numpy_env_agrees_with_rlnn_and_writes_its_section(tmp_path: Path) -> None:
     out = tmp_path / "BENCHMARKS.md"
     out.write_text("# Benchmarks\n\nkept as it was\n")
     r = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "lean_numpy_env.py"), "--steps", "200", "--repeats", "1", "--out", str(out)],
+        [sys.executable, str(ROOT / "bench" / "lean_numpy_env.py"), "--steps", "200", "--repeats", "1", "--rlnn", str(cli_binary()), "--out", str(out)],
         capture_output=True,
         text=True,
         timeout=120,
@@ -92,15 +93,18 @@ def test_lean_numpy_env_agrees_with_rlnn_and_writes_its_section(tmp_path: Path) 
     worst = float(text.split("differ by at most ")[1].split(" ")[0])
     assert worst < 1e-3
     # Run again: the section is replaced, not appended.
-    subprocess.run([sys.executable, str(ROOT / "bench" / "lean_numpy_env.py"), "--steps", "200", "--repeats", "1", "--out", str(out)], check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "lean_numpy_env.py"), "--steps", "200", "--repeats", "1", "--rlnn", str(cli_binary()), "--out", str(out)],
+        check=True,
+        capture_output=True,
+    )
     assert out.read_text().count("<!-- bench:lean:start -->") == 1
 
 
-@pytest.mark.skipif(not RLNN_BIN.exists(), reason="needs target/release/rlnn (cargo build --release -p rlnn-cli)")
 def test_grid_step_benchmark_quick() -> None:
     """bench/grid_step.py on small office grids: a row per size, each a valid map that steps."""
     r = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "grid_step.py"), "--sizes", "100", "300", "--steps", "2000", "--rlnn", str(RLNN_BIN)],
+        [sys.executable, str(ROOT / "bench" / "grid_step.py"), "--sizes", "100", "300", "--steps", "2000", "--rlnn", str(cli_binary())],
         capture_output=True,
         text=True,
         timeout=120,
@@ -110,11 +114,10 @@ def test_grid_step_benchmark_quick() -> None:
     assert len(rows) == 2 and "100 x 100" in rows[0] and "300 x 300" in rows[1], r.stdout
 
 
-@pytest.mark.skipif(not RLNN_BIN.exists(), reason="needs target/release/rlnn (cargo build --release -p rlnn-cli)")
 def test_mover_step_benchmark_quick() -> None:
     """bench/mover_step.py on small worlds: a row per mover count and one for the warehouse."""
     r = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "mover_step.py"), "--movers", "0", "12", "--steps", "2000", "--rlnn", str(RLNN_BIN)],
+        [sys.executable, str(ROOT / "bench" / "mover_step.py"), "--movers", "0", "12", "--steps", "2000", "--rlnn", str(cli_binary())],
         capture_output=True,
         text=True,
         timeout=120,

@@ -25,12 +25,34 @@ def test_a_grid_map_loads_and_the_robot_drives_into_its_walls(tmp_path: Path) ->
     m = rlnn.load_map(write_room(tmp_path))
     assert (m.width, m.height) == (pytest.approx(3.0), pytest.approx(2.0))
     assert {o["shape"] for o in m.obstacles} == {"box"}
+    # The wall boxes cover the grid's blocked cells (its one-cell border) and no free cell:
+    # each cell's centre is inside a box exactly when the cell is blocked, and the boxes'
+    # area is the blocked cells' area (no box overlaps another).
+    w, h, cell = 30, 20, 0.1
+    boxes = [(o["center"], o["half_extents"]) for o in m.obstacles]
+
+    def covered(x: float, y: float) -> int:
+        return sum(abs(x - c[0]) < e[0] and abs(y - c[1]) < e[1] for c, e in boxes)
+
+    blocked = 0
+    for row in range(h):
+        for col in range(w):
+            wall = row in (0, h - 1) or col in (0, w - 1)
+            blocked += wall
+            # Image row 0 is the top of the map.
+            x, y = (col + 0.5) * cell, (h - row - 0.5) * cell
+            assert covered(x, y) == int(wall), (row, col)
+    assert sum(4 * e[0] * e[1] for _, e in boxes) == pytest.approx(blocked * cell * cell)
+    # Driving ahead from (1.5, 1.0) facing +x, the body (radius 0.25) meets the grid's right
+    # wall, whose inner face is at x = 2.9, not the arena's edge at 3.0.
     env = rlnn.Env(map=m)
-    collided = False
+    hits = []
     for _ in range(100):
         *_, info = env.step(0)
-        collided = collided or info["collision_pose"] is not None
-    assert collided
+        if info["collision_pose"] is not None:
+            hits.append(info["collision_pose"])
+    assert hits
+    assert 2.9 - 0.25 - 0.06 <= hits[0][0] <= 2.9 - 0.25 + 1e-3, hits[0]
 
 
 @pytest.mark.parametrize(
