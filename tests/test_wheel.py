@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 import rlnn
@@ -100,8 +101,15 @@ def test_the_abi3_wheel_installs_without_rust_and_trains_as_the_checkout(tmp_pat
     assert Path(got["package"]).resolve().is_relative_to(site)
     assert Path(got["extension"]).name.endswith(".abi3.so")
 
-    # The same numbers as this checkout's build (determinism across builds of one source).
+    # The same numbers as this checkout's build (determinism across builds of one source): the
+    # same env steps, VecEnv step and training as SCRIPT, here.
+    one = rlnn.Env("paper", seed=5)
+    one.reset(seed=5)
+    assert got["env_reward"] == sum(float(one.step(a % 5)[1]) for a in range(20))
+    vec = rlnn.VecEnv(4, "paper", seed=5)
+    vec_obs = np.asarray(vec.step(np.array([0, 1, 2, 3]))[0])
+    assert vec_obs.shape == (4, 8)
+    assert got["vec_obs"] == vec_obs.tolist()
     run = rlnn.train(dict(TINY), progress=False)
     assert got["reward"] == [float(r) for r in run.metrics["reward"]]
     assert got["collisions"] == [int(c) for c in run.metrics["collisions"]]
-    assert len(got["vec_obs"]) == 4 and all(len(row) == 8 for row in got["vec_obs"])
