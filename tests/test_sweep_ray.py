@@ -36,9 +36,20 @@ def local_reference(tmp_path_factory: pytest.TempPathFactory) -> rlnn.SweepResul
     return rlnn.sweep(TINY, tmp_path_factory.mktemp("local"), plot=False, progress=False)
 
 
+#: What a trial's folder holds of its results: the learning curve, the network and the path.
+RUN_FILES = ("metrics.csv", "model.safetensors", "trajectories.csv")
+
+
+def run_files(out: Path, name: str) -> dict[str, bytes]:
+    return {f: (out / name / f).read_bytes() for f in RUN_FILES}
+
+
 def assert_same_trials(out: Path, reference: rlnn.SweepResult, spec: dict[str, Any] = TINY) -> None:
     for t in rlnn.expand_sweep(spec):
-        assert trial_files(out, t["name"]) == trial_files(reference.dir, t["name"]), t["name"]
+        ours, theirs = run_files(out, t["name"]), run_files(reference.dir, t["name"])
+        assert theirs["trajectories.csv"].count(b"\n") > 1, "the reference recorded no trajectory"
+        for f in RUN_FILES:
+            assert ours[f] == theirs[f], (t["name"], f)
     assert (out / "sweep.csv").read_bytes() == reference.table.read_bytes()
 
 
@@ -89,10 +100,6 @@ LANES: dict[str, Any] = {
     "seeds": [0, 1, 2, 3],
     "base": {"epochs": 3, "steps_per_epoch": 100, "checkpoint_every": 1},
 }
-
-
-def run_files(out: Path, name: str) -> tuple[bytes, bytes]:
-    return (out / name / "metrics.csv").read_bytes(), (out / name / "model.safetensors").read_bytes()
 
 
 @pytest.fixture(scope="module")

@@ -31,7 +31,6 @@ cluster_utils = pytest.importorskip("ray.cluster_utils")
 
 import rlnn  # noqa: E402
 
-from test_sweep import trial_files  # noqa: E402
 
 #: Two trials long enough (12 epochs of 4000 steps, a few seconds) for a node to die in the
 #: middle of one, with a Tune checkpoint every 3 epochs (the core's checkpoint_every).
@@ -85,7 +84,8 @@ def local_long(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def assert_same_as_local(out: Path, spec: dict[str, Any], reference: Path) -> None:
     for t in rlnn.expand_sweep(spec):
-        assert trial_files(out, t["name"]) == trial_files(reference, t["name"]), t["name"]
+        for f in ("metrics.csv", "model.safetensors", "trajectories.csv"):
+            assert (out / t["name"] / f).read_bytes() == (reference / t["name"] / f).read_bytes(), (t["name"], f)
     assert (out / "sweep.csv").read_bytes() == (reference / "sweep.csv").read_bytes()
 
 
