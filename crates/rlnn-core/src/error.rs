@@ -148,6 +148,32 @@ fn source_prefix(source_name: &Option<String>) -> String {
         .map_or_else(String::new, |s| format!("{s}: "))
 }
 
+/// What is wrong with one part of a map, before the map's name is known: the location
+/// (`start`, `obstacles[3] (circle)`, `motion.speed`, ...) and the message.
+#[derive(Debug)]
+pub(crate) struct MapFault {
+    pub(crate) location: String,
+    pub(crate) message: String,
+}
+
+impl MapFault {
+    pub(crate) fn new(location: impl Into<String>, message: impl Into<String>) -> MapFault {
+        MapFault {
+            location: location.into(),
+            message: message.into(),
+        }
+    }
+
+    /// The fault as the crate's error, in the map `source_name`.
+    pub(crate) fn in_map(self, source_name: &str) -> Error {
+        Error::InvalidMap {
+            source_name: source_name.to_string(),
+            location: self.location,
+            message: self.message,
+        }
+    }
+}
+
 /// `Result` with the crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 

@@ -6,7 +6,10 @@ use rapier2d::parry::query;
 use rapier2d::parry::shape::SharedShape;
 use serde::{Deserialize, Serialize};
 
-use super::{Arena, Map, Obstacle, Pose2, RapierPose, Vector};
+use super::arena::{Arena, MAX_ARENA_SIDE};
+use super::map::{DEFAULT_ROBOT_RADIUS, Map};
+use super::obstacle::Obstacle;
+use super::pose::{Pose2, RapierPose, Vector};
 use crate::{Error, Real, Result, refuse_if};
 
 /// Parameters of [`generate_map`].
@@ -39,7 +42,7 @@ impl Default for MapGenerator {
             min_size: 0.2,
             max_size: 0.6,
             min_gap: 0.7,
-            robot_radius: super::DEFAULT_ROBOT_RADIUS,
+            robot_radius: DEFAULT_ROBOT_RADIUS,
         }
     }
 }
@@ -73,7 +76,7 @@ pub fn generate_map(params: &MapGenerator, seed: u64) -> Result<Map> {
         "generator.min_gap",
         || format!("must be >= 0, got {}", g.min_gap),
     )?;
-    let side = super::map::MAX_ARENA_SIDE;
+    let side = MAX_ARENA_SIDE;
     refuse_if(g.width > side || g.height > side, "generator.width", || {
         format!(
             "the arena {} x {} m is larger than {side} m a side",

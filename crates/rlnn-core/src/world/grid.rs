@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::map::{MAX_ARENA_SIDE, Obstacle};
+use super::arena::MAX_ARENA_SIDE;
 use crate::{Error, Real, Result};
 
 /// The most cells along either side of a grid image (16384: a 268 M-cell grid is far past any
@@ -52,6 +52,15 @@ impl GridInfo {
     pub fn free_area(&self) -> Real {
         (self.free_cells as f64 * (self.resolution as f64).powi(2)) as Real
     }
+}
+
+/// An axis-aligned box of blocked cells, in metres in the map frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct WallBox {
+    /// Centre `[x, y]`.
+    pub center: [Real; 2],
+    /// Half width and half height.
+    pub half_extents: [Real; 2],
 }
 
 /// `map_server`'s YAML.
@@ -254,7 +263,7 @@ impl Grid {
 
     /// The blocked cells as axis-aligned boxes: runs of blocked cells along each row, a run
     /// merged with the same run of the rows below it. Every blocked cell is in exactly one box.
-    pub(crate) fn wall_boxes(&self) -> Vec<Obstacle> {
+    pub(crate) fn wall_boxes(&self) -> Vec<WallBox> {
         let (w, h) = (self.info.width as usize, self.info.height as usize);
         let r = self.info.resolution;
         // Open boxes, by first column: (first column, end column, first row).
@@ -264,11 +273,9 @@ impl Grid {
             // Rows row0..row_end from the top: y from (h - row_end) * r to (h - row0) * r.
             let (x0, x1) = (c0 as Real * r, c1 as Real * r);
             let (y0, y1) = ((h - row_end) as Real * r, (h - row0) as Real * r);
-            boxes.push(Obstacle::Box {
+            boxes.push(WallBox {
                 center: [(x0 + x1) * 0.5, (y0 + y1) * 0.5],
                 half_extents: [(x1 - x0) * 0.5, (y1 - y0) * 0.5],
-                angle: 0.0,
-                motion: None,
             });
         };
         let mut runs = Vec::new();

@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::Real;
+use crate::error::MapFault;
 
 /// The fastest a mover may go, in m/s: ten times the paper robot's top speed (0.5 m/s at the
 /// default wheel speeds), and half a metre per 0.1 s step, about where a step-wise contact test
@@ -83,20 +84,20 @@ impl Motion {
     }
 
     /// Check the values of the motion of an obstacle whose reference point is `at`, in an
-    /// arena of `width` x `height` metres. An error is the key (under `motion.`) and what is
-    /// wrong with it. Geometry against the rest of the map is the map's to check.
+    /// arena of `width` x `height` metres. An error's location is the key under `motion.`.
+    /// Geometry against the rest of the map is the map's to check.
     pub(crate) fn check(
         &self,
         at: [Real; 2],
         width: Real,
         height: Real,
-    ) -> std::result::Result<(), (String, String)> {
-        fn speed_ok(key: &str, speed: Real) -> std::result::Result<(), (String, String)> {
+    ) -> std::result::Result<(), MapFault> {
+        fn speed_ok(key: &str, speed: Real) -> std::result::Result<(), MapFault> {
             if speed.is_finite() && speed > 0.0 && speed <= MAX_MOVER_SPEED {
                 Ok(())
             } else {
-                Err((
-                    key.into(),
+                Err(MapFault::new(
+                    key,
                     format!(
                         "must be a speed above 0 and at most {MAX_MOVER_SPEED} m/s, got {speed}"
                     ),
@@ -107,17 +108,20 @@ impl Motion {
             Motion::Waypoints { points, speed, .. } => {
                 speed_ok("speed", *speed)?;
                 if points.len() < 2 {
-                    return Err((
-                        "points".into(),
+                    return Err(MapFault::new(
+                        "points",
                         format!("a path needs at least 2 waypoints, got {}", points.len()),
                     ));
                 }
                 for (j, p) in points.iter().enumerate() {
                     if !(p[0].is_finite() && p[1].is_finite()) {
-                        return Err((format!("points[{j}]"), format!("must be finite, got {p:?}")));
+                        return Err(MapFault::new(
+                            format!("points[{j}]"),
+                            format!("must be finite, got {p:?}"),
+                        ));
                     }
                     if p[0] < 0.0 || p[0] > width || p[1] < 0.0 || p[1] > height {
-                        return Err((
+                        return Err(MapFault::new(
                             format!("points[{j}]"),
                             format!(
                                 "({}, {}) is outside the {width} x {height} m arena",
@@ -128,8 +132,8 @@ impl Motion {
                 }
                 let p0 = points[0];
                 if (p0[0] - at[0]).hypot(p0[1] - at[1]) > START_TOLERANCE {
-                    return Err((
-                        "points[0]".into(),
+                    return Err(MapFault::new(
+                        "points[0]",
                         format!(
                             "a mover starts at its first waypoint, but ({}, {}) is not where the \
                              obstacle is: its reference point is ({}, {})",
@@ -138,29 +142,29 @@ impl Motion {
                     ));
                 }
                 if WaypointPath::new(points, PathMode::Pingpong).length == 0.0 {
-                    return Err((
-                        "points".into(),
-                        "the waypoints are all the same point: the path has no length".into(),
+                    return Err(MapFault::new(
+                        "points",
+                        "the waypoints are all the same point: the path has no length",
                     ));
                 }
             }
             Motion::Bounce { velocity } => {
                 if !(velocity[0].is_finite() && velocity[1].is_finite()) {
-                    return Err((
-                        "velocity".into(),
+                    return Err(MapFault::new(
+                        "velocity",
                         format!("must be finite, got {velocity:?}"),
                     ));
                 }
                 let speed = velocity[0].hypot(velocity[1]);
                 if speed == 0.0 {
-                    return Err((
-                        "velocity".into(),
-                        "must be nonzero: an obstacle that does not move needs no motion".into(),
+                    return Err(MapFault::new(
+                        "velocity",
+                        "must be nonzero: an obstacle that does not move needs no motion",
                     ));
                 }
                 if speed > MAX_MOVER_SPEED {
-                    return Err((
-                        "velocity".into(),
+                    return Err(MapFault::new(
+                        "velocity",
                         format!("its speed {speed} m/s is above the cap of {MAX_MOVER_SPEED} m/s"),
                     ));
                 }
@@ -168,8 +172,8 @@ impl Motion {
             Motion::RandomWalk { speed, turn_sd_deg } => {
                 speed_ok("speed", *speed)?;
                 if !(turn_sd_deg.is_finite() && *turn_sd_deg >= 0.0) {
-                    return Err((
-                        "turn_sd_deg".into(),
+                    return Err(MapFault::new(
+                        "turn_sd_deg",
                         format!("must be a finite number of degrees, 0 or more, got {turn_sd_deg}"),
                     ));
                 }

@@ -22,13 +22,15 @@ use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
 use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
+use rapier2d::parry::partitioning::Bvh;
 use rapier2d::parry::query::{self, ShapeCastOptions};
 use rapier2d::parry::shape::{Ball, Shape, SharedShape};
-use rapier2d::prelude::{QueryFilter, QueryPipeline};
+use rapier2d::prelude::QueryPipeline;
 use serde::{Deserialize, Serialize};
 
+use super::map::Map;
 use super::motion::{Motion, WaypointPath};
-use super::{Map, Pose2, RapierPose, Vector, World};
+use super::pose::{Pose2, RapierPose, Vector};
 use crate::Real;
 use crate::hash::stream_seed;
 
@@ -247,8 +249,8 @@ pub(super) struct Movers {
     /// Seconds since the last reset: the time every query places the movers at.
     pub(super) now: f64,
     /// Each mover's leg end (`f64::INFINITY`: a leg without end), and the soonest of them. A
-    /// step scans them for the ended ones: a compare or two a mover, where a heap's pop and
-    /// push cost about 150 instructions a leg.
+    /// step scans them for the ended ones, which costs less than a heap's pop and push a leg
+    /// (docs/BENCHMARKS.md).
     ends: Vec<f64>,
     soonest: f64,
     /// The movers given new legs by the last step.
@@ -288,32 +290,27 @@ impl Movers {
     }
 }
 
-impl World {
-    /// Number of moving obstacles.
-    pub fn mover_count(&self) -> usize {
-        self.movers.list.len()
-    }
-
+impl Movers {
     /// Each moving obstacle's index among the map's obstacles and its reference point now.
-    pub fn mover_positions(&self) -> impl Iterator<Item = (usize, [Real; 2])> + '_ {
-        let now = self.movers.now;
-        self.movers
-            .list
+    pub(super) fn positions(&self) -> impl Iterator<Item = (usize, [Real; 2])> + '_ {
+        let now = self.now;
+        self.list
             .iter()
             .map(move |m| (m.obstacle, m.position_at(now)))
     }
 
     /// Put every mover back where the map places it and restart the clock; `Some(seed)`
     /// reseeds the random walks (from the env's seed, mover `k` from stream `k` of the movers'
-    /// stream). Random walks draw a new heading.
-    pub fn reset_movers(&mut self, seed: Option<u64>) {
-        if self.movers.list.is_empty() {
+    /// stream). Random walks draw a new heading. `statics` are the walls and static obstacles
+    /// legs end at; `bvh` holds the movers' leaves.
+    pub(super) fn reset(&mut self, seed: Option<u64>, statics: &QueryPipeline<'_>, bvh: &mut Bvh) {
+        if self.list.is_empty() {
             return;
         }
         let base = seed.map(|seed| stream_seed(seed, MOVER_STREAM));
-        self.movers.ticks = 0;
-        self.movers.now = 0.0;
-        for (k, mover) in self.movers.list.iter_mut().enumerate() {
+        self.ticks = 0;
+        self.now = 0.0;
+        for (k, mover) in self.list.iter_mut().enumerate() {
             if let Some(base) = base {
                 mover.state.rng = Pcg64::seed_from_u64(stream_seed(base, k as u64));
             }
@@ -337,54 +334,53 @@ impl World {
             mover.state.next_velocity = velocity;
             mover.state.next_turn = TURN_SECONDS;
         }
-        self.start_legs(true, true);
+        self.start_legs(true, true, statics, bvh);
     }
 
     /// Advance the clock by `dt` seconds (one control step), giving a new leg to every mover
     /// whose leg has ended by then.
-    pub fn advance_movers(&mut self, dt: Real) {
-        if self.movers.list.is_empty() {
+    pub(super) fn advance(&mut self, dt: Real, statics: &QueryPipeline<'_>, bvh: &mut Bvh) {
+        if self.list.is_empty() {
             return;
         }
-        self.movers.ticks += 1;
+        self.ticks += 1;
         // The clock as the waypoint paths have always had it: steps times the step length.
-        self.movers.now = self.movers.ticks as f64 * dt as f64;
-        self.start_legs(false, false);
+        self.now = self.ticks as f64 * dt as f64;
+        self.start_legs(false, false, statics, bvh);
     }
 
     /// The movers' state, to save; `None` in a world without movers.
-    pub fn movers_state(&self) -> Option<MoversState> {
-        (!self.movers.list.is_empty()).then(|| MoversState {
-            ticks: self.movers.ticks,
-            seconds: self.movers.now,
-            movers: self.movers.list.iter().map(|m| m.state.clone()).collect(),
+    pub(super) fn state(&self) -> Option<MoversState> {
+        (!self.list.is_empty()).then(|| MoversState {
+            ticks: self.ticks,
+            seconds: self.now,
+            movers: self.list.iter().map(|m| m.state.clone()).collect(),
         })
     }
 
     /// Continue from a saved [`MoversState`] (of a world of the same map); a state of another
     /// number of movers is ignored.
-    pub fn restore_movers(&mut self, state: &MoversState) {
-        if state.movers.len() != self.movers.list.len() {
+    pub(super) fn restore(
+        &mut self,
+        state: &MoversState,
+        statics: &QueryPipeline<'_>,
+        bvh: &mut Bvh,
+    ) {
+        if state.movers.len() != self.list.len() {
             return;
         }
-        self.movers.ticks = state.ticks;
-        self.movers.now = state.seconds;
-        for (mover, saved) in self.movers.list.iter_mut().zip(&state.movers) {
+        self.ticks = state.ticks;
+        self.now = state.seconds;
+        for (mover, saved) in self.list.iter_mut().zip(&state.movers) {
             mover.state = saved.clone();
         }
-        self.start_legs(true, false);
+        self.start_legs(true, false, statics, bvh);
     }
 
     /// Give every mover whose leg ended before now its next legs, up to one that holds now,
     /// and refresh their leaves. `all`: every mover (after a reset or a restore), whose queue
     /// is rebuilt; `fresh`: after a reset, each mover's first leg starts now.
-    fn start_legs(&mut self, all: bool, fresh: bool) {
-        let statics = self.broad_phase.as_query_pipeline(
-            self.narrow_phase.query_dispatcher(),
-            &self.bodies,
-            &self.colliders,
-            QueryFilter::default(),
-        );
+    fn start_legs(&mut self, all: bool, fresh: bool, statics: &QueryPipeline<'_>, bvh: &mut Bvh) {
         let Movers {
             list,
             shapes,
@@ -395,7 +391,7 @@ impl World {
             refit,
             starts,
             ..
-        } = &mut self.movers;
+        } = self;
         let now = *now;
         changed.clear();
         refit.clear();
@@ -415,11 +411,11 @@ impl World {
         }
         for &k in changed.iter() {
             let (mover, shape) = (&mut list[k as usize], &*shapes[k as usize]);
-            catch_up(mover, now, fresh, &statics, starts, shape);
+            catch_up(mover, now, fresh, statics, starts, shape);
             let leg = mover.leg_box(shape);
             if !mover.leaf.is_some_and(|leaf| leaf.contains(&leg)) {
                 let leaf = leg.loosened(LEAF_ROOM);
-                self.mover_bvh.insert_or_update_partially(leaf, k, 0.0);
+                bvh.insert_or_update_partially(leaf, k, 0.0);
                 mover.leaf = Some(leaf);
                 refit.push(k);
             }
@@ -430,11 +426,11 @@ impl World {
             .iter()
             .fold(f64::INFINITY, |a, &b| if b < a { b } else { a });
         if all {
-            self.mover_bvh.refit_without_opt();
+            bvh.refit_without_opt();
         } else {
             // Only the changed leaves' paths to the root: the tree's shape stays as built, and
             // queries stay exact whatever it is.
-            self.mover_bvh.refit_partial(&[], refit);
+            bvh.refit_partial(&[], refit);
         }
     }
 }

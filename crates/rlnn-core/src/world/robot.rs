@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::Pose2;
+use super::pose::Pose2;
 use crate::{Error, Real, Result, refuse_if};
 
 /// The five motion patterns of paper 4.1 / Figure 5(b), in the paper's order. The learner's

@@ -1,0 +1,72 @@
+//! The built-in maps, embedded in the binary, and the look-up of a map by name or path.
+
+use std::path::Path;
+
+use super::grid::{GridFiles, GridInfo};
+use super::map::Map;
+use crate::{Error, Result};
+
+/// The built-in maps: name and TOML text, embedded in the binary.
+pub const BUILTIN_MAPS: &[(&str, &str)] = &[
+    ("paper", include_str!("../../../../maps/paper.toml")),
+    ("empty", include_str!("../../../../maps/empty.toml")),
+    ("corridor", include_str!("../../../../maps/corridor.toml")),
+    ("warehouse", include_str!("../../../../maps/warehouse.toml")),
+    ("office", include_str!("../../../../maps/office.toml")),
+    ("swarm", include_str!("../../../../maps/swarm.toml")),
+];
+
+/// The files the built-in grid maps name (their `map_server` YAML and image), by file name.
+pub(crate) const BUILTIN_GRID_FILES: &[(&str, &[u8])] = &[
+    (
+        "office.yaml",
+        include_bytes!("../../../../maps/office.yaml"),
+    ),
+    ("office.pgm", include_bytes!("../../../../maps/office.pgm")),
+];
+
+impl Map {
+    /// A built-in map name, or else a path to a TOML file: what the CLI's `--map` takes.
+    pub fn resolve(name_or_path: &str) -> Result<Map> {
+        Ok(Map::resolve_with_grid(name_or_path)?.0)
+    }
+
+    /// [`Map::resolve`], with what the map's occupancy grid was, if it has one.
+    pub fn resolve_with_grid(name_or_path: &str) -> Result<(Map, Option<GridInfo>)> {
+        if BUILTIN_MAPS.iter().any(|(n, _)| *n == name_or_path) {
+            return Map::builtin_with_grid(name_or_path);
+        }
+        let path = Path::new(name_or_path);
+        if path.extension().is_some() || path.components().count() > 1 || path.exists() {
+            Map::load_with_grid(path)
+        } else {
+            Err(Error::UnknownMap {
+                name: name_or_path.to_string(),
+                known: builtin_names().join(", "),
+            })
+        }
+    }
+
+    /// A built-in map by name.
+    pub fn builtin(name: &str) -> Result<Map> {
+        Ok(Map::builtin_with_grid(name)?.0)
+    }
+
+    /// [`Map::builtin`], with what its occupancy grid was, if it has one (`office`).
+    pub fn builtin_with_grid(name: &str) -> Result<(Map, Option<GridInfo>)> {
+        let (_, text) = BUILTIN_MAPS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .ok_or_else(|| Error::UnknownMap {
+                name: name.to_string(),
+                known: builtin_names().join(", "),
+            })?;
+        let files = GridFiles::Embedded(BUILTIN_GRID_FILES);
+        Map::parse(text, &format!("built-in map `{name}`"), files)
+    }
+}
+
+/// The names of the built-in maps.
+pub fn builtin_names() -> Vec<&'static str> {
+    BUILTIN_MAPS.iter().map(|(n, _)| *n).collect()
+}

@@ -1,0 +1,538 @@
+//! [`World`]: the map built in rapier, and the scene queries the robots need (ray casts and
+//! disc overlaps).
+
+use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
+use rapier2d::parry::partitioning::{Bvh, BvhBuildStrategy};
+use rapier2d::parry::query::{self, RayCast};
+use rapier2d::parry::shape::{Ball, Segment, Shape};
+use rapier2d::prelude::{
+    BroadPhaseBvh, ColliderBuilder, ColliderHandle, ColliderSet, IntegrationParameters,
+    NarrowPhase, QueryFilter, QueryPipeline, Ray, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
+};
+
+use super::arena::wall_shapes;
+use super::map::Map;
+use super::movers::{self, MoversState};
+use super::pose::{Pose2, RapierPose, Vector};
+use crate::Real;
+
+/// A collider near a sensor ring: its shape, its pose now, its box there and its user data.
+type Near<'a> = (&'a dyn Shape, RapierPose, Aabb, u128);
+
+/// The map built in rapier: a fixed body holding the walls and obstacles, and a kinematic body
+/// with the robot's disc. Scene queries run through the broad phase's BVH.
+///
+/// Worlds need no physics step: the BVH is filled once at construction, and the robot,
+/// excluded from its own queries, is moved by setting its pose. Moving obstacles are kinematic
+/// bodies of their own, their motion worked out ahead in legs, each leg's swept box a leaf of
+/// a parry BVH of their own (`movers`): kept apart, the static tree never changes, and the
+/// movers' tree is refitted along the paths of the leaves whose leg ended. Queries place a
+/// mover's shape where its leg puts it now. (Moving them in rapier's own broad phase would not
+/// do: `BroadPhaseBvh::update` re-inserts every leaf whose collider's change flags show a new
+/// parent, and only a physics step clears those flags.)
+pub struct World {
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    /// The walls and static obstacles.
+    broad_phase: BroadPhaseBvh,
+    /// The moving obstacles' legs, leaf `k` mover `k`; with several robots, then the robots,
+    /// leaf `movers + j` robot `j`.
+    mover_bvh: Bvh,
+    narrow_phase: NarrowPhase,
+    /// The robot whose queries these are: its own body is left out of them.
+    robot: RigidBodyHandle,
+    /// Which of `robot_bodies` `robot` is.
+    active: usize,
+    /// Every robot's body, in start order.
+    robot_bodies: Vec<RigidBodyHandle>,
+    /// With several robots, each one's collider is a leaf of the movers' BVH, so that the others
+    /// see it; with where that leaf was computed (loosened by `movers::LEAF_MARGIN`). Empty with one
+    /// robot, which no query needs to see.
+    robot_leaves: Vec<(ColliderHandle, Option<[Real; 2]>)>,
+    robot_disc: Ball,
+    obstacle_count: usize,
+    /// The edges of each convex polygon, in its collider's frame; a polygon collider's
+    /// `user_data` is its index here plus one (0 for every other shape).
+    polygon_edges: Vec<Box<[Segment]>>,
+    movers: movers::Movers,
+}
+
+impl World {
+    /// Build the world of `map` for a robot of radius `robot_radius` metres.
+    ///
+    /// The map must be valid (see [`Map::validate`]); `Map`'s constructors ensure that.
+    pub fn new(map: &Map, robot_radius: Real) -> World {
+        World::with_robots(map, robot_radius, 1)
+    }
+
+    /// The world of `map` with `robots` robots of radius `robot_radius`, robot `k` at the map's
+    /// `k`-th start ([`Map::robot_starts`]; the map must list that many). Queries are those of
+    /// robot 0 until [`World::select_robot`] picks another: each robot sees every other.
+    pub fn with_robots(map: &Map, robot_radius: Real, robots: usize) -> World {
+        let mut bodies = RigidBodySet::new();
+        let mut colliders = ColliderSet::new();
+        let ground = bodies.insert(RigidBodyBuilder::fixed());
+        let walls = wall_shapes(&map.arena).map(|(pose, shape)| (None, pose, shape));
+        let shapes = walls
+            .into_iter()
+            .chain(map.obstacles.iter().enumerate().map(|(i, o)| {
+                let (pose, shape) = o.to_shape().expect("a validated map has valid shapes");
+                (o.motion().map(|m| (i, m)), pose, shape)
+            }));
+        let mut handles: Vec<ColliderHandle> = Vec::new();
+        let mut mover_handles: Vec<ColliderHandle> = Vec::new();
+        let mut polygon_edges = Vec::new();
+        let mut moving = Vec::new();
+        let mut mover_shapes = Vec::new();
+        for (motion, pose, shape) in shapes {
+            // parry casts rays at convex polygons by GJK iterations, most of a step's cost on the
+            // paper map (docs/BENCHMARKS.md); a ray from free space meets a convex polygon first at an edge, and
+            // parry's 2-D segment cast is closed-form. The collider stays the solid polygon for
+            // the overlap test.
+            let mut user_data = 0;
+            if let Some(polygon) = shape.as_convex_polygon() {
+                let points = polygon.points();
+                let edges = (0..points.len())
+                    .map(|i| Segment::new(points[i], points[(i + 1) % points.len()]))
+                    .collect();
+                polygon_edges.push(edges);
+                user_data = polygon_edges.len() as u128;
+            }
+            let collider = ColliderBuilder::new(shape.clone()).user_data(user_data);
+            match motion {
+                None => {
+                    let collider = collider.position(pose);
+                    handles.push(colliders.insert_with_parent(collider, ground, &mut bodies));
+                }
+                Some((i, motion)) => {
+                    let body =
+                        bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(pose));
+                    let handle = colliders.insert_with_parent(collider, body, &mut bodies);
+                    mover_handles.push(handle);
+                    let origin = map.obstacles[i].reference_point();
+                    moving.push(movers::Mover::new(
+                        i,
+                        pose,
+                        origin,
+                        motion.clone(),
+                        user_data,
+                    ));
+                    mover_shapes.push(shape);
+                }
+            }
+        }
+        let starts = if robots == 1 {
+            vec![map.start]
+        } else {
+            map.robot_starts()
+        };
+        let mut robot_bodies = Vec::with_capacity(robots);
+        let mut robot_colliders = Vec::with_capacity(robots);
+        for start in starts.iter().take(robots.max(1)) {
+            let body =
+                bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(start.to_rapier()));
+            let collider = colliders.insert_with_parent(
+                ColliderBuilder::ball(robot_radius),
+                body,
+                &mut bodies,
+            );
+            robot_bodies.push(body);
+            robot_colliders.push(collider);
+        }
+        let robot = robot_bodies[0];
+
+        let mut broad_phase = BroadPhaseBvh::new();
+        let params = IntegrationParameters::default();
+        for handle in handles {
+            let aabb = colliders[handle].compute_aabb();
+            broad_phase.set_aabb(&params, handle, aabb);
+        }
+        // Built at once (binned SAH) rather than leaf by leaf, for a shallow tree: each leg's
+        // refit walks its leaf's path to the root. (parry 0.31's bulk build misindexes leaves
+        // whose indices are not 0, 1, ...: these are.)
+        let boxes: Vec<Aabb> = mover_handles
+            .iter()
+            .map(|h| colliders[*h].compute_aabb())
+            .collect();
+        let mut mover_bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &boxes);
+        let mut robot_leaves = Vec::new();
+        if robot_colliders.len() > 1 {
+            for (j, (handle, start)) in robot_colliders.iter().zip(&starts).enumerate() {
+                let aabb = colliders[*handle]
+                    .compute_aabb()
+                    .loosened(movers::LEAF_MARGIN);
+                mover_bvh.insert(aabb, (mover_handles.len() + j) as u32);
+                robot_leaves.push((*handle, Some([start.x, start.y])));
+            }
+        }
+        let mut world = World {
+            bodies,
+            colliders,
+            broad_phase,
+            mover_bvh,
+            narrow_phase: NarrowPhase::new(),
+            robot,
+            active: 0,
+            robot_bodies,
+            robot_leaves,
+            robot_disc: Ball::new(robot_radius),
+            obstacle_count: map.obstacles.len(),
+            polygon_edges,
+            movers: movers::Movers::new(moving, mover_shapes, map, robot_radius),
+        };
+        world.reset_movers(Some(0));
+        world
+    }
+
+    /// Number of map obstacles (the four walls not counted).
+    pub fn obstacle_count(&self) -> usize {
+        self.obstacle_count
+    }
+
+    /// Number of robots.
+    pub fn robot_count(&self) -> usize {
+        self.robot_bodies.len()
+    }
+
+    /// Make robot `k` the one that moves and queries (0 to [`World::robot_count`] - 1).
+    pub fn select_robot(&mut self, k: usize) {
+        self.active = k;
+        self.robot = self.robot_bodies[k];
+    }
+
+    /// Move the robot's body to `pose` (and, among several robots, its collider and its leaf,
+    /// so that the others see it there).
+    pub fn set_robot_pose(&mut self, pose: Pose2) {
+        let rapier_pose = pose.to_rapier();
+        self.bodies[self.robot].set_position(rapier_pose, false);
+        let Some((handle, leaf_at)) = self.robot_leaves.get_mut(self.active) else {
+            return;
+        };
+        let collider = &mut self.colliders[*handle];
+        collider.set_position(rapier_pose);
+        if !movers::leaf_holds(*leaf_at, [pose.x, pose.y]) {
+            let aabb = collider.compute_aabb().loosened(movers::LEAF_MARGIN);
+            let leaf = (self.movers.list.len() + self.active) as u32;
+            self.mover_bvh.insert_or_update_partially(aabb, leaf, 0.0);
+            *leaf_at = Some([pose.x, pose.y]);
+            self.mover_bvh.refit_partial(&[], &[leaf]);
+        }
+    }
+
+    /// The robot body's current pose.
+    pub fn robot_pose(&self) -> Pose2 {
+        let p = self.bodies[self.robot].position();
+        Pose2 {
+            x: p.translation.x,
+            y: p.translation.y,
+            theta: p.rotation.angle(),
+        }
+    }
+
+    /// Whether the robot's disc at `pose` would overlap a wall or an obstacle.
+    pub fn robot_overlaps(&self, pose: Pose2) -> bool {
+        self.robot_overlaps_static(pose) || self.moving_contacts(pose).next().is_some()
+    }
+
+    /// Whether the robot's disc at `pose` would overlap a wall or an obstacle, moving or not;
+    /// the other robots it would touch are appended to `robots` (by index).
+    pub fn robot_contacts(&self, pose: Pose2, robots: &mut Vec<usize>) -> bool {
+        let mut obstacle = self.robot_overlaps_static(pose);
+        let movers = self.movers.list.len();
+        for leaf in self.moving_contacts(pose) {
+            match (leaf as usize).checked_sub(movers) {
+                Some(k) => robots.push(k),
+                None => obstacle = true,
+            }
+        }
+        obstacle
+    }
+
+    /// The leaves of the movers' BVH (movers, other robots) that the robot's disc at `pose`
+    /// would overlap.
+    fn moving_contacts(&self, pose: Pose2) -> impl Iterator<Item = u32> + '_ {
+        let pose = pose.to_rapier();
+        let reach = self.robot_disc.compute_aabb(&pose);
+        self.mover_bvh
+            .leaves(move |node| node.aabb().intersects(&reach))
+            .filter(move |&leaf| {
+                self.moving_leaf(leaf).is_some_and(|(shape, at, _)| {
+                    // The box where it is now first: a leaf holds a whole leg, and the exact
+                    // test's dispatch costs more than the box.
+                    shape.compute_aabb(&at).intersects(&reach)
+                        && query::intersection_test(&pose, &self.robot_disc, &at, shape)
+                            .is_ok_and(|hit| hit.intersecting)
+                })
+            })
+    }
+
+    /// Leaf `leaf` of the movers' BVH where it is now: its shape, pose and collider user data;
+    /// `None` for the robot whose queries these are.
+    fn moving_leaf(&self, leaf: u32) -> Option<(&dyn Shape, RapierPose, u128)> {
+        let leaf = leaf as usize;
+        match leaf.checked_sub(self.movers.list.len()) {
+            None => {
+                let mover = &self.movers.list[leaf];
+                Some((
+                    &*self.movers.shapes[leaf],
+                    mover.pose_now(self.movers.now),
+                    mover.user_data,
+                ))
+            }
+            Some(k) if k == self.active => None,
+            Some(k) => {
+                let collider = &self.colliders[self.robot_leaves[k].0];
+                Some((collider.shape(), *collider.position(), collider.user_data))
+            }
+        }
+    }
+
+    /// Whether the robot's disc at `pose` would overlap a wall or a static obstacle (the
+    /// moving ones not counted).
+    pub fn robot_overlaps_static(&self, pose: Pose2) -> bool {
+        self.queries()
+            .intersect_shape(pose.to_rapier(), &self.robot_disc)
+            .next()
+            .is_some()
+    }
+
+    /// Distances along rays from one origin: for each unit direction in `directions`, the
+    /// distance to the first wall or obstacle within `max_distance` (or `None`), written to `out`.
+    ///
+    /// One BVH query gathers the colliders within reach of the origin; each ray is then cast
+    /// against those few with parry's exact ray casts. Many rays from one point (a sensor ring)
+    /// cost one tree traversal instead of one per ray.
+    pub fn cast_rays(
+        &self,
+        origin: [Real; 2],
+        directions: &[[Real; 2]],
+        max_distance: Real,
+        out: &mut [Option<Real>],
+    ) {
+        const MAX_NEAR: usize = 32;
+        let queries = self.queries();
+        let centre = Vector::new(origin[0], origin[1]);
+        let reach = Aabb::new(
+            centre - Vector::splat(max_distance),
+            centre + Vector::splat(max_distance),
+        );
+        let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
+        let mut count = 0;
+        let statics = queries
+            .intersect_aabb_conservative(reach)
+            .map(|(_, co)| (co.shape(), *co.position(), co.user_data));
+        let moving = self
+            .mover_bvh
+            .intersect_aabb(&reach)
+            .filter_map(|leaf| self.moving_leaf(leaf));
+        for (shape, pose, user_data) in statics.chain(moving) {
+            let aabb = shape.compute_aabb(&pose);
+            // A mover's leaf holds its whole leg: where it is now may be out of reach.
+            if !aabb.intersects(&reach) {
+                continue;
+            }
+            if count == MAX_NEAR {
+                count = usize::MAX;
+                break;
+            }
+            near[count] = Some((shape, pose, aabb, user_data));
+            count += 1;
+        }
+        for (dir, hit) in directions.iter().zip(out.iter_mut()) {
+            let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
+            *hit = if count == usize::MAX {
+                // A crowded neighbourhood: let the BVHs prune per ray.
+                let fixed = queries.cast_ray(&ray, max_distance, true).map(|(_, t)| t);
+                let moving = self
+                    .mover_bvh
+                    .cast_ray(&ray, max_distance, |leaf, best| {
+                        let (shape, pose, _) = self.moving_leaf(leaf)?;
+                        shape.cast_ray(&pose, &ray, best, true)
+                    })
+                    .map(|(_, t)| t);
+                match (fixed, moving) {
+                    (Some(a), Some(b)) => Some(a.min(b)),
+                    (a, b) => a.or(b),
+                }
+            } else {
+                near[..count].iter().flatten().fold(
+                    None,
+                    |best: Option<Real>, (shape, pose, aabb, user_data)| {
+                        let limit = best.unwrap_or(max_distance);
+                        // The box test first: most rays miss most neighbours.
+                        if aabb.cast_local_ray(&ray, limit, true).is_none() {
+                            return best;
+                        }
+                        let hit = match *user_data {
+                            0 => shape.cast_ray(pose, &ray, limit, true),
+                            k => {
+                                let local = ray.inverse_transform_by(pose);
+                                self.polygon_edges[k as usize - 1]
+                                    .iter()
+                                    .filter_map(|e| e.cast_local_ray(&local, limit, true))
+                                    .reduce(Real::min)
+                            }
+                        };
+                        match hit {
+                            Some(t) if t <= limit => Some(t),
+                            _ => best,
+                        }
+                    },
+                )
+            };
+        }
+    }
+
+    /// Number of moving obstacles.
+    pub fn mover_count(&self) -> usize {
+        self.movers.list.len()
+    }
+
+    /// Each moving obstacle's index among the map's obstacles and its reference point now.
+    pub fn mover_positions(&self) -> impl Iterator<Item = (usize, [Real; 2])> + '_ {
+        self.movers.positions()
+    }
+
+    /// Put every mover back where the map places it and restart the clock; `Some(seed)`
+    /// reseeds the random walks. Random walks draw a new heading.
+    pub fn reset_movers(&mut self, seed: Option<u64>) {
+        let statics = all_static(
+            &self.broad_phase,
+            &self.narrow_phase,
+            &self.bodies,
+            &self.colliders,
+        );
+        self.movers.reset(seed, &statics, &mut self.mover_bvh);
+    }
+
+    /// Advance the clock by `dt` seconds (one control step), giving a new leg to every mover
+    /// whose leg has ended by then.
+    pub fn advance_movers(&mut self, dt: Real) {
+        let statics = all_static(
+            &self.broad_phase,
+            &self.narrow_phase,
+            &self.bodies,
+            &self.colliders,
+        );
+        self.movers.advance(dt, &statics, &mut self.mover_bvh);
+    }
+
+    /// The movers' state, to save; `None` in a world without movers.
+    pub fn movers_state(&self) -> Option<MoversState> {
+        self.movers.state()
+    }
+
+    /// Continue from a saved [`MoversState`] (of a world of the same map); a state of another
+    /// number of movers is ignored.
+    pub fn restore_movers(&mut self, state: &MoversState) {
+        let statics = all_static(
+            &self.broad_phase,
+            &self.narrow_phase,
+            &self.bodies,
+            &self.colliders,
+        );
+        self.movers.restore(state, &statics, &mut self.mover_bvh);
+    }
+
+    /// Whether the point `[x, y]` lies inside no wall or obstacle.
+    pub fn point_is_free(&self, point: [Real; 2]) -> bool {
+        let point = Vector::new(point[0], point[1]);
+        self.queries().intersect_point(point).next().is_none()
+            && self
+                .mover_bvh
+                .intersect_aabb(&Aabb::new(point, point))
+                .filter_map(|leaf| self.moving_leaf(leaf))
+                .all(|(shape, pose, _)| !shape.contains_point(&pose, point))
+    }
+
+    /// Queries of the walls and static obstacles. The robot's collider is in neither broad
+    /// phase; the filter keeps it out should that change.
+    fn queries(&self) -> QueryPipeline<'_> {
+        self.broad_phase.as_query_pipeline(
+            self.narrow_phase.query_dispatcher(),
+            &self.bodies,
+            &self.colliders,
+            QueryFilter::default().exclude_rigid_body(self.robot),
+        )
+    }
+}
+
+/// Queries of every static collider, for the movers' legs (which no robot's body limits).
+fn all_static<'a>(
+    broad_phase: &'a BroadPhaseBvh,
+    narrow_phase: &'a NarrowPhase,
+    bodies: &'a RigidBodySet,
+    colliders: &'a ColliderSet,
+) -> QueryPipeline<'a> {
+    broad_phase.as_query_pipeline(
+        narrow_phase.query_dispatcher(),
+        bodies,
+        colliders,
+        QueryFilter::default(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rays cast through the gathered neighbours (polygon edges, box and disc casts) meet what
+    /// parry's own cast through the BVH at the solid shapes meets, from free points all over the
+    /// paper map: the polygons' edge casts change the speed, not the distances (74,821 hits; all
+    /// but one within 0.1 mm, that one a grazing ray 1.1 mm off).
+    #[test]
+    fn gathered_casts_match_the_bvh_cast_at_solid_shapes() {
+        let map = Map::builtin("paper").unwrap();
+        let world = World::new(&map, 0.25);
+        let directions: Vec<[Real; 2]> = (0..64)
+            .map(|k| {
+                let (s, c) = (k as Real * std::f32::consts::TAU / 64.0).sin_cos();
+                [c, s]
+            })
+            .collect();
+        let mut out = vec![None; directions.len()];
+        let (mut checked, mut hits, mut off) = (0, 0, 0);
+        for ix in 0..80 {
+            for iy in 0..80 {
+                let origin = [0.05 + ix as Real * 0.1, 0.05 + iy as Real * 0.1];
+                if world.robot_overlaps(Pose2::new(origin[0], origin[1], 0.0)) {
+                    continue;
+                }
+                world.cast_rays(origin, &directions, 1.05, &mut out);
+                let queries = world.queries();
+                for (dir, got) in directions.iter().zip(&out) {
+                    let ray = Ray::new(
+                        Vector::new(origin[0], origin[1]),
+                        Vector::new(dir[0], dir[1]),
+                    );
+                    let want = queries.cast_ray(&ray, 1.05, true).map(|(_, t)| t);
+                    match (*got, want) {
+                        (Some(g), Some(w)) => {
+                            let e = (g - w).abs();
+                            // Grazing rays (under a degree to an edge) are ill-conditioned for
+                            // both casts: f32 leaves them a millimetre apart.
+                            assert!(e < 2e-3, "{origin:?} {dir:?}: {g} vs {w}");
+                            if e > 1e-4 {
+                                off += 1;
+                            }
+                            hits += 1;
+                        }
+                        (None, None) => {}
+                        // A surface exactly at the reach: either may round it out.
+                        (Some(t), None) | (None, Some(t)) if t > 1.05 - 1e-4 => {}
+                        _ => panic!("{origin:?} {dir:?}: {got:?} vs {want:?}"),
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(
+            checked > 100_000 && hits > 20_000,
+            "{checked} rays, {hits} hits"
+        );
+        assert!(
+            off * 10_000 <= hits,
+            "{off} of {hits} hits differ by more than 0.1 mm"
+        );
+    }
+}
