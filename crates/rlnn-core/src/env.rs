@@ -1,11 +1,12 @@
 //! The MDP the learner sees: observations are IR readings, actions the five motion patterns,
-//! rewards those of paper eq. 5.
+//! rewards those of paper eq. 5. [`Env`] is the one-robot view of a [`Swarm`], which holds the
+//! step: one MDP, however many robots share the world.
 
-use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
-use crate::sensors::{IrSensors, SensorConfig};
+use crate::sensors::SensorConfig;
+use crate::swarm::{Swarm, SwarmRobotState};
 pub use crate::world::Action;
 use crate::world::{Map, MoversState, Pose2, RobotConfig, World};
 use crate::{Real, Result, refuse_if};
@@ -153,13 +154,17 @@ impl EnvConfig {
     }
 }
 
-/// What one step did (the observation after it is [`Env::observation`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// What one step did to one robot (the observation after it is [`Env::observation`], or
+/// [`Swarm::observation`]).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct StepOutcome {
     /// Reward of eq. 5.
     pub reward: Real,
-    /// The move would have overlapped a wall or an obstacle.
+    /// The robot collided: its move would have overlapped a wall, an obstacle or a robot, or
+    /// another robot moved into it.
     pub collided: bool,
+    /// The collision was with another robot (counted in `collided` too).
+    pub robot_collision: bool,
     /// The episode ended (only with [`CollisionResponse::EndEpisode`]).
     pub terminated: bool,
     /// The robot's pose after the step (after the return to start, on a collision).
@@ -181,18 +186,9 @@ pub struct EnvState {
     pub observation: Vec<Real>,
 }
 
-/// One robot in one world.
+/// One robot in one world: a [`Swarm`] of one.
 pub struct Env {
-    world: World,
-    sensors: IrSensors,
-    config: EnvConfig,
-    start: Pose2,
-    pose: Pose2,
-    rng: Pcg64,
-    steps: u64,
-    observation: Vec<Real>,
-    /// The reward of each action's collision-free move, resolved once from `config.reward`.
-    rewards: [Real; Action::COUNT],
+    swarm: Swarm,
 }
 
 impl Env {
@@ -212,36 +208,16 @@ impl Env {
     /// [`Env::new`] for a config already validated (a run's, from `ValidConfig`): only the map
     /// is checked, against this robot's size.
     pub(crate) fn with_valid_config(map: &Map, config: &EnvConfig) -> Result<Env> {
-        map.validate(&map.name, config.robot.radius())?;
-        let world = World::new(map, config.robot.radius());
-        let sensors = IrSensors::new(&config.sensors, config.robot.radius());
-        let n = sensors.len();
-        let mut env = Env {
-            world,
-            sensors,
-            config: config.clone(),
-            start: map.start,
-            pose: map.start,
-            rng: Pcg64::seed_from_u64(0),
-            steps: 0,
-            observation: vec![0.0; n],
-            rewards: Action::ALL.map(|a| config.reward.of(a)),
-        };
-        env.reset(None);
-        Ok(env)
+        Ok(Env {
+            swarm: Swarm::with_valid_config(map, config, 1)?,
+        })
     }
 
     /// Put the robot at its start pose and the moving obstacles where the map places them;
     /// `Some(seed)` reseeds the sensor-noise RNG and the movers' random walks.
     pub fn reset(&mut self, seed: Option<u64>) -> &[Real] {
-        if let Some(seed) = seed {
-            self.rng = Pcg64::seed_from_u64(seed);
-        }
-        self.world.reset_movers(seed);
-        self.steps = 0;
-        self.move_to(self.start);
-        self.sense();
-        &self.observation
+        self.swarm.reset(seed);
+        self.swarm.observation(0)
     }
 
     /// Hold `action` for one control step. The moving obstacles move over the same step, and
@@ -249,36 +225,8 @@ impl Env {
     /// into a standing robot is a collision too. A collision sends the robot back to its start,
     /// which movers never cross (the map's validation and their reflections see to it).
     pub fn step(&mut self, action: Action) -> (&[Real], StepOutcome) {
-        self.steps += 1;
-        self.world.advance_movers(self.config.robot.step_seconds);
-        let next = self.config.robot.advance(self.pose, action);
-        let collided = self.world.robot_overlaps(next);
-        let (reward, terminated, collision_pose) = if collided {
-            let at = self.pose;
-            match self.config.on_collision {
-                CollisionResponse::ResetToStart => self.move_to(self.start),
-                CollisionResponse::StayInPlace | CollisionResponse::EndEpisode => {}
-            }
-            (
-                self.config.reward.collision,
-                self.config.on_collision == CollisionResponse::EndEpisode,
-                Some(at),
-            )
-        } else {
-            self.move_to(next);
-            (self.rewards[action as usize], false, None)
-        };
-        self.sense();
-        (
-            &self.observation,
-            StepOutcome {
-                reward,
-                collided,
-                terminated,
-                pose: self.pose,
-                collision_pose,
-            },
-        )
+        let outcome = self.swarm.step_with(|_| action)[0];
+        (self.swarm.observation(0), outcome)
     }
 
     /// Step with an action index (0..5), as learners and bindings give it.
@@ -288,108 +236,105 @@ impl Env {
 
     /// The current readings, in [0, 1].
     pub fn observation(&self) -> &[Real] {
-        &self.observation
+        self.swarm.observation(0)
     }
 
     /// The robot's pose.
     pub fn pose(&self) -> Pose2 {
-        self.pose
+        self.swarm.pose(0)
     }
 
     /// Steps since the last reset.
     pub fn steps(&self) -> u64 {
-        self.steps
+        self.swarm.steps()
     }
 
     /// Number of sensors (the observation length).
     pub fn observation_len(&self) -> usize {
-        self.observation.len()
+        self.swarm.observation_len()
     }
 
     /// The configuration in force.
     pub fn config(&self) -> &EnvConfig {
-        &self.config
+        self.swarm.config()
     }
 
     /// The start pose.
     pub fn start(&self) -> Pose2 {
-        self.start
+        self.swarm.starts()[0]
     }
 
     /// Teleport the robot to `pose` if its body fits there (for tests, demos and custom
     /// starts); returns whether it moved. The observation is refreshed.
     pub fn set_pose(&mut self, pose: Pose2) -> bool {
-        if !self.robot_fits(pose) {
-            return false;
-        }
-        self.move_to(pose);
-        self.sense();
-        true
+        self.swarm.set_pose(0, pose)
     }
 
     /// Whether the robot's body at `pose` overlaps nothing.
     pub fn robot_fits(&self, pose: Pose2) -> bool {
-        !self.world.robot_overlaps(pose)
+        !self.world().robot_overlaps(pose)
     }
 
     /// Whether the robot's body at `pose` overlaps no wall and no static obstacle, wherever
     /// the moving obstacles are.
     pub fn robot_fits_among_static(&self, pose: Pose2) -> bool {
-        !self.world.robot_overlaps_static(pose)
+        !self.world().robot_overlaps_static(pose)
     }
 
     /// Distances in metres from the body's surface along each sensor ray (range = nothing
     /// seen), without noise: what drawings show.
     pub fn sensor_distances(&mut self) -> Vec<Real> {
-        let mut out = vec![0.0; self.sensors.len()];
-        self.sensors.distances(&self.world, self.pose, &mut out);
-        out
+        self.swarm.sensor_distances(0)
     }
 
     /// The state to save for a later [`Env::restore`].
     pub fn state(&self) -> EnvState {
-        EnvState {
-            pose: self.pose,
-            steps: self.steps,
-            rng: self.rng.clone(),
-            observation: self.observation.clone(),
-        }
+        EnvState::of_robot(self.swarm.steps(), &self.swarm.robot_state(0))
     }
 
     /// Continue from a saved state (of an env on the same map and config).
     pub fn restore(&mut self, state: &EnvState) {
-        self.rng = state.rng.clone();
-        self.steps = state.steps;
-        self.move_to(state.pose);
-        if state.observation.len() == self.observation.len() {
-            self.observation.copy_from_slice(&state.observation);
-        } else {
-            self.sense();
-        }
+        self.swarm.restore_robot(0, state.steps, &state.robot());
     }
 
     /// The moving obstacles' state, to save; `None` in a static world.
     pub fn movers_state(&self) -> Option<MoversState> {
-        self.world.movers_state()
+        self.world().movers_state()
     }
 
     /// Continue the moving obstacles from a saved state (of an env on the same map).
     pub fn restore_movers(&mut self, state: &MoversState) {
-        self.world.restore_movers(state);
+        self.swarm.restore_movers(state);
     }
 
     /// The underlying world.
     pub fn world(&self) -> &World {
-        &self.world
+        self.swarm.world()
     }
 
-    fn move_to(&mut self, pose: Pose2) {
-        self.pose = pose;
-        self.world.set_robot_pose(pose);
+    /// The one-robot swarm this env is.
+    pub fn swarm(&self) -> &Swarm {
+        &self.swarm
+    }
+}
+
+impl EnvState {
+    /// The state of a swarm's robot, `steps` into its episode.
+    pub(crate) fn of_robot(steps: u64, robot: &SwarmRobotState) -> EnvState {
+        EnvState {
+            pose: robot.pose,
+            steps,
+            rng: robot.rng.clone(),
+            observation: robot.observation.clone(),
+        }
     }
 
-    fn sense(&mut self) {
-        self.sensors
-            .read(&self.world, self.pose, &mut self.rng, &mut self.observation);
+    /// The robot's part of it.
+    pub(crate) fn robot(&self) -> SwarmRobotState {
+        SwarmRobotState {
+            pose: self.pose,
+            rng: self.rng.clone(),
+            observation: self.observation.clone(),
+        }
     }
 }

@@ -1,6 +1,5 @@
 //! FNV-1a 64: the one non-cryptographic hash of the crate, stable across platforms (sweep trial
-//! names and draw seeds, checkpoint checksums); and the SplitMix64 finaliser that derives the
-//! seeds of independent random streams.
+//! names and draw seeds, checkpoint checksums). The seeds of random streams are `seeding`'s.
 
 const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 const PRIME: u64 = 0x0100_0000_01b3;
@@ -24,15 +23,6 @@ pub(crate) fn fnv1a_words(bytes: &[u8]) -> u64 {
         .map(|w| u64::from_le_bytes(w.try_into().expect("8 bytes")))
         .chain([u64::from_le_bytes(tail), bytes.len() as u64])
         .fold(OFFSET, |h, w| (h ^ w).wrapping_mul(PRIME))
-}
-
-/// Independent seeds for the run's random streams, derived from the run seed so that changing
-/// one stream's use never shifts another's (SplitMix64 finaliser of seed and stream id).
-pub fn stream_seed(seed: u64, stream: u64) -> u64 {
-    let mut z = seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 #[cfg(test)]

@@ -11,6 +11,7 @@
 //! - [`experiment`]: configuration, the epoch runner, metrics, trajectories, checkpoints.
 //! - [`input`]: reading the files rlnn is given, with size and kind limits.
 //! - [`render`]: frames of a world as RGB pixels (tiny-skia), and GIF or MP4 files of them.
+//! - [`seeding`]: every random stream's id, and the seeds of streams.
 //! - [`stats`]: interval statistics over seeds (IQM, bootstrap intervals), for reports.
 //!
 //! Nothing here prints or exits: progress reaches callers through observers.
@@ -24,6 +25,7 @@ mod hash;
 pub mod input;
 pub mod nn;
 pub mod render;
+pub mod seeding;
 pub mod sensors;
 pub mod stats;
 pub mod swarm;

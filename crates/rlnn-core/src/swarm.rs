@@ -12,33 +12,11 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
-use crate::env::{Action, CollisionResponse, EnvConfig};
-use crate::hash::stream_seed;
+use crate::env::{Action, CollisionResponse, EnvConfig, StepOutcome};
+use crate::seeding::robot_noise_seed;
 use crate::sensors::IrSensors;
 use crate::world::{Map, MoversState, Pose2, World};
 use crate::{Error, Real, Result, refuse_if};
-
-/// The sensor-noise streams of robots 1 and up derive from the env's seed through streams
-/// from this one on (robot 0 takes the seed itself, as a one-robot env does).
-const ROBOT_STREAM_BASE: u64 = 1 << 16;
-
-/// What one step did to one robot.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct SwarmOutcome {
-    /// Reward of eq. 5.
-    pub reward: Real,
-    /// The robot collided: its move would have overlapped a wall, an obstacle or a robot, or
-    /// another robot moved into it.
-    pub collided: bool,
-    /// The collision was with another robot (counted in `collided` too).
-    pub robot_collision: bool,
-    /// The episode ended (only with [`CollisionResponse::EndEpisode`]).
-    pub terminated: bool,
-    /// The robot's pose after the step.
-    pub pose: Pose2,
-    /// Where the robot was when it collided.
-    pub collision_pose: Option<Pose2>,
-}
 
 /// One robot of a swarm, as a checkpoint keeps it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -70,7 +48,7 @@ pub struct Swarm {
     /// The map's starts; robot `k`'s own is `starts[k]`.
     starts: Vec<Pose2>,
     robots: Vec<SwarmRobotState>,
-    outcomes: Vec<SwarmOutcome>,
+    outcomes: Vec<StepOutcome>,
     steps: u64,
     rewards: [Real; Action::COUNT],
     /// The robots a move touches (a scratch list).
@@ -82,6 +60,12 @@ impl Swarm {
     /// that many starts (`[[starts]]`; a map with only `[start]` holds one robot).
     pub fn new(map: &Map, config: &EnvConfig, robots: usize) -> Result<Swarm> {
         config.validate("env")?;
+        Swarm::with_valid_config(map, config, robots)
+    }
+
+    /// [`Swarm::new`] for a config already validated (a run's, from `ValidConfig`): only the
+    /// robot count and the map are checked, against this robot's size.
+    pub(crate) fn with_valid_config(map: &Map, config: &EnvConfig, robots: usize) -> Result<Swarm> {
         let starts = map.robot_starts();
         refuse_if(robots == 0, "robots", || {
             "must be at least 1, got 0".to_string()
@@ -111,7 +95,7 @@ impl Swarm {
             config: config.clone(),
             robots: starts[..robots].iter().map(robot_state).collect(),
             starts,
-            outcomes: vec![SwarmOutcome::default(); robots],
+            outcomes: vec![StepOutcome::default(); robots],
             steps: 0,
             rewards: Action::ALL.map(|a| config.reward.of(a)),
             touched: Vec::new(),
@@ -131,11 +115,7 @@ impl Swarm {
     pub fn reset(&mut self, seed: Option<u64>) {
         if let Some(seed) = seed {
             for (k, robot) in self.robots.iter_mut().enumerate() {
-                robot.rng = Pcg64::seed_from_u64(if k == 0 {
-                    seed
-                } else {
-                    stream_seed(seed, ROBOT_STREAM_BASE + k as u64)
-                });
+                robot.rng = Pcg64::seed_from_u64(robot_noise_seed(seed, k));
             }
         }
         self.world.reset_movers(seed);
@@ -149,7 +129,7 @@ impl Swarm {
 
     /// Hold `actions[k]` (an index 0..5) for robot `k` for one control step; one outcome per
     /// robot. Nothing moves unless every action is valid.
-    pub fn step(&mut self, actions: &[usize]) -> Result<&[SwarmOutcome]> {
+    pub fn step(&mut self, actions: &[usize]) -> Result<&[StepOutcome]> {
         refuse_if(actions.len() != self.robots.len(), "actions", || {
             format!(
                 "one action per robot: expected {}, got {}",
@@ -160,16 +140,21 @@ impl Swarm {
         for &a in actions {
             Action::from_index(a)?;
         }
+        Ok(self.step_with(|k| Action::ALL[actions[k]]))
+    }
+
+    /// [`Swarm::step`] with robot `k`'s action `action_of(k)`, known to be valid.
+    pub(crate) fn step_with(&mut self, action_of: impl Fn(usize) -> Action) -> &[StepOutcome] {
         self.steps += 1;
         self.world.advance_movers(self.config.robot.step_seconds);
         for (outcome, robot) in self.outcomes.iter_mut().zip(&self.robots) {
-            *outcome = SwarmOutcome {
+            *outcome = StepOutcome {
                 pose: robot.pose,
-                ..SwarmOutcome::default()
+                ..StepOutcome::default()
             };
         }
-        for (k, &index) in actions.iter().enumerate() {
-            let action = Action::ALL[index];
+        for k in 0..self.robots.len() {
+            let action = action_of(k);
             if self.outcomes[k].collided {
                 // Hit by a robot that moved before it: it is back at a start already.
                 continue;
@@ -199,11 +184,11 @@ impl Swarm {
             outcome.pose = robot.pose;
         }
         self.sense_all();
-        Ok(&self.outcomes)
+        &self.outcomes
     }
 
     /// What the last [`Swarm::step`] did to each robot.
-    pub fn outcomes(&self) -> &[SwarmOutcome] {
+    pub fn outcomes(&self) -> &[StepOutcome] {
         &self.outcomes
     }
 
@@ -295,6 +280,31 @@ impl Swarm {
             self.robots[k] = saved.clone();
         }
         Ok(())
+    }
+
+    /// Robot `k`'s pose, sensor-noise RNG and observation.
+    pub fn robot_state(&self, k: usize) -> SwarmRobotState {
+        self.robots[k].clone()
+    }
+
+    /// Continue robot `k` from a saved state, the episode `steps` in. A saved observation of
+    /// another length (none: a robot moved into a new world) is read afresh.
+    pub(crate) fn restore_robot(&mut self, k: usize, steps: u64, saved: &SwarmRobotState) {
+        self.steps = steps;
+        self.robots[k].rng = saved.rng.clone();
+        self.move_robot(k, saved.pose);
+        if saved.observation.len() == self.sensors.len() {
+            self.robots[k]
+                .observation
+                .copy_from_slice(&saved.observation);
+        } else {
+            self.sense_all();
+        }
+    }
+
+    /// Continue the moving obstacles from a saved state (of a swarm on the same map).
+    pub fn restore_movers(&mut self, state: &MoversState) {
+        self.world.restore_movers(state);
     }
 
     /// The underlying world.

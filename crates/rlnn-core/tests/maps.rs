@@ -43,7 +43,7 @@ fn builtin_maps_load_and_leave_room_for_the_robot() {
             assert_eq!((grid.width, grid.height), (240, 160));
             let env = rlnn_core::env::Env::new(&map, &Default::default()).unwrap();
             let coverage = rlnn_core::experiment::CoverageGrid::new(
-                &env,
+                env.world(),
                 map.arena.width,
                 map.arena.height,
                 0.25,

@@ -8,12 +8,14 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use rlnn_core::env::{Action, Env, EnvConfig};
 use rlnn_core::experiment::ExperimentConfig;
+use rlnn_core::swarm::Swarm;
 use rlnn_core::world::{Map, Pose2};
 
 use crate::arrays;
-use crate::convert::{from_py, serialize_to_py};
+use crate::convert::from_py;
 use crate::errors::{CoreResultExt, argument_error, guarded};
-use crate::maps::{PyMap, resolve_map};
+use crate::maps::resolve_map;
+use crate::world_view::{WorldView, mover_positions, world_view_getters};
 
 /// The env settings from what callers pass: `None` (the paper's defaults), a dict of the `[env]`
 /// table's keys (`robot`, `sensors`, `reward`, `on_collision`), or a path to an experiment TOML
@@ -54,21 +56,7 @@ pub(crate) fn points_array<'py>(py: Python<'py>, points: &[[f32; 2]]) -> Bound<'
     PyArray2::from_owned_array(py, array)
 }
 
-/// Each moving obstacle's reference point now, in obstacle order.
-pub(crate) fn mover_positions(env: &Env) -> Vec<[f32; 2]> {
-    env.world().mover_positions().map(|(_, p)| p).collect()
-}
-
-/// Where the map places each moving obstacle's reference point, in obstacle order.
-pub(crate) fn mover_origins(map: &Map) -> Vec<[f32; 2]> {
-    map.obstacles
-        .iter()
-        .filter(|o| o.motion().is_some())
-        .map(|o| o.reference_point())
-        .collect()
-}
-
-fn pose_tuple(p: Pose2) -> (f32, f32, f32) {
+pub(crate) fn pose_tuple(p: Pose2) -> (f32, f32, f32) {
     (p.x, p.y, p.theta)
 }
 
@@ -149,7 +137,7 @@ impl PyEnv {
             out.collision_pose.map(pose_tuple),
         )?;
         if self.env.world().mover_count() > 0 {
-            let movers = points_array(py, &mover_positions(&self.env));
+            let movers = points_array(py, &mover_positions(self.env.swarm()));
             info.set_item(intern!(py, "mover_positions"), movers)?;
         }
         (obs, out.reward as f64, out.collided, info).into_pyobject(py)
@@ -173,44 +161,6 @@ impl PyEnv {
         pose_tuple(self.env.start())
     }
 
-    /// Steps since the last reset.
-    #[getter]
-    fn steps(&self) -> u64 {
-        self.env.steps()
-    }
-
-    /// Number of readings in an observation (one per sensor).
-    #[getter]
-    fn observation_size(&self) -> usize {
-        self.env.observation_len()
-    }
-
-    /// Number of actions (5).
-    #[getter]
-    fn num_actions(&self) -> usize {
-        Action::COUNT
-    }
-
-    /// The robot body's radius in metres.
-    #[getter]
-    fn robot_radius(&self) -> f32 {
-        self.env.config().robot.radius()
-    }
-
-    /// The env settings in force, as a dict (`robot`, `sensors`, `reward`, `on_collision`).
-    #[getter]
-    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        serialize_to_py(py, self.env.config())
-    }
-
-    /// The map.
-    #[getter]
-    fn map(&self) -> PyMap {
-        PyMap {
-            inner: self.map.clone(),
-        }
-    }
-
     /// Distances in metres from the body's surface along each sensor ray, without noise (the
     /// sensor range where nothing is seen): what drawings show.
     fn sensor_distances<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f32>>> {
@@ -226,27 +176,6 @@ impl PyEnv {
     #[pyo3(signature = (x, y, theta = 0.0))]
     fn robot_fits(&self, x: f32, y: f32, theta: f32) -> PyResult<bool> {
         guarded(|| Ok(self.env.robot_fits(Pose2::new(x, y, theta))))
-    }
-
-    /// The indices in `map.obstacles` of the moving obstacles, in the order of
-    /// `mover_positions` (empty on a static map).
-    #[getter]
-    fn mover_indices(&self) -> Vec<usize> {
-        self.env.world().mover_positions().map(|(i, _)| i).collect()
-    }
-
-    /// Where each moving obstacle is now: float32 `(movers, 2)`, the `[x, y]` of its reference
-    /// point (a circle's or box's centre, a wall's midpoint, a polygon's vertex mean).
-    fn mover_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
-        points_array(py, &mover_positions(&self.env))
-    }
-
-    /// Where the map places each moving obstacle's reference point (its position at a reset):
-    /// float32 `(movers, 2)`. A drawing moves obstacle `mover_indices[k]` by
-    /// `mover_positions()[k] - mover_origins[k]`.
-    #[getter]
-    fn mover_origins<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
-        points_array(py, &mover_origins(&self.map))
     }
 
     /// The paper's names of the five actions, in index order.
@@ -267,3 +196,15 @@ impl PyEnv {
         )
     }
 }
+
+impl WorldView for PyEnv {
+    fn swarm(&self) -> &Swarm {
+        self.env.swarm()
+    }
+
+    fn world_map(&self) -> &Map {
+        &self.map
+    }
+}
+
+world_view_getters!(PyEnv);

@@ -14,6 +14,7 @@
 //! - [`sweep`]: `expand_sweep`, `sweep_local`, `run_trial`, `lane_groups`, `run_lane_group`,
 //!   `write_sweep_table`, `mark_trial_stopped`, `trial_status`, `SWEEP_OPTIONS` (what
 //!   `rlnn.sweep` runs, locally or on Ray).
+//! - [`world_view`]: the getters `Env` and `Swarm` share, written once.
 //! - [`arrays`], [`convert`], [`columns`]: numpy checks at the boundary; Python data to and
 //!   from serde; rows of core structs as dicts and numpy columns.
 
@@ -31,6 +32,7 @@ mod swarm;
 mod sweep;
 mod train;
 mod vec_env;
+mod world_view;
 
 use pyo3::prelude::*;
 

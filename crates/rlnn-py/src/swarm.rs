@@ -10,10 +10,9 @@ use rlnn_core::swarm::Swarm;
 use rlnn_core::world::{Map, Pose2};
 
 use crate::arrays;
-use crate::convert::serialize_to_py;
-use crate::env::{env_config, map_or_paper, mover_origins, points_array, seed_value};
+use crate::env::{env_config, map_or_paper, points_array, seed_value};
 use crate::errors::{CoreResultExt, detach_guarded, guarded};
-use crate::maps::PyMap;
+use crate::world_view::{WorldView, mover_positions, world_view_getters};
 
 /// `robots` robots in one world: each senses the walls, the obstacles and the other robots, and
 /// a contact between two robots is a collision for both.
@@ -134,7 +133,10 @@ impl PySwarm {
         info.set_item("pose", self.poses(py))?;
         info.set_item("steps", self.swarm.steps())?;
         if self.swarm.world().mover_count() > 0 {
-            info.set_item("mover_positions", self.mover_positions(py))?;
+            info.set_item(
+                "mover_positions",
+                points_array(py, &mover_positions(&self.swarm)),
+            )?;
         }
         (
             self.observations(py),
@@ -169,44 +171,6 @@ impl PySwarm {
         poses_array(py, self.swarm.starts().iter().copied())
     }
 
-    /// Steps since the last reset.
-    #[getter]
-    fn steps(&self) -> u64 {
-        self.swarm.steps()
-    }
-
-    /// Number of readings in one robot's observation.
-    #[getter]
-    fn observation_size(&self) -> usize {
-        self.swarm.observation_len()
-    }
-
-    /// Number of actions (5).
-    #[getter]
-    fn num_actions(&self) -> usize {
-        Action::COUNT
-    }
-
-    /// The robot body's radius in metres.
-    #[getter]
-    fn robot_radius(&self) -> f32 {
-        self.swarm.config().robot.radius()
-    }
-
-    /// The env settings in force, as a dict (`robot`, `sensors`, `reward`, `on_collision`).
-    #[getter]
-    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        serialize_to_py(py, self.swarm.config())
-    }
-
-    /// The map.
-    #[getter]
-    fn map(&self) -> PyMap {
-        PyMap {
-            inner: self.map.clone(),
-        }
-    }
-
     /// Robot `k`'s distances in metres along each sensor ray, without noise.
     fn sensor_distances<'py>(
         &mut self,
@@ -221,33 +185,6 @@ impl PySwarm {
     fn set_pose(&mut self, k: usize, x: f32, y: f32, theta: f32) -> PyResult<bool> {
         self.check_robot(k)?;
         guarded(|| Ok(self.swarm.set_pose(k, Pose2::new(x, y, theta))))
-    }
-
-    /// The indices in `map.obstacles` of the moving obstacles.
-    #[getter]
-    fn mover_indices(&self) -> Vec<usize> {
-        self.swarm
-            .world()
-            .mover_positions()
-            .map(|(i, _)| i)
-            .collect()
-    }
-
-    /// Where each moving obstacle is now, float32 `(movers, 2)`.
-    fn mover_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
-        let movers: Vec<[f32; 2]> = self
-            .swarm
-            .world()
-            .mover_positions()
-            .map(|(_, p)| p)
-            .collect();
-        points_array(py, &movers)
-    }
-
-    /// Where the map places each moving obstacle, float32 `(movers, 2)`.
-    #[getter]
-    fn mover_origins<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
-        points_array(py, &mover_origins(&self.map))
     }
 
     fn __repr__(&self) -> String {
@@ -271,3 +208,15 @@ impl PySwarm {
         Ok(())
     }
 }
+
+impl WorldView for PySwarm {
+    fn swarm(&self) -> &Swarm {
+        &self.swarm
+    }
+
+    fn world_map(&self) -> &Map {
+        &self.map
+    }
+}
+
+world_view_getters!(PySwarm);

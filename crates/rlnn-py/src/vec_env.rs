@@ -304,7 +304,7 @@ impl PyVecEnv {
         let mut worlds = self.worlds(py);
         let positions = guarded(|| {
             worlds
-                .with_world(index, |env| crate::env::mover_positions(env))
+                .with_world(index, |env| crate::world_view::mover_positions(env.swarm()))
                 .ok_or_else(|| out_of_range(&index.to_string()))
         })?;
         Ok(crate::env::points_array(py, &positions))
@@ -313,7 +313,7 @@ impl PyVecEnv {
     /// Where the map places each moving obstacle: float32 `(movers, 2)`, as `Env.mover_origins`.
     #[getter]
     fn mover_origins<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
-        crate::env::points_array(py, &crate::env::mover_origins(&self.map))
+        crate::env::points_array(py, &crate::world_view::mover_origins(&self.map))
     }
 
     fn __repr__(&self) -> String {

@@ -37,7 +37,7 @@ pub fn check(name_or_path: &str) -> CommandResult {
         .count();
     let free_area = free_points as f32 * step * step;
     let grid = CoverageGrid::new(
-        &env,
+        env.world(),
         map.arena.width,
         map.arena.height,
         CoverageGrid::default_cell(0.5),

@@ -7,7 +7,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use super::seeding::random_map_of_epoch;
+use super::epoch_map::random_map_of_epoch;
 use crate::agent::{RlnnConfig, TabularConfig, TemperatureSchedule};
 use crate::env::EnvConfig;
 use crate::world::{Map, MapGenerator};

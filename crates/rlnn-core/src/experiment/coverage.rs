@@ -1,8 +1,7 @@
 //! Coverage: the share of the map's free cells the robot's centre visited. It tells wandering
 //! (high) from circling in one spot (low), which the reward alone cannot.
 
-use crate::env::Env;
-use crate::world::Pose2;
+use crate::world::{Pose2, World};
 use crate::{Real, Result, refuse_if};
 
 /// A grid over the arena marking the cells where the robot's whole body fits (free) and those
@@ -28,10 +27,10 @@ impl CoverageGrid {
         robot_diameter * 0.5
     }
 
-    /// The grid for `env`'s map, with square cells of `cell` metres. A cell is free when the
+    /// The grid for `world`'s map, with square cells of `cell` metres. A cell is free when the
     /// robot's body, centred in it, overlaps no wall and no static obstacle (movers come and go). A grid of more than
     /// [`CoverageGrid::MAX_CELLS`] cells (a tiny `coverage_cell` or a huge arena) is an error.
-    pub fn new(env: &Env, width: Real, height: Real, cell: Real) -> Result<CoverageGrid> {
+    pub fn new(world: &World, width: Real, height: Real, cell: Real) -> Result<CoverageGrid> {
         let cols = (width / cell).ceil().max(1.0);
         let rows = (height / cell).ceil().max(1.0);
         refuse_if(
@@ -51,7 +50,7 @@ impl CoverageGrid {
             for c in 0..cols {
                 let centre = Pose2::new((c as Real + 0.5) * cell, (r as Real + 0.5) * cell, 0.0);
                 free[r * cols + c] =
-                    centre.x < width && centre.y < height && env.robot_fits_among_static(centre);
+                    centre.x < width && centre.y < height && !world.robot_overlaps_static(centre);
             }
         }
         let free_count = free.iter().filter(|f| **f).count();

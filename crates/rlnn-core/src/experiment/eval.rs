@@ -50,7 +50,7 @@ pub fn evaluate(
     } else {
         CoverageGrid::default_cell(env_config.robot.diameter)
     };
-    let mut grid = CoverageGrid::new(&env, map.arena.width, map.arena.height, cell)?;
+    let mut grid = CoverageGrid::new(env.world(), map.arena.width, map.arena.height, cell)?;
     grid.visit(env.pose());
     let (mut collisions, mut reward, mut forward) = (0u32, 0.0 as Real, 0usize);
     for _ in 0..steps {

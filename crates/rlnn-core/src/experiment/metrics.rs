@@ -240,10 +240,13 @@ impl EpochAccumulator {
     }
 
     /// The sums of several robots' epochs (in robot order): counts and sums added, the longest
-    /// stretch the longest of any.
+    /// stretch the longest of any. One robot's epoch is its own, bit for bit.
     pub fn merged(parts: &[EpochAccumulator]) -> EpochAccumulator {
-        let mut all = EpochAccumulator::default();
-        for p in parts {
+        let Some((first, rest)) = parts.split_first() else {
+            return EpochAccumulator::default();
+        };
+        let mut all = first.clone();
+        for p in rest {
             all.collisions += p.collisions;
             all.reward += p.reward;
             all.loss_sum += p.loss_sum;

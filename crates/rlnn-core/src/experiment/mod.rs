@@ -1,10 +1,11 @@
-//! Experiments: configuration and its overrides, seeding, the epoch runner, metrics,
+//! Experiments: configuration and its overrides, the epoch runner, metrics,
 //! trajectories, checkpoints, models, run folders, evaluation, parallel comparison and sweeps.
 
 mod checkpoint;
 mod compare;
 mod config;
 mod coverage;
+mod epoch_map;
 mod eval;
 mod folder;
 mod lanes;
@@ -15,11 +16,13 @@ mod onnx;
 mod overrides;
 mod run;
 mod runner;
-mod seeding;
 mod sweep;
 mod tensorboard;
 mod trajectory;
 
+pub use crate::seeding::{
+    AGENT_STREAM, ENV_STREAM, MAP_STREAM, ROBOT_AGENT_STREAM_BASE, robot_agent_seed, stream_seed,
+};
 pub use checkpoint::{load_checkpoint, payload_checksum, save_checkpoint, write_atomic};
 pub use compare::{
     COMPARE_TABLE, compare, compare_summary, compare_table, compare_trials, run_name,
@@ -30,6 +33,7 @@ pub use config::{
     key_doc,
 };
 pub use coverage::CoverageGrid;
+pub use epoch_map::random_map_of_epoch;
 pub use eval::{EvalResult, evaluate};
 pub use folder::{SavedRun, load_learner, load_run, load_run_model};
 pub use lanes::{check_lanes, fits_lanes, lane_key};
@@ -46,10 +50,6 @@ pub use run::{
     start_run, train,
 };
 pub use runner::{EpochReport, LaneSlot, Observer, RobotsState, Silent, Trainer, TrainerState};
-pub use seeding::{
-    AGENT_STREAM, ENV_STREAM, MAP_STREAM, ROBOT_AGENT_STREAM_BASE, random_map_of_epoch,
-    robot_agent_seed, stream_seed,
-};
 pub use sweep::{
     Axis, BackendOption, MAX_TRIALS, OptionKind, SWEEP_OPTIONS, SilentSweep, SweepObserver,
     SweepOptions, SweepReport, SweepSpec, TABLE_METRICS, Trial, TrialRun, TrialStatus,

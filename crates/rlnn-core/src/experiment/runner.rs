@@ -18,13 +18,12 @@ use super::config::ValidConfig;
 use super::coverage::CoverageGrid;
 use super::learner::Learner;
 use super::metrics::{EpochAccumulator, EpochMetrics, EpochTiming, RobotEpochMetrics};
-use super::seeding::{AGENT_STREAM, ENV_STREAM, robot_agent_seed, stream_seed};
 use super::trajectory::{Trajectory, TrajectoryRecorder};
 use crate::agent::{Agent, Transition};
-use crate::env::{Action, Env, EnvState};
-use crate::swarm::{Swarm, SwarmState};
-use crate::world::Map;
-use crate::world::{MoversState, Pose2};
+use crate::env::{Action, EnvState};
+use crate::seeding::{AGENT_STREAM, ENV_STREAM, robot_agent_seed, stream_seed};
+use crate::swarm::{Swarm, SwarmRobotState, SwarmState};
+use crate::world::{Map, MoversState};
 use crate::{Error, Real, Result, refuse_if};
 
 /// What a progress observer sees after each epoch.
@@ -74,28 +73,12 @@ impl<F: FnMut(&EpochReport<'_>) -> ControlFlow<()>> Observer for F {
 }
 
 /// An epoch being run (see [`Trainer::run_epoch`]).
-pub(crate) struct EpochInProgress {
+struct EpochInProgress {
     started: Instant,
     /// The Boltzmann temperature of this epoch.
-    pub(crate) temperature: Real,
+    temperature: Real,
     recording: bool,
     acc: EpochAccumulator,
-}
-
-impl EpochInProgress {
-    /// Counts a step of the epoch with its update's loss (0 without an update).
-    pub(crate) fn record(&mut self, step: StepRecord, loss: Real) {
-        self.acc
-            .record(step.reward, step.collided, step.forward, loss);
-    }
-}
-
-/// What an epoch's metrics keep of a step.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct StepRecord {
-    reward: Real,
-    collided: bool,
-    forward: bool,
 }
 
 /// Everything of a run that changes as it trains: what a checkpoint holds.
@@ -146,43 +129,54 @@ fn learner_of<'a>(shared: &'a mut Learner, others: &'a mut [Learner], k: usize) 
     }
 }
 
-/// The world of a run of several robots, with what stepping it needs.
-struct SwarmRun {
+/// The run's world, with what stepping it needs.
+struct Robots {
     swarm: Swarm,
     /// Each robot's observation, robot after robot.
     obs: Vec<Real>,
     actions: Vec<usize>,
-    /// Each robot's coverage of the epoch (the trainer's grid holds them all).
+    /// With several robots, each one's coverage of the epoch (for `robots.csv`; the trainer's
+    /// grid holds them all); empty with one.
     coverage: Vec<CoverageGrid>,
+}
+
+impl Robots {
+    fn new(swarm: Swarm, coverage: &CoverageGrid) -> Robots {
+        let n = swarm.robot_count();
+        Robots {
+            obs: (0..n).flat_map(|k| swarm.observation(k).to_vec()).collect(),
+            actions: vec![0; n],
+            coverage: if n > 1 {
+                vec![coverage.clone(); n]
+            } else {
+                Vec::new()
+            },
+            swarm,
+        }
+    }
 }
 
 /// A training run in progress.
 pub struct Trainer {
     config: ValidConfig,
     map: Map,
-    /// The robot's world; with several robots, only what tells free cells for the coverage grid.
-    env: Env,
+    robots: Robots,
     coverage: CoverageGrid,
     state: TrainerState,
     recorder: TrajectoryRecorder,
-    obs: Vec<Real>,
-    /// Several robots' world; `None` for one robot.
-    swarm: Option<Box<SwarmRun>>,
 }
 
 impl Trainer {
     /// A fresh run of `config` on `map`.
     pub fn new(config: &ValidConfig, map: &Map) -> Result<Trainer> {
-        let mut env = Env::with_valid_config(map, &config.env)?;
-        env.reset(Some(stream_seed(config.seed, ENV_STREAM)));
+        let n = config.env.robots;
+        let mut swarm = Swarm::with_valid_config(map, &config.env, n)?;
+        swarm.reset(Some(stream_seed(config.seed, ENV_STREAM)));
         let learner = Learner::new(config, stream_seed(config.seed, AGENT_STREAM))?;
-        let robots = config.env.robots;
-        let robots = if robots > 1 {
-            let mut swarm = Swarm::new(map, &config.env, robots)?;
-            swarm.reset(Some(stream_seed(config.seed, ENV_STREAM)));
+        let robots = if n > 1 {
             let learners = match config.learners {
                 Learners::Shared => Vec::new(),
-                Learners::Independent => (1..robots)
+                Learners::Independent => (1..n)
                     .map(|k| Learner::new(config, robot_agent_seed(config.seed, k)))
                     .collect::<Result<_>>()?,
             };
@@ -197,14 +191,18 @@ impl Trainer {
         let state = TrainerState {
             epoch: 0,
             learner,
-            env: env.state(),
+            env: EnvState::of_robot(swarm.steps(), &swarm.robot_state(0)),
             metrics: Vec::new(),
             trajectories: Vec::new(),
             timing: Vec::new(),
-            movers: env.movers_state(),
+            movers: if n > 1 {
+                None
+            } else {
+                swarm.world().movers_state()
+            },
             robots,
         };
-        Self::with_state(config, map, env, state)
+        Self::with_state(config, map, swarm, state)
     }
 
     /// A run continuing from `state` (a checkpoint's).
@@ -235,18 +233,23 @@ impl Trainer {
                 )
             },
         )?;
-        let mut env = Env::with_valid_config(map, &config.env)?;
-        env.restore(&state.env);
-        if let Some(movers) = &state.movers {
-            env.restore_movers(movers);
+        let mut swarm = Swarm::with_valid_config(map, &config.env, robots)?;
+        match &state.robots {
+            Some(several) => swarm.restore(&several.world)?,
+            None => {
+                swarm.restore_robot(0, state.env.steps, &state.env.robot());
+                if let Some(movers) = &state.movers {
+                    swarm.restore_movers(movers);
+                }
+            }
         }
-        Self::with_state(config, map, env, state)
+        Self::with_state(config, map, swarm, state)
     }
 
     fn with_state(
         config: &ValidConfig,
         map: &Map,
-        env: Env,
+        swarm: Swarm,
         state: TrainerState,
     ) -> Result<Trainer> {
         let cell = if config.coverage_cell > 0.0 {
@@ -254,31 +257,14 @@ impl Trainer {
         } else {
             CoverageGrid::default_cell(config.env.robot.diameter)
         };
-        let coverage = CoverageGrid::new(&env, map.arena.width, map.arena.height, cell)?;
-        let obs = env.observation().to_vec();
-        let swarm = match &state.robots {
-            None => None,
-            Some(robots) => {
-                let n = robots.world.robots.len();
-                let mut swarm = Swarm::new(map, &config.env, n)?;
-                swarm.restore(&robots.world)?;
-                Some(Box::new(SwarmRun {
-                    obs: (0..n).flat_map(|k| swarm.observation(k).to_vec()).collect(),
-                    actions: vec![0; n],
-                    coverage: vec![coverage.clone(); n],
-                    swarm,
-                }))
-            }
-        };
+        let coverage = CoverageGrid::new(swarm.world(), map.arena.width, map.arena.height, cell)?;
         Ok(Trainer {
             config: config.clone(),
             map: map.clone(),
-            env,
+            robots: Robots::new(swarm, &coverage),
             coverage,
             state,
             recorder: TrajectoryRecorder::default(),
-            obs,
-            swarm,
         })
     }
 
@@ -307,7 +293,7 @@ impl Trainer {
         &self.state
     }
 
-    /// The state, with the env's pose and RNG brought up to date: what a checkpoint saves.
+    /// The state, with the robots' poses and RNGs brought up to date: what a checkpoint saves.
     pub fn snapshot(&mut self) -> &TrainerState {
         self.sync_state();
         &self.state
@@ -319,70 +305,50 @@ impl Trainer {
         self.state
     }
 
+    /// The world's state into the checkpoint's shape: robot 0 in `env` (with the movers, in a
+    /// one-robot run, as checkpoints have always held them), every robot in `robots.world`.
     fn sync_state(&mut self) {
-        match (&self.swarm, &mut self.state.robots) {
-            (Some(run), Some(robots)) => {
-                robots.world = run.swarm.state();
-                let robot = &robots.world.robots[0];
-                self.state.env = EnvState {
-                    pose: robot.pose,
-                    steps: robots.world.steps,
-                    rng: robot.rng.clone(),
-                    observation: robot.observation.clone(),
-                };
+        let swarm = &self.robots.swarm;
+        self.state.env = EnvState::of_robot(swarm.steps(), &swarm.robot_state(0));
+        match &mut self.state.robots {
+            Some(robots) => {
+                robots.world = swarm.state();
                 self.state.movers = None;
             }
-            _ => {
-                self.state.env = self.env.state();
-                self.state.movers = self.env.movers_state();
-            }
+            None => self.state.movers = swarm.world().movers_state(),
         }
     }
 
-    /// Where robot 0 is (the only robot, in a one-robot run).
-    fn pose(&self) -> Pose2 {
-        match &self.swarm {
-            Some(run) => run.swarm.pose(0),
-            None => self.env.pose(),
-        }
-    }
-
-    /// Run one epoch; fails if the learner diverged (non-finite parameters).
+    /// Run one epoch; fails if a learner diverged (non-finite parameters). Each world step,
+    /// every robot acts (in robot order, each choosing from its own observation), the world
+    /// moves them all, and each robot's transition goes to its learner in robot order.
     pub fn run_epoch(&mut self) -> Result<(&EpochMetrics, f64)> {
-        if self.swarm.is_some() {
-            return self.run_swarm_epoch();
-        }
         let mut epoch = self.begin_epoch()?;
-        for step in 1..=self.config.steps_per_epoch as u32 {
-            let action = self.state.learner.act(&self.obs, epoch.temperature);
-            let (step, loss) = self.take_step(&mut epoch, step, action, Learner::learn);
-            epoch.record(step, loss);
-        }
-        self.finish_epoch(epoch)
-    }
-
-    /// [`Trainer::run_epoch`] of several robots (see the module's doc).
-    fn run_swarm_epoch(&mut self) -> Result<(&EpochMetrics, f64)> {
-        let mut epoch = self.begin_epoch()?;
-        let (Some(run), Some(robots)) = (self.swarm.as_deref_mut(), self.state.robots.as_mut())
-        else {
-            unreachable!("a swarm run holds its robots' state");
-        };
-        let n = run.swarm.robot_count();
-        let m = run.swarm.observation_len();
+        let Robots {
+            swarm,
+            obs,
+            actions,
+            coverage,
+        } = &mut self.robots;
+        let n = swarm.robot_count();
+        let m = swarm.observation_len();
         let mut parts = vec![EpochAccumulator::default(); n];
         let mut robot_collisions = vec![0u32; n];
         let shared = &mut self.state.learner;
+        let others = self
+            .state
+            .robots
+            .as_mut()
+            .map_or(&mut [][..], |r| &mut r.learners[..]);
         for step in 1..=self.config.steps_per_epoch as u32 {
-            for (k, (action, obs)) in run.actions.iter_mut().zip(run.obs.chunks(m)).enumerate() {
-                *action = learner_of(shared, &mut robots.learners, k).act(obs, epoch.temperature);
+            for (k, (action, obs)) in actions.iter_mut().zip(obs.chunks(m)).enumerate() {
+                *action = learner_of(shared, others, k).act(obs, epoch.temperature);
             }
-            run.swarm.step(&run.actions)?;
-            let outcomes = run.swarm.outcomes();
-            for (k, (o, obs)) in outcomes.iter().zip(run.obs.chunks_mut(m)).enumerate() {
-                let action = run.actions[k];
-                let next = run.swarm.observation(k);
-                let loss = learner_of(shared, &mut robots.learners, k).learn(Transition {
+            let outcomes = swarm.step_with(|k| Action::ALL[actions[k]]);
+            for (k, (o, obs)) in outcomes.iter().zip(obs.chunks_mut(m)).enumerate() {
+                let action = actions[k];
+                let next = swarm.observation(k);
+                let loss = learner_of(shared, others, k).learn(Transition {
                     obs,
                     action,
                     reward: o.reward,
@@ -393,14 +359,16 @@ impl Trainer {
                 parts[k].record(o.reward, o.collided, Action::ALL[action].is_forward(), loss);
                 robot_collisions[k] += o.robot_collision as u32;
                 self.coverage.visit(o.pose);
-                run.coverage[k].visit(o.pose);
+                if let Some(grid) = coverage.get_mut(k) {
+                    grid.visit(o.pose);
+                }
                 if k == 0 && epoch.recording {
                     self.recorder.record(step, o.pose, o.collision_pose);
                 }
             }
         }
         let index = self.state.epoch + 1;
-        if let Some(k) = robots.learners.iter().position(|l| !l.is_finite()) {
+        if let Some(k) = others.iter().position(|l| !l.is_finite()) {
             return Err(Error::Diverged {
                 epoch: index,
                 message: format!(
@@ -409,27 +377,29 @@ impl Trainer {
                 ),
             });
         }
-        for (k, part) in parts.iter().enumerate() {
-            let row = part.finish(index, epoch.temperature, run.coverage[k].coverage());
-            robots.metrics.push(RobotEpochMetrics {
-                epoch: index,
-                robot: k,
-                collisions: row.collisions,
-                robot_collisions: robot_collisions[k],
-                reward: row.reward,
-                mean_td_loss: row.mean_td_loss,
-                forward_share: row.forward_share,
-                longest_free_steps: row.longest_free_steps,
-                coverage: row.coverage,
-                steps: row.steps,
-            });
+        if let Some(robots) = &mut self.state.robots {
+            for (k, part) in parts.iter().enumerate() {
+                let row = part.finish(index, epoch.temperature, coverage[k].coverage());
+                robots.metrics.push(RobotEpochMetrics {
+                    epoch: index,
+                    robot: k,
+                    collisions: row.collisions,
+                    robot_collisions: robot_collisions[k],
+                    reward: row.reward,
+                    mean_td_loss: row.mean_td_loss,
+                    forward_share: row.forward_share,
+                    longest_free_steps: row.longest_free_steps,
+                    coverage: row.coverage,
+                    steps: row.steps,
+                });
+            }
         }
         epoch.acc = EpochAccumulator::merged(&parts);
         self.finish_epoch(epoch)
     }
 
     /// Starts the next epoch: its map (when each epoch draws one), temperature, recorders.
-    pub(crate) fn begin_epoch(&mut self) -> Result<EpochInProgress> {
+    fn begin_epoch(&mut self) -> Result<EpochInProgress> {
         let started = Instant::now();
         let index = self.state.epoch; // 0-based
         let epoch = index + 1;
@@ -438,21 +408,19 @@ impl Trainer {
         }
         let traj = &self.config.trajectories;
         let last = epoch == self.config.epochs;
-        let pose = self.pose();
+        let swarm = &self.robots.swarm;
         self.recorder.begin(
-            pose,
+            swarm.pose(0),
             traj.longest_of_epochs.contains(&epoch),
             traj.full_epochs.contains(&epoch) || (traj.full_last_epoch && last),
         );
         self.coverage.clear();
-        self.coverage.visit(pose);
-        if let Some(run) = &mut self.swarm {
-            for (k, grid) in run.coverage.iter_mut().enumerate() {
-                let pose = run.swarm.pose(k);
-                grid.clear();
-                grid.visit(pose);
-                self.coverage.visit(pose);
-            }
+        self.coverage.visit(swarm.pose(0));
+        for (k, grid) in self.robots.coverage.iter_mut().enumerate() {
+            let pose = swarm.pose(k);
+            grid.clear();
+            grid.visit(pose);
+            self.coverage.visit(pose);
         }
         Ok(EpochInProgress {
             started,
@@ -462,53 +430,9 @@ impl Trainer {
         })
     }
 
-    /// Step `step` (1-based) of the epoch: `action` in the env, the transition handed to
-    /// `learn` (whose result is returned beside the step), the robot's path recorded. The
-    /// caller records the step into the epoch with its loss.
-    pub(crate) fn take_step<T>(
-        &mut self,
-        epoch: &mut EpochInProgress,
-        step: u32,
-        action: usize,
-        learn: impl FnOnce(&mut Learner, Transition<'_>) -> T,
-    ) -> (StepRecord, T) {
-        let (next, out) = self.env.step(Action::ALL[action]);
-        let learned = learn(
-            &mut self.state.learner,
-            Transition {
-                obs: &self.obs,
-                action,
-                reward: out.reward,
-                next_obs: next,
-                terminal: out.collided,
-            },
-        );
-        self.obs.copy_from_slice(next);
-        self.coverage.visit(out.pose);
-        if epoch.recording {
-            self.recorder.record(step, out.pose, out.collision_pose);
-        }
-        let record = StepRecord {
-            reward: out.reward,
-            collided: out.collided,
-            forward: Action::ALL[action].is_forward(),
-        };
-        (record, learned)
-    }
-
-    /// The observation the next action is chosen from.
-    pub(crate) fn observation(&self) -> &[Real] {
-        &self.obs
-    }
-
-    /// The learner, to train outside [`Trainer::run_epoch`] (a lane group).
-    pub(crate) fn learner_mut(&mut self) -> &mut Learner {
-        &mut self.state.learner
-    }
-
     /// Ends the epoch: fails if the learner diverged (non-finite parameters), else keeps its
     /// metrics, trajectories and timing.
-    pub(crate) fn finish_epoch(&mut self, e: EpochInProgress) -> Result<(&EpochMetrics, f64)> {
+    fn finish_epoch(&mut self, e: EpochInProgress) -> Result<(&EpochMetrics, f64)> {
         let epoch = self.state.epoch + 1;
         if !self.state.learner.is_finite() {
             return Err(Error::Diverged {
@@ -537,24 +461,22 @@ impl Trainer {
         ))
     }
 
-    /// Move the robot into a new world (at its start pose), keeping the sensor-noise RNG.
+    /// Move the robots into a new world (each at its start), keeping their sensor-noise RNGs.
     fn switch_map(&mut self, map: Map) -> Result<()> {
-        let old = self.env.state();
-        let mut env = Env::with_valid_config(&map, &self.config.env)?;
-        env.restore(&EnvState {
-            pose: map.start,
-            steps: 0,
-            rng: old.rng,
-            observation: Vec::new(),
-        });
-        self.coverage = CoverageGrid::new(
-            &env,
-            map.arena.width,
-            map.arena.height,
-            self.coverage.cell(),
-        )?;
-        self.obs = env.observation().to_vec();
-        self.env = env;
+        let old = &self.robots.swarm;
+        let n = old.robot_count();
+        let mut swarm = Swarm::with_valid_config(&map, &self.config.env, n)?;
+        for k in 0..n {
+            let robot = SwarmRobotState {
+                pose: swarm.starts()[k],
+                rng: old.robot_state(k).rng,
+                observation: Vec::new(),
+            };
+            swarm.restore_robot(k, 0, &robot);
+        }
+        let cell = self.coverage.cell();
+        self.coverage = CoverageGrid::new(swarm.world(), map.arena.width, map.arena.height, cell)?;
+        self.robots = Robots::new(swarm, &self.coverage);
         self.map = map;
         Ok(())
     }

@@ -58,45 +58,8 @@ pub const MAX_OBSTACLES: usize = 1_000;
 /// Fails if the parameters are invalid, or if the obstacles do not fit after many tries.
 pub fn generate_map(params: &MapGenerator, seed: u64) -> Result<Map> {
     let g = params;
-    refuse_if(g.obstacles > MAX_OBSTACLES, "generator.obstacles", || {
-        format!("must be at most {MAX_OBSTACLES}, got {}", g.obstacles)
-    })?;
-    refuse_if(
-        !(g.min_size > 0.0 && g.max_size >= g.min_size && g.max_size.is_finite()),
-        "generator.min_size",
-        || {
-            format!(
-                "need 0 < min_size <= max_size, got {} and {}",
-                g.min_size, g.max_size
-            )
-        },
-    )?;
-    refuse_if(
-        !(g.min_gap >= 0.0 && g.min_gap.is_finite()),
-        "generator.min_gap",
-        || format!("must be >= 0, got {}", g.min_gap),
-    )?;
-    let side = MAX_ARENA_SIDE;
-    refuse_if(g.width > side || g.height > side, "generator.width", || {
-        format!(
-            "the arena {} x {} m is larger than {side} m a side",
-            g.width, g.height
-        )
-    })?;
+    g.validate()?;
     let r = g.robot_radius;
-    if !(g.width.is_finite()
-        && g.height.is_finite()
-        && g.width > 4.0 * r + 2.0 * g.min_gap
-        && g.height > 4.0 * r + 2.0 * g.min_gap)
-    {
-        return Err(Error::config(
-            "generator.width",
-            format!(
-                "the arena {} x {} m is too small for the robot and the gap",
-                g.width, g.height
-            ),
-        ));
-    }
     let mut rng = Pcg64::seed_from_u64(seed);
     let start = Pose2 {
         x: rng.random_range(r + g.min_gap..g.width - r - g.min_gap),
@@ -123,33 +86,7 @@ pub fn generate_map(params: &MapGenerator, seed: u64) -> Result<Map> {
             rng.random_range(margin..g.width - margin),
             rng.random_range(margin..g.height - margin),
         ];
-        let obstacle = match rng.random_range(0..3) {
-            0 => Obstacle::Circle {
-                center,
-                radius: size,
-                motion: None,
-            },
-            1 => Obstacle::Box {
-                center,
-                half_extents: [size, rng.random_range(g.min_size..=size)],
-                angle: rng.random_range(0.0..std::f32::consts::PI),
-                motion: None,
-            },
-            _ => {
-                let n = rng.random_range(3..=6);
-                let phase = rng.random_range(0.0..std::f32::consts::TAU);
-                let points = (0..n)
-                    .map(|k| {
-                        let a = phase + std::f32::consts::TAU * k as Real / n as Real;
-                        [center[0] + size * a.cos(), center[1] + size * a.sin()]
-                    })
-                    .collect();
-                Obstacle::Polygon {
-                    points,
-                    motion: None,
-                }
-            }
-        };
+        let obstacle = random_obstacle(&mut rng, g, size, center);
         let Ok(candidate) = obstacle.to_shape() else {
             continue;
         };
@@ -194,4 +131,83 @@ pub fn generate_map(params: &MapGenerator, seed: u64) -> Result<Map> {
     };
     map.validate(&map.name, r)?;
     Ok(map)
+}
+
+/// One obstacle of size `size` about `center`: a circle, a box or a convex polygon, drawn from
+/// `rng` in that order of its draws.
+fn random_obstacle(rng: &mut Pcg64, g: &MapGenerator, size: Real, center: [Real; 2]) -> Obstacle {
+    match rng.random_range(0..3) {
+        0 => Obstacle::Circle {
+            center,
+            radius: size,
+            motion: None,
+        },
+        1 => Obstacle::Box {
+            center,
+            half_extents: [size, rng.random_range(g.min_size..=size)],
+            angle: rng.random_range(0.0..std::f32::consts::PI),
+            motion: None,
+        },
+        _ => {
+            let n = rng.random_range(3..=6);
+            let phase = rng.random_range(0.0..std::f32::consts::TAU);
+            let points = (0..n)
+                .map(|k| {
+                    let a = phase + std::f32::consts::TAU * k as Real / n as Real;
+                    [center[0] + size * a.cos(), center[1] + size * a.sin()]
+                })
+                .collect();
+            Obstacle::Polygon {
+                points,
+                motion: None,
+            }
+        }
+    }
+}
+
+impl MapGenerator {
+    /// Check every value; errors name the key under `generator.`.
+    pub fn validate(&self) -> Result<()> {
+        let g = self;
+        refuse_if(g.obstacles > MAX_OBSTACLES, "generator.obstacles", || {
+            format!("must be at most {MAX_OBSTACLES}, got {}", g.obstacles)
+        })?;
+        refuse_if(
+            !(g.min_size > 0.0 && g.max_size >= g.min_size && g.max_size.is_finite()),
+            "generator.min_size",
+            || {
+                format!(
+                    "need 0 < min_size <= max_size, got {} and {}",
+                    g.min_size, g.max_size
+                )
+            },
+        )?;
+        refuse_if(
+            !(g.min_gap >= 0.0 && g.min_gap.is_finite()),
+            "generator.min_gap",
+            || format!("must be >= 0, got {}", g.min_gap),
+        )?;
+        let side = MAX_ARENA_SIDE;
+        refuse_if(g.width > side || g.height > side, "generator.width", || {
+            format!(
+                "the arena {} x {} m is larger than {side} m a side",
+                g.width, g.height
+            )
+        })?;
+        let r = g.robot_radius;
+        if !(g.width.is_finite()
+            && g.height.is_finite()
+            && g.width > 4.0 * r + 2.0 * g.min_gap
+            && g.height > 4.0 * r + 2.0 * g.min_gap)
+        {
+            return Err(Error::config(
+                "generator.width",
+                format!(
+                    "the arena {} x {} m is too small for the robot and the gap",
+                    g.width, g.height
+                ),
+            ));
+        }
+        Ok(())
+    }
 }

@@ -87,6 +87,56 @@ enum Mode {
     Raw,
 }
 
+impl MapYaml {
+    /// The YAML text's values, checked; an error says what is wrong with which key.
+    fn parse(text: &str) -> std::result::Result<MapYaml, String> {
+        let yaml: MapYaml =
+            serde_yaml_ng::from_str(text).map_err(|e| format!("not a map_server YAML: {e}"))?;
+        if !(yaml.resolution.is_finite() && yaml.resolution > 0.0) {
+            return Err(format!(
+                "`resolution` must be a positive number of metres per cell, got {}",
+                yaml.resolution
+            ));
+        }
+        if let Some(v) = yaml.origin.iter().find(|v| !v.is_finite()) {
+            return Err(format!("`origin` must be finite, got {v}"));
+        }
+        for (key, v) in [
+            ("occupied_thresh", yaml.occupied_thresh),
+            ("free_thresh", yaml.free_thresh),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(format!("`{key}` must be in [0, 1], got {v}"));
+            }
+        }
+        if yaml.free_thresh > yaml.occupied_thresh {
+            return Err(format!(
+                "`free_thresh` ({}) must not exceed `occupied_thresh` ({})",
+                yaml.free_thresh, yaml.occupied_thresh
+            ));
+        }
+        if yaml.negate > 1 {
+            return Err(format!("`negate` must be 0 or 1, got {}", yaml.negate));
+        }
+        if yaml.mode == Mode::Raw {
+            return Err(
+                "`mode: raw` (cell values as occupancy percentages) is not read; use trinary or scale"
+                    .into(),
+            );
+        }
+        Ok(yaml)
+    }
+}
+
+/// An error in the grid file `path`.
+fn bad(path: &Path, message: String) -> Error {
+    Error::InvalidMap {
+        source_name: path.display().to_string(),
+        location: "grid".into(),
+        message,
+    }
+}
+
 /// A grid read and decoded: which cells are walls, row 0 at the top of the image.
 pub(crate) struct Grid {
     pub(crate) info: GridInfo,
@@ -137,59 +187,11 @@ impl Grid {
                 (path, String::from_utf8_lossy(bytes).into_owned())
             }
         };
-        let base = Path::new(".");
-        let bad = |path: &Path, message: String| Error::InvalidMap {
-            source_name: path.display().to_string(),
-            location: "grid".into(),
-            message,
-        };
-        let yaml: MapYaml = serde_yaml_ng::from_str(&text)
-            .map_err(|e| bad(&yaml_path, format!("not a map_server YAML: {e}")))?;
-        if !(yaml.resolution.is_finite() && yaml.resolution > 0.0) {
-            return Err(bad(
-                &yaml_path,
-                format!(
-                    "`resolution` must be a positive number of metres per cell, got {}",
-                    yaml.resolution
-                ),
-            ));
-        }
-        if let Some(v) = yaml.origin.iter().find(|v| !v.is_finite()) {
-            return Err(bad(&yaml_path, format!("`origin` must be finite, got {v}")));
-        }
-        for (key, v) in [
-            ("occupied_thresh", yaml.occupied_thresh),
-            ("free_thresh", yaml.free_thresh),
-        ] {
-            if !(0.0..=1.0).contains(&v) {
-                return Err(bad(
-                    &yaml_path,
-                    format!("`{key}` must be in [0, 1], got {v}"),
-                ));
-            }
-        }
-        if yaml.free_thresh > yaml.occupied_thresh {
-            return Err(bad(
-                &yaml_path,
-                format!(
-                    "`free_thresh` ({}) must not exceed `occupied_thresh` ({})",
-                    yaml.free_thresh, yaml.occupied_thresh
-                ),
-            ));
-        }
-        if yaml.negate > 1 {
-            return Err(bad(
-                &yaml_path,
-                format!("`negate` must be 0 or 1, got {}", yaml.negate),
-            ));
-        }
-        if yaml.mode == Mode::Raw {
-            return Err(bad(
-                &yaml_path,
-                "`mode: raw` (cell values as occupancy percentages) is not read; use trinary or scale".into(),
-            ));
-        }
-        let image_path = yaml_path.parent().unwrap_or(base).join(&yaml.image);
+        let yaml = MapYaml::parse(&text).map_err(|m| bad(&yaml_path, m))?;
+        let image_path = yaml_path
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(&yaml.image);
         let grey = match files {
             GridFiles::Disk(_) => read_grey(&image_path)?,
             GridFiles::Embedded(table) => {
@@ -200,6 +202,11 @@ impl Grid {
                 decode_grey(reader, &image_path)?
             }
         };
+        Grid::of_image(&yaml, grey, image_path)
+    }
+
+    /// The grid of a decoded image read as `yaml` says.
+    fn of_image(yaml: &MapYaml, grey: image::GrayImage, image_path: PathBuf) -> Result<Grid> {
         let (width, height) = grey.dimensions();
         for (side, cells) in [("width", width), ("height", height)] {
             let metres = cells as f64 * yaml.resolution;

@@ -32,12 +32,7 @@ use super::map::Map;
 use super::motion::{Motion, WaypointPath};
 use super::pose::{Pose2, RapierPose, Vector};
 use crate::Real;
-use crate::hash::stream_seed;
-
-/// The movers' random streams of an env seed (random-walk headings), apart from the sensor
-/// noise's so that adding a mover never changes the noise; mover `k` draws from stream `k` of
-/// it, so that its walk is its own whatever the others do.
-const MOVER_STREAM: u64 = 4;
+use crate::seeding::{MOVER_STREAM, stream_seed};
 
 /// The gap a reflecting mover keeps from what it bounces off, in metres: parry's casts stop
 /// this short of contact, so the next cast starts clear of the surface it left.

@@ -4,7 +4,7 @@
 use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier2d::parry::partitioning::{Bvh, BvhBuildStrategy};
 use rapier2d::parry::query::{self, RayCast};
-use rapier2d::parry::shape::{Ball, Segment, Shape};
+use rapier2d::parry::shape::{Ball, Segment, Shape, SharedShape};
 use rapier2d::prelude::{
     BroadPhaseBvh, ColliderBuilder, ColliderHandle, ColliderSet, IntegrationParameters,
     NarrowPhase, QueryFilter, QueryPipeline, Ray, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
@@ -71,56 +71,13 @@ impl World {
     pub fn with_robots(map: &Map, robot_radius: Real, robots: usize) -> World {
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
-        let ground = bodies.insert(RigidBodyBuilder::fixed());
-        let walls = wall_shapes(&map.arena).map(|(pose, shape)| (None, pose, shape));
-        let shapes = walls
-            .into_iter()
-            .chain(map.obstacles.iter().enumerate().map(|(i, o)| {
-                let (pose, shape) = o.to_shape().expect("a validated map has valid shapes");
-                (o.motion().map(|m| (i, m)), pose, shape)
-            }));
-        let mut handles: Vec<ColliderHandle> = Vec::new();
-        let mut mover_handles: Vec<ColliderHandle> = Vec::new();
-        let mut polygon_edges = Vec::new();
-        let mut moving = Vec::new();
-        let mut mover_shapes = Vec::new();
-        for (motion, pose, shape) in shapes {
-            // parry casts rays at convex polygons by GJK iterations, most of a step's cost on the
-            // paper map (docs/BENCHMARKS.md); a ray from free space meets a convex polygon first at an edge, and
-            // parry's 2-D segment cast is closed-form. The collider stays the solid polygon for
-            // the overlap test.
-            let mut user_data = 0;
-            if let Some(polygon) = shape.as_convex_polygon() {
-                let points = polygon.points();
-                let edges = (0..points.len())
-                    .map(|i| Segment::new(points[i], points[(i + 1) % points.len()]))
-                    .collect();
-                polygon_edges.push(edges);
-                user_data = polygon_edges.len() as u128;
-            }
-            let collider = ColliderBuilder::new(shape.clone()).user_data(user_data);
-            match motion {
-                None => {
-                    let collider = collider.position(pose);
-                    handles.push(colliders.insert_with_parent(collider, ground, &mut bodies));
-                }
-                Some((i, motion)) => {
-                    let body =
-                        bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(pose));
-                    let handle = colliders.insert_with_parent(collider, body, &mut bodies);
-                    mover_handles.push(handle);
-                    let origin = map.obstacles[i].reference_point();
-                    moving.push(movers::Mover::new(
-                        i,
-                        pose,
-                        origin,
-                        motion.clone(),
-                        user_data,
-                    ));
-                    mover_shapes.push(shape);
-                }
-            }
-        }
+        let MapColliders {
+            statics: handles,
+            movers: mover_handles,
+            polygon_edges,
+            moving,
+            mover_shapes,
+        } = insert_map(map, &mut bodies, &mut colliders);
         let starts = if robots == 1 {
             vec![map.start]
         } else {
@@ -454,6 +411,79 @@ impl World {
             &self.colliders,
             QueryFilter::default().exclude_rigid_body(self.robot),
         )
+    }
+}
+
+/// The colliders of a map's walls and obstacles, as [`insert_map`] made them.
+struct MapColliders {
+    /// The walls' and static obstacles', on the fixed ground body.
+    statics: Vec<ColliderHandle>,
+    /// The moving obstacles', each on a kinematic body of its own, in obstacle order.
+    movers: Vec<ColliderHandle>,
+    /// The edges of each convex polygon (see [`World`]'s field).
+    polygon_edges: Vec<Box<[Segment]>>,
+    /// The moving obstacles, and their shapes.
+    moving: Vec<movers::Mover>,
+    mover_shapes: Vec<SharedShape>,
+}
+
+/// Insert the map's walls and obstacles into `bodies` and `colliders`.
+fn insert_map(map: &Map, bodies: &mut RigidBodySet, colliders: &mut ColliderSet) -> MapColliders {
+    let ground = bodies.insert(RigidBodyBuilder::fixed());
+    let walls = wall_shapes(&map.arena).map(|(pose, shape)| (None, pose, shape));
+    let shapes = walls
+        .into_iter()
+        .chain(map.obstacles.iter().enumerate().map(|(i, o)| {
+            let (pose, shape) = o.to_shape().expect("a validated map has valid shapes");
+            (o.motion().map(|m| (i, m)), pose, shape)
+        }));
+    let mut handles: Vec<ColliderHandle> = Vec::new();
+    let mut mover_handles: Vec<ColliderHandle> = Vec::new();
+    let mut polygon_edges = Vec::new();
+    let mut moving = Vec::new();
+    let mut mover_shapes = Vec::new();
+    for (motion, pose, shape) in shapes {
+        // parry casts rays at convex polygons by GJK iterations, most of a step's cost on the
+        // paper map (docs/BENCHMARKS.md); a ray from free space meets a convex polygon first at
+        // an edge, and parry's 2-D segment cast is closed-form. The collider stays the solid
+        // polygon for the overlap test.
+        let mut user_data = 0;
+        if let Some(polygon) = shape.as_convex_polygon() {
+            let points = polygon.points();
+            let edges = (0..points.len())
+                .map(|i| Segment::new(points[i], points[(i + 1) % points.len()]))
+                .collect();
+            polygon_edges.push(edges);
+            user_data = polygon_edges.len() as u128;
+        }
+        let collider = ColliderBuilder::new(shape.clone()).user_data(user_data);
+        match motion {
+            None => {
+                let collider = collider.position(pose);
+                handles.push(colliders.insert_with_parent(collider, ground, bodies));
+            }
+            Some((i, motion)) => {
+                let body = bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(pose));
+                let handle = colliders.insert_with_parent(collider, body, bodies);
+                mover_handles.push(handle);
+                let origin = map.obstacles[i].reference_point();
+                moving.push(movers::Mover::new(
+                    i,
+                    pose,
+                    origin,
+                    motion.clone(),
+                    user_data,
+                ));
+                mover_shapes.push(shape);
+            }
+        }
+    }
+    MapColliders {
+        statics: handles,
+        movers: mover_handles,
+        polygon_edges,
+        moving,
+        mover_shapes,
     }
 }
 

@@ -1,0 +1,124 @@
+//! What `rlnn.Env` and `rlnn.Swarm` both show of their world, written once: each class says
+//! where its swarm and map are ([`WorldView`]), and [`world_view_getters!`] gives it the
+//! getters.
+
+use rlnn_core::swarm::Swarm;
+use rlnn_core::world::Map;
+
+/// A class over one world: its robots (an `Env` is a swarm of one) and its map.
+pub(crate) trait WorldView {
+    fn swarm(&self) -> &Swarm;
+    fn world_map(&self) -> &Map;
+}
+
+/// Each moving obstacle's reference point now, in obstacle order.
+pub(crate) fn mover_positions(swarm: &Swarm) -> Vec<[f32; 2]> {
+    swarm.world().mover_positions().map(|(_, p)| p).collect()
+}
+
+/// Where the map places each moving obstacle's reference point, in obstacle order.
+pub(crate) fn mover_origins(map: &Map) -> Vec<[f32; 2]> {
+    map.obstacles
+        .iter()
+        .filter(|o| o.motion().is_some())
+        .map(|o| o.reference_point())
+        .collect()
+}
+
+/// The getters of a [`WorldView`] class, as a `#[pymethods]` block of its own.
+macro_rules! world_view_getters {
+    ($class:ty) => {
+        #[pyo3::pymethods]
+        impl $class {
+            /// Steps since the last reset.
+            #[getter]
+            fn steps(&self) -> u64 {
+                $crate::world_view::WorldView::swarm(self).steps()
+            }
+
+            /// Number of readings in one robot's observation (one per sensor).
+            #[getter]
+            fn observation_size(&self) -> usize {
+                $crate::world_view::WorldView::swarm(self).observation_len()
+            }
+
+            /// Number of actions (5).
+            #[getter]
+            fn num_actions(&self) -> usize {
+                rlnn_core::env::Action::COUNT
+            }
+
+            /// The robot body's radius in metres.
+            #[getter]
+            fn robot_radius(&self) -> f32 {
+                $crate::world_view::WorldView::swarm(self)
+                    .config()
+                    .robot
+                    .radius()
+            }
+
+            /// The env settings in force, as a dict (`robot`, `sensors`, `reward`, `on_collision`).
+            #[getter]
+            fn config<'py>(
+                &self,
+                py: pyo3::Python<'py>,
+            ) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::PyAny>> {
+                $crate::convert::serialize_to_py(
+                    py,
+                    $crate::world_view::WorldView::swarm(self).config(),
+                )
+            }
+
+            /// The map.
+            #[getter]
+            fn map(&self) -> $crate::maps::PyMap {
+                $crate::maps::PyMap {
+                    inner: $crate::world_view::WorldView::world_map(self).clone(),
+                }
+            }
+
+            /// The indices in `map.obstacles` of the moving obstacles, in the order of
+            /// `mover_positions` (empty on a static map).
+            #[getter]
+            fn mover_indices(&self) -> Vec<usize> {
+                $crate::world_view::WorldView::swarm(self)
+                    .world()
+                    .mover_positions()
+                    .map(|(i, _)| i)
+                    .collect()
+            }
+
+            /// Where each moving obstacle is now: float32 `(movers, 2)`, the `[x, y]` of its
+            /// reference point (a circle's or box's centre, a wall's midpoint, a polygon's
+            /// vertex mean).
+            fn mover_positions<'py>(
+                &self,
+                py: pyo3::Python<'py>,
+            ) -> pyo3::Bound<'py, numpy::PyArray2<f32>> {
+                $crate::env::points_array(
+                    py,
+                    &$crate::world_view::mover_positions($crate::world_view::WorldView::swarm(
+                        self,
+                    )),
+                )
+            }
+
+            /// Where the map places each moving obstacle's reference point (its position at a
+            /// reset): float32 `(movers, 2)`. A drawing moves obstacle `mover_indices[k]` by
+            /// `mover_positions()[k] - mover_origins[k]`.
+            #[getter]
+            fn mover_origins<'py>(
+                &self,
+                py: pyo3::Python<'py>,
+            ) -> pyo3::Bound<'py, numpy::PyArray2<f32>> {
+                $crate::env::points_array(
+                    py,
+                    &$crate::world_view::mover_origins($crate::world_view::WorldView::world_map(
+                        self,
+                    )),
+                )
+            }
+        }
+    };
+}
+pub(crate) use world_view_getters;
