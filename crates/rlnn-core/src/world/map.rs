@@ -9,6 +9,7 @@ use super::arena::Arena;
 use super::grid::{Grid, GridFiles, GridInfo, GridSource};
 use super::obstacle::{Obstacle, overlapping_start};
 use super::pose::Pose2;
+use crate::error::MapFault;
 use crate::{Error, Real, Result};
 
 /// A map: a walled rectangular arena, the robot's start pose, and the obstacles inside.
@@ -83,11 +84,8 @@ impl Map {
             source_name: source_name.to_string(),
             message: one_line(&e.to_string()),
         })?;
-        let err = |location: &str, message: String| Error::InvalidMap {
-            source_name: source_name.to_string(),
-            location: location.to_string(),
-            message,
-        };
+        let err =
+            |location: &str, message: String| MapFault::new(location, message).in_map(source_name);
         let MapFile {
             name,
             arena,
@@ -102,27 +100,12 @@ impl Map {
                 "a map needs a `[start]` pose (or `[[starts]]`, one per robot)".into(),
             ));
         };
-        let (map, info) = match (arena, grid) {
-            (Some(arena), None) => {
-                let map = Map {
-                    name,
-                    arena,
-                    start,
-                    starts,
-                    obstacles,
-                };
-                (map, None)
-            }
+        let (arena, obstacles, info) = match (arena, grid) {
+            (Some(arena), None) => (arena, obstacles, None),
             (None, Some(source)) => {
-                let (map, info) = Map::from_grid(
-                    source_name,
-                    name,
-                    &source,
-                    files,
-                    (start, starts),
-                    obstacles,
-                )?;
-                (map, Some(info))
+                let (arena, obstacles, info) =
+                    Map::grid_world(source_name, &source, files, start, obstacles)?;
+                (arena, obstacles, Some(info))
             }
             (Some(_), Some(_)) => {
                 return Err(err(
@@ -137,25 +120,27 @@ impl Map {
                 });
             }
         };
+        let map = Map {
+            name,
+            arena,
+            start,
+            starts,
+            obstacles,
+        };
         map.validate(source_name, DEFAULT_ROBOT_RADIUS)?;
         Ok((map, info))
     }
 
-    /// The map of a `[grid]` file: the arena is the image's extent, and the grid's blocked
-    /// cells become wall boxes after the file's own obstacles.
-    fn from_grid(
+    /// The arena and obstacles of a `[grid]` file: the arena is the image's extent, and the
+    /// grid's blocked cells become wall boxes after the file's own obstacles.
+    fn grid_world(
         source_name: &str,
-        name: String,
         source: &GridSource,
         files: GridFiles<'_>,
-        (start, starts): (Pose2, Vec<Pose2>),
+        start: Pose2,
         mut obstacles: Vec<Obstacle>,
-    ) -> Result<(Map, GridInfo)> {
-        let err = |message: String| Error::InvalidMap {
-            source_name: source_name.to_string(),
-            location: "start".into(),
-            message,
-        };
+    ) -> Result<(Arena, Vec<Obstacle>, GridInfo)> {
+        let err = |message: String| MapFault::new("start", message).in_map(source_name);
         let grid = Grid::load(source, files)?;
         let (width, height) = grid.extent();
         if grid.blocked_at(start.x, start.y) {
@@ -196,14 +181,7 @@ impl Map {
             height,
             wall_thickness: Arena::default_wall_thickness(),
         };
-        let map = Map {
-            name,
-            arena,
-            start,
-            starts,
-            obstacles,
-        };
-        Ok((map, info))
+        Ok((arena, obstacles, info))
     }
 
     /// The map as TOML text (what `rlnn map gen` writes; parses back to an equal map).
