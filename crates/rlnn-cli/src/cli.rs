@@ -226,9 +226,8 @@ pub struct CompareArgs {
     /// Output folder.
     #[arg(long, default_value = "runs/compare")]
     pub out: PathBuf,
-    /// The most RLNN runs of one lane group (trained in lockstep, each bit-identical to the run
-    /// alone); 1 trains every run alone [default: 1].
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    /// Removed (every run trains alone); still accepted, with a note.
+    #[arg(long, value_name = "N", hide = true)]
     pub lanes: Option<u64>,
 }
 
@@ -255,6 +254,9 @@ pub struct SweepArgs {
     /// table of them, so the Ray backend's Python takes the same ones.
     #[command(flatten)]
     pub options: BackendArgs,
+    /// Removed (every trial trains alone); still accepted, with a note.
+    #[arg(long, value_name = "N", hide = true)]
+    pub lanes: Option<u64>,
     /// Print the trials and run nothing.
     #[arg(long)]
     pub dry_run: bool,

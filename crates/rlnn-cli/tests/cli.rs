@@ -8,6 +8,7 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use common::{assert_usage_error, rlnn, rlnn_command, rlnn_ok, stderr, wait_for, write_in};
+use rlnn_core::experiment::LANES_REMOVED;
 
 fn tempdir(name: &str) -> PathBuf {
     common::tempdir("cli", name)
@@ -423,34 +424,40 @@ fn a_fifo_given_as_any_input_file_is_refused_with_one_line() {
 }
 
 #[test]
-fn compare_in_lane_groups_writes_the_table_of_its_runs_alone() {
+fn compare_with_the_removed_lanes_flag_notes_it_once_and_trains_every_run_alone() {
     let dir = tempdir("lanes");
-    let table = |lanes: &str| {
-        let folder = dir.join(format!("lanes{lanes}"));
-        let out = rlnn(&[
+    let table = |lanes: &[&str]| {
+        let folder = dir.join(format!("lanes{}", lanes.len()));
+        let mut args = vec![
             "compare",
             "--seeds",
-            "3",
+            "2",
             "--epochs",
             "2",
             "--steps-per-epoch",
             "200",
             "--checkpoint-every",
             "0",
-            "--lanes",
-            lanes,
             "--out",
             folder.to_str().unwrap(),
-        ]);
+        ];
+        args.extend(lanes);
+        let out = rlnn(&args);
         assert!(out.status.success(), "{}", stderr(&out));
-        // On 2 threads or more the 3 RLNN runs go in groups of 2 and 1 (alone), or 3.
-        let grouped = stderr(&out).contains("in lane groups)");
-        assert_eq!(grouped, lanes != "1", "{}", stderr(&out));
+        let notes: Vec<String> = stderr(&out)
+            .lines()
+            .filter(|l| l.starts_with("note: "))
+            .map(str::to_string)
+            .collect();
+        let expected = if lanes.is_empty() {
+            vec![]
+        } else {
+            vec![format!("note: {LANES_REMOVED}")]
+        };
+        assert_eq!(notes, expected, "{}", stderr(&out));
         std::fs::read(folder.join("compare.csv")).unwrap()
     };
-    assert!(table("3") == table("1"), "the tables differ");
-    let out = rlnn(&["compare", "--lanes", "0", "--out", dir.to_str().unwrap()]);
-    assert_usage_error(&out, &["--lanes"]);
+    assert!(table(&["--lanes", "3"]) == table(&[]), "the tables differ");
 }
 
 #[test]

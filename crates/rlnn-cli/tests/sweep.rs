@@ -10,6 +10,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant, SystemTime};
 
 use common::{assert_usage_error, stderr};
+use rlnn_core::experiment::LANES_REMOVED;
 
 /// 2 hidden sizes x 2 seeds, tiny budgets: the spec every suite's sweep tests run.
 const TINY: &str = include_str!("../../rlnn-core/tests/fixtures/tiny_sweep.toml");
@@ -208,6 +209,57 @@ fn a_killed_sweep_resumes_without_redoing_finished_trials() {
             std::fs::read(a.join("metrics.csv")).unwrap(),
             std::fs::read(b.join("metrics.csv")).unwrap()
         );
+    }
+}
+
+#[test]
+fn lanes_in_the_spec_or_as_the_removed_flag_get_one_note_and_the_same_results() {
+    let (dir, spec, plain) = tiny_sweep("lanes");
+    let plain_run = run(&[], &spec, &plain);
+    assert!(plain_run.status.success(), "{}", stderr(&plain_run));
+    assert!(
+        !stderr(&plain_run).contains("note:"),
+        "{}",
+        stderr(&plain_run)
+    );
+    let lanes_spec = dir.join("lanes.toml");
+    std::fs::write(&lanes_spec, format!("lanes = 2\n{TINY}")).unwrap();
+    let note = format!("note: {LANES_REMOVED}");
+    let cases: [(&Path, &[&str], &str); 3] = [
+        (&spec, &["--lanes", "2"], "flag"),
+        (&lanes_spec, &[], "spec"),
+        (&lanes_spec, &["--lanes", "2"], "both"),
+    ];
+    for (spec, args, name) in cases {
+        let out = dir.join(name);
+        let done = run(args, spec, &out);
+        assert!(done.status.success(), "{name}: {}", stderr(&done));
+        let notes: Vec<String> = stderr(&done)
+            .lines()
+            .filter(|l| l.starts_with("note: "))
+            .map(str::to_string)
+            .collect();
+        assert_eq!(
+            notes,
+            std::slice::from_ref(&note),
+            "{name}: {}",
+            stderr(&done)
+        );
+        assert_eq!(
+            std::fs::read(out.join("sweep.csv")).unwrap(),
+            std::fs::read(plain.join("sweep.csv")).unwrap(),
+            "{name}"
+        );
+        for (a, b) in trial_dirs(&out).iter().zip(trial_dirs(&plain)) {
+            for file in ["metrics.csv", "model.safetensors"] {
+                assert_eq!(
+                    std::fs::read(a.join(file)).unwrap(),
+                    std::fs::read(b.join(file)).unwrap(),
+                    "{name}: {}/{file}",
+                    a.display()
+                );
+            }
+        }
     }
 }
 

@@ -72,60 +72,14 @@ fn rlnn_act(c: &mut Criterion) {
     });
 }
 
-/// One update of a chunk of 8 lanes (the paper's 8-16-5 networks, batch 32, target network,
-/// clipping): divide by 8 for the cost of one lane's update, against `rlnn_learn_batch32_sgd`.
-fn lane_update(c: &mut Criterion) {
-    use rlnn_core::nn::{
-        LANE_WIDTH, LaneBatch, LaneParams, LaneUpdate, LaneWork, TdLoss, lane_sgd_update,
-        packed_products_fuse,
-    };
-    let shape = MlpShape::default();
-    let mut rng = Pcg64::seed_from_u64(3);
-    let mut net = LaneParams::zeros(shape);
-    let mut target = LaneParams::zeros(shape);
-    let mut batch = LaneBatch::default();
-    batch.reset(32, shape.inputs);
-    for l in 0..LANE_WIDTH {
-        net.load(l, &Mlp::new(shape, &mut rng).unwrap());
-        target.load(l, &Mlp::new(shape, &mut rng).unwrap());
-        let obs: Vec<Real> = (0..32 * 8).map(|k| (k % 13) as Real / 13.0).collect();
-        let actions: Vec<usize> = (0..32).map(|b| (b + l) % 5).collect();
-        let rewards: Vec<Real> = (0..32)
-            .map(|b| if b % 7 == 0 { -1.0 } else { 0.02 })
-            .collect();
-        let terminals: Vec<bool> = (0..32).map(|b| b % 7 == 0).collect();
-        batch.load(l, &obs, &obs, &actions, &rewards, &terminals);
-    }
-    let rule = LaneUpdate {
-        loss: TdLoss::Squared,
-        gamma: 0.95,
-        terminal_on_collision: true,
-        max_grad_norm: Some(0.5),
-        learning_rate: 0.02,
-        fused: packed_products_fuse(),
-    };
-    let mut work = LaneWork::new(shape);
-    c.bench_function("lane_update_8_lanes_batch32_sgd", |b| {
-        b.iter(|| {
-            black_box(lane_sgd_update(
-                &mut net,
-                Some(&target),
-                &batch,
-                &rule,
-                &mut work,
-            ))
-        })
-    });
-}
-
 fn tabular_learn(c: &mut Criterion) {
     let mut agent = TabularAgent::new(TabularConfig::default(), 8, 5, 1).unwrap();
     bench_learn(c, "tabular_learn", &mut agent);
 }
 
 /// Minibatches of 32 drawn from 16 full replay buffers of the default 100,000 transitions (8 MB
-/// each, as a lane group of 16 holds them: together far larger than the caches), one batch from
-/// each buffer: divide by 16 for one draw and gather.
+/// each: together far larger than the caches), one batch from each buffer: divide by 16 for one
+/// draw and gather.
 fn replay_gather(c: &mut Criterion) {
     use rlnn_core::agent::{ReplayBatch, ReplayBuffer};
     let data = transitions();
@@ -150,12 +104,5 @@ fn replay_gather(c: &mut Criterion) {
     });
 }
 
-criterion_group!(
-    benches,
-    rlnn_learn,
-    rlnn_act,
-    lane_update,
-    tabular_learn,
-    replay_gather
-);
+criterion_group!(benches, rlnn_learn, rlnn_act, tabular_learn, replay_gather);
 criterion_main!(benches);

@@ -20,8 +20,6 @@ mod fuzz_inputs;
 mod fuzz_regressions;
 mod grid_maps;
 mod kinematics;
-mod lane_kernel;
-mod lanes;
 mod maps;
 mod mlp_gradients;
 mod movers;

@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rlnn_core::experiment::{
-    Algo, EpochMetrics, EpochReport, ExperimentConfig, Silent, SilentSweep, SweepObserver,
-    SweepOptions, SweepSpec, TABLE_METRICS, Trial, TrialStatus, files, finished_status, run_sweep,
-    run_trial, spec_keys, sweep_files, trial_events_dir,
+    Algo, EpochMetrics, EpochReport, ExperimentConfig, LANES_REMOVED, Silent, SilentSweep,
+    SweepObserver, SweepOptions, SweepSpec, TABLE_METRICS, Trial, TrialStatus, files,
+    finished_status, run_sweep, run_trial, spec_keys, sweep_files, trial_events_dir,
 };
 use rlnn_core::{Error, Result};
 use serde_json::Value;
@@ -282,6 +282,24 @@ fn the_spec_keys_are_the_ones_a_spec_accepts() {
     )
     .unwrap();
     assert_eq!((s.samples, s.sample_seed, s.seeds.clone()), (2, 1, vec![3]));
+}
+
+#[test]
+fn a_spec_with_lanes_gets_one_notice_and_expands_to_the_trials_without_it() {
+    let plain = spec(TINY).unwrap();
+    assert!(plain.notices.is_empty(), "{:?}", plain.notices);
+    let with_lanes = spec(&format!("lanes = 4\n{TINY}")).unwrap();
+    assert_eq!(with_lanes.notices, [LANES_REMOVED]);
+    assert_eq!(LANES_REMOVED.lines().count(), 1);
+    assert!(
+        !spec_keys().contains(&"lanes"),
+        "lanes is not a key to offer"
+    );
+    let configs = |s: &SweepSpec| -> Vec<(String, ExperimentConfig)> {
+        let trials = s.expand().unwrap();
+        trials.into_iter().map(|t| (t.name, t.config)).collect()
+    };
+    assert_eq!(configs(&with_lanes), configs(&plain));
 }
 
 #[test]
@@ -622,29 +640,23 @@ fn each_trial_writes_its_events_in_its_own_folder_and_no_result_changes() {
     let plain = tempdir("events-plain");
     run_sweep(&s, &plain, &SweepOptions::default(), &SilentSweep).unwrap();
     let (out, events) = (tempdir("events-out"), tempdir("events"));
-    for lanes in [1, 2] {
-        let _ = std::fs::remove_dir_all(&out);
-        let _ = std::fs::remove_dir_all(&events);
-        let options = SweepOptions {
-            workers: 1,
-            lanes,
-            tensorboard: Some(events.clone()),
-            ..SweepOptions::default()
-        };
-        let report = run_sweep(&s, &out, &options, &SilentSweep).unwrap();
-        assert_eq!(report.in_lanes, if lanes == 2 { 4 } else { 0 });
-        for t in s.expand().unwrap() {
-            let files: Vec<_> = std::fs::read_dir(trial_events_dir(&events, &t))
-                .unwrap()
-                .map(|e| e.unwrap().file_name().into_string().unwrap())
-                .collect();
-            assert!(
-                files.len() == 1 && files[0].starts_with("events.out.tfevents."),
-                "{}: {files:?}",
-                t.name
-            );
-        }
-        let table = |dir: &Path| std::fs::read(dir.join(sweep_files::TABLE)).unwrap();
-        assert_eq!(table(&out), table(&plain), "lanes {lanes}");
+    let options = SweepOptions {
+        workers: 1,
+        tensorboard: Some(events.clone()),
+        ..SweepOptions::default()
+    };
+    run_sweep(&s, &out, &options, &SilentSweep).unwrap();
+    for t in s.expand().unwrap() {
+        let files: Vec<_> = std::fs::read_dir(trial_events_dir(&events, &t))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert!(
+            files.len() == 1 && files[0].starts_with("events.out.tfevents."),
+            "{}: {files:?}",
+            t.name
+        );
     }
+    let table = |dir: &Path| std::fs::read(dir.join(sweep_files::TABLE)).unwrap();
+    assert_eq!(table(&out), table(&plain));
 }

@@ -110,7 +110,7 @@ fn algo_value(name: &str) -> PyResult<Algo> {
 /// `trial` (the run's folder name), `algo` and `seed`, from the pool's threads; an exception it
 /// raises stops every run. Returns the counts, the table's path and the run folders in order.
 #[pyfunction]
-#[pyo3(signature = (config, out, *, algos, seeds, overwrite = false, workers = None, lanes = None, callback = None))]
+#[pyo3(signature = (config, out, *, algos, seeds, overwrite = false, workers = None, callback = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn compare<'py>(
     py: Python<'py>,
@@ -120,7 +120,6 @@ pub fn compare<'py>(
     seeds: Vec<u64>,
     overwrite: bool,
     workers: Option<usize>,
-    lanes: Option<usize>,
     callback: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let config: ExperimentConfig = from_py(config.as_any(), "config dict")?;
@@ -131,9 +130,6 @@ pub fn compare<'py>(
     if workers == Some(0) {
         return Err(argument_error("workers must be at least 1"));
     }
-    if lanes == Some(0) {
-        return Err(argument_error("lanes must be at least 1"));
-    }
     // Every config, the map and the list of runs are checked before anything is written.
     let trials = guarded(|| {
         config.validate().or_raise()?;
@@ -143,7 +139,6 @@ pub fn compare<'py>(
         workers: workers.unwrap_or(0),
         max_trials: None,
         overwrite,
-        lanes: lanes.unwrap_or(0),
         tensorboard: None,
     };
     let observer = PyObserver::new(callback, None);

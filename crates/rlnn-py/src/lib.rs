@@ -11,9 +11,9 @@
 //! - [`render`]: `FrameRenderer` (frames as numpy arrays, drawn by the core) and `write_gif`.
 //! - [`observer`]: the one observer of long calls: progress callbacks, Ctrl-C.
 //! - [`errors`]: the one mapping from the core's errors to Python exceptions, and panic guards.
-//! - [`sweep`]: `expand_sweep`, `sweep_local`, `run_trial`, `lane_groups`, `run_lane_group`,
-//!   `write_sweep_table`, `mark_trial_stopped`, `trial_status`, `SWEEP_OPTIONS` (what
-//!   `rlnn.sweep` runs, locally or on Ray).
+//! - [`sweep`]: `expand_sweep`, `sweep_notices`, `sweep_local`, `run_trial`,
+//!   `write_sweep_table`, `mark_trial_stopped`, `trial_status`, `SWEEP_OPTIONS`,
+//!   `LANES_REMOVED` (what `rlnn.sweep` runs, locally or on Ray).
 //! - [`arrays`], [`convert`], [`columns`]: numpy checks at the boundary; Python data to and
 //!   from serde; rows of core structs as dicts and numpy columns.
 
@@ -79,12 +79,12 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::expand_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_local, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::run_trial, m)?)?;
-    m.add_function(wrap_pyfunction!(sweep::lane_groups, m)?)?;
-    m.add_function(wrap_pyfunction!(sweep::run_lane_group, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_notices, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::write_sweep_table, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::mark_trial_stopped, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::trial_status, m)?)?;
     m.add("SWEEP_OPTIONS", sweep::sweep_options(m.py())?)?;
+    m.add("LANES_REMOVED", rlnn_core::experiment::LANES_REMOVED)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_detached_for_test, m)?)?;
     Ok(())

@@ -108,10 +108,6 @@ impl PyObserver {
                     let d = row_dict(py, report.metrics)?;
                     d.set_item("epochs", report.epochs)?;
                     d.set_item("wall_seconds", report.wall_seconds)?;
-                    if let Some(slot) = report.lane {
-                        d.set_item("lane", slot.index)?;
-                        d.set_item("lanes", slot.count)?;
-                    }
                     tag(&d)?;
                     let answer = cb.call1(py, (d,))?;
                     let answer = answer.bind(py);
@@ -251,7 +247,6 @@ pub fn watched_outcome<'py>(
     d.set_item("ran", report.ran)?;
     d.set_item("skipped", report.skipped)?;
     d.set_item("resumed", report.resumed)?;
-    d.set_item("in_lanes", report.in_lanes)?;
     d.set_item("complete", report.complete)?;
     d.set_item("table", report.table.display().to_string())?;
     Ok(d)

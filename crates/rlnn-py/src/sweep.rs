@@ -1,8 +1,8 @@
 //! Sweeps from Python over the core's code: the spec parsed, checked and expanded by the core
-//! (`expand_sweep`), the local backend (`sweep_local`, the core's rayon pool), for the Ray
-//! backend one trial at a time (`run_trial`) or one lane group at a time (`lane_groups`,
-//! `run_lane_group`), what each Ray Tune trial calls, and the combined table
-//! (`write_sweep_table`). Long calls release the GIL; Ctrl-C stops trials at an epoch boundary.
+//! (`expand_sweep`, `sweep_notices`), the local backend (`sweep_local`, the core's rayon pool),
+//! for the Ray backend one trial at a time (`run_trial`, what each Ray Tune trial calls), and
+//! the combined table (`write_sweep_table`). Long calls release the GIL; Ctrl-C stops trials at
+//! an epoch boundary.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -13,8 +13,8 @@ use pyo3::types::{PyDict, PyList};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
     ExperimentConfig, OptionKind, SWEEP_OPTIONS, SweepOptions, SweepSpec, TensorBoard, Trial,
-    TrialRun, TrialStatus, finished_status, lane_groups as core_lane_groups, mark_trial, run_sweep,
-    run_trials, write_sweep_table as core_write_table,
+    TrialRun, TrialStatus, finished_status, mark_trial, run_sweep,
+    write_sweep_table as core_write_table,
 };
 use serde_json::Value;
 
@@ -83,33 +83,36 @@ pub fn expand_sweep<'py>(
     Ok(list)
 }
 
+/// What `spec` (a dict or a path to a spec TOML) asks for that no longer has an effect (a
+/// `lanes` key), one line each, for the caller to warn about once.
+#[pyfunction]
+pub fn sweep_notices(spec: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
+    Ok(load_spec(spec)?.notices)
+}
+
 /// Run `spec`'s unfinished trials on this machine into the sweep folder `out`, `workers` at a
 /// time (default: one per core), at most `max_trials` of them; write `sweep.csv`. `callback` is
 /// called with a dict for every trial that ends or is skipped as finished. With `tensorboard`,
 /// each trial's epochs also go to event files in `tensorboard/<trial name>/`. Returns counts.
 #[pyfunction]
-#[pyo3(signature = (spec, out, *, workers = None, max_trials = None, lanes = None, callback = None, tensorboard = None))]
-#[allow(clippy::too_many_arguments)] // one parameter per keyword of the Python call
+#[pyo3(signature = (spec, out, *, workers = None, max_trials = None, callback = None, tensorboard = None))]
 pub fn sweep_local<'py>(
     py: Python<'py>,
     spec: &Bound<'py, PyAny>,
     out: PathBuf,
     workers: Option<usize>,
     max_trials: Option<usize>,
-    lanes: Option<usize>,
     callback: Option<Py<PyAny>>,
     tensorboard: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = load_spec(spec)?;
     // Expanding checks every trial before the output folder is touched.
     expand(&spec)?;
-    if workers == Some(0) || max_trials == Some(0) || lanes == Some(0) {
+    if workers == Some(0) || max_trials == Some(0) {
         let key = if workers == Some(0) {
             "workers"
-        } else if max_trials == Some(0) {
-            "max_trials"
         } else {
-            "lanes"
+            "max_trials"
         };
         return Err(argument_error(format!("{key} must be at least 1")));
     }
@@ -117,7 +120,6 @@ pub fn sweep_local<'py>(
         workers: workers.unwrap_or(0),
         max_trials,
         overwrite: false,
-        lanes: lanes.unwrap_or(0),
         tensorboard,
     };
     let observer = PyObserver::new(None, callback);
@@ -210,79 +212,6 @@ pub fn run_trial<'py>(
         Err(e) => return Err(CoreError(e).into()),
     };
     trial_event(py, &run)
-}
-
-fn trials_from_list(trials: &Bound<'_, PyList>) -> PyResult<Vec<Trial>> {
-    trials
-        .iter()
-        .map(|t| {
-            let t = t.cast_into::<PyDict>().map_err(|_| {
-                argument_error("trials must be a list of trial dicts (from expand_sweep)")
-            })?;
-            trial_from_dict(&t)
-        })
-        .collect()
-}
-
-/// How the sweep backends split `trials` (dicts from `expand_sweep`) for `workers` workers when
-/// a lane group may hold up to `lanes` of them: lists of positions in `trials`, the lane groups
-/// first, then every trial that trains alone as a list of one (the local backend's own plan).
-#[pyfunction]
-pub fn lane_groups(
-    trials: &Bound<'_, PyList>,
-    lanes: usize,
-    workers: usize,
-) -> PyResult<Vec<Vec<usize>>> {
-    if lanes == 0 || workers == 0 {
-        let key = if lanes == 0 { "lanes" } else { "workers" };
-        return Err(argument_error(format!("{key} must be at least 1")));
-    }
-    let trials = trials_from_list(trials)?;
-    let pending: Vec<&Trial> = trials.iter().collect();
-    guarded(|| Ok(core_lane_groups(&pending, lanes, workers)))
-}
-
-/// Train `trials` (dicts from `expand_sweep`, one of `lane_groups`' groups) as one lane group on
-/// one thread into their folders under the sweep folder `out`, as the local backend would: each
-/// skipped when finished, resumed from its checkpoint when half done, bit-identical to the trial
-/// run alone. `callback` gets every lane's epoch metrics with `trial`, `lane` (its place among
-/// the epoch's reports) and `lanes` (how many report it); an exception it raises stops every lane
-/// after its checkpoint and is raised here. With `tensorboard`, each trial's epochs also go to
-/// `tensorboard/<trial name>/`. Returns each trial's status by name (`"done"`, `"diverged"`).
-#[pyfunction]
-#[pyo3(signature = (trials, out, *, callback = None, tensorboard = None))]
-pub fn run_lane_group<'py>(
-    py: Python<'py>,
-    trials: &Bound<'py, PyList>,
-    out: PathBuf,
-    callback: Option<Py<PyAny>>,
-    tensorboard: Option<PathBuf>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let trials = trials_from_list(trials)?;
-    let options = SweepOptions {
-        workers: 1,
-        max_trials: None,
-        overwrite: false,
-        lanes: trials.len().max(1),
-        tensorboard,
-    };
-    let observer = PyObserver::new(callback, None);
-    let no_table = |_: &[Trial], _: &std::path::Path| Ok(PathBuf::new());
-    let watched = run_watched(py, &observer, || {
-        run_trials(&trials, &out, &options, &observer, no_table)
-    })?;
-    watched_outcome(py, &observer, watched, |_| {
-        format!(
-            "lane group interrupted; {} keeps its checkpoints",
-            out.display()
-        )
-    })?;
-    let statuses = PyDict::new(py);
-    for t in &trials {
-        let status = guarded(|| finished_status(&t.dir(&out)).or_raise())?;
-        statuses.set_item(&t.name, status.as_ref().map(TrialStatus::name))?;
-    }
-    Ok(statuses)
 }
 
 /// Write `sweep.csv` in the sweep folder `out` from the finished trials' folders; returns its

@@ -12,6 +12,7 @@ pub fn compare(args: CompareArgs) -> CommandResult {
     if args.seeds == 0 {
         return Err("--seeds must be at least 1".into());
     }
+    super::print_notices(&[], args.lanes.is_some());
     let (config, _) =
         super::train::resolve_config(&args.run, None, None).map_err(|e| e.to_string())?;
     let seeds: Vec<u64> = (0..args.seeds).collect();
@@ -21,7 +22,6 @@ pub fn compare(args: CompareArgs) -> CommandResult {
     crate::progress::install_stop_handler();
     let options = SweepOptions {
         overwrite: args.run.overwrite,
-        lanes: args.lanes.map_or(0, |n| n as usize),
         ..SweepOptions::default()
     };
     let report = experiment::run_trials(
@@ -45,10 +45,9 @@ pub fn compare(args: CompareArgs) -> CommandResult {
     experiment::write_atomic(&summary_path, summary.as_bytes()).map_err(|e| e.to_string())?;
     if !args.run.quiet {
         eprintln!(
-            "{} runs: {} trained{}, {} already finished; wrote {} and {}",
+            "{} runs: {} trained, {} already finished; wrote {} and {}",
             report.trials,
             report.ran,
-            super::in_lanes(report.in_lanes),
             report.skipped,
             report.table.display(),
             summary_path.display()

@@ -107,11 +107,15 @@ pub fn run(cli: Cli) -> CommandResult {
     }
 }
 
-/// ` (N in lane groups)` for a report's summary line, or nothing when none ran in one.
-pub fn in_lanes(count: usize) -> String {
-    if count == 0 {
-        String::new()
-    } else {
-        format!(" ({count} in lane groups)")
+/// Print each of `notices` once to stderr as `note: ...`, with the note of the removed
+/// `--lanes` flag when it was `given`.
+pub fn print_notices(notices: &[String], lanes_given: bool) {
+    let flag = lanes_given.then(|| rlnn_core::experiment::LANES_REMOVED.to_string());
+    let mut printed: Vec<&String> = Vec::new();
+    for notice in notices.iter().chain(&flag) {
+        if !printed.contains(&notice) {
+            eprintln!("note: {notice}");
+            printed.push(notice);
+        }
     }
 }

@@ -21,6 +21,7 @@ pub fn sweep(args: SweepArgs) -> CommandResult {
     // Parse and expand first: a bad spec fails here, naming the key, before anything is written.
     let spec = SweepSpec::load(&args.spec).map_err(|e| e.to_string())?;
     let trials = spec.expand().map_err(|e| e.to_string())?;
+    super::print_notices(&spec.notices, args.lanes.is_some());
     for option in SWEEP_OPTIONS {
         if option.kind == OptionKind::Count && args.options.count(option.flag) == Some(0) {
             return Err(format!("--{} must be at least 1", option.flag).into());
@@ -71,7 +72,6 @@ fn local(spec: &SweepSpec, count: usize, args: &SweepArgs) -> CommandResult {
         workers: args.options.count("workers").unwrap_or(0),
         max_trials: args.options.count("max-trials"),
         overwrite: false,
-        lanes: args.options.count("lanes").unwrap_or(0),
         tensorboard: args.options.given.get("tensorboard").map(PathBuf::from),
     };
     let progress = Lines {
@@ -95,10 +95,9 @@ fn local(spec: &SweepSpec, count: usize, args: &SweepArgs) -> CommandResult {
             String::new()
         };
         eprintln!(
-            "{} trials: {} run{}, {} already finished{rest}; wrote {}",
+            "{} trials: {} run, {} already finished{rest}; wrote {}",
             report.trials,
             report.ran,
-            super::in_lanes(report.in_lanes),
             report.skipped,
             report.table.display()
         );

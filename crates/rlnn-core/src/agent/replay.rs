@@ -425,21 +425,6 @@ impl ReplayBuffer {
         }
     }
 
-    /// Asks the CPU to bring the cache lines of the transitions at `indices` in, without waiting
-    /// for them. A lane group draws a lane's batch, steps the other lanes' worlds while the
-    /// lines arrive, and only then reads them: its lanes' buffers together are far larger than
-    /// the caches, and a read that misses holds the CPU up where a prefetch does not.
-    pub fn prefetch(&self, indices: &[usize]) {
-        let row = 2 * self.obs_dim;
-        let rows = self.rows.as_slice().as_ptr();
-        for &i in indices {
-            // wrapping_add: a prefetch reads nothing, so its address need only be computed.
-            prefetch_line(rows.wrapping_add(i * row).cast());
-            prefetch_line(rows.wrapping_add((i + 1) * row - 1).cast());
-            prefetch_line(self.outcomes.as_ptr().wrapping_add(i).cast());
-        }
-    }
-
     /// Fills `batch`'s data from its `indices`.
     ///
     /// # Panics
@@ -478,20 +463,6 @@ impl ReplayBuffer {
             terminals.push(outcome.terminal);
         }
     }
-}
-
-/// A hint that the cache line holding `p` will be read soon (a no-op where no hint is wired).
-#[inline(always)]
-#[allow(unsafe_code)] // a prefetch instruction
-fn prefetch_line(p: *const i8) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: SSE is part of every x86-64 CPU, and a prefetch never faults or reads `p`, so
-    // any address is sound.
-    unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p)
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = p;
 }
 
 /// Values in whole cache lines, so that the first starts on a line: the replay rows' storage.

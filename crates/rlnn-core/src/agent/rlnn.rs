@@ -252,8 +252,6 @@ struct Scratch {
     /// Double Q-learning's next actions, picked by the trained network.
     next_actions: Vec<usize>,
     q: Vec<Real>,
-    /// Of the indices [`RlnnAgent::stage_indices`] drew, how many are the replay buffer's.
-    from_replay: usize,
 }
 
 impl Scratch {
@@ -275,7 +273,6 @@ impl Scratch {
             targets: Vec::with_capacity(n),
             next_actions: Vec::with_capacity(n),
             q: vec![0.0; config.network.outputs],
-            from_replay: 0,
         }
     }
 }
@@ -455,20 +452,26 @@ impl RlnnAgent {
         self.state.updates
     }
 
-    /// Whether a lane group can train this config: plain SGD (the group applies the optimiser
-    /// itself) and eq. 4's max (no double Q-learning).
-    pub fn fits_lanes(config: &RlnnConfig) -> bool {
-        config.optimizer.kind == crate::nn::OptimizerKind::Sgd && !config.double_q
-    }
-
     /// The first half of [`Agent::learn`]: stores the transition (a collision into the
     /// collision memory too) and draws the update's batch into [`RlnnAgent::last_batch`];
     /// false, and no batch, while the buffer holds fewer than `learning_starts` transitions.
     ///
     /// # Panics
     /// If `action >= num_actions()` or an observation has the wrong length.
-    pub(crate) fn stage(&mut self, t: Transition<'_>) -> bool {
-        if !self.store(t) {
+    fn stage(&mut self, t: Transition<'_>) -> bool {
+        let outputs = self.state.config.network.outputs;
+        assert!(
+            t.action < outputs,
+            "learn: action {} out of range for {outputs} actions",
+            t.action
+        );
+        self.state.replay.push(t);
+        if let Some(memory) = &mut self.state.collisions
+            && t.terminal
+        {
+            memory.push(t);
+        }
+        if self.state.replay.len() < self.state.config.learning_starts {
             return false;
         }
         let remembered = self.collision_shortfall();
@@ -483,86 +486,13 @@ impl RlnnAgent {
         true
     }
 
-    /// [`RlnnAgent::stage`] for a lane group, without the gather: the same transition stored and
-    /// the same rng draws, but only the batch's indices kept, and the CPU asked to fetch their
-    /// rows. [`RlnnAgent::staged`] reads the batch once they have arrived. Leaves
-    /// [`RlnnAgent::last_batch`]'s data as it was.
-    pub(crate) fn stage_indices(&mut self, t: Transition<'_>) -> bool {
-        if !self.store(t) {
-            return false;
-        }
-        let remembered = self.collision_shortfall();
-        let indices = &mut self.scratch.batch.indices;
-        let size = self.state.config.batch_size - remembered;
-        self.state
-            .replay
-            .sample_indices(size, &mut self.state.rng, indices);
-        self.state.replay.prefetch(indices);
-        self.scratch.from_replay = indices.len();
-        if let Some(memory) = &self.state.collisions {
-            memory.append_indices(remembered, &mut self.state.rng, indices);
-            memory.prefetch(&indices[self.scratch.from_replay..]);
-        }
-        true
-    }
-
-    /// The batch [`RlnnAgent::stage_indices`] drew, in the order [`RlnnAgent::stage`] gathers
-    /// it: the replay buffer's transitions, then the collision memory's.
-    pub(crate) fn staged(&self) -> impl Iterator<Item = Transition<'_>> {
-        let (replay, memory) = self
-            .scratch
-            .batch
-            .indices
-            .split_at(self.scratch.from_replay);
-        let replay = replay.iter().map(|&i| self.state.replay.get(i));
-        let memory = memory.iter().map(|&i| {
-            let memory = self.state.collisions.as_ref();
-            memory.expect("drawn from the collision memory").get(i)
-        });
-        replay.chain(memory)
-    }
-
-    /// Stores `t` (a collision into the collision memory too); whether the buffer now holds
-    /// `learning_starts` transitions, so that an update follows.
-    fn store(&mut self, t: Transition<'_>) -> bool {
-        let outputs = self.state.config.network.outputs;
-        assert!(
-            t.action < outputs,
-            "learn: action {} out of range for {outputs} actions",
-            t.action
-        );
-        self.state.replay.push(t);
-        if let Some(memory) = &mut self.state.collisions
-            && t.terminal
-        {
-            memory.push(t);
-        }
-        self.state.replay.len() >= self.state.config.learning_starts
-    }
-
     /// Counts an update made; true when the target network is due to be synced after it.
-    pub(crate) fn count_update(&mut self) -> bool {
+    fn count_update(&mut self) -> bool {
         self.state.updates += 1;
         self.state
             .config
             .target_sync_every
             .is_some_and(|every| self.state.updates.is_multiple_of(every as u64))
-    }
-
-    /// An action drawn by eq. 3 from Q-values computed elsewhere (a lane group's), with this
-    /// agent's rng, as [`Agent::act`] draws it.
-    pub(crate) fn sample_action(&mut self, q: &[Real], temperature: Real) -> usize {
-        sample_boltzmann(q, temperature, &mut self.state.rng)
-    }
-
-    /// The step size of this update, counted (a lane group applies the SGD step itself).
-    pub(crate) fn advance_optimizer(&mut self) -> Real {
-        self.state.optimizer.advance()
-    }
-
-    /// The network and the target network, for a lane group to write its lane back.
-    pub(crate) fn networks_mut(&mut self) -> (&mut Mlp, Option<&mut Mlp>) {
-        (&mut self.state.net, self.state.target.as_mut())
     }
 
     /// How many of this batch's transitions come from the collision memory: the replay

@@ -7,7 +7,6 @@ mod config;
 mod coverage;
 mod eval;
 mod folder;
-mod lanes;
 mod learner;
 mod metrics;
 mod model;
@@ -32,7 +31,6 @@ pub use config::{
 pub use coverage::CoverageGrid;
 pub use eval::{EvalResult, evaluate};
 pub use folder::{SavedRun, load_learner, load_run, load_run_model};
-pub use lanes::{check_lanes, fits_lanes, lane_key};
 pub use learner::Learner;
 pub use metrics::{
     EpochMetrics, EpochTiming, RobotEpochMetrics, TIMING_CSV_HEADER, metrics_csv,
@@ -42,19 +40,18 @@ pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file,
 pub use onnx::{ONNX_OPSET, network_onnx_bytes, onnx_bytes};
 pub use overrides::Overrides;
 pub use run::{
-    LaneRun, RunOptions, RunOutput, Summary, WindowMeans, drive_lanes, files, reopen_run, resume,
-    start_run, train,
+    RunOptions, RunOutput, Summary, WindowMeans, files, reopen_run, resume, start_run, train,
 };
-pub use runner::{EpochReport, LaneSlot, Observer, RobotsState, Silent, Trainer, TrainerState};
+pub use runner::{EpochReport, Observer, RobotsState, Silent, Trainer, TrainerState};
 pub use seeding::{
     AGENT_STREAM, ENV_STREAM, MAP_STREAM, ROBOT_AGENT_STREAM_BASE, random_map_of_epoch,
     robot_agent_seed, stream_seed,
 };
 pub use sweep::{
-    Axis, BackendOption, MAX_TRIALS, OptionKind, SWEEP_OPTIONS, SilentSweep, SweepObserver,
-    SweepOptions, SweepReport, SweepSpec, TABLE_METRICS, Trial, TrialRun, TrialStatus,
-    finished_status, lane_groups, mark_trial, run_sweep, run_trial, run_trials, spec_keys,
-    sweep_files, sweep_table, trial_events_dir, write_sweep_table,
+    Axis, BackendOption, LANES_KEY, LANES_REMOVED, MAX_TRIALS, OptionKind, SWEEP_OPTIONS,
+    SilentSweep, SweepObserver, SweepOptions, SweepReport, SweepSpec, TABLE_METRICS, Trial,
+    TrialRun, TrialStatus, finished_status, mark_trial, run_sweep, run_trial, run_trials,
+    spec_keys, sweep_files, sweep_table, trial_events_dir, write_sweep_table,
 };
 pub use tensorboard::{EventWriter, TensorBoard};
 pub use trajectory::{

@@ -17,7 +17,7 @@ use super::metrics::{
     timing_csv,
 };
 use super::model::model_bytes;
-use super::runner::{EpochReport, LaneSlot, Observer, Trainer, TrainerState};
+use super::runner::{Observer, Trainer, TrainerState};
 use super::trajectory::{Trajectory, trajectories_csv};
 use crate::world::Map;
 use crate::{Error, Result};
@@ -381,107 +381,4 @@ fn finish_run(mut trainer: Trainer, dir: Option<&Path>) -> Result<RunOutput> {
         dir: dir.map(Path::to_path_buf),
         summary,
     })
-}
-
-/// One run of a lane group: its trainer (from [`start_run`] or [`reopen_run`]), its folder,
-/// and who watches its epochs.
-pub struct LaneRun<'a> {
-    /// The run, fresh or resumed.
-    pub trainer: Trainer,
-    /// Its folder, if it writes one.
-    pub dir: Option<PathBuf>,
-    /// Sees each of its epochs; `Break` stops the whole group after a checkpoint.
-    pub observer: &'a mut dyn Observer,
-}
-
-/// Train `runs` as one lane group to their last epoch ([`super::lanes`]): each ends as
-/// [`train`] or [`resume`] would have ended it alone, with the same bits, the same folder
-/// files, periodic checkpoints and divergence handling. A run that diverges leaves the group;
-/// an observer's `Break` stops every run with [`Error::Interrupted`] after writing its
-/// checkpoint. Fails as a whole only if the runs cannot share a group (see
-/// [`super::check_lanes`]) or an epoch cannot start.
-pub fn drive_lanes(runs: Vec<LaneRun<'_>>) -> Result<Vec<Result<RunOutput>>> {
-    let mut results: Vec<Option<Result<RunOutput>>> = runs.iter().map(|_| None).collect();
-    // The trainers side by side, as an epoch takes them; beside them, each one's index in
-    // `runs`, folder and observer.
-    let (mut trainers, mut lanes): (Vec<Trainer>, Vec<_>) = runs
-        .into_iter()
-        .enumerate()
-        .map(|(k, run)| (run.trainer, (k, run.dir, run.observer)))
-        .unzip();
-    super::lanes::check_lanes(&trainers)?;
-    let mut writes = BackgroundWrites::default();
-    while !trainers.is_empty() && !trainers[0].is_done() {
-        let outcomes = super::lanes::run_lane_epoch(&mut trainers)?;
-        let reporting = outcomes.iter().filter(|o| o.is_ok()).count();
-        let mut reported = 0;
-        let mut stop = false;
-        let mut keep = Vec::with_capacity(trainers.len());
-        for ((outcome, trainer), (index, dir, observer)) in
-            outcomes.into_iter().zip(&trainers).zip(&mut lanes)
-        {
-            match outcome {
-                Ok((metrics, wall_seconds)) => {
-                    let flow = observer.epoch_done(&EpochReport {
-                        metrics: &metrics,
-                        epochs: trainer.config().epochs,
-                        wall_seconds,
-                        lane: Some(LaneSlot {
-                            index: reported,
-                            count: reporting,
-                        }),
-                    });
-                    reported += 1;
-                    stop |= flow.is_break();
-                    keep.push(true);
-                }
-                Err(e) => {
-                    writes.wait()?;
-                    let e = match e {
-                        Error::Diverged { epoch, message } => {
-                            diverged(dir.as_deref(), trainer.config(), epoch, message)
-                        }
-                        e => e,
-                    };
-                    results[*index] = Some(Err(e));
-                    keep.push(false);
-                }
-            }
-        }
-        let mut kept = keep.iter();
-        trainers.retain(|_| *kept.next().expect("one flag a lane"));
-        let mut kept = keep.iter();
-        lanes.retain(|_| *kept.next().expect("one flag a lane"));
-        let mut files = Vec::new();
-        for (trainer, (_, dir, _)) in trainers.iter_mut().zip(&lanes) {
-            if let Some(dir) = dir
-                && checkpoint_due(trainer)
-            {
-                files.extend(output_files(dir, trainer)?);
-            }
-        }
-        if !files.is_empty() {
-            writes.start(files)?;
-        }
-        if stop && trainers.first().is_some_and(|t| !t.is_done()) {
-            writes.wait()?;
-            for (trainer, (index, dir, _)) in trainers.iter_mut().zip(&lanes) {
-                if let Some(dir) = dir {
-                    write_outputs(dir, trainer)?;
-                }
-                results[*index] = Some(Err(Error::Interrupted {
-                    epoch: trainer.epoch(),
-                }));
-            }
-            trainers.clear();
-        }
-    }
-    writes.wait()?;
-    for (trainer, (index, dir, _)) in trainers.into_iter().zip(lanes) {
-        results[index] = Some(finish_run(trainer, dir.as_deref()));
-    }
-    Ok(results
-        .into_iter()
-        .map(|r| r.expect("every run of the group ends"))
-        .collect())
 }

@@ -36,20 +36,6 @@ pub struct EpochReport<'a> {
     pub epochs: usize,
     /// Seconds this epoch took.
     pub wall_seconds: f64,
-    /// In a lane group ([`super::drive_lanes`]): where this run's report falls among the
-    /// group's reports of this epoch, so a watcher of the whole group knows when it has them
-    /// all. None for a run alone.
-    pub lane: Option<LaneSlot>,
-}
-
-/// Where a lane's epoch report falls among its group's reports of that epoch (the lanes still
-/// running, in order: a lane that diverged reports no more).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct LaneSlot {
-    /// This report's place, from 0.
-    pub index: usize,
-    /// How many lanes report this epoch.
-    pub count: usize,
 }
 
 /// Receives progress; returning `Break` stops the run at this epoch boundary.
@@ -74,17 +60,17 @@ impl<F: FnMut(&EpochReport<'_>) -> ControlFlow<()>> Observer for F {
 }
 
 /// An epoch being run (see [`Trainer::run_epoch`]).
-pub(crate) struct EpochInProgress {
+struct EpochInProgress {
     started: Instant,
     /// The Boltzmann temperature of this epoch.
-    pub(crate) temperature: Real,
+    temperature: Real,
     recording: bool,
     acc: EpochAccumulator,
 }
 
 impl EpochInProgress {
     /// Counts a step of the epoch with its update's loss (0 without an update).
-    pub(crate) fn record(&mut self, step: StepRecord, loss: Real) {
+    fn record(&mut self, step: StepRecord, loss: Real) {
         self.acc
             .record(step.reward, step.collided, step.forward, loss);
     }
@@ -92,7 +78,7 @@ impl EpochInProgress {
 
 /// What an epoch's metrics keep of a step.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct StepRecord {
+struct StepRecord {
     reward: Real,
     collided: bool,
     forward: bool,
@@ -355,7 +341,7 @@ impl Trainer {
         let mut epoch = self.begin_epoch()?;
         for step in 1..=self.config.steps_per_epoch as u32 {
             let action = self.state.learner.act(&self.obs, epoch.temperature);
-            let (step, loss) = self.take_step(&mut epoch, step, action, Learner::learn);
+            let (step, loss) = self.take_step(&mut epoch, step, action);
             epoch.record(step, loss);
         }
         self.finish_epoch(epoch)
@@ -429,7 +415,7 @@ impl Trainer {
     }
 
     /// Starts the next epoch: its map (when each epoch draws one), temperature, recorders.
-    pub(crate) fn begin_epoch(&mut self) -> Result<EpochInProgress> {
+    fn begin_epoch(&mut self) -> Result<EpochInProgress> {
         let started = Instant::now();
         let index = self.state.epoch; // 0-based
         let epoch = index + 1;
@@ -462,27 +448,23 @@ impl Trainer {
         })
     }
 
-    /// Step `step` (1-based) of the epoch: `action` in the env, the transition handed to
-    /// `learn` (whose result is returned beside the step), the robot's path recorded. The
-    /// caller records the step into the epoch with its loss.
-    pub(crate) fn take_step<T>(
+    /// Step `step` (1-based) of the epoch: `action` in the env, the transition learned from
+    /// (the update's loss is returned beside the step), the robot's path recorded. The caller
+    /// records the step into the epoch with its loss.
+    fn take_step(
         &mut self,
         epoch: &mut EpochInProgress,
         step: u32,
         action: usize,
-        learn: impl FnOnce(&mut Learner, Transition<'_>) -> T,
-    ) -> (StepRecord, T) {
+    ) -> (StepRecord, Real) {
         let (next, out) = self.env.step(Action::ALL[action]);
-        let learned = learn(
-            &mut self.state.learner,
-            Transition {
-                obs: &self.obs,
-                action,
-                reward: out.reward,
-                next_obs: next,
-                terminal: out.collided,
-            },
-        );
+        let loss = self.state.learner.learn(Transition {
+            obs: &self.obs,
+            action,
+            reward: out.reward,
+            next_obs: next,
+            terminal: out.collided,
+        });
         self.obs.copy_from_slice(next);
         self.coverage.visit(out.pose);
         if epoch.recording {
@@ -493,22 +475,12 @@ impl Trainer {
             collided: out.collided,
             forward: Action::ALL[action].is_forward(),
         };
-        (record, learned)
-    }
-
-    /// The observation the next action is chosen from.
-    pub(crate) fn observation(&self) -> &[Real] {
-        &self.obs
-    }
-
-    /// The learner, to train outside [`Trainer::run_epoch`] (a lane group).
-    pub(crate) fn learner_mut(&mut self) -> &mut Learner {
-        &mut self.state.learner
+        (record, loss)
     }
 
     /// Ends the epoch: fails if the learner diverged (non-finite parameters), else keeps its
     /// metrics, trajectories and timing.
-    pub(crate) fn finish_epoch(&mut self, e: EpochInProgress) -> Result<(&EpochMetrics, f64)> {
+    fn finish_epoch(&mut self, e: EpochInProgress) -> Result<(&EpochMetrics, f64)> {
         let epoch = self.state.epoch + 1;
         if !self.state.learner.is_finite() {
             return Err(Error::Diverged {
@@ -573,7 +545,6 @@ impl Trainer {
                 metrics,
                 epochs,
                 wall_seconds,
-                lane: None,
             });
             on_epoch(self)?;
             if flow.is_break() && !self.is_done() {

@@ -111,10 +111,10 @@ fn exp(x: Real) -> Real {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "MlpParameters")]
 pub struct Mlp {
-    pub(crate) w1: DMatrix<Real>,
-    pub(crate) b1: DVector<Real>,
-    pub(crate) w2: DMatrix<Real>,
-    pub(crate) b2: DVector<Real>,
+    w1: DMatrix<Real>,
+    b1: DVector<Real>,
+    w2: DMatrix<Real>,
+    b2: DVector<Real>,
 }
 
 /// The serialised form of an [`Mlp`], checked on the way in.
@@ -650,7 +650,7 @@ impl Mlp {
 /// kernels) run twice as wide with AVX2. The results are the same bits: Rust never fuses a
 /// multiply and an add unless asked, so only the vector width changes, not the arithmetic.
 #[cfg(target_arch = "x86_64")]
-pub(crate) fn wide_vectors() -> bool {
+fn wide_vectors() -> bool {
     WIDE_VECTORS_ALLOWED.load(std::sync::atomic::Ordering::Relaxed) && cpu_has_wide_vectors()
 }
 

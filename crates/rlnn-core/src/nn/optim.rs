@@ -206,9 +206,8 @@ impl Optimizer {
         }
     }
 
-    /// The step size of this step, counting the step: what [`Optimizer::step`] applies, and
-    /// what a lane group's SGD update takes for each of its lanes.
-    pub(crate) fn advance(&mut self) -> Real {
+    /// The step size of this step, counting the step: what [`Optimizer::step`] applies.
+    fn advance(&mut self) -> Real {
         let lr = self.learning_rate();
         self.steps += 1;
         lr

@@ -26,11 +26,10 @@ mod trial;
 pub use axis::Axis;
 pub use expand::Trial;
 pub use local::{
-    SilentSweep, SweepObserver, SweepOptions, SweepReport, lane_groups, run_sweep, run_trials,
-    trial_events_dir,
+    SilentSweep, SweepObserver, SweepOptions, SweepReport, run_sweep, run_trials, trial_events_dir,
 };
 pub use options::{BackendOption, OptionKind, SWEEP_OPTIONS};
-pub use spec::{MAX_TRIALS, SweepSpec, spec_keys};
+pub use spec::{LANES_KEY, LANES_REMOVED, MAX_TRIALS, SweepSpec, spec_keys};
 pub(super) use table::read_metrics;
 pub use table::{TABLE_METRICS, sweep_table, write_sweep_table};
 pub use trial::{TrialRun, TrialStatus, finished_status, mark_trial, run_trial};

@@ -96,14 +96,6 @@ pub const SWEEP_OPTIONS: &[BackendOption] = &[
         requires: None,
     },
     BackendOption {
-        flag: "lanes",
-        help: "The most trials of one lane group: RLNN trials on SGD that share their config but the seed train in lockstep, each bit-identical to the trial alone; 1 runs every trial alone [default: 1]. On Ray each group is one Tune trial, its metrics the lanes' means; not with --scheduler.",
-        kind: OptionKind::Count,
-        value_name: "N",
-        ray_only: false,
-        requires: None,
-    },
-    BackendOption {
         flag: "tensorboard",
         help: "Write each trial's epochs to TensorBoard event files in DIR/<trial name>/, so TensorBoard shows the trials side by side.",
         kind: OptionKind::Text,

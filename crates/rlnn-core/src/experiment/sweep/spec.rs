@@ -16,6 +16,12 @@ use crate::{Error, Result};
 /// More trials than this is almost surely a typo in a spec (a grid with one axis too many).
 pub const MAX_TRIALS: usize = 100_000;
 
+/// The spec key, and the option of the front ends, that lane groups once took.
+pub const LANES_KEY: &str = "lanes";
+
+/// The notice a spec or call that still asks for lanes gets: it runs, every run alone.
+pub const LANES_REMOVED: &str = "lanes were removed: every run trains alone, with the same results (docs/BENCHMARKS.md, \"Lanes: tried and removed\")";
+
 /// A parsed and checked sweep spec.
 #[derive(Clone, Debug)]
 pub struct SweepSpec {
@@ -35,6 +41,9 @@ pub struct SweepSpec {
     pub maps: Vec<String>,
     /// Learners of every parameter combination.
     pub algos: Vec<Algo>,
+    /// What the spec asks for that no longer has an effect (a `lanes` key), one line each, for
+    /// the front end to show its user once; the spec runs as if it were not there.
+    pub notices: Vec<String>,
     pub(super) base_json: Value,
     pub(super) defaults: BTreeMap<String, Value>,
 }
@@ -66,93 +75,55 @@ impl SweepSpec {
         source_name: &str,
         base_dir: Option<&Path>,
     ) -> Result<SweepSpec> {
-        let err = |key: &str, message: String| spec_error(source_name, key, message);
-        let top: RawSpec = match &value {
-            Value::Object(table) => serde_json::from_value(value.clone()).map_err(|e| {
-                let keys = spec_keys();
-                match table.keys().find(|k| !keys.contains(&k.as_str())) {
-                    Some(key) => {
-                        let known: Vec<String> = keys.iter().map(|s| s.to_string()).collect();
-                        let hint = closest(key, known.iter())
-                            .map(|k| format!(" (did you mean `{k}`?)"))
-                            .unwrap_or_default();
-                        err(
-                            key,
-                            format!("unknown sweep key{hint}; a spec has {}", keys.join(", ")),
-                        )
-                    }
-                    None => err("<spec>", e.to_string()),
-                }
-            })?,
-            other => {
-                return Err(err(
-                    "<spec>",
-                    format!("must be a table of keys, got {}", type_name(other)),
-                ));
-            }
-        };
+        let (top, notices) = RawSpec::parse(value, source_name)?;
+        let base = base_config(top.config.as_ref(), source_name, base_dir)?;
+        let mut spec = SweepSpec::over(base, source_name);
+        spec.notices = notices;
+        spec.read_base(top.base.as_ref())?;
+        spec.read_params(top.params.as_ref())?;
+        spec.read_samples(top.samples.as_ref())?;
+        spec.read_sample_seed(top.sample_seed.as_ref())?;
+        spec.read_seeds(top.seeds.as_ref())?;
+        spec.read_maps(top.maps.as_ref())?;
+        spec.read_algos(top.algos.as_ref())?;
+        spec.check_trial_count()?;
+        Ok(spec)
+    }
 
-        // The base config: the file, then `base` over it, each key checked.
-        let mut base = match &top.config {
-            None => ExperimentConfig::default(),
-            Some(Value::String(p)) => {
-                let path = match base_dir {
-                    Some(dir) if Path::new(p).is_relative() => dir.join(p),
-                    _ => PathBuf::from(p),
-                };
-                ExperimentConfig::load(&path)
-                    .map(ValidConfig::into_inner)
-                    .map_err(|e| match e {
-                        Error::Io { .. } => err("config", e.to_string()),
-                        e => e,
-                    })?
-            }
-            Some(other) => {
-                return Err(err(
-                    "config",
-                    format!(
-                        "must be a path to a config TOML file, got {}",
-                        type_name(other)
-                    ),
-                ));
-            }
-        };
+    /// A spec of one trial of `base`, before its keys are read.
+    fn over(base: ExperimentConfig, source_name: &str) -> SweepSpec {
         let mut defaults = BTreeMap::new();
         flatten(
             &config_json(&ExperimentConfig::default()),
             "",
             &mut defaults,
         );
-        let mut spec = SweepSpec {
+        SweepSpec {
             source_name: source_name.to_string(),
-            base: base.clone(),
+            base_json: config_json(&base),
+            base,
             params: BTreeMap::new(),
             samples: 1,
             sample_seed: 0,
             seeds: Vec::new(),
             maps: Vec::new(),
             algos: Vec::new(),
-            base_json: config_json(&base),
+            notices: Vec::new(),
             defaults,
-        };
-        match &top.base {
-            None => {}
-            Some(Value::Object(table)) => {
-                let mut leaves = BTreeMap::new();
-                flatten(&Value::Object(table.clone()), "", &mut leaves);
-                for (key, value) in &leaves {
-                    spec.check_key(&format!("base.{key}"), key)?;
-                    spec.check_value(&format!("base.{key}"), key, value)?;
-                }
-                let mut json = spec.base_json.clone();
-                set(&mut json, "", &Value::Object(table.clone()));
-                base = crate::input::from_json(json.clone())
-                    .map_err(|e| err("base", format!("does not fit the config: {e}")))?;
-                spec.base = base.clone();
-                spec.base_json = config_json(&base);
-            }
+        }
+    }
+
+    fn err(&self, key: &str, message: String) -> Error {
+        spec_error(&self.source_name, key, message)
+    }
+
+    /// `base`: config keys over the base config, each checked.
+    fn read_base(&mut self, value: Option<&Value>) -> Result<()> {
+        let table = match value {
+            None => return Ok(()),
+            Some(Value::Object(table)) => table,
             Some(other) => {
-                return Err(err(
+                return Err(self.err(
                     "base",
                     format!(
                         "must be a table of config keys (as in `rlnn config`), got {}",
@@ -160,87 +131,128 @@ impl SweepSpec {
                     ),
                 ));
             }
+        };
+        let mut leaves = BTreeMap::new();
+        flatten(&Value::Object(table.clone()), "", &mut leaves);
+        for (key, value) in &leaves {
+            self.check_key(&format!("base.{key}"), key)?;
+            self.check_value(&format!("base.{key}"), key, value)?;
         }
+        let mut json = self.base_json.clone();
+        set(&mut json, "", &Value::Object(table.clone()));
+        self.base = crate::input::from_json(json)
+            .map_err(|e| self.err("base", format!("does not fit the config: {e}")))?;
+        self.base_json = config_json(&self.base);
+        Ok(())
+    }
 
-        match &top.params {
-            None => {}
-            Some(Value::Object(table)) => spec.parse_params(table, "")?,
-            Some(other) => {
-                return Err(err(
-                    "params",
-                    format!(
-                        "must be a table of dotted config keys, got {}",
-                        type_name(other)
-                    ),
-                ));
-            }
+    /// `params`: the swept keys ([`SweepSpec::parse_params`]).
+    fn read_params(&mut self, value: Option<&Value>) -> Result<()> {
+        match value {
+            None => Ok(()),
+            Some(Value::Object(table)) => self.parse_params(table, ""),
+            Some(other) => Err(self.err(
+                "params",
+                format!(
+                    "must be a table of dotted config keys, got {}",
+                    type_name(other)
+                ),
+            )),
         }
+    }
 
-        spec.samples = match &top.samples {
+    /// `samples`: a count >= 1, above 1 only with a distribution to draw from.
+    fn read_samples(&mut self, value: Option<&Value>) -> Result<()> {
+        self.samples = match value {
             None => 1,
             Some(v) => match v.as_u64() {
                 Some(n) if n >= 1 => n as usize,
                 _ => {
-                    return Err(err(
+                    return Err(self.err(
                         "samples",
                         format!("must be an integer >= 1, got {}", short(v)),
                     ));
                 }
             },
         };
-        if spec.samples > 1 && !spec.params.values().any(Axis::is_distribution) {
-            return Err(err(
+        if self.samples > 1 && !self.params.values().any(Axis::is_distribution) {
+            return Err(self.err(
                 "samples",
                 format!(
                     "is {} but no parameter has a distribution (uniform, log_uniform, choice) to draw from; \
                      the trials would repeat",
-                    spec.samples
+                    self.samples
                 ),
             ));
         }
-        spec.sample_seed = match &top.sample_seed {
+        Ok(())
+    }
+
+    /// `sample_seed`: an integer >= 0.
+    fn read_sample_seed(&mut self, value: Option<&Value>) -> Result<()> {
+        self.sample_seed = match value {
             None => 0,
             Some(v) => v.as_u64().ok_or_else(|| {
-                err(
+                self.err(
                     "sample_seed",
                     format!("must be an integer >= 0, got {}", short(v)),
                 )
             })?,
         };
-        let lists = Lists { source_name };
-        spec.seeds = match &top.seeds {
-            // A count: seeds 0..k.
+        Ok(())
+    }
+
+    /// `seeds`: a count `k` (seeds `0..k`) or a list of seeds; the base config's seed without.
+    fn read_seeds(&mut self, value: Option<&Value>) -> Result<()> {
+        self.seeds = match value {
             Some(Value::Number(n)) => match n.as_u64() {
                 Some(k) if k >= 1 => (0..k).collect(),
                 _ => {
-                    return Err(err(
+                    return Err(self.err(
                         "seeds",
                         format!("must be a count >= 1 or a list of seeds, got {n}"),
                     ));
                 }
             },
-            seeds => lists.parse(
-                seeds.as_ref(),
+            seeds => self.lists().parse(
+                seeds,
                 "seeds",
-                base.seed,
+                self.base.seed,
                 ("a count or a list of seeds", "integers >= 0"),
                 Value::as_u64,
             )?,
         };
-        spec.maps = lists.parse(
-            top.maps.as_ref(),
+        Ok(())
+    }
+
+    /// `maps`: a list of maps, each of which must load; the base config's map without.
+    fn read_maps(&mut self, value: Option<&Value>) -> Result<()> {
+        self.maps = self.lists().parse(
+            value,
             "maps",
-            base.map.clone(),
+            self.base.map.clone(),
             (
                 "a list of map names or paths",
                 "map names or paths (strings)",
             ),
             |v| v.as_str().map(str::to_string),
         )?;
-        spec.algos = lists.parse(
-            top.algos.as_ref(),
+        for map in &self.maps {
+            let mut config = self.base.clone();
+            config.map = map.clone();
+            config
+                .load_map()
+                .map_err(|e| self.err("maps", format!("`{map}`: {e}")))?;
+        }
+        Ok(())
+    }
+
+    /// `algos`: a list of learners; the base config's without.
+    fn read_algos(&mut self, value: Option<&Value>) -> Result<()> {
+        self.algos = self.lists().parse(
+            value,
             "algos",
-            base.algo,
+            self.base.algo,
             (
                 "a list of \"rlnn\" and \"tabular\"",
                 "\"rlnn\" or \"tabular\"",
@@ -251,23 +263,27 @@ impl SweepSpec {
                 _ => None,
             },
         )?;
-        for map in &spec.maps {
-            let mut config = base.clone();
-            config.map = map.clone();
-            config
-                .load_map()
-                .map_err(|e| err("maps", format!("`{map}`: {e}")))?;
+        Ok(())
+    }
+
+    fn lists(&self) -> Lists<'_> {
+        Lists {
+            source_name: &self.source_name,
         }
-        let count = spec.trial_count();
+    }
+
+    /// At most [`MAX_TRIALS`] trials.
+    fn check_trial_count(&self) -> Result<()> {
+        let count = self.trial_count();
         if count > MAX_TRIALS {
-            return Err(err(
+            return Err(self.err(
                 "params",
                 format!(
                     "the spec expands to {count} trials, more than {MAX_TRIALS}; shorten a list"
                 ),
             ));
         }
-        Ok(spec)
+        Ok(())
     }
 
     /// Number of trials the spec expands to.
@@ -299,6 +315,70 @@ struct RawSpec {
     seeds: Option<Value>,
     maps: Option<Value>,
     algos: Option<Value>,
+}
+
+impl RawSpec {
+    /// The spec's top-level table, and the notices of keys that no longer have an effect
+    /// ([`LANES_KEY`], taken out here so that it is not one of [`spec_keys`]).
+    fn parse(value: Value, source_name: &str) -> Result<(RawSpec, Vec<String>)> {
+        let err = |key: &str, message: String| spec_error(source_name, key, message);
+        let mut table = match value {
+            Value::Object(table) => table,
+            other => {
+                return Err(err(
+                    "<spec>",
+                    format!("must be a table of keys, got {}", type_name(&other)),
+                ));
+            }
+        };
+        let mut notices = Vec::new();
+        if table.remove(LANES_KEY).is_some() {
+            notices.push(LANES_REMOVED.to_string());
+        }
+        let keys = spec_keys();
+        if let Some(key) = table.keys().find(|k| !keys.contains(&k.as_str())) {
+            let known: Vec<String> = keys.iter().map(|s| s.to_string()).collect();
+            let hint = closest(key, known.iter())
+                .map(|k| format!(" (did you mean `{k}`?)"))
+                .unwrap_or_default();
+            return Err(err(
+                key,
+                format!("unknown sweep key{hint}; a spec has {}", keys.join(", ")),
+            ));
+        }
+        let top = serde_json::from_value(Value::Object(table))
+            .map_err(|e| err("<spec>", e.to_string()))?;
+        Ok((top, notices))
+    }
+}
+
+/// The config every trial starts from: the `config` file's (relative to `base_dir`), or the
+/// defaults.
+fn base_config(
+    config: Option<&Value>,
+    source_name: &str,
+    base_dir: Option<&Path>,
+) -> Result<ExperimentConfig> {
+    let err = |message: String| spec_error(source_name, "config", message);
+    match config {
+        None => Ok(ExperimentConfig::default()),
+        Some(Value::String(p)) => {
+            let path = match base_dir {
+                Some(dir) if Path::new(p).is_relative() => dir.join(p),
+                _ => PathBuf::from(p),
+            };
+            ExperimentConfig::load(&path)
+                .map(ValidConfig::into_inner)
+                .map_err(|e| match e {
+                    Error::Io { .. } => err(e.to_string()),
+                    e => e,
+                })
+        }
+        Some(other) => Err(err(format!(
+            "must be a path to a config TOML file, got {}",
+            type_name(other)
+        ))),
+    }
 }
 
 /// The top-level keys of a spec, as [`RawSpec`] declares them.

@@ -147,7 +147,7 @@ pub(super) fn run_trial_in(
 }
 
 /// How a trial's folder says it starts.
-pub(super) enum TrialStart {
+enum TrialStart {
     /// It is finished: skipped.
     Finished(TrialRun),
     /// From its checkpoint.
@@ -158,7 +158,7 @@ pub(super) enum TrialStart {
 
 /// Prepares a trial's folder (its record written, end markers cleared with `overwrite`) and
 /// says how it starts.
-pub(super) fn open_trial(trial: &Trial, out: &Path, overwrite: bool) -> Result<TrialStart> {
+fn open_trial(trial: &Trial, out: &Path, overwrite: bool) -> Result<TrialStart> {
     let dir = trial.dir(out);
     if overwrite {
         // The end markers go first, so a rerun stopped half way is not taken for finished.
@@ -189,7 +189,7 @@ pub(super) fn open_trial(trial: &Trial, out: &Path, overwrite: bool) -> Result<T
 
 /// Where a fresh trial trains: its folder, replacing what little an earlier start left there
 /// (at most a config.toml or a first metrics.csv), or all of it when the caller overwrites.
-pub(super) fn fresh(dir: &Path) -> RunOptions {
+fn fresh(dir: &Path) -> RunOptions {
     RunOptions {
         out: Some(dir.to_path_buf()),
         overwrite: true,
@@ -198,7 +198,7 @@ pub(super) fn fresh(dir: &Path) -> RunOptions {
 
 /// The trial's run after its training ended with `result`: divergence is a finished trial
 /// (marked in its folder), other errors are the caller's.
-pub(super) fn conclude_trial(dir: &Path, result: Result<()>, resumed: bool) -> Result<TrialRun> {
+fn conclude_trial(dir: &Path, result: Result<()>, resumed: bool) -> Result<TrialRun> {
     let status = match result {
         Ok(()) => TrialStatus::Done,
         Err(Error::Diverged { epoch, message }) => {
