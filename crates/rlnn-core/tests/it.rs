@@ -21,8 +21,6 @@ mod fuzz_regressions;
 mod golden_runs;
 mod grid_maps;
 mod kinematics;
-mod lane_kernel;
-mod lanes;
 mod maps;
 mod mlp_gradients;
 mod movers;

@@ -35,20 +35,6 @@ pub struct EpochReport<'a> {
     pub epochs: usize,
     /// Seconds this epoch took.
     pub wall_seconds: f64,
-    /// In a lane group ([`super::drive_lanes`]): where this run's report falls among the
-    /// group's reports of this epoch, so a watcher of the whole group knows when it has them
-    /// all. None for a run alone.
-    pub lane: Option<LaneSlot>,
-}
-
-/// Where a lane's epoch report falls among its group's reports of that epoch (the lanes still
-/// running, in order: a lane that diverged reports no more).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct LaneSlot {
-    /// This report's place, from 0.
-    pub index: usize,
-    /// How many lanes report this epoch.
-    pub count: usize,
 }
 
 /// Receives progress; returning `Break` stops the run at this epoch boundary.
@@ -344,7 +330,8 @@ impl Trainer {
             for (k, (action, obs)) in actions.iter_mut().zip(obs.chunks(m)).enumerate() {
                 *action = learner_of(shared, others, k).act(obs, epoch.temperature);
             }
-            let outcomes = swarm.step_with(|k| Action::ALL[actions[k]]);
+            swarm.step_with(|k| Action::ALL[actions[k]]);
+            let outcomes = swarm.outcomes();
             for (k, (o, obs)) in outcomes.iter().zip(obs.chunks_mut(m)).enumerate() {
                 let action = actions[k];
                 let next = swarm.observation(k);
@@ -495,7 +482,6 @@ impl Trainer {
                 metrics,
                 epochs,
                 wall_seconds,
-                lane: None,
             });
             on_epoch(self)?;
             if flow.is_break() && !self.is_done() {
