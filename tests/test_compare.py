@@ -1,6 +1,7 @@
 """rlnn.compare: both learners over seeds on the core's sweep engine, each run the same as
 rlnn.train's, one compare.csv, progress from every run, a rerun keeping finished runs, bad
-arguments refused before anything is written; and the sweep backends' options from one table."""
+arguments refused before anything is written, the removed ``lanes`` warned about; and the sweep
+options from one table each (the core's for both backends, rlnn._ray's for Ray)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import csv
 import inspect
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +18,7 @@ import pytest
 
 import rlnn
 from conftest import interrupt_after_first_report
-from rlnn import _rlnn
+from rlnn import _ray, _rlnn
 
 BUDGET: dict[str, Any] = {"epochs": 3, "steps_per_epoch": 100}
 
@@ -89,21 +91,55 @@ def test_bad_arguments_are_refused_before_anything_is_written(tmp_path: Path, kw
     assert not (tmp_path / "never").exists()
 
 
-def test_the_backend_options_come_from_one_table() -> None:
-    flags = [o["flag"] for o in _rlnn.SWEEP_OPTIONS]
-    assert flags == [
-        "address", "scheduler", "metric", "mode", "storage", "report-every", "workers", "lanes", "tensorboard", "max-trials"
-    ]
+def test_lanes_is_accepted_with_one_warning_and_every_run_trains_alone(tmp_path: Path) -> None:
+    plain = rlnn.compare(out=tmp_path / "plain", seeds=2, progress=False, **BUDGET)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        runs = rlnn.compare(out=tmp_path / "lanes", seeds=2, lanes=4, progress=False, **BUDGET)
+    assert [str(w.message) for w in caught] == [_rlnn.LANES_REMOVED]
+    assert caught[0].category is UserWarning and caught[0].filename == __file__
+    for mine, theirs in zip(runs, plain, strict=True):
+        for name in ("metrics.csv", "model.safetensors"):
+            assert (mine.dir / name).read_bytes() == (theirs.dir / name).read_bytes(), (mine.dir, name)
+    assert (tmp_path / "lanes" / "compare.csv").read_bytes() == (tmp_path / "plain" / "compare.csv").read_bytes()
+
+
+def test_the_sweep_options_come_from_one_table_each() -> None:
+    shared = [o["flag"] for o in _rlnn.SWEEP_OPTIONS]
+    assert shared == ["workers", "tensorboard", "max-trials"]
+    ray_flags = [o.flag for o in _ray.RAY_OPTIONS]
+    assert ray_flags == ["address", "scheduler", "metric", "mode", "storage", "report-every"]
+    assert not set(shared) & set(ray_flags)
     # rlnn.sweep takes each as a keyword, and `python -m rlnn sweep` as a flag.
     keywords = set(inspect.signature(rlnn.sweep).parameters)
-    assert {o["keyword"] for o in _rlnn.SWEEP_OPTIONS} <= keywords
+    assert {o["keyword"] for o in _rlnn.SWEEP_OPTIONS} | {o.keyword for o in _ray.RAY_OPTIONS} <= keywords
     help_text = subprocess.run([sys.executable, "-m", "rlnn", "sweep", "--help"], capture_output=True, text=True, timeout=60).stdout
-    for option in _rlnn.SWEEP_OPTIONS:
-        assert f"--{option['flag']}" in help_text, option
-        for word in option["choices"]:
+    for flag in shared + ray_flags:
+        assert f"--{flag}" in help_text, flag
+    for option in _ray.RAY_OPTIONS:
+        assert " ".join(option.help.split()[:4]) in " ".join(help_text.split()), option.flag
+        for word in option.choices:
             assert word in help_text
+        if option.requires is not None:
+            assert option.requires in ray_flags
+    assert "--lanes" not in help_text, "the removed flag is accepted but not offered"
     proc = subprocess.run([sys.executable, "-m", "rlnn", "sweep", "s.toml", "--out", "o", "--mode", "min"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "--mode needs --scheduler" in proc.stderr, proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "rlnn", "sweep", "s.toml", "--out", "o", "--nope"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "--nope" in proc.stderr, proc.stderr
+
+
+def test_sweep_reads_the_table_columns_and_tune_reads_its_metrics_from_the_core() -> None:
+    from rlnn import sweeps
+
+    assert sweeps.FIXED_COLUMNS is _rlnn.SWEEP_COLUMNS
+    assert sweeps.TABLE_METRICS is _rlnn.TABLE_METRICS
+    assert set(sweeps.FIGURE_METRICS) <= set(_rlnn.TABLE_METRICS)
+    assert _rlnn.SWEEP_COLUMNS == ["trial", "name", "status", "algo", "map", "seed"]
+    source = (Path(sweeps.__file__).parent / "_tune.py").read_text()
+    assert "REPORTED: list[str] = _rlnn.TUNE_METRICS" in source
+    for name in ("FIXED_COLUMNS", "TABLE_METRICS", "REPORTED"):
+        assert f"{name} = [" not in source + Path(sweeps.__file__).read_text(), name
 
 
 def test_ctrl_c_stops_every_run_at_an_epoch_boundary_after_its_checkpoint(tmp_path: Path) -> None:

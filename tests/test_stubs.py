@@ -28,7 +28,7 @@ def test_stubtest_native_module() -> None:
 
 
 def test_package_type_checks_strictly() -> None:
-    files = [str(PACKAGE / "__init__.py"), str(PACKAGE / "training.py"), str(PACKAGE / "sweeps.py"), str(PACKAGE / "_ray.py"), str(PACKAGE / "__main__.py"), str(PACKAGE / "envs"), str(PACKAGE / "experiments")]
+    files = [str(PACKAGE / "__init__.py"), str(PACKAGE / "training.py"), str(PACKAGE / "sweeps.py"), str(PACKAGE / "_ray.py"), str(PACKAGE / "_tune.py"), str(PACKAGE / "__main__.py"), str(PACKAGE / "envs"), str(PACKAGE / "experiments")]
     cache = Path(tempfile.gettempdir()) / "rlnn-mypy-cache"  # outside the tree; reruns are fast
     proc = run_mypy("mypy", "--strict", "--cache-dir", str(cache), *files)
     assert proc.returncode == 0, proc.stdout + proc.stderr

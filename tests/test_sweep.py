@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 import tomllib
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -190,6 +191,44 @@ def test_python_m_rlnn_sweep_runs_plots_and_refuses_bad_specs_in_one_line(tmp_pa
     assert proc.stderr.count("\n") == 1 and "params.rlnn.network.hiden" in proc.stderr, proc.stderr
     assert not (tmp_path / "bad").exists()
     assert python_m_rlnn("nothing").returncode == 2
+
+
+def test_lanes_in_a_spec_or_as_a_keyword_warns_once_and_changes_no_result(tmp_path: Path) -> None:
+    plain = rlnn.sweep(TINY, tmp_path / "plain", plot=False, progress=False)
+    (tmp_path / "lanes.toml").write_text(f"lanes = 2\n{TINY_TOML}")
+    cases: dict[str, tuple[Any, dict[str, Any]]] = {
+        "keyword": (TINY, {"lanes": 2}),
+        "dict": ({**TINY, "lanes": 2}, {}),
+        "file": (tmp_path / "lanes.toml", {}),
+        "both": ({**TINY, "lanes": 4}, {"lanes": 4}),
+    }
+    for name, (spec, kwargs) in cases.items():
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = rlnn.sweep(spec, tmp_path / name, plot=False, progress=False, **kwargs)
+        assert [(w.category, str(w.message)) for w in caught] == [(UserWarning, _rlnn.LANES_REMOVED)], name
+        assert caught[0].filename == __file__, "the warning points at the caller"
+        assert result.table.read_bytes() == plain.table.read_bytes(), name
+        for t in rlnn.expand_sweep(TINY):
+            for file in ("metrics.csv", "model.safetensors"):
+                assert (result.dir / t["name"] / file).read_bytes() == (plain.dir / t["name"] / file).read_bytes(), (name, file)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert len(rlnn.expand_sweep({**TINY, "lanes": 2})) == 4
+    assert [str(w.message) for w in caught] == [_rlnn.LANES_REMOVED]
+
+
+def test_python_m_rlnn_sweep_notes_lanes_once_and_lists_trials_as_rlnn_does(tmp_path: Path) -> None:
+    spec = tmp_path / "s.toml"
+    spec.write_text(f"lanes = 2\n{TINY_TOML}")
+    proc = python_m_rlnn("sweep", spec, "--out", tmp_path / "out", "--lanes", "3", "--no-plot", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr.splitlines() == [f"note: {_rlnn.LANES_REMOVED}"], proc.stderr
+    listed = python_m_rlnn("sweep", spec, "--dry-run")
+    assert listed.returncode == 0, listed.stderr
+    lines = listed.stdout.splitlines()
+    assert [line.split()[0] for line in lines] == [t["name"] for t in rlnn.expand_sweep(TINY)]
+    assert "rlnn.network.hidden=16" in lines[2] and lines[1].endswith("algo=rlnn map=paper seed=1"), lines
 
 
 def test_the_example_spec_expands() -> None:

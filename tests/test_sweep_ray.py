@@ -1,9 +1,9 @@
 """rlnn.sweep on Ray (``backend="ray"``): a 4-trial sweep on a local Ray instance of 2 CPUs
-matches the local backend trial for trial, byte for byte; so do lane groups, one Tune trial each,
-checkpointed by Tune every epoch and resumed, and a group whose trials were left at different
-epochs; an interrupted Ray sweep resumes without redoing finished trials; trials a Tune scheduler
-stops are recorded and not rerun; ASHA runs; a bad spec fails before any trial; ``rlnn sweep
---backend ray --address ...`` hands over to Python, which joins a running Ray cluster.
+matches the local backend trial for trial, byte for byte, also when Tune checkpoints every epoch
+and resumes the core between epochs; an interrupted Ray sweep resumes without redoing finished
+trials; trials a Tune scheduler stops are recorded and not rerun; ASHA runs; a bad spec fails
+before any trial; ``rlnn sweep --backend ray --address ...`` hands over to Python, which joins a
+running Ray cluster.
 
 Skipped where Ray is not installed (``pip install 'rlnn[ray]'``). One Ray instance serves the
 module; budgets are tiny (4 trials x 3 epochs x 100 steps)."""
@@ -66,26 +66,22 @@ def test_a_ray_sweep_matches_the_local_backend_trial_for_trial(
     assert [[json.loads(line)["epoch"] for line in r.read_text().splitlines()] for r in records] == [[1, 2, 3]] * 4
 
 
-@pytest.mark.parametrize("lanes", [1, 2])
 def test_each_ray_trial_writes_its_own_event_files_and_no_result_changes(
-    tmp_path: Path, ray_instance: None, local_reference: rlnn.SweepResult, lanes: int
+    tmp_path: Path, ray_instance: None, local_reference: rlnn.SweepResult
 ) -> None:
-    """The events reach DIR/<trial name>/ on the driver through the trials' Tune checkpoints,
-    also from lane groups (one worker, so that each config's two seeds form one)."""
+    """The events reach DIR/<trial name>/ on the driver through the trials' Tune checkpoints."""
     pytest.importorskip("tensorboard")
     from test_tensorboard import assert_each_trial_has_its_events
 
-    result = rlnn.sweep(
-        TINY, tmp_path / "sweep", backend="ray", lanes=lanes, workers=1, tensorboard=tmp_path / "tb", plot=False, progress=False
-    )
-    assert result.in_lanes == (4 if lanes == 2 else 0)
+    result = rlnn.sweep(TINY, tmp_path / "sweep", backend="ray", workers=1, tensorboard=tmp_path / "tb", plot=False, progress=False)
+    assert result.complete
     assert_each_trial_has_its_events(tmp_path / "sweep", tmp_path / "tb")
     assert_same_trials(tmp_path / "sweep", local_reference)
 
 
-#: Four seeds of one config, so that lane groups form: two of two on the module's 2 CPUs. Tune
-#: checkpoints every epoch, so every group is stopped and resumed between its epochs.
-LANES: dict[str, Any] = {
+#: Four seeds of one config, Tune checkpointing every epoch: every trial is stopped and resumed
+#: between its epochs.
+EVERY_EPOCH: dict[str, Any] = {
     "seeds": [0, 1, 2, 3],
     "base": {"epochs": 3, "steps_per_epoch": 100, "checkpoint_every": 1},
 }
@@ -95,57 +91,20 @@ def run_files(out: Path, name: str) -> tuple[bytes, bytes]:
     return (out / name / "metrics.csv").read_bytes(), (out / name / "model.safetensors").read_bytes()
 
 
-@pytest.fixture(scope="module")
-def lanes_reference(tmp_path_factory: pytest.TempPathFactory) -> rlnn.SweepResult:
-    """The four seeds run alone on the local backend."""
-    return rlnn.sweep(LANES, tmp_path_factory.mktemp("alone"), lanes=1, plot=False, progress=False)
-
-
-def test_ray_trains_lane_groups_one_tune_trial_each_bit_identical_to_the_trials_alone(
-    tmp_path: Path, ray_instance: None, lanes_reference: rlnn.SweepResult
+def test_trials_checkpointed_by_tune_every_epoch_end_bit_identical_to_the_local_backend(
+    tmp_path: Path, tmp_path_factory: pytest.TempPathFactory, ray_instance: None
 ) -> None:
-    result = rlnn.sweep(LANES, tmp_path, backend="ray", lanes=4, plot=False, progress=False)
-    assert (result.ran, result.in_lanes, result.complete) == (4, 4, True)
-    for t in rlnn.expand_sweep(LANES):
-        assert run_files(tmp_path, t["name"]) == run_files(lanes_reference.dir, t["name"]), t["name"]
-    assert (tmp_path / "sweep.csv").read_bytes() == lanes_reference.table.read_bytes()
-    # Two Tune trials (groups of two, split over the 2 CPUs as the local backend splits them),
-    # each reporting its three epochs once, with its lanes' mean reward.
+    reference = rlnn.sweep(EVERY_EPOCH, tmp_path_factory.mktemp("alone"), plot=False, progress=False)
+    result = rlnn.sweep(EVERY_EPOCH, tmp_path, backend="ray", plot=False, progress=False)
+    assert (result.ran, result.complete) == (4, True)
+    for t in rlnn.expand_sweep(EVERY_EPOCH):
+        assert run_files(tmp_path, t["name"]) == run_files(reference.dir, t["name"]), t["name"]
+    assert (tmp_path / "sweep.csv").read_bytes() == reference.table.read_bytes()
+    # Each Tune trial reported its three epochs once, with the metrics the core names.
     records = sorted((tmp_path / "_tune").glob("*/*/result.json"))
     rows = [[json.loads(line) for line in r.read_text().splitlines()] for r in records]
-    assert [[row["epoch"] for row in r if "epoch" in row] for r in rows] == [[1, 2, 3]] * 2
-    names = {t["index"]: t["name"] for t in rlnn.expand_sweep(LANES)}
-    assert sorted(r[0]["trial"] for r in rows) == [f"{names[0]},{names[1]}", f"{names[2]},{names[3]}"]
-    by_trial = {row["trial"]: row for r in rows for row in r if row.get("epoch") == 3}
-    for group, row in by_trial.items():
-        last = [float(rlnn.Run.load(lanes_reference.dir / n).metrics["reward"][-1]) for n in group.split(",")]
-        assert row["reward"] == pytest.approx(sum(last) / 2)
-
-
-def test_a_lane_group_whose_trials_stopped_at_different_epochs_finishes_each_on_ray(
-    tmp_path: Path, ray_instance: None, lanes_reference: rlnn.SweepResult
-) -> None:
-    """Seed 1 was stopped after epoch 2 (its checkpoint in the sweep folder), seed 0 never ran:
-    their group trains seed 0 from the start and seed 1 from epoch 2."""
-    trials = rlnn.expand_sweep(LANES)
-
-    def stop_after_epoch_2(metrics: dict[str, Any]) -> bool:
-        if metrics["epoch"] == 2:
-            raise KeyboardInterrupt
-        return True
-
-    with pytest.raises(KeyboardInterrupt):
-        rlnn._rlnn.run_trial(trials[1], tmp_path, callback=stop_after_epoch_2)
-    result = rlnn.sweep(LANES, tmp_path, backend="ray", lanes=2, plot=False, progress=False)
-    assert (result.ran, result.complete) == (4, True)
-    for t in trials:
-        assert run_files(tmp_path, t["name"]) == run_files(lanes_reference.dir, t["name"]), t["name"]
-
-
-def test_lanes_and_a_scheduler_on_ray_are_refused_before_any_trial(tmp_path: Path) -> None:
-    with pytest.raises(rlnn.ArgumentError, match="lanes > 1 and a scheduler do not mix"):
-        rlnn.sweep(LANES, tmp_path / "never", backend="ray", lanes=2, scheduler="asha", progress=False)
-    assert not (tmp_path / "never").exists()
+    assert [[row["epoch"] for row in r if "epoch" in row] for r in rows] == [[1, 2, 3]] * 4
+    assert all(set(rlnn._rlnn.TUNE_METRICS) <= set(row) for r in rows for row in r if "epoch" in row)
 
 
 def test_an_interrupted_ray_sweep_resumes_without_redoing_finished_trials(
@@ -209,7 +168,7 @@ def test_the_cli_hands_the_ray_backend_to_python_which_joins_a_running_cluster(
     assert_same_trials(out, local_reference)
 
 
-def test_the_cli_hands_lanes_to_the_ray_backend_and_names_each_group_as_it_ends(
+def test_the_cli_hands_the_ray_backend_its_options_and_names_each_trial_as_it_ends(
     tmp_path: Path, ray_instance: None, local_reference: rlnn.SweepResult
 ) -> None:
     spec = tmp_path / "s.toml"
@@ -217,15 +176,12 @@ def test_the_cli_hands_lanes_to_the_ray_backend_and_names_each_group_as_it_ends(
     out = tmp_path / "out"
     env = {**os.environ, "RLNN_PYTHON": sys.executable}
     address = ray.get_runtime_context().gcs_address
-    args = ["sweep", str(spec), "--out", str(out), "--backend", "ray", "--address", address, "--lanes", "2", "--workers", "1"]
+    args = ["sweep", str(spec), "--out", str(out), "--backend", "ray", "--address", address, "--report-every", "2", "--workers", "1"]
     proc = subprocess.run([str(cli_binary()), *args], capture_output=True, text=True, env=env, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     names = [t["name"] for t in rlnn.expand_sweep(TINY)]
     lines = [line for line in proc.stderr.splitlines() if line.startswith("[")]
-    assert lines == [
-        f"[2/4] {names[0]}, {names[1]} (a lane group) ended at epoch 3",
-        f"[4/4] {names[2]}, {names[3]} (a lane group) ended at epoch 3",
-    ], proc.stderr[-3000:]
+    assert lines == [f"[{k + 1}/4] {name} ended at epoch 3" for k, name in enumerate(names)], proc.stderr[-3000:]
     assert_same_trials(out, local_reference)
 
 

@@ -97,12 +97,9 @@ def assert_each_trial_has_its_events(sweep: Path, events: Path) -> None:
         assert_scalars_match(events / name, rlnn.Run.load(sweep / name))
 
 
-@pytest.mark.parametrize("lanes", [1, 2])
-def test_each_trial_of_a_local_sweep_writes_its_own_events_and_no_result_changes(tmp_path: Path, lanes: int) -> None:
-    """One worker, so that lanes=2 really trains the seeds of each config as a lane group."""
+def test_each_trial_of_a_local_sweep_writes_its_own_events_and_no_result_changes(tmp_path: Path) -> None:
     plain = rlnn.sweep(TINY, tmp_path / "plain", workers=1, plot=False, progress=False)
-    watched = rlnn.sweep(TINY, tmp_path / "sweep", workers=1, lanes=lanes, tensorboard=tmp_path / "tb", plot=False, progress=False)
-    assert watched.in_lanes == (4 if lanes == 2 else 0)
+    watched = rlnn.sweep(TINY, tmp_path / "sweep", workers=1, tensorboard=tmp_path / "tb", plot=False, progress=False)
     assert_each_trial_has_its_events(tmp_path / "sweep", tmp_path / "tb")
     assert watched.table.read_bytes() == plain.table.read_bytes()
 

@@ -1,513 +1,123 @@
-"""The Ray backend of :func:`rlnn.sweep`: each sweep trial is one Ray Tune trial, a class
-trainable whose epochs are the core's (imported only with ``backend="ray"``; needs Ray). With
-``lanes``, each lane group is one Tune trial instead: its trials train in lockstep in one task, as
-the local backend trains them, and Tune sees the group's epochs (its lanes' mean metrics).
+"""The Ray backend's own options, defined once: what ``rlnn.sweep(backend="ray", ...)`` takes as
+keywords and ``python -m rlnn sweep --backend ray`` (which ``rlnn sweep --backend ray`` hands
+over to) as flags. The options both backends take come from the core (``_rlnn.SWEEP_OPTIONS``);
+the core knows only that a spec may run on Ray.
 
-Why a class trainable and not a function: when Tune stops a trial (a scheduler's decision, or the
-experiment ending), it calls the trainable's ``cleanup`` and waits for it before the actor goes;
-a function trainable's thread is not waited for, and the process could exit while the core is
-still writing the trial's checkpoint. Here the core runs in a thread of the actor, handing each
-epoch's metrics to ``step`` and waiting for the answer; ``cleanup`` tells it to stop, and returns
-once the checkpoint is written.
-
-Where trials keep their files: no node but the driver ever sees the sweep folder. A trial works
-in a scratch folder on the node it runs on, and reaches the driver through Tune's checkpoints,
-which Tune copies to its ``storage_path`` (a path or a pyarrow URI such as ``s3://``). Each actor
-has a scratch folder of its own: Tune may start an actor for a trial, then hand the trial to a
-cached actor instead and stop the first, whose setup and cleanup would otherwise empty the
-folder the trial works in (trials failed on a missing file, or trained a half-done trial again
-from scratch). For a checkpoint, ``save_checkpoint`` stops the core at that epoch (it writes its
-own checkpoint and the run's files, as on Ctrl-C) and copies the trial folder; the next ``step``
-resumes the core from it, bit-identically. So every Tune checkpoint is a whole trial folder at a
-reported epoch: a trial Tune retries on another node (its node lost) starts from it, and after
-``Tuner.fit`` the driver copies each trial's last one into the sweep folder. Trials half done in the sweep folder
-(an interrupted sweep) reach their node through the object store (``seeds``).
-
-A trial stopped by Tune is interrupted, not finished, from the actor's point of view: whether it
-was the scheduler's decision (final: recorded as ``stopped`` so a rerun skips it) or the end of
-the experiment (Ctrl-C: resumable) is known only to the driver, which wraps the scheduler to see
-its decisions and records them after ``Tuner.fit``.
+Importable without Ray: the backend itself, which needs it, is :mod:`rlnn._tune`.
 """
 
 from __future__ import annotations
 
-import io
-import os
-import queue
-import shutil
-import signal
-import sys
-import tarfile
-import tempfile
-import threading
-import time
+import argparse
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
-import ray  # type: ignore[import-not-found, unused-ignore]
-from ray import tune  # type: ignore[import-not-found, unused-ignore]
-from ray.tune.schedulers import ASHAScheduler, TrialScheduler  # type: ignore[import-not-found, unused-ignore]
-
-from rlnn import _rlnn
-from rlnn.sweeps import RayOptions
-
-#: What each trial reports to Tune after every epoch (``epoch`` is ASHA's time axis).
-REPORTED = ["epoch", "collisions", "reward", "coverage", "forward_share", "mean_td_loss", "longest_free_steps"]
-
-#: The reason recorded for trials a Tune scheduler stopped.
-STOP_REASON = "stopped early by the Ray Tune scheduler"
-
-#: The environment variable naming the folder trials work in on each node (default: the node's
-#: temporary folder); each node and sweep gets its own folder below it.
-SCRATCH_VAR = "RLNN_SCRATCH"
-
-#: In a Tune checkpoint: the folders of its sweep trials, and their TensorBoard event files,
-#: each under the trial's name.
-FOLDERS, EVENTS = "trials", "tensorboard"
-
-#: How often Tune restarts a failed trial (a node lost) from its last checkpoint before giving up.
-MAX_FAILURES = 3
+__all__ = ["RAY_OPTIONS", "RayOption", "RayOptions", "add_arguments", "given"]
 
 
-class _Interrupt(Exception):
-    """Raised in the core's epoch callback to stop a trial resumably (after its checkpoint)."""
+@dataclass(frozen=True)
+class RayOption:
+    """One option of the Ray backend."""
 
-
-def _replace_folder(source: Path | None, target: Path) -> None:
-    """Make ``target`` a copy of ``source`` (absent when None or missing)."""
-    shutil.rmtree(target, ignore_errors=True)
-    if source is not None and source.is_dir():
-        shutil.copytree(source, target)
-
-
-def pack_folder(folder: Path) -> bytes:
-    """A folder as an uncompressed tar (its files are small or already dense)."""
-    buffer = io.BytesIO()
-    with tarfile.open(fileobj=buffer, mode="w") as tar:
-        tar.add(folder, arcname=".")
-    return buffer.getvalue()
-
-
-def _unpack_folder(data: bytes, folder: Path) -> None:
-    folder.mkdir(parents=True, exist_ok=True)
-    with tarfile.open(fileobj=io.BytesIO(data), mode="r") as tar:
-        tar.extractall(folder, filter="data")
-
-
-def _ends_epoch(metrics: dict[str, Any]) -> bool:
-    """Whether an epoch report is its run's last of the epoch: a run alone's, or a lane group's
-    last lane's (the core says each lane report's place, ``lane`` of ``lanes``)."""
-    return bool(metrics.get("lane", 0) + 1 >= metrics.get("lanes", 1))
-
-
-class RlnnTrial(tune.Trainable):  # type: ignore[misc, unused-ignore]
-    """One Tune trial: one sweep trial, or one lane group of them (``lanes``) trained in
-    lockstep; ``step`` is one epoch of the core's run (or several, with ``report_every``)."""
-
-    def setup(
-        self,
-        config: dict[str, Any],
-        trials: dict[int, dict[str, Any]] | None = None,
-        units: dict[int, list[int]] | None = None,
-        experiment: str = "",
-        seeds: dict[int, Any] | None = None,
-        tensorboard: bool = False,
-        report_every: int = 1,
-    ) -> None:
-        assert trials is not None and units is not None
-        self.trials = trials
-        self.units = units
-        self.seeds = seeds or {}
-        self.every = report_every
-        context = ray.get_runtime_context()
-        self.node = node = context.get_node_id()
-        base = Path(os.environ.get(SCRATCH_VAR) or tempfile.gettempdir())
-        # This actor's own folder: another actor may have been started for the same trial.
-        self.scratch = base / "rlnn-ray" / node / experiment / (context.get_actor_id() or f"pid-{os.getpid()}")
-        self.with_events = tensorboard
-        self._start(config["index"])
-
-    def _start(self, index: int) -> None:
-        """Take Tune trial ``index`` (its sweep trials): their folders in scratch as the sweep
-        folder left them (or none)."""
-        self.group = [self.trials[i] for i in self.units[index]]
-        self.label = ",".join(t["name"] for t in self.group)
-        self.out = self.scratch / "trials"  # the core's sweep folder: a trial's is out/<name>
-        self.events = self.scratch / "tensorboard" if self.with_events else None  # events/<name>
-        for folder in (self.out, self.events):
-            if folder is not None:
-                shutil.rmtree(folder, ignore_errors=True)
-        for t in self.group:
-            if t["index"] in self.seeds:
-                _unpack_folder(ray.get(self.seeds[t["index"]]), self.out / t["name"])
-        self.results: queue.Queue[tuple[str, Any]] = queue.Queue()
-        self.answers: queue.Queue[bool] = queue.Queue()
-        # Running means waiting for the answer to its last epoch.
-        self.thread: threading.Thread | None = None
-        self.since_saved = 0  # epochs trained since the last Tune checkpoint (or the start)
-
-    def _run(self) -> None:
-        def on_epoch(metrics: dict[str, Any]) -> bool:
-            self.results.put(("epoch", metrics))
-            # A lane group reports each lane's epoch in turn: wait for the answer after its
-            # last one, at the group's epoch boundary.
-            if not _ends_epoch(metrics):
-                return True
-            if not self.answers.get():
-                raise _Interrupt
-            return True
-
-        try:
-            if len(self.group) == 1:
-                (trial,) = self.group
-                events = None if self.events is None else str(self.events / trial["name"])
-                end = _rlnn.run_trial(trial, self.out, callback=on_epoch, tensorboard=events)
-            else:
-                events = None if self.events is None else str(self.events)
-                end = _rlnn.run_lane_group(self.group, self.out, callback=on_epoch, tensorboard=events)
-            self.results.put(("end", end))
-        except _Interrupt:
-            self.results.put(("end", {"status": "interrupted"}))
-        except BaseException as e:  # noqa: BLE001 - handed to step, which raises it in Tune
-            self.results.put(("error", e))
-
-    def _next(self) -> tuple[str, Any]:
-        """The core's next message; an ended run leaves no thread behind."""
-        assert self.thread is not None
-        kind, value = self.results.get()
-        if kind != "epoch":
-            self.thread.join()
-            self.thread = None
-        if kind == "error":
-            raise value
-        return kind, value
-
-    def step(self) -> dict[str, Any]:
-        if self.thread is None:
-            self.thread = threading.Thread(target=self._run, name=f"rlnn-{self.label}", daemon=True)
-            self.thread.start()
-        else:
-            self.answers.put(True)
-        lanes: list[dict[str, Any]] = []
-        while True:
-            kind, value = self._next()
-            if kind == "end":  # finished (or diverged) without another epoch to report
-                return {"done": True, "trial": self.label}
-            lanes.append(value)
-            if not _ends_epoch(value):
-                continue  # the group's epoch goes on with its next lane
-            self.since_saved += 1
-            if value["epoch"] % self.every == 0 or value["epoch"] >= value["epochs"]:
-                break
-            lanes.clear()
-            self.answers.put(True)  # an epoch Tune is not told about: go on
-        epoch = value["epoch"]
-        # A lane group's metrics are its lanes' means (its trials' own are in their folders).
-        if len(lanes) == 1:
-            metrics: dict[str, Any] = {k: value[k] for k in REPORTED}
-        else:
-            metrics = {k: sum(m[k] for m in lanes) / len(lanes) for k in REPORTED}
-            metrics["epoch"] = epoch
-        metrics["trial"] = self.label
-        metrics["node"] = self.node  # where each epoch ran, in Tune's records
-        # A trial alone is done at its last epoch; Tune then saves it (checkpoint_at_end), which
-        # lets the core finish the run's files. A group may train a second part (trials resumed
-        # at another epoch) after its last epoch, so it is done when the core ends.
-        metrics["done"] = len(self.group) == 1 and epoch >= value["epochs"]
-        # A Tune checkpoint as often as the core would write its own, so a lost node costs
-        # what a crash costs a local run.
-        every = self.group[0]["config"]["checkpoint_every"]
-        metrics["should_checkpoint"] = bool(every) and self.since_saved >= every
-        return metrics
-
-    def _stop_core(self) -> None:
-        """Stop the core at its epoch boundary, after it has written the trial folders' files
-        (past the last epoch the answer is ignored and the run finishes instead)."""
-        if self.thread is None:
-            return
-        self.answers.put(False)
-        while self.thread is not None:
-            self._next()
-
-    def reset_config(self, new_config: dict[str, Any]) -> bool:
-        """Take the next trial in this actor (Tune reuses actors, calling this instead of
-        ``cleanup``): end the last trial as ``cleanup`` does, then start afresh."""
-        self.cleanup()
-        self._start(new_config["index"])
-        return True
-
-    def save_checkpoint(self, checkpoint_dir: str) -> None:
-        """The trial folders (and their event files) as the core leaves them at this epoch; the
-        next ``step`` resumes the core from them."""
-        self._stop_core()
-        _replace_folder(self.out, Path(checkpoint_dir) / FOLDERS)
-        if self.events is not None:
-            _replace_folder(self.events, Path(checkpoint_dir) / EVENTS)
-        self.since_saved = 0
-
-    def load_checkpoint(self, checkpoint: Any) -> None:
-        """Put the trial folders back as a checkpoint holds them (a trial Tune restarts, perhaps
-        on another node); the core resumes from its own checkpoints in them."""
-        self._stop_core()
-        _replace_folder(Path(checkpoint) / FOLDERS, self.out)
-        if self.events is not None:
-            _replace_folder(Path(checkpoint) / EVENTS, self.events)
-        self.since_saved = 0
-
-    def cleanup(self) -> None:
-        # Wait for the core's files, then drop them: what the driver gets is Tune's checkpoint.
-        self._stop_core()
-        shutil.rmtree(self.scratch, ignore_errors=True)
-
-
-def _materialise(checkpoint: Any, group: list[dict[str, Any]], out: Path, tensorboard: Path | None) -> None:
-    """Copy the folders of a Tune trial's sweep trials from its checkpoint into the sweep folder
-    ``out`` (each replacing the trial's folder whole) and their event files into
-    ``tensorboard/<trial name>/``."""
-    with tempfile.TemporaryDirectory(dir=out, prefix=".checkpoint.") as tmp:
-        checkpoint.to_directory(tmp)
-        for trial in group:
-            name = trial["name"]
-            got = Path(tmp) / FOLDERS / name
-            if got.is_dir():
-                target, old = out / name, Path(tmp) / f"old-{name}"
-                if target.exists():
-                    target.rename(old)
-                got.rename(target)
-            events = Path(tmp) / EVENTS / name
-            if tensorboard is not None and events.is_dir():
-                dest = tensorboard / name
-                dest.mkdir(parents=True, exist_ok=True)
-                for f in events.iterdir():
-                    shutil.copy2(f, dest / f.name)
-
-
-class RecordingScheduler(TrialScheduler):  # type: ignore[misc, unused-ignore]
-    """A Tune scheduler that delegates to another and remembers the trials it stopped early
-    (sweep trial index -> last epoch), so the driver can record them as ``stopped``."""
-
-    def __init__(self, inner: Any, epochs: dict[int, int]) -> None:
-        self.inner = inner
-        self.epochs = epochs
-        self.stopped: dict[int, int] = {}
+    #: The flag without its dashes (``report-every``); the keyword has ``_`` for ``-``.
+    flag: str
+    #: What it does, for ``--help``.
+    help: str
+    #: The value it takes: any text, one of ``choices``, or a whole number >= 1.
+    kind: Literal["text", "choice", "count"]
+    #: The name of its value in usage lines.
+    metavar: str
+    #: The words a ``choice`` takes.
+    choices: tuple[str, ...] = ()
+    #: The option it means nothing without (by flag).
+    requires: str | None = None
 
     @property
-    def metric(self) -> Any:
-        return self.inner.metric
-
-    @property
-    def supports_buffered_results(self) -> bool:
-        return bool(self.inner.supports_buffered_results)
-
-    def set_search_properties(self, metric: Any, mode: Any, **spec: Any) -> bool:
-        return bool(self.inner.set_search_properties(metric, mode, **spec))
-
-    def on_trial_add(self, tune_controller: Any, trial: Any) -> None:
-        self.inner.on_trial_add(tune_controller, trial)
-
-    def on_trial_error(self, tune_controller: Any, trial: Any) -> None:
-        self.inner.on_trial_error(tune_controller, trial)
-
-    def on_trial_result(self, tune_controller: Any, trial: Any, result: dict[str, Any]) -> str:
-        decision = self.inner.on_trial_result(tune_controller, trial, result)
-        index = trial.config["index"]
-        if decision == TrialScheduler.STOP and result.get("epoch", 0) < self.epochs[index]:
-            self.stopped[index] = result["epoch"]
-        return str(decision)
-
-    def on_trial_complete(self, tune_controller: Any, trial: Any, result: dict[str, Any]) -> None:
-        self.inner.on_trial_complete(tune_controller, trial, result)
-
-    def on_trial_remove(self, tune_controller: Any, trial: Any) -> None:
-        self.inner.on_trial_remove(tune_controller, trial)
-
-    def choose_trial_to_run(self, tune_controller: Any) -> Any:
-        return self.inner.choose_trial_to_run(tune_controller)
-
-    def debug_string(self) -> str:
-        return str(self.inner.debug_string())
-
-    def save(self, checkpoint_path: str) -> None:
-        self.inner.save(checkpoint_path)
-
-    def restore(self, checkpoint_path: str) -> None:
-        self.inner.restore(checkpoint_path)
+    def keyword(self) -> str:
+        """The option's name as a keyword argument of :func:`rlnn.sweep` (``report_every``)."""
+        return self.flag.replace("-", "_")
 
 
-class TrialLines(tune.Callback):  # type: ignore[misc, unused-ignore]
-    """A line on stderr per Tune trial that ends, naming its sweep trials."""
-
-    def __init__(self, trials: dict[int, dict[str, Any]], units: dict[int, list[int]], total: int, skipped: int) -> None:
-        self.trials = trials
-        self.units = units
-        self.total = total
-        self.done = skipped
-        # Each Tune trial's last reported epoch: a lane group's last result (its core's end)
-        # reports none.
-        self.epochs: dict[int, int] = {}
-
-    def on_trial_result(self, iteration: int, trials: list[Any], trial: Any, result: dict[str, Any], **info: Any) -> None:
-        if "epoch" in result:
-            self.epochs[trial.config["index"]] = result["epoch"]
-
-    def on_trial_complete(self, iteration: int, trials: list[Any], trial: Any, **info: Any) -> None:
-        index = trial.config["index"]
-        unit = self.units[index]
-        self.done += len(unit)
-        names = ", ".join(self.trials[i]["name"] for i in unit)
-        epoch = self.epochs.get(index, "?")
-        what = f"{names} (a lane group)" if len(unit) > 1 else names
-        sys.stderr.write(f"[{self.done}/{self.total}] {what} ended at epoch {epoch}\n")
-        sys.stderr.flush()
-
-
-def _signal_handlers() -> dict[int, Any]:
-    if threading.current_thread() is not threading.main_thread():
-        return {}
-    names = ["SIGINT", "SIGUSR1"]
-    return {int(getattr(signal, n)): signal.getsignal(getattr(signal, n)) for n in names if hasattr(signal, n)}
-
-
-def _restore(handlers: dict[int, Any]) -> None:
-    for number, handler in handlers.items():
-        signal.signal(number, handler)
-
-
-def asha(max_t: int) -> Any:
-    """ASHA over epochs: a first rung at a tenth of the run, a third of the trials kept per rung."""
-    return ASHAScheduler(time_attr="epoch", max_t=max_t, grace_period=max(1, max_t // 10), reduction_factor=3)
-
-
-def _storage_path(storage: str | None, out: Path) -> str:
-    """Tune's ``storage_path``: a URI as given, a path made absolute, ``out/_tune`` by default."""
-    if storage is None:
-        return str(out / "_tune")
-    return storage if "://" in storage else str(Path(storage).absolute())
+#: Every option of the Ray backend, in the order ``--help`` lists them.
+RAY_OPTIONS: tuple[RayOption, ...] = (
+    RayOption(
+        "address",
+        "Ray cluster address (e.g. ray://head:10001 or head:6379) [default: a Ray instance on this machine].",
+        "text",
+        "ADDRESS",
+    ),
+    RayOption(
+        "scheduler",
+        "Ray Tune scheduler that stops bad trials early (asha: asynchronous successive halving).",
+        "choice",
+        "SCHEDULER",
+        choices=("asha",),
+    ),
+    RayOption(
+        "metric",
+        "What the scheduler optimises: a metrics.csv column [default: reward].",
+        "text",
+        "METRIC",
+        requires="scheduler",
+    ),
+    RayOption(
+        "mode",
+        "Whether the scheduler maximises or minimises the metric [default: max].",
+        "choice",
+        "MODE",
+        choices=("max", "min"),
+        requires="scheduler",
+    ),
+    RayOption(
+        "storage",
+        "Where Ray Tune keeps each trial's checkpoints, which carry its folder back to --out: a path every node"
+        " can write, or a pyarrow URI (s3://bucket/path, gs://...), so a cluster needs no shared disk"
+        " [default: OUT/_tune].",
+        "text",
+        "URI",
+    ),
+    RayOption(
+        "report-every",
+        "Report to Ray Tune every K epochs [default: 1 with a scheduler, else about 50 per trial].",
+        "count",
+        "K",
+    ),
+)
 
 
-def run(
-    pending: list[dict[str, Any]],
-    out: Path,
-    *,
-    total: int,
-    skipped: int,
-    options: RayOptions,
-) -> int:
-    """Run the ``pending`` trials (dicts from ``expand_sweep``) as one Tune experiment, then copy
-    each one's last checkpoint into the sweep folder ``out`` (on this machine only);
-    ``ray.init`` first unless Ray is already up (then it is left up). With ``options.lanes``,
-    trials that can share a lane group train in groups, one Tune trial each, split as the local
-    backend splits them for the CPUs the trials may use. Returns how many trained in groups."""
-    address, workers, scheduler, progress = options.address, options.workers, options.scheduler, options.progress
-    report_every = options.report_every
-    # Trials run in the caller's working folder (relative map paths keep their meaning), not in
-    # Tune's per-trial folders.
-    env = {"RAY_CHDIR_TO_TRIAL_DIR": "0"}
-    os.environ.update(env)
-    # Tune warns when trials checkpoint often; keeping one checkpoint a trial makes every save
-    # snapshot the experiment, which is cheap here (a few kB of state).
-    os.environ.setdefault("TUNE_WARN_EXCESSIVE_EXPERIMENT_CHECKPOINT_SYNC_THRESHOLD_S", "0")
-    started_here = not ray.is_initialized()
-    if started_here:
-        if address is None:
-            # "local": a new instance for this sweep, even when a cluster was started on this
-            # node (join that one with address="auto").
-            ray.init(
-                address="local",
-                num_cpus=workers or os.cpu_count(),
-                include_dashboard=False,
-                log_to_driver=progress,
-                runtime_env={"env_vars": env},
-            )
-        else:
-            ray.init(address=address, log_to_driver=progress, runtime_env={"env_vars": env})
-    try:
-        by_index = {t["index"]: t for t in pending}
-        # Tune trials: each a sweep trial, or a lane group keyed by its first trial's index.
-        units = {t["index"]: [t["index"]] for t in pending}
-        lanes = options.lanes or 1
-        if lanes > 1:
-            cpus = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
-            groups = _rlnn.lane_groups(pending, lanes, cpus)
-            units = {pending[g[0]]["index"]: [pending[k]["index"] for k in g] for g in groups}
-        if scheduler == "asha":
-            scheduler = asha(max(t["epochs"] for t in pending))
-        recording = RecordingScheduler(scheduler, {i: t["epochs"] for i, t in by_index.items()}) if scheduler is not None else None
-        if report_every is None:
-            # Every epoch for a scheduler to act on; without one, Tune only watches, and each
-            # report costs some milliseconds: about 50 per trial then.
-            report_every = 1 if recording is not None else max(1, max(t["epochs"] for t in pending) // 50)
-        # A fresh Tune experiment per call: a resumed sweep is resumed by rlnn (from the trial
-        # folders), not by Tune.
-        experiment = time.strftime("tune-%Y%m%d-%H%M%S-") + str(os.getpid())
-        # Half-done trials (an interrupted sweep) go to whichever node runs them, each its own
-        # object, so that an actor fetches only the folders of the trials it runs.
-        seeds = {i: ray.put(pack_folder(out / t["name"])) for i, t in by_index.items() if (out / t["name"]).is_dir()}
-        trainable = tune.with_resources(
-            tune.with_parameters(
-                RlnnTrial,
-                trials=by_index,
-                units=units,
-                experiment=experiment,
-                seeds=seeds,
-                tensorboard=options.tensorboard is not None,
-                report_every=report_every,
-            ),
-            {"cpu": 1},
-        )
-        tuner = tune.Tuner(
-            trainable,
-            param_space={"index": tune.grid_search(sorted(units))},
-            tune_config=tune.TuneConfig(
-                scheduler=recording,
-                metric=options.metric if recording is not None else None,
-                mode=options.mode if recording is not None else None,
-                max_concurrent_trials=workers,
-                # One actor (a Python process with rlnn imported) runs trial after trial.
-                reuse_actors=True,
-            ),
-            run_config=tune.RunConfig(
-                name=experiment,
-                storage_path=_storage_path(options.storage, out),
-                verbose=0,
-                # Only the last checkpoint matters: each holds whole trial folders. One at the end
-                # (a scheduler's stop included) holds the trial's final files.
-                checkpoint_config=tune.CheckpointConfig(num_to_keep=1, checkpoint_at_end=True),
-                failure_config=tune.FailureConfig(max_failures=MAX_FAILURES),
-                callbacks=[TrialLines(by_index, units, total, skipped)] if progress else [],
-            ),
-        )
-        # Tune replaces the SIGINT handler for the run (Ctrl-C ends the run gracefully) and does
-        # not put it back; the caller's process keeps its own.
-        handlers = _signal_handlers()
-        try:
-            results = tuner.fit()
-        finally:
-            _restore(handlers)
-        for k in range(len(results)):
-            result = results[k]
-            if result.checkpoint is not None and result.config is not None:
-                group = [by_index[i] for i in units[result.config["index"]]]
-                _materialise(result.checkpoint, group, out, options.tensorboard)
-        if recording is not None:
-            for index, epoch in recording.stopped.items():
-                _rlnn.mark_trial_stopped(by_index[index], out, epoch, STOP_REASON)
-        errors: list[Any] = results.errors
-        if errors:
-            first = errors[0]
-            # Tune wraps a trial's exception; raise the trial's own (a DivergedError stays one).
-            cause = getattr(first, "cause", None) or first
-            if isinstance(cause, BaseException):
-                raise cause
-            raise _rlnn.RlnnError(f"{len(errors)} trials failed on Ray; the first: {cause}")
-        unfinished = sum(1 for t in pending if _rlnn.trial_status(t, out) is None)
-        if unfinished:
-            # Only an interrupted run (Ctrl-C, which Tune turns into a graceful end) leaves
-            # trials neither finished nor failed.
-            raise KeyboardInterrupt(
-                f"sweep interrupted with {unfinished} trials unfinished; {out} keeps them: run the same sweep again to continue"
-            )
-        return sum(len(unit) for unit in units.values() if len(unit) > 1)
-    finally:
-        if started_here:
-            ray.shutdown()
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add every Ray option to ``parser`` as a flag (``--report-every K``), in a group of its own."""
+    group = parser.add_argument_group("Ray backend (--backend ray)")
+    for option in RAY_OPTIONS:
+        kind: dict[str, Any] = {"text": {}, "choice": {"choices": option.choices}, "count": {"type": int}}[option.kind]
+        group.add_argument(f"--{option.flag}", help=option.help, metavar=option.metavar, **kind)
+
+
+def given(args: argparse.Namespace) -> dict[str, Any]:
+    """The Ray options given on a command line parsed with :func:`add_arguments`, by keyword.
+
+    Raises:
+        ValueError: An option was given without the one it requires (``--mode needs --scheduler``).
+    """
+    values = {o.keyword: getattr(args, o.keyword) for o in RAY_OPTIONS}
+    for option in RAY_OPTIONS:
+        needs = option.requires
+        if needs is not None and values[option.keyword] is not None and values[needs.replace("-", "_")] is None:
+            raise ValueError(f"--{option.flag} needs --{needs}")
+    return {k: v for k, v in values.items() if v is not None}
+
+
+@dataclass(frozen=True)
+class RayOptions:
+    """The Ray backend's settings, as :func:`rlnn.sweep` takes them (see there)."""
+
+    address: str | None
+    workers: int | None
+    scheduler: Any
+    metric: str
+    mode: str
+    report_every: int | None
+    progress: bool
+    storage: str | None = None
+    tensorboard: Path | None = None

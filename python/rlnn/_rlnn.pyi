@@ -37,14 +37,17 @@ __all__ = [
     "resolve_config",
     "load_run",
     "expand_sweep",
+    "sweep_notices",
     "sweep_local",
     "run_trial",
-    "lane_groups",
-    "run_lane_group",
     "write_sweep_table",
     "mark_trial_stopped",
     "trial_status",
     "SWEEP_OPTIONS",
+    "SWEEP_COLUMNS",
+    "TABLE_METRICS",
+    "TUNE_METRICS",
+    "LANES_REMOVED",
     "_panic_for_test",
     "_panic_detached_for_test",
 ]
@@ -302,7 +305,6 @@ def compare(
     seeds: Sequence[int],
     overwrite: bool = False,
     workers: int | None = None,
-    lanes: int | None = None,
     callback: Callable[[dict[str, Any]], object] | None = None,
 ) -> dict[str, Any]: ...
 def train(
@@ -330,13 +332,13 @@ def resolve_config(
     learners: str | None = None,
 ) -> dict[str, Any]: ...
 def expand_sweep(spec: _SpecLike, out: _Path | None = None) -> list[dict[str, Any]]: ...
+def sweep_notices(spec: _SpecLike) -> list[str]: ...
 def sweep_local(
     spec: _SpecLike,
     out: _Path,
     *,
     workers: int | None = None,
     max_trials: int | None = None,
-    lanes: int | None = None,
     callback: Callable[[dict[str, Any]], object] | None = None,
     tensorboard: _Path | None = None,
 ) -> dict[str, Any]: ...
@@ -348,19 +350,15 @@ def run_trial(
     stop_reason: str | None = None,
     tensorboard: _Path | None = None,
 ) -> dict[str, Any]: ...
-def lane_groups(trials: list[dict[str, Any]], lanes: int, workers: int) -> list[list[int]]: ...
-def run_lane_group(
-    trials: list[dict[str, Any]],
-    out: _Path,
-    *,
-    callback: Callable[[dict[str, Any]], object] | None = None,
-    tensorboard: _Path | None = None,
-) -> dict[str, str | None]: ...
 def write_sweep_table(spec: _SpecLike, out: _Path) -> str: ...
 def mark_trial_stopped(trial: dict[str, Any], out: _Path, epoch: int, reason: str) -> bool: ...
 def trial_status(trial: dict[str, Any], out: _Path) -> str | None: ...
 
 SWEEP_OPTIONS: list[dict[str, Any]]
+SWEEP_COLUMNS: list[str]
+TABLE_METRICS: list[str]
+TUNE_METRICS: list[str]
+LANES_REMOVED: str
 
 def _panic_for_test(message: str) -> None: ...
 def _panic_detached_for_test(message: str) -> None: ...

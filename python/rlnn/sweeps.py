@@ -19,20 +19,23 @@ continue from their checkpoint, bit-identically. See docs/SWEEPS.md.
 
 From the command line: ``python -m rlnn sweep SPEC --out DIR [--backend ray] [--address ADDR]``
 (which ``rlnn sweep --backend ray`` runs), and ``python -m rlnn sweep --plot DIR``.
+
+The spec key and keyword ``lanes`` are accepted with a ``UserWarning``: lanes were removed, and
+every run trains alone.
 """
 
 from __future__ import annotations
 
-import argparse
 import csv
 import os
 import sys
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Union
 
-from rlnn import _rlnn
+from rlnn import _ray, _rlnn
 from rlnn.training import ConfigLike, ProgressCallback, Run
 
 if TYPE_CHECKING:
@@ -43,8 +46,10 @@ __all__ = ["SweepResult", "compare", "expand_sweep", "plot_sweep", "sweep"]
 #: What a spec can be: a dict of the spec's keys, or a path to a spec TOML file.
 SpecLike = Union[Mapping[str, Any], str, "os.PathLike[str]"]
 
-#: The columns of ``sweep.csv`` before the swept parameters.
-FIXED_COLUMNS = ["trial", "name", "status", "algo", "map", "seed"]
+#: The columns of ``sweep.csv`` before the swept parameters (the core's).
+FIXED_COLUMNS: list[str] = _rlnn.SWEEP_COLUMNS
+#: The columns of ``sweep.csv`` after the swept parameters: the final metrics (the core's).
+TABLE_METRICS: list[str] = _rlnn.TABLE_METRICS
 #: The final metrics the figure shows, with their axis labels.
 FIGURE_METRICS = {
     "last50_collisions": "collisions / epoch\n(last 50 epochs)",
@@ -53,13 +58,26 @@ FIGURE_METRICS = {
 }
 
 
+def _warn_once(notices: Iterable[str]) -> None:
+    """A ``UserWarning`` for each notice, once each, pointing at the caller's caller."""
+    for notice in dict.fromkeys(notices):
+        warnings.warn(notice, UserWarning, stacklevel=3)
+
+
+def _lanes_notices(lanes: object) -> list[str]:
+    """The notice of a ``lanes`` keyword (lanes were removed), if one was passed."""
+    return [] if lanes is None else [_rlnn.LANES_REMOVED]
+
+
 def expand_sweep(spec: SpecLike, out: str | os.PathLike[str] | None = None) -> list[dict[str, Any]]:
     """Every trial of ``spec``, in order, as the core expands it: dicts with ``index``, ``name``
     (its folder), ``params`` (the swept values), ``algo``, ``map``, ``seed``, ``epochs``,
     ``config`` (the full resolved config) and ``config_toml``; given the sweep folder ``out``,
     also ``status``: ``"done"``, ``"diverged"``, ``"stopped"``, or None for a trial not finished
     there. Raises ``ConfigError`` naming the key of a bad spec."""
-    return _rlnn.expand_sweep(spec, out)
+    trials = _rlnn.expand_sweep(spec, out)
+    _warn_once(_rlnn.sweep_notices(spec))
+    return trials
 
 
 @dataclass
@@ -74,7 +92,6 @@ class SweepResult:
             parameter (None with ``plot=False`` or before any trial finished).
         trials: Trials in the spec.
         ran: Trials run by this call.
-        in_lanes: Of those, trials trained in lane groups (``lanes``).
         skipped: Trials already finished, so not run again.
         complete: Every trial is finished.
         backend: ``"local"`` or ``"ray"``.
@@ -89,7 +106,6 @@ class SweepResult:
     skipped: int
     complete: bool
     backend: str
-    in_lanes: int = 0
 
     def rows(self) -> list[dict[str, str]]:
         """The table's rows, as strings keyed by column."""
@@ -128,7 +144,6 @@ def sweep(
     *,
     workers: int | None = None,
     max_trials: int | None = None,
-    lanes: int | None = None,
     scheduler: Any = None,
     metric: str = "reward",
     mode: Literal["min", "max"] = "max",
@@ -137,6 +152,7 @@ def sweep(
     tensorboard: str | os.PathLike[str] | None = None,
     plot: bool = True,
     progress: bool = True,
+    lanes: object = None,
 ) -> SweepResult:
     """Run every unfinished trial of ``spec`` into the sweep folder ``out``.
 
@@ -151,10 +167,6 @@ def sweep(
         workers: Trials run at once; default one per core (local), every CPU Ray has (ray).
         max_trials: Run at most this many of the unfinished trials, then return (a rerun
             continues with the rest).
-        lanes: The most trials of one lane group (RLNN trials on SGD that share their config but
-            the seed train in lockstep, each bit-identical to the trial run alone); 1 runs every
-            trial alone; default 1. On Ray each group is one Tune trial (one task) whose metrics
-            are its lanes' means; not with a ``scheduler``, which stops trials one by one.
         scheduler: Ray only: a Tune ``TrialScheduler``, or ``"asha"`` for ASHA over epochs
             (grace period a tenth of the run); trials it stops are recorded as ``stopped`` and
             not rerun.
@@ -171,6 +183,7 @@ def sweep(
             name>/`` (``tensorboard --logdir`` it to see the trials side by side).
         plot: Write ``sweep.png``.
         progress: Print a line per trial that ends.
+        lanes: Removed: accepted with a ``UserWarning``; every trial trains alone.
 
     Raises:
         ConfigError: The spec is invalid (before any trial starts; the message names the key).
@@ -179,12 +192,13 @@ def sweep(
     """
     if backend not in ("local", "ray"):
         raise _rlnn.ArgumentError(f"backend must be 'local' or 'ray', got {backend!r}")
-    for name, value in (("workers", workers), ("max_trials", max_trials), ("lanes", lanes), ("report_every", report_every)):
+    for name, value in (("workers", workers), ("max_trials", max_trials), ("report_every", report_every)):
         if value is not None and (not isinstance(value, int) or value < 1):
             raise _rlnn.ArgumentError(f"{name} must be an int >= 1, got {value!r}")
     folder = Path(out).absolute()
     events = Path(tensorboard).absolute() if tensorboard is not None else None
     trials = _rlnn.expand_sweep(spec, folder)  # checks the whole spec before anything runs
+    _warn_once([*_lanes_notices(lanes), *_rlnn.sweep_notices(spec)])
     if backend == "local":
         for name, given in (
             ("address", address),
@@ -195,19 +209,12 @@ def sweep(
             if given is not None:
                 raise _rlnn.ArgumentError(f"{name} is a Ray option; use backend='ray'")
         lines = _TrialLines(len(trials)) if progress else None
-        report = _rlnn.sweep_local(
-            spec, folder, workers=workers, max_trials=max_trials, lanes=lanes, callback=lines, tensorboard=events
-        )
-        ran, skipped, in_lanes = report["ran"], report["skipped"], report["in_lanes"]
+        report = _rlnn.sweep_local(spec, folder, workers=workers, max_trials=max_trials, callback=lines, tensorboard=events)
+        ran, skipped = report["ran"], report["skipped"]
     else:
-        if lanes is not None and lanes > 1 and scheduler is not None:
-            raise _rlnn.ArgumentError(
-                "lanes > 1 and a scheduler do not mix: a scheduler stops trials one by one, and a lane group"
-                " trains its trials in lockstep as one Ray task; pass lanes=1 (or no lanes) with a scheduler"
-            )
         where = os.fspath(storage) if storage is not None else None
-        options = RayOptions(address, workers, scheduler, metric, mode, report_every, progress, where, events, lanes)
-        ran, skipped, in_lanes = _sweep_ray(trials, folder, options, max_trials)
+        options = _ray.RayOptions(address, workers, scheduler, metric, mode, report_every, progress, where, events)
+        ran, skipped = _sweep_ray(trials, folder, options, max_trials)
     table = Path(_rlnn.write_sweep_table(spec, folder))
     finished = sum(1 for t in _rlnn.expand_sweep(spec, folder) if t["status"] is not None)
     parquet = _write_parquet(table)
@@ -226,7 +233,6 @@ def sweep(
         skipped=skipped,
         complete=finished == len(trials),
         backend=backend,
-        in_lanes=in_lanes,
     )
 
 
@@ -272,8 +278,8 @@ def compare(
     checkpoint_every: int | None = None,
     overwrite: bool = False,
     workers: int | None = None,
-    lanes: int | None = None,
     progress: bool | ProgressCallback = True,
+    lanes: object = None,
 ) -> list[Run]:
     """Train every learner of ``algos`` with every seed of ``seeds`` from the same config, as
     ``rlnn compare`` does: a sweep on the core's engine (rayon threads, the GIL released), each
@@ -289,13 +295,12 @@ def compare(
             (not trained again) and interrupted ones continue from their checkpoint; a folder
             holding a run of another config raises ``ArgumentError`` before any training.
         workers: Runs trained at once; default one per core.
-        lanes: The most RLNN runs of one lane group: runs on SGD that share the config train in
-            lockstep, each bit-identical to the run alone; 1 trains every run alone; default 1.
         progress: True prints a line per run that finishes, False nothing; a callable is
             called after every epoch of every run (from the engine's threads, one call at a
             time) with that epoch's metrics, ``epochs``, ``wall_seconds``, ``trial`` (the run's
             folder name), ``algo`` and ``seed``; an exception it raises stops every run at its
             next epoch boundary and propagates.
+        lanes: Removed: accepted with a ``UserWarning``; every run trains alone.
 
     Returns:
         The runs, learner by learner and seed by seed within each (the order of
@@ -310,8 +315,7 @@ def compare(
     algo_list = [algos] if isinstance(algos, str) else list(algos)
     if workers is not None and (not isinstance(workers, int) or isinstance(workers, bool) or workers < 1):
         raise _rlnn.ArgumentError(f"workers must be an int >= 1, got {workers!r}")
-    if lanes is not None and (not isinstance(lanes, int) or isinstance(lanes, bool) or lanes < 1):
-        raise _rlnn.ArgumentError(f"lanes must be an int >= 1, got {lanes!r}")
+    _warn_once(_lanes_notices(lanes))
     resolved = _rlnn.resolve_config(
         config, map=map, epochs=epochs, steps_per_epoch=steps_per_epoch, checkpoint_every=checkpoint_every
     )
@@ -323,7 +327,6 @@ def compare(
         seeds=seed_list,
         overwrite=overwrite,
         workers=workers,
-        lanes=lanes,
         callback=callback,
     )
     return [Run.load(d) for d in report["runs"]]
@@ -343,28 +346,12 @@ def _write_parquet(table: Path) -> Path | None:
     return path
 
 
-@dataclass(frozen=True)
-class RayOptions:
-    """The Ray backend's settings, as :func:`sweep` takes them (see there)."""
-
-    address: str | None
-    workers: int | None
-    scheduler: Any
-    metric: str
-    mode: str
-    report_every: int | None
-    progress: bool
-    storage: str | None = None
-    tensorboard: Path | None = None
-    lanes: int | None = None
-
-
 def _sweep_ray(
-    trials: list[dict[str, Any]], out: Path, options: RayOptions, max_trials: int | None
-) -> tuple[int, int, int]:
-    """Run the unfinished trials (at most ``max_trials``) on Ray: (ran, skipped, in lanes)."""
+    trials: list[dict[str, Any]], out: Path, options: _ray.RayOptions, max_trials: int | None
+) -> tuple[int, int]:
+    """Run the unfinished trials (at most ``max_trials``) on Ray: (ran, skipped)."""
     try:
-        from rlnn import _ray
+        from rlnn import _tune
     except ImportError as e:
         raise ImportError(f"backend='ray' needs Ray: pip install 'rlnn[ray]' ({e})") from e
     pending = [t for t in trials if t["status"] is None]
@@ -372,10 +359,10 @@ def _sweep_ray(
     if max_trials is not None:
         pending = pending[:max_trials]
     if not pending:
-        return 0, skipped, 0
+        return 0, skipped
     out.mkdir(parents=True, exist_ok=True)
-    in_lanes = _ray.run(pending, out, total=len(trials), skipped=skipped, options=options)
-    return len(pending), skipped, in_lanes
+    _tune.run(pending, out, total=len(trials), skipped=skipped, options=options)
+    return len(pending), skipped
 
 
 def _column(rows: list[dict[str, str]], key: str) -> list[Any]:
@@ -405,7 +392,7 @@ def plot_sweep(dir: str | os.PathLike[str], *, path: str | os.PathLike[str] | No
         reader = csv.DictReader(f)
         header = list(reader.fieldnames or [])
         rows = [r for r in reader if r["epochs"] not in ("", "0")]
-    params = header[len(FIXED_COLUMNS) : header.index("epochs")]
+    params = header[len(FIXED_COLUMNS) : header.index(TABLE_METRICS[0])]
     params += [k for k in ("map", "algo") if len({r[k] for r in rows}) > 1]
     if not params:
         params = ["seed"]
@@ -445,46 +432,3 @@ def plot_sweep(dir: str | os.PathLike[str], *, path: str | os.PathLike[str] | No
     fig.savefig(target, dpi=110)
     plt.close(fig)
     return target
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m rlnn sweep``: run a sweep, or ``--plot DIR`` to redraw a sweep's figure.
-    Bad input prints one line and returns 2."""
-    parser = argparse.ArgumentParser(prog="python -m rlnn sweep", description="Run a sweep (see docs/SWEEPS.md).")
-    parser.add_argument("spec", nargs="?", help="the sweep spec (TOML)")
-    parser.add_argument("--out", help="sweep folder: one run folder per trial, sweep.csv, sweep.png")
-    parser.add_argument("--backend", choices=["local", "ray"], default="local")
-    for option in _rlnn.SWEEP_OPTIONS:  # the table `rlnn sweep` builds its flags from
-        kind = {"text": {}, "choice": {"choices": option["choices"]}, "count": {"type": int}}[option["kind"]]
-        parser.add_argument(f"--{option['flag']}", help=option["help"], metavar=option["metavar"], **kind)
-    parser.add_argument("--no-plot", action="store_true", help="do not draw sweep.png")
-    parser.add_argument("--plot", metavar="DIR", help="only redraw DIR/sweep.png from DIR/sweep.csv")
-    parser.add_argument("--quiet", "-q", action="store_true")
-    args = parser.parse_args(argv)
-    try:
-        if args.plot:
-            print(plot_sweep(args.plot))
-            return 0
-        if not args.spec or not args.out:
-            parser.error("give SPEC and --out DIR (or --plot DIR)")
-        for option in _rlnn.SWEEP_OPTIONS:
-            needs = option["requires"]
-            if needs is not None and getattr(args, option["keyword"]) is not None and getattr(args, needs) is None:
-                parser.error(f"--{option['flag']} needs --{needs}")
-        given = {o["keyword"]: getattr(args, o["keyword"]) for o in _rlnn.SWEEP_OPTIONS}
-        sweep(
-            args.spec,
-            args.out,
-            backend=args.backend,
-            plot=not args.no_plot,
-            progress=not args.quiet,
-            **{k: v for k, v in given.items() if v is not None},
-        )
-    except (_rlnn.RlnnError, ValueError, OSError, ImportError) as e:
-        print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt as e:
-        print(str(e) or "interrupted", file=sys.stderr)
-        return 130
-    return 0
-

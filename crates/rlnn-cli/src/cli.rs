@@ -1,10 +1,9 @@
 //! The command line, as clap derive types. Nothing here does work.
 
+use std::collections::BTreeMap;
+use std::ffi::OsString;
 use std::path::PathBuf;
 
-use std::collections::BTreeMap;
-
-use clap::builder::PossibleValuesParser;
 use clap::{Arg, ArgMatches, Args, FromArgMatches, Parser, Subcommand};
 use rlnn_core::experiment::{Algo, Learners, OptionKind, SWEEP_OPTIONS};
 
@@ -236,8 +235,23 @@ pub struct CompareArgs {
 pub enum Backend {
     /// This machine, one trial per thread (rayon); no Python needed.
     Local,
-    /// Ray Tune, on this machine or a cluster: hands the sweep to `python -m rlnn sweep`.
+    /// Ray Tune, on this machine or a cluster: hands the sweep, every argument as given, to
+    /// `python -m rlnn sweep`, which takes Ray's own options (`python -m rlnn sweep --help`).
     Ray,
+}
+
+/// The arguments after `sweep` of an `rlnn sweep ... --backend ray ...` command line, which
+/// go to Python as they are (Ray's options are Python's, unknown to clap); `None` for any other
+/// command line.
+pub fn ray_sweep(argv: &[OsString]) -> Option<&[OsString]> {
+    let rest = argv.get(2..).filter(|_| argv[1] == "sweep")?;
+    let mut words = rest.iter().take_while(|w| *w != "--");
+    while let Some(word) = words.next() {
+        if word == "--backend=ray" || (word == "--backend" && words.next()? == "ray") {
+            return Some(rest);
+        }
+    }
+    None
 }
 
 #[derive(Debug, Args)]
@@ -250,8 +264,8 @@ pub struct SweepArgs {
     /// Where trials run.
     #[arg(long, value_enum, default_value_t = Backend::Local)]
     pub backend: Backend,
-    /// The backends' options (--address, --scheduler, --workers, ...), built from the core's
-    /// table of them, so the Ray backend's Python takes the same ones.
+    /// The backends' options (--workers, --tensorboard, --max-trials), built from the core's
+    /// table of them, which `python -m rlnn sweep` takes too.
     #[command(flatten)]
     pub options: BackendArgs,
     /// Removed (every trial trains alone); still accepted, with a note.
@@ -296,12 +310,7 @@ impl Args for BackendArgs {
                 .value_name(option.value_name);
             let arg = match option.kind {
                 OptionKind::Text => arg,
-                OptionKind::Choice(words) => arg.value_parser(PossibleValuesParser::new(words)),
                 OptionKind::Count => arg.value_parser(whole_number),
-            };
-            let arg = match option.requires {
-                Some(other) => arg.requires(other),
-                None => arg,
             };
             command.arg(arg)
         })

@@ -17,11 +17,19 @@ use rlnn_core::one_line;
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> ExitCode {
-    let cli = match cli::Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(error) => return clap_exit(&error),
+    let argv: Vec<_> = std::env::args_os().collect();
+    let outcome = match cli::ray_sweep(&argv) {
+        Some(args) => commands::sweep::hand_over(args),
+        None => match cli::Cli::try_parse_from(&argv) {
+            Ok(cli) => commands::run(cli),
+            Err(error) => return clap_exit(&error),
+        },
     };
-    match commands::run(cli) {
+    exit_code(outcome)
+}
+
+fn exit_code(outcome: commands::CommandResult) -> ExitCode {
+    match outcome {
         Ok(()) => ExitCode::SUCCESS,
         Err(commands::Failure::Usage(message)) => {
             eprintln!("error: {}", one_line(&message));
@@ -31,6 +39,7 @@ fn main() -> ExitCode {
             eprintln!("{message}");
             ExitCode::from(130)
         }
+        #[cfg(not(unix))]
         Err(commands::Failure::Exit(code)) => ExitCode::from(code),
         // The reader went away (`rlnn config | head -1`): nothing is wrong with the command.
         Err(commands::Failure::Output(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => {
@@ -55,7 +64,13 @@ fn clap_exit(error: &clap::Error) -> ExitCode {
         let _ = error.print(); // a closed stdout is no reason to panic
         return ExitCode::from(if error.use_stderr() { 2 } else { 0 });
     }
-    eprintln!("{}", usage_line(&error.render().to_string()));
+    let mut line = usage_line(&error.render().to_string());
+    if error.kind() == ErrorKind::UnknownArgument && line.ends_with("(see `rlnn sweep --help`)") {
+        line.push_str(
+            "; Ray's own options need --backend ray (`python -m rlnn sweep --help` lists them)",
+        );
+    }
+    eprintln!("{line}");
     ExitCode::from(2)
 }
 

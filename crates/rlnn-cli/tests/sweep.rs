@@ -319,66 +319,62 @@ fn the_ray_backend_without_a_usable_python_says_how_to_get_one() {
         assert_usage_error(&no_ray, &["No module named 'ray'", "RLNN_PYTHON"]);
     }
     assert!(!out.exists());
+    // Ray's options are Python's: the local backend does not know them, and says where they go.
     assert_usage_error(
         &run(&["--address", "head:6379"], &spec, &out),
-        &["--address", "--backend ray"],
+        &["--address", "--backend ray", "python -m rlnn sweep --help"],
     );
 }
 
 #[cfg(unix)]
 #[test]
-fn the_ray_backend_forwards_every_ray_option_to_python() {
+fn the_ray_backend_hands_the_command_line_to_python_as_given() {
     let (dir, spec, out) = tiny_sweep("ray-args");
-    // A "Python" that records each command line it is given, one per line, and succeeds.
+    // A "Python" that records each command line it is given, one per line, passes the import
+    // probe and ends the sweep with exit code 3.
     let log = dir.join("argv.txt");
     let fake = fake_python(
         &dir,
-        &format!("echo \"$*\" >> '{}'\nexit 0\n", log.display()),
+        &format!(
+            "echo \"$*\" >> '{}'\n[ \"$1\" = -c ] && exit 0\nexit 3\n",
+            log.display()
+        ),
     );
-    let ray = |extra: &[&str]| ray_sweep(&spec, &out, &fake, extra);
-    let done = ray(&[
+    // Ray's own options (unknown to the CLI), the shared ones and the removed --lanes alike,
+    // in the order given; Python checks them (tests/test_compare.py).
+    let extra = [
         "--scheduler",
         "asha",
         "--metric",
         "collisions",
-        "--mode",
-        "min",
         "--report-every",
-        "5",
+        "0",
         "--workers",
         "2",
+        "--lanes",
+        "2",
         "--quiet",
-    ]);
-    assert!(done.status.success(), "{}", stderr(&done));
+    ];
+    let done = ray_sweep(&spec, &out, &fake, &extra);
+    assert_eq!(
+        done.status.code(),
+        Some(3),
+        "Python's exit code is the CLI's"
+    );
     let calls = std::fs::read_to_string(&log).unwrap();
     let calls: Vec<&str> = calls.lines().collect();
     assert_eq!(calls[0], "-c import rlnn, ray", "the import probe first");
     assert_eq!(
         calls[1],
         format!(
-            "-m rlnn sweep {} --out {} --backend ray --scheduler asha --metric collisions \
-             --mode min --report-every 5 --workers 2 --quiet",
+            "-m rlnn sweep {} --out {} --backend ray {}",
             spec.display(),
-            out.display()
+            out.display(),
+            extra.join(" ")
         )
     );
-    // A metric or a mode means nothing without a scheduler (clap's own usage error).
-    let lone_metric = ray(&["--metric", "collisions"]);
-    assert_eq!(
-        lone_metric.status.code(),
-        Some(2),
-        "{}",
-        stderr(&lone_metric)
-    );
-    assert!(
-        stderr(&lone_metric).contains("--scheduler"),
-        "{}",
-        stderr(&lone_metric)
-    );
-    assert_usage_error(
-        &ray(&["--report-every", "0"]),
-        &["--report-every must be at least 1"],
-    );
+    assert_eq!(calls.len(), 2);
+    assert!(!stderr(&done).contains("note:"), "Python notes --lanes");
 }
 
 #[test]

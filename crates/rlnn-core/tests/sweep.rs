@@ -593,8 +593,8 @@ fn table_cells_with_commas_and_quotes_are_quoted() {
 }
 
 #[test]
-fn the_backend_options_are_distinct_and_require_only_options_of_the_table() {
-    use rlnn_core::experiment::{OptionKind, SWEEP_OPTIONS};
+fn the_backend_options_are_distinct_and_none_is_ray_s() {
+    use rlnn_core::experiment::SWEEP_OPTIONS;
     let flags: Vec<&str> = SWEEP_OPTIONS.iter().map(|o| o.flag).collect();
     for (i, o) in SWEEP_OPTIONS.iter().enumerate() {
         assert!(!flags[..i].contains(&o.flag), "{} twice", o.flag);
@@ -604,33 +604,29 @@ fn the_backend_options_are_distinct_and_require_only_options_of_the_table() {
             o.flag
         );
         assert_eq!(o.keyword(), o.flag.replace('-', "_"));
-        if let Some(other) = o.requires {
-            assert!(
-                flags.contains(&other),
-                "{} requires unknown {other}",
-                o.flag
-            );
-        }
-        if let OptionKind::Choice(words) = o.kind {
-            assert!(!words.is_empty(), "{}", o.flag);
-        }
     }
-    // Both backends' own options are in it, the Ray backend's marked.
-    let ray_only: Vec<&str> = SWEEP_OPTIONS
-        .iter()
-        .filter(|o| o.ray_only)
-        .map(|o| o.flag)
-        .collect();
+    assert_eq!(flags, ["workers", "tensorboard", "max-trials"]);
+}
+
+#[test]
+fn the_table_starts_with_the_sweep_columns_and_tune_metrics_are_metrics_columns() {
+    use rlnn_core::experiment::{SWEEP_COLUMNS, TUNE_METRICS};
+    let s = spec(TINY).unwrap();
+    let table =
+        rlnn_core::experiment::sweep_table(&s.expand().unwrap(), &tempdir("columns")).unwrap();
+    let header: Vec<&str> = table.lines().next().unwrap().split(',').collect();
+    assert_eq!(header[..SWEEP_COLUMNS.len()], *SWEEP_COLUMNS);
+    assert_eq!(header[header.len() - TABLE_METRICS.len()..], *TABLE_METRICS);
+    let columns: Vec<&str> = EpochMetrics::CSV_HEADER.split(',').collect();
+    for metric in TUNE_METRICS {
+        assert!(
+            columns.contains(metric),
+            "{metric} is not a metrics.csv column"
+        );
+    }
     assert_eq!(
-        ray_only,
-        [
-            "address",
-            "scheduler",
-            "metric",
-            "mode",
-            "storage",
-            "report-every"
-        ]
+        TUNE_METRICS[0], "epoch",
+        "a scheduler's time axis comes first"
     );
 }
 

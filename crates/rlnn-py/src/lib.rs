@@ -13,7 +13,8 @@
 //! - [`errors`]: the one mapping from the core's errors to Python exceptions, and panic guards.
 //! - [`sweep`]: `expand_sweep`, `sweep_notices`, `sweep_local`, `run_trial`,
 //!   `write_sweep_table`, `mark_trial_stopped`, `trial_status`, `SWEEP_OPTIONS`,
-//!   `LANES_REMOVED` (what `rlnn.sweep` runs, locally or on Ray).
+//!   `SWEEP_COLUMNS`, `TABLE_METRICS`, `TUNE_METRICS`, `LANES_REMOVED` (what `rlnn.sweep`
+//!   runs, locally or on Ray, and the names it reads).
 //! - [`arrays`], [`convert`], [`columns`]: numpy checks at the boundary; Python data to and
 //!   from serde; rows of core structs as dicts and numpy columns.
 
@@ -84,6 +85,15 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::mark_trial_stopped, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::trial_status, m)?)?;
     m.add("SWEEP_OPTIONS", sweep::sweep_options(m.py())?)?;
+    m.add(
+        "SWEEP_COLUMNS",
+        rlnn_core::experiment::SWEEP_COLUMNS.to_vec(),
+    )?;
+    m.add(
+        "TABLE_METRICS",
+        rlnn_core::experiment::TABLE_METRICS.to_vec(),
+    )?;
+    m.add("TUNE_METRICS", rlnn_core::experiment::TUNE_METRICS.to_vec())?;
     m.add("LANES_REMOVED", rlnn_core::experiment::LANES_REMOVED)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_detached_for_test, m)?)?;

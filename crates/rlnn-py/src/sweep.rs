@@ -258,8 +258,8 @@ pub fn trial_status(trial: &Bound<'_, PyDict>, out: PathBuf) -> PyResult<Option<
 }
 
 /// The sweep backends' options, from the core's one table (what `rlnn sweep` builds its flags
-/// from): dicts with `flag` (`report-every`), `keyword` (`report_every`), `help`, `kind`
-/// (`"text"`, `"choice"` or `"count"`), `choices`, `metavar`, `ray_only` and `requires`.
+/// from; Ray's own are `rlnn._ray`'s): dicts with `flag` (`max-trials`), `keyword`
+/// (`max_trials`), `help`, `kind` (`"text"` or `"count"`) and `metavar`.
 pub fn sweep_options(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     let list = PyList::empty(py);
     for o in SWEEP_OPTIONS {
@@ -267,16 +267,12 @@ pub fn sweep_options(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
         d.set_item("flag", o.flag)?;
         d.set_item("keyword", o.keyword())?;
         d.set_item("help", o.help)?;
-        let (kind, choices): (&str, &[&str]) = match o.kind {
-            OptionKind::Text => ("text", &[]),
-            OptionKind::Choice(words) => ("choice", words),
-            OptionKind::Count => ("count", &[]),
+        let kind = match o.kind {
+            OptionKind::Text => "text",
+            OptionKind::Count => "count",
         };
         d.set_item("kind", kind)?;
-        d.set_item("choices", choices.to_vec())?;
         d.set_item("metavar", o.value_name)?;
-        d.set_item("ray_only", o.ray_only)?;
-        d.set_item("requires", o.requires)?;
         list.append(d)?;
     }
     Ok(list)

@@ -6,7 +6,7 @@ mod compare;
 mod export;
 mod maps;
 mod render;
-mod sweep;
+pub mod sweep;
 mod train;
 
 use crate::cli::{BenchCommand, Cli, Command, MapCommand};
@@ -17,7 +17,9 @@ pub enum Failure {
     Usage(String),
     /// Stopped by Ctrl-C at an epoch boundary: a note, exit code 130.
     Interrupted(String),
-    /// A child process (the Ray backend's Python) already reported; exit with its code.
+    /// A child process (the Ray backend's Python) already reported; exit with its code. (On
+    /// Unix that Python replaces this process instead.)
+    #[cfg(not(unix))]
     Exit(u8),
     /// Standard output could not be written: a closed pipe (exit 0, quietly) or a full disk
     /// (one line, exit code 2). `println!` panicked on both.

@@ -1,6 +1,8 @@
-//! `rlnn sweep`: the spec checked and expanded by the core, then run here (`--backend local`,
-//! the core's rayon backend) or handed to Python and Ray Tune (`--backend ray`).
+//! `rlnn sweep`: the spec checked and expanded by the core and run here (`--backend local`, the
+//! core's rayon backend), or the whole command line handed to Python and Ray Tune
+//! (`--backend ray`, [`hand_over`]).
 
+use std::ffi::OsString;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::process::Command;
@@ -14,7 +16,8 @@ use rlnn_core::experiment::{
 use super::{CommandResult, Failure};
 use crate::cli::{Backend, SweepArgs};
 
-/// The environment variable naming the Python of `--backend ray` (default `python3`).
+/// The environment variable naming the Python of `--backend ray` (default: the active
+/// virtualenv's, else `python3`).
 pub const PYTHON_VAR: &str = "RLNN_PYTHON";
 
 pub fn sweep(args: SweepArgs) -> CommandResult {
@@ -50,20 +53,9 @@ pub fn sweep(args: SweepArgs) -> CommandResult {
         return Ok(());
     }
     match args.backend {
-        Backend::Local => {
-            let ray_only = SWEEP_OPTIONS
-                .iter()
-                .find(|o| o.ray_only && args.options.given.contains_key(o.flag));
-            if let Some(option) = ray_only {
-                return Err(format!(
-                    "--{} is for --backend ray; the local backend runs here",
-                    option.flag
-                )
-                .into());
-            }
-            local(&spec, trials.len(), &args)
-        }
-        Backend::Ray => ray(&args),
+        Backend::Local => local(&spec, trials.len(), &args),
+        // `main` hands every `--backend ray` command line over before clap parses it.
+        Backend::Ray => hand_over(&std::env::args_os().skip(2).collect::<Vec<_>>()),
     }
 }
 
@@ -141,62 +133,70 @@ impl SweepObserver for Lines {
     }
 }
 
-/// Hand the sweep to `python -m rlnn sweep` (which runs it on Ray Tune through the same core
-/// code), after checking that Python can import rlnn and ray.
-fn ray(args: &SweepArgs) -> CommandResult {
-    let python = std::env::var(PYTHON_VAR).unwrap_or_else(|_| "python3".to_string());
-    let probe = Command::new(&python)
-        .args(["-c", "import rlnn, ray"])
-        .output();
+/// The Python that runs `--backend ray`: `RLNN_PYTHON`, else the active virtualenv's, else
+/// `python3` on PATH.
+fn python() -> OsString {
+    if let Some(python) = std::env::var_os(PYTHON_VAR) {
+        return python;
+    }
+    let venv = std::env::var_os("VIRTUAL_ENV").map(|v| PathBuf::from(v).join("bin").join("python"));
+    match venv {
+        Some(python) if python.is_file() => python.into_os_string(),
+        _ => "python3".into(),
+    }
+}
+
+/// Hand an `rlnn sweep` command line (`args`, the arguments after `sweep`) to
+/// `python -m rlnn sweep`, which takes the same arguments and Ray's own options, after checking
+/// that Python can import rlnn and ray.
+pub fn hand_over(args: &[OsString]) -> CommandResult {
+    let python = python();
+    let shown = python.to_string_lossy().into_owned();
     let fix = format!(
         "install them (pip install 'rlnn[ray]') or set {PYTHON_VAR} to a Python that has them"
     );
+    let probe = Command::new(&python)
+        .args(["-c", "import rlnn, ray"])
+        .output();
     match probe {
         Err(e) => {
             return Err(format!(
-                "--backend ray runs Python, but `{python}` cannot be started ({e}); {fix}"
+                "--backend ray runs Python, but `{shown}` cannot be started ({e}); {fix}"
             )
             .into());
         }
         Ok(out) if !out.status.success() => {
             let err = String::from_utf8_lossy(&out.stderr);
-            let last = err
-                .trim_end()
-                .lines()
-                .last()
-                .unwrap_or("")
-                .trim()
-                .to_string();
+            let last = err.trim_end().lines().last().unwrap_or("").trim();
             return Err(format!(
-                "--backend ray needs Python with rlnn and ray, and `{python}` cannot import them ({last}); {fix}"
+                "--backend ray needs Python with rlnn and ray, and `{shown}` cannot import them ({last}); {fix}"
             )
             .into());
         }
         Ok(_) => {}
     }
     let mut command = Command::new(&python);
-    command
-        .args(["-m", "rlnn", "sweep"])
-        .arg(&args.spec)
-        .arg("--out")
-        .arg(&args.out)
-        .args(["--backend", "ray"]);
-    // Every given option, in the table's order: Python's argparse is built from the same table.
-    for option in SWEEP_OPTIONS {
-        if let Some(value) = args.options.given.get(option.flag) {
-            command.arg(format!("--{}", option.flag)).arg(value);
-        }
-    }
-    if args.quiet {
-        command.arg("--quiet");
-    }
+    command.args(["-m", "rlnn", "sweep"]).args(args);
+    run_instead(command, &shown)
+}
+
+/// Become `command` (its exit code is this process's; Ctrl-C reaches only it).
+#[cfg(unix)]
+fn run_instead(mut command: Command, shown: &str) -> CommandResult {
+    use std::os::unix::process::CommandExt as _;
+    let e = command.exec();
+    Err(format!("cannot run `{shown}`: {e}").into())
+}
+
+/// Run `command` and exit with its code.
+#[cfg(not(unix))]
+fn run_instead(mut command: Command, shown: &str) -> CommandResult {
     let status = command
         .status()
-        .map_err(|e| format!("cannot run `{python}`: {e}"))?;
+        .map_err(|e| format!("cannot run `{shown}`: {e}"))?;
     match status.code() {
         Some(0) => Ok(()),
         Some(code) => Err(Failure::Exit(u8::try_from(code).unwrap_or(1))),
-        // Killed by a signal (Ctrl-C reaches the child too).
         None => Err(Failure::Exit(130)),
     }
 }

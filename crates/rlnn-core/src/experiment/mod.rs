@@ -48,10 +48,10 @@ pub use seeding::{
     robot_agent_seed, stream_seed,
 };
 pub use sweep::{
-    Axis, BackendOption, LANES_KEY, LANES_REMOVED, MAX_TRIALS, OptionKind, SWEEP_OPTIONS,
-    SilentSweep, SweepObserver, SweepOptions, SweepReport, SweepSpec, TABLE_METRICS, Trial,
-    TrialRun, TrialStatus, finished_status, mark_trial, run_sweep, run_trial, run_trials,
-    spec_keys, sweep_files, sweep_table, trial_events_dir, write_sweep_table,
+    Axis, BackendOption, LANES_KEY, LANES_REMOVED, MAX_TRIALS, OptionKind, SWEEP_COLUMNS,
+    SWEEP_OPTIONS, SilentSweep, SweepObserver, SweepOptions, SweepReport, SweepSpec, TABLE_METRICS,
+    TUNE_METRICS, Trial, TrialRun, TrialStatus, finished_status, mark_trial, run_sweep, run_trial,
+    run_trials, spec_keys, sweep_files, sweep_table, trial_events_dir, write_sweep_table,
 };
 pub use tensorboard::{EventWriter, TensorBoard};
 pub use trajectory::{

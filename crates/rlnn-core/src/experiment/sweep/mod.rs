@@ -31,8 +31,8 @@ pub use local::{
 pub use options::{BackendOption, OptionKind, SWEEP_OPTIONS};
 pub use spec::{LANES_KEY, LANES_REMOVED, MAX_TRIALS, SweepSpec, spec_keys};
 pub(super) use table::read_metrics;
-pub use table::{TABLE_METRICS, sweep_table, write_sweep_table};
-pub use trial::{TrialRun, TrialStatus, finished_status, mark_trial, run_trial};
+pub use table::{SWEEP_COLUMNS, TABLE_METRICS, sweep_table, write_sweep_table};
+pub use trial::{TUNE_METRICS, TrialRun, TrialStatus, finished_status, mark_trial, run_trial};
 
 /// File names of a sweep folder and of its trial folders (beside a run folder's
 /// [`files`](super::files)).

@@ -10,6 +10,9 @@ use super::{Trial, finished_status, sweep_files};
 use crate::experiment::{EpochMetrics, WindowMeans, files, write_atomic};
 use crate::{Error, Result};
 
+/// The trial's own columns of `sweep.csv`, before one column per swept parameter.
+pub const SWEEP_COLUMNS: &[&str] = &["trial", "name", "status", "algo", "map", "seed"];
+
 /// The final-metric columns of `sweep.csv`, after the trial's own and its parameters'.
 pub const TABLE_METRICS: &[&str] = &[
     "epochs",
@@ -50,8 +53,8 @@ pub(in crate::experiment) fn read_metrics(path: &Path) -> Result<Vec<EpochMetric
         .collect()
 }
 
-/// `sweep.csv` for `trials` under `out`: `trial,name,status,algo,map,seed`, one column per
-/// swept parameter (by dotted key), then [`TABLE_METRICS`] (the means over the last up to 50
+/// `sweep.csv` for `trials` under `out`: [`SWEEP_COLUMNS`], one column per swept parameter
+/// (by dotted key), then [`TABLE_METRICS`] (the means over the last up to 50
 /// epochs, as in `summary.json`, and the last epoch's values). One row per finished trial, read
 /// from its `metrics.csv`, so the table is a deterministic function of the spec: the same bytes
 /// from either backend, and after any number of interruptions.
@@ -60,7 +63,7 @@ pub fn sweep_table(trials: &[Trial], out: &Path) -> Result<String> {
         .first()
         .map(|t| t.params.keys().collect())
         .unwrap_or_default();
-    let mut text = String::from("trial,name,status,algo,map,seed");
+    let mut text = SWEEP_COLUMNS.join(",");
     for k in &keys {
         let _ = write!(text, ",{}", csv_cell(k));
     }

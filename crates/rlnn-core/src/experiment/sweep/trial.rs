@@ -13,6 +13,18 @@ use crate::experiment::{
 };
 use crate::{Error, Result};
 
+/// The epoch metrics a trial reports to a tuner after its epochs (Ray Tune's schedulers decide
+/// on them; `epoch` is their time axis): columns of `metrics.csv`.
+pub const TUNE_METRICS: &[&str] = &[
+    "epoch",
+    "collisions",
+    "reward",
+    "coverage",
+    "forward_share",
+    "mean_td_loss",
+    "longest_free_steps",
+];
+
 /// What `trial.json` holds.
 #[derive(Serialize, Deserialize)]
 pub(super) struct TrialRecord {
