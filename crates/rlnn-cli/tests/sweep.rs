@@ -10,6 +10,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant, SystemTime};
 
 use common::{assert_usage_error, stderr};
+use rlnn_core::experiment::LANES_REMOVED;
 
 /// 2 hidden sizes x 2 seeds, tiny budgets: the spec every suite's sweep tests run.
 const TINY: &str = include_str!("../../rlnn-core/tests/fixtures/tiny_sweep.toml");
@@ -212,6 +213,57 @@ fn a_killed_sweep_resumes_without_redoing_finished_trials() {
 }
 
 #[test]
+fn lanes_in_the_spec_or_as_the_removed_flag_get_one_note_and_the_same_results() {
+    let (dir, spec, plain) = tiny_sweep("lanes");
+    let plain_run = run(&[], &spec, &plain);
+    assert!(plain_run.status.success(), "{}", stderr(&plain_run));
+    assert!(
+        !stderr(&plain_run).contains("note:"),
+        "{}",
+        stderr(&plain_run)
+    );
+    let lanes_spec = dir.join("lanes.toml");
+    std::fs::write(&lanes_spec, format!("lanes = 2\n{TINY}")).unwrap();
+    let note = format!("note: {LANES_REMOVED}");
+    let cases: [(&Path, &[&str], &str); 3] = [
+        (&spec, &["--lanes", "2"], "flag"),
+        (&lanes_spec, &[], "spec"),
+        (&lanes_spec, &["--lanes", "2"], "both"),
+    ];
+    for (spec, args, name) in cases {
+        let out = dir.join(name);
+        let done = run(args, spec, &out);
+        assert!(done.status.success(), "{name}: {}", stderr(&done));
+        let notes: Vec<String> = stderr(&done)
+            .lines()
+            .filter(|l| l.starts_with("note: "))
+            .map(str::to_string)
+            .collect();
+        assert_eq!(
+            notes,
+            std::slice::from_ref(&note),
+            "{name}: {}",
+            stderr(&done)
+        );
+        assert_eq!(
+            std::fs::read(out.join("sweep.csv")).unwrap(),
+            std::fs::read(plain.join("sweep.csv")).unwrap(),
+            "{name}"
+        );
+        for (a, b) in trial_dirs(&out).iter().zip(trial_dirs(&plain)) {
+            for file in ["metrics.csv", "model.safetensors"] {
+                assert_eq!(
+                    std::fs::read(a.join(file)).unwrap(),
+                    std::fs::read(b.join(file)).unwrap(),
+                    "{name}: {}/{file}",
+                    a.display()
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn bad_specs_exit_2_naming_the_key_before_writing_anything() {
     let dir = tempdir("bad");
     let cases: &[(&str, &[&str])] = &[
@@ -267,66 +319,62 @@ fn the_ray_backend_without_a_usable_python_says_how_to_get_one() {
         assert_usage_error(&no_ray, &["No module named 'ray'", "RLNN_PYTHON"]);
     }
     assert!(!out.exists());
+    // Ray's options are Python's: the local backend does not know them, and says where they go.
     assert_usage_error(
         &run(&["--address", "head:6379"], &spec, &out),
-        &["--address", "--backend ray"],
+        &["--address", "--backend ray", "python -m rlnn sweep --help"],
     );
 }
 
 #[cfg(unix)]
 #[test]
-fn the_ray_backend_forwards_every_ray_option_to_python() {
+fn the_ray_backend_hands_the_command_line_to_python_as_given() {
     let (dir, spec, out) = tiny_sweep("ray-args");
-    // A "Python" that records each command line it is given, one per line, and succeeds.
+    // A "Python" that records each command line it is given, one per line, passes the import
+    // probe and ends the sweep with exit code 3.
     let log = dir.join("argv.txt");
     let fake = fake_python(
         &dir,
-        &format!("echo \"$*\" >> '{}'\nexit 0\n", log.display()),
+        &format!(
+            "echo \"$*\" >> '{}'\n[ \"$1\" = -c ] && exit 0\nexit 3\n",
+            log.display()
+        ),
     );
-    let ray = |extra: &[&str]| ray_sweep(&spec, &out, &fake, extra);
-    let done = ray(&[
+    // Ray's own options (unknown to the CLI), the shared ones and the removed --lanes alike,
+    // in the order given; Python checks them (tests/test_compare.py).
+    let extra = [
         "--scheduler",
         "asha",
         "--metric",
         "collisions",
-        "--mode",
-        "min",
         "--report-every",
-        "5",
+        "0",
         "--workers",
         "2",
+        "--lanes",
+        "2",
         "--quiet",
-    ]);
-    assert!(done.status.success(), "{}", stderr(&done));
+    ];
+    let done = ray_sweep(&spec, &out, &fake, &extra);
+    assert_eq!(
+        done.status.code(),
+        Some(3),
+        "Python's exit code is the CLI's"
+    );
     let calls = std::fs::read_to_string(&log).unwrap();
     let calls: Vec<&str> = calls.lines().collect();
     assert_eq!(calls[0], "-c import rlnn, ray", "the import probe first");
     assert_eq!(
         calls[1],
         format!(
-            "-m rlnn sweep {} --out {} --backend ray --scheduler asha --metric collisions \
-             --mode min --report-every 5 --workers 2 --quiet",
+            "-m rlnn sweep {} --out {} --backend ray {}",
             spec.display(),
-            out.display()
+            out.display(),
+            extra.join(" ")
         )
     );
-    // A metric or a mode means nothing without a scheduler (clap's own usage error).
-    let lone_metric = ray(&["--metric", "collisions"]);
-    assert_eq!(
-        lone_metric.status.code(),
-        Some(2),
-        "{}",
-        stderr(&lone_metric)
-    );
-    assert!(
-        stderr(&lone_metric).contains("--scheduler"),
-        "{}",
-        stderr(&lone_metric)
-    );
-    assert_usage_error(
-        &ray(&["--report-every", "0"]),
-        &["--report-every must be at least 1"],
-    );
+    assert_eq!(calls.len(), 2);
+    assert!(!stderr(&done).contains("note:"), "Python notes --lanes");
 }
 
 #[test]

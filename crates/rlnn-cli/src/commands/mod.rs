@@ -6,7 +6,7 @@ mod compare;
 mod export;
 mod maps;
 mod render;
-mod sweep;
+pub mod sweep;
 mod train;
 
 use crate::cli::{BenchCommand, Cli, Command, MapCommand};
@@ -17,7 +17,9 @@ pub enum Failure {
     Usage(String),
     /// Stopped by Ctrl-C at an epoch boundary: a note, exit code 130.
     Interrupted(String),
-    /// A child process (the Ray backend's Python) already reported; exit with its code.
+    /// A child process (the Ray backend's Python) already reported; exit with its code. (On
+    /// Unix that Python replaces this process instead.)
+    #[cfg(not(unix))]
     Exit(u8),
     /// Standard output could not be written: a closed pipe (exit 0, quietly) or a full disk
     /// (one line, exit code 2). `println!` panicked on both.
@@ -107,11 +109,15 @@ pub fn run(cli: Cli) -> CommandResult {
     }
 }
 
-/// ` (N in lane groups)` for a report's summary line, or nothing when none ran in one.
-pub fn in_lanes(count: usize) -> String {
-    if count == 0 {
-        String::new()
-    } else {
-        format!(" ({count} in lane groups)")
+/// Print each of `notices` once to stderr as `note: ...`, with the note of the removed
+/// `--lanes` flag when it was `given`.
+pub fn print_notices(notices: &[String], lanes_given: bool) {
+    let flag = lanes_given.then(|| rlnn_core::experiment::LANES_REMOVED.to_string());
+    let mut printed: Vec<&String> = Vec::new();
+    for notice in notices.iter().chain(&flag) {
+        if !printed.contains(&notice) {
+            eprintln!("note: {notice}");
+            printed.push(notice);
+        }
     }
 }

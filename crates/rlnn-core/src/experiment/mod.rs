@@ -1,13 +1,13 @@
-//! Experiments: configuration and its overrides, seeding, the epoch runner, metrics,
+//! Experiments: configuration and its overrides, the epoch runner, metrics,
 //! trajectories, checkpoints, models, run folders, evaluation, parallel comparison and sweeps.
 
 mod checkpoint;
 mod compare;
 mod config;
 mod coverage;
+mod epoch_map;
 mod eval;
 mod folder;
-mod lanes;
 mod learner;
 mod metrics;
 mod model;
@@ -15,11 +15,13 @@ mod onnx;
 mod overrides;
 mod run;
 mod runner;
-mod seeding;
 mod sweep;
 mod tensorboard;
 mod trajectory;
 
+pub use crate::seeding::{
+    AGENT_STREAM, ENV_STREAM, MAP_STREAM, ROBOT_AGENT_STREAM_BASE, robot_agent_seed, stream_seed,
+};
 pub use checkpoint::{load_checkpoint, payload_checksum, save_checkpoint, write_atomic};
 pub use compare::{
     COMPARE_TABLE, compare, compare_summary, compare_table, compare_trials, run_name,
@@ -30,9 +32,9 @@ pub use config::{
     key_doc,
 };
 pub use coverage::CoverageGrid;
+pub use epoch_map::random_map_of_epoch;
 pub use eval::{EvalResult, evaluate};
 pub use folder::{SavedRun, load_learner, load_run, load_run_model};
-pub use lanes::{check_lanes, fits_lanes, lane_key};
 pub use learner::Learner;
 pub use metrics::{
     EpochMetrics, EpochTiming, RobotEpochMetrics, TIMING_CSV_HEADER, metrics_csv,
@@ -42,19 +44,14 @@ pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file,
 pub use onnx::{ONNX_OPSET, network_onnx_bytes, onnx_bytes};
 pub use overrides::Overrides;
 pub use run::{
-    LaneRun, RunOptions, RunOutput, Summary, WindowMeans, drive_lanes, files, reopen_run, resume,
-    start_run, train,
+    RunOptions, RunOutput, Summary, WindowMeans, files, reopen_run, resume, start_run, train,
 };
-pub use runner::{EpochReport, LaneSlot, Observer, RobotsState, Silent, Trainer, TrainerState};
-pub use seeding::{
-    AGENT_STREAM, ENV_STREAM, MAP_STREAM, ROBOT_AGENT_STREAM_BASE, random_map_of_epoch,
-    robot_agent_seed, stream_seed,
-};
+pub use runner::{EpochReport, Observer, RobotsState, Silent, Trainer, TrainerState};
 pub use sweep::{
-    Axis, BackendOption, MAX_TRIALS, OptionKind, SWEEP_OPTIONS, SilentSweep, SweepObserver,
-    SweepOptions, SweepReport, SweepSpec, TABLE_METRICS, Trial, TrialRun, TrialStatus,
-    finished_status, lane_groups, mark_trial, run_sweep, run_trial, run_trials, spec_keys,
-    sweep_files, sweep_table, trial_events_dir, write_sweep_table,
+    Axis, BackendOption, LANES_KEY, LANES_REMOVED, MAX_TRIALS, OptionKind, SWEEP_COLUMNS,
+    SWEEP_OPTIONS, SilentSweep, SweepObserver, SweepOptions, SweepReport, SweepSpec, TABLE_METRICS,
+    TUNE_METRICS, Trial, TrialRun, TrialStatus, finished_status, mark_trial, run_sweep, run_trial,
+    run_trials, spec_keys, sweep_files, sweep_table, trial_events_dir, write_sweep_table,
 };
 pub use tensorboard::{EventWriter, TensorBoard};
 pub use trajectory::{

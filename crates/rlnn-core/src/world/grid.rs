@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::map::{MAX_ARENA_SIDE, Obstacle};
+use super::arena::MAX_ARENA_SIDE;
 use crate::{Error, Real, Result};
 
 /// The most cells along either side of a grid image (16384: a 268 M-cell grid is far past any
@@ -54,6 +54,15 @@ impl GridInfo {
     }
 }
 
+/// An axis-aligned box of blocked cells, in metres in the map frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct WallBox {
+    /// Centre `[x, y]`.
+    pub center: [Real; 2],
+    /// Half width and half height.
+    pub half_extents: [Real; 2],
+}
+
 /// `map_server`'s YAML.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -76,6 +85,56 @@ enum Mode {
     Trinary,
     Scale,
     Raw,
+}
+
+impl MapYaml {
+    /// The YAML text's values, checked; an error says what is wrong with which key.
+    fn parse(text: &str) -> std::result::Result<MapYaml, String> {
+        let yaml: MapYaml =
+            serde_yaml_ng::from_str(text).map_err(|e| format!("not a map_server YAML: {e}"))?;
+        if !(yaml.resolution.is_finite() && yaml.resolution > 0.0) {
+            return Err(format!(
+                "`resolution` must be a positive number of metres per cell, got {}",
+                yaml.resolution
+            ));
+        }
+        if let Some(v) = yaml.origin.iter().find(|v| !v.is_finite()) {
+            return Err(format!("`origin` must be finite, got {v}"));
+        }
+        for (key, v) in [
+            ("occupied_thresh", yaml.occupied_thresh),
+            ("free_thresh", yaml.free_thresh),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(format!("`{key}` must be in [0, 1], got {v}"));
+            }
+        }
+        if yaml.free_thresh > yaml.occupied_thresh {
+            return Err(format!(
+                "`free_thresh` ({}) must not exceed `occupied_thresh` ({})",
+                yaml.free_thresh, yaml.occupied_thresh
+            ));
+        }
+        if yaml.negate > 1 {
+            return Err(format!("`negate` must be 0 or 1, got {}", yaml.negate));
+        }
+        if yaml.mode == Mode::Raw {
+            return Err(
+                "`mode: raw` (cell values as occupancy percentages) is not read; use trinary or scale"
+                    .into(),
+            );
+        }
+        Ok(yaml)
+    }
+}
+
+/// An error in the grid file `path`.
+fn bad(path: &Path, message: String) -> Error {
+    Error::InvalidMap {
+        source_name: path.display().to_string(),
+        location: "grid".into(),
+        message,
+    }
 }
 
 /// A grid read and decoded: which cells are walls, row 0 at the top of the image.
@@ -128,59 +187,11 @@ impl Grid {
                 (path, String::from_utf8_lossy(bytes).into_owned())
             }
         };
-        let base = Path::new(".");
-        let bad = |path: &Path, message: String| Error::InvalidMap {
-            source_name: path.display().to_string(),
-            location: "grid".into(),
-            message,
-        };
-        let yaml: MapYaml = serde_yaml_ng::from_str(&text)
-            .map_err(|e| bad(&yaml_path, format!("not a map_server YAML: {e}")))?;
-        if !(yaml.resolution.is_finite() && yaml.resolution > 0.0) {
-            return Err(bad(
-                &yaml_path,
-                format!(
-                    "`resolution` must be a positive number of metres per cell, got {}",
-                    yaml.resolution
-                ),
-            ));
-        }
-        if let Some(v) = yaml.origin.iter().find(|v| !v.is_finite()) {
-            return Err(bad(&yaml_path, format!("`origin` must be finite, got {v}")));
-        }
-        for (key, v) in [
-            ("occupied_thresh", yaml.occupied_thresh),
-            ("free_thresh", yaml.free_thresh),
-        ] {
-            if !(0.0..=1.0).contains(&v) {
-                return Err(bad(
-                    &yaml_path,
-                    format!("`{key}` must be in [0, 1], got {v}"),
-                ));
-            }
-        }
-        if yaml.free_thresh > yaml.occupied_thresh {
-            return Err(bad(
-                &yaml_path,
-                format!(
-                    "`free_thresh` ({}) must not exceed `occupied_thresh` ({})",
-                    yaml.free_thresh, yaml.occupied_thresh
-                ),
-            ));
-        }
-        if yaml.negate > 1 {
-            return Err(bad(
-                &yaml_path,
-                format!("`negate` must be 0 or 1, got {}", yaml.negate),
-            ));
-        }
-        if yaml.mode == Mode::Raw {
-            return Err(bad(
-                &yaml_path,
-                "`mode: raw` (cell values as occupancy percentages) is not read; use trinary or scale".into(),
-            ));
-        }
-        let image_path = yaml_path.parent().unwrap_or(base).join(&yaml.image);
+        let yaml = MapYaml::parse(&text).map_err(|m| bad(&yaml_path, m))?;
+        let image_path = yaml_path
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(&yaml.image);
         let grey = match files {
             GridFiles::Disk(_) => read_grey(&image_path)?,
             GridFiles::Embedded(table) => {
@@ -191,6 +202,11 @@ impl Grid {
                 decode_grey(reader, &image_path)?
             }
         };
+        Grid::of_image(&yaml, grey, image_path)
+    }
+
+    /// The grid of a decoded image read as `yaml` says.
+    fn of_image(yaml: &MapYaml, grey: image::GrayImage, image_path: PathBuf) -> Result<Grid> {
         let (width, height) = grey.dimensions();
         for (side, cells) in [("width", width), ("height", height)] {
             let metres = cells as f64 * yaml.resolution;
@@ -254,7 +270,7 @@ impl Grid {
 
     /// The blocked cells as axis-aligned boxes: runs of blocked cells along each row, a run
     /// merged with the same run of the rows below it. Every blocked cell is in exactly one box.
-    pub(crate) fn wall_boxes(&self) -> Vec<Obstacle> {
+    pub(crate) fn wall_boxes(&self) -> Vec<WallBox> {
         let (w, h) = (self.info.width as usize, self.info.height as usize);
         let r = self.info.resolution;
         // Open boxes, by first column: (first column, end column, first row).
@@ -264,11 +280,9 @@ impl Grid {
             // Rows row0..row_end from the top: y from (h - row_end) * r to (h - row0) * r.
             let (x0, x1) = (c0 as Real * r, c1 as Real * r);
             let (y0, y1) = ((h - row_end) as Real * r, (h - row0) as Real * r);
-            boxes.push(Obstacle::Box {
+            boxes.push(WallBox {
                 center: [(x0 + x1) * 0.5, (y0 + y1) * 0.5],
                 half_extents: [(x1 - x0) * 0.5, (y1 - y0) * 0.5],
-                angle: 0.0,
-                motion: None,
             });
         };
         let mut runs = Vec::new();
