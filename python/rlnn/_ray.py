@@ -90,7 +90,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add every Ray option to ``parser`` as a flag (``--report-every K``), in a group of its own."""
     group = parser.add_argument_group("Ray backend (--backend ray)")
     for option in RAY_OPTIONS:
-        kind: dict[str, Any] = {"text": {}, "choice": {"choices": option.choices}, "count": {"type": int}}[option.kind]
+        kind: dict[str, Any] = {}
+        if option.kind == "choice":
+            kind["choices"] = option.choices
+        elif option.kind == "count":
+            kind["type"] = int
         group.add_argument(f"--{option.flag}", help=option.help, metavar=option.metavar, **kind)
 
 

@@ -646,7 +646,7 @@ impl Mlp {
 }
 
 /// Whether the batched passes can run their copies compiled for AVX2 and FMA: the default build
-/// targets baseline x86-64 (4-lane SSE2), and these loops (sigmoids, nalgebra's small-matrix
+/// targets baseline x86-64 (4-wide SSE2), and these loops (sigmoids, nalgebra's small-matrix
 /// kernels) run twice as wide with AVX2. The results are the same bits: Rust never fuses a
 /// multiply and an add unless asked, so only the vector width changes, not the arithmetic.
 #[cfg(target_arch = "x86_64")]
