@@ -347,6 +347,102 @@ def _storage_path(storage: str | None, out: Path) -> str:
     return storage if "://" in storage else str(Path(storage).absolute())
 
 
+def _start_ray(options: RayOptions, env: dict[str, str]) -> bool:
+    """``ray.init`` for the sweep unless Ray is already up; whether it was started here."""
+    if ray.is_initialized():
+        return False
+    if options.address is None:
+        # "local": a new instance for this sweep, even when a cluster was started on this node
+        # (join that one with address="auto").
+        ray.init(
+            address="local",
+            num_cpus=options.workers or os.cpu_count(),
+            include_dashboard=False,
+            log_to_driver=options.progress,
+            runtime_env={"env_vars": env},
+        )
+    else:
+        ray.init(address=options.address, log_to_driver=options.progress, runtime_env={"env_vars": env})
+    return True
+
+
+def _tuner(
+    by_index: dict[int, dict[str, Any]], out: Path, recording: RecordingScheduler | None, options: RayOptions, total: int, skipped: int
+) -> Any:
+    """The Tune experiment of the trials ``by_index``: one Tune trial each."""
+    report_every = options.report_every
+    if report_every is None:
+        # Every epoch for a scheduler to act on; without one, Tune only watches, and each
+        # report costs some milliseconds: about 50 per trial then.
+        report_every = 1 if recording is not None else max(1, max(t["epochs"] for t in by_index.values()) // 50)
+    # A fresh Tune experiment per call: a resumed sweep is resumed by rlnn (from the trial
+    # folders), not by Tune.
+    experiment = time.strftime("tune-%Y%m%d-%H%M%S-") + str(os.getpid())
+    # Half-done trials (an interrupted sweep) go to whichever node runs them, each its own
+    # object, so that an actor fetches only the folders of the trials it runs.
+    seeds = {i: ray.put(pack_folder(out / t["name"])) for i, t in by_index.items() if (out / t["name"]).is_dir()}
+    trainable = tune.with_resources(
+        tune.with_parameters(
+            RlnnTrial,
+            trials=by_index,
+            experiment=experiment,
+            seeds=seeds,
+            tensorboard=options.tensorboard is not None,
+            report_every=report_every,
+        ),
+        {"cpu": 1},
+    )
+    return tune.Tuner(
+        trainable,
+        param_space={"index": tune.grid_search(sorted(by_index))},
+        tune_config=tune.TuneConfig(
+            scheduler=recording,
+            metric=options.metric if recording is not None else None,
+            mode=options.mode if recording is not None else None,
+            max_concurrent_trials=options.workers,
+            # One actor (a Python process with rlnn imported) runs trial after trial.
+            reuse_actors=True,
+        ),
+        run_config=tune.RunConfig(
+            name=experiment,
+            storage_path=_storage_path(options.storage, out),
+            verbose=0,
+            # Only the last checkpoint matters: each holds the whole trial folder. One at the end
+            # (a scheduler's stop included) holds the trial's final files.
+            checkpoint_config=tune.CheckpointConfig(num_to_keep=1, checkpoint_at_end=True),
+            failure_config=tune.FailureConfig(max_failures=MAX_FAILURES),
+            callbacks=[TrialLines(by_index, total, skipped)] if options.progress else [],
+        ),
+    )
+
+
+def _conclude(results: Any, by_index: dict[int, dict[str, Any]], out: Path, recording: RecordingScheduler | None, options: RayOptions) -> None:
+    """Bring each trial's last checkpoint into ``out`` and record the scheduler's stops; raise
+    the first trial's error, or ``KeyboardInterrupt`` when trials were left unfinished."""
+    for k in range(len(results)):
+        result = results[k]
+        if result.checkpoint is not None and result.config is not None:
+            _materialise(result.checkpoint, by_index[result.config["index"]], out, options.tensorboard)
+    if recording is not None:
+        for index, epoch in recording.stopped.items():
+            _rlnn.mark_trial_stopped(by_index[index], out, epoch, STOP_REASON)
+    errors: list[Any] = results.errors
+    if errors:
+        first = errors[0]
+        # Tune wraps a trial's exception; raise the trial's own (a DivergedError stays one).
+        cause = getattr(first, "cause", None) or first
+        if isinstance(cause, BaseException):
+            raise cause
+        raise _rlnn.RlnnError(f"{len(errors)} trials failed on Ray; the first: {cause}")
+    unfinished = sum(1 for t in by_index.values() if _rlnn.trial_status(t, out) is None)
+    if unfinished:
+        # Only an interrupted run (Ctrl-C, which Tune turns into a graceful end) leaves trials
+        # neither finished nor failed.
+        raise KeyboardInterrupt(
+            f"sweep interrupted with {unfinished} trials unfinished; {out} keeps them: run the same sweep again to continue"
+        )
+
+
 def run(
     pending: list[dict[str, Any]],
     out: Path,
@@ -358,8 +454,6 @@ def run(
     """Run the ``pending`` trials (dicts from ``expand_sweep``) as one Tune experiment, then copy
     each one's last checkpoint into the sweep folder ``out`` (on this machine only);
     ``ray.init`` first unless Ray is already up (then it is left up)."""
-    address, workers, scheduler, progress = options.address, options.workers, options.scheduler, options.progress
-    report_every = options.report_every
     # Trials run in the caller's working folder (relative map paths keep their meaning), not in
     # Tune's per-trial folders.
     env = {"RAY_CHDIR_TO_TRIAL_DIR": "0"}
@@ -367,68 +461,14 @@ def run(
     # Tune warns when trials checkpoint often; keeping one checkpoint a trial makes every save
     # snapshot the experiment, which is cheap here (a few kB of state).
     os.environ.setdefault("TUNE_WARN_EXCESSIVE_EXPERIMENT_CHECKPOINT_SYNC_THRESHOLD_S", "0")
-    started_here = not ray.is_initialized()
-    if started_here:
-        if address is None:
-            # "local": a new instance for this sweep, even when a cluster was started on this
-            # node (join that one with address="auto").
-            ray.init(
-                address="local",
-                num_cpus=workers or os.cpu_count(),
-                include_dashboard=False,
-                log_to_driver=progress,
-                runtime_env={"env_vars": env},
-            )
-        else:
-            ray.init(address=address, log_to_driver=progress, runtime_env={"env_vars": env})
+    started_here = _start_ray(options, env)
     try:
         by_index = {t["index"]: t for t in pending}
+        scheduler = options.scheduler
         if scheduler == "asha":
             scheduler = asha(max(t["epochs"] for t in pending))
         recording = RecordingScheduler(scheduler, {i: t["epochs"] for i, t in by_index.items()}) if scheduler is not None else None
-        if report_every is None:
-            # Every epoch for a scheduler to act on; without one, Tune only watches, and each
-            # report costs some milliseconds: about 50 per trial then.
-            report_every = 1 if recording is not None else max(1, max(t["epochs"] for t in pending) // 50)
-        # A fresh Tune experiment per call: a resumed sweep is resumed by rlnn (from the trial
-        # folders), not by Tune.
-        experiment = time.strftime("tune-%Y%m%d-%H%M%S-") + str(os.getpid())
-        # Half-done trials (an interrupted sweep) go to whichever node runs them, each its own
-        # object, so that an actor fetches only the folders of the trials it runs.
-        seeds = {i: ray.put(pack_folder(out / t["name"])) for i, t in by_index.items() if (out / t["name"]).is_dir()}
-        trainable = tune.with_resources(
-            tune.with_parameters(
-                RlnnTrial,
-                trials=by_index,
-                experiment=experiment,
-                seeds=seeds,
-                tensorboard=options.tensorboard is not None,
-                report_every=report_every,
-            ),
-            {"cpu": 1},
-        )
-        tuner = tune.Tuner(
-            trainable,
-            param_space={"index": tune.grid_search(sorted(by_index))},
-            tune_config=tune.TuneConfig(
-                scheduler=recording,
-                metric=options.metric if recording is not None else None,
-                mode=options.mode if recording is not None else None,
-                max_concurrent_trials=workers,
-                # One actor (a Python process with rlnn imported) runs trial after trial.
-                reuse_actors=True,
-            ),
-            run_config=tune.RunConfig(
-                name=experiment,
-                storage_path=_storage_path(options.storage, out),
-                verbose=0,
-                # Only the last checkpoint matters: each holds the whole trial folder. One at the end
-                # (a scheduler's stop included) holds the trial's final files.
-                checkpoint_config=tune.CheckpointConfig(num_to_keep=1, checkpoint_at_end=True),
-                failure_config=tune.FailureConfig(max_failures=MAX_FAILURES),
-                callbacks=[TrialLines(by_index, total, skipped)] if progress else [],
-            ),
-        )
+        tuner = _tuner(by_index, out, recording, options, total, skipped)
         # Tune replaces the SIGINT handler for the run (Ctrl-C ends the run gracefully) and does
         # not put it back; the caller's process keeps its own.
         handlers = _signal_handlers()
@@ -436,28 +476,7 @@ def run(
             results = tuner.fit()
         finally:
             _restore(handlers)
-        for k in range(len(results)):
-            result = results[k]
-            if result.checkpoint is not None and result.config is not None:
-                _materialise(result.checkpoint, by_index[result.config["index"]], out, options.tensorboard)
-        if recording is not None:
-            for index, epoch in recording.stopped.items():
-                _rlnn.mark_trial_stopped(by_index[index], out, epoch, STOP_REASON)
-        errors: list[Any] = results.errors
-        if errors:
-            first = errors[0]
-            # Tune wraps a trial's exception; raise the trial's own (a DivergedError stays one).
-            cause = getattr(first, "cause", None) or first
-            if isinstance(cause, BaseException):
-                raise cause
-            raise _rlnn.RlnnError(f"{len(errors)} trials failed on Ray; the first: {cause}")
-        unfinished = sum(1 for t in pending if _rlnn.trial_status(t, out) is None)
-        if unfinished:
-            # Only an interrupted run (Ctrl-C, which Tune turns into a graceful end) leaves
-            # trials neither finished nor failed.
-            raise KeyboardInterrupt(
-                f"sweep interrupted with {unfinished} trials unfinished; {out} keeps them: run the same sweep again to continue"
-            )
+        _conclude(results, by_index, out, recording, options)
     finally:
         if started_here:
             ray.shutdown()

@@ -493,14 +493,11 @@ impl Mlp {
             hidden,
             q,
             delta_out,
-            delta_h,
-            ones,
             ..
         } = ws;
         let q = q.rows(0, n);
         // H's whole storage, capacity x hidden column-major: H[b, k] is h_storage[k * cap + b].
         let (h_storage, cap) = (hidden.as_slice(), hidden.nrows());
-        let h = hidden.rows(0, n);
         let mut d_out = delta_out.rows_mut(0, n);
 
         // Output error: dL/dq[b, a_b] = loss'(q - target) / n for the taken action only. D_out has
@@ -538,6 +535,31 @@ impl Mlp {
             }
         }
 
+        self.hidden_gradients(x, n, ws, grads);
+        loss * inv_n
+    }
+
+    /// The rest of [`Mlp::backprop_impl`] once the output error of the batch's `n` samples is
+    /// in `ws`: the hidden error, then `db1` and `dW1` into `grads`.
+    #[inline(always)]
+    fn hidden_gradients(
+        &self,
+        x: &[Real],
+        n: usize,
+        ws: &mut MlpWorkspace,
+        grads: &mut MlpGradients,
+    ) {
+        let shape = self.shape();
+        let MlpWorkspace {
+            hidden,
+            delta_out,
+            delta_h,
+            ones,
+            ..
+        } = ws;
+        let h = hidden.rows(0, n);
+        let d_out = delta_out.rows(0, n);
+
         // Hidden error: D_h = (D_out W2) .* H .* (1 - H)  (sigmoid' = h (1 - h)); db1 = column
         // sums of D_h.
         {
@@ -564,8 +586,6 @@ impl Mlp {
             1,
         );
         d_w1_t.gemm(1.0, &x, &delta_h.rows(0, n), 0.0);
-
-        loss * inv_n
     }
 
     fn batch_len(&self, x: &[Real]) -> usize {
