@@ -242,7 +242,12 @@ def resolution_figure(rows: list[dict[str, Any]], rlnn_row: dict[str, Any] | Non
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m rlnn.experiments.fidelity", description=__doc__.split("\n\n")[0])
+    # Its options are not an Args dataclass (the specs are positional): argparse shows each default.
+    parser = argparse.ArgumentParser(
+        prog="python -m rlnn.experiments.fidelity",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
     parser.add_argument("specs", nargs="+", type=Path, help="sweep specs (TOML)")
     parser.add_argument("--out", type=Path, default=Path("results/fidelity"), help="output folder")
     parser.add_argument("--no-run", action="store_true", help="only summarise what the folders hold")
