@@ -4,9 +4,9 @@ use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{HumanDuration, MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rlnn_core::experiment::{EpochReport, Observer, SweepObserver, Trial, TrialRun};
 
 /// Set by Ctrl-C (or SIGTERM): runs stop at the next epoch boundary, after a checkpoint.
@@ -36,19 +36,148 @@ fn flow() -> ControlFlow<()> {
     }
 }
 
+/// A bar's line is drawn whole by [`fit`], so the template is the message alone.
 fn style() -> ProgressStyle {
-    ProgressStyle::with_template("{prefix:>16} [{bar:30}] {pos}/{len} epochs  {msg}  ETA {eta}")
-        .expect("valid template")
-        .progress_chars("=> ")
+    ProgressStyle::with_template("{msg}").expect("valid template")
 }
 
+/// The plain line's metrics, as printed where stderr is no terminal.
 fn message(report: &EpochReport<'_>) -> String {
     let m = report.metrics;
-    let rate = m.steps as f64 / report.wall_seconds.max(1e-9);
     format!(
         "collisions {:>4}  reward {:>7.2}  {:>9.0} steps/s",
-        m.collisions, m.reward, rate
+        m.collisions,
+        m.reward,
+        rate(report)
     )
+}
+
+fn rate(report: &EpochReport<'_>) -> f64 {
+    report.metrics.steps as f64 / report.wall_seconds.max(1e-9)
+}
+
+/// The width of the terminal on stderr, read at every line so that a resized window is followed.
+fn terminal_width() -> usize {
+    usize::from(console::Term::stderr().size().1)
+}
+
+/// One field of a terminal's progress line, in the order the line shows them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Field {
+    Label,
+    Bar,
+    Epochs,
+    Collisions,
+    Reward,
+    Rate,
+    Eta,
+    Note,
+}
+
+/// What a field shows: text, or a bar of the fraction done that takes the width left over.
+enum Part {
+    Text(String),
+    Bar(f64),
+}
+
+const BAR_MIN: usize = 10;
+const BAR_MAX: usize = 30;
+const GAP: &str = "  ";
+
+impl Part {
+    fn width(&self) -> usize {
+        match self {
+            Part::Text(text) => text.chars().count(),
+            Part::Bar(_) => BAR_MIN + 2,
+        }
+    }
+}
+
+/// The line of `parts` (most wanted first) that fits `width` columns: parts are taken in order
+/// while they fit, so a narrower terminal drops the least wanted first rather than wrapping,
+/// and a bar widens into the room left. Narrower than the first part alone, the line is cut.
+fn fit(width: usize, parts: Vec<(Field, Part)>) -> String {
+    let mut kept: Vec<(Field, Part)> = Vec::new();
+    let mut used = 0;
+    for (field, part) in parts {
+        let need = part.width() + if kept.is_empty() { 0 } else { GAP.len() };
+        if !kept.is_empty() && used + need > width {
+            break;
+        }
+        used += need;
+        kept.push((field, part));
+    }
+    let room = width.saturating_sub(used);
+    kept.sort_by_key(|(field, _)| *field);
+    let texts: Vec<String> = kept
+        .into_iter()
+        .map(|(_, part)| match part {
+            Part::Text(text) => text,
+            Part::Bar(fraction) => bar(fraction, (BAR_MIN + room).min(BAR_MAX)),
+        })
+        .collect();
+    texts.join(GAP).chars().take(width).collect()
+}
+
+/// `[=====>    ]`, `inner` columns between the brackets.
+fn bar(fraction: f64, inner: usize) -> String {
+    let done = ((fraction.clamp(0.0, 1.0) * inner as f64) as usize).min(inner);
+    let mut text = String::with_capacity(inner + 2);
+    text.push('[');
+    text.push_str(&"=".repeat(done));
+    if done < inner {
+        text.push('>');
+        text.push_str(&" ".repeat(inner - done - 1));
+    }
+    text.push(']');
+    text
+}
+
+/// `label`, padded to the bars' common width, and the epoch count: the parts every line keeps.
+fn head(label: &str, label_width: usize, epoch: usize, epochs: usize) -> [(Field, Part); 2] {
+    let digits = epochs.to_string().len();
+    [
+        (
+            Field::Epochs,
+            Part::Text(format!("{epoch:>digits$}/{epochs} epochs")),
+        ),
+        (Field::Label, Part::Text(format!("{label:>label_width$}"))),
+    ]
+}
+
+/// The parts of an epoch's line, most wanted first: the count and whose run it is, what the
+/// run has learnt, when it ends, then the bar (the count already says how far) and the speed.
+fn epoch_parts(
+    label: &str,
+    label_width: usize,
+    report: &EpochReport<'_>,
+    eta: Duration,
+) -> Vec<(Field, Part)> {
+    let m = report.metrics;
+    let mut parts = Vec::from(head(label, label_width, m.epoch, report.epochs));
+    parts.extend([
+        (
+            Field::Collisions,
+            Part::Text(format!("collisions {:>4}", m.collisions)),
+        ),
+        (
+            Field::Reward,
+            Part::Text(format!("reward {:>7.2}", m.reward)),
+        ),
+        (
+            Field::Eta,
+            Part::Text(format!("ETA {:>3}", format!("{:#}", HumanDuration(eta)))),
+        ),
+        (
+            Field::Bar,
+            Part::Bar(m.epoch as f64 / report.epochs.max(1) as f64),
+        ),
+        (
+            Field::Rate,
+            Part::Text(format!("{:>9.0} steps/s", rate(report))),
+        ),
+    ]);
+    parts
 }
 
 /// Progress of one run.
@@ -66,7 +195,6 @@ impl RunProgress {
             let bar =
                 ProgressBar::with_draw_target(Some(epochs as u64), ProgressDrawTarget::stderr());
             bar.set_style(style());
-            bar.set_prefix(label.to_string());
             bar.set_position(done as u64);
             bar
         });
@@ -89,7 +217,8 @@ impl Observer for RunProgress {
     fn epoch_done(&mut self, report: &EpochReport<'_>) -> ControlFlow<()> {
         if let Some(bar) = &self.bar {
             bar.set_position(report.metrics.epoch as u64);
-            bar.set_message(message(report));
+            let parts = epoch_parts(&self.label, self.label.len(), report, bar.eta());
+            bar.set_message(fit(terminal_width(), parts));
         } else if self.plain {
             // Plain lines for logs: every epoch for short runs, else about one a second.
             let last = report.metrics.epoch == report.epochs;
@@ -111,6 +240,8 @@ impl Observer for RunProgress {
 /// Progress of several runs at once (a comparison's): one bar each on a terminal.
 pub struct ParallelProgress {
     bars: Vec<(String, ProgressBar)>,
+    /// The widest label, to which every bar's label is padded so that the bars line up.
+    label_width: usize,
     plain: bool,
     last_line: Mutex<Instant>,
     _multi: Option<MultiProgress>,
@@ -122,23 +253,30 @@ impl ParallelProgress {
         if quiet || !tty {
             return ParallelProgress {
                 bars: Vec::new(),
+                label_width: 0,
                 plain: !quiet,
                 last_line: Mutex::new(Instant::now()),
                 _multi: None,
             };
         }
         let multi = MultiProgress::new();
+        let label_width = trials.iter().map(|t| label(t).len()).max().unwrap_or(0);
+        let width = terminal_width();
         let bars = trials
             .iter()
             .map(|t| {
                 let bar = multi.add(ProgressBar::new(epochs as u64));
                 bar.set_style(style());
-                bar.set_prefix(label(t));
+                bar.set_message(fit(
+                    width,
+                    Vec::from(head(&label(t), label_width, 0, epochs)),
+                ));
                 (t.name.clone(), bar)
             })
             .collect();
         ParallelProgress {
             bars,
+            label_width,
             plain: false,
             last_line: Mutex::new(Instant::now()),
             _multi: Some(multi),
@@ -158,7 +296,8 @@ impl SweepObserver for ParallelProgress {
     fn epoch_done(&self, trial: &Trial, report: &EpochReport<'_>) -> ControlFlow<()> {
         if let Some((_, bar)) = self.bars.iter().find(|(k, _)| *k == trial.name) {
             bar.set_position(report.metrics.epoch as u64);
-            bar.set_message(message(report));
+            let parts = epoch_parts(&label(trial), self.label_width, report, bar.eta());
+            bar.set_message(fit(terminal_width(), parts));
         } else if self.plain {
             let mut last = self.last_line.lock().expect("progress lock");
             if report.epochs <= 50
@@ -184,8 +323,13 @@ impl SweepObserver for ParallelProgress {
         }
         // Finished by an earlier run: its bar is full, or a line says so.
         if let Some((_, bar)) = self.bars.iter().find(|(k, _)| *k == trial.name) {
-            bar.set_position(bar.length().unwrap_or(0));
-            bar.set_message("already finished");
+            let epochs = bar.length().unwrap_or(0);
+            bar.set_position(epochs);
+            let epochs = epochs as usize;
+            let mut parts = Vec::from(head(&label(trial), self.label_width, epochs, epochs));
+            parts.push((Field::Note, Part::Text("already finished".into())));
+            parts.push((Field::Bar, Part::Bar(1.0)));
+            bar.set_message(fit(terminal_width(), parts));
         } else if self.plain {
             eprintln!("{} already finished ({})", label(trial), run.status.name());
         }
@@ -193,5 +337,70 @@ impl SweepObserver for ParallelProgress {
 
     fn stop_requested(&self) -> bool {
         stop_requested()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rlnn_core::experiment::EpochMetrics;
+
+    /// A comparison's widest label, halfway through, with a wide reward and speed.
+    fn line(width: usize) -> String {
+        let metrics = EpochMetrics {
+            epoch: 250,
+            collisions: 12,
+            reward: -123.45,
+            steps: 1000,
+            ..EpochMetrics::default()
+        };
+        let report = EpochReport {
+            metrics: &metrics,
+            epochs: 500,
+            wall_seconds: 0.001,
+            lane: None,
+        };
+        let eta = Duration::from_secs(125);
+        fit(width, epoch_parts("tabular seed 119", 16, &report, eta))
+    }
+
+    #[test]
+    fn at_120_columns_the_line_shows_every_field_and_the_bar_takes_the_room_left() {
+        let line = line(120);
+        assert_eq!(
+            line,
+            "tabular seed 119  [===========>           ]  250/500 epochs  collisions   12  \
+             reward -123.45    1000000 steps/s  ETA  2m"
+        );
+        assert_eq!(line.chars().count(), 120);
+    }
+
+    #[test]
+    fn at_80_columns_the_bar_and_the_speed_are_dropped() {
+        assert_eq!(
+            line(80),
+            "tabular seed 119  250/500 epochs  collisions   12  reward -123.45  ETA  2m"
+        );
+    }
+
+    #[test]
+    fn at_40_columns_only_the_label_and_the_epoch_count_are_left() {
+        assert_eq!(line(40), "tabular seed 119  250/500 epochs");
+    }
+
+    #[test]
+    fn no_line_is_wider_than_its_terminal() {
+        for width in 0..=200 {
+            let line = line(width);
+            assert!(line.chars().count() <= width, "{width}: {line:?}");
+        }
+        assert_eq!(line(10), "250/500 ep");
+    }
+
+    #[test]
+    fn a_bar_is_full_at_the_end_and_empty_at_the_start() {
+        assert_eq!(bar(1.0, 10), "[==========]");
+        assert_eq!(bar(0.0, 10), "[>         ]");
+        assert_eq!(bar(0.5, 4), "[==> ]");
     }
 }
