@@ -1,15 +1,32 @@
 #!/usr/bin/env bash
-# Set up the Python side for development: .venv with maturin and the test extra, and the rlnn
-# package built from this checkout (`maturin develop --profile release -E test`). Idempotent: when
-# .venv exists, its tools are installed and the built extension is newer than every Rust and
-# pyproject source and was built in the same profile, it only checks and returns.
+# Set up the Python side: .venv with the rlnn package built from this checkout (maturin develop).
+# Idempotent: when .venv exists, its packages are installed and the built extension is newer than
+# every Rust and pyproject source and was built the same way, it only checks and returns.
 #
-#   scripts/dev-setup.sh                          set up or refresh
+#   scripts/dev-setup.sh                          everything for development and test.sh: the
+#                                                 package's dependencies, the test, multi and
+#                                                 docs extras, ray[tune]; rlnn's crates built
+#                                                 with debug assertions, as the tests are
+#   scripts/dev-setup.sh --main                   only what the main job needs (reproduce.sh),
+#                                                 built without them (they slow training)
 #   FORCE=1 scripts/dev-setup.sh                  rebuild the extension whatever its age
-#   RLNN_CARGO_PROFILE=ci scripts/dev-setup.sh    build it in another Cargo profile (test.sh does)
+#   RLNN_CARGO_PROFILE=release scripts/...        build in another Cargo profile (default: ci,
+#                                                 whose dependencies both builds share: Cargo.toml)
+#   RLNN_TIMINGS=FILE scripts/dev-setup.sh        append "setup SECONDS" and "build SECONDS" to FILE
+#
+# Installs go through uv (pip puts it into the venv first), which takes seconds where pip takes
+# about a minute for the main job's packages; where uv cannot be installed, pip does them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+mode=all
+case "${1:-}" in
+    "") ;;
+    --main) mode=main ;;
+    *) echo "usage: scripts/dev-setup.sh [--main]" >&2; exit 2 ;;
+esac
+
+start=$EPOCHREALTIME
 PYTHON="${PYTHON:-python3}"
 VENV=.venv
 if [ ! -x "$VENV/bin/python" ]; then
@@ -18,46 +35,98 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 py="$VENV/bin/python"
 
-# Build tools and test dependencies: install only what is missing (pip is slow even when
-# everything is there).
-need=()
-"$py" -c 'import maturin' 2>/dev/null || need+=("maturin>=1.9.4,<2")
-"$py" -c 'import pytest, xdist, hypothesis, mypy, pandas, numpy, gymnasium, matplotlib, scipy, pettingzoo, onnxruntime, tensorboard' 2>/dev/null || need+=(pytest pytest-xdist hypothesis mypy pandas numpy "gymnasium>=1.0" matplotlib scipy "pettingzoo>=1.24" onnxruntime tensorboard)
-if [ ${#need[@]} -gt 0 ]; then
-    echo "== installing ${need[*]}"
+if [ ! -x "$VENV/bin/uv" ]; then
+    "$py" -m pip install --quiet uv 2>/dev/null || echo "== uv did not install; installing with pip"
+fi
+install() {
+    if [ -x "$VENV/bin/uv" ]; then
+        "$VENV/bin/uv" pip install --quiet --python "$py" "$@"
+    else
+        "$py" -m pip install --quiet "$@"
+    fi
+}
+
+# The requirements of the package and of the extras named, read from pyproject.toml so that the
+# lists live in one place.
+requirements() {
+    "$py" - "$@" <<'EOF'
+import sys
+import tomllib
+
+project = tomllib.load(open("pyproject.toml", "rb"))["project"]
+extras = project["optional-dependencies"]
+print("\n".join(project["dependencies"] + [r for e in sys.argv[1:] for r in extras[e]]))
+EOF
+}
+
+# The main job imports numpy, gymnasium, matplotlib and scipy (the package's dependencies);
+# maturin builds it. The test extra, pettingzoo (multi) and the docs tools are for test.sh.
+if [ "$mode" = main ]; then
+    mapfile -t need < <(requirements)
+    check='import maturin, numpy, gymnasium, matplotlib, scipy'
+else
+    mapfile -t need < <(requirements test multi docs)
+    check='import maturin, numpy, gymnasium, matplotlib, scipy, pytest, xdist, hypothesis, mypy, pandas, pettingzoo, onnxruntime, tensorboard, mkdocs, material, mkdocstrings_handlers.python'
+fi
+need+=("maturin>=1.9.4,<2")
+# pip is slow even when everything is there, so it runs only when an import fails; uv checks
+# in milliseconds, so it always runs (and catches a version that no longer fits).
+missing=0
+"$py" -c "$check" 2>/dev/null || missing=1
+if [ "$missing" = 1 ]; then echo "== installing ${need[*]}"; fi
+if [ -x "$VENV/bin/uv" ]; then
+    install "${need[@]}"
+elif [ "$missing" = 1 ]; then
     "$py" -m pip install --quiet --upgrade pip
-    "$py" -m pip install --quiet "${need[@]}"
+    install "${need[@]}"
 fi
 
 # Ray Tune, for sweeps on Ray (the rlnn[ray] extra) and their tests. Optional: where it cannot
 # be installed (no wheel for this Python or platform), those tests skip.
-if ! "$py" -c 'import ray.tune' 2>/dev/null; then
+if [ "$mode" = all ] && ! "$py" -c 'import ray.tune' 2>/dev/null; then
     echo "== installing ray[tune] (the rlnn[ray] extra)"
-    "$py" -m pip install --quiet "ray[tune]>=2.9" || echo "== ray[tune] did not install; the Ray sweep tests will skip"
+    mapfile -t ray < <(requirements ray)
+    install "${ray[@]}" || echo "== ray[tune] did not install; the Ray sweep tests will skip"
 fi
+setup_done=$EPOCHREALTIME
 
 # The extension: rebuilt when any Rust source, Cargo manifest or pyproject.toml is newer, or when
-# it was built in another profile (the stamp file records which).
-profile="${RLNN_CARGO_PROFILE:-release}"
+# it was built another way (the stamp file records how).
+profile="${RLNN_CARGO_PROFILE:-ci}"
+checks=()
+if [ "$mode" = main ]; then
+    # The profile's settings for rlnn's own crates, from the environment; the dependencies keep
+    # theirs (Cargo.toml), so test.sh reuses their build.
+    var="CARGO_PROFILE_$(echo "$profile" | tr 'a-z-' 'A-Z_')"
+    checks=("${var}_DEBUG_ASSERTIONS=false" "${var}_OVERFLOW_CHECKS=false")
+    build="$profile, without debug assertions"
+else
+    build="$profile"
+fi
 # The extension is built for CPython's stable ABI (_rlnn.abi3.so). A per-version build left by an
 # older checkout (_rlnn.cpython-3XX-*.so) would be imported first, so it goes.
 rm -f python/rlnn/_rlnn.cpython-*.so
 stamp="$VENV/.rlnn-cargo-profile"
 ext=$(ls python/rlnn/_rlnn*.so 2>/dev/null | head -n 1 || true)
 stale=1
-if [ -n "$ext" ] && [ -z "${FORCE:-}" ] && [ "$(cat "$stamp" 2>/dev/null)" = "$profile" ] \
+if [ -n "$ext" ] && [ -z "${FORCE:-}" ] && [ "$(cat "$stamp" 2>/dev/null)" = "$build" ] \
     && "$py" -c 'import rlnn' 2>/dev/null; then
     newer=$(find crates maps Cargo.toml Cargo.lock pyproject.toml -newer "$ext" \( -name '*.rs' -o -name '*.toml' -o -name 'Cargo.lock' \) -print -quit)
     [ -z "$newer" ] && stale=0
 fi
 if [ "$stale" = 1 ]; then
-    echo "== maturin develop --profile $profile -E test"
+    echo "== maturin develop --profile $profile ($build)"
     uv_flag=()
-    command -v uv >/dev/null 2>&1 && uv_flag=(--uv)
+    [ -x "$VENV/bin/uv" ] && uv_flag=(--uv)
     # maturin develop needs the venv active (or VIRTUAL_ENV set) to know where to install.
-    VIRTUAL_ENV="$PWD/$VENV" PATH="$PWD/$VENV/bin:$PATH" \
-        "$VENV/bin/maturin" develop --profile "$profile" -E test "${uv_flag[@]}"
-    echo "$profile" > "$stamp"
+    env "${checks[@]}" VIRTUAL_ENV="$PWD/$VENV" PATH="$PWD/$VENV/bin:$PATH" \
+        "$VENV/bin/maturin" develop --profile "$profile" "${uv_flag[@]}"
+    echo "$build" > "$stamp"
 else
-    echo "== rlnn is built ($profile) and up to date ($ext)"
+    echo "== rlnn is built ($build) and up to date ($ext)"
+fi
+
+if [ -n "${RLNN_TIMINGS:-}" ]; then
+    awk -v a="$start" -v b="$setup_done" -v c="$EPOCHREALTIME" \
+        'BEGIN { printf "setup %.1f\nbuild %.1f\n", b - a, c - b }' >> "$RLNN_TIMINGS"
 fi
