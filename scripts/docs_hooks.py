@@ -33,7 +33,7 @@ CLI_PAGE = "cli.md"
 def rlnn_binary() -> str:
     if os.environ.get("RLNN_BIN"):
         return os.environ["RLNN_BIN"]
-    profile = os.environ.get("RLNN_CARGO_PROFILE", "fast")
+    profile = os.environ.get("RLNN_CARGO_PROFILE", "ci")
     proc = subprocess.run(
         ["cargo", "build", "--quiet", "--profile", profile, "-p", "rlnn-cli", "--message-format=json-render-diagnostics"],
         cwd=ROOT,
