@@ -179,10 +179,9 @@ pub fn run_trial<'py>(
         .stopping_on_false();
     let result = detach_guarded(py, || {
         let mut watcher = &observer;
-        let mut board = TensorBoard::optional(tensorboard.as_deref(), &mut watcher)?;
-        let run = rlnn_core::experiment::run_trial(&trial, &out, &mut board);
-        // A failed event write stopped the trial; it is the trial's error.
-        board.finish().and(run)
+        TensorBoard::watch(tensorboard.as_deref(), &mut watcher, |o| {
+            rlnn_core::experiment::run_trial(&trial, &out, o)
+        })
     })?;
     let run = match result {
         Ok(run) => run,

@@ -79,15 +79,7 @@ fn run_detached(
     let observer = PyObserver::new(callback, None);
     let result = detach_guarded(py, || {
         let mut watcher = &observer;
-        match &tensorboard {
-            None => work(&mut watcher),
-            Some(dir) => {
-                let mut events = TensorBoard::new(dir, &mut watcher)?;
-                let result = work(&mut events);
-                events.finish()?;
-                result
-            }
-        }
+        TensorBoard::watch(tensorboard.as_deref(), &mut watcher, work)
     })?;
     match result {
         Ok(output) => Ok(output_dict(py, output)?.unbind()),

@@ -1,10 +1,10 @@
 //! `rlnn train`, `rlnn eval`: settings from flags and config, then the core.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use rlnn_core::Error;
 use rlnn_core::experiment::{
-    self, Algo, Observer, Overrides, RunOptions, TensorBoard, ValidConfig, evaluate, load_run_model,
+    self, Algo, Overrides, RunOptions, TensorBoard, ValidConfig, evaluate, load_run_model,
 };
 use rlnn_core::world::Map;
 
@@ -56,24 +56,6 @@ fn report_done(output: &experiment::RunOutput, quiet: bool) {
     }
 }
 
-/// Run `work` watched by `progress`, and by a TensorBoard event file in `tensorboard` when one is
-/// given (opened before any training); a failed event write is the run's error.
-fn watched<T>(
-    progress: &mut RunProgress,
-    tensorboard: Option<&Path>,
-    work: impl FnOnce(&mut dyn Observer) -> rlnn_core::Result<T>,
-) -> rlnn_core::Result<T> {
-    match tensorboard {
-        None => work(progress),
-        Some(dir) => {
-            let mut events = TensorBoard::new(dir, progress)?;
-            let result = work(&mut events);
-            events.finish()?;
-            result
-        }
-    }
-}
-
 pub fn train(args: TrainArgs) -> CommandResult {
     let quiet = args.run.quiet;
     if let Some(dir) = &args.resume {
@@ -87,7 +69,7 @@ pub fn train(args: TrainArgs) -> CommandResult {
         );
         drop(state);
         crate::progress::install_stop_handler();
-        let output = watched(&mut progress, args.tensorboard.as_deref(), |o| {
+        let output = TensorBoard::watch(args.tensorboard.as_deref(), &mut progress, |o| {
             experiment::resume(dir, o)
         })
         .map_err(|e| failure(e, Some(dir)))?;
@@ -116,7 +98,7 @@ pub fn train(args: TrainArgs) -> CommandResult {
         overwrite: args.run.overwrite,
     };
     crate::progress::install_stop_handler();
-    let output = watched(&mut progress, args.tensorboard.as_deref(), |o| {
+    let output = TensorBoard::watch(args.tensorboard.as_deref(), &mut progress, |o| {
         experiment::train(&config, &options, o)
     })
     .map_err(|e| failure(e, Some(&out)))?;

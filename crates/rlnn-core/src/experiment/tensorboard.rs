@@ -201,6 +201,19 @@ impl<'a> TensorBoard<'a> {
     pub fn finish(self) -> Result<()> {
         self.failed.map_or(Ok(()), Err)
     }
+
+    /// Run `work` watched by `inner`, and by an event file in `dir` when one is given (opened
+    /// before `work` starts): the one way the CLI, the bindings and the sweeps write a run's
+    /// events. A failed event write stopped the run, so it is the result, before `work`'s own.
+    pub fn watch<T>(
+        dir: Option<&Path>,
+        inner: &'a mut dyn Observer,
+        work: impl FnOnce(&mut dyn Observer) -> Result<T>,
+    ) -> Result<T> {
+        let mut board = TensorBoard::optional(dir, inner)?;
+        let result = work(&mut board);
+        board.finish().and(result)
+    }
 }
 
 impl Observer for TensorBoard<'_> {

@@ -335,13 +335,9 @@ pub fn run_trials(
                         .tensorboard
                         .as_ref()
                         .map(|root| trial_events_dir(root, trial));
-                    let outcome = TensorBoard::optional(events.as_deref(), &mut tagged).and_then(
-                        |mut board| {
-                            let run = run_trial_in(trial, out, options.overwrite, &mut board);
-                            // A failed event write stopped the trial; it is the trial's error.
-                            board.finish().and(run)
-                        },
-                    );
+                    let outcome = TensorBoard::watch(events.as_deref(), &mut tagged, |o| {
+                        run_trial_in(trial, out, options.overwrite, o)
+                    });
                     record(trial, outcome);
                 }
                 Work::Lanes(group) => match run_group(group, out, options, observer) {
