@@ -130,6 +130,24 @@ def test_generate_map_is_seeded_and_valid() -> None:
         rlnn.generate_map(0, obstacles=500)
 
 
+def test_generate_map_defaults_are_the_core_generators() -> None:
+    """The defaults of the signature and of the stub are MapGenerator::default() (the config's
+    `generator` table), each stated once more only for help() and type checkers."""
+    import ast
+    import inspect
+
+    core = rlnn.resolve_config()["generator"]
+    runtime = {n: p.default for n, p in inspect.signature(rlnn.generate_map).parameters.items() if p.default is not p.empty}
+    stub_tree = ast.parse((Path(rlnn.__file__).parent / "_rlnn.pyi").read_text())
+    (stub,) = [f for f in stub_tree.body if isinstance(f, ast.FunctionDef) and f.name == "generate_map"]
+    stubbed = {a.arg: ast.literal_eval(d) for a, d in zip(stub.args.kwonlyargs, stub.args.kw_defaults) if d is not None}
+    assert runtime.keys() == stubbed.keys() and runtime.keys() <= core.keys(), (runtime, stubbed)
+    # The core's f32 values round to the literals' f32.
+    as_f32 = {k: float(np.float32(core[k])) for k in runtime}
+    assert {k: float(np.float32(v)) for k, v in runtime.items()} == as_f32
+    assert {k: float(np.float32(v)) for k, v in stubbed.items()} == as_f32
+
+
 def test_generalise_end_to_end(tmp_path: Path) -> None:
     from rlnn.experiments import generalise
 

@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use clap::builder::PossibleValuesParser;
 use clap::{Arg, ArgMatches, Args, FromArgMatches, Parser, Subcommand};
 use rlnn_core::experiment::{Algo, Learners, OptionKind, SWEEP_OPTIONS};
+use rlnn_core::world::MapGenerator;
 
 /// Reinforcement-learning neural network for mobile-robot obstacle avoidance.
 #[derive(Debug, Parser)]
@@ -55,16 +56,16 @@ pub enum MapCommand {
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Number of obstacles.
-        #[arg(long, default_value_t = 12)]
+        #[arg(long, default_value_t = MapGenerator::default().obstacles)]
         obstacles: usize,
         /// Arena width in metres.
-        #[arg(long, default_value_t = 8.0)]
+        #[arg(long, default_value_t = MapGenerator::default().width)]
         width: f32,
         /// Arena height in metres.
-        #[arg(long, default_value_t = 8.0)]
+        #[arg(long, default_value_t = MapGenerator::default().height)]
         height: f32,
         /// Smallest gap between obstacles in metres.
-        #[arg(long, default_value_t = 0.7)]
+        #[arg(long, default_value_t = MapGenerator::default().min_gap)]
         min_gap: f32,
         /// Output file.
         #[arg(long)]
