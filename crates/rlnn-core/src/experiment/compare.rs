@@ -90,7 +90,7 @@ pub fn compare(
 /// `algo,seed,<metrics columns>`: every epoch of every finished run of `trials` under `out`, in
 /// the trials' order.
 pub fn compare_table(trials: &[Trial], out: &Path) -> Result<String> {
-    let mut text = format!("algo,seed,{}\n", EpochMetrics::CSV_HEADER);
+    let mut text = format!("algo,seed,{}\n", EpochMetrics::csv_header());
     for trial in trials {
         let dir = trial.dir(out);
         if finished_status(&dir)?.is_none() {

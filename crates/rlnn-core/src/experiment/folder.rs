@@ -6,10 +6,13 @@ use std::path::{Path, PathBuf};
 
 use super::config::{ExperimentConfig, ValidConfig};
 use super::learner::Learner;
-use super::metrics::{EpochMetrics, EpochTiming, RobotEpochMetrics, TIMING_CSV_HEADER};
+use super::metrics::{
+    EpochMetrics, EpochTiming, RobotEpochMetrics, read_metrics, read_robots, read_swarm_metrics,
+    read_timing,
+};
 use super::model::{load_model, load_model_file};
 use super::run::{Summary, files};
-use super::trajectory::{TRAJECTORY_CSV_HEADER, Trajectory, TrajectoryKind, TrajectoryPoint};
+use super::trajectory::{Trajectory, read_trajectories};
 use crate::{Error, Result};
 
 /// Everything a run folder holds.
@@ -81,40 +84,24 @@ pub fn load_run(dir: &Path) -> Result<SavedRun> {
     let metrics_path = dir.join(files::METRICS);
     let several = config.env.robots > 1;
     let metrics = if several {
-        // The summed rows, then robot_collisions (which robots.csv holds robot by robot).
-        let header = format!("{},robot_collisions", EpochMetrics::CSV_HEADER);
-        rows(&metrics_path, &header, |row| {
-            EpochMetrics::from_csv_row(row.trim_end().rsplit_once(',')?.0)
-        })?
+        read_swarm_metrics(&metrics_path)?
     } else {
-        rows(&metrics_path, EpochMetrics::CSV_HEADER, |row| {
-            EpochMetrics::from_csv_row(row)
-        })?
+        read_metrics(&metrics_path)?
     };
     let robots = if several {
-        rows(
-            &dir.join(files::ROBOTS),
-            RobotEpochMetrics::CSV_HEADER,
-            RobotEpochMetrics::from_csv_row,
-        )?
+        read_robots(&dir.join(files::ROBOTS))?
     } else {
         Vec::new()
     };
     let timing_path = dir.join(files::TIMING);
     let timing = if timing_path.exists() {
-        rows(&timing_path, TIMING_CSV_HEADER, |row| {
-            let (epoch, seconds) = row.split_once(',')?;
-            Some(EpochTiming {
-                epoch: epoch.parse().ok()?,
-                wall_seconds: seconds.parse().ok()?,
-            })
-        })?
+        read_timing(&timing_path)?
     } else {
         Vec::new()
     };
     let trajectories_path = dir.join(files::TRAJECTORIES);
     let trajectories = if trajectories_path.exists() {
-        trajectories(&trajectories_path)?
+        read_trajectories(&trajectories_path)?
     } else {
         Vec::new()
     };
@@ -137,71 +124,4 @@ pub fn load_run(dir: &Path) -> Result<SavedRun> {
         summary,
         dir: dir.to_path_buf(),
     })
-}
-
-/// The rows of the CSV file `path` under `header`, each parsed by `parse`; a bad header or row
-/// is an error naming the file and the line.
-fn rows<T>(path: &Path, header: &str, parse: impl Fn(&str) -> Option<T>) -> Result<Vec<T>> {
-    let text = crate::input::read_text(path)?;
-    let mut lines = text.lines();
-    if lines.next().map(str::trim_end) != Some(header) {
-        return Err(Error::bad_file(
-            path,
-            format!("line 1: expected the header `{header}`"),
-        ));
-    }
-    lines
-        .enumerate()
-        .filter(|(_, line)| !line.trim().is_empty())
-        .map(|(i, line)| {
-            parse(line.trim_end()).ok_or_else(|| {
-                Error::bad_file(
-                    path,
-                    format!(
-                        "line {}: not a row of `{header}`: {}",
-                        i + 2,
-                        crate::one_line(line)
-                    ),
-                )
-            })
-        })
-        .collect()
-}
-
-/// `trajectories.csv` back into trajectories: consecutive rows of one epoch and kind are one
-/// trajectory, as [`super::trajectories_csv`] writes them.
-fn trajectories(path: &Path) -> Result<Vec<Trajectory>> {
-    let points = rows(path, TRAJECTORY_CSV_HEADER, |row| {
-        let f: Vec<&str> = row.split(',').collect();
-        let [epoch, kind, step, x, y, theta, collision] = f.as_slice() else {
-            return None;
-        };
-        let kind = [TrajectoryKind::Longest, TrajectoryKind::Full]
-            .into_iter()
-            .find(|k| k.name() == *kind)?;
-        let point = TrajectoryPoint {
-            step: step.parse().ok()?,
-            x: x.parse().ok()?,
-            y: y.parse().ok()?,
-            theta: theta.parse().ok()?,
-            collision: match *collision {
-                "0" => false,
-                "1" => true,
-                _ => return None,
-            },
-        };
-        Some((epoch.parse::<usize>().ok()?, kind, point))
-    })?;
-    let mut out: Vec<Trajectory> = Vec::new();
-    for (epoch, kind, point) in points {
-        match out.last_mut() {
-            Some(t) if t.epoch == epoch && t.kind == kind => t.points.push(point),
-            _ => out.push(Trajectory {
-                epoch,
-                kind,
-                points: vec![point],
-            }),
-        }
-    }
-    Ok(out)
 }

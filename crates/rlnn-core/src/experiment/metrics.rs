@@ -1,10 +1,12 @@
-//! Per-epoch metrics (paper Figure 8 and more) and their CSV form.
+//! Per-epoch metrics (paper Figure 8 and more) and their CSV files, in the serde form of
+//! their structs (see `csv_rows`).
 
-use std::fmt::Write as _;
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::Real;
+use super::csv_rows::{csv_header, csv_row_of, csv_text, read_csv};
+use crate::{Real, Result};
 
 /// What one epoch of training measured. Everything here is a deterministic function of the
 /// config and seed; wall time is kept apart (see [`EpochTiming`]) so that `metrics.csv` is
@@ -32,67 +34,61 @@ pub struct EpochMetrics {
 }
 
 impl EpochMetrics {
-    /// The CSV header; it starts `epoch,collisions,reward`.
-    pub const CSV_HEADER: &'static str = "epoch,collisions,reward,mean_td_loss,temperature,forward_share,longest_free_steps,coverage,steps";
+    /// The CSV header, the serde field names: `epoch,collisions,reward,...`.
+    pub fn csv_header() -> String {
+        csv_header::<EpochMetrics>()
+    }
 
     /// One CSV row. Floats print in Rust's shortest round-trip form, so the file holds the
     /// exact values.
     pub fn csv_row(&self) -> String {
-        format!(
-            "{},{},{},{},{},{},{},{},{}",
-            self.epoch,
-            self.collisions,
-            self.reward,
-            self.mean_td_loss,
-            self.temperature,
-            self.forward_share,
-            self.longest_free_steps,
-            self.coverage,
-            self.steps
-        )
+        let text = csv_text([self]);
+        text.lines().nth(1).unwrap_or_default().to_string()
     }
 
     /// Parse a row written by [`EpochMetrics::csv_row`] back, exactly (the floats are in their
     /// shortest round-trip form); `None` if it is not one.
     pub fn from_csv_row(row: &str) -> Option<EpochMetrics> {
-        let mut f = row.trim_end().split(',');
-        let mut next = || f.next();
-        let m = EpochMetrics {
-            epoch: next()?.parse().ok()?,
-            collisions: next()?.parse().ok()?,
-            reward: next()?.parse().ok()?,
-            mean_td_loss: next()?.parse().ok()?,
-            temperature: next()?.parse().ok()?,
-            forward_share: next()?.parse().ok()?,
-            longest_free_steps: next()?.parse().ok()?,
-            coverage: next()?.parse().ok()?,
-            steps: next()?.parse().ok()?,
-        };
-        next().is_none().then_some(m)
+        csv_row_of(row)
     }
 }
 
 /// The whole metrics table as CSV text.
 pub fn metrics_csv(rows: &[EpochMetrics]) -> String {
-    let mut out = String::with_capacity(64 * (rows.len() + 1));
-    out.push_str(EpochMetrics::CSV_HEADER);
-    out.push('\n');
-    for row in rows {
-        let _ = writeln!(out, "{}", row.csv_row());
-    }
-    out
+    csv_text(rows)
 }
+
+/// The column that `metrics.csv` of a run of several robots has after [`EpochMetrics`]' own.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+struct RobotCollisionsColumn {
+    robot_collisions: u32,
+}
+
+/// A row of `metrics.csv` of a run of several robots.
+type SwarmMetricsRow = (EpochMetrics, RobotCollisionsColumn);
 
 /// `metrics.csv` of a run of several robots: the summed rows, and after their columns
 /// `robot_collisions`, each epoch's robot-robot collisions summed over `robots` (a contact of two
 /// robots counts once for each).
 pub fn swarm_metrics_csv(rows: &[EpochMetrics], robots: &[RobotEpochMetrics]) -> String {
-    let mut out = String::with_capacity(72 * (rows.len() + 1));
-    let _ = writeln!(out, "{},robot_collisions", EpochMetrics::CSV_HEADER);
-    for (row, robot_collisions) in rows.iter().zip(robot_collisions_per_epoch(rows, robots)) {
-        let _ = writeln!(out, "{},{robot_collisions}", row.csv_row());
-    }
-    out
+    let rows: Vec<SwarmMetricsRow> = rows
+        .iter()
+        .zip(robot_collisions_per_epoch(rows, robots))
+        .map(|(row, robot_collisions)| (row.clone(), RobotCollisionsColumn { robot_collisions }))
+        .collect();
+    csv_text(&rows)
+}
+
+/// The summed rows of `metrics.csv` of a run of several robots (its `robot_collisions` column,
+/// which `robots.csv` holds robot by robot, left out).
+pub(crate) fn read_swarm_metrics(path: &Path) -> Result<Vec<EpochMetrics>> {
+    let rows = read_csv::<SwarmMetricsRow>(path)?;
+    Ok(rows.into_iter().map(|(m, _)| m).collect())
+}
+
+/// The rows of `metrics.csv` of a run of one robot.
+pub(crate) fn read_metrics(path: &Path) -> Result<Vec<EpochMetrics>> {
+    read_csv(path)
 }
 
 /// Each row's epoch's robot-robot collisions, summed over `robots` (one pass; rows of epochs
@@ -138,61 +134,18 @@ pub struct RobotEpochMetrics {
     pub steps: u32,
 }
 
-impl RobotEpochMetrics {
-    /// The CSV header of `robots.csv`.
-    pub const CSV_HEADER: &'static str = "epoch,robot,collisions,robot_collisions,reward,mean_td_loss,forward_share,longest_free_steps,coverage,steps";
-
-    /// One CSV row, floats in shortest round-trip form.
-    pub fn csv_row(&self) -> String {
-        format!(
-            "{},{},{},{},{},{},{},{},{},{}",
-            self.epoch,
-            self.robot,
-            self.collisions,
-            self.robot_collisions,
-            self.reward,
-            self.mean_td_loss,
-            self.forward_share,
-            self.longest_free_steps,
-            self.coverage,
-            self.steps
-        )
-    }
-
-    /// Parse a row written by [`RobotEpochMetrics::csv_row`] back, exactly; `None` if it is
-    /// not one.
-    pub fn from_csv_row(row: &str) -> Option<RobotEpochMetrics> {
-        let mut f = row.trim_end().split(',');
-        let mut next = || f.next();
-        let m = RobotEpochMetrics {
-            epoch: next()?.parse().ok()?,
-            robot: next()?.parse().ok()?,
-            collisions: next()?.parse().ok()?,
-            robot_collisions: next()?.parse().ok()?,
-            reward: next()?.parse().ok()?,
-            mean_td_loss: next()?.parse().ok()?,
-            forward_share: next()?.parse().ok()?,
-            longest_free_steps: next()?.parse().ok()?,
-            coverage: next()?.parse().ok()?,
-            steps: next()?.parse().ok()?,
-        };
-        next().is_none().then_some(m)
-    }
-}
-
 /// `robots.csv`: every robot's row of every epoch.
 pub fn robots_csv(rows: &[RobotEpochMetrics]) -> String {
-    let mut out = String::with_capacity(80 * (rows.len() + 1));
-    out.push_str(RobotEpochMetrics::CSV_HEADER);
-    out.push('\n');
-    for row in rows {
-        let _ = writeln!(out, "{}", row.csv_row());
-    }
-    out
+    csv_text(rows)
+}
+
+/// The rows of `robots.csv`.
+pub(crate) fn read_robots(path: &Path) -> Result<Vec<RobotEpochMetrics>> {
+    read_csv(path)
 }
 
 /// Wall-clock cost of one epoch: varies from run to run, so it lives in `timing.csv`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EpochTiming {
     /// 1-based epoch.
     pub epoch: usize,
@@ -200,16 +153,14 @@ pub struct EpochTiming {
     pub wall_seconds: f64,
 }
 
-/// The CSV header of `timing.csv`.
-pub const TIMING_CSV_HEADER: &str = "epoch,wall_seconds";
-
 /// The timing table as CSV text.
 pub fn timing_csv(rows: &[EpochTiming]) -> String {
-    let mut out = format!("{TIMING_CSV_HEADER}\n");
-    for row in rows {
-        let _ = writeln!(out, "{},{}", row.epoch, row.wall_seconds);
-    }
-    out
+    csv_text(rows)
+}
+
+/// The rows of `timing.csv`.
+pub(crate) fn read_timing(path: &Path) -> Result<Vec<EpochTiming>> {
+    read_csv(path)
 }
 
 /// Running sums over one epoch.

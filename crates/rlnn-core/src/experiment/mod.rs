@@ -5,6 +5,7 @@ mod checkpoint;
 mod compare;
 mod config;
 mod coverage;
+mod csv_rows;
 mod eval;
 mod folder;
 mod lanes;
@@ -35,8 +36,8 @@ pub use folder::{SavedRun, load_learner, load_run, load_run_model};
 pub use lanes::{check_lanes, fits_lanes, lane_key};
 pub use learner::Learner;
 pub use metrics::{
-    EpochMetrics, EpochTiming, RobotEpochMetrics, TIMING_CSV_HEADER, metrics_csv,
-    robot_collisions_per_epoch, robots_csv, swarm_metrics_csv, timing_csv,
+    EpochMetrics, EpochTiming, RobotEpochMetrics, metrics_csv, robot_collisions_per_epoch,
+    robots_csv, swarm_metrics_csv, timing_csv,
 };
 pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file, model_bytes};
 pub use onnx::{ONNX_OPSET, network_onnx_bytes, onnx_bytes};
@@ -57,6 +58,4 @@ pub use sweep::{
     sweep_files, sweep_table, trial_events_dir, write_sweep_table,
 };
 pub use tensorboard::{EventWriter, TensorBoard};
-pub use trajectory::{
-    TRAJECTORY_CSV_HEADER, Trajectory, TrajectoryKind, TrajectoryPoint, trajectories_csv,
-};
+pub use trajectory::{Trajectory, TrajectoryKind, TrajectoryPoint, trajectories_csv};

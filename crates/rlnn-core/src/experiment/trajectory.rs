@@ -1,11 +1,12 @@
 //! Trajectories (paper Figure 7): the poses and collision points of chosen epochs.
 
-use std::fmt::Write as _;
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::Real;
+use super::csv_rows::{csv_text, read_csv};
 use crate::world::Pose2;
+use crate::{Real, Result};
 
 /// Which part of an epoch a trajectory is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -39,7 +40,9 @@ pub struct TrajectoryPoint {
     pub y: Real,
     /// Heading in radians.
     pub theta: Real,
-    /// This point is a collision (the robot then went back to the start).
+    /// This point is a collision (the robot then went back to the start). `1` or `0` in
+    /// `trajectories.csv`.
+    #[serde(deserialize_with = "super::csv_rows::flag")]
     pub collision: bool,
 }
 
@@ -54,29 +57,55 @@ pub struct Trajectory {
     pub points: Vec<TrajectoryPoint>,
 }
 
-/// The CSV header of `trajectories.csv`.
-pub const TRAJECTORY_CSV_HEADER: &str = "epoch,kind,step,x,y,theta,collision";
+/// The columns a row of `trajectories.csv` has before its point's.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct TrajectoryColumns {
+    epoch: usize,
+    kind: TrajectoryKind,
+}
+
+impl Default for TrajectoryColumns {
+    fn default() -> Self {
+        TrajectoryColumns {
+            epoch: 0,
+            kind: TrajectoryKind::Longest,
+        }
+    }
+}
+
+/// A row of `trajectories.csv`: one point of one trajectory.
+type TrajectoryRow = (TrajectoryColumns, TrajectoryPoint);
 
 /// All trajectories as one CSV table, one row per point.
 pub fn trajectories_csv(trajectories: &[Trajectory]) -> String {
-    let mut out = String::from(TRAJECTORY_CSV_HEADER);
-    out.push('\n');
-    for t in trajectories {
-        for p in &t.points {
-            let _ = writeln!(
-                out,
-                "{},{},{},{},{},{},{}",
-                t.epoch,
-                t.kind.name(),
-                p.step,
-                p.x,
-                p.y,
-                p.theta,
-                p.collision as u8
-            );
+    let rows: Vec<TrajectoryRow> = trajectories
+        .iter()
+        .flat_map(|t| {
+            let columns = TrajectoryColumns {
+                epoch: t.epoch,
+                kind: t.kind,
+            };
+            t.points.iter().map(move |p| (columns, *p))
+        })
+        .collect();
+    csv_text(&rows)
+}
+
+/// `trajectories.csv` back into trajectories: consecutive rows of one epoch and kind are one
+/// trajectory, as [`trajectories_csv`] writes them.
+pub(crate) fn read_trajectories(path: &Path) -> Result<Vec<Trajectory>> {
+    let mut out: Vec<Trajectory> = Vec::new();
+    for (TrajectoryColumns { epoch, kind }, point) in read_csv::<TrajectoryRow>(path)? {
+        match out.last_mut() {
+            Some(t) if t.epoch == epoch && t.kind == kind => t.points.push(point),
+            _ => out.push(Trajectory {
+                epoch,
+                kind,
+                points: vec![point],
+            }),
         }
     }
-    out
+    Ok(out)
 }
 
 /// Records the trajectories of one epoch while it runs.
