@@ -8,32 +8,35 @@ use serde::{Deserialize, Serialize};
 use crate::sensors::{IrSensors, SensorConfig};
 pub use crate::world::Action;
 use crate::world::{Map, MoversState, Pose2, RobotConfig, World};
-use crate::{Real, Result, refuse_if};
+use crate::{KeyDocs, Real, Result, refuse_if};
 
 /// Rewards of paper eq. 5, per action.
 ///
 /// Eq. 5 pays "0.02 for forward action" and "-0.01 for rotation action" without saying which of
 /// the five motion patterns count as forward: `forward` and `rotation` set the classes, and the
 /// optional per-action keys override them for one action (absent: the class's value).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardConfig {
-    /// For FORWARD, and for RIGHT FORWARD and LEFT FORWARD unless set below (paper: +0.02).
+    /// For FORWARD, and RIGHT FORWARD and LEFT FORWARD unless set apart [eq. 5: +0.02 for forward
+    /// action].
     pub forward: Real,
-    /// For RIGHT ROTATION and LEFT ROTATION unless set below (paper: -0.01).
+    /// For RIGHT ROTATION and LEFT ROTATION unless set apart [eq. 5: -0.01 for rotation action].
     pub rotation: Real,
-    /// For a move that would hit a wall or an obstacle, instead of the above (paper: -1.00).
+    /// For a collision, instead of the above [eq. 5: -1.00].
+    ///
+    /// A collision is a move that would hit a wall or an obstacle.
     pub collision: Real,
-    /// For RIGHT FORWARD; absent: `forward`.
+    /// For RIGHT FORWARD (absent: env.reward.forward).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub right_forward: Option<Real>,
-    /// For LEFT FORWARD; absent: `forward`.
+    /// For LEFT FORWARD (absent: env.reward.forward).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub left_forward: Option<Real>,
-    /// For RIGHT ROTATION; absent: `rotation`.
+    /// For RIGHT ROTATION (absent: env.reward.rotation).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub right_rotation: Option<Real>,
-    /// For LEFT ROTATION; absent: `rotation`.
+    /// For LEFT ROTATION (absent: env.reward.rotation).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub left_rotation: Option<Real>,
 }
@@ -86,7 +89,7 @@ impl RewardConfig {
 }
 
 /// What happens after a collision.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, KeyDocs)]
 #[serde(rename_all = "kebab-case")]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum CollisionResponse {
@@ -100,20 +103,21 @@ pub enum CollisionResponse {
 }
 
 /// Everything about the simulated robot and its rewards.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct EnvConfig {
-    /// Body and drive.
+    /// The robot [4.2].
     pub robot: RobotConfig,
-    /// IR sensors.
+    /// The IR distance sensors [4.1].
     pub sensors: SensorConfig,
-    /// Rewards.
+    /// Rewards [eq. 5].
     pub reward: RewardConfig,
-    /// Response to a collision.
+    /// After a collision: "reset-to-start" [3.3 step 7], "stay-in-place" or "end-episode".
     pub on_collision: CollisionResponse,
-    /// Robots in the world, each at its own start of the map's `[[starts]]` (a training run's
-    /// count; an [`Env`] holds one, a [`crate::swarm::Swarm`] several). Left out of the
-    /// resolved config at 1, so one-robot run folders read as before it existed.
+    /// Robots in one world, each at its own [[starts]] pose of the map (absent: 1).
+    ///
+    /// A training run's count; an [`Env`] holds one, a [`crate::swarm::Swarm`] several. Left out of
+    /// the resolved config at 1, so one-robot run folders read as before it existed.
     #[serde(skip_serializing_if = "is_one")]
     pub robots: usize,
 }

@@ -22,6 +22,7 @@ mod error;
 pub mod experiment;
 mod hash;
 pub mod input;
+mod key_docs;
 pub mod nn;
 pub mod render;
 pub mod sensors;
@@ -33,6 +34,7 @@ pub mod world;
 
 pub(crate) use error::refuse_if;
 pub use error::{Error, Result, one_line};
+pub use key_docs::KeyDocs;
 pub use vec_env::VecEnv;
 
 /// The float type of the whole crate. rapier2d's default build is `f32`, and so is everything

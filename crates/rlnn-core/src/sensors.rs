@@ -5,11 +5,11 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use crate::world::{Pose2, World};
-use crate::{Error, Real, Result, refuse_if};
+use crate::{Error, KeyDocs, Real, Result, refuse_if};
 
 /// How a distance becomes the reading the learner sees; both give 1.0 for nothing in range and
 /// 0.0 for an obstacle touching the body.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, KeyDocs)]
 #[serde(rename_all = "kebab-case")]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum SensorResponse {
@@ -22,23 +22,29 @@ pub enum SensorResponse {
 }
 
 /// Where the sensors sit and how they respond.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorConfig {
-    /// Sensor bearings in degrees from the heading, counter-clockwise positive. The default is
-    /// the Khepera's layout: six facing left, front and right, two at the back.
+    /// Sensor bearings in degrees from the heading, counter-clockwise (Khepera layout: six front
+    /// and sides, two back).
     pub angles_deg: Vec<Real>,
-    /// Largest distance a sensor detects, from the body's surface (paper 4.2: 0.8 m).
+    /// Largest distance a sensor detects from the body's surface, metres [4.2: 0.8].
     pub range: Real,
-    /// Distance-to-reading model.
+    /// Distance to reading: "linear" (distance / range) or "inverse-square" (IR-like
+    /// intensity). 1 = nothing in range.
     pub response: SensorResponse,
-    /// Standard deviation of Gaussian noise added to each reading (in reading units, before
-    /// clamping to [0, 1]); 0 turns it off. Drawn from the env's own seeded RNG.
+    /// Gaussian noise added to each reading (reading units); 0: off.
+    ///
+    /// The noise's standard deviation, added before clamping to [0, 1] and drawn from the env's own
+    /// seeded RNG.
     pub noise_std: Real,
-    /// Rays per sensor: 1 is an ideal ray; more spread evenly over `beam_width_deg` model an
-    /// IR emitter's cone, the sensor reporting the nearest hit.
+    /// Rays per sensor, spread over its cone; the sensor reports the nearest hit (1: an ideal ray).
+    ///
+    /// More than one model an IR emitter's cone of `beam_width_deg`.
     pub beam_rays: usize,
-    /// Full width of each sensor's cone in degrees (used when `beam_rays > 1`).
+    /// Full width of each sensor's cone in degrees.
+    ///
+    /// Used when `beam_rays > 1`.
     pub beam_width_deg: Real,
 }
 

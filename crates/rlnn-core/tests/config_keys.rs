@@ -1,5 +1,5 @@
-//! Every config error names a key that `rlnn config` prints, KEY_DOCS documents exactly the
-//! config's keys, and the overrides of the CLI and `rlnn.train` are resolved the one way.
+//! Every config error names a key that `rlnn config` prints, the fields' doc comments document
+//! exactly the config's keys and are what `rlnn config` prints above each, and the overrides of the CLI and `rlnn.train` are resolved the one way.
 
 use std::collections::BTreeSet;
 
@@ -7,7 +7,7 @@ use rlnn_core::Error;
 use rlnn_core::agent::{RlnnAgent, TabularAgent};
 use rlnn_core::env::Action;
 use rlnn_core::experiment::{
-    Algo, ExperimentConfig, KEY_DOCS, OPTIONAL_KEYS, Overrides, ValidConfig,
+    Algo, ExperimentConfig, OPTIONAL_KEYS, Overrides, ValidConfig, key_doc, key_docs,
 };
 use rlnn_core::nn::Optimizer;
 use serde_json::{Value, json};
@@ -169,21 +169,63 @@ fn every_validation_error_names_a_key_that_rlnn_config_prints() {
 }
 
 #[test]
-fn key_docs_document_exactly_the_printed_keys() {
+fn field_docs_document_exactly_the_printed_keys() {
     let printed = printed_keys();
-    let documented: BTreeSet<String> = KEY_DOCS.iter().map(|(k, _)| k.to_string()).collect();
-    // Documented beside their commented examples.
-    let optional: BTreeSet<String> = OPTIONAL_KEYS.iter().map(|(k, ..)| k.to_string()).collect();
-    let undocumented: Vec<_> = printed
-        .iter()
-        .filter(|k| !documented.contains(*k) && !optional.contains(*k))
-        .collect();
-    assert!(undocumented.is_empty(), "undocumented: {undocumented:?}");
+    let documented: BTreeSet<String> = key_docs().into_iter().map(|(k, _)| k).collect();
+    let undocumented: Vec<_> = printed.difference(&documented).collect();
+    assert!(
+        undocumented.is_empty(),
+        "keys whose field has no doc comment: {undocumented:?}"
+    );
     let unknown: Vec<_> = documented.difference(&printed).collect();
     assert!(
         unknown.is_empty(),
-        "KEY_DOCS entries that are no key: {unknown:?}"
+        "documented fields that are no key: {unknown:?}"
     );
+    let optional: BTreeSet<String> = OPTIONAL_KEYS.iter().map(|(k, _)| k.to_string()).collect();
+    assert!(optional.is_subset(&printed), "{optional:?}");
+    // Not vacuous: every table and leaf of the config, the optional keys among them.
+    assert!(printed.len() >= 80, "{}", printed.len());
+}
+
+#[test]
+fn rlnn_config_prints_each_keys_field_doc_right_above_it() {
+    let text = ExperimentConfig::default_toml_commented();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut table = String::new();
+    let mut checked = 0;
+    for (i, line) in lines.iter().enumerate() {
+        let name = if let Some(t) = line.strip_prefix('[') {
+            table = t.trim_end_matches(']').to_string();
+            table.clone()
+        } else {
+            let Some((key, _)) = line.strip_prefix("# ").unwrap_or(line).split_once(" = ") else {
+                continue;
+            };
+            if key.is_empty() || !key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                continue;
+            }
+            if table.is_empty() {
+                key.to_string()
+            } else {
+                format!("{table}.{key}")
+            }
+        };
+        let doc = key_doc(&name).unwrap_or_else(|| panic!("{name} has no doc"));
+        assert_eq!(lines[i - 1], format!("# {doc}"), "above {name}");
+        checked += 1;
+    }
+    assert!(checked >= 80, "{checked}");
+    // The doc is the field's doc comment's first paragraph, lines joined: a long one and a
+    // table's, as written in rlnn.rs and config.rs.
+    assert_eq!(
+        key_doc("rlnn.collision_share"),
+        Some(
+            "Least share of collisions in every batch, in [0, 1): when the replay buffer holds \
+             fewer, the shortfall is drawn from the collision memory; 0: the buffer alone."
+        )
+    );
+    assert_eq!(key_doc("rlnn"), Some("The RLNN learner [3.1, 3.3]."));
 }
 
 #[test]

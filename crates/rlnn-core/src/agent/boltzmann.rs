@@ -4,7 +4,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::{Real, Result, refuse_if};
+use crate::{KeyDocs, Real, Result, refuse_if};
 
 /// Temperatures at or below this select greedily (eq. 2, ties to the lowest index).
 ///
@@ -21,14 +21,18 @@ pub const GREEDY_TEMPERATURE: Real = 1e-6;
 /// 0.01 by epoch 100 and to the floor `0.001` (greedy in effect) by epoch 180 of 500. A cooler
 /// start (0.05) let some seeds lock into driving straight into the first obstacle for tens of
 /// epochs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct TemperatureSchedule {
-    /// Temperature of epoch 0, > 0.
+    /// Temperature of the first epoch.
+    ///
+    /// Epoch 0 of the formula; greater than 0.
     pub initial: Real,
     /// Factor applied per epoch, in (0, 1].
     pub decay: Real,
-    /// Lowest temperature, in [0, initial]; 0 ends in greedy selection.
+    /// Lowest temperature; 0 ends greedy.
+    ///
+    /// In [0, initial]; greedy is eq. 2.
     pub floor: Real,
 }
 

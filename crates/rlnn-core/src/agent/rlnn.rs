@@ -12,58 +12,69 @@ use super::replay::{ReplayBatch, ReplayBuffer, Transition};
 use crate::nn::{
     Mlp, MlpBatch, MlpGradients, MlpShape, MlpWorkspace, Optimizer, OptimizerConfig, TdLoss,
 };
-use crate::{Error, Real, Result, refuse_if};
+use crate::{Error, KeyDocs, Real, Result, refuse_if};
 
 /// Settings of an [`RlnnAgent`] (the `rlnn` table of a config).
 ///
 /// Every default is set in [`Default`] below, with the reason for its value.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct RlnnConfig {
-    /// Layer sizes; default the paper's 8-16-5 (section 4.2).
+    /// Layer sizes [4.2: 8 linear inputs, 16 sigmoid hidden, 5 linear outputs].
     pub network: MlpShape,
-    /// Optimiser; default plain SGD, the paper's back-propagation.
+    /// Back-propagation optimiser.
+    ///
+    /// Its default, with the reason for each value, is [`OptimizerConfig::default`].
     pub optimizer: OptimizerConfig,
     /// Discount factor of eq. 1 and eq. 4, in (0, 1).
     pub gamma: Real,
-    /// Transitions kept for replay (section 3.1).
+    /// Transitions kept for replay [3.1: we record our experiences and retrain on them].
     pub replay_capacity: usize,
-    /// Transitions per update, the newest included.
+    /// Transitions per update, the newest always included [4.2: weights adjusted after every
+    /// action].
     pub batch_size: usize,
-    /// Copy the network into a frozen target network every this many updates; `None` (the
-    /// paper's) bootstraps eq. 4 from the network being trained. In a config file, `0` means
-    /// `None` (TOML has no null).
+    /// Copy the network into a frozen target network every this many updates; 0: none, bootstrap
+    /// from the trained network as the paper does.
+    ///
+    /// `None` here is the `0` of a config file (TOML has no null).
     #[serde(
         serialize_with = "crate::nn::none_as_zero",
         deserialize_with = "crate::nn::zero_as_none"
     )]
     pub target_sync_every: Option<usize>,
-    /// Whether a terminal transition (a collision) ends the bootstrap: target `= r` instead of
-    /// `r + gamma * max_b Q(y, b)`.
+    /// A collision ends the bootstrap: target = r.
+    ///
+    /// The target is then `r` instead of `r + gamma * max_b Q(y, b)`.
     pub terminal_on_collision: bool,
-    /// Store transitions without training until the buffer holds this many (0 or 1: train from
-    /// the first step, as the paper does).
+    /// Store transitions without training until the buffer holds this many.
+    ///
+    /// 0 or 1: train from the first step, as the paper does.
     pub learning_starts: usize,
-    /// Double Q-learning targets (van Hasselt et al. 2016): the trained network picks the next
-    /// action, the target network values it. Needs `target_sync_every`. `false`: eq. 4's max.
+    /// Double Q-learning targets: the trained network picks the next action, the target network
+    /// values it (needs target_sync_every).
+    ///
+    /// van Hasselt et al. 2016; `false`: eq. 4's max.
     pub double_q: bool,
-    /// The loss back-propagated over the TD errors: `"squared"` (the paper's) or `"huber"`.
+    /// Loss over the TD errors: "squared" (the paper's back-propagation) or "huber".
     pub loss: LossKind,
-    /// Where the Huber loss turns linear (`loss = "huber"`), > 0.
+    /// Where the Huber loss turns linear (loss = "huber").
+    ///
+    /// Greater than 0.
     pub huber_delta: Real,
-    /// Collisions kept apart from the replay buffer, in a ring of their own that only
-    /// collisions enter (selective replay, Isele & Cosgun 2018; de Bruin et al. 2018): once the
-    /// robot stops colliding, the main buffer forgets what a collision looks like, and these
-    /// do not. 0: no collision memory (the paper's single buffer).
+    /// Collisions kept in a memory of their own that only collisions enter, so they are not
+    /// forgotten once the robot stops colliding; 0: none (the paper's single buffer).
+    ///
+    /// Selective replay (Isele & Cosgun 2018; de Bruin et al. 2018).
     pub collision_memory: usize,
-    /// The least share of collisions in every minibatch, in [0, 1): when the replay buffer's own
-    /// share of collisions is lower, the shortfall (of the batch after its newest transition,
-    /// rounded at random) is drawn from the collision memory. 0: the batch is the buffer's alone.
+    /// Least share of collisions in every batch, in [0, 1): when the replay buffer holds fewer, the
+    /// shortfall is drawn from the collision memory; 0: the buffer alone.
+    ///
+    /// The shortfall is of the batch after its newest transition, rounded at random.
     pub collision_share: Real,
 }
 
 /// The loss of [`RlnnConfig::loss`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, KeyDocs)]
 #[serde(rename_all = "lowercase")]
 pub enum LossKind {
     /// `e^2 / 2` (section 3.1's back-propagation of the squared error).

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::Agent;
 use super::boltzmann::{greedy, sample_boltzmann};
 use super::replay::Transition;
-use crate::{Error, Real, Result, refuse_if};
+use crate::{Error, KeyDocs, Real, Result, refuse_if};
 
 /// Most states a table may have (2^24): 8 readings at 8 bins, times 5 actions of f32, is already
 /// 320 MiB; beyond that the table would not fit in memory nor be visited enough to learn.
@@ -17,19 +17,26 @@ pub const MAX_TABULAR_STATES: usize = 1 << 24;
 /// Settings of a [`TabularAgent`] (the `tabular` table of a config).
 ///
 /// Every default is set in [`Default`] below, with the reason for its value.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct TabularConfig {
-    /// Bins per reading, >= 2. States are `bins^inputs`.
+    /// Bins per reading; states = bins ^ sensors.
+    ///
+    /// At least 2.
     pub bins: usize,
-    /// Learning rate alpha of eq. 1, in (0, 1].
+    /// Alpha of eq. 1.
+    ///
+    /// In (0, 1].
     pub learning_rate: Real,
-    /// Discount factor of eq. 1, in (0, 1).
+    /// Gamma of eq. 1.
+    ///
+    /// The discount factor, in (0, 1).
     pub gamma: Real,
-    /// Whether a terminal transition (a collision) ends the bootstrap: target `= r`.
+    /// A collision ends the bootstrap: target = r.
     pub terminal_on_collision: bool,
-    /// Explicit inner bin edges, `bins - 1` values strictly increasing inside (0, 1); default
-    /// `k / bins` for `k = 1..bins`.
+    /// Inner bin edges in (0, 1), bins - 1 increasing values (absent: evenly spaced).
+    ///
+    /// Evenly spaced: `k / bins` for `k = 1..bins`.
     pub bin_edges: Option<Vec<Real>>,
 }
 

@@ -27,8 +27,8 @@ pub use compare::{
     write_compare_table,
 };
 pub use config::{
-    Algo, ExperimentConfig, KEY_DOCS, Learners, OPTIONAL_KEYS, TrajectoryConfig, ValidConfig,
-    key_doc,
+    Algo, ExperimentConfig, Learners, OPTIONAL_KEYS, TrajectoryConfig, ValidConfig, key_doc,
+    key_docs,
 };
 pub use coverage::CoverageGrid;
 pub use eval::{EvalResult, evaluate};

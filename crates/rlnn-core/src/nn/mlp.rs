@@ -7,20 +7,20 @@ use rand::distr::{Distribution, Uniform};
 use serde::{Deserialize, Serialize};
 
 use super::loss::TdLoss;
-use crate::{Error, Real, Result, refuse_if};
+use crate::{Error, KeyDocs, Real, Result, refuse_if};
 
 /// Layer sizes of an [`Mlp`].
 ///
 /// The default is the paper's (section 4.2): 8 linear inputs (the IR sensors), 16 sigmoid hidden
 /// units, 5 linear outputs (the actions).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct MlpShape {
-    /// Number of inputs (readings in one observation).
+    /// Inputs: one per sensor.
     pub inputs: usize,
-    /// Number of sigmoid hidden units.
+    /// Sigmoid hidden units.
     pub hidden: usize,
-    /// Number of linear outputs (one Q-value per action).
+    /// Linear outputs: one Q-value per action.
     pub outputs: usize,
 }
 

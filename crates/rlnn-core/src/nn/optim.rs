@@ -4,10 +4,10 @@
 use serde::{Deserialize, Serialize};
 
 use super::mlp::{Mlp, MlpGradients, MlpShape};
-use crate::{Error, Real, Result, refuse_if};
+use crate::{Error, KeyDocs, Real, Result, refuse_if};
 
 /// Which update rule an [`Optimizer`] applies.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, KeyDocs)]
 #[serde(rename_all = "lowercase")]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum OptimizerKind {
@@ -23,27 +23,41 @@ pub enum OptimizerKind {
 /// Optimiser settings (the `rlnn.optimizer` table of a config).
 ///
 /// Defaults are kept here, in one place, each with the reason for its value.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct OptimizerConfig {
-    /// Update rule: `"sgd"`, `"momentum"` or `"adam"`.
+    /// "sgd" (the paper's), "momentum" or "adam".
+    ///
+    /// The update rule.
     pub kind: OptimizerKind,
     /// Step size.
     pub learning_rate: Real,
-    /// Momentum coefficient, in [0, 1); used by `momentum` only.
+    /// Momentum coefficient (kind = "momentum").
+    ///
+    /// In [0, 1).
     pub momentum: Real,
-    /// Adam's first-moment decay, in [0, 1).
+    /// Adam's first-moment decay.
+    ///
+    /// In [0, 1).
     pub beta1: Real,
-    /// Adam's second-moment decay, in [0, 1).
+    /// Adam's second-moment decay.
+    ///
+    /// In [0, 1).
     pub beta2: Real,
-    /// Adam's denominator guard, > 0.
+    /// Adam's denominator offset.
+    ///
+    /// Greater than 0.
     pub epsilon: Real,
-    /// If set, gradients whose global norm exceeds this are scaled down to it before the step.
-    /// In a config file, `0` means `None` (TOML has no null).
+    /// Clip each update's gradient to this norm; 0: no clipping (the paper's plain
+    /// back-propagation).
+    ///
+    /// A gradient whose global norm exceeds it is scaled down to it before the step. `None` here is
+    /// the `0` of a config file (TOML has no null).
     #[serde(serialize_with = "none_as_zero", deserialize_with = "zero_as_none")]
     pub max_grad_norm: Option<Real>,
-    /// If set, the learning rate halves every this many updates (a decaying step size);
-    /// `None` (the paper's) keeps it constant. In a config file, `0` means `None`.
+    /// Halve the learning rate every this many updates; 0: constant (the paper's).
+    ///
+    /// `None` here is the `0` of a config file.
     #[serde(serialize_with = "none_as_zero", deserialize_with = "zero_as_none")]
     pub lr_half_life: Option<u64>,
 }

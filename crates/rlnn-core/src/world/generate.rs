@@ -7,26 +7,27 @@ use rapier2d::parry::shape::SharedShape;
 use serde::{Deserialize, Serialize};
 
 use super::{Arena, Map, Obstacle, Pose2, RapierPose, Vector};
-use crate::{Error, Real, Result, refuse_if};
+use crate::{Error, KeyDocs, Real, Result, refuse_if};
 
 /// Parameters of [`generate_map`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct MapGenerator {
     /// Arena width in metres.
     pub width: Real,
     /// Arena height in metres.
     pub height: Real,
-    /// How many obstacles to place.
+    /// Obstacles per map.
     pub obstacles: usize,
     /// Smallest obstacle size (radius, half extent) in metres.
     pub min_size: Real,
     /// Largest obstacle size in metres.
     pub max_size: Real,
-    /// Smallest free gap between two obstacles, and between an obstacle and a wall or the
-    /// robot's start disc. The default 0.7 m lets the 0.5 m robot pass everywhere.
+    /// Smallest gap between obstacles, walls and the start disc, in metres.
+    ///
+    /// The default 0.7 m lets the 0.5 m robot pass everywhere.
     pub min_gap: Real,
-    /// Robot radius the start pose is kept clear for.
+    /// Robot radius the start is kept clear for (taken from env.robot when training).
     pub robot_radius: Real,
 }
 

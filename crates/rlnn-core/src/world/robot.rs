@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::Pose2;
-use crate::{Error, Real, Result, refuse_if};
+use crate::{Error, KeyDocs, Real, Result, refuse_if};
 
 /// The five motion patterns of paper 4.1 / Figure 5(b), in the paper's order. The learner's
 /// action index is the discriminant.
@@ -68,18 +68,18 @@ impl Action {
 }
 
 /// Wheel angular speeds `[left, right]` in rad/s for each action, held for one control step.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct WheelSpeeds {
-    /// FORWARD.
+    /// FORWARD: 5 rad/s on 0.1 m wheels, 5 cm per step.
     pub forward: [Real; 2],
-    /// RIGHT FORWARD.
+    /// RIGHT FORWARD: inner wheel at half speed, 3.75 cm and 4.1 degrees per step.
     pub right_forward: [Real; 2],
-    /// LEFT FORWARD.
+    /// LEFT FORWARD: mirror of RIGHT FORWARD.
     pub left_forward: [Real; 2],
-    /// RIGHT ROTATION.
+    /// RIGHT ROTATION: turns 8.2 degrees in place per step.
     pub right_rotation: [Real; 2],
-    /// LEFT ROTATION.
+    /// LEFT ROTATION: mirror of RIGHT ROTATION.
     pub left_rotation: [Real; 2],
 }
 
@@ -113,18 +113,20 @@ impl WheelSpeeds {
 }
 
 /// The robot's geometry and drive (paper 4.2).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotConfig {
-    /// Body diameter in metres (paper 4.2: 0.5 m).
+    /// Body diameter in metres [4.2: 0.5].
     pub diameter: Real,
-    /// Distance between the wheels in metres (paper 4.2: 0.35 m).
+    /// Distance between the wheels in metres [4.2: 0.35].
     pub wheelbase: Real,
-    /// Wheel diameter in metres (paper 4.2: 0.2 m).
+    /// Wheel diameter in metres [4.2: 0.2].
     pub wheel_diameter: Real,
-    /// Duration of one control step in seconds (not in the paper; 0.1 s, a 10 Hz controller).
+    /// Duration of one control step in seconds (wheel speeds are held for it).
+    ///
+    /// Not in the paper; 0.1 s, a 10 Hz controller.
     pub step_seconds: Real,
-    /// Wheel speeds of each action.
+    /// Wheel angular speeds [left, right] in rad/s per action [4.1, Figure 5b].
     pub wheel_speeds: WheelSpeeds,
 }
 
