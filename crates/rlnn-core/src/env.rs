@@ -114,7 +114,7 @@ pub struct EnvConfig {
     pub reward: RewardConfig,
     /// After a collision: "reset-to-start" [3.3 step 7], "stay-in-place" or "end-episode".
     pub on_collision: CollisionResponse,
-    /// Robots in one world, each at its own [[starts]] pose of the map (absent: 1).
+    /// Robots in one world, each at its own \[\[starts\]\] pose of the map (absent: 1).
     ///
     /// A training run's count; an [`Env`] holds one, a [`crate::swarm::Swarm`] several. Left out of
     /// the resolved config at 1, so one-robot run folders read as before it existed.

@@ -2,7 +2,7 @@
 //! its config key, so `rlnn config` prints what rustdoc shows and nothing restates it.
 //!
 //! The key's doc is the first paragraph of the field's doc comment, its lines joined by single
-//! spaces; later paragraphs are for rustdoc only. A field whose type is a table of its own adds
+//! spaces and markdown's backslash escapes dropped; later paragraphs are for rustdoc only. A field whose type is a table of its own adds
 //! that table's keys under its name (every field type implements `KeyDocs`; scalars, lists and
 //! enums have no keys). The generated impl names `crate::KeyDocs`, so the derive serves
 //! rlnn-core alone.
@@ -115,5 +115,22 @@ fn key_doc(attrs: &[Attribute]) -> Option<String> {
             lines.push(line.to_string());
         }
     }
-    (!lines.is_empty()).then(|| lines.join(" "))
+    (!lines.is_empty()).then(|| unescape(&lines.join(" ")))
+}
+
+/// Markdown's backslash escapes of punctuation dropped: `\[\[starts\]\]` (written so for
+/// rustdoc, which would take `[starts]` for a link) is printed `[[starts]]`.
+fn unescape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        match chars.peek() {
+            Some(&next) if c == '\\' && next.is_ascii_punctuation() => {
+                out.push(next);
+                chars.next();
+            }
+            _ => out.push(c),
+        }
+    }
+    out
 }
