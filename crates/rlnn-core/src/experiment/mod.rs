@@ -5,6 +5,7 @@ mod checkpoint;
 mod compare;
 mod config;
 mod coverage;
+mod csv_rows;
 mod epoch_map;
 mod eval;
 mod folder;
@@ -28,8 +29,8 @@ pub use compare::{
     write_compare_table,
 };
 pub use config::{
-    Algo, ExperimentConfig, KEY_DOCS, Learners, OPTIONAL_KEYS, TrajectoryConfig, ValidConfig,
-    key_doc,
+    Algo, ExperimentConfig, Learners, OPTIONAL_KEYS, TrajectoryConfig, ValidConfig, key_doc,
+    key_docs,
 };
 pub use coverage::CoverageGrid;
 pub use epoch_map::random_map_of_epoch;
@@ -37,8 +38,8 @@ pub use eval::{EvalResult, evaluate};
 pub use folder::{SavedRun, load_learner, load_run, load_run_model};
 pub use learner::Learner;
 pub use metrics::{
-    EpochMetrics, EpochTiming, RobotEpochMetrics, TIMING_CSV_HEADER, metrics_csv,
-    robot_collisions_per_epoch, robots_csv, swarm_metrics_csv, timing_csv,
+    EpochMetrics, EpochTiming, RobotEpochMetrics, metrics_csv, robot_collisions_per_epoch,
+    robots_csv, swarm_metrics_csv, timing_csv,
 };
 pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file, model_bytes};
 pub use onnx::{ONNX_OPSET, network_onnx_bytes, onnx_bytes};
@@ -54,6 +55,4 @@ pub use sweep::{
     run_trials, spec_keys, sweep_files, sweep_table, trial_events_dir, write_sweep_table,
 };
 pub use tensorboard::{EventWriter, TensorBoard};
-pub use trajectory::{
-    TRAJECTORY_CSV_HEADER, Trajectory, TrajectoryKind, TrajectoryPoint, trajectories_csv,
-};
+pub use trajectory::{Trajectory, TrajectoryKind, TrajectoryPoint, trajectories_csv};

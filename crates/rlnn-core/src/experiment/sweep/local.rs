@@ -250,8 +250,7 @@ fn run_watched_trial(
         .tensorboard
         .as_ref()
         .map(|root| trial_events_dir(root, trial));
-    let mut board = TensorBoard::optional(events.as_deref(), &mut tagged)?;
-    let run = run_trial_in(trial, out, options.overwrite, &mut board);
-    // A failed event write stopped the trial; it is the trial's error.
-    board.finish().and(run)
+    TensorBoard::watch(events.as_deref(), &mut tagged, |o| {
+        run_trial_in(trial, out, options.overwrite, o)
+    })
 }
