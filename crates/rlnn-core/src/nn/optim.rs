@@ -3,7 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::mlp::{Mlp, MlpGradients, MlpShape};
+use super::mlp::{Mlp, MlpShape};
+use super::workspace::MlpGradients;
 use crate::{Error, KeyDocs, Real, Result, refuse_if};
 
 /// Which update rule an [`Optimizer`] applies.
