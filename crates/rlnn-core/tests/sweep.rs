@@ -617,7 +617,8 @@ fn the_table_starts_with_the_sweep_columns_and_tune_metrics_are_metrics_columns(
     let header: Vec<&str> = table.lines().next().unwrap().split(',').collect();
     assert_eq!(header[..SWEEP_COLUMNS.len()], *SWEEP_COLUMNS);
     assert_eq!(header[header.len() - TABLE_METRICS.len()..], *TABLE_METRICS);
-    let columns: Vec<&str> = EpochMetrics::CSV_HEADER.split(',').collect();
+    let header = EpochMetrics::csv_header();
+    let columns: Vec<&str> = header.split(',').collect();
     for metric in TUNE_METRICS {
         assert!(
             columns.contains(metric),
