@@ -358,7 +358,6 @@ mod tests {
             metrics: &metrics,
             epochs: 500,
             wall_seconds: 0.001,
-            lane: None,
         };
         let eta = Duration::from_secs(125);
         fit(width, epoch_parts("tabular seed 119", 16, &report, eta))
