@@ -325,7 +325,9 @@ fn ctrl_c_stops_at_an_epoch_boundary_and_the_run_resumes_bit_identically() {
         vec![
             "train".to_string(),
             "--epochs".into(),
-            "100".into(),
+            "50".into(),
+            "--steps-per-epoch".into(),
+            "4000".into(),
             "--checkpoint-every".into(),
             "0".into(),
             "--seed".into(),
@@ -340,7 +342,8 @@ fn ctrl_c_stops_at_an_epoch_boundary_and_the_run_resumes_bit_identically() {
         .spawn()
         .unwrap();
     // Ctrl-C goes once the first progress line is out: the handler is in place and epochs are
-    // left (the line comes well before the last epoch), so the signal comes before the end.
+    // left (a run of at most 50 epochs prints a plain line after every epoch, so the first comes
+    // after epoch 1 however fast the machine), so the signal comes before the end.
     // (metrics.csv cannot tell: without checkpoints it is written only when the run stops.)
     let mut progress = std::io::BufReader::new(child.stderr.take().unwrap());
     let mut first = String::new();
@@ -365,7 +368,7 @@ fn ctrl_c_stops_at_an_epoch_boundary_and_the_run_resumes_bit_identically() {
         .lines()
         .count()
         - 1;
-    assert!(done < 100, "stopped early: {done} epochs");
+    assert!(done < 50, "stopped early: {done} epochs");
     assert!(
         rlnn(&["train", "--resume", stopped.to_str().unwrap(), "--quiet"])
             .status
