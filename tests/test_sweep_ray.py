@@ -98,10 +98,6 @@ EVERY_EPOCH: dict[str, Any] = {
 }
 
 
-def run_files(out: Path, name: str) -> tuple[bytes, bytes]:
-    return (out / name / "metrics.csv").read_bytes(), (out / name / "model.safetensors").read_bytes()
-
-
 def test_trials_checkpointed_by_tune_every_epoch_end_bit_identical_to_the_local_backend(
     tmp_path: Path, tmp_path_factory: pytest.TempPathFactory, ray_instance: None
 ) -> None:
