@@ -81,9 +81,7 @@ class MatplotlibRenderer:
         trail: Sequence[tuple[float, float]] = (),
         mover_offsets: npt.ArrayLike | None = None,
     ) -> None:
-        """Move the robot to ``pose``, draw its rays to ``distances`` (metres from the body), and
-        move each moving obstacle by its row of ``mover_offsets`` (``(movers, 2)`` metres from
-        where the map places it: ``Env.mover_positions() - Env.mover_origins``)."""
+        """As ``rlnn.envs.rendering.Renderer.draw``, by matplotlib artists."""
         if mover_offsets is not None:
             for (patch, origin), (dx, dy) in zip(self.movers, np.asarray(mover_offsets, dtype=np.float64)):
                 if isinstance(origin, tuple):

@@ -15,15 +15,18 @@ from test_train import cli_binary
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def bench(script: str, *args: str, timeout: float = 120, rlnn: bool = True) -> subprocess.CompletedProcess[str]:
+    """``bench/<script>`` run with ``args`` (and, with ``rlnn``, ``--rlnn`` naming the suite's own
+    build rather than a release build made, or found stale, from inside the tests)."""
+    command = [sys.executable, str(ROOT / "bench" / script), *args]
+    if rlnn:
+        command += ["--rlnn", str(cli_binary())]
+    return subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+
+
 def test_bench_quick_writes_the_table(tmp_path: Path) -> None:
     out = tmp_path / "BENCHMARKS.md"
-    # --rlnn: the suite's own build, not a release build made (or found stale) from inside the tests.
-    r = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "run.py"), "--quick", "--rlnn", str(cli_binary()), "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    r = bench("run.py", "--quick", "--out", str(out))
     assert r.returncode == 0, r.stderr[-2000:]
     text = out.read_text()
     assert "<!-- bench:peers:start -->" in text and "<!-- bench:peers:end -->" in text
@@ -44,12 +47,7 @@ def _has_sb3() -> bool:
 def test_learning_comparison_quick(tmp_path: Path) -> None:
     out = tmp_path / "BENCHMARKS.md"
     out.write_text("# Benchmarks\n\nkept as it was\n")
-    r = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "learning.py"), "--quick", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    r = bench("learning.py", "--quick", "--out", str(out), timeout=300, rlnn=False)
     assert r.returncode == 0, r.stderr[-2000:]
     text = out.read_text()
     if not _has_sb3():
@@ -64,12 +62,7 @@ def test_learning_comparison_quick(tmp_path: Path) -> None:
 
 
 def test_learning_comparison_refuses_partial_epochs() -> None:
-    r = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "learning.py"), "--steps", "1500"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    r = bench("learning.py", "--steps", "1500", timeout=60, rlnn=False)
     assert r.returncode == 2
     assert "multiple of 1000" in r.stderr
 
@@ -77,12 +70,7 @@ def test_learning_comparison_refuses_partial_epochs() -> None:
 def test_lean_numpy_env_agrees_with_rlnn_and_writes_its_section(tmp_path: Path) -> None:
     out = tmp_path / "BENCHMARKS.md"
     out.write_text("# Benchmarks\n\nkept as it was\n")
-    r = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "lean_numpy_env.py"), "--steps", "200", "--repeats", "1", "--rlnn", str(cli_binary()), "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    r = bench("lean_numpy_env.py", "--steps", "200", "--repeats", "1", "--out", str(out))
     assert r.returncode == 0, r.stderr[-2000:]
     text = out.read_text()
     assert text.startswith("# Benchmarks\n\nkept as it was\n")
@@ -93,22 +81,13 @@ def test_lean_numpy_env_agrees_with_rlnn_and_writes_its_section(tmp_path: Path) 
     worst = float(text.split("differ by at most ")[1].split(" ")[0])
     assert worst < 1e-3
     # Run again: the section is replaced, not appended.
-    subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "lean_numpy_env.py"), "--steps", "200", "--repeats", "1", "--rlnn", str(cli_binary()), "--out", str(out)],
-        check=True,
-        capture_output=True,
-    )
+    assert bench("lean_numpy_env.py", "--steps", "200", "--repeats", "1", "--out", str(out)).returncode == 0
     assert out.read_text().count("<!-- bench:lean:start -->") == 1
 
 
 def test_grid_step_benchmark_quick() -> None:
     """bench/grid_step.py on small office grids: a row per size, each a valid map that steps."""
-    r = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "grid_step.py"), "--sizes", "100", "300", "--steps", "2000", "--rlnn", str(cli_binary())],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    r = bench("grid_step.py", "--sizes", "100", "300", "--steps", "2000")
     assert r.returncode == 0, r.stderr
     rows = [line for line in r.stdout.splitlines() if line.startswith("| office")]
     assert len(rows) == 2 and "100 x 100" in rows[0] and "300 x 300" in rows[1], r.stdout
@@ -116,12 +95,7 @@ def test_grid_step_benchmark_quick() -> None:
 
 def test_mover_step_benchmark_quick() -> None:
     """bench/mover_step.py on small worlds: a row per mover count and one for the warehouse."""
-    r = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "mover_step.py"), "--movers", "0", "12", "--steps", "2000", "--rlnn", str(cli_binary())],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    r = bench("mover_step.py", "--movers", "0", "12", "--steps", "2000")
     assert r.returncode == 0, r.stderr
     rows = [line for line in r.stdout.splitlines() if line.startswith("| lattice") or line.startswith("| `warehouse`")]
     assert len(rows) == 3 and "12 movers" in rows[1], r.stdout

@@ -4,6 +4,7 @@ behind each figure is what the runs measured."""
 from __future__ import annotations
 
 import csv
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,15 @@ SEED_LIST = list(range(FIRST, FIRST + SEEDS))
 NORMAL_BINS, COARSE_BINS = 4, 2
 #: Each learner of the figures and the folder its runs are in.
 FOLDERS = {"rlnn": ("runs", "rlnn"), "tabular": ("runs", "tabular"), "coarse": ("coarse", "tabular")}
+
+
+def run_experiment(main: Callable[[list[str]], int], out: Path, files: tuple[str, ...], *argv: str) -> str:
+    """``main`` run quietly into ``out`` with ``argv``: every one of ``files`` is written, and
+    the summary's text is returned."""
+    assert main([*argv, "--out", str(out), "--quiet"]) == 0
+    for name in (*files, "summary.md"):
+        assert (out / name).stat().st_size > 0, name
+    return (out / "summary.md").read_text()
 
 
 @pytest.fixture(scope="module")
@@ -152,10 +162,9 @@ def test_generalise_end_to_end(tmp_path: Path) -> None:
     from rlnn.experiments import generalise
 
     out = tmp_path / "gen"
-    argv = ["--seeds", "2", "--epochs", "3", "--steps-per-epoch", "100", "--eval-steps", "50", "--out", str(out), "--quiet"]
-    assert generalise.main(argv) == 0
-    for name in ("fig_generalise.png", "generalise.csv", "summary.md"):
-        assert (out / name).stat().st_size > 0, name
+    summary = run_experiment(
+        generalise.main, out, ("fig_generalise.png", "generalise.csv"), "--seeds", "2", "--epochs", "3", "--steps-per-epoch", "100", "--eval-steps", "50"
+    )
     with open(out / "generalise.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     maps = {"paper", *(f"generated-{s}" for s in generalise.EVAL_MAP_SEEDS)}
@@ -174,11 +183,8 @@ def test_dynamic_end_to_end(tmp_path: Path) -> None:
     from rlnn.experiments import dynamic
 
     out = tmp_path / "dyn"
-    argv = ["--seeds", "2", "--epochs", "3", "--steps-per-epoch", "100", "--gif-steps", "20", "--smooth", "1", "--out", str(out), "--quiet"]
-    assert dynamic.main(argv) == 0
-    for name in ("fig_dynamic.png", "trained.gif", "summary.md"):
-        assert (out / name).stat().st_size > 0, name
-    summary = (out / "summary.md").read_text()
+    argv = ["--seeds", "2", "--epochs", "3", "--steps-per-epoch", "100", "--gif-steps", "20", "--smooth", "1"]
+    summary = run_experiment(dynamic.main, out, ("fig_dynamic.png", "trained.gif"), *argv)
     for world in ("warehouse", "warehouse-frozen", "office"):
         assert f"| {world} | RLNN" in summary and f"| {world} | normal RL" in summary, world
     # The frozen twin is the warehouse with nothing moving; the warehouse run saw movers.
@@ -194,10 +200,7 @@ def test_multi_end_to_end(tmp_path: Path) -> None:
 
     out = tmp_path / "multi"
     argv = ["--seeds", "2", "--epochs", "2", "--steps-per-epoch", "40", "--gif-steps", "10", "--smooth", "1", "--out", str(out), "--quiet"]
-    assert multi.main(argv) == 0
-    for name in ("fig_multi.png", "swarm.gif", "summary.md"):
-        assert (out / name).stat().st_size > 0, name
-    summary = (out / "summary.md").read_text()
+    summary = run_experiment(multi.main, out, ("fig_multi.png", "swarm.gif"), *argv[:-3])
     for robots in (1, 2, 4, 8):
         assert f"| {robots} | shared |" in summary, robots
     assert "| 8 | independent |" in summary and "| 1 | independent |" not in summary

@@ -19,7 +19,6 @@ them. Writes to ``DIR`` (default ``results/dynamic/``):
 from __future__ import annotations
 
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -38,7 +37,7 @@ TAIL = 100
 
 
 @dataclass
-class Args:
+class Args(_args.Common):
     """Settings; every field is also a command-line flag."""
 
     seeds: int = 8
@@ -55,18 +54,11 @@ class Args:
     """Epochs of the curves' moving average."""
     out: str = "results/dynamic"
     """Output folder."""
-    workers: int = 0
-    """Runs trained at once; 0: one per CPU core."""
-    quiet: bool = False
-    """No progress output."""
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
     """Args from the command line: one ``--flag`` per field."""
-    args, parser = _args.parse(Args, argv, "python -m rlnn.experiments.dynamic", __doc__.split("\n\n")[0])
-    if min(args.seeds, args.epochs, args.steps_per_epoch) < 1:
-        parser.error("--seeds, --epochs and --steps-per-epoch must be at least 1")
-    return args
+    return _args.parse(Args, argv, "python -m rlnn.experiments.dynamic", __doc__.split("\n\n")[0], ("seeds", "epochs", "steps_per_epoch"))[0]
 
 
 def frozen(map: rlnn.Map, out: Path) -> Path:
@@ -180,22 +172,13 @@ def summary(results: dict[str, list[rlnn.Run]], args: Args, wall: float) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    started = time.monotonic()
-    results = train_all(args, out)
-    wall = time.monotonic() - started
+    out, results, wall = _args.trained(train_all, args)
     written = [figure(results, args, out)]
     first = next(r for r in results["warehouse"] if r.config["algo"] == "rlnn" and r.config["seed"] == FIRST_SEED)
     gif = animation(first, "warehouse", args, out)
     if gif is not None:
         written.append(gif)
-    (out / "summary.md").write_text(summary(results, args, wall))
-    written.append(out / "summary.md")
-    if not args.quiet:
-        print(f"wrote {', '.join(str(p) for p in written)}", file=sys.stderr)
-        print((out / "summary.md").read_text())
-    return 0
+    return _args.finish(out, written, summary(results, args, wall), args.quiet)
 
 
 if __name__ == "__main__":

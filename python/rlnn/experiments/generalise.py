@@ -18,7 +18,6 @@ from __future__ import annotations
 import csv
 import os
 import sys
-import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,7 +35,7 @@ EVAL_MAP_SEEDS = (9001, 9002, 9003)
 
 
 @dataclass
-class Args:
+class Args(_args.Common):
     """Settings; every field is also a command-line flag."""
 
     seeds: int = 3
@@ -51,18 +50,11 @@ class Args:
     """Obstacles per generated map (8 m x 8 m, sizes 0.2 to 0.4 m, gaps of at least 0.85 m, like `paper`)."""
     out: str = "results/generalise"
     """Output folder."""
-    workers: int = 0
-    """Runs trained at once; 0: one per CPU core."""
-    quiet: bool = False
-    """No progress output."""
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
     """Args from the command line: one ``--flag`` per field."""
-    args, parser = _args.parse(Args, argv, "python -m rlnn.experiments.generalise", __doc__.split("\n\n")[0])
-    if min(args.seeds, args.epochs, args.steps_per_epoch, args.eval_steps) < 1:
-        parser.error("--seeds, --epochs, --steps-per-epoch and --eval-steps must be at least 1")
-    return args
+    return _args.parse(Args, argv, "python -m rlnn.experiments.generalise", __doc__.split("\n\n")[0], ("seeds", "epochs", "steps_per_epoch", "eval_steps"))[0]
 
 
 def generator(args: Args) -> dict[str, Any]:
@@ -174,26 +166,22 @@ def summary(rows: list[dict[str, Any]], args: Args, wall: float) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    started = time.monotonic()
+def trained_and_evaluated(args: Args, out: Path) -> tuple[list[dict[str, Any]], dict[str, rlnn.Map]]:
+    """Every run trained, then evaluated on the map it saw and on the held-out ones: the rows and the maps."""
     runs = train_all(args, out)
     maps = evaluation_maps(args, out)
-    rows = evaluate_all(runs, maps, args)
-    wall = time.monotonic() - started
+    return evaluate_all(runs, maps, args), maps
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    out, (rows, maps), wall = _args.trained(trained_and_evaluated, args)
     with open(out / "generalise.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
     written = [figure(rows, list(maps), out), out / "generalise.csv"]
-    (out / "summary.md").write_text(summary(rows, args, wall))
-    written.append(out / "summary.md")
-    if not args.quiet:
-        print(f"wrote {', '.join(str(p) for p in written)}", file=sys.stderr)
-        print((out / "summary.md").read_text())
-    return 0
+    return _args.finish(out, written, summary(rows, args, wall), args.quiet)
 
 
 if __name__ == "__main__":

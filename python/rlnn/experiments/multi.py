@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import os
 import sys
-import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,7 +43,7 @@ MAP = "swarm"
 
 
 @dataclass
-class Args:
+class Args(_args.Common):
     """Settings; every field is also a command-line flag."""
 
     seeds: int = 6
@@ -59,18 +58,11 @@ class Args:
     """Epochs of the curves' moving average."""
     out: str = "results/multi"
     """Output folder."""
-    workers: int = 0
-    """Runs trained at once; 0: one per CPU core."""
-    quiet: bool = False
-    """No progress output."""
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
     """Args from the command line: one ``--flag`` per field."""
-    args, parser = _args.parse(Args, argv, "python -m rlnn.experiments.multi", __doc__.split("\n\n")[0])
-    if min(args.seeds, args.epochs, args.steps_per_epoch) < 1:
-        parser.error("--seeds, --epochs and --steps-per-epoch must be at least 1")
-    return args
+    return _args.parse(Args, argv, "python -m rlnn.experiments.multi", __doc__.split("\n\n")[0], ("seeds", "epochs", "steps_per_epoch"))[0]
 
 
 def settings() -> list[tuple[str, int]]:
@@ -216,21 +208,12 @@ def summary(results: dict[tuple[str, int], list[rlnn.Run]], args: Args, wall: fl
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    started = time.monotonic()
-    results = train_all(args, out)
-    wall = time.monotonic() - started
+    out, results, wall = _args.trained(train_all, args)
     written = [figure(results, args, out)]
     gif = animation(results[("shared", 4)][0], args, out)
     if gif is not None:
         written.append(gif)
-    (out / "summary.md").write_text(summary(results, args, wall))
-    written.append(out / "summary.md")
-    if not args.quiet:
-        print(f"wrote {', '.join(str(p) for p in written)}", file=sys.stderr)
-        print((out / "summary.md").read_text())
-    return 0
+    return _args.finish(out, written, summary(results, args, wall), args.quiet)
 
 
 if __name__ == "__main__":

@@ -51,7 +51,7 @@ from rlnn.experiments.measures import RunOutcome
 
 
 @dataclass
-class Args:
+class Args(_args.Common):
     """Settings of the reproduction; every field is also a command-line flag."""
 
     seeds: int = 20
@@ -72,21 +72,15 @@ class Args:
     """A built-in map name or a map TOML file."""
     config: str | None = None
     """An experiment TOML whose settings replace the defaults (`rlnn config` lists them)."""
-    workers: int = 0
-    """Runs trained at once (threads; the core releases the GIL); 0: one per CPU core."""
     smooth: int = 10
     """Moving-average window of the Figure 8 curves, in epochs (1: raw)."""
     gif_steps: int = 300
     """Steps shown in trained.gif (0: no animation)."""
-    quiet: bool = False
-    """No progress output."""
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
     """Args from the command line: one ``--flag`` per field, defaults as above."""
-    args, parser = _args.parse(Args, argv, "python -m rlnn.experiments.paper", __doc__.split("\n\n")[0])
-    if args.seeds < 1 or args.epochs < 1 or args.steps_per_epoch < 1:
-        parser.error("--seeds, --epochs and --steps-per-epoch must be at least 1")
+    args, parser = _args.parse(Args, argv, "python -m rlnn.experiments.paper", __doc__.split("\n\n")[0], ("seeds", "epochs", "steps_per_epoch"))
     if args.first_seed < 0 or args.normal_bins < 2 or args.coarse_bins in (1,) or args.coarse_bins < 0:
         parser.error("--first-seed must be >= 0, --normal-bins >= 2, --coarse-bins 0 or >= 2")
     return args
@@ -375,11 +369,7 @@ def summary(runs: dict[str, list[rlnn.Run]], args: Args, wall: float) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    started = time.monotonic()
-    runs = train_all(args, out)
-    wall = time.monotonic() - started
+    out, runs, wall = _args.trained(train_all, args)
     map = rlnn.load_map(args.map)
     shown = median_coverage_run(runs["rlnn"])
     written = figure_7(shown, map, out)
@@ -388,12 +378,8 @@ def main(argv: list[str] | None = None) -> int:
     if gif:
         written.append(gif)
     (out / "runs" / "compare.csv").replace(out / "compare.csv")
-    (out / "summary.md").write_text(summary(runs, args, wall))
-    written += [out / "compare.csv", out / "summary.md"]
-    if not args.quiet:
-        print(f"wrote {', '.join(str(p) for p in written)}", file=sys.stderr)
-        print((out / "summary.md").read_text())
-    return 0
+    written.append(out / "compare.csv")
+    return _args.finish(out, written, summary(runs, args, wall), args.quiet)
 
 
 if __name__ == "__main__":

@@ -147,6 +147,15 @@ impl<T: Serialize + ?Sized> Serialize for CsvForm<'_, T> {
     }
 }
 
+/// Serializer methods that hand their value to `S` unchanged.
+macro_rules! pass_through {
+    ($($method:ident : $ty:ty),* $(,)?) => {$(
+        fn $method(self, v: $ty) -> std::result::Result<S::Ok, S::Error> {
+            self.0.$method(v)
+        }
+    )*};
+}
+
 /// The serializer behind [`CsvForm`]: `S` with floats and flags rewritten.
 struct FormSerializer<S>(S);
 
@@ -173,39 +182,19 @@ impl<S: Serializer> Serializer for FormSerializer<S> {
     fn serialize_f64(self, v: f64) -> std::result::Result<S::Ok, S::Error> {
         self.0.collect_str(&v)
     }
-    fn serialize_i8(self, v: i8) -> std::result::Result<S::Ok, S::Error> {
-        self.0.serialize_i8(v)
-    }
-    fn serialize_i16(self, v: i16) -> std::result::Result<S::Ok, S::Error> {
-        self.0.serialize_i16(v)
-    }
-    fn serialize_i32(self, v: i32) -> std::result::Result<S::Ok, S::Error> {
-        self.0.serialize_i32(v)
-    }
-    fn serialize_i64(self, v: i64) -> std::result::Result<S::Ok, S::Error> {
-        self.0.serialize_i64(v)
-    }
-    fn serialize_u8(self, v: u8) -> std::result::Result<S::Ok, S::Error> {
-        self.0.serialize_u8(v)
-    }
-    fn serialize_u16(self, v: u16) -> std::result::Result<S::Ok, S::Error> {
-        self.0.serialize_u16(v)
-    }
-    fn serialize_u32(self, v: u32) -> std::result::Result<S::Ok, S::Error> {
-        self.0.serialize_u32(v)
-    }
-    fn serialize_u64(self, v: u64) -> std::result::Result<S::Ok, S::Error> {
-        self.0.serialize_u64(v)
-    }
-    fn serialize_char(self, v: char) -> std::result::Result<S::Ok, S::Error> {
-        self.0.serialize_char(v)
-    }
-    fn serialize_str(self, v: &str) -> std::result::Result<S::Ok, S::Error> {
-        self.0.serialize_str(v)
-    }
-    fn serialize_bytes(self, v: &[u8]) -> std::result::Result<S::Ok, S::Error> {
-        self.0.serialize_bytes(v)
-    }
+    pass_through!(
+        serialize_i8: i8,
+        serialize_i16: i16,
+        serialize_i32: i32,
+        serialize_i64: i64,
+        serialize_u8: u8,
+        serialize_u16: u16,
+        serialize_u32: u32,
+        serialize_u64: u64,
+        serialize_char: char,
+        serialize_str: &str,
+        serialize_bytes: &[u8],
+    );
     fn serialize_none(self) -> std::result::Result<S::Ok, S::Error> {
         self.0.serialize_none()
     }
@@ -298,47 +287,31 @@ impl<S: Serializer> Serializer for FormSerializer<S> {
     }
 }
 
-impl<S: ser::SerializeSeq> ser::SerializeSeq for Form<S> {
-    type Ok = S::Ok;
-    type Error = S::Error;
-    fn serialize_element<T: Serialize + ?Sized>(
-        &mut self,
-        value: &T,
-    ) -> std::result::Result<(), S::Error> {
-        self.0.serialize_element(&CsvForm(value))
-    }
-    fn end(self) -> std::result::Result<S::Ok, S::Error> {
-        self.0.end()
-    }
+/// `Form<S>` for the compound serializers whose elements come without keys: each element keeps
+/// the form on its way to `S`.
+macro_rules! forward_elements {
+    ($($trait:ident :: $method:ident),* $(,)?) => {$(
+        impl<S: ser::$trait> ser::$trait for Form<S> {
+            type Ok = S::Ok;
+            type Error = S::Error;
+            fn $method<T: Serialize + ?Sized>(
+                &mut self,
+                value: &T,
+            ) -> std::result::Result<(), S::Error> {
+                self.0.$method(&CsvForm(value))
+            }
+            fn end(self) -> std::result::Result<S::Ok, S::Error> {
+                self.0.end()
+            }
+        }
+    )*};
 }
 
-impl<S: ser::SerializeTuple> ser::SerializeTuple for Form<S> {
-    type Ok = S::Ok;
-    type Error = S::Error;
-    fn serialize_element<T: Serialize + ?Sized>(
-        &mut self,
-        value: &T,
-    ) -> std::result::Result<(), S::Error> {
-        self.0.serialize_element(&CsvForm(value))
-    }
-    fn end(self) -> std::result::Result<S::Ok, S::Error> {
-        self.0.end()
-    }
-}
-
-impl<S: ser::SerializeTupleStruct> ser::SerializeTupleStruct for Form<S> {
-    type Ok = S::Ok;
-    type Error = S::Error;
-    fn serialize_field<T: Serialize + ?Sized>(
-        &mut self,
-        value: &T,
-    ) -> std::result::Result<(), S::Error> {
-        self.0.serialize_field(&CsvForm(value))
-    }
-    fn end(self) -> std::result::Result<S::Ok, S::Error> {
-        self.0.end()
-    }
-}
+forward_elements!(
+    SerializeSeq::serialize_element,
+    SerializeTuple::serialize_element,
+    SerializeTupleStruct::serialize_field,
+);
 
 impl<S: ser::SerializeStruct> ser::SerializeStruct for Form<S> {
     type Ok = S::Ok;
