@@ -22,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -132,6 +133,66 @@ def rlnn_rate(binary: Path, map_path: Path, config_path: Path, steps: int) -> fl
     return float(json.loads(out)["steps_per_s"])
 
 
+@dataclass
+class LeanResult:
+    """One measurement of rlnn at one ray per sensor against the lean NumPy env."""
+
+    ours: float
+    lean: float
+    repeats: int
+    discs: int
+    worst: float
+    collisions: int
+    disagree: int
+
+    @property
+    def ratio(self) -> float:
+        return self.ours / self.lean
+
+
+def measure(binary: Path, steps: int, repeats: int) -> LeanResult:
+    """Both envs on the same scene, best of ``repeats``; rlnn takes 100x ``steps``."""
+    m = rlnn.load_map("paper")
+    discs = bounding_discs(m.obstacles)
+    env = LeanEnv(np.array(discs), m.width, m.height, m.start)
+    actions = np.random.default_rng(0).integers(0, 5, size=steps)
+    with tempfile.TemporaryDirectory() as tmp:
+        map_path, config_path = Path(tmp) / "paper-discs.toml", Path(tmp) / "one-ray.toml"
+        map_path.write_text(scene_toml(m, discs))
+        config_path.write_text("[env.sensors]\nbeam_rays = 1\n")
+        worst, collisions, disagree = agreement(map_path, env)
+        lean = max(lean_rate(env, steps, actions) for _ in range(repeats))
+        ours = max(rlnn_rate(binary, map_path, config_path, 100 * steps) for _ in range(repeats))
+    return LeanResult(ours, lean, repeats, len(discs), worst, collisions, disagree)
+
+
+def section(r: LeanResult) -> str:
+    """The `bench:lean` section of docs/BENCHMARKS.md, markers included."""
+    when = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    return (
+        f"{BEGIN}\n## One ray per sensor, against the least NumPy env\n\n"
+        f"`.venv/bin/python bench/lean_numpy_env.py --out docs/BENCHMARKS.md` (or `bench/run.py`), {when}, best of {r.repeats}: the `paper` map with "
+        f"each of its {r.discs} obstacles replaced by its bounding disc, 8 single rays (`[env.sensors] beam_rays = 1`), "
+        "uniformly random actions, one core.\n\n"
+        "| system | env steps/s |\n|---|---|\n"
+        f"| `rlnn bench env --config one-ray.toml --map paper-discs.toml` | {r.ours / 1e6:.2f} M |\n"
+        f"| lean NumPy env (bench/lean_numpy_env.py: 8 analytic rays against discs and walls) | {r.lean / 1e3:.1f} k |\n\n"
+        f"rlnn over the lean NumPy env: **{r.ratio:,.0f}x** (issue 14's goal: at least 100x). The two step the same "
+        f"scene: along a 3,000-step random walk their readings differ by at most {r.worst:.1e} (f64 against f32) "
+        f"and they disagree on {r.disagree} of its {r.collisions} collisions.\n{END}"
+    )
+
+
+def write(out: Path, text: str) -> None:
+    """Put ``text`` in place of ``out``'s `bench:lean` section, or at its end."""
+    doc = out.read_text()
+    if BEGIN in doc:
+        doc = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: text, doc, flags=re.S)
+    else:
+        doc = doc.rstrip("\n") + "\n\n" + text + "\n"
+    out.write_text(doc)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=50_000, help="steps of the lean env (rlnn takes 100x as many)")
@@ -139,39 +200,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=None, help="a markdown file whose bench:lean section to rewrite")
     ap.add_argument("--rlnn", type=Path, default=ROOT / "target" / "release" / "rlnn", help="the rlnn binary to measure")
     a = ap.parse_args(argv)
-    m = rlnn.load_map("paper")
-    discs = bounding_discs(m.obstacles)
-    env = LeanEnv(np.array(discs), m.width, m.height, m.start)
-    actions = np.random.default_rng(0).integers(0, 5, size=a.steps)
-    with tempfile.TemporaryDirectory() as tmp:
-        map_path, config_path = Path(tmp) / "paper-discs.toml", Path(tmp) / "one-ray.toml"
-        map_path.write_text(scene_toml(m, discs))
-        config_path.write_text("[env.sensors]\nbeam_rays = 1\n")
-        worst, collisions, disagree = agreement(map_path, env)
-        lean = max(lean_rate(env, a.steps, actions) for _ in range(a.repeats))
-        ours = max(rlnn_rate(a.rlnn, map_path, config_path, 100 * a.steps) for _ in range(a.repeats))
-    ratio = ours / lean
-    when = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    text = (
-        f"{BEGIN}\n## One ray per sensor, against the least NumPy env\n\n"
-        f"`.venv/bin/python bench/lean_numpy_env.py --out docs/BENCHMARKS.md`, {when}, best of {a.repeats}: the `paper` map with "
-        f"each of its {len(discs)} obstacles replaced by its bounding disc, 8 single rays (`[env.sensors] beam_rays = 1`), "
-        "uniformly random actions, one core.\n\n"
-        "| system | env steps/s |\n|---|---|\n"
-        f"| `rlnn bench env --config one-ray.toml --map paper-discs.toml` | {ours / 1e6:.2f} M |\n"
-        f"| lean NumPy env (bench/lean_numpy_env.py: 8 analytic rays against discs and walls) | {lean / 1e3:.1f} k |\n\n"
-        f"rlnn over the lean NumPy env: **{ratio:,.0f}x** (issue 14's goal: at least 100x). The two step the same "
-        f"scene: along a 3,000-step random walk their readings differ by at most {worst:.1e} (f64 against f32) "
-        f"and they disagree on {disagree} of its {collisions} collisions.\n{END}"
-    )
+    text = section(measure(a.rlnn, a.steps, a.repeats))
     print(text)
     if a.out is not None:
-        doc = a.out.read_text()
-        if BEGIN in doc:
-            doc = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: text, doc, flags=re.S)
-        else:
-            doc = doc.rstrip("\n") + "\n\n" + text + "\n"
-        a.out.write_text(doc)
+        write(a.out, text)
     return 0
 
 

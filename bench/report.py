@@ -94,6 +94,40 @@ class Results:
     repeats: int = 1
     #: Worst and best rate of each VecEnv size over the repeats.
     spread: dict[str, tuple[float, float]] = field(default_factory=dict)
+    #: Env steps/s of `rlnn.Env.step` and of `rlnn.VecEnv` with 64 worlds.
+    r_env_py: float = 0.0
+    r_vec64: float = 0.0
+    #: Wall seconds of the paper run (`rlnn train`, RLNN) and its env steps.
+    t_rlnn: float = 0.0
+    steps_total: int = 0
+    #: SB3 DQN's env steps/s (epsilon-greedy), when installed.
+    r_sb3: float | None = None
+    #: The one-ray-per-sensor comparison (bench/lean_numpy_env.py's LeanResult).
+    lean: Any = None
+
+
+def readme_figures(res: Results) -> list[str]:
+    """Every speed README quotes, as this run measured it, each beside its peer: the lines
+    README's Speed section is written from."""
+    def times(a: float | None, b: float | None, peer: str) -> str:
+        return f"{a / b:,.0f}x {peer}" if a and b else f"{peer}: not run"
+
+    train_rate = res.steps_total / res.t_rlnn if res.t_rlnn else None
+    crit = dict(res.crit)
+    step = next((t for n, t in crit.items() if n.startswith("env_step")), "not run")
+    lines = [
+        "README figures, this run:",
+        f"- one env step on `paper` under criterion: {step}",
+        f"- `rlnn bench env` (CLI, one core): {fmt_rate(res.r_cli)} steps/s, {times(res.r_cli, res.r_np, 'the NumPy env')}, "
+        f"{times(res.r_cli, res.r_ir, 'IR-SIM')}",
+        f"- `rlnn.Env.step` from Python: {fmt_rate(res.r_env_py)} steps/s, {times(res.r_env_py, res.r_np, 'the NumPy env')}; "
+        f"`rlnn.VecEnv`, 64 worlds: {fmt_rate(res.r_vec64)} steps/s, {times(res.r_vec64, res.r_np, 'the NumPy env')}",
+        f"- the paper run, `rlnn train` (RLNN, {res.steps_total:,} steps): {res.t_rlnn:.2f} s, "
+        f"{times(train_rate, res.r_sb3, 'the env steps/s of SB3 DQN')}",
+    ]
+    if res.lean is not None:
+        lines.append(f"- one ray per sensor, `rlnn bench env --config`: {times(res.lean.ours, res.lean.lean, 'the lean NumPy env')}")
+    return lines
 
 
 def table(res: Results) -> list[str]:
@@ -135,6 +169,8 @@ def section(res: Results) -> str:
         "and an 8-beam lidar of the same reach (its lidar is a 360-degree fan, not rlnn's bearings).",
         "",
         *table(res),
+        "",
+        *readme_figures(res),
         "",
         f"Rust core over IR-SIM: {ir_ratio}. `VecEnv` memory: {res.per_world:.1f} KiB of peak RSS per world "
         f"(a child holding {res.per_world_n} worlds against one holding 1).",

@@ -13,7 +13,9 @@ plots in ``<out dir>/figures``. It rewrites the section between the ``bench:peer
 ``--out`` (creating the file if missing). ``--quick`` asserts nothing about timing.
 
 This file orders the run; bench/measure.py holds rlnn's measurements, bench/peers.py the
-peers' (IR-SIM, SB3) and bench/report.py the figures and the markdown section.
+peers' (IR-SIM, SB3), bench/lean_numpy_env.py the one-ray comparison and bench/report.py the
+figures and the markdown sections. It ends by printing every speed README quotes, each beside its
+peer, as this run measured it.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import lean_numpy_env  # noqa: E402
 import measure  # noqa: E402
 import report  # noqa: E402
 import rlnn  # noqa: E402
@@ -94,12 +97,14 @@ def main(argv: list[str] | None = None) -> int:
         r_cli = res.r_cli = bench_cli_env(20_000 if q else 3_000_000)
         rows.append(("Rust core, `rlnn bench env --json`", r_cli, "CLI, one core"))
         log(f"cli {r_cli:.0f}/s")
-        r = bench_env_py(N, actions)
+        r = res.r_env_py = bench_env_py(N, actions)
         rows.append(("`rlnn.Env.step` from Python", r, "one call per step"))
         log(f"Env.step {r:.0f}/s")
         for w in (1, 8, 64, 256):
             calls = max(20, (N // 4) // w) if q else max(200, (2 * N) // w)
             r = bench_vecenv(w, calls, rng)
+            if w == 64:
+                res.r_vec64 = r
             rows.append((f"`rlnn.VecEnv`, {w} world{'s' if w > 1 else ''}", r, "worlds x calls/s"))
             log(f"VecEnv {w} {r:.0f}/s")
         n_gym = N // 2
@@ -123,13 +128,14 @@ def main(argv: list[str] | None = None) -> int:
         tr_args = ["--epochs", "3", "--steps-per-epoch", "200"] if q else []
         steps_total = 600 if q else 500 * 1000
         t_rlnn, rss_rlnn = cli_train(tmp, tr_args)
+        res.t_rlnn, res.steps_total = t_rlnn, steps_total
         t_tab, rss_tab = cli_train(tmp, tr_args + ["--algo", "tabular"])
         rows.append(("`rlnn train` (RLNN, paper run: batch 32, one update per step)", steps_total / t_rlnn, f"{t_rlnn:.2f} s wall, peak RSS {rss_rlnn / 1024:.1f} MiB"))
         rows.append(("`rlnn train --algo tabular`", steps_total / t_tab, f"{t_tab:.2f} s wall, peak RSS {rss_tab / 1024:.1f} MiB"))
         log(f"train rlnn {t_rlnn:.2f}s tabular {t_tab:.2f}s")
         sb3_steps = 1_000 if q else a.curve_steps
         sb3 = bench_sb3(sb3_steps, notes)
-        r_sb3 = sb3[0] if sb3 else None
+        r_sb3 = res.r_sb3 = sb3[0] if sb3 else None
         curves = None
         if sb3 is not None:
             rows.append(("SB3 DQN on `rlnn/ObstacleAvoidance-v0` (`net_arch=[16]`, sigmoid, batch 32, `train_freq=1`)", r_sb3,
@@ -149,6 +155,8 @@ def main(argv: list[str] | None = None) -> int:
         res.per_world_n = 64 if q else 4096
         per_world = res.per_world = vecenv_rss_per_world(res.per_world_n)
         log(f"VecEnv RSS/world {per_world:.1f} KiB")
+        res.lean = lean_numpy_env.measure(measure.RLNN_BIN, 500 if q else 50_000, measure.REPEATS)
+        log(f"one ray per sensor: {res.lean.ratio:,.0f}x the lean NumPy env")
 
         # ---- growth
         counts = res.counts = [10, 100] if q else [10, 100, 1_000, 10_000]
@@ -185,7 +193,9 @@ def main(argv: list[str] | None = None) -> int:
     res.total = time.perf_counter() - t_start
     res.repeats, res.spread = measure.REPEATS, measure.SPREAD
     print("\n".join(report.table(res)))
+    print("\n".join(report.readme_figures(res)))
     report.write(out_md, report.section(res))
+    lean_numpy_env.write(out_md, lean_numpy_env.section(res.lean))
     print(f"wrote {out_md} and {fig_dir}/bench_*.png in {res.total:.0f} s")
     return 0
 

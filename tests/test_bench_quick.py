@@ -34,6 +34,12 @@ def test_bench_quick_writes_the_table(tmp_path: Path) -> None:
     for system in ("rlnn bench env", "rlnn.Env.step", "256 worlds", "disable_env_checker", "NumPy env", "rlnn train"):
         assert system in text, system
     assert "| system | env steps/s |" in r.stdout
+    # Every speed README quotes, each beside its peer, and the one-ray comparison's section.
+    figures = r.stdout.split("README figures, this run:")[1]
+    for figure in ("criterion", "`rlnn bench env`", "`rlnn.Env.step`", "64 worlds", "the paper run", "one ray per sensor"):
+        assert figure in figures, figure
+    assert "x the NumPy env" in figures and "x the lean NumPy env" in figures, figures
+    assert text.count("<!-- bench:lean:start -->") == 1
     for fig in ("step_vs_obstacles", "train_vs_hidden", "train_vs_batch", "time_vs_epochs"):
         assert (tmp_path / "figures" / f"bench_{fig}.png").stat().st_size > 0
 
