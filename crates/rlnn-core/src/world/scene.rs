@@ -188,13 +188,23 @@ impl World {
 
     /// Whether the robot's disc at `pose` would overlap a wall or an obstacle.
     pub fn robot_overlaps(&self, pose: Pose2) -> bool {
-        self.robot_overlaps_static(pose) || self.moving_contacts(pose).next().is_some()
+        self.robot_overlaps_static(pose)
+            || (self.has_moving_leaves() && self.moving_contacts(pose).next().is_some())
+    }
+
+    /// Whether the movers' BVH holds anything: movers, or other robots. A static world with one
+    /// robot, the paper's, skips its queries on the hot path.
+    fn has_moving_leaves(&self) -> bool {
+        !self.movers.list.is_empty() || !self.robot_leaves.is_empty()
     }
 
     /// Whether the robot's disc at `pose` would overlap a wall or an obstacle, moving or not;
     /// the other robots it would touch are appended to `robots` (by index).
     pub fn robot_contacts(&self, pose: Pose2, robots: &mut Vec<usize>) -> bool {
         let mut obstacle = self.robot_overlaps_static(pose);
+        if !self.has_moving_leaves() {
+            return obstacle;
+        }
         let movers = self.movers.list.len();
         for leaf in self.moving_contacts(pose) {
             match (leaf as usize).checked_sub(movers) {
@@ -275,16 +285,8 @@ impl World {
         );
         let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
         let mut count = 0;
-        let statics = queries
-            .intersect_aabb_conservative(reach)
-            .map(|(_, co)| (co.shape(), *co.position(), co.user_data));
-        let moving = self
-            .mover_bvh
-            .intersect_aabb(&reach)
-            .filter_map(|leaf| self.moving_leaf(leaf));
-        for (shape, pose, user_data) in statics.chain(moving) {
-            let aabb = shape.compute_aabb(&pose);
-            // A mover's leaf holds its whole leg: where it is now may be out of reach.
+        for (_, co) in queries.intersect_aabb_conservative(reach) {
+            let aabb = co.compute_aabb();
             if !aabb.intersects(&reach) {
                 continue;
             }
@@ -292,8 +294,27 @@ impl World {
                 count = usize::MAX;
                 break;
             }
-            near[count] = Some((shape, pose, aabb, user_data));
+            near[count] = Some((co.shape(), *co.position(), aabb, co.user_data));
             count += 1;
+        }
+        if count != usize::MAX && self.has_moving_leaves() {
+            let moving = self
+                .mover_bvh
+                .intersect_aabb(&reach)
+                .filter_map(|leaf| self.moving_leaf(leaf));
+            for (shape, pose, user_data) in moving {
+                let aabb = shape.compute_aabb(&pose);
+                // A mover's leaf holds its whole leg: where it is now may be out of reach.
+                if !aabb.intersects(&reach) {
+                    continue;
+                }
+                if count == MAX_NEAR {
+                    count = usize::MAX;
+                    break;
+                }
+                near[count] = Some((shape, pose, aabb, user_data));
+                count += 1;
+            }
         }
         for (dir, hit) in directions.iter().zip(out.iter_mut()) {
             let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
@@ -301,12 +322,16 @@ impl World {
                 // A crowded neighbourhood: let the BVHs prune per ray.
                 let fixed = queries.cast_ray(&ray, max_distance, true).map(|(_, t)| t);
                 let moving = self
-                    .mover_bvh
-                    .cast_ray(&ray, max_distance, |leaf, best| {
-                        let (shape, pose, _) = self.moving_leaf(leaf)?;
-                        shape.cast_ray(&pose, &ray, best, true)
+                    .has_moving_leaves()
+                    .then(|| {
+                        self.mover_bvh
+                            .cast_ray(&ray, max_distance, |leaf, best| {
+                                let (shape, pose, _) = self.moving_leaf(leaf)?;
+                                shape.cast_ray(&pose, &ray, best, true)
+                            })
+                            .map(|(_, t)| t)
                     })
-                    .map(|(_, t)| t);
+                    .flatten();
                 match (fixed, moving) {
                     (Some(a), Some(b)) => Some(a.min(b)),
                     (a, b) => a.or(b),
@@ -365,6 +390,9 @@ impl World {
     /// Advance the clock by `dt` seconds (one control step), giving a new leg to every mover
     /// whose leg has ended by then.
     pub fn advance_movers(&mut self, dt: Real) {
+        if self.movers.list.is_empty() {
+            return;
+        }
         let statics = all_static(
             &self.broad_phase,
             &self.narrow_phase,
