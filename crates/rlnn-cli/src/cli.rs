@@ -144,10 +144,13 @@ pub struct TrainArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Also write each epoch's collisions, reward, coverage, TD loss and temperature as
-    /// TensorBoard scalars (tags rlnn/...) to an event file in DIR.
+    /// TensorBoard scalars (tags rlnn/...) to an event file in DIR. The run folder keeps DIR:
+    /// a --resume writes there too, unless given another.
     #[arg(long, value_name = "DIR")]
     pub tensorboard: Option<PathBuf>,
-    /// Continue the run in DIR from its last checkpoint (takes no other settings).
+    /// Continue the run in DIR from its last checkpoint. A resume keeps the run's config, its
+    /// map (the files it trained on, from any working folder; refused if they changed since)
+    /// and its --tensorboard folder (give --tensorboard to change it); it takes no settings.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["config", "map", "epochs", "steps_per_epoch", "checkpoint_every", "robots", "learners", "algo", "seed", "out"])]
     pub resume: Option<PathBuf>,
 }

@@ -85,6 +85,7 @@ fn compare_runs_both_learners_and_writes_one_table_of_their_metrics() {
         &RunOptions {
             out: Some(alone.clone()),
             overwrite: false,
+            ..RunOptions::default()
         },
         &mut Silent,
     )

@@ -29,6 +29,7 @@ fn a_huge_learning_rate_stops_with_the_epoch_after_the_last_good_checkpoint() {
     let options = RunOptions {
         out: Some(dir.clone()),
         overwrite: false,
+        ..RunOptions::default()
     };
     let err = train(
         &ValidConfig::new(diverging()).unwrap(),
@@ -70,6 +71,7 @@ fn diverged_with_checkpoints_every(k: usize, name: &str) -> (usize, String, Vec<
     let options = RunOptions {
         out: Some(dir.clone()),
         overwrite: false,
+        ..RunOptions::default()
     };
     let mut config = diverging();
     config.checkpoint_every = k;

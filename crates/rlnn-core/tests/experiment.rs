@@ -47,6 +47,7 @@ fn train_into(
         &RunOptions {
             out: Some(dir.to_path_buf()),
             overwrite: false,
+            ..RunOptions::default()
         },
         &mut Silent,
     )
@@ -127,6 +128,7 @@ fn a_resumed_run_ends_bit_identical_to_an_uninterrupted_one() {
             &RunOptions {
                 out: Some(parts.clone()),
                 overwrite: false,
+                ..RunOptions::default()
             },
             &mut stop_at_3,
         )
@@ -157,6 +159,7 @@ fn an_existing_run_is_not_overwritten_silently() {
         &RunOptions {
             out: Some(dir),
             overwrite: true,
+            ..RunOptions::default()
         },
         &mut Silent,
     )
@@ -435,7 +438,8 @@ fn a_fresh_random_map_each_epoch_is_seeded_and_resumable() {
             &config,
             &RunOptions {
                 out: Some(parts.clone()),
-                overwrite: false
+                overwrite: false,
+                ..RunOptions::default()
             },
             &mut stop
         )
@@ -487,6 +491,7 @@ fn a_periodic_checkpoint_that_cannot_be_written_fails_the_run_naming_the_file() 
         &RunOptions {
             out: Some(dir.clone()),
             overwrite: true,
+            ..RunOptions::default()
         },
         &mut Silent,
     )

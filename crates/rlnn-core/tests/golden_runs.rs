@@ -47,6 +47,7 @@ fn trains_to_the_fixture(name: &str, compared: &[&str]) {
     let options = RunOptions {
         out: Some(out.clone()),
         overwrite: false,
+        ..RunOptions::default()
     };
     train(&config, &options, &mut Silent).unwrap();
     let mut differ = Vec::new();

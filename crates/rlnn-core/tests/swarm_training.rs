@@ -36,6 +36,7 @@ fn run(config: &ExperimentConfig, out: Option<&Path>) -> rlnn_core::Result<RunOu
     let options = RunOptions {
         out: out.map(Path::to_path_buf),
         overwrite: false,
+        ..RunOptions::default()
     };
     train(&ValidConfig::new(config.clone())?, &options, &mut Silent)
 }
@@ -117,6 +118,7 @@ fn runs_of_several_robots_are_bit_identical_and_resume_bit_identical() {
         let options = RunOptions {
             out: Some(parts.clone()),
             overwrite: false,
+            ..RunOptions::default()
         };
         let valid = ValidConfig::new(config.clone()).unwrap();
         let err = train(&valid, &options, &mut stop_at_3).unwrap_err();

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rlnn_core::experiment::{
     Algo, ExperimentConfig, SweepOptions, compare as compare_core, compare_trials,
-    evaluate as evaluate_core, load_run_model,
+    evaluate as evaluate_core, load_run_model, run_map,
 };
 use rlnn_core::world::{MapGenerator, generate_map as generate_core};
 
@@ -77,7 +77,7 @@ pub fn evaluate<'py>(
         let (config, learner) = load_run_model(&run_dir)?;
         let map = match map {
             Some(m) => m,
-            None => config.load_map()?,
+            None => run_map(&run_dir, &config)?,
         };
         evaluate_core(
             &learner,

@@ -11,8 +11,8 @@ use pyo3::types::{PyDict, PyList};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
     self, Algo, EpochMetrics, EpochTiming, ExperimentConfig, Learner, Learners, Observer,
-    Overrides, RobotEpochMetrics, RunOptions, RunOutput, SavedRun, Summary, TensorBoard,
-    Trajectory, ValidConfig,
+    Overrides, RobotEpochMetrics, RunOptions, RunOutput, SavedRun, Summary, Trajectory,
+    ValidConfig,
 };
 
 use crate::columns::columns;
@@ -68,18 +68,16 @@ fn resolve(config: Option<&Bound<'_, PyAny>>, overrides: Overrides) -> PyResult<
 
 /// Run `work` (a core training call) with the GIL released, then turn its result into the dict
 /// `rlnn.Run` is built from; a stop by Ctrl-C or by the callback raises after the checkpoint.
-/// With `tensorboard`, each epoch also goes to an event file in that folder.
 fn run_detached(
     py: Python<'_>,
     callback: Option<Py<PyAny>>,
     out: Option<PathBuf>,
-    tensorboard: Option<PathBuf>,
     work: impl FnOnce(&mut dyn Observer) -> rlnn_core::Result<RunOutput> + Send,
 ) -> PyResult<Py<PyDict>> {
     let observer = PyObserver::new(callback, None);
     let result = detach_guarded(py, || {
         let mut watcher = &observer;
-        TensorBoard::watch(tensorboard.as_deref(), &mut watcher, work)
+        work(&mut watcher)
     })?;
     match result {
         Ok(output) => Ok(output_dict(py, output)?.unbind()),
@@ -189,8 +187,9 @@ pub fn train(
     let options = RunOptions {
         out: out.clone(),
         overwrite,
+        tensorboard,
     };
-    run_detached(py, callback, out, tensorboard, move |observer| {
+    run_detached(py, callback, out, move |observer| {
         experiment::train(&config, &options, observer)
     })
 }
@@ -205,8 +204,8 @@ pub fn resume(
     tensorboard: Option<PathBuf>,
 ) -> PyResult<Py<PyDict>> {
     let out = Some(dir.clone());
-    run_detached(py, callback, out, tensorboard, move |observer| {
-        experiment::resume(&dir, observer)
+    run_detached(py, callback, out, move |observer| {
+        experiment::resume_with(&dir, tensorboard.as_deref(), observer)
     })
 }
 

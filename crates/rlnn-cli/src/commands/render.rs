@@ -1,7 +1,7 @@
 //! `rlnn render`: a GIF or MP4 of a run, its model driving greedily or a recorded trajectory.
 
 use rlnn_core::agent::Agent;
-use rlnn_core::experiment::{TrajectoryKind, load_run, load_run_model};
+use rlnn_core::experiment::{TrajectoryKind, load_run, load_run_model, run_map};
 use rlnn_core::render::{
     AnimationOptions, animate_policy, animate_trajectory, open_animation, renderer_for,
 };
@@ -20,7 +20,11 @@ pub fn render(args: RenderArgs) -> CommandResult {
         ..AnimationOptions::default()
     };
     let (config, learner) = load_run_model(&args.model).map_err(e)?;
-    let map = Map::resolve(args.map.as_deref().unwrap_or(&config.map)).map_err(e)?;
+    let map = match &args.map {
+        Some(name) => Map::resolve(name),
+        None => run_map(&args.model, &config),
+    }
+    .map_err(e)?;
     // The frame size, before a file is created or ffmpeg started.
     let renderer = renderer_for(&map, &config.env, args.width).map_err(e)?;
     let points = if args.trajectory {

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use rlnn_core::Error;
 use rlnn_core::experiment::{
-    self, Algo, Overrides, RunOptions, TensorBoard, ValidConfig, evaluate, load_run_model,
+    self, Algo, Overrides, RunOptions, ValidConfig, evaluate, load_run_model, run_map,
 };
 use rlnn_core::world::Map;
 
@@ -69,10 +69,8 @@ pub fn train(args: TrainArgs) -> CommandResult {
         );
         drop(state);
         crate::progress::install_stop_handler();
-        let output = TensorBoard::watch(args.tensorboard.as_deref(), &mut progress, |o| {
-            experiment::resume(dir, o)
-        })
-        .map_err(|e| failure(e, Some(dir)))?;
+        let output = experiment::resume_with(dir, args.tensorboard.as_deref(), &mut progress)
+            .map_err(|e| failure(e, Some(dir)))?;
         progress.finish();
         report_done(&output, quiet);
         return Ok(());
@@ -96,12 +94,16 @@ pub fn train(args: TrainArgs) -> CommandResult {
     let options = RunOptions {
         out: Some(out.clone()),
         overwrite: args.run.overwrite,
+        tensorboard: args.tensorboard,
     };
     crate::progress::install_stop_handler();
-    let output = TensorBoard::watch(args.tensorboard.as_deref(), &mut progress, |o| {
-        experiment::train(&config, &options, o)
-    })
-    .map_err(|e| failure(e, Some(&out)))?;
+    // A value the config passed but the run refused (a too-fine coverage_cell) names the file.
+    let source = args.run.config.as_ref().map(|p| p.display().to_string());
+    let output =
+        experiment::train(&config, &options, &mut progress).map_err(|e| match &source {
+            Some(source) => failure(e.in_source(source), Some(&out)),
+            None => failure(e, Some(&out)),
+        })?;
     progress.finish();
     report_done(&output, quiet);
     Ok(())
@@ -109,8 +111,11 @@ pub fn train(args: TrainArgs) -> CommandResult {
 
 pub fn eval(args: EvalArgs) -> CommandResult {
     let (config, learner) = load_run_model(&args.model).map_err(|e| e.to_string())?;
-    let map_name = args.map.unwrap_or(config.map.clone());
-    let map = Map::resolve(&map_name).map_err(|e| e.to_string())?;
+    let map = match &args.map {
+        Some(name) => Map::resolve(name),
+        None => run_map(&args.model, &config),
+    }
+    .map_err(|e| e.to_string())?;
     let result = evaluate(
         &learner,
         &map,

@@ -143,12 +143,22 @@ pub fn load_checkpoint(path: &Path) -> Result<(ValidConfig, TrainerState)> {
     let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
     let sum = u64::from_le_bytes(bytes[20..28].try_into().expect("8 bytes"));
     let body = &bytes[HEADER_LEN..];
-    if body.len() as u64 != len {
+    if (body.len() as u64) < len {
         return Err(Error::bad_file(
             path,
             format!(
                 "truncated checkpoint: {} of {len} payload bytes",
                 body.len()
+            ),
+        ));
+    }
+    if body.len() as u64 > len {
+        return Err(Error::bad_file(
+            path,
+            format!(
+                "{} bytes after the checkpoint's end (its payload is {len} bytes): something \
+                 was appended to it",
+                body.len() as u64 - len
             ),
         ));
     }

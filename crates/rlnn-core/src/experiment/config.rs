@@ -332,7 +332,12 @@ impl ExperimentConfig {
     /// The map this config names, loaded and validated for its robot and with a start for
     /// each of `env.robots`.
     pub fn load_map(&self) -> Result<Map> {
-        let map = Map::resolve(&self.map)?;
+        self.checked_map(Map::resolve(&self.map)?)
+    }
+
+    /// `map`, the one this config names however it was read, validated as [`Self::load_map`]
+    /// validates it.
+    pub(crate) fn checked_map(&self, map: Map) -> Result<Map> {
         map.validate(&self.map, self.env.robot.radius())?;
         let starts = map.robot_starts().len();
         refuse_if(self.env.robots > starts, "env.robots", || {

@@ -14,6 +14,7 @@ mod metrics;
 mod model;
 mod onnx;
 mod overrides;
+mod pins;
 mod run;
 mod runner;
 mod sweep;
@@ -44,8 +45,10 @@ pub use metrics::{
 pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file, model_bytes};
 pub use onnx::{ONNX_OPSET, network_onnx_bytes, onnx_bytes};
 pub use overrides::Overrides;
+pub use pins::{PinnedFile, RunPins, run_map};
 pub use run::{
-    RunOptions, RunOutput, Summary, WindowMeans, files, reopen_run, resume, start_run, train,
+    RunOptions, RunOutput, Summary, WindowMeans, files, reopen_run, resume, resume_with, start_run,
+    train,
 };
 pub use runner::{EpochReport, Observer, RobotsState, Silent, Trainer, TrainerState};
 pub use sweep::{

@@ -2,7 +2,8 @@
 //!
 //! A run folder holds `config.toml` (resolved), `metrics.csv`, `timing.csv`,
 //! `trajectories.csv`, `model.safetensors`, `checkpoint.bin` and `summary.json`; a run of several
-//! robots adds `robots.csv`, and `metrics.csv` a `robot_collisions` column.
+//! robots adds `robots.csv`, and `metrics.csv` a `robot_collisions` column; a run of a map file
+//! or with an event folder adds `pins.toml` ([`super::pins`]).
 
 use std::path::{Path, PathBuf};
 use std::thread::JoinHandle;
@@ -10,14 +11,16 @@ use std::thread::JoinHandle;
 use serde::{Deserialize, Serialize};
 
 use super::checkpoint::{checkpoint_bytes, load_checkpoint, write_atomic};
-use super::config::{Algo, ValidConfig};
+use super::config::{Algo, ExperimentConfig, ValidConfig};
 use super::learner::Learner;
 use super::metrics::{
     EpochMetrics, EpochTiming, RobotEpochMetrics, metrics_csv, robots_csv, swarm_metrics_csv,
     timing_csv,
 };
 use super::model::model_bytes;
+use super::pins::{RunPins, run_map};
 use super::runner::{Observer, Trainer, TrainerState};
+use super::tensorboard::TensorBoard;
 use super::trajectory::{Trajectory, trajectories_csv};
 use crate::world::Map;
 use crate::{Error, Result};
@@ -40,6 +43,9 @@ pub mod files {
     pub const CHECKPOINT: &str = "checkpoint.bin";
     /// Summary figures.
     pub const SUMMARY: &str = "summary.json";
+    /// What the run depends on beyond its config: its map's files by content, and the options
+    /// a resume keeps.
+    pub const PINS: &str = "pins.toml";
 }
 
 /// The result of a finished (or resumed and finished) run.
@@ -146,17 +152,24 @@ pub struct RunOptions {
     pub out: Option<PathBuf>,
     /// Replace the files of an earlier run in `out` (otherwise that is an error).
     pub overwrite: bool,
+    /// Also write each epoch to a TensorBoard event file in this folder; the run folder pins
+    /// it, so a resume writes there too.
+    pub tensorboard: Option<PathBuf>,
 }
 
-/// Check `dir` can hold a new run, creating it; fails before any training if it cannot.
-pub(super) fn prepare_dir(dir: &Path, overwrite: bool) -> Result<()> {
+/// Check that `dir` can hold a new run, without creating anything.
+fn check_dir(dir: &Path, overwrite: bool) -> Result<()> {
+    if dir.as_os_str().is_empty() {
+        return Err(Error::InvalidArgument(
+            "the output folder is an empty path; name a folder".into(),
+        ));
+    }
     if dir.exists() && !dir.is_dir() {
         return Err(Error::InvalidArgument(format!(
             "{}: the output folder is a file; choose a folder",
             dir.display()
         )));
     }
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     if !overwrite && (dir.join(files::CHECKPOINT).exists() || dir.join(files::METRICS).exists()) {
         return Err(Error::InvalidArgument(format!(
             "{} already holds a run; resume it (`rlnn train --resume {}`), or choose another output folder",
@@ -250,38 +263,137 @@ impl Drop for BackgroundWrites {
     }
 }
 
-/// Train `config` from scratch.
+/// Train `config` from scratch (with an event file when `options.tensorboard` is set).
+/// Everything that can refuse the run is checked before its folder or event file is made, so
+/// a refusal leaves nothing behind.
 pub fn train(
     config: &ValidConfig,
     options: &RunOptions,
     observer: &mut dyn Observer,
 ) -> Result<RunOutput> {
-    let trainer = start_run(config, options)?;
-    drive(trainer, options.out.as_deref(), observer)
+    let (trainer, pins) = ready_run(config, options)?;
+    TensorBoard::watch(options.tensorboard.as_deref(), observer, |o| {
+        if let Some(dir) = &options.out {
+            create_run_dir(dir, config, &pins)?;
+        }
+        drive(trainer, options.out.as_deref(), o)
+    })
 }
 
-/// A fresh run of `config`, its folder (if any) prepared and its config written, not yet
-/// trained.
+/// A fresh run of `config`, its folder (if any) made and its config and pins written, not yet
+/// trained (`options.tensorboard` is only pinned: the caller watches the run).
 pub fn start_run(config: &ValidConfig, options: &RunOptions) -> Result<Trainer> {
-    let map = config.load_map()?;
+    let (trainer, pins) = ready_run(config, options)?;
     if let Some(dir) = &options.out {
-        prepare_dir(dir, options.overwrite)?;
-        write_atomic(&dir.join(files::CONFIG), config.to_toml_string().as_bytes())?;
+        create_run_dir(dir, config, &pins)?;
     }
-    Trainer::new(config, &map)
+    Ok(trainer)
+}
+
+/// The trainer and pins of a fresh run, every check done and nothing written.
+fn ready_run(config: &ValidConfig, options: &RunOptions) -> Result<(Trainer, RunPins)> {
+    let map = config.load_map()?;
+    let trainer = Trainer::new(config, &map)?;
+    let pins = match &options.out {
+        Some(dir) => {
+            check_dir(dir, options.overwrite)?;
+            RunPins::of_run(config, options.tensorboard.as_deref())?
+        }
+        None => RunPins::default(),
+    };
+    Ok((trainer, pins))
+}
+
+fn create_run_dir(dir: &Path, config: &ValidConfig, pins: &RunPins) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    write_atomic(&dir.join(files::CONFIG), config.to_toml_string().as_bytes())?;
+    pins.write(dir)
 }
 
 /// Continue the run in `dir` from its checkpoint to its configured epochs. The result is
-/// bit-identical to a run never interrupted.
+/// bit-identical to a run never interrupted. Events go on to the folder the run pinned, if any.
 pub fn resume(dir: &Path, observer: &mut dyn Observer) -> Result<RunOutput> {
-    drive(reopen_run(dir)?, Some(dir), observer)
+    resume_with(dir, None, observer)
 }
 
-/// The run in `dir` as its checkpoint left it, not yet trained further.
+/// [`resume`], writing events to `tensorboard` when it is given (and pinning it for later
+/// resumes), else to the folder the run pinned.
+pub fn resume_with(
+    dir: &Path,
+    tensorboard: Option<&Path>,
+    observer: &mut dyn Observer,
+) -> Result<RunOutput> {
+    let trainer = reopen_run(dir)?;
+    let mut pins = RunPins::read(dir)?;
+    let pinned = pins.clone();
+    if let Some(events) = tensorboard {
+        pins.tensorboard = Some(std::path::absolute(events).map_err(|e| Error::io(events, e))?);
+    }
+    TensorBoard::watch(pins.tensorboard.clone().as_deref(), observer, |o| {
+        if pins != pinned {
+            pins.write(dir)?;
+        }
+        drive(trainer, Some(dir), o)
+    })
+}
+
+/// The run in `dir` as its checkpoint left it, not yet trained further: its map the one the
+/// folder pins ([`super::pins`]), and its checkpoint refused if it is another run's.
 pub fn reopen_run(dir: &Path) -> Result<Trainer> {
-    let (config, state) = load_checkpoint(&dir.join(files::CHECKPOINT))?;
-    let map = config.load_map()?;
+    let checkpoint = dir.join(files::CHECKPOINT);
+    let (config, state) = load_checkpoint(&checkpoint)?;
+    check_same_run(dir, &checkpoint, &config)?;
+    let map = run_map(dir, &config)?;
     Trainer::from_state(&config, &map, state)
+}
+
+/// Refuse a checkpoint whose embedded config is not the run folder's `config.toml` (one
+/// copied in from another run): resumed, it would continue that other run in this folder. A
+/// folder without a `config.toml` resumes from its checkpoint alone, as before.
+fn check_same_run(dir: &Path, checkpoint: &Path, config: &ValidConfig) -> Result<()> {
+    let path = dir.join(files::CONFIG);
+    if !path.exists() {
+        return Ok(());
+    }
+    let folder = ExperimentConfig::read(&path)?;
+    if folder == **config {
+        return Ok(());
+    }
+    Err(Error::bad_file(
+        checkpoint,
+        format!(
+            "belongs to another run: its config differs from {} ({}); copy back this run's \
+             checkpoint, or train again",
+            path.display(),
+            first_difference(&config.to_toml_string(), &folder.to_toml_string())
+        ),
+    ))
+}
+
+/// The first key whose line differs between two configs as TOML: `seed = 3 here, 0 there`.
+fn first_difference(checkpoint: &str, folder: &str) -> String {
+    let mut table = String::new();
+    let mut b = folder.lines();
+    for a in checkpoint.lines() {
+        let other = b.next().unwrap_or_default();
+        if a.starts_with('[') {
+            table = a.trim_matches(|c| c == '[' || c == ']').to_string();
+        }
+        if a != other {
+            return match (a.split_once(" = "), other.split_once(" = ")) {
+                (Some((key, here)), Some((key2, there))) if key == key2 => {
+                    let dotted = if table.is_empty() {
+                        key.to_string()
+                    } else {
+                        format!("{table}.{key}")
+                    };
+                    format!("`{dotted}` is {here} in the checkpoint, {there} in the folder")
+                }
+                _ => format!("`{a}` in the checkpoint, `{other}` in the folder"),
+            };
+        }
+    }
+    "the folder's has more keys".into()
 }
 
 /// After a divergence in epoch `good + 1`, make the run folder's files those of epoch `good`,
@@ -290,7 +402,7 @@ pub fn reopen_run(dir: &Path) -> Result<Trainer> {
 /// deterministic, so running again from it (or from scratch) to `good` rebuilds that epoch's
 /// state exactly. That costs those epochs once more, and only when a run diverges.
 fn keep_last_good(dir: &Path, config: &ValidConfig, good: usize) -> Result<()> {
-    let map = config.load_map()?;
+    let map = run_map(dir, config)?;
     let mut trainer = match load_checkpoint(&dir.join(files::CHECKPOINT)) {
         Ok((_, state)) if state.epoch == good => return Ok(()),
         Ok((saved, state)) if state.epoch < good => Trainer::from_state(&saved, &map, state)?,

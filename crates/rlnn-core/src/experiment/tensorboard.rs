@@ -76,6 +76,18 @@ fn now() -> f64 {
         .map_or(0.0, |d| d.as_secs_f64())
 }
 
+/// Create the event folder `dir` (and its parents) unless it exists; one that is a file is
+/// refused as such (creating it said only "File exists").
+pub(crate) fn make_events_dir(dir: &Path) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::InvalidArgument(format!(
+            "{}: the TensorBoard folder is a file; choose a folder",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))
+}
+
 /// Tells apart the files one process opens within one second.
 static FILES: AtomicUsize = AtomicUsize::new(0);
 
@@ -90,7 +102,7 @@ pub struct EventWriter {
 impl EventWriter {
     /// A new event file in `dir` (created if missing), its file-version record written.
     pub fn create(dir: &Path) -> Result<EventWriter> {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        make_events_dir(dir)?;
         let wall_time = now();
         let path = dir.join(format!(
             "events.out.tfevents.{}.rlnn.{}.{}",

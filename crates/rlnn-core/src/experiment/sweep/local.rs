@@ -105,6 +105,10 @@ pub fn run_trials(
     observer: &dyn SweepObserver,
     table: impl FnOnce(&[Trial], &Path) -> Result<PathBuf>,
 ) -> Result<SweepReport> {
+    // The event folder's root first: a sweep it refuses leaves no sweep folder or table.
+    if let Some(root) = &options.tensorboard {
+        crate::experiment::tensorboard::make_events_dir(root)?;
+    }
     make_sweep_folder(out)?;
     let (pending, skipped) = pending_trials(trials, out, options, observer)?;
     let limit = options.max_trials.unwrap_or(usize::MAX).min(pending.len());

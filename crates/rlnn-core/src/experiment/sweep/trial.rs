@@ -205,6 +205,7 @@ fn fresh(dir: &Path) -> RunOptions {
     RunOptions {
         out: Some(dir.to_path_buf()),
         overwrite: true,
+        tensorboard: None,
     }
 }
 
