@@ -12,4 +12,5 @@ mod kill_resume;
 mod learner_keys;
 mod output_folder;
 mod render;
+mod run_pins;
 mod sweep;
