@@ -501,3 +501,59 @@ fn a_periodic_checkpoint_that_cannot_be_written_fails_the_run_naming_the_file() 
         "{err}"
     );
 }
+
+#[test]
+fn a_run_into_an_empty_path_is_refused_and_writes_nothing() {
+    let options = RunOptions {
+        out: Some("".into()),
+        ..RunOptions::default()
+    };
+    let err = train(&tiny(Algo::Tabular, 0), &options, &mut Silent).unwrap_err();
+    assert!(
+        matches!(&err, Error::InvalidArgument(m) if m.contains("empty path")),
+        "{err}"
+    );
+    assert!(
+        !Path::new(files::CONFIG).exists(),
+        "a config.toml in the working folder"
+    );
+}
+
+#[test]
+fn a_run_on_a_map_file_pins_it_and_one_replacing_it_on_a_built_in_map_leaves_no_stale_pin() {
+    let dir = tempdir("pins-replaced");
+    std::fs::create_dir_all(&dir).unwrap();
+    let map = dir.join("room.toml");
+    std::fs::write(
+        &map,
+        rlnn_core::world::Map::builtin("empty")
+            .unwrap()
+            .to_toml_string(),
+    )
+    .unwrap();
+    let run = dir.join("run");
+    let on_file = ExperimentConfig {
+        map: map.display().to_string(),
+        epochs: 1,
+        ..tiny(Algo::Tabular, 0)
+    };
+    train_into(&on_file, &run).unwrap();
+    let pins = rlnn_core::experiment::RunPins::read(&run).unwrap();
+    assert_eq!(pins.map.len(), 1, "{pins:?}");
+    assert_eq!(pins.map[0].path, map);
+
+    let built_in = ExperimentConfig {
+        epochs: 1,
+        ..tiny(Algo::Tabular, 0)
+    };
+    let options = RunOptions {
+        out: Some(run.clone()),
+        overwrite: true,
+        ..RunOptions::default()
+    };
+    train(&built_in, &options, &mut Silent).unwrap();
+    assert!(
+        !run.join(files::PINS).exists(),
+        "the replaced run's pin is left"
+    );
+}

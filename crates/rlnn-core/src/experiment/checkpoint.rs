@@ -256,6 +256,30 @@ mod tests {
     }
 
     #[test]
+    fn a_checkpoint_with_bytes_appended_is_refused_as_such_not_as_truncated() {
+        let (config, state) = trained();
+        let path = scratch("appended.bin");
+        save_checkpoint(&path, &config, &state).unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        let whole = bytes.len();
+        bytes.extend_from_within(HEADER_LEN..);
+        std::fs::write(&path, &bytes).unwrap();
+        let message = load_checkpoint(&path).unwrap_err().to_string();
+        assert!(
+            message.contains(&format!(
+                "{} bytes after the checkpoint's end",
+                whole - HEADER_LEN
+            )) && message.contains("appended")
+                && !message.contains("truncated"),
+            "{message}"
+        );
+        bytes.truncate(whole - 1);
+        std::fs::write(&path, &bytes).unwrap();
+        let message = load_checkpoint(&path).unwrap_err().to_string();
+        assert!(message.contains("truncated checkpoint"), "{message}");
+    }
+
+    #[test]
     fn a_saved_checkpoint_loads_back_to_the_same_state() {
         let (config, state) = trained();
         let path = scratch("v3.bin");
