@@ -112,3 +112,19 @@ def test_the_cli_sweep_writes_them_too(tmp_path: Path) -> None:
         check=True,
     )
     assert_each_trial_has_its_events(tmp_path / "sweep", tmp_path / "tb")
+
+
+def test_a_resume_without_tensorboard_keeps_writing_to_the_folder_the_run_was_given(tmp_path: Path) -> None:
+    """The run folder pins its event folder, so ``rlnn.resume(out)`` (what a Ctrl-C message says
+    to run) writes the remaining epochs' events without being told where again."""
+    out, tb = tmp_path / "run", tmp_path / "tb"
+
+    def stop_at_epoch_2(m: dict) -> None:
+        if m["epoch"] == 2:
+            raise RuntimeError("stop")
+
+    with pytest.raises(RuntimeError, match="stop"):
+        rlnn.train(epochs=4, steps_per_epoch=150, seed=2, checkpoint_every=2, out=out, tensorboard=tb, progress=stop_at_epoch_2)
+    resumed = rlnn.resume(out, progress=False)
+    assert len(list(tb.iterdir())) == 2, "the resume wrote a file of its own"
+    assert_scalars_match(tb, resumed)

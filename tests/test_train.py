@@ -229,3 +229,10 @@ def test_ctrl_c_from_outside_stops_at_an_epoch_boundary(tmp_path: Path) -> None:
     assert "interrupted: training interrupted after epoch" in rest and str(out) in rest
     epochs_done = len((out / "metrics.csv").read_text().splitlines()) - 1
     assert epochs_done >= 1 and (out / "checkpoint.bin").exists()
+
+
+def test_an_empty_out_is_refused_as_the_cli_refuses_it_and_writes_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(rlnn.ArgumentError, match="empty path"):
+        rlnn.train(epochs=1, steps_per_epoch=20, out="", progress=False)
+    assert list(tmp_path.iterdir()) == [], "nothing written in the working folder"

@@ -190,7 +190,7 @@ def train(
             boundary (after the checkpoint) and propagates.
         tensorboard: A folder to write a TensorBoard event file to: each epoch's collisions,
             reward, coverage, TD loss and temperature, tagged ``rlnn/...`` (as ``rlnn train
-            --tensorboard DIR``).
+            --tensorboard DIR``). The run folder keeps it, so :func:`resume` writes there too.
 
     Raises:
         ConfigError, ParseError, MapError: the config or map is invalid.
@@ -215,6 +215,8 @@ def resume(
     tensorboard: str | os.PathLike[str] | None = None,
 ) -> Run:
     """Continue the run in folder ``dir`` from its checkpoint to its configured epochs; the
-    result is bit-identical to a run never interrupted. ``tensorboard`` as for :func:`train`."""
+    result is bit-identical to a run never interrupted. It reads the map the run trained on
+    from any working folder (refusing one changed since), and writes events to ``tensorboard``,
+    or when that is None to the folder :func:`train` was given, if any."""
     raw = _rlnn.resume(dir, callback=_callback(progress, f"resume {os.fspath(dir)}"), tensorboard=tensorboard)
     return _from_native(raw)
