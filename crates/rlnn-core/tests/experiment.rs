@@ -47,6 +47,7 @@ fn train_into(
         &RunOptions {
             out: Some(dir.to_path_buf()),
             overwrite: false,
+            ..RunOptions::default()
         },
         &mut Silent,
     )
@@ -127,6 +128,7 @@ fn a_resumed_run_ends_bit_identical_to_an_uninterrupted_one() {
             &RunOptions {
                 out: Some(parts.clone()),
                 overwrite: false,
+                ..RunOptions::default()
             },
             &mut stop_at_3,
         )
@@ -157,6 +159,7 @@ fn an_existing_run_is_not_overwritten_silently() {
         &RunOptions {
             out: Some(dir),
             overwrite: true,
+            ..RunOptions::default()
         },
         &mut Silent,
     )
@@ -435,7 +438,8 @@ fn a_fresh_random_map_each_epoch_is_seeded_and_resumable() {
             &config,
             &RunOptions {
                 out: Some(parts.clone()),
-                overwrite: false
+                overwrite: false,
+                ..RunOptions::default()
             },
             &mut stop
         )
@@ -487,6 +491,7 @@ fn a_periodic_checkpoint_that_cannot_be_written_fails_the_run_naming_the_file() 
         &RunOptions {
             out: Some(dir.clone()),
             overwrite: true,
+            ..RunOptions::default()
         },
         &mut Silent,
     )
@@ -494,5 +499,61 @@ fn a_periodic_checkpoint_that_cannot_be_written_fails_the_run_naming_the_file() 
     assert!(
         matches!(err, rlnn_core::Error::Io { .. }) && err.to_string().contains(files::CHECKPOINT),
         "{err}"
+    );
+}
+
+#[test]
+fn a_run_into_an_empty_path_is_refused_and_writes_nothing() {
+    let options = RunOptions {
+        out: Some("".into()),
+        ..RunOptions::default()
+    };
+    let err = train(&tiny(Algo::Tabular, 0), &options, &mut Silent).unwrap_err();
+    assert!(
+        matches!(&err, Error::InvalidArgument(m) if m.contains("empty path")),
+        "{err}"
+    );
+    assert!(
+        !Path::new(files::CONFIG).exists(),
+        "a config.toml in the working folder"
+    );
+}
+
+#[test]
+fn a_run_on_a_map_file_pins_it_and_one_replacing_it_on_a_built_in_map_leaves_no_stale_pin() {
+    let dir = tempdir("pins-replaced");
+    std::fs::create_dir_all(&dir).unwrap();
+    let map = dir.join("room.toml");
+    std::fs::write(
+        &map,
+        rlnn_core::world::Map::builtin("empty")
+            .unwrap()
+            .to_toml_string(),
+    )
+    .unwrap();
+    let run = dir.join("run");
+    let on_file = ExperimentConfig {
+        map: map.display().to_string(),
+        epochs: 1,
+        ..tiny(Algo::Tabular, 0)
+    };
+    train_into(&on_file, &run).unwrap();
+    let pins = rlnn_core::experiment::RunPins::read(&run).unwrap();
+    assert_eq!(pins.map.len(), 1, "{pins:?}");
+    assert_eq!(pins.map[0].path, map);
+
+    let built_in = ExperimentConfig {
+        epochs: 1,
+        ..tiny(Algo::Tabular, 0)
+    };
+    let options = RunOptions {
+        out: Some(run.clone()),
+        overwrite: true,
+        ..RunOptions::default()
+    };
+    train(&built_in, &options, &mut Silent).unwrap();
+    assert!(
+        !run.join(files::PINS).exists(),
+        "the replaced run's pin is left"
     );
 }

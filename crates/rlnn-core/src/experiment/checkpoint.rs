@@ -143,12 +143,22 @@ pub fn load_checkpoint(path: &Path) -> Result<(ValidConfig, TrainerState)> {
     let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
     let sum = u64::from_le_bytes(bytes[20..28].try_into().expect("8 bytes"));
     let body = &bytes[HEADER_LEN..];
-    if body.len() as u64 != len {
+    if (body.len() as u64) < len {
         return Err(Error::bad_file(
             path,
             format!(
                 "truncated checkpoint: {} of {len} payload bytes",
                 body.len()
+            ),
+        ));
+    }
+    if body.len() as u64 > len {
+        return Err(Error::bad_file(
+            path,
+            format!(
+                "{} bytes after the checkpoint's end (its payload is {len} bytes): something \
+                 was appended to it",
+                body.len() as u64 - len
             ),
         ));
     }
@@ -243,6 +253,30 @@ mod tests {
                 "{message}"
             );
         }
+    }
+
+    #[test]
+    fn a_checkpoint_with_bytes_appended_is_refused_as_such_not_as_truncated() {
+        let (config, state) = trained();
+        let path = scratch("appended.bin");
+        save_checkpoint(&path, &config, &state).unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        let whole = bytes.len();
+        bytes.extend_from_within(HEADER_LEN..);
+        std::fs::write(&path, &bytes).unwrap();
+        let message = load_checkpoint(&path).unwrap_err().to_string();
+        assert!(
+            message.contains(&format!(
+                "{} bytes after the checkpoint's end",
+                whole - HEADER_LEN
+            )) && message.contains("appended")
+                && !message.contains("truncated"),
+            "{message}"
+        );
+        bytes.truncate(whole - 1);
+        std::fs::write(&path, &bytes).unwrap();
+        let message = load_checkpoint(&path).unwrap_err().to_string();
+        assert!(message.contains("truncated checkpoint"), "{message}");
     }
 
     #[test]
