@@ -15,11 +15,16 @@ static STOP: AtomicBool = AtomicBool::new(false);
 /// Route Ctrl-C and SIGTERM to [`STOP`] instead of killing the process mid-epoch. A second
 /// Ctrl-C while stopping exits at once (the last checkpoint stands).
 pub fn install_stop_handler() {
-    let _ = ctrlc::set_handler(|| {
+    install_stop_handler_saying("stopping after this epoch");
+}
+
+/// [`install_stop_handler`], with `note` saying what stops at the first Ctrl-C.
+pub fn install_stop_handler_saying(note: &'static str) {
+    let _ = ctrlc::set_handler(move || {
         if STOP.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
-        eprintln!("\nstopping after this epoch (Ctrl-C again to quit now)");
+        eprintln!("\n{note} (Ctrl-C again to quit now)");
     });
 }
 

@@ -62,9 +62,11 @@ fn assert_only_known_files(dir: &Path) {
     ];
     for entry in std::fs::read_dir(dir).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        // `.NAME.tmp-PID-N`, the temp file of an interrupted write.
         let temp = name.starts_with('.')
-            && name.ends_with(".tmp")
-            && known.contains(&&name[1..name.len() - 4]);
+            && name
+                .split_once(".tmp-")
+                .is_some_and(|(file, _)| known.contains(&&file[1..]));
         assert!(
             known.contains(&name.as_str()) || temp,
             "unexpected file {name}"

@@ -10,6 +10,7 @@
 //! - [`agent`]: experience replay, Boltzmann exploration, the RLNN Q-learner, the tabular baseline.
 //! - [`experiment`]: configuration, the epoch runner, metrics, trajectories, checkpoints.
 //! - [`input`]: reading the files rlnn is given, with size and kind limits.
+//! - [`output`]: writing the files rlnn makes, whole or not at all.
 //! - [`render`]: frames of a world as RGB pixels (tiny-skia), and GIF or MP4 files of them.
 //! - [`seeding`]: every random stream's id, and the seeds of streams.
 //! - [`stats`]: interval statistics over seeds (IQM, bootstrap intervals), for reports.
@@ -25,6 +26,7 @@ mod hash;
 pub mod input;
 mod key_docs;
 pub mod nn;
+pub mod output;
 pub mod render;
 pub mod seeding;
 pub mod sensors;

@@ -8,9 +8,10 @@ use pyo3::prelude::*;
 use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, greedy};
 use rlnn_core::env::Action;
 use rlnn_core::experiment::{
-    Learner, load_learner, model_bytes, network_onnx_bytes, onnx_bytes, write_atomic,
+    Learner, load_learner, model_bytes, network_onnx_bytes, onnx_bytes,
 };
 use rlnn_core::nn::{Mlp, MlpShape};
+use rlnn_core::output::write_output;
 use rlnn_core::{Error, Real};
 
 use crate::arrays;
@@ -165,14 +166,14 @@ impl PyQNetwork {
             };
             let mut agent = RlnnAgent::new(config, 0).or_raise()?;
             agent.set_network(self.net.clone()).or_raise()?;
-            write_atomic(&path, &model_bytes(&Learner::Rlnn(agent))).or_raise()
+            write_output(&path, &model_bytes(&Learner::Rlnn(agent))).or_raise()
         })
     }
 
     /// Write the network as an ONNX model (opset 13, what `rlnn export --onnx` writes): input
     /// `obs` float32 `(batch, inputs)`, output `q` float32 `(batch, outputs)`, for onnxruntime.
     fn to_onnx(&self, path: PathBuf) -> PyResult<()> {
-        guarded(|| write_atomic(&path, &network_onnx_bytes(&self.net)).or_raise())
+        guarded(|| write_output(&path, &network_onnx_bytes(&self.net)).or_raise())
     }
 
     /// `(inputs, hidden, outputs)`.

@@ -108,7 +108,7 @@ impl PyFrameRenderer {
 
 /// Write `frames` (uint8 `(height, width, 3)` arrays, all one size, as `FrameRenderer.draw`
 /// gives them) to `path` as a GIF that loops forever, at `fps` frames per second. Returns
-/// `path`.
+/// `path`. The GIF is written whole or not at all: a refused frame leaves `path` as it was.
 #[pyfunction]
 #[pyo3(signature = (path, frames, fps = 15.0))]
 pub fn write_gif(
@@ -128,8 +128,8 @@ pub fn write_gif(
     let mut gif =
         guarded(|| GifWriter::create(&path, shape[1] as u32, shape[0] as u32, fps).or_raise())?;
     for (i, frame) in frames.iter().enumerate() {
+        // An early return drops `gif` unfinished, which removes its temp file.
         if frame.shape() != shape.as_slice() {
-            let _ = std::fs::remove_file(&path);
             return Err(argument_error(format!(
                 "frames[{i}] has shape {:?}, frames[0] {shape:?}: every frame must be one size",
                 frame.shape()
@@ -140,12 +140,8 @@ pub fn write_gif(
                 "frames[{i}] must be C-contiguous (pass numpy.ascontiguousarray(...))"
             ))
         });
-        let added = rgb.and_then(|rgb| guarded(|| gif.add_frame(rgb).or_raise()));
-        if let Err(e) = added {
-            let _ = std::fs::remove_file(&path);
-            return Err(e);
-        }
+        rgb.and_then(|rgb| guarded(|| gif.add_frame(rgb).or_raise()))?;
     }
-    guarded(|| gif.finish().or_raise())?;
+    guarded(|| gif.save().or_raise())?;
     Ok(path)
 }

@@ -3,11 +3,12 @@
 use rlnn_core::agent::Agent;
 use rlnn_core::experiment::{TrajectoryKind, load_run, load_run_model};
 use rlnn_core::render::{
-    AnimationOptions, animate_policy, animate_trajectory, open_animation, renderer_for,
+    AnimationOptions, AnimationWriter, animate_policy, animate_trajectory, open_animation,
+    renderer_for,
 };
 use rlnn_core::world::Map;
 
-use super::{CommandResult, outln};
+use super::{CommandResult, Failure, outln};
 use crate::cli::RenderArgs;
 
 pub fn render(args: RenderArgs) -> CommandResult {
@@ -19,6 +20,7 @@ pub fn render(args: RenderArgs) -> CommandResult {
         width: args.width,
         ..AnimationOptions::default()
     };
+    options.validate().map_err(e)?;
     let (config, learner) = load_run_model(&args.model).map_err(e)?;
     let map = Map::resolve(args.map.as_deref().unwrap_or(&config.map)).map_err(e)?;
     // The frame size, before a file is created or ffmpeg started.
@@ -59,24 +61,33 @@ pub fn render(args: RenderArgs) -> CommandResult {
     } else {
         None
     };
-    let mut out =
+    let out =
         open_animation(&args.out, renderer.width(), renderer.height(), args.fps).map_err(e)?;
+    crate::progress::install_stop_handler_saying("stopping the render");
+    let mut out = Stoppable(out);
+    // An error or a stop drops the animation unfinished, which removes its temp file: the old
+    // file at `--out` (or none) stays.
     let done = match &points {
-        Some(points) => animate_trajectory(&map, &config.env, points, &options, out.as_mut()),
+        Some(points) => animate_trajectory(&map, &config.env, points, &options, &mut out),
         None => animate_policy(
             &map,
             &config.env,
             |obs| learner.greedy_action(obs),
             &options,
-            out.as_mut(),
+            &mut out,
         ),
     }
-    .and_then(|frames| out.finish().map(|()| frames));
-    let frames = done.map_err(|error| {
-        // No half-written animation left behind.
-        let _ = std::fs::remove_file(&args.out);
-        error.to_string()
-    })?;
+    .and_then(|frames| Box::new(out).finish().map(|()| frames));
+    let frames = match done {
+        Ok(frames) => frames,
+        Err(_) if crate::progress::stop_requested() => {
+            return Err(Failure::Interrupted(format!(
+                "interrupted; {} is left as it was",
+                args.out.display()
+            )));
+        }
+        Err(error) => return Err(error.to_string().into()),
+    };
     outln!(
         "wrote {} ({frames} frames, {} x {})",
         args.out.display(),
@@ -84,6 +95,25 @@ pub fn render(args: RenderArgs) -> CommandResult {
         renderer.height()
     );
     Ok(())
+}
+
+/// An animation that stops at the next frame once Ctrl-C (or SIGTERM) comes.
+struct Stoppable(Box<dyn AnimationWriter>);
+
+impl AnimationWriter for Stoppable {
+    fn add_frame(&mut self, rgb: &[u8]) -> rlnn_core::Result<()> {
+        if crate::progress::stop_requested() {
+            // An animation has no epochs; `render` tells a stop by the flag, not by this.
+            return Err(rlnn_core::Error::Interrupted { epoch: 0 });
+        }
+        self.0.add_frame(rgb)
+    }
+    fn frames(&self) -> usize {
+        self.0.frames()
+    }
+    fn finish(self: Box<Self>) -> rlnn_core::Result<()> {
+        self.0.finish()
+    }
 }
 
 fn epochs(trajectories: &[rlnn_core::experiment::Trajectory]) -> String {

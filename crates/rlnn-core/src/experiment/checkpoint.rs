@@ -16,7 +16,6 @@
 //! since): a version-4 or 5 checkpoint of a map with movers is refused with a message saying so,
 //! and one of a static map reads as before.
 
-use std::io::Write;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -24,6 +23,7 @@ use serde::{Deserialize, Serialize};
 use super::config::{ExperimentConfig, ValidConfig};
 use super::runner::TrainerState;
 use crate::hash::fnv1a_words;
+pub use crate::output::write_atomic;
 use crate::{Error, Result};
 
 const MAGIC: &[u8; 8] = b"RLNNCKPT";
@@ -49,35 +49,6 @@ struct PayloadRef<'a> {
 /// byte loop was a visible share of the run (docs/BENCHMARKS.md).
 pub fn payload_checksum(bytes: &[u8]) -> u64 {
     fnv1a_words(bytes)
-}
-
-/// Write `bytes` to `path` so that a crash at any moment leaves either the old file or the new
-/// one, never a torn one: temp file in the same folder, fsync, rename, fsync the folder.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp"));
-    let result = (|| {
-        let mut file = std::fs::File::create(&tmp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        drop(file);
-        std::fs::rename(&tmp, path)?;
-        if let Ok(d) = std::fs::File::open(dir) {
-            let _ = d.sync_all();
-        }
-        Ok(())
-    })();
-    result.map_err(|e: std::io::Error| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
 }
 
 /// Save the trainer's config and state to `path`, atomically.

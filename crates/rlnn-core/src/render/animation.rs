@@ -37,11 +37,26 @@ impl Default for AnimationOptions {
     }
 }
 
+/// The most frames an animation holds: 100,000, almost two hours at the 15 frames a second of
+/// `rlnn render`, where the paper's `trained.gif` has 150. Each frame costs a draw and an
+/// encode, so a request of millions would run for hours; it is refused from its own numbers
+/// (`steps / every`) before anything is drawn or a file created.
+pub const MAX_FRAMES: usize = 100_000;
+
 impl AnimationOptions {
-    fn validate(&self) -> Result<()> {
+    /// Check the options before anything is created: at least one step, a frame every 1 or
+    /// more steps, and at most [`MAX_FRAMES`] frames.
+    pub fn validate(&self) -> Result<()> {
         if self.steps == 0 || self.every == 0 {
             return Err(Error::InvalidArgument(format!(
                 "an animation needs at least 1 step and a frame every 1 or more steps, got {} steps, a frame every {}",
+                self.steps, self.every
+            )));
+        }
+        let frames = self.steps.div_ceil(self.every);
+        if frames > MAX_FRAMES {
+            return Err(Error::InvalidArgument(format!(
+                "frames: {} steps with a frame every {} make {frames} frames, over the cap of {MAX_FRAMES}; draw fewer steps or raise every",
                 self.steps, self.every
             )));
         }

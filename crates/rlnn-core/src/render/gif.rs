@@ -7,11 +7,11 @@
 //! that changed.
 
 use std::borrow::Cow;
-use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use super::style;
+use crate::output::PendingFile;
 use crate::{Error, Result};
 
 /// Palette look-ups are by the top 5 bits of each channel: 32768 entries.
@@ -32,27 +32,31 @@ pub struct GifWriter<W: Write> {
     frames: usize,
 }
 
-impl GifWriter<BufWriter<File>> {
-    /// A GIF file at `path` of `width x height` frames shown at `fps` frames per second.
+impl GifWriter<BufWriter<PendingFile>> {
+    /// A GIF at `path` of `width x height` frames shown at `fps` frames per second. Every
+    /// argument is checked before anything is created; the frames go to a temp file beside
+    /// `path`, which [`GifWriter::save`] moves over it, so `path` is never a partial GIF.
     pub fn create(path: &Path, width: u32, height: u32, fps: f64) -> Result<Self> {
-        let file = File::create(path).map_err(|e| Error::io(path, e))?;
+        check_settings(width, height, fps)?;
+        let file = PendingFile::create(path)?;
         GifWriter::new(BufWriter::new(file), path, width, height, fps)
+    }
+
+    /// Write the trailer and move the finished GIF over its target.
+    pub fn save(self) -> Result<()> {
+        let path = self.path.clone();
+        let file = self
+            .finish()?
+            .into_inner()
+            .map_err(|e| Error::io(&path, e.into_error()))?;
+        file.commit()
     }
 }
 
 impl<W: Write> GifWriter<W> {
     /// A GIF written to `writer` (named `path` in errors).
     pub fn new(writer: W, path: &Path, width: u32, height: u32, fps: f64) -> Result<Self> {
-        let (Ok(w), Ok(h)) = (u16::try_from(width), u16::try_from(height)) else {
-            return Err(Error::InvalidArgument(format!(
-                "a GIF is at most 65535 pixels a side, got {width} x {height}"
-            )));
-        };
-        if !(fps.is_finite() && (1.0..=100.0).contains(&fps)) {
-            return Err(Error::InvalidArgument(format!(
-                "frames per second must be 1 to 100 (a GIF counts time in hundredths of a second), got {fps}"
-            )));
-        }
+        let (w, h) = check_settings(width, height, fps)?;
         let palette = palette();
         let flat: Vec<u8> = palette.iter().flatten().copied().collect();
         let mut encoder = gif::Encoder::new(writer, w, h, &flat).map_err(|e| encoding(path, e))?;
@@ -148,6 +152,21 @@ impl<W: Write> GifWriter<W> {
         writer.flush().map_err(|e| Error::io(&path, e))?;
         Ok(writer)
     }
+}
+
+/// The frame size as a GIF holds it, if `width x height` at `fps` is a GIF at all.
+fn check_settings(width: u32, height: u32, fps: f64) -> Result<(u16, u16)> {
+    let (Ok(w), Ok(h)) = (u16::try_from(width), u16::try_from(height)) else {
+        return Err(Error::InvalidArgument(format!(
+            "a GIF is at most 65535 pixels a side, got {width} x {height}"
+        )));
+    };
+    if !(fps.is_finite() && (1.0..=100.0).contains(&fps)) {
+        return Err(Error::InvalidArgument(format!(
+            "frames per second must be 1 to 100 (a GIF counts time in hundredths of a second), got {fps}"
+        )));
+    }
+    Ok((w, h))
 }
 
 fn encoding(path: &Path, e: gif::EncodingError) -> Error {

@@ -13,7 +13,9 @@ mod gif;
 mod style;
 mod video;
 
-pub use animation::{AnimationOptions, animate_policy, animate_trajectory, renderer_for};
+pub use animation::{
+    AnimationOptions, MAX_FRAMES, animate_policy, animate_trajectory, renderer_for,
+};
 pub use frame::{FrameRenderer, MAX_FRAME_SIDE, RobotView};
 pub use gif::GifWriter;
 pub use video::{AnimationWriter, Mp4Writer, open_animation};

@@ -4,12 +4,12 @@
 //! builds Cisco's C++ encoder, rav1e's AV1 is slow to build and to play back), and ffmpeg is
 //! what anyone who watches MP4s already has. Frames reach it as raw RGB on its standard input.
 
-use std::fs::File;
 use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
 
 use super::gif::GifWriter;
+use crate::output::PendingFile;
 use crate::{Error, Result};
 
 /// Somewhere frames go, one at a time, then finished.
@@ -22,7 +22,7 @@ pub trait AnimationWriter {
     fn finish(self: Box<Self>) -> Result<()>;
 }
 
-impl AnimationWriter for GifWriter<BufWriter<File>> {
+impl AnimationWriter for GifWriter<BufWriter<PendingFile>> {
     fn add_frame(&mut self, rgb: &[u8]) -> Result<()> {
         GifWriter::add_frame(self, rgb)
     }
@@ -30,12 +30,14 @@ impl AnimationWriter for GifWriter<BufWriter<File>> {
         GifWriter::frames(self)
     }
     fn finish(self: Box<Self>) -> Result<()> {
-        GifWriter::finish(*self).map(drop)
+        GifWriter::save(*self)
     }
 }
 
 /// An animation file at `path` chosen by its extension: `.gif` ([`GifWriter`]) or `.mp4`
-/// ([`Mp4Writer`]).
+/// ([`Mp4Writer`]). Every argument is checked before anything is created, and the frames go to
+/// a temp file beside `path` that [`AnimationWriter::finish`] moves over it: an error or a stop
+/// before then leaves `path` as it was.
 pub fn open_animation(
     path: &Path,
     width: u32,
@@ -56,11 +58,13 @@ pub fn open_animation(
     }
 }
 
-/// Writes RGB frames as an H.264 MP4 through an `ffmpeg` on `PATH`.
+/// Writes RGB frames as an H.264 MP4 through an `ffmpeg` on `PATH`, into a temp file beside
+/// the target that [`AnimationWriter::finish`] moves over it once ffmpeg has succeeded.
 pub struct Mp4Writer {
     child: Child,
     stdin: Option<ChildStdin>,
     path: PathBuf,
+    file: Option<PendingFile>,
     frame_bytes: usize,
     frames: usize,
 }
@@ -73,6 +77,9 @@ impl Mp4Writer {
                 "frames per second must be above 0 and at most 1000, got {fps}"
             )));
         }
+        let mut file = PendingFile::create(path)?;
+        // ffmpeg opens the temp file by its name, and syncing it reopens it.
+        file.release();
         let mut child = Command::new("ffmpeg")
             .args(["-hide_banner", "-loglevel", "error", "-y"])
             .args(["-f", "rawvideo", "-pix_fmt", "rgb24"])
@@ -80,8 +87,9 @@ impl Mp4Writer {
             .args(["-framerate", &fps.to_string(), "-i", "-"])
             // yuv420p, which every player reads, needs even sides.
             .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p"])
-            .args(["-movflags", "+faststart"])
-            .arg(path)
+            // The temp file's name has no `.mp4` to choose the container by.
+            .args(["-movflags", "+faststart", "-f", "mp4"])
+            .arg(file.temp_path())
             .stdin(Stdio::piped())
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
@@ -98,6 +106,7 @@ impl Mp4Writer {
             child,
             stdin,
             path: path.to_path_buf(),
+            file: Some(file),
             frame_bytes: width as usize * height as usize * 3,
             frames: 0,
         })
@@ -154,6 +163,26 @@ impl AnimationWriter for Mp4Writer {
         if !status.success() {
             return Err(self.failed());
         }
-        Ok(())
+        let file = self.file.take().expect("taken only here");
+        if file.is_empty()? {
+            return Err(Error::bad_file(
+                &self.path,
+                "ffmpeg exited successfully but wrote nothing; the file is left as it was",
+            ));
+        }
+        file.commit()
+    }
+}
+
+impl Drop for Mp4Writer {
+    /// A writer dropped unfinished (an error, a stop) ends its ffmpeg before the temp file
+    /// goes, so that ffmpeg writes no file after it.
+    fn drop(&mut self) {
+        self.stdin = None;
+        if self.file.is_some() {
+            let _ = self.child.kill();
+        }
+        let _ = self.child.wait();
+        self.file = None;
     }
 }
