@@ -11,5 +11,6 @@ mod fuzz_args;
 mod kill_resume;
 mod learner_keys;
 mod output_folder;
+mod outputs;
 mod render;
 mod sweep;

@@ -246,7 +246,7 @@ fn render_pipes_raw_rgb_frames_to_ffmpeg_for_an_mp4() {
     let script = write_in(
         &bin,
         "ffmpeg",
-        "#!/bin/sh\nfor a in \"$@\"; do last=\"$a\"; done\necho \"$@\" > \"$last.args\"\ncat > \"$last\"\n",
+        "#!/bin/sh\nfor a in \"$@\"; do last=\"$a\"; done\necho \"$@\" > \"$(dirname \"$0\")/args\"\ncat > \"$last\"\n",
     );
     std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
     let mp4 = run.join("drive.mp4");
@@ -267,11 +267,23 @@ fn render_pipes_raw_rgb_frames_to_ffmpeg_for_an_mp4() {
         .unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(std::fs::metadata(&mp4).unwrap().len(), 5 * 100 * 100 * 3);
-    let args = std::fs::read_to_string(run.join("drive.mp4.args")).unwrap();
+    let args = std::fs::read_to_string(bin.join("args")).unwrap();
     assert!(
         args.contains("-f rawvideo -pix_fmt rgb24 -video_size 100x100 -framerate 15"),
         "{args}"
     );
+    // ffmpeg writes a temp file beside the target, in MP4 whatever its name, and nothing else
+    // is left beside the target.
+    assert!(
+        args.contains("-f mp4 ") && args.contains("/.drive.mp4.tmp-"),
+        "{args}"
+    );
+    let left: Vec<_> = std::fs::read_dir(&run)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
 }
 
 #[cfg(unix)]

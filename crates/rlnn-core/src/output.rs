@@ -167,7 +167,9 @@ impl Write for PendingFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         match self.file.as_mut() {
             Some(file) => file.write(buf),
-            None => Err(std::io::Error::other("the temp file was handed to a writer")),
+            None => Err(std::io::Error::other(
+                "the temp file was handed to a writer",
+            )),
         }
     }
 

@@ -7,9 +7,7 @@ use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, greedy};
 use rlnn_core::env::Action;
-use rlnn_core::experiment::{
-    Learner, load_learner, model_bytes, network_onnx_bytes, onnx_bytes,
-};
+use rlnn_core::experiment::{Learner, load_learner, model_bytes, network_onnx_bytes, onnx_bytes};
 use rlnn_core::nn::{Mlp, MlpShape};
 use rlnn_core::output::write_output;
 use rlnn_core::{Error, Real};

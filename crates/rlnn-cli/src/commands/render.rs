@@ -61,9 +61,10 @@ pub fn render(args: RenderArgs) -> CommandResult {
     } else {
         None
     };
+    // Before the temp file exists, so that no Ctrl-C finds it without a handler to remove it.
+    crate::progress::install_stop_handler_saying("stopping the render");
     let out =
         open_animation(&args.out, renderer.width(), renderer.height(), args.fps).map_err(e)?;
-    crate::progress::install_stop_handler_saying("stopping the render");
     let mut out = Stoppable(out);
     // An error or a stop drops the animation unfinished, which removes its temp file: the old
     // file at `--out` (or none) stays.
