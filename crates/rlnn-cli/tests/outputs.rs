@@ -232,6 +232,10 @@ fn a_render_whose_write_fails_midway_leaves_the_old_gif_and_no_temp_file() {
 /// Start `rlnn render` of a long animation onto `gif` and wait until its temp file holds
 /// frames.
 #[cfg(unix)]
+#[allow(
+    clippy::zombie_processes,
+    reason = "the caller waits for the child it is handed"
+)]
 fn long_render(run: &Path, gif: &Path) -> std::process::Child {
     let child = rlnn_command()
         .args([
@@ -258,10 +262,10 @@ fn long_render(run: &Path, gif: &Path) -> std::process::Child {
         {
             return child;
         }
-        assert!(
-            started.elapsed() < Duration::from_secs(60),
-            "no frames written"
-        );
+        if started.elapsed() > Duration::from_secs(60) {
+            let _ = wait_for(child, Duration::ZERO);
+            panic!("no frames written to a temp file beside {}", gif.display());
+        }
         std::thread::sleep(Duration::from_millis(5));
     }
 }
