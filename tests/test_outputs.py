@@ -44,9 +44,9 @@ def test_an_onnx_target_that_is_a_fifo_or_folder_is_refused(run_dir: Path, tmp_p
     folder = tmp_path / "folder.onnx"
     folder.mkdir()
     for target in (fifo, folder):
-        with pytest.raises(rlnn.ArgumentError, match="not a regular file"):
+        with pytest.raises(rlnn.FileError, match="not a regular file"):
             net.to_onnx(target)
-        with pytest.raises(rlnn.ArgumentError, match="not a regular file"):
+        with pytest.raises(rlnn.FileError, match="not a regular file"):
             net.save(target)
     assert fifo.is_fifo() and folder.is_dir()
     assert temp_files(tmp_path) == []

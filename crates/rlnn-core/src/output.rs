@@ -199,9 +199,13 @@ fn refusal(path: &Path, message: &str) -> Error {
 fn check_regular(path: &Path) -> Result<()> {
     match std::fs::metadata(path) {
         Ok(meta) if meta.is_file() => Ok(()),
-        Ok(_) => Err(refusal(
+        // An I/O error, as the same refusal of an input is (`input::read_text`).
+        Ok(_) => Err(Error::io(
             path,
-            "not a regular file (a folder, device or pipe); an output replaces only a regular file",
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "not a regular file (a folder, device or pipe); an output replaces only a regular file",
+            ),
         )),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
         Err(e) => Err(Error::io(path, e)),
