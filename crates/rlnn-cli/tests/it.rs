@@ -11,6 +11,7 @@ mod fuzz_args;
 mod kill_resume;
 mod learner_keys;
 mod output_folder;
+mod outputs;
 mod render;
 mod run_pins;
 mod sweep;
