@@ -12,4 +12,5 @@ mod kill_resume;
 mod learner_keys;
 mod output_folder;
 mod render;
+mod size_caps;
 mod sweep;

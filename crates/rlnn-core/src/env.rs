@@ -147,6 +147,17 @@ impl EnvConfig {
             format!("{prefix}.robots"),
             || "must be at least 1, got 0",
         )?;
+        refuse_if(
+            self.robots > crate::swarm::MAX_ROBOTS,
+            format!("{prefix}.robots"),
+            || {
+                format!(
+                    "is {}, more than {}, the most robots a world holds",
+                    self.robots,
+                    crate::swarm::MAX_ROBOTS
+                )
+            },
+        )?;
         self.robot.validate(&format!("{prefix}.robot"))?;
         self.sensors.validate(&format!("{prefix}.sensors"))?;
         for (key, v) in self.reward.entries() {

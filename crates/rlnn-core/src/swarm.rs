@@ -40,6 +40,11 @@ pub struct SwarmState {
     pub movers: Option<MoversState>,
 }
 
+/// The most robots one world holds. Swarm studies simulate tens to hundreds of robots; every
+/// robot casts its sensors each step and, with independent learners, has its own network and
+/// replay buffer, so a thousand is past real use while a world of them still fits in memory.
+pub const MAX_ROBOTS: usize = 1_000;
+
 /// N robots in one world.
 pub struct Swarm {
     world: World,
@@ -69,6 +74,9 @@ impl Swarm {
         let starts = map.robot_starts();
         refuse_if(robots == 0, "robots", || {
             "must be at least 1, got 0".to_string()
+        })?;
+        refuse_if(robots > MAX_ROBOTS, "robots", || {
+            format!("is {robots}, more than {MAX_ROBOTS}, the most robots a world holds")
         })?;
         refuse_if(robots > starts.len(), "robots", || {
             format!(

@@ -31,6 +31,7 @@ mod replay;
 mod rewards;
 mod robust_rlnn;
 mod sensing;
+mod size_caps;
 mod swarm;
 mod swarm_training;
 mod sweep;

@@ -9,13 +9,10 @@ use crate::cli::CompareArgs;
 use crate::progress::ParallelProgress;
 
 pub fn compare(args: CompareArgs) -> CommandResult {
-    if args.seeds == 0 {
-        return Err("--seeds must be at least 1".into());
-    }
+    let seeds = experiment::compare_seeds("--seeds", args.seeds).map_err(|e| e.to_string())?;
     super::print_notices(&[], args.lanes.is_some());
     let (config, _) =
         super::train::resolve_config(&args.run, None, None).map_err(|e| e.to_string())?;
-    let seeds: Vec<u64> = (0..args.seeds).collect();
     let trials =
         experiment::compare_trials(&config, &Algo::ALL, &seeds).map_err(|e| e.to_string())?;
     let progress = ParallelProgress::new(&trials, config.epochs, args.run.quiet);

@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use super::config::{Algo, ExperimentConfig};
 use super::metrics::EpochMetrics;
 use super::sweep::{
-    SweepObserver, SweepOptions, SweepReport, Trial, finished_status, read_metrics, run_trials,
+    MAX_SEEDS, SweepObserver, SweepOptions, SweepReport, Trial, finished_status, read_metrics,
+    run_trials,
 };
 use crate::{Error, Result};
 
@@ -17,6 +18,20 @@ pub const COMPARE_TABLE: &str = "compare.csv";
 /// The folder name of one run of a comparison.
 pub fn run_name(algo: Algo, seed: u64) -> String {
     format!("{}-seed{}", algo.name(), seed)
+}
+
+/// Seeds `0..count` of a comparison, refused past [`MAX_SEEDS`] before the list is built; `key`
+/// names the count for the message (`--seeds`, `seeds`).
+pub fn compare_seeds(key: &str, count: u64) -> Result<Vec<u64>> {
+    if count == 0 {
+        return Err(Error::InvalidArgument(format!("{key} must be at least 1")));
+    }
+    if count > MAX_SEEDS {
+        return Err(Error::InvalidArgument(format!(
+            "{key} is {count}, more than {MAX_SEEDS}, the most seeds a comparison runs"
+        )));
+    }
+    Ok((0..count).collect())
 }
 
 /// The runs of a comparison as trials: every (algo, seed) of `algos` x `seeds` (seeds fastest)
@@ -33,6 +48,12 @@ pub fn compare_trials(
                 "a comparison needs at least one of {what}"
             )));
         }
+    }
+    if seeds.len() as u64 > MAX_SEEDS {
+        return Err(Error::InvalidArgument(format!(
+            "seeds lists {} seeds, more than {MAX_SEEDS}, the most a comparison runs",
+            seeds.len()
+        )));
     }
     if let Some(s) = seeds
         .iter()

@@ -7,6 +7,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use super::coverage::CoverageGrid;
 use super::epoch_map::random_map_of_epoch;
 use crate::agent::{RlnnConfig, TabularConfig, TemperatureSchedule};
 use crate::env::EnvConfig;
@@ -344,7 +345,22 @@ impl ExperimentConfig {
                 self.env.robots
             )
         })?;
+        CoverageGrid::check_robots(
+            map.arena.width,
+            map.arena.height,
+            self.coverage_cell_metres(),
+            self.env.robots,
+        )?;
         Ok(map)
+    }
+
+    /// The coverage grid's cell size: `coverage_cell`, or half the robot's diameter at 0.
+    pub fn coverage_cell_metres(&self) -> f32 {
+        if self.coverage_cell > 0.0 {
+            self.coverage_cell
+        } else {
+            CoverageGrid::default_cell(self.env.robot.diameter)
+        }
     }
 }
 

@@ -22,6 +22,11 @@ impl CoverageGrid {
     /// 0.25 m cells has 1,024.
     pub const MAX_CELLS: usize = 1 << 24;
 
+    /// The most cells of all robots' grids together (cells times robots): with several robots
+    /// each keeps its own grid of the epoch. 2^26 cells, two bytes each, is 128 MB; it holds
+    /// 8 robots at the full [`CoverageGrid::MAX_CELLS`] or 100 in a 200 m arena at 0.25 m cells.
+    pub const MAX_CELLS_ALL_ROBOTS: usize = 1 << 26;
+
     /// The default cell size: half the robot's diameter (paper robot: 0.25 m).
     pub fn default_cell(robot_diameter: Real) -> Real {
         robot_diameter * 0.5
@@ -31,8 +36,7 @@ impl CoverageGrid {
     /// robot's body, centred in it, overlaps no wall and no static obstacle (movers come and go). A grid of more than
     /// [`CoverageGrid::MAX_CELLS`] cells (a tiny `coverage_cell` or a huge arena) is an error.
     pub fn new(world: &World, width: Real, height: Real, cell: Real) -> Result<CoverageGrid> {
-        let cols = (width / cell).ceil().max(1.0);
-        let rows = (height / cell).ceil().max(1.0);
+        let (cols, rows) = Self::shape(width, height, cell);
         refuse_if(
             !(cell > 0.0 && cols * rows <= Self::MAX_CELLS as Real),
             "coverage_cell",
@@ -63,6 +67,35 @@ impl CoverageGrid {
             visited: vec![false; cols * rows],
             visited_count: 0,
         })
+    }
+
+    /// Columns and rows of a `width` x `height` m arena in cells of `cell` m, as floats so that
+    /// a size too large to allocate is still a number to compare.
+    fn shape(width: Real, height: Real, cell: Real) -> (Real, Real) {
+        (
+            (width / cell).ceil().max(1.0),
+            (height / cell).ceil().max(1.0),
+        )
+    }
+
+    /// Refuse `robots` grids of a `width` x `height` m arena in cells of `cell` m that together
+    /// exceed [`CoverageGrid::MAX_CELLS_ALL_ROBOTS`], from the numbers alone, before any world
+    /// or grid is built. One robot keeps only the run's grid, which [`CoverageGrid::new`] caps.
+    pub fn check_robots(width: Real, height: Real, cell: Real, robots: usize) -> Result<()> {
+        let (cols, rows) = Self::shape(width, height, cell);
+        let total = f64::from(cols) * f64::from(rows) * robots as f64;
+        refuse_if(
+            robots > 1 && (total > Self::MAX_CELLS_ALL_ROBOTS as f64 || total.is_nan()),
+            "env.robots",
+            || {
+                format!(
+                    "{robots} robots each keep a coverage grid of {cols} x {rows} cells (a {width} \
+                     x {height} m arena in cells of {cell} m), {total} cells in all, more than {}; \
+                     use fewer robots or a larger coverage_cell",
+                    Self::MAX_CELLS_ALL_ROBOTS
+                )
+            },
+        )
     }
 
     /// Mark the cell under `pose` visited.

@@ -25,8 +25,8 @@ pub use crate::seeding::{
 };
 pub use checkpoint::{load_checkpoint, payload_checksum, save_checkpoint, write_atomic};
 pub use compare::{
-    COMPARE_TABLE, compare, compare_summary, compare_table, compare_trials, run_name,
-    write_compare_table,
+    COMPARE_TABLE, compare, compare_seeds, compare_summary, compare_table, compare_trials,
+    run_name, write_compare_table,
 };
 pub use config::{
     Algo, ExperimentConfig, Learners, OPTIONAL_KEYS, TrajectoryConfig, ValidConfig, key_doc,
@@ -49,10 +49,11 @@ pub use run::{
 };
 pub use runner::{EpochReport, Observer, RobotsState, Silent, Trainer, TrainerState};
 pub use sweep::{
-    Axis, BackendOption, LANES_KEY, LANES_REMOVED, MAX_TRIALS, OptionKind, SWEEP_COLUMNS,
-    SWEEP_OPTIONS, SilentSweep, SweepObserver, SweepOptions, SweepReport, SweepSpec, TABLE_METRICS,
-    TUNE_METRICS, Trial, TrialRun, TrialStatus, finished_status, mark_trial, run_sweep, run_trial,
-    run_trials, spec_keys, sweep_files, sweep_table, trial_events_dir, write_sweep_table,
+    Axis, BackendOption, LANES_KEY, LANES_REMOVED, MAX_SEEDS, MAX_TRIALS, OptionKind,
+    SWEEP_COLUMNS, SWEEP_OPTIONS, SilentSweep, SweepObserver, SweepOptions, SweepReport, SweepSpec,
+    TABLE_METRICS, TUNE_METRICS, Trial, TrialRun, TrialStatus, finished_status, mark_trial,
+    run_sweep, run_trial, run_trials, spec_keys, sweep_files, sweep_table, trial_events_dir,
+    write_sweep_table,
 };
 pub use tensorboard::{EventWriter, TensorBoard};
 pub use trajectory::{Trajectory, TrajectoryKind, TrajectoryPoint, trajectories_csv};

@@ -115,6 +115,17 @@ fn learner_of<'a>(shared: &'a mut Learner, others: &'a mut [Learner], k: usize) 
     }
 }
 
+/// The coverage grids of `config`'s robots on `map`, refused past their cap before the world
+/// is built (the map may not have come through [`ExperimentConfig::load_map`]).
+fn check_coverage_size(config: &ValidConfig, map: &Map) -> Result<()> {
+    CoverageGrid::check_robots(
+        map.arena.width,
+        map.arena.height,
+        config.coverage_cell_metres(),
+        config.env.robots,
+    )
+}
+
 /// The run's world, with what stepping it needs.
 struct Robots {
     swarm: Swarm,
@@ -156,6 +167,7 @@ impl Trainer {
     /// A fresh run of `config` on `map`.
     pub fn new(config: &ValidConfig, map: &Map) -> Result<Trainer> {
         let n = config.env.robots;
+        check_coverage_size(config, map)?;
         let mut swarm = Swarm::with_valid_config(map, &config.env, n)?;
         swarm.reset(Some(stream_seed(config.seed, ENV_STREAM)));
         let learner = Learner::new(config, stream_seed(config.seed, AGENT_STREAM))?;
@@ -193,6 +205,7 @@ impl Trainer {
 
     /// A run continuing from `state` (a checkpoint's).
     pub fn from_state(config: &ValidConfig, map: &Map, state: TrainerState) -> Result<Trainer> {
+        check_coverage_size(config, map)?;
         refuse_if(state.learner.algo() != config.algo, "algo", || {
             format!(
                 "the checkpoint holds a {} learner, the config asks for {}",
@@ -238,11 +251,7 @@ impl Trainer {
         swarm: Swarm,
         state: TrainerState,
     ) -> Result<Trainer> {
-        let cell = if config.coverage_cell > 0.0 {
-            config.coverage_cell
-        } else {
-            CoverageGrid::default_cell(config.env.robot.diameter)
-        };
+        let cell = config.coverage_cell_metres();
         let coverage = CoverageGrid::new(swarm.world(), map.arena.width, map.arena.height, cell)?;
         Ok(Trainer {
             config: config.clone(),

@@ -29,7 +29,7 @@ pub use local::{
     SilentSweep, SweepObserver, SweepOptions, SweepReport, run_sweep, run_trials, trial_events_dir,
 };
 pub use options::{BackendOption, OptionKind, SWEEP_OPTIONS};
-pub use spec::{LANES_KEY, LANES_REMOVED, MAX_TRIALS, SweepSpec, spec_keys};
+pub use spec::{LANES_KEY, LANES_REMOVED, MAX_SEEDS, MAX_TRIALS, SweepSpec, spec_keys};
 pub(super) use table::read_metrics;
 pub use table::{SWEEP_COLUMNS, TABLE_METRICS, sweep_table, write_sweep_table};
 pub use trial::{TUNE_METRICS, TrialRun, TrialStatus, finished_status, mark_trial, run_trial};

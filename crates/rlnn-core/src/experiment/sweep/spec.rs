@@ -16,6 +16,11 @@ use crate::{Error, Result};
 /// More trials than this is almost surely a typo in a spec (a grid with one axis too many).
 pub const MAX_TRIALS: usize = 100_000;
 
+/// The most seeds a sweep's `seeds` count or a comparison may ask for: each seed is a whole
+/// training run, and reports over seeds use tens (Agarwal et al. 2021 ask for 10 or more), so
+/// 10,000 is far past real use while its list stays a few kilobytes.
+pub const MAX_SEEDS: u64 = 10_000;
+
 /// The spec key, and the option of the front ends, that lane groups once took.
 pub const LANES_KEY: &str = "lanes";
 
@@ -205,15 +210,24 @@ impl SweepSpec {
     /// `seeds`: a count `k` (seeds `0..k`) or a list of seeds; the base config's seed without.
     fn read_seeds(&mut self, value: Option<&Value>) -> Result<()> {
         self.seeds = match value {
-            Some(Value::Number(n)) => match n.as_u64() {
-                Some(k) if k >= 1 => (0..k).collect(),
-                _ => {
-                    return Err(self.err(
+            Some(Value::Number(n)) => {
+                match n.as_u64() {
+                    // Checked before the list is built: a count of 2^64 - 1 is a capacity overflow.
+                    Some(k) if k > MAX_SEEDS => {
+                        return Err(self.err(
                         "seeds",
-                        format!("must be a count >= 1 or a list of seeds, got {n}"),
+                        format!("a count of {k} is more than {MAX_SEEDS}, the most seeds a sweep runs"),
                     ));
+                    }
+                    Some(k) if k >= 1 => (0..k).collect(),
+                    _ => {
+                        return Err(self.err(
+                            "seeds",
+                            format!("must be a count >= 1 or a list of seeds, got {n}"),
+                        ));
+                    }
                 }
-            },
+            }
             seeds => self.lists().parse(
                 seeds,
                 "seeds",
@@ -272,34 +286,42 @@ impl SweepSpec {
         }
     }
 
-    /// At most [`MAX_TRIALS`] trials.
+    /// At most [`MAX_TRIALS`] trials, counted before anything is expanded.
     fn check_trial_count(&self) -> Result<()> {
-        let count = self.trial_count();
-        if count > MAX_TRIALS {
-            return Err(self.err(
+        match self.checked_trial_count() {
+            Some(count) if count <= MAX_TRIALS => Ok(()),
+            count => Err(self.err(
                 "params",
                 format!(
-                    "the spec expands to {count} trials, more than {MAX_TRIALS}; shorten a list"
+                    "the spec expands to {} trials, more than {MAX_TRIALS}; shorten a list",
+                    count.map_or_else(|| "more than 2^64".to_string(), |c| c.to_string())
                 ),
-            ));
+            )),
         }
-        Ok(())
     }
 
-    /// Number of trials the spec expands to.
-    pub fn trial_count(&self) -> usize {
-        let grid: usize = self
+    /// The grid's points times the samples, seeds, maps and learners, or `None` if the product
+    /// overflows.
+    fn checked_trial_count(&self) -> Option<usize> {
+        let mut factors = self
             .params
             .values()
             .map(|a| match a {
                 Axis::Grid(v) => v.len(),
                 _ => 1,
             })
-            .fold(1usize, |a, b| a.saturating_mul(b));
-        grid.saturating_mul(self.samples)
-            .saturating_mul(self.seeds.len())
-            .saturating_mul(self.maps.len())
-            .saturating_mul(self.algos.len())
+            .chain([
+                self.samples,
+                self.seeds.len(),
+                self.maps.len(),
+                self.algos.len(),
+            ]);
+        factors.try_fold(1usize, |count, f| count.checked_mul(f))
+    }
+
+    /// Number of trials the spec expands to ([`usize::MAX`] if that overflows).
+    pub fn trial_count(&self) -> usize {
+        self.checked_trial_count().unwrap_or(usize::MAX)
     }
 }
 
