@@ -96,3 +96,55 @@ def test_bad_robot_counts_and_starts_are_refused_in_one_line(tmp_path) -> None: 
         swarm.step(np.array([0]))
     with pytest.raises(ValueError):
         swarm.step(np.array([0, 7]))
+
+
+def _stepped_env() -> MultiRobotEnv:
+    env = MultiRobotEnv(robots=3, seed=0)
+    env.reset(seed=0)
+    return env
+
+
+@pytest.mark.parametrize(
+    "action",
+    [1.7, "1", True, np.bool_(True), np.float64(1.0), float("nan"), float("inf"), None, np.array([1])],
+    ids=["float", "str", "bool", "np.bool", "np.float64", "nan", "inf", "None", "1-d array"],
+)
+def test_a_non_integer_action_is_a_type_error_naming_the_agent_and_steps_nothing(action: object) -> None:
+    # They used to go through np.array(..., int64): 1.7, "1" and True ran as action 1, and NaN
+    # or inf raised numpy's own errors naming no agent.
+    env = _stepped_env()
+    with pytest.raises(TypeError, match="robot_1's action must be an int"):
+        env.step({"robot_0": 0, "robot_1": action, "robot_2": 0})
+    assert env.core.steps == 0
+
+
+@pytest.mark.parametrize("action", [5, -1, 2**70, np.uint64(2**63)], ids=["5", "-1", "2**70", "np.uint64 2**63"])
+def test_an_out_of_range_action_is_an_argument_error_naming_the_agent(action: object) -> None:
+    env = _stepped_env()
+    with pytest.raises(rlnn.ArgumentError, match="robot_2's action .* is out of range") as e:
+        env.step({"robot_0": 0, "robot_1": 0, "robot_2": action})
+    assert isinstance(e.value, ValueError) and "\n" not in str(e.value)
+    assert env.core.steps == 0
+
+
+def test_numpy_integer_and_0d_actions_step_as_their_int() -> None:
+    expected = _stepped_env().step({"robot_0": 2, "robot_1": 3, "robot_2": 4})
+    got = _stepped_env().step({"robot_0": np.int8(2), "robot_1": np.uint16(3), "robot_2": np.array(4)})
+    for a in ("robot_0", "robot_1", "robot_2"):
+        assert np.array_equal(got[0][a], expected[0][a]) and got[1][a] == expected[1][a]
+
+
+@pytest.mark.parametrize("name", ["robot_3", "robot_00", 0, "Robot_0"])
+def test_an_unknown_agent_name_is_an_argument_error_naming_it(name: object) -> None:
+    # Unknown names used to be ignored, so a typo'd agent silently kept no action of its own.
+    env = _stepped_env()
+    with pytest.raises(rlnn.ArgumentError, match="names no agent") as e:
+        env.step({"robot_0": 0, "robot_1": 0, "robot_2": 0, name: 1})
+    assert repr(name) in str(e.value)
+    assert env.core.steps == 0
+
+
+def test_actions_that_are_not_a_dict_are_an_argument_error() -> None:
+    env = _stepped_env()
+    with pytest.raises(rlnn.ArgumentError, match="actions must be a dict"):
+        env.step([0, 0, 0])  # type: ignore[arg-type]

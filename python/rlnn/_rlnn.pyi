@@ -32,6 +32,8 @@ __all__ = [
     "generate_map",
     "evaluate",
     "compare",
+    "compare_seeds",
+    "check_action",
     "train",
     "resume",
     "resolve_config",
@@ -48,6 +50,7 @@ __all__ = [
     "TABLE_METRICS",
     "TUNE_METRICS",
     "LANES_REMOVED",
+    "MAX_SEEDS",
     "_panic_for_test",
     "_panic_detached_for_test",
 ]
@@ -297,6 +300,8 @@ def generate_map(
     max_size: float = 0.6,
 ) -> Map: ...
 def evaluate(run_dir: _Path, *, map: _MapLike | None = None, steps: int = 1000, seed: int = 0) -> dict[str, Any]: ...
+def compare_seeds(count: int | np.integer[Any]) -> list[int]: ...
+def check_action(action: object, what: str) -> int: ...
 def compare(
     config: Mapping[str, Any],
     out: _Path,
@@ -359,6 +364,7 @@ SWEEP_COLUMNS: list[str]
 TABLE_METRICS: list[str]
 TUNE_METRICS: list[str]
 LANES_REMOVED: str
+MAX_SEEDS: int
 
 def _panic_for_test(message: str) -> None: ...
 def _panic_detached_for_test(message: str) -> None: ...

@@ -27,6 +27,7 @@ every run trains alone.
 from __future__ import annotations
 
 import csv
+import itertools
 import os
 import sys
 import warnings
@@ -258,8 +259,9 @@ def _seed_list(seeds: int | Iterable[int]) -> list[int]:
     if isinstance(seeds, int):
         if isinstance(seeds, bool) or seeds < 1:
             raise _rlnn.ArgumentError(f"seeds must be a count >= 1 or seeds >= 0, got {seeds!r}")
-        return list(range(seeds))
-    listed = list(seeds)
+        return _rlnn.compare_seeds(seeds)
+    # One past the cap is enough for the core to refuse the list; an endless iterable ends here.
+    listed = list(itertools.islice(seeds, _rlnn.MAX_SEEDS + 1))
     for s in listed:
         if not isinstance(s, int) or isinstance(s, bool) or s < 0:
             raise _rlnn.ArgumentError(f"seeds must hold ints >= 0, got {s!r}")

@@ -144,28 +144,37 @@ pub fn integer<T: TryFrom<i128>>(
 /// One action from a Python int (or numpy integer), range-checked: a bool or a float is a
 /// `TypeError` (`step(1.7)` is a bug, not action 1), an int outside 0..=4 `rlnn.ArgumentError`.
 pub fn action(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    named_action(obj, "action")
+}
+
+/// [`action`], its messages naming the action `what` (`"robot_3's action"`).
+pub fn named_action(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
     // The common case first and cheaply: this runs once per `Env.step`.
     if !obj.is_instance_of::<PyBool>()
         && let Ok(v) = obj.extract::<i64>()
     {
-        return action_index(v);
+        return named_action_index(v, what);
     }
-    let v: i64 = integer(obj, "action", |v| out_of_range_action(&v))?;
-    action_index(v)
+    let v: i64 = integer(obj, what, |v| out_of_range_action(what, &v))?;
+    named_action_index(v, what)
 }
 
-fn out_of_range_action(value: &str) -> PyErr {
+fn out_of_range_action(what: &str, value: &str) -> PyErr {
     argument_error(format!(
-        "action {value} is out of range: actions are 0..=4 (FORWARD, RIGHT FORWARD, LEFT FORWARD, RIGHT ROTATION, LEFT ROTATION)"
+        "{what} {value} is out of range: actions are 0..=4 (FORWARD, RIGHT FORWARD, LEFT FORWARD, RIGHT ROTATION, LEFT ROTATION)"
     ))
 }
 
 /// One action index from a Python int (or numpy integer), range-checked.
 pub fn action_index(value: i64) -> PyResult<usize> {
+    named_action_index(value, "action")
+}
+
+fn named_action_index(value: i64, what: &str) -> PyResult<usize> {
     if (0..Action::COUNT as i64).contains(&value) {
         Ok(value as usize)
     } else {
-        Err(out_of_range_action(&value.to_string()))
+        Err(out_of_range_action(what, &value.to_string()))
     }
 }
 

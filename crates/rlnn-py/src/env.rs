@@ -208,3 +208,11 @@ impl WorldView for PyEnv {
 }
 
 world_view_getters!(PyEnv);
+
+/// The action index `action` stands for, checked as `Env.step` checks it (an int 0..=4, not a
+/// bool, float or string; numpy integers are fine), its messages naming it `what`: what
+/// `MultiRobotEnv.step` checks each agent's action with.
+#[pyfunction]
+pub fn check_action(action: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
+    arrays::named_action(action, what)
+}

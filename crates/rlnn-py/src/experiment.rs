@@ -103,6 +103,19 @@ fn algo_value(name: &str) -> PyResult<Algo> {
         })
 }
 
+/// Seeds `0..count` of a comparison: a count past the core's `MAX_SEEDS` is refused before
+/// the list is built.
+#[pyfunction]
+pub fn compare_seeds(count: &Bound<'_, PyAny>) -> PyResult<Vec<u64>> {
+    let count: u64 = arrays::integer(count, "seeds", |v| {
+        argument_error(format!(
+            "seeds must be a count from 1 to {} (the most seeds a comparison runs), got {v}",
+            rlnn_core::experiment::MAX_SEEDS
+        ))
+    })?;
+    rlnn_core::experiment::compare_seeds("seeds", count).or_raise()
+}
+
 /// Train every (algo, seed) of `algos` x `seeds` from `config` (a resolved config dict, as
 /// `resolve_config` returns) into `out/<algo>-seed<k>/` on the core's sweep engine, `workers`
 /// runs at once (default: one per core), then write `out/compare.csv`. Finished runs are skipped

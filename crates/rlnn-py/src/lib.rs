@@ -80,6 +80,8 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(experiment::generate_map, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::compare, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::compare_seeds, m)?)?;
+    m.add_function(wrap_pyfunction!(env::check_action, m)?)?;
     m.add_function(wrap_pyfunction!(train::train, m)?)?;
     m.add_function(wrap_pyfunction!(train::resume, m)?)?;
     m.add_function(wrap_pyfunction!(train::resolve_config, m)?)?;
@@ -102,6 +104,7 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("TUNE_METRICS", rlnn_core::experiment::TUNE_METRICS.to_vec())?;
     m.add("LANES_REMOVED", rlnn_core::experiment::LANES_REMOVED)?;
+    m.add("MAX_SEEDS", rlnn_core::experiment::MAX_SEEDS)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_detached_for_test, m)?)?;
     Ok(())

@@ -17,6 +17,7 @@ brings nothing rlnn's own code uses.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -102,13 +103,28 @@ class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
     def step(self, actions: dict[str, Any]) -> tuple[
         dict[str, npt.NDArray[np.float32]], dict[str, float], dict[str, bool], dict[str, bool], dict[str, dict[str, Any]]
     ]:
-        """One step of every robot: ``actions`` maps each live agent to its action (0..=4)."""
+        """One step of every robot: ``actions`` maps each live agent to its action (0..=4).
+
+        Each action is checked as :class:`rlnn.Env` checks one: an int in range (a numpy integer
+        is fine), not a bool, float or string (``TypeError``; out of range ``ArgumentError``),
+        the message naming the agent. An agent name that is not a live agent is an
+        ``ArgumentError`` too, not ignored.
+        """
         if not self.agents:
             raise _rlnn.ArgumentError("the episode is over: call reset() before step()")
+        if not isinstance(actions, Mapping):
+            raise _rlnn.ArgumentError(f"actions must be a dict of agent name to action, got {type(actions).__name__}")
+        live = set(self.agents)
+        unknown = [a for a in actions if a not in live]
+        if unknown:
+            raise _rlnn.ArgumentError(
+                f"actions names no agent {', '.join(map(repr, unknown))}; the agents are {self.agents[0]} to {self.agents[-1]}"
+            )
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise _rlnn.ArgumentError(f"actions must hold one action per agent; missing {', '.join(missing)}")
-        obs, rewards, collided, info = self.core.step(np.array([actions[a] for a in self.agents], dtype=np.int64))
+        indices = [_rlnn.check_action(actions[a], f"{a}'s action") for a in self.agents]
+        obs, rewards, collided, info = self.core.step(np.array(indices, dtype=np.int64))
         self._steps += 1
         terminated = info["terminated"]
         end = self._steps >= self.max_steps or bool(terminated.any())
