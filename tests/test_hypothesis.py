@@ -261,3 +261,60 @@ def test_a_refused_call_leaves_the_vec_env_usable(n: int) -> None:
     obs, *_ = vec.step(np.zeros(n, np.int64))
     check_obs(obs, (n, 8))
     assert vec.steps.tolist() == [1] * n
+
+
+# --- huge counts and multi-robot actions (issue 31) -------------------------------------------------
+
+COUNTS = st.one_of(st.integers(1, 12), st.integers(rlnn._rlnn.MAX_SEEDS + 1, 2**64 - 1), JUNK_NUMBERS, SCALARS)
+
+
+@SETTINGS
+@given(seeds=COUNTS, samples=COUNTS)
+def test_sweep_counts_expand_to_their_product_or_are_refused_before_allocating(seeds: Any, samples: Any) -> None:
+    # A huge count used to be expanded before it was checked, aborting the interpreter.
+    spec = {"seeds": seeds, "samples": samples, "params": {"rlnn.gamma": {"uniform": [0.5, 0.9]}}, "base": {"epochs": 1}}
+    trials = make(rlnn.expand_sweep, spec)
+    if trials is not None:
+        # None is a key left out: one seed (the base config's), one draw.
+        assert len(trials) == (1 if seeds is None else int(seeds)) * (1 if samples is None else int(samples))
+
+
+def _action_index(action: Any) -> int | None:
+    """The action ``Env.step`` takes ``action`` for, or None if it must refuse it."""
+    if isinstance(action, np.ndarray):
+        if action.ndim != 0 or action.dtype.kind not in "iu":
+            return None
+        action = action[()]
+    if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)):
+        return None
+    return int(action) if 0 <= int(action) <= 4 else None
+
+
+@SETTINGS
+@given(actions=st.lists(SCALAR_ACTIONS, min_size=3, max_size=3), extra=st.one_of(st.none(), st.text(max_size=8), st.integers()))
+def test_multi_robot_actions_step_as_env_takes_them_or_are_refused_naming_the_agent(actions: list[Any], extra: Any) -> None:
+    pytest.importorskip("pettingzoo")
+    from rlnn.envs import MultiRobotEnv
+
+    env = MultiRobotEnv(robots=3, seed=0)
+    env.reset(seed=0)
+    step = {f"robot_{k}": a for k, a in enumerate(actions)}
+    unknown = extra is not None and extra not in step
+    if unknown:
+        step[extra] = 0
+    expected = [_action_index(a) for a in actions]
+    try:
+        env.step(step)
+    except BaseException as error:  # noqa: BLE001 -- judged by check_refusal
+        check_refusal(error)
+        assert env.core.steps == 0
+        if unknown:
+            assert "names no agent" in str(error) and repr(extra) in str(error)
+        else:
+            bad = next(k for k, i in enumerate(expected) if i is None)
+            assert f"robot_{bad}'s action" in str(error), str(error)
+        event(f"MultiRobotEnv.step: refused with {type(error).__name__}")
+        return
+    assert not unknown and None not in expected, (actions, extra)
+    assert env.core.steps == 1
+    event("MultiRobotEnv.step: accepted")

@@ -438,3 +438,76 @@ fn the_seeds_are_valid() {
     load_model(&path, &config.rlnn, &config.tabular, inputs).unwrap();
     let _ = Path::new(&path);
 }
+
+/// Valid sweep specs and swarm configs whose counts the mutations can make huge (issue 31): a
+/// seeds count, samples, and `env.robots` on a map with starts.
+fn count_seeds() -> &'static [String] {
+    static SEEDS: OnceLock<Vec<String>> = OnceLock::new();
+    SEEDS.get_or_init(|| {
+        vec![
+            "seeds = 3\nalgos = [\"rlnn\", \"tabular\"]\n[base]\nepochs = 1\n".to_string(),
+            "samples = 2\nseeds = 2\n[params]\n\"rlnn.gamma\" = { uniform = [0.5, 0.9] }\n"
+                .to_string(),
+            "map = \"swarm\"\nepochs = 1\n[env]\nrobots = 3\n".to_string(),
+        ]
+    })
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    /// A mutated spec either fails in one line or holds at most the caps' seeds and trials,
+    /// and a small one expands to exactly its count; a mutated swarm config is refused in one
+    /// line or starts a run. Huge counts come from the mutations' values (2^64 - 1, 10^9, ...).
+    #[test]
+    fn mutated_counts_are_refused_in_one_line_or_stay_under_their_caps(
+        which in 0usize..3,
+        edits in prop::collection::vec(mutation(), 1..4),
+    ) {
+        use rlnn_core::experiment::{MAX_SEEDS, MAX_TRIALS, SweepSpec};
+        let seeds = count_seeds();
+        let text = mutate(&seeds[which % seeds.len()], &edits);
+        if which == 2 {
+            assert_loads_or_fails_in_one_line(
+                &text,
+                "fuzz-config.toml",
+                ExperimentConfig::from_toml_str,
+                |config| {
+                    let map = config.load_map().ok()?;
+                    Trainer::new(&config, &map).err()
+                },
+            );
+        } else {
+            assert_loads_or_fails_in_one_line(
+                &text,
+                "fuzz-sweep.toml",
+                |text, source| SweepSpec::from_toml_str(text, source, None),
+                |spec| {
+                    assert!(spec.seeds.len() as u64 <= MAX_SEEDS, "{} seeds", spec.seeds.len());
+                    let count = spec.trial_count();
+                    assert!(count <= MAX_TRIALS, "{count} trials");
+                    if count > 64 {
+                        return None;
+                    }
+                    match spec.expand() {
+                        Ok(trials) => {
+                            assert_eq!(trials.len(), count);
+                            None
+                        }
+                        Err(e) => Some(e),
+                    }
+                },
+            );
+        }
+    }
+}
+
+#[test]
+fn the_count_seeds_are_valid() {
+    use rlnn_core::experiment::SweepSpec;
+    let seeds = count_seeds();
+    for text in &seeds[..2] {
+        SweepSpec::from_toml_str(text, "seed", None).unwrap();
+    }
+    ExperimentConfig::from_toml_str(&seeds[2], "seed").unwrap();
+}
