@@ -309,7 +309,7 @@ def test_multi_robot_actions_step_as_env_takes_them_or_are_refused_naming_the_ag
         check_refusal(error)
         assert env.core.steps == 0
         if unknown:
-            assert "names no agent" in str(error) and repr(extra) in str(error)
+            assert "not an agent" in str(error) and repr(extra) in str(error)
         else:
             bad = next(k for k, i in enumerate(expected) if i is None)
             assert f"robot_{bad}'s action" in str(error), str(error)

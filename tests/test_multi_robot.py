@@ -138,7 +138,7 @@ def test_numpy_integer_and_0d_actions_step_as_their_int() -> None:
 def test_an_unknown_agent_name_is_an_argument_error_naming_it(name: object) -> None:
     # Unknown names used to be ignored, so a typo'd agent silently kept no action of its own.
     env = _stepped_env()
-    with pytest.raises(rlnn.ArgumentError, match="names no agent") as e:
+    with pytest.raises(rlnn.ArgumentError, match="not an agent") as e:
         env.step({"robot_0": 0, "robot_1": 0, "robot_2": 0, name: 1})
     assert repr(name) in str(e.value)
     assert env.core.steps == 0

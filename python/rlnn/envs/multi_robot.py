@@ -118,7 +118,7 @@ class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
         unknown = [a for a in actions if a not in live]
         if unknown:
             raise _rlnn.ArgumentError(
-                f"actions names no agent {', '.join(map(repr, unknown))}; the agents are {self.agents[0]} to {self.agents[-1]}"
+                f"actions holds an action for {', '.join(map(repr, unknown))}, not an agent; the agents are {self.agents[0]} to {self.agents[-1]}"
             )
         missing = [a for a in self.agents if a not in actions]
         if missing:
