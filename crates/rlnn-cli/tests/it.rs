@@ -14,4 +14,5 @@ mod output_folder;
 mod outputs;
 mod render;
 mod run_pins;
+mod size_caps;
 mod sweep;
