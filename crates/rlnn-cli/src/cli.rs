@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::{Arg, ArgMatches, Args, FromArgMatches, Parser, Subcommand};
 use rlnn_core::experiment::{Algo, Learners, OptionKind, SWEEP_OPTIONS};
-use rlnn_core::world::MapGenerator;
+use rlnn_core::world::{MapGenerator, Pose2};
 
 /// Reinforcement-learning neural network for mobile-robot obstacle avoidance.
 #[derive(Debug, Parser)]
@@ -46,7 +46,7 @@ pub enum Command {
 pub enum MapCommand {
     /// Validate a map and print a summary.
     Check {
-        /// A built-in map name or a path to a .toml map.
+        /// A built-in map name, a path to a .toml map, or a ROS map_server .yaml beside its image.
         map: String,
     },
     /// Write a randomly generated map.
@@ -80,10 +80,14 @@ pub enum BenchCommand {
         /// per sensor: `[env.sensors] beam_rays = 1`); without one, the defaults of `rlnn config`.
         #[arg(long)]
         config: Option<PathBuf>,
-        /// A built-in map name or a path to a .toml map [default: the config's map, `paper`
-        /// without a config].
+        /// A built-in map name, a path to a .toml map or a map_server .yaml [default: the
+        /// config's map, `paper` without a config].
         #[arg(long)]
         map: Option<String>,
+        /// The robot's start pose `x,y[,theta]` (metres, radians) in place of the map's [default:
+        /// the map's; a .yaml's most open cell].
+        #[arg(long, value_name = "X,Y,THETA", value_parser = start_pose, allow_hyphen_values = true)]
+        start: Option<Pose2>,
         /// Steps to time (env steps in all, over every world).
         #[arg(long, default_value_t = 2_000_000)]
         steps: u64,
@@ -102,9 +106,14 @@ pub struct RunArgs {
     /// Config file (TOML); missing keys take the defaults of `rlnn config`.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// A built-in map name or a path to a .toml map (overrides the config's).
+    /// A built-in map name, a path to a .toml map, or a ROS map_server .yaml beside its image
+    /// (overrides the config's).
     #[arg(long)]
     pub map: Option<String>,
+    /// The robot's start pose `x,y[,theta]` (metres, radians) in place of the map's (overrides
+    /// the config's `start`) [default: the map's; a .yaml's most open cell].
+    #[arg(long, value_name = "X,Y,THETA", value_parser = start_pose, allow_hyphen_values = true)]
+    pub start: Option<Pose2>,
     /// Epochs (overrides the config's; paper: 500).
     #[arg(long)]
     pub epochs: Option<usize>,
@@ -148,7 +157,7 @@ pub struct TrainArgs {
     #[arg(long, value_name = "DIR")]
     pub tensorboard: Option<PathBuf>,
     /// Continue the run in DIR from its last checkpoint (takes no other settings).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["config", "map", "epochs", "steps_per_epoch", "checkpoint_every", "robots", "learners", "algo", "seed", "out"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["config", "map", "epochs", "steps_per_epoch", "checkpoint_every", "robots", "learners", "algo", "seed", "out", "start"])]
     pub resume: Option<PathBuf>,
 }
 
@@ -171,6 +180,10 @@ pub struct EvalArgs {
     /// Map to evaluate on [default: the run's].
     #[arg(long)]
     pub map: Option<String>,
+    /// The robot's start pose `x,y[,theta]` (metres, radians) [default: the run's start on its
+    /// own map, else the map's].
+    #[arg(long, value_name = "X,Y,THETA", value_parser = start_pose, allow_hyphen_values = true)]
+    pub start: Option<Pose2>,
     /// Steps.
     #[arg(long, default_value_t = 1000)]
     pub steps: usize,
@@ -199,6 +212,10 @@ pub struct RenderArgs {
     /// Map to drive on [default: the run's].
     #[arg(long)]
     pub map: Option<String>,
+    /// The robot's start pose `x,y[,theta]` (metres, radians) [default: the run's start on its
+    /// own map, else the map's].
+    #[arg(long, value_name = "X,Y,THETA", value_parser = start_pose, allow_hyphen_values = true)]
+    pub start: Option<Pose2>,
     /// Steps driven (or at most replayed).
     #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     pub steps: u64,
@@ -293,6 +310,19 @@ impl BackendArgs {
         self.given
             .get(flag)
             .map(|v| v.parse().expect("clap checked the number"))
+    }
+}
+
+/// `x,y` or `x,y,theta` as a pose (theta 0 when left out); the map checks where it lies.
+fn start_pose(text: &str) -> Result<Pose2, String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let values: Option<Vec<f32>> = parts.iter().map(|p| p.parse().ok()).collect();
+    match values.as_deref() {
+        Some(&[x, y]) => Ok(Pose2::new(x, y, 0.0)),
+        Some(&[x, y, theta]) => Ok(Pose2::new(x, y, theta)),
+        _ => Err(format!(
+            "must be `x,y` or `x,y,theta` in metres and radians, got `{text}`"
+        )),
     }
 }
 

@@ -49,7 +49,7 @@ pub enum Error {
     InvalidArgument(String),
     /// No built-in map has this name.
     #[error(
-        "unknown map `{name}` (built-in maps: {known}); give a built-in name or a path to a .toml file"
+        "unknown map `{name}` (built-in maps: {known}); give a built-in name, a path to a .toml file or a map_server .yaml"
     )]
     UnknownMap {
         /// The name asked for.

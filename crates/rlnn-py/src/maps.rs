@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
-use rlnn_core::world::{Map, builtin_names};
+use rlnn_core::world::{Map, Pose2, builtin_names};
 
 use crate::convert::{from_py, serialize_to_py};
 use crate::errors::{CoreResultExt, guarded};
@@ -117,10 +117,20 @@ impl PyMap {
     }
 }
 
-/// A map from what callers pass: a `Map`, a built-in name, or a path to a TOML file.
+/// A map from what callers pass: a `Map`, a built-in name, or a path to a TOML file or a
+/// map_server YAML.
 pub fn resolve_map(obj: &Bound<'_, PyAny>) -> PyResult<Map> {
+    resolve_map_at(obj, None)
+}
+
+/// [`resolve_map`] with the start pose `start` in place of the map's.
+pub fn resolve_map_at(obj: &Bound<'_, PyAny>, start: Option<Pose2>) -> PyResult<Map> {
     if let Ok(m) = obj.cast::<PyMap>() {
-        return Ok(m.get().inner.clone());
+        let map = m.get().inner.clone();
+        return match start {
+            Some(start) => guarded(|| map.with_start(start).or_raise()),
+            None => Ok(map),
+        };
     }
     let text: String = if obj.hasattr("__fspath__")? {
         obj.call_method0("__fspath__")?.extract()?
@@ -132,13 +142,37 @@ pub fn resolve_map(obj: &Bound<'_, PyAny>) -> PyResult<Map> {
             ))
         })?
     };
-    guarded(|| Map::resolve(&text).or_raise())
+    guarded(|| Ok(Map::resolve_starting_at(&text, start).or_raise()?.0))
 }
 
-/// Load a map: a built-in name (see `builtin_maps()`) or a path to a map TOML file.
+/// A start pose from what callers pass: `(x, y)` or `(x, y, theta)`, in metres and radians.
+pub fn start_pose(obj: &Bound<'_, PyAny>) -> PyResult<Pose2> {
+    let refuse = || {
+        crate::errors::argument_error(format!(
+            "start must be (x, y) or (x, y, theta) in metres and radians, got {}",
+            crate::arrays::describe(obj)
+        ))
+    };
+    if obj.is_instance_of::<pyo3::types::PyString>() {
+        return Err(refuse());
+    }
+    let values: Vec<f32> = obj.extract().map_err(|_| refuse())?;
+    match values[..] {
+        [x, y] => Ok(Pose2::new(x, y, 0.0)),
+        [x, y, theta] => Ok(Pose2::new(x, y, theta)),
+        _ => Err(refuse()),
+    }
+}
+
+/// Load a map: a built-in name (see `builtin_maps()`), a path to a map TOML file, or a path to
+/// a ROS map_server YAML (`.yaml`, `.yml`) beside its image, which brings no start pose: the
+/// robot starts at the centre of its most open free cell, heading 0. `start=(x, y[, theta])`
+/// puts the start there instead, on any map.
 #[pyfunction]
-pub fn load_map(map: &Bound<'_, PyAny>) -> PyResult<PyMap> {
-    resolve_map(map).map(|inner| PyMap { inner })
+#[pyo3(signature = (map, *, start = None))]
+pub fn load_map(map: &Bound<'_, PyAny>, start: Option<&Bound<'_, PyAny>>) -> PyResult<PyMap> {
+    let start = start.filter(|s| !s.is_none()).map(start_pose).transpose()?;
+    resolve_map_at(map, start).map(|inner| PyMap { inner })
 }
 
 /// The names of the built-in maps, in a stable order.

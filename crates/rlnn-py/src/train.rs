@@ -226,7 +226,7 @@ fn learners_of(name: &str) -> PyResult<Learners> {
 
 /// The resolved config of `config` and the overrides, as a dict, without training.
 #[pyfunction]
-#[pyo3(signature = (config = None, *, map = None, algo = None, epochs = None, steps_per_epoch = None, seed = None, checkpoint_every = None, robots = None, learners = None))]
+#[pyo3(signature = (config = None, *, map = None, algo = None, epochs = None, steps_per_epoch = None, seed = None, checkpoint_every = None, robots = None, learners = None, start = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn resolve_config<'py>(
     py: Python<'py>,
@@ -239,6 +239,7 @@ pub fn resolve_config<'py>(
     checkpoint_every: Option<&Bound<'_, PyAny>>,
     robots: Option<&Bound<'_, PyAny>>,
     learners: Option<String>,
+    start: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     // The keyword overrides, as the CLI's flags (`rlnn.train` passes its own through here).
     let overrides = Overrides {
@@ -252,6 +253,10 @@ pub fn resolve_config<'py>(
         checkpoint_every: count(checkpoint_every, "checkpoint_every")?,
         robots: count(robots, "env.robots")?,
         learners: learners.map(|name| learners_of(&name)).transpose()?,
+        start: start
+            .filter(|s| !s.is_none())
+            .map(crate::maps::start_pose)
+            .transpose()?,
     };
     let config = resolve(config, overrides)?;
     serialize_to_py(py, &config)

@@ -10,6 +10,7 @@ use rand_pcg::Pcg64;
 use rlnn_core::VecEnv;
 use rlnn_core::env::{Action, Env};
 use rlnn_core::experiment::Overrides;
+use rlnn_core::world::Pose2;
 
 use super::{CommandResult, outln};
 
@@ -19,6 +20,7 @@ const ACTION_POOL: u64 = 1 << 20;
 pub fn env(
     config_path: Option<&Path>,
     map: Option<String>,
+    start: Option<Pose2>,
     steps: u64,
     worlds: usize,
     json: bool,
@@ -32,6 +34,7 @@ pub fn env(
     // Resolved as `rlnn train` resolves its config and --map: validated once, errors naming keys.
     let experiment = Overrides {
         map,
+        start,
         ..Overrides::default()
     }
     .resolve(config_path)

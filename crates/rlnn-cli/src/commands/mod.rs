@@ -89,10 +89,11 @@ pub fn run(cli: Cli) -> CommandResult {
         Command::Bench(BenchCommand::Env {
             config,
             map,
+            start,
             steps,
             worlds,
             json,
-        }) => bench::env(config.as_deref(), map, steps, worlds, json),
+        }) => bench::env(config.as_deref(), map, start, steps, worlds, json),
         Command::Train(args) => train::train(args),
         Command::Eval(args) => train::eval(args),
         Command::Export(args) => export::export(args),

@@ -20,7 +20,10 @@ pub fn render(args: RenderArgs) -> CommandResult {
         ..AnimationOptions::default()
     };
     let (config, learner) = load_run_model(&args.model).map_err(e)?;
-    let map = Map::resolve(args.map.as_deref().unwrap_or(&config.map)).map_err(e)?;
+    // The run's start goes with the run's map; another map brings its own.
+    let start = args.start.or(config.start.filter(|_| args.map.is_none()));
+    let (map, _) =
+        Map::resolve_starting_at(args.map.as_deref().unwrap_or(&config.map), start).map_err(e)?;
     // The frame size, before a file is created or ffmpeg started.
     let renderer = renderer_for(&map, &config.env, args.width).map_err(e)?;
     let points = if args.trajectory {

@@ -28,6 +28,7 @@ pub(super) fn resolve_config(
         checkpoint_every: args.checkpoint_every,
         robots: args.robots,
         learners: args.learners,
+        start: args.start,
     };
     let config = overrides.resolve(args.config.as_deref())?;
     let map = config.load_map()?;
@@ -109,8 +110,10 @@ pub fn train(args: TrainArgs) -> CommandResult {
 
 pub fn eval(args: EvalArgs) -> CommandResult {
     let (config, learner) = load_run_model(&args.model).map_err(|e| e.to_string())?;
+    // The run's start goes with the run's map; another map brings its own.
+    let start = args.start.or(config.start.filter(|_| args.map.is_none()));
     let map_name = args.map.unwrap_or(config.map.clone());
-    let map = Map::resolve(&map_name).map_err(|e| e.to_string())?;
+    let (map, _) = Map::resolve_starting_at(&map_name, start).map_err(|e| e.to_string())?;
     let result = evaluate(
         &learner,
         &map,

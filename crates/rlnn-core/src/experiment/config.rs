@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::epoch_map::random_map_of_epoch;
 use crate::agent::{RlnnConfig, TabularConfig, TemperatureSchedule};
 use crate::env::EnvConfig;
-use crate::world::{Map, MapGenerator};
+use crate::world::{Map, MapGenerator, Pose2};
 use crate::{Error, KeyDocs, Result, refuse_if};
 
 /// Which learner a run trains.
@@ -118,7 +118,8 @@ pub struct ExperimentConfig {
     pub seed: u64,
     /// Learner: "rlnn" (network + replay, the paper's RLNN) or "tabular" (the paper's normal RL).
     pub algo: Algo,
-    /// A built-in map name (rlnn maps) or a path to a map TOML file.
+    /// A built-in map name (rlnn maps), a path to a map TOML file, or a path to a ROS
+    /// map_server YAML (.yaml, .yml) beside its image.
     pub map: String,
     /// Epochs to train [4.2: 500].
     pub epochs: usize,
@@ -156,6 +157,12 @@ pub struct ExperimentConfig {
     /// Left out of the resolved config at its default.
     #[serde(skip_serializing_if = "is_shared")]
     pub learners: Learners,
+    /// The robot's start pose `{ x, y, theta }` in place of the map's; absent: the map's, or for
+    /// a map_server YAML (which has none) the centre of its most open free cell, heading 0.
+    ///
+    /// Left out of the resolved config when absent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start: Option<Pose2>,
 }
 
 impl Default for ExperimentConfig {
@@ -176,6 +183,7 @@ impl Default for ExperimentConfig {
             random_map_each_epoch: false,
             generator: MapGenerator::default(),
             learners: Learners::default(),
+            start: None,
         }
     }
 }
@@ -312,6 +320,11 @@ impl ExperimentConfig {
                 )
             },
         )?;
+        refuse_if(
+            self.random_map_each_epoch && self.start.is_some(),
+            "start",
+            || "a generated map places its own start, so random_map_each_epoch takes no `start`",
+        )?;
         if self.random_map_each_epoch {
             // The generator must be able to build maps for this robot: try the first one.
             self.map_of_epoch(1)?;
@@ -332,7 +345,7 @@ impl ExperimentConfig {
     /// The map this config names, loaded and validated for its robot and with a start for
     /// each of `env.robots`.
     pub fn load_map(&self) -> Result<Map> {
-        let map = Map::resolve(&self.map)?;
+        let (map, _) = Map::resolve_starting_at(&self.map, self.start)?;
         map.validate(&self.map, self.env.robot.radius())?;
         let starts = map.robot_starts().len();
         refuse_if(self.env.robots > starts, "env.robots", || {
@@ -418,6 +431,7 @@ fn optional_in(table: &str) -> impl Iterator<Item = &'static (&'static str, &'st
 pub const OPTIONAL_KEYS: &[(&str, &str)] = &[
     ("tabular.bin_edges", "[0.33, 0.66]"),
     ("learners", "\"independent\""),
+    ("start", "{ x = 2.5, y = 3.5, theta = 0.0 }"),
     ("env.robots", "4"),
     ("env.reward.right_forward", "0.02"),
     ("env.reward.left_forward", "0.02"),

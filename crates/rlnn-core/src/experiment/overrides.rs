@@ -4,12 +4,13 @@
 use std::path::Path;
 
 use super::config::{Algo, ExperimentConfig, Learners, ValidConfig};
+use crate::world::Pose2;
 use crate::{Error, Result};
 
 /// Values that replace their keys of a config (`None`: keep the config's).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Overrides {
-    /// `map`: a built-in map name or a path to a map TOML file.
+    /// `map`: a built-in map name, or a path to a map TOML file or a map_server YAML.
     pub map: Option<String>,
     /// `algo`.
     pub algo: Option<Algo>,
@@ -25,6 +26,8 @@ pub struct Overrides {
     pub robots: Option<usize>,
     /// `learners`.
     pub learners: Option<Learners>,
+    /// `start`: the robot's start pose in place of the map's.
+    pub start: Option<Pose2>,
 }
 
 impl Overrides {
@@ -39,6 +42,7 @@ impl Overrides {
             ("checkpoint_every", self.checkpoint_every.is_some()),
             ("env.robots", self.robots.is_some()),
             ("learners", self.learners.is_some()),
+            ("start", self.start.is_some()),
         ]
         .into_iter()
         .filter_map(|(key, set)| set.then_some(key))
@@ -59,6 +63,9 @@ impl Overrides {
         replace(&mut c.checkpoint_every, self.checkpoint_every);
         replace(&mut c.env.robots, self.robots);
         replace(&mut c.learners, self.learners);
+        if self.start.is_some() {
+            c.start = self.start;
+        }
         ValidConfig::new(c).map_err(|e| match (&e, source_name) {
             (Error::InvalidConfig { key, .. }, Some(source)) if !given.contains(&key.as_str()) => {
                 e.in_source(source)

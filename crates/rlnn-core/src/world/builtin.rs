@@ -4,6 +4,7 @@ use std::path::Path;
 
 use super::grid::{GridFiles, GridInfo};
 use super::map::Map;
+use super::pose::Pose2;
 use crate::{Error, Result};
 
 /// The built-in maps: name and TOML text, embedded in the binary.
@@ -26,19 +27,30 @@ pub(crate) const BUILTIN_GRID_FILES: &[(&str, &[u8])] = &[
 ];
 
 impl Map {
-    /// A built-in map name, or else a path to a TOML file: what the CLI's `--map` takes.
+    /// A built-in map name, or else a path to a map TOML file or a ROS `map_server` YAML
+    /// (`.yaml`, `.yml`): what the CLI's `--map` takes.
     pub fn resolve(name_or_path: &str) -> Result<Map> {
         Ok(Map::resolve_with_grid(name_or_path)?.0)
     }
 
     /// [`Map::resolve`], with what the map's occupancy grid was, if it has one.
     pub fn resolve_with_grid(name_or_path: &str) -> Result<(Map, Option<GridInfo>)> {
+        Map::resolve_starting_at(name_or_path, None)
+    }
+
+    /// [`Map::resolve_with_grid`] with the start pose `start` in place of the map's (`None`:
+    /// the map's own, or for a YAML the grid's most open cell): every command that takes a map
+    /// resolves it here, with `--start`.
+    pub fn resolve_starting_at(
+        name_or_path: &str,
+        start: Option<Pose2>,
+    ) -> Result<(Map, Option<GridInfo>)> {
         if BUILTIN_MAPS.iter().any(|(n, _)| *n == name_or_path) {
-            return Map::builtin_with_grid(name_or_path);
+            return Map::builtin_starting_at(name_or_path, start);
         }
         let path = Path::new(name_or_path);
         if path.extension().is_some() || path.components().count() > 1 || path.exists() {
-            Map::load_with_grid(path)
+            Map::load_starting_at(path, start)
         } else {
             Err(Error::UnknownMap {
                 name: name_or_path.to_string(),
@@ -54,6 +66,10 @@ impl Map {
 
     /// [`Map::builtin`], with what its occupancy grid was, if it has one (`office`).
     pub fn builtin_with_grid(name: &str) -> Result<(Map, Option<GridInfo>)> {
+        Map::builtin_starting_at(name, None)
+    }
+
+    fn builtin_starting_at(name: &str, start: Option<Pose2>) -> Result<(Map, Option<GridInfo>)> {
         let (_, text) = BUILTIN_MAPS
             .iter()
             .find(|(n, _)| *n == name)
@@ -62,7 +78,7 @@ impl Map {
                 known: builtin_names().join(", "),
             })?;
         let files = GridFiles::Embedded(BUILTIN_GRID_FILES);
-        Map::parse(text, &format!("built-in map `{name}`"), files)
+        Map::parse(text, &format!("built-in map `{name}`"), files, start)
     }
 }
 

@@ -18,6 +18,12 @@ use crate::{Error, Real, Result};
 /// SLAM map of a building at 5 cm).
 pub const MAX_GRID_SIDE: u32 = 16_384;
 
+/// The most wall boxes a grid may merge into, counted from the image before any is built: each
+/// becomes an obstacle and a rapier collider, and a speckled image (noise, an unfiltered scan)
+/// merges into about one box per two blocked cells. Clean SLAM maps of whole floors stay far
+/// below it (docs/maps.md).
+pub const MAX_GRID_WALL_BOXES: usize = 250_000;
+
 /// The `[grid]` table of a map file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -92,6 +98,9 @@ impl MapYaml {
     fn parse(text: &str) -> std::result::Result<MapYaml, String> {
         let yaml: MapYaml =
             serde_yaml_ng::from_str(text).map_err(|e| format!("not a map_server YAML: {e}"))?;
+        if yaml.image.trim().is_empty() {
+            return Err("`image` must name the grid's PGM or PNG file, got an empty string".into());
+        }
         if !(yaml.resolution.is_finite() && yaml.resolution > 0.0) {
             return Err(format!(
                 "`resolution` must be a positive number of metres per cell, got {}",
@@ -141,6 +150,8 @@ fn bad(path: &Path, message: String) -> Error {
 pub(crate) struct Grid {
     pub(crate) info: GridInfo,
     blocked: Vec<bool>,
+    /// The YAML's resolution as written (`info` has it as [`Real`]).
+    metres_per_cell: f64,
 }
 
 /// Where a map's grid files are read from: a folder on disk, or the files embedded beside the
@@ -243,6 +254,7 @@ impl Grid {
                 walls: 0,
             },
             blocked,
+            metres_per_cell: yaml.resolution,
         })
     }
 
@@ -271,12 +283,10 @@ impl Grid {
     /// The blocked cells as axis-aligned boxes: runs of blocked cells along each row, a run
     /// merged with the same run of the rows below it. Every blocked cell is in exactly one box.
     pub(crate) fn wall_boxes(&self) -> Vec<WallBox> {
-        let (w, h) = (self.info.width as usize, self.info.height as usize);
+        let h = self.info.height as usize;
         let r = self.info.resolution;
-        // Open boxes, by first column: (first column, end column, first row).
-        let mut open: Vec<(usize, usize, usize)> = Vec::new();
         let mut boxes = Vec::new();
-        let mut close = |c0: usize, c1: usize, row0: usize, row_end: usize| {
+        self.merge_runs(|c0, c1, row0, row_end| {
             // Rows row0..row_end from the top: y from (h - row_end) * r to (h - row0) * r.
             let (x0, x1) = (c0 as Real * r, c1 as Real * r);
             let (y0, y1) = ((h - row_end) as Real * r, (h - row0) as Real * r);
@@ -284,7 +294,24 @@ impl Grid {
                 center: [(x0 + x1) * 0.5, (y0 + y1) * 0.5],
                 half_extents: [(x1 - x0) * 0.5, (y1 - y0) * 0.5],
             });
-        };
+        });
+        boxes
+    }
+
+    /// How many boxes [`Grid::wall_boxes`] makes, counted without making them (the merge keeps
+    /// only one row of runs).
+    pub(crate) fn wall_box_count(&self) -> usize {
+        let mut count = 0;
+        self.merge_runs(|_, _, _, _| count += 1);
+        count
+    }
+
+    /// The merge of [`Grid::wall_boxes`]: `close(first column, end column, first row, end row)`
+    /// for every box, rows counted from the top.
+    fn merge_runs(&self, mut close: impl FnMut(usize, usize, usize, usize)) {
+        let (w, h) = (self.info.width as usize, self.info.height as usize);
+        // Open boxes, by first column: (first column, end column, first row).
+        let mut open: Vec<(usize, usize, usize)> = Vec::new();
         let mut runs = Vec::new();
         for row in 0..=h {
             runs.clear();
@@ -332,7 +359,82 @@ impl Grid {
             }
             open = next;
         }
-        boxes
+    }
+
+    /// The free cell farthest from every wall cell and from the image's edge, as the centre of
+    /// that cell in the map frame, with its clearance in metres (from the centre to the nearest
+    /// wall cell's side or the edge); `None` if no cell is free.
+    ///
+    /// Distances are a 3-4 chamfer transform (two passes over the cells, within 6% of the
+    /// Euclidean distance): cheap at any grid size, and exact enough to choose a start, which
+    /// the map's validation then checks against the robot's disc. Ties go to the cell nearest
+    /// the image's centre, then to the first in the image's row order (top row first).
+    pub(crate) fn most_open_cell(&self) -> Option<([Real; 2], Real)> {
+        let (w, h) = (self.info.width as usize, self.info.height as usize);
+        // Chamfer units: 3 a cell across, 4 a cell diagonally; the largest possible value (half
+        // of a 16384-cell side, times 3) fits in u16.
+        let mut dist: Vec<u16> = self
+            .blocked
+            .iter()
+            .map(|&b| if b { 0 } else { u16::MAX })
+            .collect();
+        // Outside the image counts as a wall cell, 0 away.
+        let at = |dist: &[u16], row: isize, col: isize| -> u16 {
+            if row < 0 || col < 0 || row >= h as isize || col >= w as isize {
+                0
+            } else {
+                dist[row as usize * w + col as usize]
+            }
+        };
+        for row in 0..h as isize {
+            for col in 0..w as isize {
+                let i = row as usize * w + col as usize;
+                if dist[i] == 0 {
+                    continue;
+                }
+                let d = [
+                    at(&dist, row - 1, col - 1).saturating_add(4),
+                    at(&dist, row - 1, col).saturating_add(3),
+                    at(&dist, row - 1, col + 1).saturating_add(4),
+                    at(&dist, row, col - 1).saturating_add(3),
+                ];
+                dist[i] = d.into_iter().fold(dist[i], u16::min);
+            }
+        }
+        for row in (0..h as isize).rev() {
+            for col in (0..w as isize).rev() {
+                let i = row as usize * w + col as usize;
+                if dist[i] == 0 {
+                    continue;
+                }
+                let d = [
+                    at(&dist, row + 1, col + 1).saturating_add(4),
+                    at(&dist, row + 1, col).saturating_add(3),
+                    at(&dist, row + 1, col - 1).saturating_add(4),
+                    at(&dist, row, col + 1).saturating_add(3),
+                ];
+                dist[i] = d.into_iter().fold(dist[i], u16::min);
+            }
+        }
+        // Largest distance, then smallest squared distance to the centre (in half cells), then
+        // the first index.
+        let off_centre = |i: usize| {
+            let (row, col) = ((i / w) as i64, (i % w) as i64);
+            let (dx, dy) = (2 * col + 1 - w as i64, 2 * row + 1 - h as i64);
+            dx * dx + dy * dy
+        };
+        let best = (0..dist.len())
+            .filter(|&i| dist[i] > 0)
+            .min_by_key(|&i| (std::cmp::Reverse(dist[i]), off_centre(i), i))?;
+        let r = self.info.resolution;
+        let (row, col) = (best / w, best % w);
+        // In f64, so that a start at a round position prints as one.
+        let at_centre = |cells: usize| ((cells as f64 + 0.5) * self.metres_per_cell) as Real;
+        let centre = [at_centre(col), at_centre(h - 1 - row)];
+        // From a cell centre to the nearest wall cell's side: the centres' distance less half a
+        // cell.
+        let clearance = (dist[best] as Real / 3.0 - 0.5) * r;
+        Some((centre, clearance))
     }
 }
 

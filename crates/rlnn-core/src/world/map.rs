@@ -6,7 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::arena::Arena;
-use super::grid::{Grid, GridFiles, GridInfo, GridSource};
+use super::grid::{Grid, GridFiles, GridInfo, GridSource, MAX_GRID_WALL_BOXES};
 use super::obstacle::{Obstacle, overlapping_start};
 use super::pose::Pose2;
 use crate::error::MapFault;
@@ -58,7 +58,7 @@ impl Map {
     /// Parse and validate a map from TOML text; `source_name` names it in errors. A `[grid]`
     /// YAML path is taken relative to the working directory.
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Map> {
-        Ok(Map::parse(text, source_name, GridFiles::Disk(Path::new(".")))?.0)
+        Ok(Map::parse(text, source_name, GridFiles::Disk(Path::new(".")), None)?.0)
     }
 
     /// Read, parse and validate a map file.
@@ -67,18 +67,87 @@ impl Map {
     }
 
     /// [`Map::load`], with what the map's occupancy grid was, if it has one (`[grid]`, its
-    /// YAML relative to the map file).
+    /// YAML relative to the map file, or a `map_server` YAML itself).
     pub fn load_with_grid(path: impl AsRef<Path>) -> Result<(Map, Option<GridInfo>)> {
+        Map::load_starting_at(path, None)
+    }
+
+    /// [`Map::load_with_grid`] with the start pose `start` in place of the map's (`None`: the
+    /// map's own). A path ending in `.yaml` or `.yml` is read as a ROS `map_server` YAML beside
+    /// its image: a grid map named for the file, which brings no start, so without `start` the
+    /// robot starts at the grid's most open cell, facing +x (see [`Map::load_grid_yaml`]).
+    pub fn load_starting_at(
+        path: impl AsRef<Path>,
+        start: Option<Pose2>,
+    ) -> Result<(Map, Option<GridInfo>)> {
         let path = path.as_ref();
+        if is_grid_yaml(path) {
+            return Map::load_grid_yaml(path, start);
+        }
         let text = crate::input::read_text(path)?;
         let base = path.parent().unwrap_or(Path::new("."));
-        Map::parse(&text, &path.display().to_string(), GridFiles::Disk(base))
+        Map::parse(
+            &text,
+            &path.display().to_string(),
+            GridFiles::Disk(base),
+            start,
+        )
+    }
+
+    /// A ROS `map_server` YAML (and the image it names) as a map of its own: the arena and walls
+    /// as a `[grid]` map has them, no obstacles of its own, named for the file (`office.yaml`:
+    /// `office`). It brings no start pose, so one is chosen unless `start` is given: the centre
+    /// of the free cell farthest from the walls and the image's edge (ties: nearest the image's
+    /// centre, then the first in row order from the top), heading 0. Either start is checked as
+    /// any map's is.
+    pub fn load_grid_yaml(path: &Path, start: Option<Pose2>) -> Result<(Map, Option<GridInfo>)> {
+        let source_name = path.display().to_string();
+        let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+        let (Some(file_name), Some(stem)) = (file_name, path.file_stem()) else {
+            return Err(MapFault::new("grid", "the path names no YAML file").in_map(&source_name));
+        };
+        let base = path.parent().unwrap_or(Path::new("."));
+        let grid = Grid::load(&GridSource { yaml: file_name }, GridFiles::Disk(base))?;
+        Map::check_grid_size(&grid)?;
+        let start = match start {
+            Some(start) => start,
+            None => Map::open_start(&source_name, &grid)?,
+        };
+        let (arena, obstacles, info) = Map::grid_world(&source_name, grid, start, Vec::new())?;
+        let map = Map {
+            name: stem.to_string_lossy().into_owned(),
+            arena,
+            start,
+            starts: Vec::new(),
+            obstacles,
+        };
+        map.validate(&source_name, DEFAULT_ROBOT_RADIUS)?;
+        Ok((map, Some(info)))
+    }
+
+    /// The start of a YAML map: the grid's most open cell, if the robot fits there.
+    fn open_start(source_name: &str, grid: &Grid) -> Result<Pose2> {
+        let err = |message: String| MapFault::new("start", message).in_map(source_name);
+        let Some(([x, y], clearance)) = grid.most_open_cell() else {
+            return Err(err(format!(
+                "{} has no free cell to start the robot in (every cell is occupied or unknown)",
+                grid.info.image.display()
+            )));
+        };
+        if clearance <= DEFAULT_ROBOT_RADIUS {
+            return Err(err(format!(
+                "the robot (radius {DEFAULT_ROBOT_RADIUS} m) fits nowhere in the grid: its most \
+                 open cell, at ({x}, {y}), is {clearance:.3} m from the nearest wall cell"
+            )));
+        }
+        Ok(Pose2::new(x, y, 0.0))
     }
 
     pub(super) fn parse(
         text: &str,
         source_name: &str,
         files: GridFiles<'_>,
+        start_given: Option<Pose2>,
     ) -> Result<(Map, Option<GridInfo>)> {
         let file: MapFile = toml::from_str(text).map_err(|e| Error::Parse {
             source_name: source_name.to_string(),
@@ -94,7 +163,10 @@ impl Map {
             starts,
             obstacles,
         } = file;
-        let Some(start) = start.or(starts.first().copied()) else {
+        if start_given.is_some() && !starts.is_empty() {
+            return Err(start_over_starts().in_map(source_name));
+        }
+        let Some(start) = start_given.or(start).or(starts.first().copied()) else {
             return Err(err(
                 "start",
                 "a map needs a `[start]` pose (or `[[starts]]`, one per robot)".into(),
@@ -103,8 +175,18 @@ impl Map {
         let (arena, obstacles, info) = match (arena, grid) {
             (Some(arena), None) => (arena, obstacles, None),
             (None, Some(source)) => {
+                if source.yaml.trim().is_empty() {
+                    return Err(err(
+                        "grid.yaml",
+                        "must name the grid's map_server YAML file (relative to this map file), \
+                         got an empty string"
+                            .into(),
+                    ));
+                }
+                let grid = Grid::load(&source, files)?;
+                Map::check_grid_size(&grid)?;
                 let (arena, obstacles, info) =
-                    Map::grid_world(source_name, &source, files, start, obstacles)?;
+                    Map::grid_world(source_name, grid, start, obstacles)?;
                 (arena, obstacles, Some(info))
             }
             (Some(_), Some(_)) => {
@@ -131,24 +213,61 @@ impl Map {
         Ok((map, info))
     }
 
-    /// The arena and obstacles of a `[grid]` file: the arena is the image's extent, and the
-    /// grid's blocked cells become wall boxes after the file's own obstacles.
+    /// Refuses a grid too small for the robot, or one whose walls would merge into more than
+    /// [`MAX_GRID_WALL_BOXES`] boxes (counted before any is built); errors name the image.
+    fn check_grid_size(grid: &Grid) -> Result<()> {
+        let info = &grid.info;
+        let bad = |message: String| Error::InvalidMap {
+            source_name: info.image.display().to_string(),
+            location: "image".into(),
+            message,
+        };
+        let (width, height) = grid.extent();
+        let diameter = 2.0 * DEFAULT_ROBOT_RADIUS;
+        if width <= diameter || height <= diameter {
+            return Err(bad(format!(
+                "the grid is {} x {} cells of {} m, a {width} x {height} m arena: too small for \
+                 the robot ({diameter} m across)",
+                info.width, info.height, info.resolution
+            )));
+        }
+        let boxes = grid.wall_box_count();
+        if boxes > MAX_GRID_WALL_BOXES {
+            return Err(bad(format!(
+                "wall boxes: the blocked cells merge into {boxes} wall boxes, more than the \
+                 {MAX_GRID_WALL_BOXES} a grid map may have; despeckle the image or raise \
+                 free_thresh so that noise reads as free"
+            )));
+        }
+        Ok(())
+    }
+
+    /// The arena and obstacles of a grid map: the arena is the image's extent, and the grid's
+    /// blocked cells become wall boxes after the file's own obstacles.
     fn grid_world(
         source_name: &str,
-        source: &GridSource,
-        files: GridFiles<'_>,
+        grid: Grid,
         start: Pose2,
         mut obstacles: Vec<Obstacle>,
     ) -> Result<(Arena, Vec<Obstacle>, GridInfo)> {
         let err = |message: String| MapFault::new("start", message).in_map(source_name);
-        let grid = Grid::load(source, files)?;
         let (width, height) = grid.extent();
-        if grid.blocked_at(start.x, start.y) {
+        let Pose2 { x, y, theta } = start;
+        if ![x, y, theta].iter().all(|v| v.is_finite()) {
             return Err(err(format!(
-                "({}, {}) is in a wall cell of the grid (occupied or unknown in {}); \
+                "x, y and theta must be finite, got ({x}, {y}, {theta})"
+            )));
+        }
+        if !(0.0..width).contains(&x) || !(0.0..height).contains(&y) {
+            return Err(err(format!(
+                "({x}, {y}) is outside the grid, which spans [0, {width}] x [0, {height}] m (the \
+                 image's lower-left corner at (0, 0)); start the robot in a free cell inside it"
+            )));
+        }
+        if grid.blocked_at(x, y) {
+            return Err(err(format!(
+                "({x}, {y}) is in a wall cell of the grid (occupied or unknown in {}); \
                      start the robot in a free cell",
-                start.x,
-                start.y,
                 grid.info.image.display()
             )));
         }
@@ -164,15 +283,16 @@ impl Map {
                 motion: None,
             })
             .collect();
+        drop(grid);
         info.walls = walls.len();
         if let Some(i) = overlapping_start(&walls, start, DEFAULT_ROBOT_RADIUS) {
             let Obstacle::Box { center, .. } = &walls[i] else {
                 unreachable!("grid walls are boxes")
             };
             return Err(err(format!(
-                "the robot (radius {DEFAULT_ROBOT_RADIUS} m) at ({}, {}) touches the grid's \
+                "the robot (radius {DEFAULT_ROBOT_RADIUS} m) at ({x}, {y}) touches the grid's \
                      walls near ({}, {}); move the start into the open",
-                start.x, start.y, center[0], center[1]
+                center[0], center[1]
             )));
         }
         obstacles.extend(walls);
@@ -189,6 +309,18 @@ impl Map {
         toml::to_string(self).expect("a map always serialises")
     }
 
+    /// The map with its start pose moved to `start`, checked as a loaded map's is (a map that
+    /// lists `[[starts]]` is refused: they are its robots' starts).
+    pub fn with_start(mut self, start: Pose2) -> Result<Map> {
+        let source_name = self.name.clone();
+        if !self.starts.is_empty() {
+            return Err(start_over_starts().in_map(&source_name));
+        }
+        self.start = start;
+        self.validate(&source_name, DEFAULT_ROBOT_RADIUS)?;
+        Ok(self)
+    }
+
     /// The robots' starts: `starts`, or `[start]` alone when the map lists none.
     pub fn robot_starts(&self) -> Vec<Pose2> {
         if self.starts.is_empty() {
@@ -202,6 +334,22 @@ impl Map {
     pub fn arena_area(&self) -> Real {
         self.arena.width * self.arena.height
     }
+}
+
+/// A start given to a map (`--start`, the config's `start`) with `[[starts]]` in the map.
+fn start_over_starts() -> MapFault {
+    MapFault::new(
+        "starts",
+        "a start given to the map (`--start`, `start`) replaces its `[start]`, and this map \
+         lists `[[starts]]`, one per robot: edit those instead",
+    )
+}
+
+/// Whether `path` names a ROS `map_server` YAML (ends in `.yaml` or `.yml`, in any case).
+pub(super) fn is_grid_yaml(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"))
 }
 
 /// TOML errors span several lines (a source excerpt with a caret); errors here are one line.

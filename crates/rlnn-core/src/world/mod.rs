@@ -27,7 +27,7 @@ mod validate;
 pub use arena::{Arena, MAX_ARENA_SIDE};
 pub use builtin::{BUILTIN_MAPS, builtin_names};
 pub use generate::{MapGenerator, generate_map};
-pub use grid::{GridInfo, GridSource, MAX_GRID_SIDE};
+pub use grid::{GridInfo, GridSource, MAX_GRID_SIDE, MAX_GRID_WALL_BOXES};
 pub use map::{DEFAULT_ROBOT_RADIUS, Map};
 pub use motion::{MAX_MOVER_SPEED, Motion, PathMode};
 pub use movers::{Leg, MoverState, MoversState, TURN_SECONDS};
