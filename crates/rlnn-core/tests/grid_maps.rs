@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use rlnn_core::Error;
 use rlnn_core::env::{Action, Env, EnvConfig};
-use rlnn_core::world::{Map, Obstacle};
+use rlnn_core::world::{Map, Obstacle, Pose2};
 
 /// A temporary folder of this test process, removed when dropped.
 struct Scratch(PathBuf);
@@ -344,4 +344,165 @@ proptest::proptest! {
         let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
         assert_boxes_cover(&map, info.unwrap().first_wall, &rows, 0.1);
     }
+}
+
+/// A P5 image of `w x h` cells, `wall(row, col)` (row 0 at the top) black, the rest free.
+fn image_of(w: usize, h: usize, wall: impl Fn(usize, usize) -> bool) -> Vec<u8> {
+    let mut bytes = format!("P5\n{w} {h}\n255\n").into_bytes();
+    for r in 0..h {
+        bytes.extend((0..w).map(|c| if wall(r, c) { 0 } else { 254 }));
+    }
+    bytes
+}
+
+/// 40 x 20 cells of 0.1 m: an 18 x 18 cell room on the right (cols 21..=38, rows 1..=18) and a
+/// corridor two cells high (rows 9 and 10) from the left edge into it, through the image's
+/// centre. The room's four middle cells are the most open (9 cells from the walls).
+fn room_and_corridor(r: usize, c: usize) -> bool {
+    let room = (21..=38).contains(&c) && (1..=18).contains(&r);
+    let corridor = c <= 20 && (9..=10).contains(&r);
+    !(room || corridor)
+}
+
+/// `dir/room.yaml` (0.1 m cells) beside `room.pgm`.
+fn room_yaml(dir: &Scratch, image: &[u8]) -> PathBuf {
+    dir.write("room.pgm", image);
+    let yaml = YAML
+        .replace("grid.pgm", "room.pgm")
+        .replace("resolution: 0.5", "resolution: 0.1");
+    dir.write("room.yaml", yaml.as_bytes())
+}
+
+#[test]
+fn a_map_server_yaml_loads_as_a_map_named_for_it_starting_at_its_most_open_cell() {
+    let dir = Scratch::new("yaml");
+    let yaml = room_yaml(&dir, &image_of(40, 20, room_and_corridor));
+    let (map, info) = Map::resolve_with_grid(yaml.to_str().unwrap()).unwrap();
+    let info = info.expect("a grid map");
+    assert_eq!(map.name, "room");
+    assert_eq!((map.arena.width, map.arena.height), (4.0, 2.0));
+    assert_eq!(
+        (info.width, info.height, info.walls),
+        (40, 20, map.obstacles.len())
+    );
+    // The room's middle cells tie at 9 cells of clearance (the image's centre is in the narrow
+    // corridor); the two nearest the image's centre tie again, and the top one of them wins:
+    // row 9, column 29, whose centre is at (2.95, 1.05).
+    assert!((map.start.x - 2.95).abs() < 1e-6, "{:?}", map.start);
+    assert!((map.start.y - 1.05).abs() < 1e-6, "{:?}", map.start);
+    assert_eq!(map.start.theta, 0.0);
+    // The same through Map::load, and the robot drives in it.
+    assert_eq!(Map::load(&yaml).unwrap(), map);
+    let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
+    env.step(Action::ALL[0]);
+}
+
+#[test]
+fn a_start_given_to_a_yaml_map_is_used_and_checked_like_any_start() {
+    let dir = Scratch::new("yaml-start");
+    let yaml = room_yaml(&dir, &image_of(40, 20, room_and_corridor));
+    let path = yaml.to_str().unwrap();
+    let at = |x, y| Map::resolve_starting_at(path, Some(Pose2::new(x, y, 1.5)));
+    let (map, _) = at(2.5, 1.0).unwrap();
+    assert_eq!(map.start, Pose2::new(2.5, 1.0, 1.5));
+    let text = at(0.5, 0.5).unwrap_err().to_string();
+    assert!(
+        text.contains("room.yaml: start:") && text.contains("wall cell"),
+        "{text}"
+    );
+    let text = at(5.0, 1.0).unwrap_err().to_string();
+    assert!(text.contains("outside the grid"), "{text}");
+    // In the corridor: a free cell, but the robot touches its walls.
+    let text = at(1.0, 1.0).unwrap_err().to_string();
+    assert!(text.contains("touches the grid's walls"), "{text}");
+}
+
+#[test]
+fn a_yaml_map_where_the_robot_fits_nowhere_is_refused_saying_so() {
+    let dir = Scratch::new("yaml-narrow");
+    // Only the corridor, 0.2 m high, is free: too narrow for the 0.5 m robot.
+    let yaml = room_yaml(&dir, &image_of(40, 20, |r, _| !(9..=10).contains(&r)));
+    refused(
+        &yaml,
+        &[
+            "room.yaml",
+            "start",
+            "fits nowhere",
+            "from the nearest wall cell",
+        ],
+    );
+    let yaml = room_yaml(&dir, &image_of(40, 20, |_, _| true));
+    refused(&yaml, &["room.yaml", "start", "no free cell"]);
+}
+
+#[test]
+fn a_start_outside_the_grid_is_refused_as_outside_not_as_a_wall_cell() {
+    let dir = Scratch::new("outside");
+    for start in [(9.0, 1.0), (-1.0, 1.0), (1.0, 2.5)] {
+        let path = grid_map(&dir, "grid.pgm", &p5(), YAML, start);
+        let err = Map::load(&path).unwrap_err().to_string();
+        assert!(
+            err.contains("start") && err.contains("outside the grid") && !err.contains("wall cell"),
+            "{start:?}: {err}"
+        );
+    }
+    let path = grid_map(&dir, "grid.pgm", &p5(), YAML, (1.0, 1.0));
+    let err =
+        Map::resolve_starting_at(path.to_str().unwrap(), Some(Pose2::new(f32::NAN, 1.0, 0.0)))
+            .unwrap_err()
+            .to_string();
+    assert!(err.contains("start") && err.contains("finite"), "{err}");
+}
+
+#[test]
+fn a_one_cell_image_is_refused_as_too_small_for_the_robot() {
+    let dir = Scratch::new("one-cell");
+    for cell in [0u8, 254] {
+        let path = grid_map(
+            &dir,
+            "grid.pgm",
+            &[b"P5\n1 1\n255\n".as_slice(), &[cell]].concat(),
+            YAML,
+            (0.25, 0.25),
+        );
+        let err = Map::load(&path).unwrap_err().to_string();
+        assert!(
+            err.contains("grid.pgm")
+                && err.contains("1 x 1 cells")
+                && err.contains("too small for the robot"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn an_empty_grid_yaml_or_image_is_refused_naming_its_key() {
+    let dir = Scratch::new("empty-key");
+    let map = dir.write(
+        "map.toml",
+        b"name = \"x\"\n[grid]\nyaml = \"\"\n[start]\nx = 1.0\ny = 1.0\n",
+    );
+    refused(&map, &["map.toml", "grid.yaml", "empty"]);
+    let path = grid_map(
+        &dir,
+        "grid.pgm",
+        &p5(),
+        &YAML.replace("image: grid.pgm", "image: \"\""),
+        (1.0, 1.0),
+    );
+    refused(&path, &["grid.yaml", "`image`", "empty"]);
+}
+
+#[test]
+fn a_start_given_to_a_map_with_several_starts_is_refused() {
+    let err = Map::resolve_starting_at("swarm", Some(Pose2::new(1.0, 1.0, 0.0)))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("starts") && err.contains("[[starts]]"),
+        "{err}"
+    );
+    // A map with one start takes it in place of its own.
+    let (map, _) = Map::resolve_starting_at("paper", Some(Pose2::new(1.2, 1.3, 0.5))).unwrap();
+    assert_eq!(map.start, Pose2::new(1.2, 1.3, 0.5));
 }

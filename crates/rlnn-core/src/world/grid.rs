@@ -485,3 +485,43 @@ fn decode_grey<R: std::io::BufRead + std::io::Seek>(
     })?;
     Ok(image.into_luma8())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A grid of `w x h` cells, blocked where `blocked` says (row-major from the top).
+    fn grid(w: u32, h: u32, blocked: Vec<bool>) -> Grid {
+        Grid {
+            info: GridInfo {
+                image: PathBuf::from("test.pgm"),
+                width: w,
+                height: h,
+                resolution: 0.1,
+                origin: [0.0; 3],
+                free_cells: blocked.iter().filter(|b| !**b).count() as u64,
+                first_wall: 0,
+                walls: 0,
+            },
+            blocked,
+            metres_per_cell: 0.1,
+        }
+    }
+
+    #[test]
+    fn the_wall_box_count_the_cap_is_checked_against_is_the_number_of_boxes_built() {
+        let mut state = 7u64;
+        for (w, h) in [(1, 1), (13, 1), (1, 9), (37, 23), (64, 64)] {
+            let blocked = (0..w * h)
+                .map(|_| {
+                    state = state
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    (state >> 62) != 0
+                })
+                .collect();
+            let grid = grid(w, h, blocked);
+            assert_eq!(grid.wall_box_count(), grid.wall_boxes().len(), "{w} x {h}");
+        }
+    }
+}
