@@ -8,6 +8,7 @@ mod common;
 mod cli;
 mod compare;
 mod fuzz_args;
+mod grid_yaml;
 mod kill_resume;
 mod learner_keys;
 mod output_folder;
