@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Union
@@ -161,6 +161,7 @@ def train(
     checkpoint_every: int | None = None,
     robots: int | None = None,
     learners: Literal["shared", "independent"] | None = None,
+    start: Sequence[float] | None = None,
     out: str | os.PathLike[str] | None = None,
     overwrite: bool = False,
     progress: bool | ProgressCallback = True,
@@ -171,7 +172,8 @@ def train(
     Args:
         config: None (the defaults of ``rlnn config``), a dict of the experiment TOML's keys
             (missing keys take their defaults), or a path to an experiment TOML file.
-        map: A built-in map name or a path to a map TOML file (overrides ``config["map"]``).
+        map: A built-in map name, a path to a map TOML file, or a path to a ROS map_server YAML
+            beside its image (overrides ``config["map"]``).
         algo: ``"rlnn"`` (the network with replay) or ``"tabular"`` (overrides the config).
         epochs: Epochs to train (overrides the config; the paper's is 500).
         steps_per_epoch: Steps per epoch (overrides the config; the paper's is 1000).
@@ -181,6 +183,9 @@ def train(
             ``config["env"]["robots"]``; e.g. ``map="swarm"``, which has 8).
         learners: With several robots, ``"shared"`` (one learner fed by every robot, the
             default) or ``"independent"`` (one per robot); overrides ``config["learners"]``.
+        start: The robot's start ``(x, y)`` or ``(x, y, theta)`` in place of the map's (a YAML
+            map's default is the centre of its most open free cell); overrides
+            ``config["start"]``.
         out: A run folder to write (``config.toml``, ``metrics.csv``, ``model.safetensors``,
             ``checkpoint.bin``, ...); None keeps everything in memory.
         overwrite: Replace an earlier run in ``out`` (otherwise that raises ``ArgumentError``).
@@ -199,7 +204,7 @@ def train(
     """
     overrides: dict[str, Any] = dict(
         map=map, algo=algo, epochs=epochs, steps_per_epoch=steps_per_epoch, seed=seed,
-        checkpoint_every=checkpoint_every, robots=robots, learners=learners,
+        checkpoint_every=checkpoint_every, robots=robots, learners=learners, start=start,
     )
     # Resolved (read, overridden and validated) once, as the CLI does, then trained as resolved.
     resolved = _rlnn.resolve_config(config, **overrides)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Literal, SupportsFloat, Union
 
 import gymnasium as gym
@@ -124,14 +124,16 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
                    config=None, render_mode="rgb_array")
     ```
 
-    - ``map``: a built-in map name (``rlnn.builtin_maps()``), a path to a map TOML file, or an
-      ``rlnn.Map``.
+    - ``map``: a built-in map name (``rlnn.builtin_maps()``), a path to a map TOML file, a path
+      to a ROS ``map_server`` YAML beside its image, or an ``rlnn.Map``.
     - ``mode``: ``"continuing"`` or ``"episodic"`` (above).
     - ``config``: None (the paper's robot and rewards), a dict of the experiment TOML's ``[env]``
       keys (``robot``, ``sensors``, ``reward``), or a path to an experiment TOML file. Its
       ``on_collision`` is replaced by the mode's.
     - ``render_mode``: None, ``"rgb_array"`` (frames of the map, robot, sensor rays and trail,
       drawn with matplotlib without a window) or ``"human"`` (the same in a matplotlib window).
+    - ``start``: None (the map's start; a YAML's most open cell) or ``(x, y)`` / ``(x, y, theta)``
+      in metres and radians, the robot's start in place of the map's (as ``rlnn.load_map``).
 
     ## Version History
 
@@ -146,9 +148,12 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         mode: Mode = "continuing",
         config: EnvConfigLike = None,
         render_mode: str | None = None,
+        start: Sequence[float] | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise _rlnn.ArgumentError(f"render_mode must be None, 'human' or 'rgb_array', got {render_mode!r}")
+        if start is not None:
+            map = _rlnn.load_map(map, start=start)
         self.mode = mode
         self.render_mode = render_mode
         self.core = Env(map, config=env_settings(config, mode))

@@ -46,6 +46,7 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
             with reward 0), ``SAME_STEP`` (reset within the step that ended it; the last
             observation is in ``info["final_obs"]``) or ``DISABLED`` (reset with
             ``reset(options={"reset_mask": mask})``).
+        start: None (the map's start) or ``(x, y[, theta])``, as for the single env.
     """
 
     metadata: dict[str, Any] = {
@@ -63,9 +64,12 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
         max_episode_steps: int | None = 1000,
         render_mode: str | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        start: Sequence[float] | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise _rlnn.ArgumentError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if start is not None:
+            map = _rlnn.load_map(map, start=start)
         self.num_envs = num_envs
         self.mode = mode
         self.render_mode = render_mode
