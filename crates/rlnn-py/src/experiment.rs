@@ -77,7 +77,7 @@ pub fn evaluate<'py>(
         let (config, learner) = load_run_model(&run_dir)?;
         let map = match map {
             Some(m) => m,
-            None => run_map(&run_dir, &config)?,
+            None => run_map(&run_dir, &config, None)?,
         };
         evaluate_core(
             &learner,

@@ -22,9 +22,10 @@ pub fn render(args: RenderArgs) -> CommandResult {
     };
     options.validate().map_err(e)?;
     let (config, learner) = load_run_model(&args.model).map_err(e)?;
+    // The run's start goes with the run's map; another map brings its own.
     let map = match &args.map {
-        Some(name) => Map::resolve(name),
-        None => run_map(&args.model, &config),
+        Some(name) => Map::resolve_starting_at(name, args.start).map(|(map, _)| map),
+        None => run_map(&args.model, &config, args.start),
     }
     .map_err(e)?;
     // The frame size, before a file is created or ffmpeg started.

@@ -28,6 +28,7 @@ pub(super) fn resolve_config(
         checkpoint_every: args.checkpoint_every,
         robots: args.robots,
         learners: args.learners,
+        start: args.start,
     };
     let config = overrides.resolve(args.config.as_deref())?;
     let map = config.load_map()?;
@@ -111,9 +112,10 @@ pub fn train(args: TrainArgs) -> CommandResult {
 
 pub fn eval(args: EvalArgs) -> CommandResult {
     let (config, learner) = load_run_model(&args.model).map_err(|e| e.to_string())?;
+    // The run's start goes with the run's map; another map brings its own.
     let map = match &args.map {
-        Some(name) => Map::resolve(name),
-        None => run_map(&args.model, &config),
+        Some(name) => Map::resolve_starting_at(name, args.start).map(|(map, _)| map),
+        None => run_map(&args.model, &config, args.start),
     }
     .map_err(|e| e.to_string())?;
     let result = evaluate(

@@ -16,7 +16,7 @@ use super::checkpoint::write_atomic;
 use super::config::ValidConfig;
 use super::run::files;
 use crate::hash::fnv1a_words;
-use crate::world::{Map, builtin_names};
+use crate::world::{Map, Pose2, builtin_names, is_grid_yaml};
 use crate::{Error, Result};
 
 /// One file a run depends on, by content.
@@ -82,7 +82,7 @@ impl RunPins {
             tensorboard: tensorboard
                 .map(|d| std::path::absolute(d).map_err(|e| Error::io(d, e)))
                 .transpose()?,
-            map: map_files(&config.map)?,
+            map: map_files(&config.map, config.start)?,
         })
     }
 
@@ -116,29 +116,39 @@ impl RunPins {
 
     /// The map of `config`, the run in `dir`'s: from its pinned files, each checked to be
     /// unchanged, or by `config.map` when nothing is pinned (a built-in map, an older folder).
-    pub fn map_of(&self, dir: &Path, config: &ValidConfig) -> Result<Map> {
+    /// The robot starts at `start` if given, else where the run's config or its map puts it.
+    pub fn map_of(&self, dir: &Path, config: &ValidConfig, start: Option<Pose2>) -> Result<Map> {
+        let start = start.or(config.start);
         let Some(first) = self.map.first() else {
-            return config.load_map();
+            return config.checked_map(Map::resolve_starting_at(&config.map, start)?.0);
         };
         let pins = dir.join(files::PINS);
         self.map.iter().try_for_each(|f| f.check(&pins))?;
-        config.checked_map(Map::load(&first.path)?)
+        config.checked_map(Map::load_starting_at(&first.path, start)?.0)
     }
 }
 
-/// The map the run folder `dir` trained on (its config given): see [`RunPins::map_of`].
-pub fn run_map(dir: &Path, config: &ValidConfig) -> Result<Map> {
-    RunPins::read(dir)?.map_of(dir, config)
+/// The map the run folder `dir` trained on (its config given), from `start` if given: see
+/// [`RunPins::map_of`].
+pub fn run_map(dir: &Path, config: &ValidConfig, start: Option<Pose2>) -> Result<Map> {
+    RunPins::read(dir)?.map_of(dir, config, start)
 }
 
-/// The files the map `name_or_path` is read from: none for a built-in map; else the map file,
-/// and for a grid map its YAML and image.
-fn map_files(name_or_path: &str) -> Result<Vec<PinnedFile>> {
+/// The files the map `name_or_path` (its robot at `start`, if given) is read from: none for a
+/// built-in map; else the map file, and for a grid map its YAML and image.
+fn map_files(name_or_path: &str, start: Option<Pose2>) -> Result<Vec<PinnedFile>> {
     if builtin_names().contains(&name_or_path) {
         return Ok(Vec::new());
     }
     let path = Path::new(name_or_path);
     let mut pinned = vec![PinnedFile::of(path)?];
+    if is_grid_yaml(path) {
+        // A map_server YAML as it comes: the image as loading resolves it.
+        if let (_, Some(grid)) = Map::load_starting_at(path, start)? {
+            pinned.push(PinnedFile::of(&grid.image)?);
+        }
+        return Ok(pinned);
+    }
     // The YAML as the map names it (relative to the map file); the image as loading resolves
     // it from the YAML.
     let text = crate::input::read_text(path)?;

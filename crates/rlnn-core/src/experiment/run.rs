@@ -343,7 +343,7 @@ pub fn reopen_run(dir: &Path) -> Result<Trainer> {
     let checkpoint = dir.join(files::CHECKPOINT);
     let (config, state) = load_checkpoint(&checkpoint)?;
     check_same_run(dir, &checkpoint, &config)?;
-    let map = run_map(dir, &config)?;
+    let map = run_map(dir, &config, None)?;
     Trainer::from_state(&config, &map, state)
 }
 
@@ -402,7 +402,7 @@ fn first_difference(checkpoint: &str, folder: &str) -> String {
 /// deterministic, so running again from it (or from scratch) to `good` rebuilds that epoch's
 /// state exactly. That costs those epochs once more, and only when a run diverges.
 fn keep_last_good(dir: &Path, config: &ValidConfig, good: usize) -> Result<()> {
-    let map = run_map(dir, config)?;
+    let map = run_map(dir, config, None)?;
     let mut trainer = match load_checkpoint(&dir.join(files::CHECKPOINT)) {
         Ok((_, state)) if state.epoch == good => return Ok(()),
         Ok((saved, state)) if state.epoch < good => Trainer::from_state(&saved, &map, state)?,
