@@ -27,6 +27,7 @@ pub const RUN_OWN_FILES: &[&str] = &[
     files::MODEL,
     files::CHECKPOINT,
     files::SUMMARY,
+    files::PINS,
     sweep_files::TABLE,
     sweep_files::TRIAL,
     sweep_files::OUTCOME,
