@@ -36,7 +36,11 @@ def interrupt_after_first_report(report: str, call: str, what: str) -> tuple[str
         # handler of its own: put back the one Ctrl-C reaches.
         signal.signal(signal.SIGINT, signal.default_int_handler)
         def report(r):
-            print({report}, flush=True)
+            # One write per report: the runs' threads call this at once, and print's separate
+            # writes of each value could interleave into one line.
+            values = ({report},)
+            sys.stdout.write(" ".join(str(v) for v in values) + "\n")
+            sys.stdout.flush()
         try:
             {call}
         except KeyboardInterrupt as e:
