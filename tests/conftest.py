@@ -39,7 +39,7 @@ def interrupt_after_first_report(report: str, call: str, what: str) -> tuple[str
             # One write per report: the runs' threads call this at once, and print's separate
             # writes of each value could interleave into one line.
             values = ({report},)
-            sys.stdout.write(" ".join(str(v) for v in values) + "\n")
+            sys.stdout.write(" ".join(str(v) for v in values) + "\\n")
             sys.stdout.flush()
         try:
             {call}
