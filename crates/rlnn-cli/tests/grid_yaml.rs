@@ -31,6 +31,15 @@ fn room(dir: &Path) -> String {
     write_in(dir, "room.yaml", yaml).display().to_string()
 }
 
+/// `rlnn train --map MAP` with `args` into `dir/run`, which it returns.
+fn train_on(map: &str, dir: &Path, args: &[&str]) -> PathBuf {
+    let run = dir.join("run");
+    let mut command = vec!["train", "--map", map, "--out", run.to_str().unwrap(), "-q"];
+    command.extend_from_slice(args);
+    rlnn_ok(&command);
+    run
+}
+
 #[test]
 fn a_map_server_yaml_trains_evaluates_renders_and_benches_with_no_toml_written() {
     let dir = tempdir("run");
@@ -48,34 +57,14 @@ fn a_map_server_yaml_trains_evaluates_renders_and_benches_with_no_toml_written()
         text.contains("start      x 2.55 m, y 1.55 m, theta 0 rad"),
         "{text}"
     );
-    let run = dir.join("run");
+    let run = train_on(&yaml, &dir, &["--epochs", "2", "--steps-per-epoch", "50"]);
     let run_s = run.to_str().unwrap();
-    rlnn_ok(&[
-        "train",
-        "--map",
-        &yaml,
-        "--epochs",
-        "2",
-        "--steps-per-epoch",
-        "50",
-        "--out",
-        run_s,
-        "-q",
-    ]);
     let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
     assert_eq!(metrics.lines().count(), 3, "{metrics}");
     let text = rlnn_ok(&["eval", "--model", run_s, "--steps", "50"]);
     assert!(text.contains("on `room`, 50 greedy steps"), "{text}");
     let gif = dir.join("room.gif");
-    rlnn_ok(&[
-        "render",
-        "--model",
-        run_s,
-        "--out",
-        gif.to_str().unwrap(),
-        "--steps",
-        "10",
-    ]);
+    rlnn_ok(&common::render_args(&run, &gif, &["--steps", "10"]));
     assert!(std::fs::read(&gif).unwrap().starts_with(b"GIF89a"));
     let text = rlnn_ok(&["bench", "env", "--map", &yaml, "--steps", "1000"]);
     assert!(text.contains("1000 steps on `room`"), "{text}");
@@ -101,22 +90,19 @@ fn a_map_server_yaml_trains_evaluates_renders_and_benches_with_no_toml_written()
 fn start_places_the_robot_and_the_run_keeps_it() {
     let dir = tempdir("start");
     let yaml = room(&dir);
-    let run = dir.join("run");
-    let run_s = run.to_str().unwrap();
-    rlnn_ok(&[
-        "train",
-        "--map",
+    let run = train_on(
         &yaml,
-        "--start",
-        "0.5,2.5,-1.5",
-        "--epochs",
-        "1",
-        "--steps-per-epoch",
-        "20",
-        "--out",
-        run_s,
-        "-q",
-    ]);
+        &dir,
+        &[
+            "--start",
+            "0.5,2.5,-1.5",
+            "--epochs",
+            "1",
+            "--steps-per-epoch",
+            "20",
+        ],
+    );
+    let run_s = run.to_str().unwrap();
     let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
     assert!(
         config.contains("[start]\nx = 0.5\ny = 2.5\ntheta = -1.5"),

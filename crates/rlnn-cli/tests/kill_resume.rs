@@ -8,7 +8,9 @@ use std::time::{Duration, Instant};
 
 use rlnn_core::experiment::{files, load_checkpoint};
 
-const TRAIN: &[&str] = &[
+/// A run long enough (40 epochs of 200 steps) that a kill after its first checkpoint (epoch 2)
+/// lands mid-run.
+pub(crate) const TRAIN: &[&str] = &[
     "train",
     "--epochs",
     "40",

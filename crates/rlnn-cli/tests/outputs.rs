@@ -11,21 +11,17 @@ use std::time::{Duration, Instant};
 
 use common::{BIN, assert_usage_error, rlnn, rlnn_command, stderr, wait_for, write_in};
 
-/// A run of 2 short epochs in `rlnn-outputs-PID-NAME/run`.
 fn trained_run(name: &str) -> PathBuf {
-    let run = common::tempdir("outputs", name).join("run");
-    let out = rlnn(&[
-        "train",
-        "--epochs",
-        "2",
-        "--steps-per-epoch",
-        "100",
-        "--out",
-        s(&run),
-        "--quiet",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    run
+    common::trained_run("outputs", name)
+}
+
+/// A trained run `name` holding an old file `file` (see [`old_file`]): the run, the file's
+/// path and its bytes.
+fn run_with_old_file(name: &str, file: &str) -> (PathBuf, PathBuf, Vec<u8>) {
+    let run = trained_run(name);
+    let path = run.join(file);
+    let before = old_file(&path);
+    (run, path, before)
 }
 
 fn s(path: &Path) -> &str {
@@ -40,6 +36,12 @@ fn names(dir: &Path) -> Vec<String> {
         .collect();
     names.sort();
     names
+}
+
+/// `path` still holds `before`, and `run` no temp file.
+fn assert_left_whole(path: &Path, before: &[u8], run: &Path) {
+    assert_eq!(std::fs::read(path).unwrap(), before);
+    assert!(temp_files(run).is_empty(), "{:?}", names(run));
 }
 
 /// The temp files (`.NAME.tmp-...`) in `dir`.
@@ -141,19 +143,10 @@ fn an_onnx_or_map_target_that_is_a_fifo_or_folder_is_refused_and_left_as_it_was(
 
 #[test]
 fn render_with_fps_0_onto_an_existing_gif_leaves_it_intact() {
-    let run = trained_run("fps0");
-    let gif = run.join("old.gif");
-    let before = old_file(&gif);
+    let (run, gif, before) = run_with_old_file("fps0", "old.gif");
     for fps in ["0", "-1", "nan", "1000"] {
         assert_usage_error(
-            &rlnn(&[
-                "render",
-                "--model",
-                s(&run),
-                "--out",
-                s(&gif),
-                &format!("--fps={fps}"),
-            ]),
+            &rlnn(&common::render_args(&run, &gif, &[&format!("--fps={fps}")])),
             &["frames per second"],
         );
         assert_eq!(std::fs::read(&gif).unwrap(), before, "--fps {fps}");
@@ -167,36 +160,22 @@ fn a_render_over_the_frame_cap_is_refused_naming_frames_before_any_file() {
     let gif = run.join("long.gif");
     let started = Instant::now();
     assert_usage_error(
-        &rlnn(&[
-            "render",
-            "--model",
-            s(&run),
-            "--out",
-            s(&gif),
-            "--steps",
-            "1000000",
-            "--every",
-            "1",
-        ]),
+        &rlnn(&common::render_args(
+            &run,
+            &gif,
+            &["--steps", "1000000", "--every", "1"],
+        )),
         &["frames", "1000000 frames", "cap of 100000"],
     );
     assert!(started.elapsed() < Duration::from_secs(20));
     assert!(!gif.exists());
     // At the cap passes: 200,000 steps with a frame every 2, refused only later, for its fps
     // (so nothing is drawn).
-    let at_cap = rlnn(&[
-        "render",
-        "--model",
-        s(&run),
-        "--out",
-        s(&gif),
-        "--steps",
-        "200000",
-        "--every",
-        "2",
-        "--fps",
-        "0",
-    ]);
+    let at_cap = rlnn(&common::render_args(
+        &run,
+        &gif,
+        &["--steps", "200000", "--every", "2", "--fps", "0"],
+    ));
     assert_usage_error(&at_cap, &["frames per second"]);
 }
 
@@ -218,15 +197,12 @@ fn render_with_file_size_limit(blocks: u32, args: &[&str]) -> Output {
 #[cfg(unix)]
 #[test]
 fn a_render_whose_write_fails_midway_leaves_the_old_gif_and_no_temp_file() {
-    let run = trained_run("full");
-    let gif = run.join("drive.gif");
-    let before = old_file(&gif);
+    let (run, gif, before) = run_with_old_file("full", "drive.gif");
     // A few kB: the first frames fit, a later write fails (EFBIG), as on a full disk.
     let out =
         render_with_file_size_limit(8, &["--model", s(&run), "--out", s(&gif), "--steps", "300"]);
     assert_usage_error(&out, &["drive.gif"]);
-    assert_eq!(std::fs::read(&gif).unwrap(), before);
-    assert!(temp_files(&run).is_empty(), "{:?}", names(&run));
+    assert_left_whole(&gif, &before, &run);
 }
 
 /// Start `rlnn render` of a long animation onto `gif` and wait until its temp file holds
@@ -273,9 +249,7 @@ fn long_render(run: &Path, gif: &Path) -> std::process::Child {
 #[cfg(unix)]
 #[test]
 fn ctrl_c_mid_render_leaves_the_old_gif_and_removes_the_temp_file() {
-    let run = trained_run("sigint");
-    let gif = run.join("drive.gif");
-    let before = old_file(&gif);
+    let (run, gif, before) = run_with_old_file("sigint", "drive.gif");
     let child = long_render(&run, &gif);
     let sent = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
@@ -286,16 +260,13 @@ fn ctrl_c_mid_render_leaves_the_old_gif_and_removes_the_temp_file() {
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(err.contains("drive.gif is left as it was"), "{err}");
-    assert_eq!(std::fs::read(&gif).unwrap(), before);
-    assert!(temp_files(&run).is_empty(), "{:?}", names(&run));
+    assert_left_whole(&gif, &before, &run);
 }
 
 #[cfg(unix)]
 #[test]
 fn a_kill_mid_render_leaves_the_old_gif_whole() {
-    let run = trained_run("sigkill");
-    let gif = run.join("drive.gif");
-    let before = old_file(&gif);
+    let (run, gif, before) = run_with_old_file("sigkill", "drive.gif");
     let mut child = long_render(&run, &gif);
     child.kill().unwrap();
     child.wait().unwrap();
@@ -343,9 +314,7 @@ fn render_mp4(run: &Path, mp4: &Path, path: &std::ffi::OsStr) -> Output {
 #[cfg(unix)]
 #[test]
 fn an_ffmpeg_that_exits_0_without_writing_is_an_error_and_the_old_mp4_stays() {
-    let run = trained_run("ffmpeg-empty");
-    let mp4 = run.join("v3.mp4");
-    let before = old_file(&mp4);
+    let (run, mp4, before) = run_with_old_file("ffmpeg-empty", "v3.mp4");
     let path = fake_ffmpeg(run.parent().unwrap(), "exit 0");
     let out = render_mp4(&run, &mp4, &path);
     assert_usage_error(
@@ -353,22 +322,18 @@ fn an_ffmpeg_that_exits_0_without_writing_is_an_error_and_the_old_mp4_stays() {
         &["v3.mp4", "ffmpeg exited successfully but wrote nothing"],
     );
     assert!(out.stdout.is_empty(), "no `wrote v3.mp4`");
-    assert_eq!(std::fs::read(&mp4).unwrap(), before);
-    assert!(temp_files(&run).is_empty(), "{:?}", names(&run));
+    assert_left_whole(&mp4, &before, &run);
 }
 
 #[cfg(unix)]
 #[test]
 fn a_failing_ffmpeg_leaves_the_old_mp4_and_no_temp_file() {
-    let run = trained_run("ffmpeg-fails");
-    let mp4 = run.join("v3.mp4");
-    let before = old_file(&mp4);
+    let (run, mp4, before) = run_with_old_file("ffmpeg-fails", "v3.mp4");
     // Writes half a file, then fails: the half never reaches v3.mp4.
     let last = "for a in \"$@\"; do last=\"$a\"; done";
     let body = format!("{last}\necho half > \"$last\"\necho 'codec not found' >&2\nexit 1");
     let path = fake_ffmpeg(run.parent().unwrap(), &body);
     let out = render_mp4(&run, &mp4, &path);
     assert_usage_error(&out, &["v3.mp4", "ffmpeg failed", "codec not found"]);
-    assert_eq!(std::fs::read(&mp4).unwrap(), before);
-    assert!(temp_files(&run).is_empty(), "{:?}", names(&run));
+    assert_left_whole(&mp4, &before, &run);
 }

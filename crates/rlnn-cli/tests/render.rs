@@ -7,21 +7,8 @@ use std::path::{Path, PathBuf};
 
 use common::{assert_usage_error, rlnn, rlnn_command, rlnn_ok, stderr, write_in};
 
-/// A run of 2 short epochs (its trajectories recorded by default).
 fn trained_run(name: &str) -> PathBuf {
-    let run = common::tempdir("render", name).join("run");
-    let out = rlnn(&[
-        "train",
-        "--epochs",
-        "2",
-        "--steps-per-epoch",
-        "100",
-        "--out",
-        run.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    run
+    common::trained_run("render", name)
 }
 
 fn s(path: &Path) -> &str {
@@ -32,15 +19,7 @@ fn s(path: &Path) -> &str {
 fn render_writes_a_gif_of_the_model_driving_and_of_its_trajectory() {
     let run = trained_run("gif");
     let gif = run.join("drive.gif");
-    let text = rlnn_ok(&[
-        "render",
-        "--model",
-        s(&run),
-        "--out",
-        s(&gif),
-        "--steps",
-        "40",
-    ]);
+    let text = rlnn_ok(&common::render_args(&run, &gif, &["--steps", "40"]));
     // A frame every second step of 40; the paper map is square.
     assert!(text.contains("20 frames, 480 x 480"), "{text}");
     let bytes = std::fs::read(&gif).unwrap();

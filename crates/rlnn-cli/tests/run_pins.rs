@@ -12,20 +12,7 @@ use rlnn_core::experiment::files;
 
 use crate::common::{self, assert_usage_error, rlnn_command, stderr};
 
-/// A run long enough (40 epochs of 200 steps) that a kill after its first checkpoint (epoch 2)
-/// lands mid-run, as in `kill_resume`.
-const TRAIN: &[&str] = &[
-    "train",
-    "--epochs",
-    "40",
-    "--steps-per-epoch",
-    "200",
-    "--checkpoint-every",
-    "2",
-    "--seed",
-    "3",
-    "--quiet",
-];
+use crate::kill_resume::TRAIN;
 
 /// A fresh, empty scratch folder.
 fn tempdir(name: &str) -> PathBuf {

@@ -102,52 +102,45 @@ fn compare_of_a_hundred_billion_seeds_is_refused_naming_the_flag_and_the_cap() {
 
 #[test]
 fn ten_thousand_robots_in_a_200_m_arena_are_refused_naming_the_count_and_the_cap() {
-    let dir = tempdir("caps", "robots");
-    let map = map_with_starts(&dir, 200, 10_000);
+    refused_robots(
+        "robots",
+        200,
+        10_000,
+        &["env.robots", "10000", &MAX_ROBOTS.to_string()],
+    );
+}
+
+/// `robots` robots in a `side` m arena of as many starts, under the memory cap: refused in one
+/// line holding each of `expected`, and no run folder made.
+fn refused_robots(name: &str, side: u32, robots: usize, expected: &[&str]) {
+    let dir = tempdir("caps", name);
+    let map = map_with_starts(&dir, side, robots);
     let out = dir.join("run");
     let output = rlnn_capped(&[
         "train",
         "--map",
         map.to_str().unwrap(),
         "--robots",
-        "10000",
+        &robots.to_string(),
         "--epochs",
         "1",
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_usage_error(&output, &["env.robots", "10000", &MAX_ROBOTS.to_string()]);
+    assert_usage_error(&output, expected);
     assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn a_hundred_robots_in_a_1000_m_arena_are_refused_for_their_coverage_grids() {
-    let dir = tempdir("caps", "coverage");
-    let map = map_with_starts(&dir, 1000, 100);
-    let out = dir.join("run");
     // The default cell (0.25 m for the paper robot) keeps each grid under its own cap: the
     // robots' grids together are what does not fit.
-    let output = rlnn_capped(&[
-        "train",
-        "--map",
-        map.to_str().unwrap(),
-        "--robots",
-        "100",
-        "--epochs",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_usage_error(
-        &output,
-        &[
-            "env.robots",
-            "100 robots",
-            "4000 x 4000",
-            &CoverageGrid::MAX_CELLS_ALL_ROBOTS.to_string(),
-        ],
+    let cap = CoverageGrid::MAX_CELLS_ALL_ROBOTS.to_string();
+    refused_robots(
+        "coverage",
+        1000,
+        100,
+        &["env.robots", "100 robots", "4000 x 4000", &cap],
     );
-    assert!(!out.exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -39,6 +39,37 @@ pub fn tempdir(group: &str, name: &str) -> PathBuf {
     dir
 }
 
+/// A run of 2 short epochs (its trajectories recorded by default) in the fresh folder
+/// `rlnn-GROUP-PID-NAME/run`.
+pub fn trained_run(group: &str, name: &str) -> PathBuf {
+    let run = tempdir(group, name).join("run");
+    let out = rlnn(&[
+        "train",
+        "--epochs",
+        "2",
+        "--steps-per-epoch",
+        "100",
+        "--out",
+        run.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    run
+}
+
+/// `rlnn render --model RUN --out OUT` and then `extra`, as arguments.
+pub fn render_args<'a>(run: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec![
+        "render",
+        "--model",
+        run.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    args
+}
+
 /// Writes `text` to `dir/file`, creating `dir` first; returns the file's path.
 pub fn write_in(dir: &Path, file: &str, text: &str) -> PathBuf {
     std::fs::create_dir_all(dir).unwrap();
