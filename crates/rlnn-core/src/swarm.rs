@@ -12,9 +12,11 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
-use crate::env::{Action, CollisionResponse, EnvConfig, StepOutcome};
+use crate::env::config::{CollisionResponse, EnvConfig};
+use crate::env::outcome::StepOutcome;
 use crate::seeding::robot_noise_seed;
 use crate::sensors::IrSensors;
+use crate::world::Action;
 use crate::world::{Map, MoversState, Pose2, World};
 use crate::{Error, Real, Result, refuse_if};
 
@@ -40,10 +42,7 @@ pub struct SwarmState {
     pub movers: Option<MoversState>,
 }
 
-/// The most robots one world holds. Swarm studies simulate tens to hundreds of robots; every
-/// robot casts its sensors each step and, with independent learners, has its own network and
-/// replay buffer, so a thousand is past real use while a world of them still fits in memory.
-pub const MAX_ROBOTS: usize = 1_000;
+pub use crate::env::MAX_ROBOTS;
 
 /// N robots in one world.
 pub struct Swarm {

@@ -1,0 +1,12 @@
+//! The MDP the learner sees: observations are IR readings, actions the five motion patterns,
+//! rewards those of paper eq. 5. [`Env`] is the one-robot view of a [`Swarm`](crate::swarm::Swarm),
+//! which holds the step: one MDP, however many robots share the world.
+
+pub(crate) mod config;
+mod one_robot;
+pub(crate) mod outcome;
+
+pub use crate::world::Action;
+pub use config::{CollisionResponse, EnvConfig, MAX_ROBOTS, RewardConfig};
+pub use one_robot::{Env, EnvState};
+pub use outcome::StepOutcome;

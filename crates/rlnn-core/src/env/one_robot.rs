@@ -1,0 +1,175 @@
+//! [`Env`]: one robot in one world, the one-robot view of a [`Swarm`], and its state.
+
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+
+use super::{EnvConfig, StepOutcome};
+use crate::swarm::{Swarm, SwarmRobotState};
+use crate::world::{Action, Map, MoversState, Pose2, World};
+use crate::{Real, Result, refuse_if};
+
+/// The part of an env that changes as it runs: enough to continue bit-identically.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnvState {
+    /// The robot's pose.
+    pub pose: Pose2,
+    /// Steps since the last reset.
+    pub steps: u64,
+    /// The sensor-noise RNG.
+    pub rng: Pcg64,
+    /// The last observation (with its noise, which cannot be drawn again).
+    pub observation: Vec<Real>,
+}
+
+/// One robot in one world: a [`Swarm`] of one.
+pub struct Env {
+    swarm: Swarm,
+}
+
+impl Env {
+    /// The env of `map` with `config`; validates both (the start pose against this robot's size).
+    pub fn new(map: &Map, config: &EnvConfig) -> Result<Env> {
+        config.validate("env")?;
+        refuse_if(config.robots != 1, "env.robots", || {
+            format!(
+                "an Env holds one robot, got {}; several robots share a world in a Swarm \
+                 (rlnn.Swarm, rlnn.envs.MultiRobotEnv)",
+                config.robots
+            )
+        })?;
+        Env::with_valid_config(map, config)
+    }
+
+    /// [`Env::new`] for a config already validated (a run's, from `ValidConfig`): only the map
+    /// is checked, against this robot's size.
+    pub(crate) fn with_valid_config(map: &Map, config: &EnvConfig) -> Result<Env> {
+        Ok(Env {
+            swarm: Swarm::with_valid_config(map, config, 1)?,
+        })
+    }
+
+    /// Put the robot at its start pose and the moving obstacles where the map places them;
+    /// `Some(seed)` reseeds the sensor-noise RNG and the movers' random walks.
+    pub fn reset(&mut self, seed: Option<u64>) -> &[Real] {
+        self.swarm.reset(seed);
+        self.swarm.observation(0)
+    }
+
+    /// Hold `action` for one control step. The moving obstacles move over the same step, and
+    /// the robot collides if its new pose touches anything where it now is: a mover that runs
+    /// into a standing robot is a collision too. A collision sends the robot back to its start,
+    /// which movers never cross (the map's validation and their reflections see to it).
+    pub fn step(&mut self, action: Action) -> (&[Real], StepOutcome) {
+        let outcome = self.swarm.step_with(|_| action)[0];
+        (self.swarm.observation(0), outcome)
+    }
+
+    /// Step with an action index (0..5), as learners and bindings give it.
+    pub fn step_index(&mut self, action: usize) -> Result<(&[Real], StepOutcome)> {
+        Ok(self.step(Action::from_index(action)?))
+    }
+
+    /// The current readings, in [0, 1].
+    pub fn observation(&self) -> &[Real] {
+        self.swarm.observation(0)
+    }
+
+    /// The robot's pose.
+    pub fn pose(&self) -> Pose2 {
+        self.swarm.pose(0)
+    }
+
+    /// Steps since the last reset.
+    pub fn steps(&self) -> u64 {
+        self.swarm.steps()
+    }
+
+    /// Number of sensors (the observation length).
+    pub fn observation_len(&self) -> usize {
+        self.swarm.observation_len()
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &EnvConfig {
+        self.swarm.config()
+    }
+
+    /// The start pose.
+    pub fn start(&self) -> Pose2 {
+        self.swarm.starts()[0]
+    }
+
+    /// Teleport the robot to `pose` if its body fits there (for tests, demos and custom
+    /// starts); returns whether it moved. The observation is refreshed.
+    pub fn set_pose(&mut self, pose: Pose2) -> bool {
+        self.swarm.set_pose(0, pose)
+    }
+
+    /// Whether the robot's body at `pose` overlaps nothing.
+    pub fn robot_fits(&self, pose: Pose2) -> bool {
+        !self.world().robot_overlaps(pose)
+    }
+
+    /// Whether the robot's body at `pose` overlaps no wall and no static obstacle, wherever
+    /// the moving obstacles are.
+    pub fn robot_fits_among_static(&self, pose: Pose2) -> bool {
+        !self.world().robot_overlaps_static(pose)
+    }
+
+    /// Distances in metres from the body's surface along each sensor ray (range = nothing
+    /// seen), without noise: what drawings show.
+    pub fn sensor_distances(&mut self) -> Vec<Real> {
+        self.swarm.sensor_distances(0)
+    }
+
+    /// The state to save for a later [`Env::restore`].
+    pub fn state(&self) -> EnvState {
+        EnvState::of_robot(self.swarm.steps(), &self.swarm.robot_state(0))
+    }
+
+    /// Continue from a saved state (of an env on the same map and config).
+    pub fn restore(&mut self, state: &EnvState) {
+        self.swarm.restore_robot(0, state.steps, &state.robot());
+    }
+
+    /// The moving obstacles' state, to save; `None` in a static world.
+    pub fn movers_state(&self) -> Option<MoversState> {
+        self.world().movers_state()
+    }
+
+    /// Continue the moving obstacles from a saved state (of an env on the same map).
+    pub fn restore_movers(&mut self, state: &MoversState) {
+        self.swarm.restore_movers(state);
+    }
+
+    /// The underlying world.
+    pub fn world(&self) -> &World {
+        self.swarm.world()
+    }
+
+    /// The one-robot swarm this env is.
+    pub fn swarm(&self) -> &Swarm {
+        &self.swarm
+    }
+}
+
+impl EnvState {
+    /// The state of a swarm's robot, `steps` into its episode.
+    pub(crate) fn of_robot(steps: u64, robot: &SwarmRobotState) -> EnvState {
+        EnvState {
+            pose: robot.pose,
+            steps,
+            rng: robot.rng.clone(),
+            observation: robot.observation.clone(),
+        }
+    }
+
+    /// The robot's part of it.
+    pub(crate) fn robot(&self) -> SwarmRobotState {
+        SwarmRobotState {
+            pose: self.pose,
+            rng: self.rng.clone(),
+            observation: self.observation.clone(),
+        }
+    }
+}
