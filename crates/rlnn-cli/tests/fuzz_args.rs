@@ -44,6 +44,23 @@ struct Fixtures {
     dir: PathBuf,
 }
 
+impl Fixtures {
+    /// The finished run's files and their bytes, by name: a refused command must leave them so.
+    fn run_files(&self) -> Vec<(String, Vec<u8>)> {
+        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(self.dir.join("run"))
+            .unwrap()
+            .map(|e| e.unwrap())
+            .filter(|e| e.file_type().unwrap().is_file())
+            .map(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                (name, std::fs::read(e.path()).unwrap())
+            })
+            .collect();
+        files.sort();
+        files
+    }
+}
+
 fn fixtures() -> &'static Fixtures {
     static FIXTURES: OnceLock<Fixtures> = OnceLock::new();
     FIXTURES.get_or_init(|| {
@@ -185,6 +202,22 @@ const SYSTEM_PATHS: &[&str] = &[
     "",
     "-",
 ];
+/// Output files (export's --onnx, render's --out): fresh names, the scratch folder's regular
+/// file and pipe, a run's own files, a folder and a device.
+const TARGETS: &[&str] = &[
+    "out.onnx",
+    "x.gif",
+    "v.mp4",
+    "file",
+    "fifo",
+    "run/model.safetensors",
+    "run/metrics.csv",
+    "run/checkpoint.bin",
+    "run/config.toml",
+    "run",
+    "/dev/null",
+    "",
+];
 /// Output folders: fresh ones in the case's scratch folder, a file, and unwritable places.
 const OUTS: &[&str] = &[
     "a",
@@ -209,6 +242,7 @@ enum Kind {
     Path,
     Run,
     Out,
+    Target,
     Free,
 }
 
@@ -240,6 +274,12 @@ const FLAGS: &[(&str, Kind)] = &[
     ("--worlds", Kind::Budget),
     ("--max-trials", Kind::Budget),
     ("--lanes", Kind::Budget),
+    ("--onnx", Kind::Target),
+    ("--every", Kind::Budget),
+    ("--fps", Kind::Float),
+    ("--trajectory", Kind::Switch),
+    ("--start", Kind::Free),
+    ("--tensorboard", Kind::Out),
     ("--dry-run", Kind::Switch),
     ("--help", Kind::Switch),
     ("-h", Kind::Switch),
@@ -266,6 +306,8 @@ const COMMANDS: &[&[&str]] = &[
     &["compare"],
     &["config"],
     &["sweep"],
+    &["export"],
+    &["render"],
     &["help"],
     &["trian"],
     &["map", "chek"],
@@ -312,6 +354,16 @@ fn value(kind: Kind) -> BoxedStrategy<Value> {
         ]
         .boxed(),
         Kind::Out => prop_oneof![5 => pick(OUTS), 1 => junk].boxed(),
+        // The run's own files by their fixture path, the rest in the case's scratch folder.
+        Kind::Target => prop_oneof![
+            5 => proptest::sample::select(TARGETS).prop_map(|t| if t.starts_with("run") {
+                Value::Fixture(t)
+            } else {
+                Value::Text(t)
+            }),
+            1 => junk
+        ]
+        .boxed(),
         Kind::Free => prop_oneof![pick(NUMBERS), junk].boxed(),
     }
 }
@@ -341,6 +393,15 @@ fn own_flags(command: &[&str]) -> Vec<(&'static str, Kind)> {
             "--resume",
         ],
         ["eval"] => &["--model", "--map", "--seed", "--json"],
+        ["export"] => &["--model", "--onnx"],
+        ["render"] => &[
+            "--model",
+            "--map",
+            "--every",
+            "--fps",
+            "--trajectory",
+            "--start",
+        ],
         ["compare"] => &[
             "--config",
             "--map",
@@ -424,10 +485,11 @@ fn argv() -> impl Strategy<Value = Vec<Value>> {
                 Just(plausible),
                 value(Kind::Run),
                 value(Kind::Out),
+                value(Kind::Target),
             )
         })
         .prop_map(
-            |(command, flags, positionals, at, [b1, b2, b3], plausible, run, out)| {
+            |(command, flags, positionals, at, [b1, b2, b3], plausible, run, out, target)| {
                 let mut args: Vec<Value> = command.iter().map(|c| Value::Text(c)).collect();
                 // The small budgets every running command gets (see the module docs).
                 let budgets: Vec<(&str, Value)> = match command {
@@ -435,7 +497,7 @@ fn argv() -> impl Strategy<Value = Vec<Value>> {
                     ["compare"] => {
                         vec![("--epochs", b1), ("--steps-per-epoch", b2), ("--seeds", b3)]
                     }
-                    ["bench", "env"] | ["eval"] => vec![("--steps", b1)],
+                    ["bench", "env"] | ["eval"] | ["render"] => vec![("--steps", b1)],
                     _ => vec![],
                 };
                 let mut rest: Vec<Value> = flags.into_iter().flatten().collect();
@@ -443,6 +505,8 @@ fn argv() -> impl Strategy<Value = Vec<Value>> {
                 let required: Vec<(&str, Value)> = match (plausible, command) {
                     (true, ["eval"]) => vec![("--model", run)],
                     (true, ["map", "gen"] | ["sweep"]) => vec![("--out", out)],
+                    (true, ["export"]) => vec![("--model", run), ("--onnx", target)],
+                    (true, ["render"]) => vec![("--model", run), ("--out", target)],
                     _ => vec![],
                 };
                 for (name, v) in budgets.into_iter().chain(required) {
@@ -467,6 +531,8 @@ fn run(args: &[Value]) -> Result<(i32, String), String> {
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(&work).unwrap();
     std::fs::write(work.join("file"), b"a regular file").unwrap();
+    let made = Command::new("mkfifo").arg(work.join("fifo")).status();
+    assert!(made.is_ok_and(|s| s.success()), "mkfifo");
     let os: Vec<OsString> = args.iter().map(|a| a.to_os(fixtures)).collect();
     let stderr_path = fixtures.dir.join("stderr.txt");
     // Through `sh` to cap the child's address space at 8 GiB: a command that reads without end
@@ -507,6 +573,7 @@ fn run(args: &[Value]) -> Result<(i32, String), String> {
 
 /// The exit code, or what is wrong with how the binary ended.
 fn check(args: &[Value]) -> Result<i32, String> {
+    let before = fixtures().run_files();
     let (code, stderr) = run(args)?;
     let shown: Vec<OsString> = args.iter().map(|a| a.to_os(fixtures())).collect();
     if stderr.contains("panicked") || code == 101 {
@@ -515,9 +582,30 @@ fn check(args: &[Value]) -> Result<i32, String> {
     match code {
         0 => Ok(0),
         2 => {
+            let after = fixtures().run_files();
+            if after != before {
+                let names =
+                    |f: &[(String, Vec<u8>)]| f.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
+                let changed = after
+                    .iter()
+                    .zip(&before)
+                    .find(|(a, b)| a != b)
+                    .map(|(a, _)| a.0.clone());
+                return Err(format!(
+                    "{shown:?}: exit 2, yet it changed the run's files: {changed:?} ({:?}, were {:?})",
+                    names(&after),
+                    names(&before)
+                ));
+            }
             let help = stderr.contains("\nUsage: ") && stderr.contains("Commands:");
-            let lines = stderr.trim_end().lines().count();
-            if help || (lines == 1 && stderr.starts_with("error: ")) {
+            // A retired flag's one-line `note:` (--lanes) may come before the error's one line.
+            let error = stderr
+                .strip_prefix("note: lanes were removed")
+                .map_or(stderr.as_str(), |rest| {
+                    rest.split_once('\n').map_or("", |(_, e)| e)
+                });
+            let lines = error.trim_end().lines().count();
+            if help || (lines == 1 && error.starts_with("error: ")) {
                 Ok(2)
             } else {
                 Err(format!("{shown:?}: exit 2 with {lines} lines: {stderr}"))
