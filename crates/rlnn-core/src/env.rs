@@ -109,7 +109,7 @@ pub enum CollisionResponse {
 pub struct EnvConfig {
     /// The robot [4.2].
     pub robot: RobotConfig,
-    /// The IR distance sensors [4.1].
+    /// The range sensors: the IR ring [4.1] (the default) or a 2D LiDAR.
     pub sensors: SensorConfig,
     /// Rewards [eq. 5].
     pub reward: RewardConfig,
@@ -296,8 +296,8 @@ impl Env {
         !self.world().robot_overlaps_static(pose)
     }
 
-    /// Distances in metres from the body's surface along each sensor ray (range = nothing
-    /// seen), without noise: what drawings show.
+    /// Distances in metres along each reading's rays (range = nothing seen), without noise:
+    /// what drawings show. IR sensors measure from the body's surface, a LiDAR from the centre.
     pub fn sensor_distances(&mut self) -> Vec<Real> {
         self.swarm.sensor_distances(0)
     }

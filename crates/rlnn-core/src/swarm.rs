@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::env::{Action, CollisionResponse, EnvConfig, StepOutcome};
 use crate::seeding::robot_noise_seed;
-use crate::sensors::IrSensors;
+use crate::sensors::RangeSensors;
 use crate::world::{Map, MoversState, Pose2, World};
 use crate::{Error, Real, Result, refuse_if};
 
@@ -48,7 +48,7 @@ pub const MAX_ROBOTS: usize = 1_000;
 /// N robots in one world.
 pub struct Swarm {
     world: World,
-    sensors: IrSensors,
+    sensors: RangeSensors,
     config: EnvConfig,
     /// The map's starts; robot `k`'s own is `starts[k]`.
     starts: Vec<Pose2>,
@@ -89,7 +89,7 @@ impl Swarm {
         })?;
         map.validate(&map.name, config.robot.radius())?;
         let world = World::with_robots(map, config.robot.radius(), robots);
-        let sensors = IrSensors::new(&config.sensors, config.robot.radius());
+        let sensors = RangeSensors::new(&config.sensors, config.robot.radius());
         let n = sensors.len();
         let robot_state = |pose: &Pose2| SwarmRobotState {
             pose: *pose,
@@ -205,7 +205,7 @@ impl Swarm {
         &self.robots[k].observation
     }
 
-    /// Number of sensors per robot.
+    /// Number of readings per robot (IR sensors or LiDAR beams).
     pub fn observation_len(&self) -> usize {
         self.sensors.len()
     }
@@ -230,7 +230,8 @@ impl Swarm {
         &self.config
     }
 
-    /// Distances in metres from robot `k`'s surface along each sensor ray, without noise.
+    /// Distances in metres along robot `k`'s readings' rays, without noise: from its surface
+    /// for IR sensors, from its centre for a LiDAR.
     pub fn sensor_distances(&mut self, k: usize) -> Vec<Real> {
         let mut out = vec![0.0; self.sensors.len()];
         self.world.select_robot(k);

@@ -21,6 +21,7 @@ mod fuzz_regressions;
 mod golden_runs;
 mod grid_maps;
 mod kinematics;
+mod lidar;
 mod maps;
 mod mlp_gradients;
 mod movers;

@@ -56,7 +56,7 @@ pub fn env(
     if json {
         outln!(
             "{}",
-            serde_json::json!({"steps_per_s": rate, "steps": steps, "worlds": worlds, "map": map.name, "config": config_path.map(|p| p.display().to_string()), "rays_per_step": config.sensors.angles_deg.len() * config.sensors.beam_rays, "seconds": seconds, "collisions": collisions})
+            serde_json::json!({"steps_per_s": rate, "steps": steps, "worlds": worlds, "map": map.name, "config": config_path.map(|p| p.display().to_string()), "rays_per_step": config.sensors.rays_per_step(), "seconds": seconds, "collisions": collisions})
         );
     } else {
         outln!(

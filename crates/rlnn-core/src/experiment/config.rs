@@ -9,8 +9,9 @@ use serde::{Deserialize, Serialize};
 
 use super::coverage::CoverageGrid;
 use super::epoch_map::random_map_of_epoch;
-use crate::agent::{RlnnConfig, TabularConfig, TemperatureSchedule};
+use crate::agent::{MAX_TABULAR_STATES, RlnnConfig, TabularConfig, TemperatureSchedule};
 use crate::env::EnvConfig;
+use crate::sensors::SensorKind;
 use crate::world::{Map, MapGenerator, Pose2};
 use crate::{Error, KeyDocs, Result, refuse_if};
 
@@ -289,15 +290,20 @@ impl ExperimentConfig {
         self.env.validate("env")?;
         self.rlnn.validate("rlnn")?;
         self.tabular.validate("tabular")?;
+        let sensors = &self.env.sensors;
         refuse_if(
-            self.rlnn.network.inputs != self.env.sensors.angles_deg.len(),
+            self.rlnn.network.inputs != sensors.readings(),
             "rlnn.network.inputs",
-            || {
-                format!(
+            || match sensors.kind {
+                SensorKind::Ir => format!(
                     "must equal the number of sensors (env.sensors.angles_deg has {}), got {}",
-                    self.env.sensors.angles_deg.len(),
+                    sensors.angles_deg.len(),
                     self.rlnn.network.inputs
-                )
+                ),
+                SensorKind::Lidar => format!(
+                    "must equal the number of LiDAR beams (env.sensors.beams is {}), got {}",
+                    sensors.beams, self.rlnn.network.inputs
+                ),
             },
         )?;
         refuse_if(
@@ -331,8 +337,10 @@ impl ExperimentConfig {
             self.map_of_epoch(1)?;
         }
         if self.algo == Algo::Tabular {
-            self.tabular
-                .num_states(self.env.sensors.angles_deg.len(), "tabular")?;
+            if sensors.kind == SensorKind::Lidar {
+                refuse_tabular_lidar(self.tabular.bins, sensors.beams)?;
+            }
+            self.tabular.num_states(sensors.readings(), "tabular")?;
         }
         Ok(())
     }
@@ -381,6 +389,27 @@ impl ExperimentConfig {
             CoverageGrid::default_cell(self.env.robot.diameter)
         }
     }
+}
+
+/// A tabular learner over a LiDAR whose table (`bins ^ beams` states) is over the cap, refused
+/// naming the state count.
+fn refuse_tabular_lidar(bins: usize, beams: usize) -> Result<()> {
+    let states = u32::try_from(beams)
+        .ok()
+        .and_then(|e| bins.checked_pow(e))
+        .filter(|s| *s <= MAX_TABULAR_STATES);
+    refuse_if(states.is_none(), "env.sensors.beams", || {
+        // Overflowing counts are given as a power of ten: log10(bins^beams).
+        let log10 = beams as f64 * (bins as f64).log10();
+        let count = match u32::try_from(beams).ok().and_then(|e| bins.checked_pow(e)) {
+            Some(n) => n.to_string(),
+            None => format!("about 10^{log10:.0}"),
+        };
+        format!(
+            "a tabular learner over {beams} LiDAR beams of {bins} bins each needs {bins}^{beams} = \
+             {count} states, more than {MAX_TABULAR_STATES} (2^24); use algo = \"rlnn\" or fewer beams"
+        )
+    })
 }
 
 /// The optional `key` commented out as `name = example`, under its doc.
@@ -455,6 +484,11 @@ pub const OPTIONAL_KEYS: &[(&str, &str)] = &[
     ("learners", "\"independent\""),
     ("start", "{ x = 2.5, y = 3.5, theta = 0.0 }"),
     ("env.robots", "4"),
+    ("env.sensors.kind", "\"lidar\""),
+    ("env.sensors.beams", "180"),
+    ("env.sensors.fov_deg", "360.0"),
+    ("env.sensors.range_m", "5.0"),
+    ("env.sensors.dropout", "0.0"),
     ("env.reward.right_forward", "0.02"),
     ("env.reward.left_forward", "0.02"),
     ("env.reward.right_rotation", "-0.01"),

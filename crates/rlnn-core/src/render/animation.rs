@@ -5,6 +5,7 @@ use super::frame::{FrameRenderer, RobotView};
 use super::video::AnimationWriter;
 use crate::env::{Action, Env, EnvConfig};
 use crate::experiment::TrajectoryPoint;
+use crate::sensors::SensorKind;
 use crate::world::Map;
 use crate::{Error, Real, Result};
 
@@ -69,8 +70,8 @@ pub fn renderer_for(map: &Map, config: &EnvConfig, width: u32) -> Result<FrameRe
     FrameRenderer::new(
         map,
         config.robot.radius(),
-        &config.sensors.angles_deg,
-        config.sensors.range,
+        &config.sensors.reading_angles_deg(),
+        config.sensors.reach_from_surface(config.robot.radius()),
         width,
     )
 }
@@ -195,7 +196,15 @@ impl Film {
         offsets: &[[Real; 2]],
         out: &mut dyn AnimationWriter,
     ) -> Result<()> {
-        let distances = self.env.sensor_distances();
+        let mut distances = self.env.sensor_distances();
+        let config = self.env.config();
+        if config.sensors.kind == SensorKind::Lidar {
+            // A LiDAR measures from the centre, the renderer from the body's surface.
+            let radius = config.robot.radius();
+            distances
+                .iter_mut()
+                .for_each(|d| *d = (*d - radius).max(0.0));
+        }
         let robot = RobotView {
             pose,
             distances: &distances,
