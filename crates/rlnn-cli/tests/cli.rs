@@ -189,6 +189,72 @@ fn bench_env_steps_the_env_and_map_of_a_config() {
 }
 
 #[test]
+fn bench_env_steps_the_lidar_case_of_the_repositorys_bench_config() {
+    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../bench/lidar_paper.toml");
+    let out = rlnn_ok(&[
+        "bench",
+        "env",
+        "--json",
+        "--steps",
+        "2000",
+        "--config",
+        config.to_str().unwrap(),
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        (
+            v["map"].clone(),
+            v["rays_per_step"].clone(),
+            v["steps"].clone()
+        ),
+        ("paper".into(), 180.into(), 2000.into())
+    );
+}
+
+#[test]
+fn train_refuses_bad_lidar_keys_in_one_line_before_writing_anything() {
+    let dir = tempdir("bad-lidar");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("r");
+    for (table, needle) in [
+        ("beams = 0", "env.sensors.beams"),
+        ("beams = 100000", "env.sensors.beams"),
+        ("fov_deg = nan", "env.sensors.fov_deg"),
+        ("fov_deg = 400.0", "env.sensors.fov_deg"),
+        ("range_m = 0.0", "env.sensors.range_m"),
+        ("dropout = 2.0", "env.sensors.dropout"),
+        ("angles_deg = [0.0]", "`angles_deg` is the IR sensors' key"),
+    ] {
+        let cfg = write_in(
+            &dir,
+            "c.toml",
+            &format!("[env.sensors]\nkind = \"lidar\"\n{table}\n[rlnn.network]\ninputs = 180\n"),
+        );
+        let result = rlnn(&[
+            "train",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_usage_error(&result, &["c.toml", needle]);
+        assert!(!out.exists(), "{table}: nothing written before the error");
+    }
+    let cfg = write_in(&dir, "c.toml", "[env.sensors]\nbeams = 16\n");
+    assert_usage_error(
+        &rlnn(&[
+            "train",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        &["c.toml", "`beams` is a LiDAR's key"],
+    );
+    assert!(!out.exists());
+}
+
+#[test]
 fn train_eval_and_resume() {
     let dir = tempdir("train");
     let run = dir.join("run");
@@ -315,6 +381,21 @@ fn config_prints_every_key_commented() {
         "{text}"
     );
     assert!(text.contains("[rlnn.network]"));
+    // The LiDAR's keys, absent under the default IR sensors, are shown commented out.
+    let sensors = text.split("[env.sensors]\n").nth(1).unwrap();
+    for key in [
+        "# kind = \"lidar\"\n",
+        "# beams = 180\n",
+        "# fov_deg = 360.0\n",
+        "# range_m = 5.0\n",
+        "# dropout = 0.0\n",
+    ] {
+        assert!(sensors.contains(key), "{key} in {sensors}");
+    }
+    assert!(
+        sensors.contains("# LiDAR: beams per scan, 1 to 2048"),
+        "{sensors}"
+    );
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! Env stepping cost: the paper map (one env, 64 in turn, 64 as a `VecEnv`), and random maps of 10 to 10,000 obstacles (the BVH should
+//! Env stepping cost: the paper map (one env, 64 in turn, 64 as a `VecEnv`, a 180-beam LiDAR), and random maps of 10 to 10,000 obstacles (the BVH should
 //! keep the cost far below linear in the obstacle count).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
@@ -6,6 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rlnn_core::VecEnv;
 use rlnn_core::env::{Action, Env, EnvConfig};
+use rlnn_core::sensors::SensorConfig;
 use rlnn_core::world::{Arena, Map, Obstacle, Pose2};
 
 fn random_actions(n: usize) -> Vec<Action> {
@@ -97,6 +98,19 @@ fn bench_env(c: &mut Criterion) {
         })
     });
     group.throughput(Throughput::Elements(1));
+    // A 180-beam, 360-degree, 5 m LiDAR on the paper map (the LiDAR speed case, also
+    // `rlnn bench env --config bench/lidar_paper.toml`): one gathering query per scan.
+    let lidar = EnvConfig {
+        sensors: SensorConfig::lidar(180, 360.0, 5.0),
+        ..EnvConfig::default()
+    };
+    let mut env = Env::new(&paper, &lidar).unwrap();
+    group.bench_function("paper_lidar_180", |b| {
+        b.iter(|| {
+            i = (i + 1) & 4095;
+            std::hint::black_box(env.step(actions[i]).1.reward)
+        })
+    });
     for count in [10usize, 100, 1000, 10_000] {
         let map = lattice_map(count);
         let mut env = Env::new(&map, &EnvConfig::default()).unwrap();

@@ -296,8 +296,9 @@ impl Env {
         !self.world().robot_overlaps_static(pose)
     }
 
-    /// Distances in metres along each reading's rays (range = nothing seen), without noise:
-    /// what drawings show. IR sensors measure from the body's surface, a LiDAR from the centre.
+    /// Distances in metres from the body's surface along each reading's rays, without noise:
+    /// what drawings show (the sensors' reach past the surface, IR `range` or a LiDAR's
+    /// `range_m` less the radius, means nothing seen).
     pub fn sensor_distances(&mut self) -> Vec<Real> {
         self.swarm.sensor_distances(0)
     }

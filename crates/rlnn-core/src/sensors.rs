@@ -117,14 +117,14 @@ pub struct SensorKeys {
     /// `noise_std` for both. A key of the other kind is refused.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub kind: Option<SensorKind>,
-    /// Sensor bearings in degrees from the heading, counter-clockwise (Khepera layout: six front
-    /// and sides, two back).
+    /// IR: sensor bearings in degrees from the heading, counter-clockwise (Khepera layout: six
+    /// front and sides, two back).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub angles_deg: Option<Vec<Real>>,
-    /// Largest distance a sensor detects from the body's surface, metres [4.2: 0.8].
+    /// IR: largest distance a sensor detects from the body's surface, metres [4.2: 0.8].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub range: Option<Real>,
-    /// Distance to reading: "linear" (distance / range) or "inverse-square" (IR-like
+    /// IR: distance to reading, "linear" (distance / range) or "inverse-square" (IR-like
     /// intensity). 1 = nothing in range.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub response: Option<SensorResponse>,
@@ -143,18 +143,19 @@ pub struct SensorKeys {
     /// distance / range_m.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub range_m: Option<Real>,
-    /// Gaussian noise added to each reading (reading units); 0: off.
+    /// Gaussian noise added to each reading, IR or LiDAR (reading units); 0: off.
     ///
-    /// The noise's standard deviation, added before clamping to [0, 1] and drawn from the env's own
-    /// seeded RNG.
+    /// The noise's standard deviation, added before clamping to [0, 1] and drawn from the robot's
+    /// own seeded RNG.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub noise_std: Option<Real>,
-    /// Rays per sensor, spread over its cone; the sensor reports the nearest hit (1: an ideal ray).
+    /// IR: rays per sensor, spread over its cone; the sensor reports the nearest hit (1: an
+    /// ideal ray).
     ///
     /// More than one model an IR emitter's cone of `beam_width_deg`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub beam_rays: Option<usize>,
-    /// Full width of each sensor's cone in degrees.
+    /// IR: full width of each sensor's cone in degrees.
     ///
     /// Used when `beam_rays > 1`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -294,8 +295,9 @@ impl SensorConfig {
         }
     }
 
-    /// How far each reading sees past the body's surface, metres: what a drawing of the
-    /// sensors' reach uses (a LiDAR's range counts from the centre).
+    /// How far each reading sees past the body's surface, metres: the cap of
+    /// [`RangeSensors::distances`] and what a drawing of the sensors' reach uses (a LiDAR's
+    /// range counts from the centre).
     pub fn reach_from_surface(&self, body_radius: Real) -> Real {
         match self.kind {
             SensorKind::Ir => self.range,
@@ -395,6 +397,7 @@ pub struct RangeSensors {
     /// Where a reading's distance starts, metres from the centre: the body's surface for IR,
     /// the centre for a LiDAR.
     origin_offset: Real,
+    body_radius: Real,
     /// The distance that reads 1.
     range: Real,
     response: SensorResponse,
@@ -455,6 +458,7 @@ impl RangeSensors {
             rays,
             bearings,
             origin_offset,
+            body_radius,
             range,
             response,
             dropout,
@@ -473,10 +477,23 @@ impl RangeSensors {
         self.bearings.is_empty()
     }
 
-    /// Distances to the nearest obstacle along each reading's rays, capped at the range
-    /// (`range` means nothing seen), into `out`: from the body's surface for IR, from the
-    /// centre for a LiDAR.
+    /// Distances from the body's surface to the nearest obstacle along each reading's rays,
+    /// capped at what the sensor sees past the surface ([`SensorConfig::reach_from_surface`]:
+    /// nothing seen), into `out`: what drawings show, for either kind.
     pub fn distances(&mut self, world: &World, pose: Pose2, out: &mut [Real]) {
+        self.measure(world, pose, out);
+        if self.origin_offset != self.body_radius {
+            // A LiDAR measures from the centre.
+            let reach = (self.range - self.body_radius).max(0.0);
+            for d in out.iter_mut() {
+                *d = (*d - self.body_radius).clamp(0.0, reach);
+            }
+        }
+    }
+
+    /// Distances from the readings' origin (the surface for IR, the centre for a LiDAR) to the
+    /// nearest obstacle along each reading's rays, capped at the range, into `out`.
+    fn measure(&mut self, world: &World, pose: Pose2, out: &mut [Real]) {
         let (s, c) = pose.theta.sin_cos();
         for (w, b) in self.world_dirs.iter_mut().zip(&self.bearings) {
             *w = [c * b[0] - s * b[1], s * b[0] + c * b[1]];
@@ -495,7 +512,7 @@ impl RangeSensors {
     /// configured. Each reading draws one normal sample when noisy, then one uniform when
     /// beams drop out, so a stream's draws do not depend on what the beams saw.
     pub fn read(&mut self, world: &World, pose: Pose2, rng: &mut impl Rng, out: &mut [Real]) {
-        self.distances(world, pose, out);
+        self.measure(world, pose, out);
         for v in out.iter_mut() {
             let mut reading = normalise(self.response, *v, self.range);
             if let Some(noise) = &self.noise {

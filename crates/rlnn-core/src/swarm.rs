@@ -230,8 +230,7 @@ impl Swarm {
         &self.config
     }
 
-    /// Distances in metres along robot `k`'s readings' rays, without noise: from its surface
-    /// for IR sensors, from its centre for a LiDAR.
+    /// Distances in metres from robot `k`'s surface along each reading's rays, without noise.
     pub fn sensor_distances(&mut self, k: usize) -> Vec<Real> {
         let mut out = vec![0.0; self.sensors.len()];
         self.world.select_robot(k);

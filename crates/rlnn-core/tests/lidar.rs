@@ -82,9 +82,10 @@ fn a_lidar_in_an_empty_square_room_reads_the_analytic_wall_distances() {
         let observation = env.observation().to_vec();
         for (k, a) in angles.iter().enumerate() {
             let want = distance_to_walls(pose.x, pose.y, pose.theta + a.to_radians(), side);
-            // Measured from the centre, a reading is distance / range_m.
+            // Measured from the centre, a reading is distance / range_m; drawings get the
+            // distance from the body's surface.
             assert!(
-                (distances[k] - want).abs() < 1e-3,
+                (distances[k] - (want - 0.25)).abs() < 1e-3,
                 "{pose:?} beam {k}: {} vs {want}",
                 distances[k]
             );
@@ -97,7 +98,7 @@ fn a_lidar_in_an_empty_square_room_reads_the_analytic_wall_distances() {
     let mut short = lidar_env(&map, SensorConfig::lidar(16, 360.0, 1.5));
     assert!(short.set_pose(Pose2::new(3.0, 3.0, 0.0)));
     assert!(short.observation().iter().all(|&r| r == 1.0));
-    assert!(short.sensor_distances().iter().all(|&d| d == 1.5));
+    assert!(short.sensor_distances().iter().all(|&d| d == 1.25));
     // Near the east wall the forward beams see it, the others do not.
     assert!(short.set_pose(Pose2::new(5.0, 3.0, 0.0)));
     let front = SensorConfig::lidar(16, 360.0, 1.5)

@@ -305,3 +305,42 @@ fn frames_drawn_in_sequence_equal_frames_drawn_from_scratch() {
         );
     }
 }
+
+#[test]
+fn a_lidars_beams_are_drawn_as_rays_red_where_they_see_a_wall() {
+    use rlnn_core::env::{Env, EnvConfig};
+    use rlnn_core::render::renderer_for;
+    use rlnn_core::sensors::SensorConfig;
+
+    let map = Map::builtin("empty").unwrap();
+    // Beams at -90, 0 and 90 degrees reaching 1.5 m from the centre.
+    let config = EnvConfig {
+        sensors: SensorConfig::lidar(3, 180.0, 1.5),
+        ..EnvConfig::default()
+    };
+    let mut env = Env::new(&map, &config).unwrap();
+    let pose = facing_the_left_wall().0;
+    assert!(env.set_pose(pose));
+    let distances = env.sensor_distances();
+    let mut renderer = renderer_for(&map, &config, 520).unwrap();
+    let robot = RobotView {
+        pose,
+        distances: &distances,
+        trail: &[],
+    };
+    renderer.draw(&[robot], &[]).unwrap();
+    let rgb = renderer.rgb();
+    // The forward beam meets the wall 1.005 m from the centre, inside the range: red.
+    let ray = pixel(&renderer, &rgb, 0.505, pose.y);
+    assert!(near(ray, RED, 4), "front beam {ray:?}");
+    // The side beams see nothing within 1.5 m: faint green, drawn out to the range.
+    for dy in [-1.1, 1.1] {
+        let clear = pixel(&renderer, &rgb, pose.x, pose.y + dy);
+        assert!(
+            clear[1] as u32 > clear[0] as u32 + 40 && clear[0] == clear[2],
+            "side beam {clear:?}"
+        );
+    }
+    // Past the range, the floor is untouched.
+    assert_eq!(pixel(&renderer, &rgb, pose.x, pose.y - 1.6), WHITE);
+}

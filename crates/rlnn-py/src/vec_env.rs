@@ -257,6 +257,20 @@ impl PyVecEnv {
         Ok(self.readings(py)?.steps)
     }
 
+    /// Each reading's bearing in degrees from the heading, as `Env.sensor_angles_deg`.
+    #[getter]
+    fn sensor_angles_deg(&self) -> Vec<f32> {
+        self.config.sensors.reading_angles_deg()
+    }
+
+    /// How far a reading sees past the body's surface in metres, as `Env.sensor_reach`.
+    #[getter]
+    fn sensor_reach(&self) -> f32 {
+        self.config
+            .sensors
+            .reach_from_surface(self.config.robot.radius())
+    }
+
     /// The env settings in force, as a dict.
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {

@@ -57,6 +57,24 @@ macro_rules! world_view_getters {
                     .radius()
             }
 
+            /// Each reading's bearing in degrees from the heading, counter-clockwise: the IR
+            /// sensors' angles, or the LiDAR's beams.
+            #[getter]
+            fn sensor_angles_deg(&self) -> Vec<f32> {
+                $crate::world_view::WorldView::swarm(self)
+                    .config()
+                    .sensors
+                    .reading_angles_deg()
+            }
+
+            /// How far a reading sees past the body's surface in metres: what
+            /// `sensor_distances` gives when nothing is in range, and the reach a drawing shows.
+            #[getter]
+            fn sensor_reach(&self) -> f32 {
+                let config = $crate::world_view::WorldView::swarm(self).config();
+                config.sensors.reach_from_surface(config.robot.radius())
+            }
+
             /// The env settings in force, as a dict (`robot`, `sensors`, `reward`, `on_collision`).
             #[getter]
             fn config<'py>(

@@ -156,9 +156,8 @@ class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
         if self._renderer is None:
             from rlnn.envs.rendering import Renderer
 
-            settings = self.core.config["sensors"]
             self._renderer = Renderer(
-                self.core.map, self.core.robot_radius, settings["angles_deg"], settings["range"], interactive=self.render_mode == "human"
+                self.core.map, self.core.robot_radius, self.core.sensor_angles_deg, self.core.sensor_reach, interactive=self.render_mode == "human"
             )
         offsets = self.core.mover_positions() - self.core.mover_origins
         distances = [self.core.sensor_distances(k) for k in range(self.core.robots)]

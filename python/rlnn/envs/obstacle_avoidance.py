@@ -82,7 +82,10 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
     to the nearest obstacle along the sensor's ray over the range (0.8 m); 1 means nothing in
     range, 0 an obstacle touching the body. Sensors face 90, 45, 12.5, -12.5, -45, -90 degrees
     from the heading (left to right) and -167.5, 167.5 (back). The settings (``config``) can
-    change the sensors, their response curve and noise.
+    change the sensors, their response curve and noise, or replace them with a 2D LiDAR
+    (``{"sensors": {"kind": "lidar", "beams": 180, "fov_deg": 360.0, "range_m": 5.0}}``): then
+    the space is ``Box(0, 1, (beams,), float32)``, each reading the distance from the robot's
+    centre over ``range_m``.
 
     ## Rewards
 
@@ -231,12 +234,11 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         if self._renderer is None:
             from rlnn.envs.rendering import Renderer
 
-            sensors = self.core.config["sensors"]
             self._renderer = Renderer(
                 self.core.map,
                 self.core.robot_radius,
-                sensors["angles_deg"],
-                sensors["range"],
+                self.core.sensor_angles_deg,
+                self.core.sensor_reach,
                 interactive=self.render_mode == "human",
             )
         offsets = self.core.mover_positions() - self.core.mover_origins

@@ -204,8 +204,7 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
         if self._renderer is None:
             from rlnn.envs.rendering import Renderer
 
-            sensors = self.core.config["sensors"]
-            self._renderer = Renderer(self.core.map, self.core.config["robot"]["diameter"] / 2, sensors["angles_deg"], sensors["range"])
+            self._renderer = Renderer(self.core.map, self.core.config["robot"]["diameter"] / 2, self.core.sensor_angles_deg, self.core.sensor_reach)
         frames = []
         trails = self._trails or [deque() for _ in range(self.num_envs)]
         for i, pose in enumerate(self.core.poses):

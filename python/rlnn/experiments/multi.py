@@ -149,7 +149,7 @@ def animation(run: rlnn.Run, args: Args, out: Path) -> Path | None:
 
     env_cfg = run.config["env"]
     swarm = rlnn.Swarm(map=MAP, robots=env_cfg["robots"], config=env_cfg, seed=0)
-    renderer = Renderer(swarm.map, swarm.robot_radius, env_cfg["sensors"]["angles_deg"], env_cfg["sensors"]["range"], width=480)
+    renderer = Renderer(swarm.map, swarm.robot_radius, swarm.sensor_angles_deg, swarm.sensor_reach, width=480)
     obs = swarm.reset(seed=0)
     trails: list[list[tuple[float, float]]] = [[] for _ in range(swarm.robots)]
     frames = []

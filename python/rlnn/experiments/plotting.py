@@ -138,7 +138,7 @@ def greedy_gif(run: Any, map: str, path: Path, *, steps: int, width: int) -> Pat
 
     env_cfg = run.config["env"]
     env = rlnn.Env(map=map, config=env_cfg, seed=0)
-    renderer = rendering.Renderer(env.map, env.robot_radius, env_cfg["sensors"]["angles_deg"], env_cfg["sensors"]["range"], width=width)
+    renderer = rendering.Renderer(env.map, env.robot_radius, env.sensor_angles_deg, env.sensor_reach, width=width)
     obs = env.reset(seed=0)
     trail: list[tuple[float, float]] = []
     frames = []
