@@ -3,7 +3,11 @@
 //! trained on it.
 
 use rlnn_core::env::{Action, Env, EnvConfig};
-use rlnn_core::experiment::{Algo, ExperimentConfig, RunOptions, Silent, ValidConfig, files};
+use std::ops::ControlFlow;
+
+use rlnn_core::experiment::{
+    Algo, EpochReport, ExperimentConfig, RunOptions, Silent, ValidConfig, files, resume,
+};
 use rlnn_core::sensors::{SensorConfig, SensorKind};
 use rlnn_core::world::{Map, Pose2};
 
@@ -269,8 +273,8 @@ fn an_ir_config_writes_no_lidar_key_and_a_lidar_config_no_ir_key() {
     assert_eq!(config.env.sensors.kind, SensorKind::Lidar);
 }
 
-/// A short RLNN run on a 16-beam LiDAR with noise and dropout, into `dir`.
-fn train_lidar(dir: &std::path::Path) {
+/// A short RLNN run on a 16-beam LiDAR with noise and dropout.
+fn lidar_run() -> ValidConfig {
     let mut config = ExperimentConfig {
         seed: 4,
         epochs: 3,
@@ -285,13 +289,20 @@ fn train_lidar(dir: &std::path::Path) {
         ..SensorConfig::lidar(16, 360.0, 3.0)
     };
     config.rlnn.network.inputs = 16;
-    let options = RunOptions {
+    ValidConfig::new(config).unwrap()
+}
+
+fn into(dir: &std::path::Path) -> RunOptions {
+    RunOptions {
         out: Some(dir.to_path_buf()),
         overwrite: false,
         ..RunOptions::default()
-    };
-    rlnn_core::experiment::train(&ValidConfig::new(config).unwrap(), &options, &mut Silent)
-        .unwrap();
+    }
+}
+
+/// [`lidar_run`] trained into `dir`.
+fn train_lidar(dir: &std::path::Path) {
+    rlnn_core::experiment::train(&lidar_run(), &into(dir), &mut Silent).unwrap();
 }
 
 #[test]
@@ -311,5 +322,35 @@ fn an_rlnn_run_on_a_16_beam_lidar_is_bit_identical_twice() {
     }
     let config = std::fs::read_to_string(a.join(files::CONFIG)).unwrap();
     assert!(config.contains("kind = \"lidar\"") && !config.contains("angles_deg"));
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
+fn a_lidar_run_stopped_after_an_epoch_resumes_bit_identically() {
+    let root = std::env::temp_dir().join(format!("rlnn-lidar-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let (whole, parts) = (root.join("whole"), root.join("parts"));
+    train_lidar(&whole);
+    // Stopped after epoch 2 (a checkpoint): the dropout and noise draws come from the robot's
+    // RNG, which the checkpoint keeps.
+    let mut stop = |r: &EpochReport<'_>| {
+        if r.metrics.epoch == 2 {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    };
+    let err = rlnn_core::experiment::train(&lidar_run(), &into(&parts), &mut stop).unwrap_err();
+    assert!(
+        err.to_string().contains("interrupted after epoch 2"),
+        "{err}"
+    );
+    resume(&parts, &mut Silent).unwrap();
+    for name in [files::METRICS, files::MODEL, files::TRAJECTORIES] {
+        assert!(
+            std::fs::read(whole.join(name)).unwrap() == std::fs::read(parts.join(name)).unwrap(),
+            "{name} differs after the resume"
+        );
+    }
     let _ = std::fs::remove_dir_all(&root);
 }
