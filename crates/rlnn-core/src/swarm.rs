@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::env::config::{CollisionResponse, EnvConfig};
 use crate::env::outcome::StepOutcome;
 use crate::seeding::robot_noise_seed;
-use crate::sensors::IrSensors;
+use crate::sensors::RangeSensors;
 use crate::world::Action;
 use crate::world::{Map, MoversState, Pose2, World};
 use crate::{Error, Real, Result, refuse_if};
@@ -47,7 +47,7 @@ pub use crate::env::MAX_ROBOTS;
 /// N robots in one world.
 pub struct Swarm {
     world: World,
-    sensors: IrSensors,
+    sensors: RangeSensors,
     config: EnvConfig,
     /// The map's starts; robot `k`'s own is `starts[k]`.
     starts: Vec<Pose2>,
@@ -88,7 +88,7 @@ impl Swarm {
         })?;
         map.validate(&map.name, config.robot.radius())?;
         let world = World::with_robots(map, config.robot.radius(), robots);
-        let sensors = IrSensors::new(&config.sensors, config.robot.radius());
+        let sensors = RangeSensors::new(&config.sensors, config.robot.radius());
         let n = sensors.len();
         let robot_state = |pose: &Pose2| SwarmRobotState {
             pose: *pose,
@@ -204,7 +204,7 @@ impl Swarm {
         &self.robots[k].observation
     }
 
-    /// Number of sensors per robot.
+    /// Number of readings per robot (IR sensors or LiDAR beams).
     pub fn observation_len(&self) -> usize {
         self.sensors.len()
     }
@@ -229,7 +229,7 @@ impl Swarm {
         &self.config
     }
 
-    /// Distances in metres from robot `k`'s surface along each sensor ray, without noise.
+    /// Distances in metres from robot `k`'s surface along each reading's rays, without noise.
     pub fn sensor_distances(&mut self, k: usize) -> Vec<Real> {
         let mut out = vec![0.0; self.sensors.len()];
         self.world.select_robot(k);

@@ -109,7 +109,7 @@ pub enum CollisionResponse {
 pub struct EnvConfig {
     /// The robot [4.2].
     pub robot: RobotConfig,
-    /// The IR distance sensors [4.1].
+    /// The range sensors: the IR ring [4.1] (the default) or a 2D LiDAR.
     pub sensors: SensorConfig,
     /// Rewards [eq. 5].
     pub reward: RewardConfig,

@@ -116,8 +116,9 @@ impl Env {
         !self.world().robot_overlaps_static(pose)
     }
 
-    /// Distances in metres from the body's surface along each sensor ray (range = nothing
-    /// seen), without noise: what drawings show.
+    /// Distances in metres from the body's surface along each reading's rays, without noise:
+    /// what drawings show (the sensors' reach past the surface, IR `range` or a LiDAR's
+    /// `range_m` less the radius, means nothing seen).
     pub fn sensor_distances(&mut self) -> Vec<Real> {
         self.swarm.sensor_distances(0)
     }
