@@ -28,6 +28,17 @@ fn empty_room() -> FrameRenderer {
     .unwrap()
 }
 
+/// The frame of one robot at `pose` with its rays ending at `distances`, no trail, no movers.
+fn drawn(renderer: &mut FrameRenderer, pose: Pose2, distances: &[Real]) -> Vec<u8> {
+    let robot = RobotView {
+        pose,
+        distances,
+        trail: &[],
+    };
+    renderer.draw(&[robot], &[]).unwrap();
+    renderer.rgb()
+}
+
 fn pixel(renderer: &FrameRenderer, rgb: &[u8], x: Real, y: Real) -> [u8; 3] {
     let col = ((x + 0.1) * 100.0) as usize;
     let row = ((5.1 - y) * 100.0) as usize;
@@ -66,13 +77,7 @@ fn a_frame_is_as_wide_as_asked_and_as_high_as_the_arena_with_its_walls() {
 fn the_robot_is_orange_at_its_pose_a_seeing_ray_red_and_empty_floor_white() {
     let mut renderer = empty_room();
     let (pose, distances) = facing_the_left_wall();
-    let robot = RobotView {
-        pose,
-        distances: &distances,
-        trail: &[],
-    };
-    renderer.draw(&[robot], &[]).unwrap();
-    let rgb = renderer.rgb();
+    let rgb = drawn(&mut renderer, pose, &distances);
     // Behind the centre (the heading line points the other way): the body.
     assert_eq!(pixel(&renderer, &rgb, pose.x + 0.125, pose.y), ORANGE);
     // Halfway along the front ray, between the body and the wall (a one-pixel anti-aliased
@@ -94,13 +99,7 @@ fn a_ray_at_full_range_is_not_drawn_red() {
     let mut renderer = empty_room();
     let pose = Pose2::new(2.505, 2.505, std::f32::consts::PI);
     let distances = [0.8, 0.8];
-    let robot = RobotView {
-        pose,
-        distances: &distances,
-        trail: &[],
-    };
-    renderer.draw(&[robot], &[]).unwrap();
-    let rgb = renderer.rgb();
+    let rgb = drawn(&mut renderer, pose, &distances);
     let ray = pixel(&renderer, &rgb, 1.905, pose.y);
     assert!(ray[1] as u32 > ray[0] as u32 + 40, "front ray {ray:?}");
 }
@@ -323,13 +322,7 @@ fn a_lidars_beams_are_drawn_as_rays_red_where_they_see_a_wall() {
     assert!(env.set_pose(pose));
     let distances = env.sensor_distances();
     let mut renderer = renderer_for(&map, &config, 520).unwrap();
-    let robot = RobotView {
-        pose,
-        distances: &distances,
-        trail: &[],
-    };
-    renderer.draw(&[robot], &[]).unwrap();
-    let rgb = renderer.rgb();
+    let rgb = drawn(&mut renderer, pose, &distances);
     // The forward beam meets the wall 1.005 m from the centre, inside the range: red.
     let ray = pixel(&renderer, &rgb, 0.505, pose.y);
     assert!(near(ray, RED, 4), "front beam {ray:?}");
