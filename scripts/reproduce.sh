@@ -6,6 +6,11 @@
 # Extra arguments go to `python -m rlnn.experiments.paper` (e.g. --seeds 2 --epochs 100).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# A fresh venv holds no bytecode (uv does not compile it) and some machines set
+# PYTHONDONTWRITEBYTECODE, so that every process would compile each module it imports afresh
+# (ray.tune alone takes seconds, which starved the Ray cluster tests' node workers): let the
+# first import write the cache.
+unset PYTHONDONTWRITEBYTECODE
 
 timings=$(mktemp)
 trap 'rm -f "$timings"' EXIT

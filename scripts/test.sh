@@ -5,6 +5,11 @@
 # each part took.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# A fresh venv holds no bytecode (uv does not compile it) and some machines set
+# PYTHONDONTWRITEBYTECODE, so that every process would compile each module it imports afresh
+# (ray.tune alone takes seconds, which starved the Ray cluster tests' node workers): let the
+# first import write the cache.
+unset PYTHONDONTWRITEBYTECODE
 
 # The Rust tests build while dev-setup installs the Python side (the installs wait on the
 # network, cargo on the cores); the extension's build then waits for cargo's lock. The examples
