@@ -146,8 +146,10 @@ def bench_numpy(n: int, actions: np.ndarray, map_dict: dict[str, Any] | None = N
     return episodes_rate(NumpyObstacleAvoidanceEnv(map_dict), n, actions)
 
 
-def bench_cli_env(steps: int, map_path: str = "paper") -> float:
-    _, _, out = run_child_rss([str(RLNN_BIN), "bench", "env", "--json", "--steps", str(steps), "--map", map_path])
+def bench_cli_env(steps: int, map_path: str = "paper", config: Path | None = None) -> float:
+    """`rlnn bench env`'s steps/s on ``map_path``, with the env of ``config`` if given."""
+    extra = [] if config is None else ["--config", str(config)]
+    _, _, out = run_child_rss([str(RLNN_BIN), "bench", "env", "--json", "--steps", str(steps), "--map", map_path, *extra])
     return float(json.loads(out)["steps_per_s"])
 
 

@@ -32,18 +32,19 @@ robot:
     sensors:
       - name: 'lidar2d'
         range_min: 0
-        range_max: 1.05
+        range_max: {range_max}
         angle_range: 6.2832
-        number: 8
+        number: {beams}
 obstacle:
 {obstacles}
 """
 
 
-def irsim_world(path: Path) -> None:
+def irsim_world(path: Path, beams: int = 8, range_max: float = 1.05) -> None:
     """The paper map as an IR-SIM world: circles as circles, everything else (and the four
-    walls) as polygons; a diff-drive disc robot with an 8-beam 360-degree lidar reaching
-    0.8 m past its 0.25 m body."""
+    walls) as polygons; a diff-drive disc robot with a 360-degree lidar of ``beams`` beams
+    reaching ``range_max`` from its centre (by default 8 reaching 0.8 m past its 0.25 m body,
+    the IR ring's reach)."""
     from numpy_env import obstacle_polygons
 
     m = rlnn.load_map("paper")
@@ -63,11 +64,16 @@ def irsim_world(path: Path) -> None:
         lines.append(f"  - shape: {{name: 'polygon', vertices: [{verts}]}}\n    state: [0, 0, 0]")
     sx, sy, st = m.start
     path.write_text(
-        IRSIM_YAML.format(h=h, w=w, sx=sx, sy=sy, st=st, gx=w - 1, gy=h - 1, obstacles="\n".join(lines))
+        IRSIM_YAML.format(
+            h=h, w=w, sx=sx, sy=sy, st=st, gx=w - 1, gy=h - 1, obstacles="\n".join(lines),
+            beams=beams, range_max=range_max,
+        )
     )
 
 
-def bench_irsim(n: int, actions: np.ndarray, workdir: Path) -> float | None:
+def bench_irsim(n: int, actions: np.ndarray, workdir: Path, beams: int = 8, range_max: float = 1.05) -> float | None:
+    """IR-SIM's env steps/s on the paper scene (``irsim_world``), or None where it is not
+    installed."""
     try:
         import irsim
     except ImportError:
@@ -81,8 +87,8 @@ def bench_irsim(n: int, actions: np.ndarray, workdir: Path) -> float | None:
         logger.remove()
     except Exception:
         pass
-    world = workdir / "irsim_paper.yaml"
-    irsim_world(world)
+    world = workdir / f"irsim_paper_{beams}.yaml"
+    irsim_world(world, beams, range_max)
     env = irsim.make(str(world), display=False)
     # The five actions as body velocities (v m/s, w rad/s), the same as rlnn's wheel speeds.
     vw = [np.array([[0.5], [0.0]]), np.array([[0.375], [-0.714]]), np.array([[0.375], [0.714]]),

@@ -72,6 +72,9 @@ class Results:
     r_np: float = 0.0
     r_cli: float = 0.0
     r_ir: float | None = None
+    #: The 180-beam LiDAR scene: `rlnn bench env --config bench/lidar_paper.toml` and IR-SIM.
+    r_lidar: float = 0.0
+    r_ir_lidar: float | None = None
     #: VecEnv peak RSS per world (KiB), measured with per_world_n worlds.
     per_world: float = 0.0
     per_world_n: int = 0
@@ -125,6 +128,10 @@ def readme_figures(res: Results) -> list[str]:
         f"- the paper run, `rlnn train` (RLNN, {res.steps_total:,} steps): {res.t_rlnn:.2f} s, "
         f"{times(train_rate, res.r_sb3, 'the env steps/s of SB3 DQN')}",
     ]
+    lines.append(
+        f"- a 180-beam 5 m LiDAR on `paper`, `rlnn bench env --config bench/lidar_paper.toml`: "
+        f"{fmt_rate(res.r_lidar)} steps/s, {times(res.r_lidar, res.r_ir_lidar, 'IR-SIM on the same LiDAR')}"
+    )
     if res.lean is not None:
         lines.append(f"- one ray per sensor, `rlnn bench env --config`: {times(res.lean.ours, res.lean.lean, 'the lean NumPy env')}")
     return lines

@@ -55,6 +55,10 @@ from measure import (  # noqa: E402
 from peers import bench_irsim, bench_sb3  # noqa: E402
 from report import plot  # noqa: E402
 
+#: The LiDAR scene of issue 33's speed goals, as bench/lidar_paper.toml sets it for rlnn.
+LIDAR_CONFIG = Path(__file__).resolve().parent / "lidar_paper.toml"
+LIDAR_BEAMS, LIDAR_RANGE = 180, 5.0
+
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -123,6 +127,17 @@ def main(argv: list[str] | None = None) -> int:
             notes.append("IR-SIM is not installed (`pip install ir-sim`); not run.")
         rows.append((f"IR-SIM {version_of('ir-sim') or ''} headless (`display=False`)".replace("  ", " "), r_ir, "8-beam lidar, diff drive, `collision_mode: stop` + reset"))
         log(f"irsim {r_ir}")
+
+        # ---- the issue-33 LiDAR scene: 180 beams over 360 degrees reaching 5 m, both sides
+        r = res.r_lidar = bench_cli_env(20_000 if q else 1_000_000, config=LIDAR_CONFIG)
+        rows.append(("Rust core, 180-beam 5 m LiDAR (`--config bench/lidar_paper.toml`)", r, "CLI, one core"))
+        log(f"cli lidar {r:.0f}/s")
+        try:
+            res.r_ir_lidar = bench_irsim(100 if q else 1_000, actions, tmp, beams=LIDAR_BEAMS, range_max=LIDAR_RANGE)
+        except Exception as e:  # as above
+            notes.append(f"IR-SIM (LiDAR scene) failed: {type(e).__name__}: {e}")
+        rows.append((f"IR-SIM {version_of('ir-sim') or ''}, the same LiDAR".replace("  ", " "), res.r_ir_lidar, "180-beam `lidar2d`, 5 m"))
+        log(f"irsim lidar {res.r_ir_lidar}")
 
         # ---- training (CLI)
         tr_args = ["--epochs", "3", "--steps-per-epoch", "200"] if q else []

@@ -31,12 +31,12 @@ def test_bench_quick_writes_the_table(tmp_path: Path) -> None:
     text = out.read_text()
     assert "<!-- bench:peers:start -->" in text and "<!-- bench:peers:end -->" in text
     assert "| system | env steps/s | x NumPy env | how |" in text
-    for system in ("rlnn bench env", "rlnn.Env.step", "256 worlds", "disable_env_checker", "NumPy env", "rlnn train"):
+    for system in ("rlnn bench env", "rlnn.Env.step", "256 worlds", "disable_env_checker", "NumPy env", "rlnn train", "180-beam 5 m LiDAR"):
         assert system in text, system
     assert "| system | env steps/s |" in r.stdout
     # Every speed README quotes, each beside its peer, and the one-ray comparison's section.
     figures = r.stdout.split("README figures, this run:")[1]
-    for figure in ("criterion", "`rlnn bench env`", "`rlnn.Env.step`", "64 worlds", "the paper run", "one ray per sensor"):
+    for figure in ("criterion", "`rlnn bench env`", "`rlnn.Env.step`", "64 worlds", "the paper run", "one ray per sensor", "180-beam 5 m LiDAR"):
         assert figure in figures, figure
     assert "x the NumPy env" in figures and "x the lean NumPy env" in figures, figures
     assert text.count("<!-- bench:lean:start -->") == 1
