@@ -3,7 +3,7 @@
 
 use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier2d::parry::partitioning::{Bvh, BvhBuildStrategy};
-use rapier2d::parry::query::{self, RayCast};
+use rapier2d::parry::query::{self, PointQuery, RayCast};
 use rapier2d::parry::shape::{Ball, Segment, Shape, SharedShape};
 use rapier2d::prelude::{
     BroadPhaseBvh, ColliderBuilder, ColliderHandle, ColliderSet, IntegrationParameters,
@@ -18,6 +18,10 @@ use crate::Real;
 
 /// A collider near a sensor ring: its shape, its pose now, its box there and its user data.
 type Near<'a> = (&'a dyn Shape, RapierPose, Aabb, u128);
+
+/// How far, relative to a ray's best hit, a neighbour's box may lie before the ray skips it:
+/// well above the few ulps by which a computed hit can fall short of its box's distance.
+const BOX_DISTANCE_SLACK: Real = 1e-4;
 
 /// The map built in rapier: a fixed body holding the walls and obstacles, and a kinematic body
 /// with the robot's disc. Scene queries run through the broad phase's BVH.
@@ -267,8 +271,10 @@ impl World {
     /// distance to the first wall or obstacle within `max_distance` (or `None`), written to `out`.
     ///
     /// One BVH query gathers the colliders within reach of the origin; each ray is then cast
-    /// against those few with parry's exact ray casts. Many rays from one point (a sensor ring)
-    /// cost one tree traversal instead of one per ray.
+    /// against those few with parry's exact ray casts, nearest box first, and stops at the first
+    /// box beyond its best hit. Many rays from one point (a sensor ring, a LiDAR scan) cost one
+    /// tree traversal instead of one per ray, and a ray that hits something close skips the
+    /// neighbours behind it.
     pub fn cast_rays(
         &self,
         origin: [Real; 2],
@@ -316,6 +322,18 @@ impl World {
                 count += 1;
             }
         }
+        // Each neighbour's box distance bounds every hit on it from below: sorted by it (ties in
+        // gathering order, for a fixed order), a ray's loop ends at the first box beyond its best
+        // hit. The minimum over the neighbours is what it was, whatever the order.
+        let mut nearest_first = [(0.0, 0); MAX_NEAR];
+        if count != usize::MAX {
+            for (slot, (k, neighbour)) in nearest_first.iter_mut().zip(near.iter().enumerate()) {
+                if let Some((_, _, aabb, _)) = neighbour {
+                    *slot = (aabb.distance_to_local_point(centre, true), k);
+                }
+            }
+            nearest_first[..count].sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        }
         for (dir, hit) in directions.iter().zip(out.iter_mut()) {
             let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
             *hit = if count == usize::MAX {
@@ -337,30 +355,35 @@ impl World {
                     (a, b) => a.or(b),
                 }
             } else {
-                near[..count].iter().flatten().fold(
-                    None,
-                    |best: Option<Real>, (shape, pose, aabb, user_data)| {
-                        let limit = best.unwrap_or(max_distance);
-                        // The box test first: most rays miss most neighbours.
-                        if aabb.cast_local_ray(&ray, limit, true).is_none() {
-                            return best;
+                let mut best: Option<Real> = None;
+                for &(box_distance, k) in &nearest_first[..count] {
+                    let limit = best.unwrap_or(max_distance);
+                    // The slack keeps a hit that rounding puts a hair before its box's distance.
+                    if box_distance > limit * (1.0 + BOX_DISTANCE_SLACK) {
+                        break;
+                    }
+                    let Some((shape, pose, aabb, user_data)) = &near[k] else {
+                        continue;
+                    };
+                    // The box test first: most rays miss most neighbours.
+                    if aabb.cast_local_ray(&ray, limit, true).is_none() {
+                        continue;
+                    }
+                    let hit = match *user_data {
+                        0 => shape.cast_ray(pose, &ray, limit, true),
+                        k => {
+                            let local = ray.inverse_transform_by(pose);
+                            self.polygon_edges[k as usize - 1]
+                                .iter()
+                                .filter_map(|e| e.cast_local_ray(&local, limit, true))
+                                .reduce(Real::min)
                         }
-                        let hit = match *user_data {
-                            0 => shape.cast_ray(pose, &ray, limit, true),
-                            k => {
-                                let local = ray.inverse_transform_by(pose);
-                                self.polygon_edges[k as usize - 1]
-                                    .iter()
-                                    .filter_map(|e| e.cast_local_ray(&local, limit, true))
-                                    .reduce(Real::min)
-                            }
-                        };
-                        match hit {
-                            Some(t) if t <= limit => Some(t),
-                            _ => best,
-                        }
-                    },
-                )
+                    };
+                    if let Some(t) = hit.filter(|&t| t <= limit) {
+                        best = Some(t);
+                    }
+                }
+                best
             };
         }
     }
