@@ -23,6 +23,10 @@ type Near<'a> = (&'a dyn Shape, RapierPose, Aabb, u128);
 /// well above the few ulps by which a computed hit can fall short of its box's distance.
 const BOX_DISTANCE_SLACK: Real = 1e-4;
 
+/// The rays from one point from which [`World::cast_rays`] sorts the neighbours nearest first
+/// (a LiDAR scan; the IR ring's two dozen rays are fewer).
+const SCAN_RAYS: usize = 64;
+
 /// The map built in rapier: a fixed body holding the walls and obstacles, and a kinematic body
 /// with the robot's disc. Scene queries run through the broad phase's BVH.
 ///
@@ -322,17 +326,8 @@ impl World {
                 count += 1;
             }
         }
-        // Each neighbour's box distance bounds every hit on it from below: sorted by it (ties in
-        // gathering order, for a fixed order), a ray's loop ends at the first box beyond its best
-        // hit. The minimum over the neighbours is what it was, whatever the order.
-        let mut nearest_first = [(0.0, 0); MAX_NEAR];
-        if count != usize::MAX {
-            for (slot, (k, neighbour)) in nearest_first.iter_mut().zip(near.iter().enumerate()) {
-                if let Some((_, _, aabb, _)) = neighbour {
-                    *slot = (aabb.distance_to_local_point(centre, true), k);
-                }
-            }
-            nearest_first[..count].sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        if count != usize::MAX && directions.len() >= SCAN_RAYS {
+            return self.cast_scan(&near[..count], centre, directions, max_distance, out);
         }
         for (dir, hit) in directions.iter().zip(out.iter_mut()) {
             let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
@@ -355,37 +350,94 @@ impl World {
                     (a, b) => a.or(b),
                 }
             } else {
-                let mut best: Option<Real> = None;
-                for &(box_distance, k) in &nearest_first[..count] {
-                    let limit = best.unwrap_or(max_distance);
-                    // The slack keeps a hit that rounding puts a hair before its box's distance.
-                    if box_distance > limit * (1.0 + BOX_DISTANCE_SLACK) {
-                        break;
-                    }
-                    let Some((shape, pose, aabb, user_data)) = &near[k] else {
-                        continue;
-                    };
-                    // The box test first: most rays miss most neighbours.
-                    if aabb.cast_local_ray(&ray, limit, true).is_none() {
-                        continue;
-                    }
-                    let hit = match *user_data {
-                        0 => shape.cast_ray(pose, &ray, limit, true),
-                        k => {
-                            let local = ray.inverse_transform_by(pose);
-                            self.polygon_edges[k as usize - 1]
-                                .iter()
-                                .filter_map(|e| e.cast_local_ray(&local, limit, true))
-                                .reduce(Real::min)
+                near[..count].iter().flatten().fold(
+                    None,
+                    |best: Option<Real>, (shape, pose, aabb, user_data)| {
+                        let limit = best.unwrap_or(max_distance);
+                        // The box test first: most rays miss most neighbours.
+                        if aabb.cast_local_ray(&ray, limit, true).is_none() {
+                            return best;
                         }
-                    };
-                    if let Some(t) = hit.filter(|&t| t <= limit) {
-                        best = Some(t);
-                    }
-                }
-                best
+                        let hit = match *user_data {
+                            0 => shape.cast_ray(pose, &ray, limit, true),
+                            k => self.polygon_cast(k, pose, &ray, limit),
+                        };
+                        match hit {
+                            Some(t) if t <= limit => Some(t),
+                            _ => best,
+                        }
+                    },
+                )
             };
         }
+    }
+
+    /// [`World::cast_rays`] for a scan, many rays from one point: each ray tries the gathered
+    /// neighbours nearest box first. A box's distance bounds every hit on it from below, so a
+    /// ray stops at the first box beyond its best hit (ties keep the gathering order); the
+    /// minimum is the same in any order. A ring of a few dozen rays does not repay the sort.
+    #[inline(never)]
+    fn cast_scan(
+        &self,
+        near: &[Option<Near<'_>>],
+        centre: Vector,
+        directions: &[[Real; 2]],
+        max_distance: Real,
+        out: &mut [Option<Real>],
+    ) {
+        let mut nearest_first: Vec<(Real, usize)> = Vec::with_capacity(near.len());
+        for (k, neighbour) in near.iter().enumerate() {
+            if let Some((_, _, aabb, _)) = neighbour {
+                nearest_first.push((aabb.distance_to_local_point(centre, true), k));
+            }
+        }
+        nearest_first.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (dir, hit) in directions.iter().zip(out.iter_mut()) {
+            let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
+            let mut best = None;
+            for &(box_distance, k) in &nearest_first {
+                let limit = best.unwrap_or(max_distance);
+                // The slack keeps a hit that rounding puts a hair before its box's distance.
+                if box_distance > limit * (1.0 + BOX_DISTANCE_SLACK) {
+                    break;
+                }
+                if let Some(t) = near[k]
+                    .as_ref()
+                    .and_then(|n| self.hit_within(n, &ray, limit))
+                {
+                    best = Some(t);
+                }
+            }
+            *hit = best;
+        }
+    }
+
+    /// The hit of `ray` on one gathered neighbour within `limit`, the box test first: most rays
+    /// miss most neighbours.
+    #[inline(always)]
+    fn hit_within(
+        &self,
+        (shape, pose, aabb, user_data): &Near<'_>,
+        ray: &Ray,
+        limit: Real,
+    ) -> Option<Real> {
+        aabb.cast_local_ray(ray, limit, true)?;
+        let hit = match *user_data {
+            0 => shape.cast_ray(pose, ray, limit, true),
+            k => self.polygon_cast(k, pose, ray, limit),
+        };
+        hit.filter(|&t| t <= limit)
+    }
+
+    /// A ray's cast on polygon `k`'s edges (user data `k`, counted from 1): parry's cast on a
+    /// convex polygon walks its support map, and a few segment casts cost less.
+    #[inline(always)]
+    fn polygon_cast(&self, k: u128, pose: &RapierPose, ray: &Ray, limit: Real) -> Option<Real> {
+        let local = ray.inverse_transform_by(pose);
+        self.polygon_edges[k as usize - 1]
+            .iter()
+            .filter_map(|e| e.cast_local_ray(&local, limit, true))
+            .reduce(Real::min)
     }
 
     /// Number of moving obstacles.
@@ -556,6 +608,46 @@ fn all_static<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A scan (rays tried nearest box first, stopping at the first box beyond the best hit)
+    /// reads the same bits as each of its rays cast alone through every neighbour, from free
+    /// points all over the paper map, short rays and long.
+    #[test]
+    fn a_scan_reads_the_bits_of_its_rays_cast_one_by_one() {
+        let map = Map::builtin("paper").unwrap();
+        let world = World::new(&map, 0.25);
+        let directions: Vec<[Real; 2]> = (0..SCAN_RAYS * 3)
+            .map(|k| {
+                let (s, c) =
+                    (k as Real * std::f32::consts::TAU / (SCAN_RAYS * 3) as Real).sin_cos();
+                [c, s]
+            })
+            .collect();
+        let mut scan = vec![None; directions.len()];
+        let mut alone = [None];
+        let mut hits = 0;
+        for reach in [1.05, 5.0] {
+            for ix in 0..40 {
+                for iy in 0..40 {
+                    let origin = [0.1 + ix as Real * 0.2, 0.1 + iy as Real * 0.2];
+                    if world.robot_overlaps(Pose2::new(origin[0], origin[1], 0.0)) {
+                        continue;
+                    }
+                    world.cast_rays(origin, &directions, reach, &mut scan);
+                    for (dir, got) in directions.iter().zip(&scan) {
+                        world.cast_rays(origin, std::slice::from_ref(dir), reach, &mut alone);
+                        assert_eq!(
+                            got.map(Real::to_bits),
+                            alone[0].map(Real::to_bits),
+                            "{origin:?} {dir:?}"
+                        );
+                        hits += usize::from(got.is_some());
+                    }
+                }
+            }
+        }
+        assert!(hits > 100_000, "{hits} hits");
+    }
 
     /// Rays cast through the gathered neighbours (polygon edges, box and disc casts) meet what
     /// parry's own cast through the BVH at the solid shapes meets, from free points all over the
