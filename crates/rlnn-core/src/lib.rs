@@ -4,6 +4,8 @@
 //! - [`world`]: maps (TOML), the walled arena and obstacles as rapier2d colliders, the
 //!   differential-drive robot. The only module that knows rapier.
 //! - [`sensors`]: the eight IR sensors, each a ray cast through rapier's scene queries.
+//! - [`observation`]: what the learner sees of its sensors (stacked readings, their changes)
+//!   and the layout naming every entry.
 //! - [`env`]: the MDP the learner sees: `reset(seed) -> obs`, `step(action) -> obs, reward, ...`.
 //! - [`vec_env`]: [`VecEnv`], `n` envs stepped together in one call, spread over cores.
 //! - [`nn`]: the three-layer back-propagation network on nalgebra.
@@ -26,6 +28,7 @@ mod hash;
 pub mod input;
 mod key_docs;
 pub mod nn;
+pub mod observation;
 pub mod output;
 pub mod render;
 pub mod seeding;

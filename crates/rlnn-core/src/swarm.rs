@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::env::config::{CollisionResponse, EnvConfig};
 use crate::env::outcome::StepOutcome;
+use crate::observation::{ObservationBuilder, ObservationLayout, Sense};
 use crate::seeding::robot_noise_seed;
 use crate::sensors::RangeSensors;
 use crate::world::Action;
@@ -27,7 +28,7 @@ pub struct SwarmRobotState {
     pub pose: Pose2,
     /// Its sensor-noise RNG.
     pub rng: Pcg64,
-    /// Its last observation.
+    /// Its last observation, whose stacked readings are its history.
     pub observation: Vec<Real>,
 }
 
@@ -48,6 +49,7 @@ pub use crate::env::MAX_ROBOTS;
 pub struct Swarm {
     world: World,
     sensors: RangeSensors,
+    observer: ObservationBuilder,
     config: EnvConfig,
     /// The map's starts; robot `k`'s own is `starts[k]`.
     starts: Vec<Pose2>,
@@ -57,6 +59,8 @@ pub struct Swarm {
     rewards: [Real; Action::COUNT],
     /// The robots a move touches (a scratch list).
     touched: Vec<usize>,
+    /// How each robot's next observation follows from its last (a scratch list).
+    senses: Vec<Sense>,
 }
 
 impl Swarm {
@@ -89,7 +93,8 @@ impl Swarm {
         map.validate(&map.name, config.robot.radius())?;
         let world = World::with_robots(map, config.robot.radius(), robots);
         let sensors = RangeSensors::new(&config.sensors, config.robot.radius());
-        let n = sensors.len();
+        let observer = ObservationBuilder::new(&config.observation, sensors.len());
+        let n = config.observation_len();
         let robot_state = |pose: &Pose2| SwarmRobotState {
             pose: *pose,
             rng: Pcg64::seed_from_u64(0),
@@ -99,6 +104,7 @@ impl Swarm {
         let mut swarm = Swarm {
             world,
             sensors,
+            observer,
             config: config.clone(),
             robots: starts[..robots].iter().map(robot_state).collect(),
             starts,
@@ -106,6 +112,7 @@ impl Swarm {
             steps: 0,
             rewards: Action::ALL.map(|a| config.reward.of(a)),
             touched: Vec::new(),
+            senses: vec![Sense::Start; robots],
         };
         swarm.reset(None);
         Ok(swarm)
@@ -131,6 +138,7 @@ impl Swarm {
             let start = self.starts[k];
             self.move_robot(k, start);
         }
+        self.senses.fill(Sense::Start);
         self.sense_all();
     }
 
@@ -160,6 +168,7 @@ impl Swarm {
                 ..StepOutcome::default()
             };
         }
+        self.senses.fill(Sense::Step);
         for k in 0..self.robots.len() {
             let action = action_of(k);
             if self.outcomes[k].collided {
@@ -199,14 +208,20 @@ impl Swarm {
         &self.outcomes
     }
 
-    /// Robot `k`'s current readings, in [0, 1].
+    /// Robot `k`'s current observation: its readings in [0, 1] (with older ones and their
+    /// changes as `env.observation` sets), laid out as [`Swarm::observation_layout`] says.
     pub fn observation(&self, k: usize) -> &[Real] {
         &self.robots[k].observation
     }
 
-    /// Number of readings per robot (IR sensors or LiDAR beams).
+    /// Entries per robot's observation ([`EnvConfig::observation_len`]).
     pub fn observation_len(&self) -> usize {
-        self.sensors.len()
+        self.robots[0].observation.len()
+    }
+
+    /// What each entry of an observation is.
+    pub fn observation_layout(&self) -> ObservationLayout {
+        self.config.observation_layout()
     }
 
     /// Robot `k`'s pose.
@@ -246,6 +261,8 @@ impl Swarm {
             return false;
         }
         self.move_robot(k, pose);
+        self.senses.fill(Sense::Again);
+        self.senses[k] = Sense::Start;
         self.sense_all();
         true
     }
@@ -265,16 +282,17 @@ impl Swarm {
             || state
                 .robots
                 .iter()
-                .any(|r| r.observation.len() != self.sensors.len())
+                .any(|r| r.observation.len() != self.observation_len())
         {
             return Err(Error::config(
                 "robots",
                 format!(
-                    "the saved state holds {} robots with {} sensors, this swarm {} with {}",
+                    "the saved state holds {} robots with observations of {} entries, this \
+                     swarm {} with {}",
                     state.robots.len(),
                     state.robots.first().map_or(0, |r| r.observation.len()),
                     self.robots.len(),
-                    self.sensors.len()
+                    self.observation_len()
                 ),
             ));
         }
@@ -300,11 +318,13 @@ impl Swarm {
         self.steps = steps;
         self.robots[k].rng = saved.rng.clone();
         self.move_robot(k, saved.pose);
-        if saved.observation.len() == self.sensors.len() {
+        if saved.observation.len() == self.observation_len() {
             self.robots[k]
                 .observation
                 .copy_from_slice(&saved.observation);
         } else {
+            self.senses.fill(Sense::Again);
+            self.senses[k] = Sense::Start;
             self.sense_all();
         }
     }
@@ -333,6 +353,7 @@ impl Swarm {
             && let Some(start) = self.free_start(k)
         {
             self.move_robot(k, start);
+            self.senses[k] = Sense::Start;
         }
     }
 
@@ -364,15 +385,20 @@ impl Swarm {
         self.world.set_robot_pose(pose);
     }
 
+    /// Read every robot's sensors into its observation, as `senses[k]` says for robot `k`.
     fn sense_all(&mut self) {
         for (k, robot) in self.robots.iter_mut().enumerate() {
             self.world.select_robot(k);
-            self.sensors.read(
-                &self.world,
-                robot.pose,
-                &mut robot.rng,
-                &mut robot.observation,
-            );
+            let (sensors, world) = (&mut self.sensors, &self.world);
+            let SwarmRobotState {
+                pose,
+                rng,
+                observation,
+            } = robot;
+            self.observer
+                .observe(observation, self.senses[k], |reading| {
+                    sensors.read(world, *pose, rng, reading)
+                });
         }
     }
 }

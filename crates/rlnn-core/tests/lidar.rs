@@ -210,16 +210,19 @@ fn bad_lidar_keys_are_refused_in_one_line_naming_the_key() {
 
 #[test]
 fn the_network_takes_one_input_per_beam_and_a_table_over_a_lidar_is_refused_by_its_size() {
-    let err = error_of("[env.sensors]\nkind = \"lidar\"\nbeams = 16\n");
+    let err = error_of("[env.sensors]\nkind = \"lidar\"\nbeams = 16\n[rlnn.network]\ninputs = 8\n");
     assert!(
         err.contains("rlnn.network.inputs") && err.contains("env.sensors.beams is 16"),
         "{err}"
     );
-    ExperimentConfig::from_toml_str(
-        "[env.sensors]\nkind = \"lidar\"\nbeams = 16\n[rlnn.network]\ninputs = 16\n",
-        "c.toml",
-    )
-    .unwrap();
+    for text in ["", "[rlnn.network]\ninputs = 16\n"] {
+        let config = ExperimentConfig::from_toml_str(
+            &format!("[env.sensors]\nkind = \"lidar\"\nbeams = 16\n{text}"),
+            "c.toml",
+        )
+        .unwrap();
+        assert_eq!(config.rlnn.network.inputs, 16);
+    }
     // 3 bins over 16 beams: 43046721 states, over the 2^24 cap.
     let err = error_of(
         "algo = \"tabular\"\n[env.sensors]\nkind = \"lidar\"\nbeams = 16\n[rlnn.network]\ninputs = 16\n",

@@ -21,6 +21,7 @@ use crate::{Error, KeyDocs, Real, Result, refuse_if};
 #[serde(deny_unknown_fields, default)]
 pub struct RlnnConfig {
     /// Layer sizes [4.2: 8 linear inputs, 16 sigmoid hidden, 5 linear outputs].
+    #[serde(default = "MlpShape::following_observation")]
     pub network: MlpShape,
     /// Back-propagation optimiser.
     ///
@@ -82,6 +83,17 @@ pub enum LossKind {
     Squared,
     /// Huber's loss with `huber_delta`.
     Huber,
+}
+
+impl RlnnConfig {
+    /// The defaults with the network's input count left to follow the observation (0): what
+    /// a config file without `rlnn.network.inputs` means.
+    pub fn following_observation() -> RlnnConfig {
+        RlnnConfig {
+            network: MlpShape::following_observation(),
+            ..RlnnConfig::default()
+        }
+    }
 }
 
 impl Default for RlnnConfig {

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::observation::{ObservationConfig, ObservationLayout};
 use crate::sensors::SensorConfig;
 use crate::world::{Action, RobotConfig};
 use crate::{KeyDocs, Real, Result, refuse_if};
@@ -111,6 +112,12 @@ pub struct EnvConfig {
     pub robot: RobotConfig,
     /// The range sensors: the IR ring [4.1] (the default) or a 2D LiDAR.
     pub sensors: SensorConfig,
+    /// What the learner sees of its sensors: the newest reading alone (the paper's, the
+    /// default), or with older readings and each reading's change (a sense of motion).
+    ///
+    /// Left out of the resolved config at its default.
+    #[serde(skip_serializing_if = "ObservationConfig::is_default")]
+    pub observation: ObservationConfig,
     /// Rewards [eq. 5].
     pub reward: RewardConfig,
     /// After a collision: "reset-to-start" [3.3 step 7], "stay-in-place" or "end-episode".
@@ -133,6 +140,7 @@ impl Default for EnvConfig {
         EnvConfig {
             robot: RobotConfig::default(),
             sensors: SensorConfig::default(),
+            observation: ObservationConfig::default(),
             reward: RewardConfig::default(),
             on_collision: CollisionResponse::default(),
             robots: 1,
@@ -156,11 +164,24 @@ impl EnvConfig {
         })?;
         self.robot.validate(&format!("{prefix}.robot"))?;
         self.sensors.validate(&format!("{prefix}.sensors"))?;
+        self.observation
+            .validate(&format!("{prefix}.observation"), self.sensors.readings())?;
         for (key, v) in self.reward.entries() {
             refuse_if(!v.is_finite(), format!("{prefix}.reward.{key}"), || {
                 format!("must be finite, got {v}")
             })?;
         }
         Ok(())
+    }
+
+    /// Entries per observation: the sensor part ([`ObservationConfig::sensor_len`]), then any
+    /// task's. The RLNN's input count follows it.
+    pub fn observation_len(&self) -> usize {
+        self.observation.sensor_len(self.sensors.readings())
+    }
+
+    /// The name, source, sensor angle, unit and scale of every observation entry, in order.
+    pub fn observation_layout(&self) -> ObservationLayout {
+        ObservationLayout::of_sensors(&self.sensors, &self.observation)
     }
 }

@@ -4,6 +4,7 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use super::{EnvConfig, StepOutcome};
+use crate::observation::ObservationLayout;
 use crate::swarm::{Swarm, SwarmRobotState};
 use crate::world::{Action, Map, MoversState, Pose2, World};
 use crate::{Real, Result, refuse_if};
@@ -17,7 +18,8 @@ pub struct EnvState {
     pub steps: u64,
     /// The sensor-noise RNG.
     pub rng: Pcg64,
-    /// The last observation (with its noise, which cannot be drawn again).
+    /// The last observation (with its noise, which cannot be drawn again, and its stacked
+    /// history).
     pub observation: Vec<Real>,
 }
 
@@ -69,9 +71,15 @@ impl Env {
         Ok(self.step(Action::from_index(action)?))
     }
 
-    /// The current readings, in [0, 1].
+    /// The current observation: the readings in [0, 1], then what `env.observation` adds
+    /// (older readings, their changes), as [`Env::observation_layout`] lays it out.
     pub fn observation(&self) -> &[Real] {
         self.swarm.observation(0)
+    }
+
+    /// The name, source, sensor angle, unit and scale of every observation entry, in order.
+    pub fn observation_layout(&self) -> ObservationLayout {
+        self.swarm.observation_layout()
     }
 
     /// The robot's pose.
@@ -84,7 +92,8 @@ impl Env {
         self.swarm.steps()
     }
 
-    /// Number of sensors (the observation length).
+    /// Entries per observation: the readings (one per IR sensor or LiDAR beam) times
+    /// `env.observation.history`, plus one delta per reading with `deltas`.
     pub fn observation_len(&self) -> usize {
         self.swarm.observation_len()
     }

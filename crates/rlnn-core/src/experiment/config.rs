@@ -140,6 +140,7 @@ pub struct ExperimentConfig {
     /// The RLNN learner [3.1, 3.3].
     ///
     /// Used when `algo = "rlnn"`.
+    #[serde(default = "RlnnConfig::following_observation")]
     pub rlnn: RlnnConfig,
     /// The tabular baseline, the paper's normal RL [eq. 1, Figure 8].
     ///
@@ -225,7 +226,7 @@ impl ExperimentConfig {
              # Paper sections in brackets refer to the RLNN obstacle-avoidance paper.\n",
         );
         let mut table = String::new();
-        for line in ExperimentConfig::default().to_toml_string().lines() {
+        for line in default_toml_with_every_table().lines() {
             let trimmed = line.trim();
             if trimmed.is_empty() {
                 continue;
@@ -288,24 +289,9 @@ impl ExperimentConfig {
         )?;
         self.exploration.validate("exploration")?;
         self.env.validate("env")?;
-        self.rlnn.validate("rlnn")?;
+        self.resolved_rlnn().validate("rlnn")?;
         self.tabular.validate("tabular")?;
-        let sensors = &self.env.sensors;
-        refuse_if(
-            self.rlnn.network.inputs != sensors.readings(),
-            "rlnn.network.inputs",
-            || match sensors.kind {
-                SensorKind::Ir => format!(
-                    "must equal the number of sensors (env.sensors.angles_deg has {}), got {}",
-                    sensors.angles_deg.len(),
-                    self.rlnn.network.inputs
-                ),
-                SensorKind::Lidar => format!(
-                    "must equal the number of LiDAR beams (env.sensors.beams is {}), got {}",
-                    sensors.beams, self.rlnn.network.inputs
-                ),
-            },
-        )?;
+        self.check_inputs()?;
         refuse_if(
             self.rlnn.network.outputs != crate::env::Action::COUNT,
             "rlnn.network.outputs",
@@ -337,12 +323,68 @@ impl ExperimentConfig {
             self.map_of_epoch(1)?;
         }
         if self.algo == Algo::Tabular {
-            if sensors.kind == SensorKind::Lidar {
-                refuse_tabular_lidar(self.tabular.bins, sensors.beams)?;
+            let sensors = &self.env.sensors;
+            let entries = self.env.observation_len();
+            if !self.env.observation.is_default() {
+                refuse_tabular_states(self.tabular.bins, entries, "env.observation", || {
+                    format!("{entries} observation entries (env.observation stacks readings)")
+                })?;
+            } else if sensors.kind == SensorKind::Lidar {
+                refuse_tabular_states(self.tabular.bins, entries, "env.sensors.beams", || {
+                    format!("{entries} LiDAR beams")
+                })?;
             }
-            self.tabular.num_states(sensors.readings(), "tabular")?;
+            self.tabular.num_states(entries, "tabular")?;
         }
         Ok(())
+    }
+
+    /// The RLNN's input count: `rlnn.network.inputs`, or at 0 (the key absent) the
+    /// observation's length.
+    pub fn network_inputs(&self) -> usize {
+        match self.rlnn.network.inputs {
+            0 => self.env.observation_len(),
+            n => n,
+        }
+    }
+
+    /// `rlnn` with its input count resolved ([`Self::network_inputs`]).
+    fn resolved_rlnn(&self) -> RlnnConfig {
+        let mut rlnn = self.rlnn.clone();
+        rlnn.network.inputs = self.network_inputs();
+        rlnn
+    }
+
+    /// An `rlnn.network.inputs` set to something other than the observation's length, refused.
+    fn check_inputs(&self) -> Result<()> {
+        let (inputs, len) = (self.network_inputs(), self.env.observation_len());
+        let sensors = &self.env.sensors;
+        let readings = match sensors.kind {
+            SensorKind::Ir => format!(
+                "env.sensors.angles_deg has {} sensors",
+                sensors.angles_deg.len()
+            ),
+            SensorKind::Lidar => format!("env.sensors.beams is {}", sensors.beams),
+        };
+        let stacked = if self.env.observation.is_default() {
+            String::new()
+        } else {
+            format!(
+                ", stacked {} deep{}",
+                self.env.observation.history,
+                if self.env.observation.deltas {
+                    " with their deltas"
+                } else {
+                    ""
+                }
+            )
+        };
+        refuse_if(inputs != len, "rlnn.network.inputs", || {
+            format!(
+                "must equal the observation's length, {len} ({readings}{stacked}), got {inputs}; \
+                 leave it out to follow the observation"
+            )
+        })
     }
 
     /// The map of 1-based `epoch` when `random_map_each_epoch` is on: the generator's map for
@@ -391,25 +433,50 @@ impl ExperimentConfig {
     }
 }
 
-/// A tabular learner over a LiDAR whose table (`bins ^ beams` states) is over the cap, refused
-/// naming the state count.
-fn refuse_tabular_lidar(bins: usize, beams: usize) -> Result<()> {
-    let states = u32::try_from(beams)
+/// A tabular learner over `entries` observation entries whose table (`bins ^ entries` states)
+/// is over the cap, refused under `key` naming the state count; `what` says what the entries are.
+fn refuse_tabular_states(
+    bins: usize,
+    entries: usize,
+    key: &str,
+    what: impl FnOnce() -> String,
+) -> Result<()> {
+    let states = u32::try_from(entries)
         .ok()
         .and_then(|e| bins.checked_pow(e))
         .filter(|s| *s <= MAX_TABULAR_STATES);
-    refuse_if(states.is_none(), "env.sensors.beams", || {
-        // Overflowing counts are given as a power of ten: log10(bins^beams).
-        let log10 = beams as f64 * (bins as f64).log10();
-        let count = match u32::try_from(beams).ok().and_then(|e| bins.checked_pow(e)) {
+    refuse_if(states.is_none(), key, || {
+        // Overflowing counts are given as a power of ten: log10(bins^entries).
+        let log10 = entries as f64 * (bins as f64).log10();
+        let count = match u32::try_from(entries)
+            .ok()
+            .and_then(|e| bins.checked_pow(e))
+        {
             Some(n) => n.to_string(),
             None => format!("about 10^{log10:.0}"),
         };
         format!(
-            "a tabular learner over {beams} LiDAR beams of {bins} bins each needs {bins}^{beams} = \
-             {count} states, more than {MAX_TABULAR_STATES} (2^24); use algo = \"rlnn\" or fewer beams"
+            "a tabular learner over {} of {bins} bins each needs {bins}^{entries} = {count} \
+             states, more than {MAX_TABULAR_STATES} (2^24); use algo = \"rlnn\" or fewer entries",
+            what()
         )
     })
+}
+
+/// The default config as TOML with the tables it leaves out at their defaults written in too
+/// (`[env.observation]`), so that `rlnn config` shows and documents their keys.
+fn default_toml_with_every_table() -> String {
+    let text = ExperimentConfig::default().to_toml_string();
+    let observation = toml::to_string(&crate::observation::ObservationConfig::default())
+        .expect("the observation table always serialises");
+    match text.find("\n[env.reward]\n") {
+        Some(at) => format!(
+            "{}\n[env.observation]\n{observation}{}",
+            &text[..at],
+            &text[at..]
+        ),
+        None => text,
+    }
 }
 
 /// The optional `key` commented out as `name = example`, under its doc.
@@ -430,8 +497,11 @@ pub struct ValidConfig(ExperimentConfig);
 
 impl ValidConfig {
     /// `config`, if every value is valid; the error names the first key that is not.
-    pub fn new(config: ExperimentConfig) -> Result<ValidConfig> {
+    /// An absent `rlnn.network.inputs` (0) takes the observation's length here, so the config
+    /// written back holds the count the network has.
+    pub fn new(mut config: ExperimentConfig) -> Result<ValidConfig> {
         config.validate()?;
+        config.rlnn.network.inputs = config.network_inputs();
         Ok(ValidConfig(config))
     }
 

@@ -54,7 +54,7 @@ pub fn load_run_model(dir: &Path) -> Result<(ValidConfig, Learner)> {
         &dir.join(files::MODEL),
         &config.rlnn,
         &config.tabular,
-        config.env.sensors.readings(),
+        config.env.observation_len(),
     )?;
     if learner.algo() != config.algo {
         return Err(Error::bad_file(

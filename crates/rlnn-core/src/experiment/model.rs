@@ -148,7 +148,7 @@ pub fn load_model_file(path: &Path) -> Result<Learner> {
     let (kind, tensors) = read_tensors(&bytes, path)?;
     // A file whose shapes say nothing is refused by `learner_of`, naming the tensor at fault
     // against the default sensor count.
-    let inputs = inputs_of(&tensors).unwrap_or_else(|| EnvConfig::default().sensors.readings());
+    let inputs = inputs_of(&tensors).unwrap_or_else(|| EnvConfig::default().observation_len());
     learner_of(
         path,
         &kind,

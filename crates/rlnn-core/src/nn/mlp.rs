@@ -18,7 +18,12 @@ use crate::{Error, KeyDocs, Real, Result, refuse_if};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct MlpShape {
-    /// Inputs: one per sensor.
+    /// Inputs: one per observation entry; 0 or absent: the observation's length.
+    ///
+    /// In an experiment config the env sets it (one per IR sensor or LiDAR beam, times
+    /// env.observation.history, plus the deltas); another value is refused. The config written
+    /// back holds the count.
+    #[serde(default)]
     pub inputs: usize,
     /// Sigmoid hidden units.
     pub hidden: usize,
@@ -39,6 +44,14 @@ impl Default for MlpShape {
 }
 
 impl MlpShape {
+    /// The paper's sizes with the input count left to follow the observation (0).
+    pub fn following_observation() -> MlpShape {
+        MlpShape {
+            inputs: 0,
+            ..MlpShape::default()
+        }
+    }
+
     /// The largest size of a layer. The paper's network has 16 hidden units; a layer of more
     /// than 65,536 is a typo, and the cap keeps the weight matrices' sizes far from overflow.
     pub const MAX_LAYER: usize = 65_536;
