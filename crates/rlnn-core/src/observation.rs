@@ -210,6 +210,10 @@ pub struct ObservationEntry {
     pub unit: String,
     /// How the quantity becomes the entry, e.g. `distance / 0.8 m`.
     pub scale: String,
+    /// The least value the entry takes.
+    pub low: Real,
+    /// The greatest value the entry takes.
+    pub high: Real,
 }
 
 /// Every entry of an observation vector, in order.
@@ -251,6 +255,12 @@ impl ObservationLayout {
             angle_deg: Some(angles[k]),
             unit: "m".to_string(),
             scale: scale.to_string(),
+            low: if source == EntrySource::Delta {
+                -1.0
+            } else {
+                0.0
+            },
+            high: 1.0,
         };
         let history = observation.history;
         let mut entries = Vec::with_capacity(observation.sensor_len(angles.len()));

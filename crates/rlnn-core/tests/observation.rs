@@ -172,6 +172,12 @@ fn the_layout_names_every_entry_in_order_with_its_source_angle_and_scale() {
             (EntrySource::Delta, 0),
         ][part];
         assert_eq!((e.source, e.age), (source, age), "{}", e.name);
+        let low = if source == EntrySource::Delta {
+            -1.0
+        } else {
+            0.0
+        };
+        assert_eq!((e.low, e.high), (low, 1.0), "{}", e.name);
     }
     // The paper's layout: eight IR readings; a LiDAR's are its beams, scaled by its range.
     let plain = env_with(1, false).observation_layout();

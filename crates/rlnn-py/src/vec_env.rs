@@ -172,10 +172,16 @@ impl PyVecEnv {
         self.len
     }
 
-    /// Number of readings in one world's observation.
+    /// Number of entries in one world's observation, as `Env.observation_size`.
     #[getter]
     fn observation_size(&self) -> usize {
         self.obs_len
+    }
+
+    /// Every entry of an observation, in order, as `Env.observation_layout`.
+    #[getter]
+    fn observation_layout<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        serialize_to_py(py, &self.config.observation_layout().entries)
     }
 
     /// Number of actions (5).

@@ -36,10 +36,28 @@ macro_rules! world_view_getters {
                 $crate::world_view::WorldView::swarm(self).steps()
             }
 
-            /// Number of readings in one robot's observation (one per sensor).
+            /// Number of entries in one robot's observation (one per sensor reading, times
+            /// `env.observation.history`, plus the deltas).
             #[getter]
             fn observation_size(&self) -> usize {
                 $crate::world_view::WorldView::swarm(self).observation_len()
+            }
+
+            /// Every entry of an observation, in order: a dict each of `name` (`ir3`,
+            /// `ir3_prev1`, `d_ir3`, `beam17`), `source` (`sensor`, `history`, `delta`),
+            /// `reading` (the sensor reading's index), `age` (steps ago), `angle_deg`, `unit`
+            /// and `scale`.
+            #[getter]
+            fn observation_layout<'py>(
+                &self,
+                py: pyo3::Python<'py>,
+            ) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::PyAny>> {
+                $crate::convert::serialize_to_py(
+                    py,
+                    &$crate::world_view::WorldView::swarm(self)
+                        .observation_layout()
+                        .entries,
+                )
             }
 
             /// Number of actions (5).

@@ -25,6 +25,7 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from rlnn import _rlnn
+from rlnn.envs.observation import observation_box
 
 try:
     from pettingzoo import ParallelEnv  # type: ignore[import-untyped, unused-ignore]
@@ -73,15 +74,15 @@ class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
         self.max_steps = int(max_steps)
         self.possible_agents = [f"robot_{k}" for k in range(self.core.robots)]
         self.agents: list[str] = []
-        n = self.core.observation_size
-        self._observation_spaces = {a: spaces.Box(0.0, 1.0, (n,), np.float32) for a in self.possible_agents}
+        self._observation_spaces = {a: observation_box(self.core) for a in self.possible_agents}
         self._action_spaces = {a: spaces.Discrete(self.core.num_actions) for a in self.possible_agents}
         self._steps = 0
         self._trails: list[deque[tuple[float, float]]] = [deque(maxlen=TRAIL_LENGTH) for _ in self.possible_agents]
         self._renderer: Any = None
 
     def observation_space(self, agent: str) -> spaces.Box:
-        """Every robot's readings: float32 in [0, 1], one per sensor."""
+        """Every robot's observation: float32 readings in [0, 1], one per sensor (and older
+        readings and their changes, as ``core.observation_layout`` lists them)."""
         return self._observation_spaces[agent]
 
     def action_space(self, agent: str) -> spaces.Discrete:

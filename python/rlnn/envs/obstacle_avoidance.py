@@ -15,6 +15,7 @@ from gymnasium import spaces
 
 from rlnn import _rlnn
 from rlnn._rlnn import Env, Map
+from rlnn.envs.observation import observation_box
 
 if TYPE_CHECKING:
     from rlnn.envs.rendering import Renderer
@@ -85,7 +86,12 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
     change the sensors, their response curve and noise, or replace them with a 2D LiDAR
     (``{"sensors": {"kind": "lidar", "beams": 180, "fov_deg": 360.0, "range_m": 5.0}}``): then
     the space is ``Box(0, 1, (beams,), float32)``, each reading the distance from the robot's
-    centre over ``range_m``.
+    centre over ``range_m``. A sense of motion (``{"observation": {"history": 2, "deltas":
+    True}}``) appends the readings of the steps before, newest first, then each reading's change
+    since the last step (in [-1, 1], so the space's lower bound is -1 there); after a reset, and
+    after a collision's return to the start, the older readings repeat the first and the changes
+    are 0. ``core.observation_layout`` names every entry (``ir3``, ``ir3_prev1``, ``d_ir3``)
+    with its source, sensor angle, unit and scale.
 
     ## Rewards
 
@@ -161,7 +167,7 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         self.render_mode = render_mode
         self.core = Env(map, config=env_settings(config, mode))
         self._has_movers = bool(self.core.mover_indices)
-        self.observation_space = spaces.Box(0.0, 1.0, (self.core.observation_size,), np.float32)
+        self.observation_space = observation_box(self.core)
         self.action_space = spaces.Discrete(self.core.num_actions)
         self._collisions = 0
         self._seeded = False

@@ -17,6 +17,7 @@ from gymnasium.vector.utils import batch_space
 
 from rlnn import _rlnn
 from rlnn._rlnn import VecEnv
+from rlnn.envs.observation import observation_box
 from rlnn.envs.obstacle_avoidance import TRAIL_LENGTH, EnvConfigLike, MapLike, Mode, env_settings, noise_seed
 
 if TYPE_CHECKING:
@@ -77,7 +78,7 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.core = VecEnv(num_envs, map, config=env_settings(config, mode))
-        self.single_observation_space = spaces.Box(0.0, 1.0, (self.core.observation_size,), np.float32)
+        self.single_observation_space = observation_box(self.core)
         self.single_action_space = spaces.Discrete(self.core.num_actions)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
