@@ -212,6 +212,50 @@ fn bench_env_steps_the_lidar_case_of_the_repositorys_bench_config() {
 }
 
 #[test]
+fn train_refuses_a_bad_history_in_one_line_before_writing_anything() {
+    let dir = tempdir("bad-history");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("r");
+    for (table, needle) in [
+        ("history = 0", "env.observation.history"),
+        ("history = 1000", "env.observation.history"),
+        (
+            "history = 2\n[rlnn.network]\ninputs = 8",
+            "rlnn.network.inputs",
+        ),
+        ("histroy = 2", "unknown field `histroy`"),
+    ] {
+        let cfg = write_in(&dir, "c.toml", &format!("[env.observation]\n{table}\n"));
+        let result = rlnn(&[
+            "train",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_usage_error(&result, &["c.toml", needle]);
+        assert!(!out.exists(), "{table}: nothing written before the error");
+    }
+}
+
+#[test]
+fn rlnn_config_documents_the_observation_table_and_the_inputs_that_follow_it() {
+    let text = rlnn_ok(&["config"]);
+    let table = text.split("[env.observation]\n").nth(1).unwrap();
+    let lines: Vec<&str> = table.lines().take(4).collect();
+    assert!(lines[0].starts_with("# Readings stacked") && lines[0].contains("first reading"));
+    assert_eq!(lines[1], "history = 1");
+    assert!(lines[2].starts_with("# Add each reading's change"));
+    assert_eq!(lines[3], "deltas = false");
+    let inputs = text.split("\ninputs = 8\n").next().unwrap();
+    assert!(
+        inputs.ends_with("0 or absent: the observation's length."),
+        "{}",
+        &inputs[inputs.len() - 200..]
+    );
+}
+
+#[test]
 fn train_refuses_bad_lidar_keys_in_one_line_before_writing_anything() {
     let dir = tempdir("bad-lidar");
     std::fs::create_dir_all(&dir).unwrap();

@@ -27,10 +27,8 @@ pub const MAX_SENSOR_ENTRIES: usize = 65_536;
 #[serde(deny_unknown_fields, default)]
 pub struct ObservationConfig {
     /// Readings stacked in the observation, the newest first, from 1 (the paper's one instant)
-    /// to 32.
-    ///
-    /// After a reset, and after a collision puts the robot back at a start, every older slot
-    /// holds the first reading.
+    /// to 32; after a reset, and after a collision puts the robot back at a start, every older
+    /// one is the first reading.
     pub history: usize,
     /// Add each reading's change since the last step (newest minus the one before, in [-1, 1])
     /// after the readings.

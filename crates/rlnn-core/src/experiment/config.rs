@@ -326,13 +326,21 @@ impl ExperimentConfig {
             let sensors = &self.env.sensors;
             let entries = self.env.observation_len();
             if !self.env.observation.is_default() {
-                refuse_tabular_states(self.tabular.bins, entries, "env.observation", || {
-                    format!("{entries} observation entries (env.observation stacks readings)")
-                })?;
+                refuse_tabular_states(
+                    self.tabular.bins,
+                    entries,
+                    "env.observation",
+                    "observation entries (env.observation stacks readings)",
+                    "a shorter history",
+                )?;
             } else if sensors.kind == SensorKind::Lidar {
-                refuse_tabular_states(self.tabular.bins, entries, "env.sensors.beams", || {
-                    format!("{entries} LiDAR beams")
-                })?;
+                refuse_tabular_states(
+                    self.tabular.bins,
+                    entries,
+                    "env.sensors.beams",
+                    "LiDAR beams",
+                    "fewer beams",
+                )?;
             }
             self.tabular.num_states(entries, "tabular")?;
         }
@@ -434,12 +442,14 @@ impl ExperimentConfig {
 }
 
 /// A tabular learner over `entries` observation entries whose table (`bins ^ entries` states)
-/// is over the cap, refused under `key` naming the state count; `what` says what the entries are.
+/// is over the cap, refused under `key` naming the state count; `what` says what the entries
+/// are, `instead` what else to try.
 fn refuse_tabular_states(
     bins: usize,
     entries: usize,
     key: &str,
-    what: impl FnOnce() -> String,
+    what: &str,
+    instead: &str,
 ) -> Result<()> {
     let states = u32::try_from(entries)
         .ok()
@@ -456,9 +466,8 @@ fn refuse_tabular_states(
             None => format!("about 10^{log10:.0}"),
         };
         format!(
-            "a tabular learner over {} of {bins} bins each needs {bins}^{entries} = {count} \
-             states, more than {MAX_TABULAR_STATES} (2^24); use algo = \"rlnn\" or fewer entries",
-            what()
+            "a tabular learner over {entries} {what} of {bins} bins each needs {bins}^{entries} = \
+             {count} states, more than {MAX_TABULAR_STATES} (2^24); use algo = \"rlnn\" or {instead}"
         )
     })
 }
