@@ -76,12 +76,13 @@ pub fn compare_trials(
     let mut trials = Vec::with_capacity(algos.len() * seeds.len());
     for &algo in algos {
         for &seed in seeds {
-            let config = ExperimentConfig {
+            let mut config = ExperimentConfig {
                 algo,
                 seed,
                 ..config.clone()
             };
             config.validate()?;
+            config.resolve_inputs();
             trials.push(Trial {
                 index: trials.len(),
                 name: run_name(algo, seed),

@@ -356,6 +356,12 @@ impl ExperimentConfig {
         }
     }
 
+    /// Set an absent `rlnn.network.inputs` (0) to the observation's length, as the config is
+    /// written back.
+    pub fn resolve_inputs(&mut self) {
+        self.rlnn.network.inputs = self.network_inputs();
+    }
+
     /// `rlnn` with its input count resolved ([`Self::network_inputs`]).
     fn resolved_rlnn(&self) -> RlnnConfig {
         let mut rlnn = self.rlnn.clone();
@@ -510,7 +516,7 @@ impl ValidConfig {
     /// written back holds the count the network has.
     pub fn new(mut config: ExperimentConfig) -> Result<ValidConfig> {
         config.validate()?;
-        config.rlnn.network.inputs = config.network_inputs();
+        config.resolve_inputs();
         Ok(ValidConfig(config))
     }
 

@@ -98,13 +98,15 @@ impl SweepSpec {
         json: Value,
         maps: &mut HashMap<String, Result<Map>>,
     ) -> Result<Trial> {
-        let config: ExperimentConfig = crate::input::from_json(json).map_err(|e| {
+        let mut config: ExperimentConfig = crate::input::from_json(json).map_err(|e| {
             spec_error(
                 &self.source_name,
                 "params",
                 format!("trial {index} does not fit the config: {e}"),
             )
         })?;
+        // Each trial's network follows its own observation (a swept sensor count or history).
+        config.resolve_inputs();
         let resolved = config_json(&config);
         let params: BTreeMap<String, Value> = self
             .params
