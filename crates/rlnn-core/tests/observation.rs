@@ -423,3 +423,20 @@ fn a_run_with_a_history_stopped_after_an_epoch_resumes_bit_identically() {
     assert_eq!(history_run().algo, Algo::Rlnn);
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn each_sweep_trials_network_follows_its_own_observation() {
+    let text = "seeds = [0]\n[base]\nepochs = 1\nsteps_per_epoch = 10\n\
+                [params]\n\"env.observation.history\" = [1, 2, 3]\n";
+    let spec = rlnn_core::experiment::SweepSpec::from_toml_str(text, "s.toml", None).unwrap();
+    let trials = spec.expand().unwrap();
+    let inputs: Vec<usize> = trials
+        .iter()
+        .map(|t| t.config.rlnn.network.inputs)
+        .collect();
+    assert_eq!(inputs, [8, 16, 24]);
+    // The paper's trial is named as before the key followed the observation: its config
+    // holds the count, as the config written back does.
+    let paper = ValidConfig::new(trials[0].config.clone()).unwrap();
+    assert_eq!(paper.to_toml_string(), trials[0].config.to_toml_string());
+}

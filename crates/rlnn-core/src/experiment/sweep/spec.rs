@@ -10,7 +10,7 @@ use serde_json::Value;
 
 use super::axis::Axis;
 use super::keys::{closest, config_json, flatten, set, short, spec_error, type_name};
-use crate::experiment::{Algo, ExperimentConfig, ValidConfig};
+use crate::experiment::{Algo, ExperimentConfig};
 use crate::{Error, Result};
 
 /// More trials than this is almost surely a typo in a spec (a grid with one axis too many).
@@ -101,6 +101,13 @@ impl SweepSpec {
         flatten(
             &config_json(&ExperimentConfig::default()),
             "",
+            &mut defaults,
+        );
+        // A table the defaults leave out of the config is still a key to sweep.
+        flatten(
+            &serde_json::to_value(crate::observation::ObservationConfig::default())
+                .expect("the observation table always serialises"),
+            "env.observation",
             &mut defaults,
         );
         SweepSpec {
@@ -383,14 +390,19 @@ fn base_config(
 ) -> Result<ExperimentConfig> {
     let err = |message: String| spec_error(source_name, "config", message);
     match config {
-        None => Ok(ExperimentConfig::default()),
+        // The network's inputs are left to follow each trial's observation unless set.
+        None => Ok(ExperimentConfig {
+            rlnn: crate::agent::RlnnConfig::following_observation(),
+            ..ExperimentConfig::default()
+        }),
         Some(Value::String(p)) => {
             let path = match base_dir {
                 Some(dir) if Path::new(p).is_relative() => dir.join(p),
                 _ => PathBuf::from(p),
             };
+            // Checked whole, then taken as written (an absent rlnn.network.inputs unresolved).
             ExperimentConfig::load(&path)
-                .map(ValidConfig::into_inner)
+                .and_then(|_| ExperimentConfig::read(&path))
                 .map_err(|e| match e {
                     Error::Io { .. } => err(e.to_string()),
                     e => e,
