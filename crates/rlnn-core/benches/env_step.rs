@@ -1,11 +1,12 @@
-//! Env stepping cost: the paper map (one env, 64 in turn, 64 as a `VecEnv`, a 180-beam LiDAR), and random maps of 10 to 10,000 obstacles (the BVH should
+//! Env stepping cost: the paper map (one env, continuous actions, 64 in turn, 64 as a `VecEnv`, a
+//! 180-beam LiDAR), and random maps of 10 to 10,000 obstacles (the BVH should
 //! keep the cost far below linear in the obstacle count).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rlnn_core::VecEnv;
-use rlnn_core::env::{Action, Env, EnvConfig};
+use rlnn_core::env::{Action, ActionConfig, ContinuousMode, Env, EnvConfig};
 use rlnn_core::sensors::SensorConfig;
 use rlnn_core::world::{Arena, Map, Obstacle, Pose2};
 
@@ -69,6 +70,25 @@ fn bench_env(c: &mut Criterion) {
         b.iter(|| {
             i = (i + 1) & 4095;
             std::hint::black_box(env.step(actions[i]).1.reward)
+        })
+    });
+    // Continuous wheel commands driving the same motions as `paper` (each pattern's wheel speeds
+    // over max_wheel_speed): the same trajectory, so the two cases differ by the continuous
+    // path's own cost (the "at most 10% over discrete").
+    let continuous = EnvConfig {
+        actions: ActionConfig::continuous(ContinuousMode::Wheels),
+        ..EnvConfig::default()
+    };
+    let mut env = Env::new(&paper, &continuous).unwrap();
+    let max = continuous.actions.max_wheel_speed;
+    let commands: Vec<[f32; 2]> = actions
+        .iter()
+        .map(|&a| continuous.robot.wheel_speeds.of(a).map(|w| w / max))
+        .collect();
+    group.bench_function("paper_continuous", |b| {
+        b.iter(|| {
+            i = (i + 1) & 4095;
+            std::hint::black_box(env.step_continuous(commands[i]).unwrap().1.reward)
         })
     });
     // 64 worlds stepped in turn on one thread, as one shard of a VecEnv: per-world cost when the

@@ -14,9 +14,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::env::config::{CollisionResponse, EnvConfig};
 use crate::env::outcome::StepOutcome;
+use crate::env::{ActionSpace, Move};
 use crate::seeding::robot_noise_seed;
 use crate::sensors::RangeSensors;
-use crate::world::Action;
 use crate::world::{Map, MoversState, Pose2, World};
 use crate::{Error, Real, Result, refuse_if};
 
@@ -54,7 +54,8 @@ pub struct Swarm {
     robots: Vec<SwarmRobotState>,
     outcomes: Vec<StepOutcome>,
     steps: u64,
-    rewards: [Real; Action::COUNT],
+    /// What each action drives and pays.
+    actions: ActionSpace,
     /// The robots a move touches (a scratch list).
     touched: Vec<usize>,
 }
@@ -104,7 +105,7 @@ impl Swarm {
             starts,
             outcomes: vec![StepOutcome::default(); robots],
             steps: 0,
-            rewards: Action::ALL.map(|a| config.reward.of(a)),
+            actions: ActionSpace::new(&config.actions, &config.robot, &config.reward),
             touched: Vec::new(),
         };
         swarm.reset(None);
@@ -134,24 +135,44 @@ impl Swarm {
         self.sense_all();
     }
 
-    /// Hold `actions[k]` (an index 0..5) for robot `k` for one control step; one outcome per
-    /// robot. Nothing moves unless every action is valid.
+    /// Hold `actions[k]` (a discrete action's index: 0..5 for the paper's patterns) for robot
+    /// `k` for one control step; one outcome per robot. Nothing moves unless every action is
+    /// valid.
     pub fn step(&mut self, actions: &[usize]) -> Result<&[StepOutcome]> {
-        refuse_if(actions.len() != self.robots.len(), "actions", || {
-            format!(
-                "one action per robot: expected {}, got {}",
-                self.robots.len(),
-                actions.len()
-            )
-        })?;
+        self.check_count(actions.len())?;
         for &a in actions {
-            Action::from_index(a)?;
+            self.actions.of_index(a)?;
         }
-        Ok(self.step_with(|k| Action::ALL[actions[k]]))
+        Ok(self.step_with(|space, k| space.moves()[actions[k]]))
     }
 
-    /// [`Swarm::step`] with robot `k`'s action `action_of(k)`, known to be valid.
-    pub(crate) fn step_with(&mut self, action_of: impl Fn(usize) -> Action) -> &[StepOutcome] {
+    /// Hold the continuous action `actions[k]` (two numbers in [-1, 1], clipped; see
+    /// [`ActionSpace::of_continuous`]) for robot `k` for one control step. Nothing moves unless
+    /// every action is finite.
+    pub fn step_continuous(&mut self, actions: &[[Real; 2]]) -> Result<&[StepOutcome]> {
+        self.check_count(actions.len())?;
+        let moves = actions
+            .iter()
+            .map(|&a| self.actions.of_continuous(a))
+            .collect::<Result<Vec<Move>>>()?;
+        Ok(self.step_with(|_, k| moves[k]))
+    }
+
+    fn check_count(&self, actions: usize) -> Result<()> {
+        refuse_if(actions != self.robots.len(), "actions", || {
+            format!(
+                "one action per robot: expected {}, got {actions}",
+                self.robots.len(),
+            )
+        })
+    }
+
+    /// [`Swarm::step`] with robot `k` driving `move_of(actions, k)`, known to be valid: every
+    /// kind of action steps through here, as the wheel speeds it holds.
+    pub(crate) fn step_with(
+        &mut self,
+        move_of: impl Fn(&ActionSpace, usize) -> Move,
+    ) -> &[StepOutcome] {
         self.steps += 1;
         self.world.advance_movers(self.config.robot.step_seconds);
         for (outcome, robot) in self.outcomes.iter_mut().zip(&self.robots) {
@@ -161,20 +182,20 @@ impl Swarm {
             };
         }
         for k in 0..self.robots.len() {
-            let action = action_of(k);
+            let action = move_of(&self.actions, k);
             if self.outcomes[k].collided {
                 // Hit by a robot that moved before it: it is back at a start already.
                 continue;
             }
             let at = self.robots[k].pose;
-            let next = self.config.robot.advance(at, action);
+            let next = self.config.robot.advance_wheels(at, action.wheels);
             self.world.select_robot(k);
             let mut touched = std::mem::take(&mut self.touched);
             touched.clear();
             let obstacle = self.world.robot_contacts(next, &mut touched);
             if !obstacle && touched.is_empty() {
                 self.move_robot(k, next);
-                self.outcomes[k].reward = self.rewards[action as usize];
+                self.outcomes[k].reward = action.reward;
             } else {
                 for &j in &touched {
                     self.outcomes[j].robot_collision = true;
@@ -227,6 +248,11 @@ impl Swarm {
     /// The configuration in force.
     pub fn config(&self) -> &EnvConfig {
         &self.config
+    }
+
+    /// The actions: what each one drives and pays.
+    pub fn actions(&self) -> &ActionSpace {
+        &self.actions
     }
 
     /// Distances in metres from robot `k`'s surface along each reading's rays, without noise.

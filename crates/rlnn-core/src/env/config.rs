@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::actions::ActionConfig;
 use crate::sensors::SensorConfig;
 use crate::world::{Action, RobotConfig};
 use crate::{KeyDocs, Real, Result, refuse_if};
@@ -111,6 +112,13 @@ pub struct EnvConfig {
     pub robot: RobotConfig,
     /// The range sensors: the IR ring [4.1] (the default) or a 2D LiDAR.
     pub sensors: SensorConfig,
+    /// The actions: the paper's five motion patterns [4.1] (the default), named wheel-speed
+    /// pairs in their place, or continuous wheel commands.
+    ///
+    /// Left out of the resolved config at the default, so run folders of the paper's actions
+    /// read as before it existed.
+    #[serde(skip_serializing_if = "ActionConfig::is_default")]
+    pub actions: ActionConfig,
     /// Rewards [eq. 5].
     pub reward: RewardConfig,
     /// After a collision: "reset-to-start" [3.3 step 7], "stay-in-place" or "end-episode".
@@ -133,6 +141,7 @@ impl Default for EnvConfig {
         EnvConfig {
             robot: RobotConfig::default(),
             sensors: SensorConfig::default(),
+            actions: ActionConfig::default(),
             reward: RewardConfig::default(),
             on_collision: CollisionResponse::default(),
             robots: 1,
@@ -156,10 +165,24 @@ impl EnvConfig {
         })?;
         self.robot.validate(&format!("{prefix}.robot"))?;
         self.sensors.validate(&format!("{prefix}.sensors"))?;
+        self.actions
+            .validate(&format!("{prefix}.actions"), &self.robot)?;
         for (key, v) in self.reward.entries() {
             refuse_if(!v.is_finite(), format!("{prefix}.reward.{key}"), || {
                 format!("must be finite, got {v}")
             })?;
+            // The per-pattern keys name patterns a custom list replaces.
+            refuse_if(
+                !self.actions.list.is_empty()
+                    && !matches!(key, "forward" | "rotation" | "collision"),
+                format!("{prefix}.reward.{key}"),
+                || {
+                    format!(
+                        "names one of the paper's five patterns, which {prefix}.actions.list \
+                         replaces; give the list's action its own `reward`"
+                    )
+                },
+            )?;
         }
         Ok(())
     }

@@ -3,7 +3,7 @@
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
-use super::{EnvConfig, StepOutcome};
+use super::{ActionSpace, EnvConfig, Move, StepOutcome};
 use crate::swarm::{Swarm, SwarmRobotState};
 use crate::world::{Action, Map, MoversState, Pose2, World};
 use crate::{Real, Result, refuse_if};
@@ -59,14 +59,38 @@ impl Env {
     /// the robot collides if its new pose touches anything where it now is: a mover that runs
     /// into a standing robot is a collision too. A collision sends the robot back to its start,
     /// which movers never cross (the map's validation and their reflections see to it).
+    ///
+    /// `action` is the paper's pattern, its wheel speeds those of `env.robot.wheel_speeds`,
+    /// whatever `env.actions` says; [`Env::step_index`] and [`Env::step_continuous`] take the
+    /// configured actions.
     pub fn step(&mut self, action: Action) -> (&[Real], StepOutcome) {
-        let outcome = self.swarm.step_with(|_| action)[0];
+        let m = self.swarm.actions().paper(action);
+        self.step_move(m)
+    }
+
+    /// Step with a discrete action's index (0..5 for the paper's patterns, else an index of
+    /// `env.actions.list`), as learners and bindings give it.
+    pub fn step_index(&mut self, action: usize) -> Result<(&[Real], StepOutcome)> {
+        let m = self.swarm.actions().of_index(action)?;
+        Ok(self.step_move(m))
+    }
+
+    /// Step with a continuous action, two numbers in [-1, 1] read as `env.actions.mode` says
+    /// (clipped to the range; a NaN or infinite number is refused, and nothing moves).
+    pub fn step_continuous(&mut self, action: [Real; 2]) -> Result<(&[Real], StepOutcome)> {
+        let m = self.swarm.actions().of_continuous(action)?;
+        Ok(self.step_move(m))
+    }
+
+    /// Step with a move already resolved from this env's actions.
+    pub(crate) fn step_move(&mut self, m: Move) -> (&[Real], StepOutcome) {
+        let outcome = self.swarm.step_with(|_, _| m)[0];
         (self.swarm.observation(0), outcome)
     }
 
-    /// Step with an action index (0..5), as learners and bindings give it.
-    pub fn step_index(&mut self, action: usize) -> Result<(&[Real], StepOutcome)> {
-        Ok(self.step(Action::from_index(action)?))
+    /// The actions: what each one drives and pays.
+    pub fn actions(&self) -> &ActionSpace {
+        self.swarm.actions()
     }
 
     /// The current readings, in [0, 1].

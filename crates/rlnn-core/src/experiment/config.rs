@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::coverage::CoverageGrid;
 use super::epoch_map::random_map_of_epoch;
 use crate::agent::{MAX_TABULAR_STATES, RlnnConfig, TabularConfig, TemperatureSchedule};
-use crate::env::EnvConfig;
+use crate::env::{ActionKind, EnvConfig};
 use crate::sensors::SensorKind;
 use crate::world::{Map, MapGenerator, Pose2};
 use crate::{Error, KeyDocs, Result, refuse_if};
@@ -238,6 +238,17 @@ impl ExperimentConfig {
                     }
                 }
                 table = trimmed.trim_matches(|c| c == '[' || c == ']').to_string();
+                for (optional, _) in OPTIONAL_TABLES.iter().filter(|(_, next)| *next == table) {
+                    out.push('\n');
+                    if let Some(doc) = key_doc(optional) {
+                        out.push_str(&format!("# {doc}\n"));
+                    }
+                    out.push_str(&format!("[{optional}]\n"));
+                    for (key, example) in optional_in(optional) {
+                        let name = key.rsplit_once('.').map_or(*key, |(_, n)| n);
+                        push_optional(&mut out, key, name, example);
+                    }
+                }
                 out.push('\n');
                 if let Some(doc) = key_doc(&table) {
                     out.push_str(&format!("# {doc}\n"));
@@ -306,12 +317,19 @@ impl ExperimentConfig {
                 ),
             },
         )?;
+        self.refuse_continuous_actions()?;
+        let actions = self.env.actions.discrete_count();
         refuse_if(
-            self.rlnn.network.outputs != crate::env::Action::COUNT,
+            self.rlnn.network.outputs != actions,
             "rlnn.network.outputs",
             || {
+                let of = if self.env.actions.list.is_empty() {
+                    "the paper's five patterns"
+                } else {
+                    "env.actions.list's actions"
+                };
                 format!(
-                    "must be 5, one per action, got {}",
+                    "must be {actions}, one per action ({of}), got {}",
                     self.rlnn.network.outputs
                 )
             },
@@ -343,6 +361,20 @@ impl ExperimentConfig {
             self.tabular.num_states(sensors.readings(), "tabular")?;
         }
         Ok(())
+    }
+
+    /// The in-process learners score each of a discrete set of actions: continuous actions are
+    /// refused, naming the key, before a run writes anything.
+    fn refuse_continuous_actions(&self) -> Result<()> {
+        refuse_if(
+            self.env.actions.kind == ActionKind::Continuous,
+            "env.actions.kind",
+            || {
+                "is \"continuous\", but rlnn's learners (RLNN and tabular Q-learning) choose among \
+                 discrete actions; train continuous actions with an outside learner (rlnn.envs, \
+                 rlnn.VecEnv), or use kind = \"discrete\""
+            },
+        )
     }
 
     /// The map of 1-based `epoch` when `random_map_each_epoch` is on: the generator's map for
@@ -477,6 +509,10 @@ fn optional_in(table: &str) -> impl Iterator<Item = &'static (&'static str, &'st
         .filter(move |(k, _)| k.rsplit_once('.').map_or("", |(t, _)| t) == table)
 }
 
+/// Tables that the default config leaves out whole, each with the table `rlnn config` prints it
+/// before: it prints the table's header, and its keys ([`OPTIONAL_KEYS`]) commented out.
+pub const OPTIONAL_TABLES: &[(&str, &str)] = &[("env.actions", "env.reward")];
+
 /// Keys that are absent by default, with an example value: `rlnn config` prints them commented
 /// out, under their docs.
 pub const OPTIONAL_KEYS: &[(&str, &str)] = &[
@@ -489,6 +525,13 @@ pub const OPTIONAL_KEYS: &[(&str, &str)] = &[
     ("env.sensors.fov_deg", "360.0"),
     ("env.sensors.range_m", "5.0"),
     ("env.sensors.dropout", "0.0"),
+    ("env.actions.kind", "\"continuous\""),
+    (
+        "env.actions.list",
+        "[{ name = \"forward\", left = 5.0, right = 5.0 }, { name = \"left\", left = -2.5, right = 2.5 }]",
+    ),
+    ("env.actions.mode", "\"unicycle\""),
+    ("env.actions.max_wheel_speed", "5.0"),
     ("env.reward.right_forward", "0.02"),
     ("env.reward.left_forward", "0.02"),
     ("env.reward.right_rotation", "-0.01"),

@@ -5,7 +5,7 @@ use serde::Serialize;
 use super::coverage::CoverageGrid;
 use super::learner::Learner;
 use crate::agent::Agent;
-use crate::env::{Action, Env, EnvConfig};
+use crate::env::{Env, EnvConfig};
 use crate::world::Map;
 use crate::{Error, Real, Result};
 
@@ -54,11 +54,11 @@ pub fn evaluate(
     grid.visit(env.pose());
     let (mut collisions, mut reward, mut forward) = (0u32, 0.0 as Real, 0usize);
     for _ in 0..steps {
-        let action = Action::ALL[learner.greedy_action(env.observation())];
-        let (_, out) = env.step(action);
+        let action = learner.greedy_action(env.observation());
+        forward += env.actions().of_index(action)?.forward as usize;
+        let (_, out) = env.step_index(action)?;
         collisions += out.collided as u32;
         reward += out.reward;
-        forward += action.is_forward() as usize;
         grid.visit(out.pose);
         if out.terminated {
             env.reset(None);

@@ -26,7 +26,7 @@ impl Learner {
             Algo::Tabular => Learner::Tabular(TabularAgent::from_valid(
                 config.tabular.clone(),
                 config.env.sensors.readings(),
-                crate::env::Action::COUNT,
+                config.env.actions.discrete_count(),
                 seed,
             )?),
         })

@@ -30,8 +30,8 @@ pub use compare::{
     run_name, write_compare_table,
 };
 pub use config::{
-    Algo, ExperimentConfig, Learners, OPTIONAL_KEYS, TrajectoryConfig, ValidConfig, key_doc,
-    key_docs,
+    Algo, ExperimentConfig, Learners, OPTIONAL_KEYS, OPTIONAL_TABLES, TrajectoryConfig,
+    ValidConfig, key_doc, key_docs,
 };
 pub use coverage::CoverageGrid;
 pub use epoch_map::random_map_of_epoch;

@@ -149,14 +149,27 @@ pub fn load_model_file(path: &Path) -> Result<Learner> {
     // A file whose shapes say nothing is refused by `learner_of`, naming the tensor at fault
     // against the default sensor count.
     let inputs = inputs_of(&tensors).unwrap_or_else(|| EnvConfig::default().sensors.readings());
+    let mut rlnn = RlnnConfig::default();
+    rlnn.network.outputs = outputs_of(&tensors).unwrap_or(rlnn.network.outputs);
     learner_of(
         path,
         &kind,
         &tensors,
-        &RlnnConfig::default(),
+        &rlnn,
         &TabularConfig::default(),
         inputs,
     )
+}
+
+/// The actions a model's tensors score: `w2`'s rows, or `q_table`'s columns; `None` if the
+/// shapes do not say.
+fn outputs_of(tensors: &TensorMap) -> Option<usize> {
+    let (shape, _) = tensors.get("w2").or_else(|| tensors.get("q_table"))?;
+    match (tensors.contains_key("w2"), shape.as_slice()) {
+        (true, [rows, _]) => Some(*rows),
+        (false, [_, cols]) => Some(*cols),
+        _ => None,
+    }
 }
 
 /// The readings a model's tensors take: `w1`'s columns, or the `n` with `bins^n` rows of
@@ -184,6 +197,8 @@ fn learner_of(
     tabular: &TabularConfig,
     inputs: usize,
 ) -> Result<Learner> {
+    // A validated config's network has one output per action, whichever the learner.
+    let actions = rlnn.network.outputs;
     let get = |name: &str| {
         tensors
             .get(name)
@@ -203,15 +218,12 @@ fn learner_of(
                 hidden: w1s[0],
                 outputs: w2s[0],
             };
-            if shape.inputs != inputs || shape.outputs != Action::COUNT {
+            if shape.inputs != inputs || shape.outputs != actions {
                 return Err(Error::bad_file(
                     path,
                     format!(
-                        "the network is {}-{}-{}, but the env has {inputs} sensors and {} actions",
-                        shape.inputs,
-                        shape.hidden,
-                        shape.outputs,
-                        Action::COUNT
+                        "the network is {}-{}-{}, but the env has {inputs} sensors and {actions} actions",
+                        shape.inputs, shape.hidden, shape.outputs,
                     ),
                 ));
             }
@@ -233,7 +245,7 @@ fn learner_of(
                 bin_edges: Some(edges.clone()),
                 ..tabular.clone()
             };
-            let mut agent = TabularAgent::new(config, inputs, Action::COUNT, 0)
+            let mut agent = TabularAgent::new(config, inputs, actions, 0)
                 .map_err(|e| Error::bad_file(path, e.to_string()))?;
             if qs.as_slice() != [agent.table_shape().0, agent.table_shape().1] {
                 return Err(Error::bad_file(

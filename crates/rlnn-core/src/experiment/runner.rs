@@ -20,7 +20,7 @@ use super::learner::Learner;
 use super::metrics::{EpochAccumulator, EpochMetrics, EpochTiming, RobotEpochMetrics};
 use super::trajectory::{Trajectory, TrajectoryRecorder};
 use crate::agent::{Agent, Transition};
-use crate::env::{Action, EnvState};
+use crate::env::EnvState;
 use crate::seeding::{AGENT_STREAM, ENV_STREAM, robot_agent_seed, stream_seed};
 use crate::swarm::{Swarm, SwarmRobotState, SwarmState};
 use crate::world::{Map, MoversState};
@@ -339,7 +339,7 @@ impl Trainer {
             for (k, (action, obs)) in actions.iter_mut().zip(obs.chunks(m)).enumerate() {
                 *action = learner_of(shared, others, k).act(obs, epoch.temperature);
             }
-            swarm.step_with(|k| Action::ALL[actions[k]]);
+            swarm.step_with(|space, k| space.moves()[actions[k]]);
             let outcomes = swarm.outcomes();
             for (k, (o, obs)) in outcomes.iter().zip(obs.chunks_mut(m)).enumerate() {
                 let action = actions[k];
@@ -352,7 +352,8 @@ impl Trainer {
                     terminal: o.collided,
                 });
                 obs.copy_from_slice(next);
-                parts[k].record(o.reward, o.collided, Action::ALL[action].is_forward(), loss);
+                let forward = swarm.actions().moves()[action].forward;
+                parts[k].record(o.reward, o.collided, forward, loss);
                 robot_collisions[k] += o.robot_collision as u32;
                 self.coverage.visit(o.pose);
                 if let Some(grid) = coverage.get_mut(k) {

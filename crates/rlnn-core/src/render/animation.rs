@@ -3,7 +3,7 @@
 
 use super::frame::{FrameRenderer, RobotView};
 use super::video::AnimationWriter;
-use crate::env::{Action, Env, EnvConfig};
+use crate::env::{Env, EnvConfig};
 use crate::experiment::TrajectoryPoint;
 use crate::sensors::SensorKind;
 use crate::world::Map;
@@ -91,12 +91,9 @@ pub fn animate_policy(
     let mut offsets = Vec::new();
     for step in 0..options.steps {
         let action = policy(film.env.observation());
-        let action = *Action::ALL.get(action).ok_or_else(|| {
-            Error::InvalidArgument(format!(
-                "the policy chose action {action}; actions are 0..=4"
-            ))
+        let (_, outcome) = film.env.step_index(action).map_err(|e| {
+            Error::InvalidArgument(format!("the policy chose action {action}: {e}"))
         })?;
-        let (_, outcome) = film.env.step(action);
         film.moved_to([outcome.pose.x, outcome.pose.y], outcome.collided);
         if outcome.terminated {
             film.env.reset(None);

@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 
 use super::{Outcomes, Readings};
 use crate::Real;
-use crate::env::{Action, Env};
+use crate::env::{Env, Move};
 
 use super::spin_pool::SpinPool;
 
@@ -35,9 +35,9 @@ const SPIN_LIMIT: Duration = Duration::from_micros(200);
 
 /// What one call does to every world.
 pub(super) enum Op {
-    /// Step world `i` with `actions[i]`, or reset it (no reseed) where `reset[i]`.
+    /// Step world `i` driving `moves[i]`, or reset it (no reseed) where `reset[i]`.
     Step {
-        actions: Vec<Action>,
+        moves: Vec<Move>,
         reset: Option<Vec<bool>>,
     },
     /// Reset world `i` where `mask[i]` (all without a mask), reseeded with `seeds[i]` if given.
@@ -53,12 +53,12 @@ type Outcome = (Real, bool, bool);
 impl Op {
     fn apply(&self, i: usize, env: &mut Env) -> Outcome {
         match self {
-            Op::Step { actions, reset } => {
+            Op::Step { moves, reset } => {
                 if reset.as_ref().is_some_and(|m| m[i]) {
                     env.reset(None);
                     (0.0, false, false)
                 } else {
-                    let (_, out) = env.step(actions[i]);
+                    let (_, out) = env.step_move(moves[i]);
                     (out.reward, out.collided, out.terminated)
                 }
             }

@@ -8,7 +8,7 @@
 mod chunks;
 mod spin_pool;
 
-use crate::env::{Action, Env, EnvConfig};
+use crate::env::{Action, ActionSpace, Env, EnvConfig, Move};
 use crate::world::Map;
 use crate::{Error, Real, Result};
 
@@ -44,6 +44,7 @@ pub struct VecEnv {
     len: usize,
     obs_len: usize,
     config: EnvConfig,
+    actions: ActionSpace,
 }
 
 impl VecEnv {
@@ -73,11 +74,13 @@ impl VecEnv {
             .collect::<Result<Vec<Env>>>()?;
         let obs_len = envs[0].observation_len();
         let config = envs[0].config().clone();
+        let actions = envs[0].actions().clone();
         Ok(VecEnv {
             worlds: Worlds::new(envs),
             len: n,
             obs_len,
             config,
+            actions,
         })
     }
 
@@ -101,15 +104,50 @@ impl VecEnv {
         &self.config
     }
 
-    /// Step world `i` with `actions[i]`, or, where `reset` is given and `reset[i]`, reset it
-    /// instead (no reseed; its outcome is zeros): Gymnasium's next-step autoreset.
+    /// Step world `i` with the paper's pattern `actions[i]` (see [`Env::step`]), or, where
+    /// `reset` is given and `reset[i]`, reset it instead (no reseed; its outcome is zeros):
+    /// Gymnasium's next-step autoreset.
     pub fn step(&mut self, actions: Vec<Action>, reset: Option<Vec<bool>>) -> Result<()> {
-        self.check_len("actions", actions.len())?;
+        let moves = actions.iter().map(|&a| self.actions.paper(a)).collect();
+        self.step_moves(moves, reset)
+    }
+
+    /// [`VecEnv::step`] with discrete action indices (0..5 for the paper's patterns, else
+    /// indices of `env.actions.list`); nothing moves unless every index is valid.
+    pub fn step_indices(&mut self, actions: &[usize], reset: Option<Vec<bool>>) -> Result<()> {
+        let moves = actions
+            .iter()
+            .map(|&a| self.actions.of_index(a))
+            .collect::<Result<_>>()?;
+        self.step_moves(moves, reset)
+    }
+
+    /// [`VecEnv::step`] with continuous actions, two numbers in [-1, 1] per world (clipped);
+    /// nothing moves unless every number is finite.
+    pub fn step_continuous(
+        &mut self,
+        actions: &[[Real; 2]],
+        reset: Option<Vec<bool>>,
+    ) -> Result<()> {
+        let moves = actions
+            .iter()
+            .map(|&a| self.actions.of_continuous(a))
+            .collect::<Result<_>>()?;
+        self.step_moves(moves, reset)
+    }
+
+    fn step_moves(&mut self, moves: Vec<Move>, reset: Option<Vec<bool>>) -> Result<()> {
+        self.check_len("actions", moves.len())?;
         if let Some(mask) = &reset {
             self.check_len("reset", mask.len())?;
         }
-        self.worlds.apply(Op::Step { actions, reset });
+        self.worlds.apply(Op::Step { moves, reset });
         Ok(())
+    }
+
+    /// The actions every world takes.
+    pub fn actions(&self) -> &ActionSpace {
+        &self.actions
     }
 
     /// Reset world `i` to its start pose where `mask[i]` (every world without a mask), reseeded

@@ -150,7 +150,12 @@ impl RobotConfig {
 
     /// Linear (m/s) and angular (rad/s, counter-clockwise) body velocity of an action.
     pub fn body_velocity(&self, action: Action) -> (Real, Real) {
-        let [left, right] = self.wheel_speeds.of(action);
+        self.wheels_velocity(self.wheel_speeds.of(action))
+    }
+
+    /// Linear (m/s) and angular (rad/s, counter-clockwise) body velocity of wheel speeds
+    /// `[left, right]` in rad/s.
+    pub fn wheels_velocity(&self, [left, right]: [Real; 2]) -> (Real, Real) {
         let r = self.wheel_diameter * 0.5;
         (
             (left + right) * r * 0.5,
@@ -161,7 +166,14 @@ impl RobotConfig {
     /// The pose after holding `action` for one step from `pose`, integrated exactly: wheel
     /// speeds held constant move a differential drive along a circular arc (or a line).
     pub fn advance(&self, pose: Pose2, action: Action) -> Pose2 {
-        let (v, w) = self.body_velocity(action);
+        self.advance_wheels(pose, self.wheel_speeds.of(action))
+    }
+
+    /// The pose after holding wheel speeds `[left, right]` (rad/s) for one step from `pose`,
+    /// integrated exactly as [`RobotConfig::advance`]: every action, discrete or continuous,
+    /// moves the robot through this one function.
+    pub fn advance_wheels(&self, pose: Pose2, wheels: [Real; 2]) -> Pose2 {
+        let (v, w) = self.wheels_velocity(wheels);
         let dt = self.step_seconds;
         let dtheta = w * dt;
         let (sin0, cos0) = pose.theta.sin_cos();
@@ -195,29 +207,31 @@ impl RobotConfig {
             )?;
         }
         for action in Action::ALL {
-            let speeds = self.wheel_speeds.of(action);
-            refuse_if(
-                !speeds.iter().all(|s| s.is_finite()),
-                format!("{prefix}.wheel_speeds"),
-                || format!("{} speeds must be finite, got {speeds:?}", action.name()),
-            )?;
-            // End-pose collision tests need steps shorter than the robot's radius, or a step
-            // could carry the body past a thin obstacle.
-            let (v, _) = self.body_velocity(action);
-            let travel = v.abs() * self.step_seconds;
-            refuse_if(
-                travel >= self.radius(),
-                format!("{prefix}.wheel_speeds"),
-                || {
-                    format!(
-                        "{} moves {travel:.3} m per step, more than the robot's radius {}; lower the speed or step_seconds",
-                        action.name(),
-                        self.radius()
-                    )
-                },
+            self.check_wheels(
+                &format!("{prefix}.wheel_speeds"),
+                action.name(),
+                self.wheel_speeds.of(action),
             )?;
         }
         Ok(())
+    }
+
+    /// Check the wheel speeds `[left, right]` of the action `name`: finite, and a step of them
+    /// short enough for end-pose collision tests; errors name `key`.
+    pub(crate) fn check_wheels(&self, key: &str, name: &str, speeds: [Real; 2]) -> Result<()> {
+        refuse_if(!speeds.iter().all(|s| s.is_finite()), key, || {
+            format!("{name} speeds must be finite, got {speeds:?}")
+        })?;
+        // End-pose collision tests need steps shorter than the robot's radius, or a step
+        // could carry the body past a thin obstacle.
+        let (v, _) = self.wheels_velocity(speeds);
+        let travel = v.abs() * self.step_seconds;
+        refuse_if(travel >= self.radius(), key, || {
+            format!(
+                "{name} moves {travel:.3} m per step, more than the robot's radius {}; lower the speed or step_seconds",
+                self.radius()
+            )
+        })
     }
 }
 
