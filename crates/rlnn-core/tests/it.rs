@@ -6,6 +6,7 @@
 
 mod common;
 
+mod actions;
 mod agent_determinism;
 mod agent_learning;
 mod boltzmann;
