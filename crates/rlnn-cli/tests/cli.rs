@@ -619,3 +619,46 @@ fn train_with_robots_writes_the_robots_table_and_bad_counts_exit_2() {
     let out = rlnn(&["train", "--robots", "2", "--epochs", "1", "--quiet"]);
     assert_usage_error(&out, &["env.robots", "paper", "1 start,"]);
 }
+
+#[test]
+fn train_refuses_continuous_actions_in_one_line_naming_env_actions_kind_before_writing_anything() {
+    let dir = tempdir("continuous");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("r");
+    for (algo, mode) in [("rlnn", "wheels"), ("tabular", "unicycle")] {
+        let cfg = write_in(
+            &dir,
+            "c.toml",
+            &format!(
+                "algo = \"{algo}\"\n[env.actions]\nkind = \"continuous\"\nmode = \"{mode}\"\n"
+            ),
+        );
+        let result = rlnn(&[
+            "train",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_usage_error(&result, &["c.toml", "env.actions.kind", "continuous"]);
+        assert!(!out.exists(), "{algo}: nothing written before the error");
+    }
+}
+
+#[test]
+fn config_prints_the_actions_table_with_its_keys_commented() {
+    let text = rlnn_ok(&["config"]);
+    let actions = text.split("[env.actions]\n").nth(1).unwrap();
+    let actions = actions.split("\n[").next().unwrap();
+    for key in [
+        "# kind = \"continuous\"\n",
+        "# list = [{ name = \"forward\", left = 5.0, right = 5.0 }",
+        "# mode = \"unicycle\"\n",
+        "# max_wheel_speed = 5.0\n",
+    ] {
+        assert!(actions.contains(key), "{key} in {actions}");
+    }
+    // The table's header, printed uncommented, leaves the config the default.
+    let parsed = rlnn_core::experiment::ExperimentConfig::parse_toml(&text, "rlnn config").unwrap();
+    assert_eq!(parsed, rlnn_core::experiment::ExperimentConfig::default());
+}
