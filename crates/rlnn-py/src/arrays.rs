@@ -6,11 +6,12 @@ use numpy::{
     PyUntypedArrayMethods, dtype,
 };
 use pyo3::exceptions::{PyOverflowError, PyTypeError};
+use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::PyBool;
+use pyo3::types::{PyBool, PyString};
 
 use crate::errors::argument_error;
-use rlnn_core::env::Action;
+use rlnn_core::env::ActionSpace;
 
 /// "a float64 array of shape (3, 8)", "a list", ...: what a caller passed, for messages.
 pub fn describe(obj: &Bound<'_, PyAny>) -> String {
@@ -141,57 +142,111 @@ pub fn integer<T: TryFrom<i128>>(
     }
 }
 
-/// One action from a Python int (or numpy integer), range-checked: a bool or a float is a
-/// `TypeError` (`step(1.7)` is a bug, not action 1), an int outside 0..=4 `rlnn.ArgumentError`.
-pub fn action(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
-    named_action(obj, "action")
+/// One action from a Python int (or numpy integer), range-checked against `space`: a bool or a
+/// float is a `TypeError` (`step(1.7)` is a bug, not action 1), an int out of range
+/// `rlnn.ArgumentError`.
+pub fn action(obj: &Bound<'_, PyAny>, space: &ActionSpace) -> PyResult<usize> {
+    named_action(obj, "action", space.len(), space.names())
 }
 
-/// [`action`], its messages naming the action `what` (`"robot_3's action"`).
-pub fn named_action(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
+/// [`action`] among `count` actions named `names`, its messages naming the action `what`
+/// (`"robot_3's action"`).
+pub fn named_action(
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    count: usize,
+    names: &[String],
+) -> PyResult<usize> {
     // The common case first and cheaply: this runs once per `Env.step`.
     if !obj.is_instance_of::<PyBool>()
         && let Ok(v) = obj.extract::<i64>()
     {
-        return named_action_index(v, what);
+        return named_action_index(v, what, count, names);
     }
-    let v: i64 = integer(obj, what, |v| out_of_range_action(what, &v))?;
-    named_action_index(v, what)
+    let v: i64 = integer(obj, what, |v| out_of_range_action(what, &v, count, names))?;
+    named_action_index(v, what, count, names)
 }
 
-fn out_of_range_action(what: &str, value: &str) -> PyErr {
-    argument_error(format!(
-        "{what} {value} is out of range: actions are 0..=4 (FORWARD, RIGHT FORWARD, LEFT FORWARD, RIGHT ROTATION, LEFT ROTATION)"
-    ))
+fn out_of_range_action(what: &str, value: &str, count: usize, names: &[String]) -> PyErr {
+    let last = count.saturating_sub(1);
+    argument_error(if names.len() == count {
+        format!(
+            "{what} {value} is out of range: actions are 0..={last} ({})",
+            names.join(", ")
+        )
+    } else {
+        format!("{what} {value} is out of range: actions are 0..={last}")
+    })
 }
 
-/// One action index from a Python int (or numpy integer), range-checked.
-pub fn action_index(value: i64) -> PyResult<usize> {
-    named_action_index(value, "action")
-}
-
-fn named_action_index(value: i64, what: &str) -> PyResult<usize> {
-    if (0..Action::COUNT as i64).contains(&value) {
+fn named_action_index(value: i64, what: &str, count: usize, names: &[String]) -> PyResult<usize> {
+    if (0..count as i64).contains(&value) {
         Ok(value as usize)
     } else {
-        Err(out_of_range_action(what, &value.to_string()))
+        Err(out_of_range_action(what, &value.to_string(), count, names))
     }
 }
 
-/// `n` actions, one per world, each range-checked (the message names the world).
-pub fn actions(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<Action>> {
+/// `n` action indices, one per world, each range-checked against `space` (the message names
+/// the world).
+pub fn actions(obj: &Bound<'_, PyAny>, n: usize, space: &ActionSpace) -> PyResult<Vec<usize>> {
     let values = ints(obj, "actions", n)?;
+    let count = space.len() as i64;
     values
         .iter()
         .enumerate()
         .map(|(i, &a)| {
-            action_index(a).map(|k| Action::ALL[k]).map_err(|_| {
-                argument_error(format!(
-                    "actions[{i}] = {a} is out of range: actions are 0..=4"
-                ))
-            })
+            if (0..count).contains(&a) {
+                Ok(a as usize)
+            } else {
+                Err(argument_error(format!(
+                    "actions[{i}] = {a} is out of range: actions are 0..={}",
+                    count - 1
+                )))
+            }
         })
         .collect()
+}
+
+/// One continuous action: a float array of shape `(2,)` (float32 or float64) or a list or
+/// tuple of two numbers. Its values are the core's to check (clipped; NaN refused).
+pub fn continuous_action(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f32; 2]> {
+    let want = "two numbers: a float array of shape (2,), or a list of 2 floats";
+    if let Ok(untyped) = obj.cast::<PyUntypedArray>() {
+        let kind = untyped.dtype().kind();
+        if untyped.shape() != [2] || kind != b'f' {
+            return Err(expect(obj, what, want));
+        }
+        let a =
+            untyped.call_method1(intern!(obj.py(), "astype"), (intern!(obj.py(), "float32"),))?;
+        let a = a
+            .cast::<numpy::PyArray1<f32>>()
+            .map_err(|_| expect(obj, what, want))?
+            .readonly();
+        let v = a.as_array();
+        return Ok([v[0], v[1]]);
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Err(expect(obj, what, want));
+    }
+    let values: Vec<f64> = obj.extract().map_err(|_| expect(obj, what, want))?;
+    match values.as_slice() {
+        [a, b] => Ok([*a as f32, *b as f32]),
+        _ => Err(expect(obj, what, want)),
+    }
+}
+
+/// `n` continuous actions, one per world: a C-contiguous float32 array of shape `(n, 2)`.
+pub fn continuous_actions(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<[f32; 2]>> {
+    let want = format!("a float32 array of shape ({n}, 2)");
+    let array = f32_array(obj, "actions", &want)?;
+    if array.shape() != [n, 2] {
+        return Err(expect(obj, "actions", &want));
+    }
+    let flat = array
+        .as_slice()
+        .map_err(|_| expect(obj, "actions", &want))?;
+    Ok(flat.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
 }
 
 /// A boolean mask over `n` worlds.

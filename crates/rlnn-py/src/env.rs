@@ -6,7 +6,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use rlnn_core::env::{Action, Env, EnvConfig};
+use rlnn_core::env::{Action, ActionKind, Env, EnvConfig};
 use rlnn_core::experiment::ExperimentConfig;
 use rlnn_core::swarm::Swarm;
 use rlnn_core::world::{Map, Pose2};
@@ -112,8 +112,10 @@ impl PyEnv {
         guarded(|| Ok(PyArray1::from_slice(py, self.env.reset(seed))))
     }
 
-    /// Hold action `action` (0..=4: FORWARD, RIGHT FORWARD, LEFT FORWARD, RIGHT ROTATION, LEFT
-    /// ROTATION) for one control step. Returns `(obs, reward, collided, info)`; `info` holds
+    /// Hold action `action` for one control step: an int, 0..=4 (FORWARD, RIGHT FORWARD, LEFT
+    /// FORWARD, RIGHT ROTATION, LEFT ROTATION) or an index of `env.actions.list`; under
+    /// `env.actions.kind = "continuous"` two numbers in [-1, 1] (a float array of shape (2,),
+    /// clipped to the range; NaN or infinity raises `ArgumentError`). Returns `(obs, reward, collided, info)`; `info` holds
     /// `pose` (x, y, theta), `steps` since the reset, `terminated` (only with `on_collision =
     /// "end-episode"`), `collision_pose` (where the refused move started, or None) and, on a
     /// map with moving obstacles, `mover_positions` (as the method of that name).
@@ -122,11 +124,19 @@ impl PyEnv {
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let index = arrays::action(action)?;
-        let (obs, out, steps) = guarded(|| {
-            let (obs, out) = self.env.step(Action::ALL[index]);
-            Ok((PyArray1::from_slice(py, obs), out, self.env.steps()))
-        })?;
+        let (obs, out, steps) = if self.env.actions().kind() == ActionKind::Continuous {
+            let action = arrays::continuous_action(action, "action")?;
+            guarded(|| {
+                let (obs, out) = self.env.step_continuous(action).or_raise()?;
+                Ok((PyArray1::from_slice(py, obs), out, self.env.steps()))
+            })?
+        } else {
+            let index = arrays::action(action, self.env.actions())?;
+            guarded(|| {
+                let (obs, out) = self.env.step_index(index).or_raise()?;
+                Ok((PyArray1::from_slice(py, obs), out, self.env.steps()))
+            })?
+        };
         // Interned keys: this runs once per step, and a fresh key string costs as much as a value.
         let info = PyDict::new(py);
         info.set_item(intern!(py, "pose"), pose_tuple(out.pose))?;
@@ -209,10 +219,31 @@ impl WorldView for PyEnv {
 
 world_view_getters!(PyEnv);
 
-/// The action index `action` stands for, checked as `Env.step` checks it (an int 0..=4, not a
-/// bool, float or string; numpy integers are fine), its messages naming it `what`: what
-/// `MultiRobotEnv.step` checks each agent's action with.
+/// The action index `action` stands for, checked as `Env.step` checks it (an int in
+/// 0..num_actions, not a bool, float or string; numpy integers are fine), its messages naming
+/// it `what`: what `MultiRobotEnv.step` checks each agent's action with.
 #[pyfunction]
-pub fn check_action(action: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
-    arrays::named_action(action, what)
+#[pyo3(signature = (action, what, num_actions = Action::COUNT))]
+pub fn check_action(action: &Bound<'_, PyAny>, what: &str, num_actions: usize) -> PyResult<usize> {
+    let paper: Vec<String> = Action::ALL.iter().map(|a| a.name().to_string()).collect();
+    let names = if num_actions == Action::COUNT {
+        &paper[..]
+    } else {
+        &[]
+    };
+    arrays::named_action(action, what, num_actions, names)
+}
+
+/// The continuous action `action` stands for (two numbers), checked as `Env.step` checks it
+/// under `env.actions.kind = "continuous"` (two finite numbers; out of range is clipped), its
+/// messages naming it `what`: what `MultiRobotEnv.step` checks each agent's pair with.
+#[pyfunction]
+pub fn check_continuous_action(action: &Bound<'_, PyAny>, what: &str) -> PyResult<(f32, f32)> {
+    let [a, b] = arrays::continuous_action(action, what)?;
+    if !(a.is_finite() && b.is_finite()) {
+        return Err(argument_error(format!(
+            "{what} [{a}, {b}] holds a NaN or infinite number; give finite numbers in [-1, 1]"
+        )));
+    }
+    Ok((a, b))
 }

@@ -82,6 +82,7 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(experiment::compare, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::compare_seeds, m)?)?;
     m.add_function(wrap_pyfunction!(env::check_action, m)?)?;
+    m.add_function(wrap_pyfunction!(env::check_continuous_action, m)?)?;
     m.add_function(wrap_pyfunction!(train::train, m)?)?;
     m.add_function(wrap_pyfunction!(train::resume, m)?)?;
     m.add_function(wrap_pyfunction!(train::resolve_config, m)?)?;

@@ -6,7 +6,6 @@ use std::path::PathBuf;
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, greedy};
-use rlnn_core::env::Action;
 use rlnn_core::experiment::{Learner, load_learner, model_bytes, network_onnx_bytes, onnx_bytes};
 use rlnn_core::nn::{Mlp, MlpShape};
 use rlnn_core::output::write_output;
@@ -252,14 +251,17 @@ impl PyQTable {
     /// Q-values of one observation `(inputs,)` or a batch `(batch, inputs)` (float32), as
     /// float32 `(5,)` or `(batch, 5)`.
     fn predict<'py>(&self, obs: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        predict_with(obs, self.agent.inputs(), Action::COUNT, |x, q| {
-            self.agent.q_values(x, q)
-        })
+        predict_with(
+            obs,
+            self.agent.inputs(),
+            self.agent.num_actions(),
+            |x, q| self.agent.q_values(x, q),
+        )
     }
 
     /// The greedy action for one observation (an int), or for a batch (an int64 array).
     fn act<'py>(&self, obs: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        act_from(&self.predict(obs)?, Action::COUNT)
+        act_from(&self.predict(obs)?, self.agent.num_actions())
     }
 
     /// The table row of one observation (float32 `(inputs,)`).

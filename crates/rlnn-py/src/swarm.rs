@@ -5,7 +5,7 @@ use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use rlnn_core::env::Action;
+use rlnn_core::env::ActionKind;
 use rlnn_core::swarm::Swarm;
 use rlnn_core::world::{Map, Pose2};
 
@@ -112,13 +112,16 @@ impl PySwarm {
         py: Python<'py>,
         actions: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let actions: Vec<usize> = arrays::actions(actions, self.swarm.robot_count())?
-            .into_iter()
-            .map(Action::index)
-            .collect();
+        let n = self.swarm.robot_count();
         let swarm: &mut Swarm = &mut self.swarm; // a plain &mut is Send, for the detached work
-        let outcomes =
-            detach_guarded(py, || swarm.step(&actions).map(|o| o.to_vec()))?.or_raise()?;
+        let outcomes = if swarm.actions().kind() == ActionKind::Continuous {
+            let actions = arrays::continuous_actions(actions, n)?;
+            detach_guarded(py, || swarm.step_continuous(&actions).map(|o| o.to_vec()))?
+        } else {
+            let actions = arrays::actions(actions, n, swarm.actions())?;
+            detach_guarded(py, || swarm.step(&actions).map(|o| o.to_vec()))?
+        }
+        .or_raise()?;
         let rewards: Vec<f32> = outcomes.iter().map(|o| o.reward).collect();
         let collided: Vec<bool> = outcomes.iter().map(|o| o.collided).collect();
         let info = PyDict::new(py);

@@ -15,7 +15,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyInt, PyTuple};
 use rlnn_core::VecEnv;
-use rlnn_core::env::{Action, EnvConfig};
+use rlnn_core::env::{ActionKind, ActionSpace, EnvConfig};
 use rlnn_core::vec_env::Readings;
 use rlnn_core::world::Map;
 
@@ -39,6 +39,13 @@ pub struct PyVecEnv {
     obs_len: usize,
     map: Map,
     config: EnvConfig,
+    actions: ActionSpace,
+}
+
+/// One call's actions, checked: discrete indices or continuous pairs.
+enum Commands {
+    Indices(Vec<usize>),
+    Pairs(Vec<[f32; 2]>),
 }
 
 /// The readings of all worlds as numpy arrays: observations `(n, obs)`, poses `(n, 3)`, steps
@@ -157,6 +164,7 @@ impl PyVecEnv {
             len: worlds.len(),
             obs_len: worlds.observation_len(),
             config: worlds.config().clone(),
+            actions: worlds.actions().clone(),
             worlds: Mutex::new(worlds),
             map,
         })
@@ -178,10 +186,17 @@ impl PyVecEnv {
         self.obs_len
     }
 
-    /// Number of actions (5).
+    /// Number of discrete actions (5, the paper's, unless `env.actions.list` replaces them; 0
+    /// under continuous actions).
     #[getter]
     fn num_actions(&self) -> usize {
-        Action::COUNT
+        self.actions.len()
+    }
+
+    /// "discrete" (an action is an index) or "continuous" (two numbers in [-1, 1]).
+    #[getter]
+    fn action_kind(&self) -> &'static str {
+        self.actions.kind().name()
     }
 
     /// Reset worlds to their start pose and return all observations, shape `(n, obs)` float32.
@@ -206,7 +221,8 @@ impl PyVecEnv {
     }
 
     /// Step every world with its action: `actions` is an int64 (or int32) array of shape `(n,)`
-    /// with values in 0..=4. Returns `(obs (n, obs) float32, rewards (n,) float32, collided (n,)
+    /// with values in 0..num_actions, or under continuous actions a float32 array of shape
+    /// `(n, 2)` (clipped to [-1, 1]; NaN or infinity raises `ArgumentError` and nothing moves). Returns `(obs (n, obs) float32, rewards (n,) float32, collided (n,)
     /// bool, infos)`; `infos` is a dict of arrays: `pose (n, 3) float32`, `steps (n,) uint64`,
     /// `terminated (n,) bool` (only with `on_collision = "end-episode"`).
     ///
@@ -219,11 +235,19 @@ impl PyVecEnv {
         actions: &Bound<'py, PyAny>,
         reset: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let actions = arrays::actions(actions, self.len)?;
+        let actions = if self.actions.kind() == ActionKind::Continuous {
+            Commands::Pairs(arrays::continuous_actions(actions, self.len)?)
+        } else {
+            Commands::Indices(arrays::actions(actions, self.len, &self.actions)?)
+        };
         let reset = self.mask(reset, "reset")?;
         let mut worlds = self.worlds(py);
         let worlds: &mut VecEnv = &mut worlds; // a plain &mut is Send, for the detached work
-        detach_guarded(py, || worlds.step(actions, reset))?.or_raise()?;
+        detach_guarded(py, || match &actions {
+            Commands::Indices(indices) => worlds.step_indices(indices, reset),
+            Commands::Pairs(pairs) => worlds.step_continuous(pairs, reset),
+        })?
+        .or_raise()?;
         let (outcomes, readings) = worlds.gather();
         let Arrays { obs, poses, steps } = self.publish(py, readings)?;
         let infos = PyDict::new(py);

@@ -42,10 +42,30 @@ macro_rules! world_view_getters {
                 $crate::world_view::WorldView::swarm(self).observation_len()
             }
 
-            /// Number of actions (5).
+            /// Number of discrete actions (5, the paper's, unless `env.actions.list` replaces
+            /// them; 0 under continuous actions).
             #[getter]
             fn num_actions(&self) -> usize {
-                rlnn_core::env::Action::COUNT
+                $crate::world_view::WorldView::swarm(self).actions().len()
+            }
+
+            /// "discrete" (an action is an index) or "continuous" (two numbers in [-1, 1]).
+            #[getter]
+            fn action_kind(&self) -> &'static str {
+                $crate::world_view::WorldView::swarm(self)
+                    .actions()
+                    .kind()
+                    .name()
+            }
+
+            /// The discrete actions' names in index order: the paper's five, or those of
+            /// `env.actions.list` (empty under continuous actions).
+            #[getter]
+            fn action_labels(&self) -> Vec<String> {
+                $crate::world_view::WorldView::swarm(self)
+                    .actions()
+                    .names()
+                    .to_vec()
             }
 
             /// The robot body's radius in metres.

@@ -25,6 +25,7 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from rlnn import _rlnn
+from rlnn.envs.obstacle_avoidance import action_space
 
 try:
     from pettingzoo import ParallelEnv  # type: ignore[import-untyped, unused-ignore]
@@ -75,7 +76,7 @@ class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
         self.agents: list[str] = []
         n = self.core.observation_size
         self._observation_spaces = {a: spaces.Box(0.0, 1.0, (n,), np.float32) for a in self.possible_agents}
-        self._action_spaces = {a: spaces.Discrete(self.core.num_actions) for a in self.possible_agents}
+        self._action_spaces = {a: action_space(self.core) for a in self.possible_agents}
         self._steps = 0
         self._trails: list[deque[tuple[float, float]]] = [deque(maxlen=TRAIL_LENGTH) for _ in self.possible_agents]
         self._renderer: Any = None
@@ -84,8 +85,8 @@ class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
         """Every robot's readings: float32 in [0, 1], one per sensor."""
         return self._observation_spaces[agent]
 
-    def action_space(self, agent: str) -> spaces.Discrete:
-        """The paper's five actions."""
+    def action_space(self, agent: str) -> spaces.Discrete | spaces.Box:
+        """The paper's five actions (``Discrete``), or two floats under continuous actions."""
         return self._action_spaces[agent]
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, npt.NDArray[np.float32]], dict[str, dict[str, Any]]]:
@@ -103,7 +104,8 @@ class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
     def step(self, actions: dict[str, Any]) -> tuple[
         dict[str, npt.NDArray[np.float32]], dict[str, float], dict[str, bool], dict[str, bool], dict[str, dict[str, Any]]
     ]:
-        """One step of every robot: ``actions`` maps each live agent to its action (0..=4).
+        """One step of every robot: ``actions`` maps each live agent to its action (0..=4, or
+        two floats in [-1, 1] under continuous actions).
 
         Each action is checked as :class:`rlnn.Env` checks one: an int in range (a numpy integer
         is fine), not a bool, float or string (``TypeError``; out of range ``ArgumentError``),
@@ -123,8 +125,13 @@ class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise _rlnn.ArgumentError(f"actions must hold one action per agent; missing {', '.join(missing)}")
-        indices = [_rlnn.check_action(actions[a], f"{a}'s action") for a in self.agents]
-        obs, rewards, collided, info = self.core.step(np.array(indices, dtype=np.int64))
+        if self.core.action_kind == "continuous":
+            pairs = [_rlnn.check_continuous_action(actions[a], f"{a}'s action") for a in self.agents]
+            obs, rewards, collided, info = self.core.step(np.array(pairs, dtype=np.float32))
+        else:
+            n = self.core.num_actions
+            indices = [_rlnn.check_action(actions[a], f"{a}'s action", n) for a in self.agents]
+            obs, rewards, collided, info = self.core.step(np.array(indices, dtype=np.int64))
         self._steps += 1
         terminated = info["terminated"]
         end = self._steps >= self.max_steps or bool(terminated.any())

@@ -53,7 +53,15 @@ def noise_seed(rng: np.random.Generator) -> int:
     return int(rng.integers(0, _NOISE_SEED_BOUND))
 
 
-class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
+def action_space(core: Env) -> spaces.Discrete | spaces.Box:
+    """The Gymnasium space of a core env's actions: ``Discrete(n)`` of its discrete actions, or
+    ``Box(-1, 1, (2,), float32)`` under ``env.actions.kind = "continuous"``."""
+    if core.action_kind == "continuous":
+        return spaces.Box(-1.0, 1.0, (2,), np.float32)
+    return spaces.Discrete(core.num_actions)
+
+
+class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], Any]):
     """A differential-drive robot with eight IR sensors learns to wander among obstacles.
 
     ## Description
@@ -76,6 +84,17 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
     | 3   | RIGHT ROTATION | turn 8.2 deg right in place       |
     | 4   | LEFT ROTATION  | turn 8.2 deg left in place        |
 
+    ``config={"actions": {"list": [{"name": ..., "left": ..., "right": ...}, ...]}}`` replaces
+    the five with named wheel-speed pairs (rad/s): the space is then ``Discrete(len(list))``.
+
+    Under ``config={"actions": {"kind": "continuous", "mode": "wheels"}}`` the space is
+    ``Box(-1, 1, (2,), float32)``: the two wheel speeds as shares of ``max_wheel_speed``
+    (default 5 rad/s, the paper's FORWARD speed), or with ``"mode": "unicycle"`` the forward
+    speed and the counter-clockwise turn rate (wheels ``(a0 - a1, a0 + a1) * max_wheel_speed``,
+    scaled down together where a wheel would pass full speed). Values outside [-1, 1] are
+    clipped, as Stable-Baselines3 expects of a ``Box(-1, 1)`` env; a NaN or infinite value
+    raises ``rlnn.ArgumentError``.
+
     ## Observation Space
 
     ``Box(0, 1, (8,), float32)``: one reading per IR sensor, the distance from the body's surface
@@ -91,6 +110,10 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
 
     Paper eq. 5: +0.02 for FORWARD, RIGHT FORWARD and LEFT FORWARD, -0.01 for RIGHT ROTATION and
     LEFT ROTATION, -1.00 for a move that would hit a wall or an obstacle (the move is refused).
+    A listed pair is in the forward class if its forward speed ``(left + right) / 2`` is above
+    zero, else in the rotation class, unless it gives its own ``reward``. A continuous move pays
+    ``s * 0.02 + (1 - s) * -0.01``, ``s`` its forward speed as a share of full speed (floored
+    at 0): full speed straight pays what FORWARD pays, a spin or a reverse what a rotation pays.
 
     ## Starting State
 
@@ -115,8 +138,8 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
     As under ``gymnasium.make``'s order checks, even when built directly: ``step`` before the
     first ``reset`` raises ``gymnasium.error.ResetNeeded``, and ``step`` or ``reset`` after
     ``close()`` raises ``gymnasium.error.ClosedEnvironmentError`` (``close`` itself may be
-    called again). An action must be an int in 0..4 (a Python or numpy integer): a float or a
-    bool raises ``TypeError``, an int out of range ``rlnn.ArgumentError`` (a ``ValueError``).
+    called again). A discrete action must be an int in 0..4 (a Python or numpy integer): a float
+    or a bool raises ``TypeError``, an int out of range ``rlnn.ArgumentError`` (a ``ValueError``).
 
     ## Arguments
 
@@ -131,7 +154,7 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
       to a ROS ``map_server`` YAML beside its image, or an ``rlnn.Map``.
     - ``mode``: ``"continuing"`` or ``"episodic"`` (above).
     - ``config``: None (the paper's robot and rewards), a dict of the experiment TOML's ``[env]``
-      keys (``robot``, ``sensors``, ``reward``), or a path to an experiment TOML file. Its
+      keys (``robot``, ``sensors``, ``actions``, ``reward``), or a path to an experiment TOML file. Its
       ``on_collision`` is replaced by the mode's.
     - ``render_mode``: None, ``"rgb_array"`` (frames of the map, robot, sensor rays and trail,
       drawn with matplotlib without a window) or ``"human"`` (the same in a matplotlib window).
@@ -162,7 +185,7 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         self.core = Env(map, config=env_settings(config, mode))
         self._has_movers = bool(self.core.mover_indices)
         self.observation_space = spaces.Box(0.0, 1.0, (self.core.observation_size,), np.float32)
-        self.action_space = spaces.Discrete(self.core.num_actions)
+        self.action_space = action_space(self.core)
         self._collisions = 0
         self._seeded = False
         self._reset_done = False
@@ -208,9 +231,9 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         return obs, self._info(False, pose, 0)
 
     def step(
-        self, action: np.int64 | int
+        self, action: np.int64 | int | npt.NDArray[np.float32]
     ) -> tuple[npt.NDArray[np.float32], SupportsFloat, bool, bool, dict[str, Any]]:
-        """Hold ``action`` for one control step."""
+        """Hold ``action`` for one control step (an index, or two floats under continuous)."""
         if self._closed:
             raise ClosedEnvironmentError("step() on a closed ObstacleAvoidanceEnv; make a new one")
         if not self._reset_done:

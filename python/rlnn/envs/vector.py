@@ -17,7 +17,7 @@ from gymnasium.vector.utils import batch_space
 
 from rlnn import _rlnn
 from rlnn._rlnn import VecEnv
-from rlnn.envs.obstacle_avoidance import TRAIL_LENGTH, EnvConfigLike, MapLike, Mode, env_settings, noise_seed
+from rlnn.envs.obstacle_avoidance import TRAIL_LENGTH, EnvConfigLike, MapLike, Mode, action_space, env_settings, noise_seed
 
 if TYPE_CHECKING:
     from rlnn.envs.rendering import Renderer
@@ -25,11 +25,12 @@ if TYPE_CHECKING:
 __all__ = ["ObstacleAvoidanceVectorEnv"]
 
 
-class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[np.int64], npt.NDArray[Any]]):
+class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[Any], npt.NDArray[Any]]):
     """``num_envs`` copies of :class:`~rlnn.envs.ObstacleAvoidanceEnv` stepped in one Rust call.
 
     The task, spaces, rewards, modes and ``info`` keys are those of the single env; observations
-    are float32 ``(num_envs, 8)``, actions an int array ``(num_envs,)`` (``MultiDiscrete``), and
+    are float32 ``(num_envs, 8)``, actions an int array ``(num_envs,)`` (``MultiDiscrete``), or
+    under continuous actions a float array ``(num_envs, 2)`` (``Box(-1, 1, (num_envs, 2))``), and
     infos dicts of arrays, each key with its ``_key`` mask, as Gymnasium's vector envs give them.
     ``reset(seed=s)`` seeds world ``i`` as the single env's ``reset(seed=s + i)`` would, so this
     env gives the same trajectories as a ``SyncVectorEnv`` of single envs.
@@ -78,7 +79,7 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.core = VecEnv(num_envs, map, config=env_settings(config, mode))
         self.single_observation_space = spaces.Box(0.0, 1.0, (self.core.observation_size,), np.float32)
-        self.single_action_space = spaces.Discrete(self.core.num_actions)
+        self.single_action_space = action_space(self.core)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._autoreset = np.zeros(num_envs, dtype=np.bool_)
@@ -163,7 +164,10 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
         if not self._seeded:  # set by the first reset
             raise ResetNeeded("Cannot call env.step() before calling env.reset()")
         actions = np.asarray(actions)
-        if actions.dtype != np.int64 and actions.dtype.kind in "iu":
+        if self.core.action_kind == "continuous":
+            if actions.dtype.kind == "f":
+                actions = np.ascontiguousarray(actions, dtype=np.float32)
+        elif actions.dtype != np.int64 and actions.dtype.kind in "iu":
             actions = actions.astype(np.int64)
         next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset.any()
         reset = self._autoreset.copy() if next_step else None
