@@ -223,7 +223,7 @@ world_view_getters!(PyEnv);
 /// 0..num_actions, not a bool, float or string; numpy integers are fine), its messages naming
 /// it `what`: what `MultiRobotEnv.step` checks each agent's action with.
 #[pyfunction]
-#[pyo3(signature = (action, what, num_actions = Action::COUNT))]
+#[pyo3(signature = (action, what, num_actions = 5))]
 pub fn check_action(action: &Bound<'_, PyAny>, what: &str, num_actions: usize) -> PyResult<usize> {
     let paper: Vec<String> = Action::ALL.iter().map(|a| a.name().to_string()).collect();
     let names = if num_actions == Action::COUNT {

@@ -14,7 +14,7 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from rlnn import _rlnn
-from rlnn._rlnn import Env, Map
+from rlnn._rlnn import Env, Map, Swarm, VecEnv
 
 if TYPE_CHECKING:
     from rlnn.envs.rendering import Renderer
@@ -53,7 +53,7 @@ def noise_seed(rng: np.random.Generator) -> int:
     return int(rng.integers(0, _NOISE_SEED_BOUND))
 
 
-def action_space(core: Env) -> spaces.Discrete | spaces.Box:
+def action_space(core: Env | VecEnv | Swarm) -> spaces.Discrete | spaces.Box:
     """The Gymnasium space of a core env's actions: ``Discrete(n)`` of its discrete actions, or
     ``Box(-1, 1, (2,), float32)`` under ``env.actions.kind = "continuous"``."""
     if core.action_kind == "continuous":
