@@ -18,7 +18,7 @@ use crate::maps::resolve_map;
 use crate::world_view::{WorldView, mover_positions, world_view_getters};
 
 /// The env settings from what callers pass: `None` (the paper's defaults), a dict of the `[env]`
-/// table's keys (`robot`, `sensors`, `reward`, `on_collision`), or a path to an experiment TOML
+/// table's keys (`robot`, `sensors`, `actions`, `reward`, `on_collision`), or a path to an experiment TOML
 /// file (its `[env]` table is used). Validated.
 pub fn env_config(obj: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
     let config = match obj {
@@ -69,7 +69,7 @@ pub(crate) fn seed_value(seed: &Bound<'_, PyAny>) -> PyResult<u64> {
 /// One robot in one world: the paper's MDP with observations as numpy arrays.
 ///
 /// `map` is a built-in name, a path to a map TOML file or an `rlnn.Map` (None: the `paper` map);
-/// `config` is None, a dict of env settings (`robot`, `sensors`, `reward`, `on_collision`) or a
+/// `config` is None, a dict of env settings (`robot`, `sensors`, `actions`, `reward`, `on_collision`) or a
 /// path to an experiment TOML file; `seed` seeds the sensor-noise RNG (None: seed 0).
 ///
 /// It is built already reset, so `step` may come before any `reset`. It holds only memory (no

@@ -95,7 +95,7 @@ macro_rules! world_view_getters {
                 config.sensors.reach_from_surface(config.robot.radius())
             }
 
-            /// The env settings in force, as a dict (`robot`, `sensors`, `reward`, `on_collision`).
+            /// The env settings in force, as a dict (`robot`, `sensors`, `actions`, `reward`, `on_collision`).
             #[getter]
             fn config<'py>(
                 &self,
