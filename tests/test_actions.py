@@ -180,3 +180,10 @@ def test_training_with_continuous_actions_is_refused_naming_env_actions_kind(tmp
     with pytest.raises(rlnn.ConfigError, match=r"env\.actions\.kind: is \"continuous\""):
         rlnn.train({"env": WHEELS}, epochs=1, out=out, progress=False)
     assert not out.exists()
+
+
+def test_stable_baselines3s_checker_accepts_the_continuous_env() -> None:
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # SB3 warns of a Box it would not train well on
+        sb3_checker.check_env(ObstacleAvoidanceEnv(config=UNICYCLE), warn=True, skip_render_check=True)
