@@ -182,20 +182,20 @@ impl Swarm {
             };
         }
         for k in 0..self.robots.len() {
-            let action = move_of(&self.actions, k);
+            let drive = move_of(&self.actions, k);
             if self.outcomes[k].collided {
                 // Hit by a robot that moved before it: it is back at a start already.
                 continue;
             }
             let at = self.robots[k].pose;
-            let next = self.config.robot.advance_wheels(at, action.wheels);
+            let next = self.config.robot.advance_wheels(at, drive.wheels);
             self.world.select_robot(k);
             let mut touched = std::mem::take(&mut self.touched);
             touched.clear();
             let obstacle = self.world.robot_contacts(next, &mut touched);
             if !obstacle && touched.is_empty() {
                 self.move_robot(k, next);
-                self.outcomes[k].reward = action.reward;
+                self.outcomes[k].reward = drive.reward;
             } else {
                 for &j in &touched {
                     self.outcomes[j].robot_collision = true;
