@@ -187,3 +187,10 @@ def test_stable_baselines3s_checker_accepts_the_continuous_env() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # SB3 warns of a Box it would not train well on
         sb3_checker.check_env(ObstacleAvoidanceEnv(config=UNICYCLE), warn=True, skip_render_check=True)
+
+
+def test_multi_robot_env_with_continuous_actions_passes_pettingzoos_parallel_api_test() -> None:
+    pettingzoo_test = pytest.importorskip("pettingzoo.test")
+    from rlnn.envs import MultiRobotEnv
+
+    pettingzoo_test.parallel_api_test(MultiRobotEnv(robots=3, config=UNICYCLE, seed=0, max_steps=200), num_cycles=200)
