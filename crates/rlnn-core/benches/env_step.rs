@@ -52,6 +52,7 @@ fn lattice_map(count: usize) -> Map {
         },
         start: Pose2::new(0.7, 0.7, 0.8),
         starts: Vec::new(),
+        goals: Vec::new(),
         obstacles,
     };
     map.validate(&map.name, 0.25).expect("lattice map is valid");

@@ -128,6 +128,7 @@ pub fn generate_map(params: &MapGenerator, seed: u64) -> Result<Map> {
         },
         start,
         starts: Vec::new(),
+        goals: Vec::new(),
         obstacles,
     };
     map.validate(&map.name, r)?;

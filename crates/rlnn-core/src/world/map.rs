@@ -30,9 +30,24 @@ pub struct Map {
     /// `starts[k]`. Empty: one robot, at `start`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub starts: Vec<Pose2>,
+    /// The goals a goal task may send the robot to (`[[goals]]`), in file order (errors name
+    /// them by this index). Each is checked reachable from the start (see [`super::NavGrid`]).
+    /// Empty, and then not written, in a map without goals: its text and hash stay as they were.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub goals: Vec<Goal>,
     /// The obstacles, in file order (errors name them by this index).
     #[serde(default)]
     pub obstacles: Vec<Obstacle>,
+}
+
+/// A goal position in a map (`[[goals]]`), in metres.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Goal {
+    /// x in metres.
+    pub x: Real,
+    /// y in metres.
+    pub y: Real,
 }
 
 /// A map file as written: its arena given by `[arena]`, or read from an occupancy grid
@@ -46,6 +61,8 @@ struct MapFile {
     start: Option<Pose2>,
     #[serde(default)]
     starts: Vec<Pose2>,
+    #[serde(default)]
+    goals: Vec<Goal>,
     #[serde(default)]
     obstacles: Vec<Obstacle>,
 }
@@ -119,6 +136,7 @@ impl Map {
             arena,
             start,
             starts: Vec::new(),
+            goals: Vec::new(),
             obstacles,
         };
         map.validate(&source_name, DEFAULT_ROBOT_RADIUS)?;
@@ -161,6 +179,7 @@ impl Map {
             grid,
             start,
             starts,
+            goals,
             obstacles,
         } = file;
         if start_given.is_some() && !starts.is_empty() {
@@ -207,6 +226,7 @@ impl Map {
             arena,
             start,
             starts,
+            goals,
             obstacles,
         };
         map.validate(source_name, DEFAULT_ROBOT_RADIUS)?;

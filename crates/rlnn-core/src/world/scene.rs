@@ -263,6 +263,22 @@ impl World {
             .is_some()
     }
 
+    /// Whether the robot's disc, swept in a straight line from `from` to `to`, would touch a
+    /// wall or a static obstacle on the way (the moving ones not counted): parry's shape cast
+    /// through the static BVH.
+    pub fn robot_sweep_hits_static(&self, from: [Real; 2], to: [Real; 2]) -> bool {
+        let start = RapierPose::new(Vector::new(from[0], from[1]), 0.0);
+        let sweep = Vector::new(to[0] - from[0], to[1] - from[1]);
+        self.queries()
+            .cast_shape(
+                &start,
+                sweep,
+                &self.robot_disc,
+                query::ShapeCastOptions::with_max_time_of_impact(1.0),
+            )
+            .is_some()
+    }
+
     /// Distances along rays from one origin: for each unit direction in `directions`, the
     /// distance to the first wall or obstacle within `max_distance` (or `None`), written to `out`.
     ///

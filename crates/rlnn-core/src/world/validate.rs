@@ -6,6 +6,7 @@ use rapier2d::parry::shape::{Ball, Shape};
 use super::arena::{Arena, MAX_ARENA_SIDE, wall_shapes};
 use super::map::Map;
 use super::motion::{Motion, PathMode, WaypointPath};
+use super::nav_grid::NavGrid;
 use super::obstacle::overlapping_start;
 use super::pose::{Pose2, RapierPose, Vector, pose_at};
 use crate::error::MapFault;
@@ -26,7 +27,63 @@ impl Map {
             .and_then(|()| self.check_obstacles())
             .and_then(|()| self.check_starts_clear(robot_radius))
             .and_then(|()| self.check_movers(robot_radius))
+            .and_then(|()| self.check_goals(robot_radius))
             .map_err(|fault| fault.in_map(source_name))
+    }
+
+    /// The arena and the obstacles' shapes, which building a world needs.
+    pub(super) fn check_shapes(&self, robot_radius: Real) -> Checked {
+        self.check_arena(robot_radius)
+            .and_then(|()| self.check_obstacles())
+    }
+
+    /// Every listed goal is finite, inside the arena, clear of the obstacles by the robot's
+    /// radius, and reachable from every start (on a [`NavGrid`] of the static world, built
+    /// only for a map that lists goals).
+    fn check_goals(&self, robot_radius: Real) -> Checked {
+        if self.goals.is_empty() {
+            return Ok(());
+        }
+        for (i, goal) in self.goals.iter().enumerate() {
+            let location = format!("goals[{i}]");
+            let pose = Pose2::new(goal.x, goal.y, 0.0);
+            self.check_start_fits(pose, robot_radius, &location)?;
+            if let Some(j) = overlapping_start(&self.obstacles, pose, robot_radius) {
+                return Err(MapFault::new(
+                    location,
+                    format!(
+                        "the robot (radius {robot_radius} m) at the goal ({}, {}) overlaps \
+                         obstacles[{j}] ({}); move the goal into the open",
+                        goal.x,
+                        goal.y,
+                        self.obstacles[j].kind()
+                    ),
+                ));
+            }
+        }
+        let grid = NavGrid::build(self, robot_radius);
+        for (i, goal) in self.goals.iter().enumerate() {
+            for (k, start) in self.robot_starts().iter().enumerate() {
+                if grid.reachable((start.x, start.y), (goal.x, goal.y)) {
+                    continue;
+                }
+                let which = if self.starts.is_empty() {
+                    "start".to_string()
+                } else {
+                    format!("starts[{k}]")
+                };
+                return Err(MapFault::new(
+                    format!("goals[{i}]"),
+                    format!(
+                        "({}, {}) cannot be reached from the {which} ({}, {}) by the robot \
+                         (radius {robot_radius} m): walls or static obstacles close it off; move \
+                         the goal or open a way to it",
+                        goal.x, goal.y, start.x, start.y
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     fn check_arena(&self, robot_radius: Real) -> Checked {
