@@ -25,6 +25,7 @@ mod lidar;
 mod maps;
 mod mlp_gradients;
 mod movers;
+mod nav_grid;
 mod properties;
 mod q_update;
 mod rendering;

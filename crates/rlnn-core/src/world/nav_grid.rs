@@ -24,10 +24,51 @@ pub const MAX_NAV_CELLS: usize = 4_000_000;
 /// A grid cell, by column and row.
 type Cell = (u32, u32);
 
-/// Grid step costs: an orthogonal step is 1000, a diagonal 1414 (integers, for the search's
-/// `Ord` costs); a step's metres are its cost times the cell side over 1000.
-const ORTHOGONAL: u64 = 1000;
-const DIAGONAL: u64 = 1414;
+/// A path's way points.
+type Path = Vec<(Real, Real)>;
+
+/// The grid's steps (columns, rows) and their costs: 10,000 per cell side, rounded down (integer
+/// costs, for the search's `Ord`). With the knight's moves beside the 8 neighbours, a grid
+/// path is at most 2.7% longer than the straight line it follows (8 neighbours alone: 8.2%), so
+/// the search seldom takes the wrong side of an obstacle when the two are near equal.
+const STEPS: [(i64, i64, u64); 16] = [
+    (1, 0, 10_000),
+    (-1, 0, 10_000),
+    (0, 1, 10_000),
+    (0, -1, 10_000),
+    (1, 1, 14_142),
+    (1, -1, 14_142),
+    (-1, 1, 14_142),
+    (-1, -1, 14_142),
+    (2, 1, 22_360),
+    (2, -1, 22_360),
+    (-2, 1, 22_360),
+    (-2, -1, 22_360),
+    (1, 2, 22_360),
+    (1, -2, 22_360),
+    (-1, 2, 22_360),
+    (-1, -2, 22_360),
+];
+
+/// The A* heuristic's cost per cell side of straight-line distance: below every step's cost
+/// per cell side (14,142 / sqrt 2 and 22,360 / sqrt 5 are above 9,999), so it never
+/// overestimates.
+const HEURISTIC: f64 = 9_999.0;
+
+/// Corner cutting stops when a pass shortens the path by less than this fraction of its length,
+/// or after [`MAX_PASSES`] passes; each cut's bisection halves its interval [`BISECTIONS`] times.
+const TIGHT: Real = 5e-4;
+const MAX_PASSES: usize = 8;
+const BISECTIONS: usize = 8;
+
+/// The gap a path's inner segments keep from walls and obstacles, in metres. parry's overlap
+/// test of a capsule grazing a polygon flips within a millimetre (a paper-map segment overlapped
+/// at margins 0 and 1 mm and not at 0.1 mm); corner cutting puts way points on grazing
+/// segments, and the segments from them must still clear the obstacle.
+const CLEARANCE: Real = 1e-3;
+
+/// The most paths a grid keeps found.
+const PATH_CACHE: usize = 4096;
 
 /// The cells around an off-grid point searched for one to join it to: two rings.
 const SNAP_RINGS: i64 = 2;
@@ -37,26 +78,34 @@ const SNAP_RINGS: i64 = 2;
 ///
 /// **Grid.** Square cells of [`NAV_CELL`] metres (coarser past [`MAX_NAV_CELLS`], see
 /// [`NavGrid::cell_size`]) cover the arena from its lower-left corner. A cell is free iff the
-/// robot's disc centred on the cell's centre overlaps no wall and no static obstacle, tested
-/// with the world's own parry query ([`World::robot_overlaps_static`]). Moving obstacles are
-/// ignored: they pass, and a path around where one starts would not be the shortest.
+/// robot's disc centred on the cell's centre, grown so that the disc swept along any grid step
+/// stays inside the two ends' discs (by 6.2 mm for the paper's robot on 5 cm cells), overlaps
+/// no wall and no static obstacle, tested with the world's own parry query
+/// ([`World::disc_overlaps_static`]): every step of a grid path is then collision-free. Moving
+/// obstacles are ignored: they pass, and a path around where one starts would not be the
+/// shortest.
 ///
-/// **Search.** Free cells join their 8 neighbours, a diagonal step only when both cells beside
-/// it are free too (no corner cutting). Connected components are labelled once, so
-/// [`NavGrid::reachable`] is two look-ups; paths are searched with `pathfinding`'s A* (octile
-/// heuristic), or read from a Dijkstra field kept for each of the map's listed goals.
+/// **Search.** Free cells join their 8 neighbours and their 8 knight's-move cells, each step
+/// only through free cells (no corner cutting). Connected components are labelled once, so
+/// [`NavGrid::reachable`] is two look-ups; paths are searched with `pathfinding`'s A*
+/// (straight-line heuristic), or read from a Dijkstra field kept for each of the map's listed
+/// goals. Found paths are kept, by their end points.
 ///
-/// **Tightening.** The grid path is string-pulled: from each way point, the path goes straight
-/// to the farthest later way point that parry's shape cast of the disc reaches without touching
-/// anything ([`World::robot_sweep_hits_static`]). A point joins the grid at the nearest free cell
-/// centre within two cells that it sees the same way; two points that see each other are joined
-/// by one straight segment.
+/// **Tightening.** The grid path is string-pulled (from each way point, straight to the
+/// farthest later one the disc can sweep to, keeping 1 mm clear of everything: the swept
+/// disc's capsule overlaps nothing, [`World::robot_sweep_hits_static`]), then drawn taut by
+/// cutting its corners while those sweeps allow. A point joins the grid at the nearest free cell centre within two cells that
+/// it reaches the same way (a free point with none is unreachable); two points that see each
+/// other are joined by one straight segment.
 ///
-/// **Error bound.** Every segment of a returned path but the grid's own unit steps is checked
-/// collision-free, so the length is never below the true shortest path's. It is never above
-/// the 8-connected grid path's (at most 8.3% over the free-space distance). Measured
-/// (`tests/nav_grid.rs`): exact on a straight line in an empty room, and within 1% of the
-/// analytic length (two tangents and an arc) around one round obstacle.
+/// **Error bound.** Every segment of a returned path is collision-free (a grid step, or a
+/// clear sweep), so the length is never below the true shortest path's. A passage less than
+/// the growth wider than the robot is closed to the grid. Measured
+/// (`tests/nav_grid.rs`, `docs/maps.md`): exact for a straight line in an empty room, and
+/// within 1.1% of the analytic length (two tangents and an arc) around one round obstacle
+/// (7,987 pairs around discs of 0.3 to 2 m; mean 0.005%). The bound comes from the grid's
+/// choice of side when the two ways round an obstacle are within 2.7% of each other, the most
+/// a 16-connected grid path exceeds the straight line it follows.
 pub struct NavGrid {
     /// The map's static world, for the disc's overlap and sweep queries.
     world: World,
@@ -72,6 +121,9 @@ pub struct NavGrid {
     goal_cells: Vec<Cell>,
     /// Each kept field: every reachable cell's next cell toward the field's target.
     fields: Mutex<HashMap<Cell, Arc<HashMap<Cell, Cell>>>>,
+    /// The paths found, by their end points' bits: an epoch's episodes often repeat a start and
+    /// a goal. Emptied when [`PATH_CACHE`] are kept.
+    paths: Mutex<HashMap<[u32; 4], Option<Path>>>,
 }
 
 impl NavGrid {
@@ -99,12 +151,17 @@ impl NavGrid {
         let cols = ((width / cell).ceil() as u32).max(1);
         let rows = ((height / cell).ceil() as u32).max(1);
         let world = World::new(map, robot_radius);
+        // Cells test a slightly larger disc, so that the robot's disc swept along any grid step
+        // (at most a knight's move, sqrt 5 cells) stays inside the two cells' discs: every
+        // point of that sweep is within sqrt(r^2 + (L / 2)^2) of one end.
+        let step = 5.0f32.sqrt() * cell;
+        let cell_radius = (robot_radius * robot_radius + 0.25 * step * step).sqrt();
         let mut labels = vec![0u32; cols as usize * rows as usize];
         for r in 0..rows {
             for c in 0..cols {
                 let [x, y] = centre(cell, (c, r));
                 let inside = x <= width && y <= height;
-                if inside && !world.robot_overlaps_static(Pose2::new(x, y, 0.0)) {
+                if inside && !world.disc_overlaps_static([x, y], cell_radius) {
                     labels[(r * cols + c) as usize] = u32::MAX;
                 }
             }
@@ -120,6 +177,7 @@ impl NavGrid {
             labels,
             goal_cells: Vec::new(),
             fields: Mutex::new(HashMap::new()),
+            paths: Mutex::new(HashMap::new()),
         };
         grid.label_components();
         grid.goal_cells = map
@@ -142,7 +200,7 @@ impl NavGrid {
     }
 
     /// The robot's disc centred at (x, y) overlaps no wall or static obstacle (and lies in the
-    /// arena).
+    /// arena), by the exact test, not the grid's.
     pub fn is_free(&self, x: Real, y: Real) -> bool {
         (0.0..=self.width).contains(&x)
             && (0.0..=self.height).contains(&y)
@@ -155,7 +213,7 @@ impl NavGrid {
         if !(self.is_free(from[0], from[1]) && self.is_free(to[0], to[1])) {
             return false;
         }
-        if self.sees(from, to) {
+        if self.touches_nothing(from, to) {
             return true;
         }
         match (self.snap(from), self.snap(to)) {
@@ -176,11 +234,27 @@ impl NavGrid {
 
     /// Its way points, from `from` to `to` (for rendering).
     pub fn shortest_path(&self, from: (Real, Real), to: (Real, Real)) -> Option<Vec<(Real, Real)>> {
+        let key = [from.0, from.1, to.0, to.1].map(Real::to_bits);
+        let lock = || self.paths.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(path) = lock().get(&key) {
+            return path.clone();
+        }
+        let path = self.search(from, to);
+        let mut paths = lock();
+        if paths.len() >= PATH_CACHE {
+            paths.clear();
+        }
+        paths.insert(key, path.clone());
+        path
+    }
+
+    /// [`NavGrid::shortest_path`], searched.
+    fn search(&self, from: (Real, Real), to: (Real, Real)) -> Option<Vec<(Real, Real)>> {
         let (from, to) = ([from.0, from.1], [to.0, to.1]);
         if !(self.is_free(from[0], from[1]) && self.is_free(to[0], to[1])) {
             return None;
         }
-        if self.sees(from, to) {
+        if self.touches_nothing(from, to) {
             return Some(vec![(from[0], from[1]), (to[0], to[1])]);
         }
         let (a, b) = (self.snap(from)?, self.snap(to)?);
@@ -192,12 +266,8 @@ impl NavGrid {
         points.push(from);
         points.extend(cells.iter().map(|&c| centre(self.cell, c)));
         points.push(to);
-        Some(
-            self.pull(&points)
-                .into_iter()
-                .map(|[x, y]| (x, y))
-                .collect(),
-        )
+        let path = self.tighten(self.pull(&points));
+        Some(path.into_iter().map(|[x, y]| (x, y)).collect())
     }
 
     /// The grid cells from `a` to `b`: from the kept field of a listed goal at `b`, else A*.
@@ -213,9 +283,9 @@ impl NavGrid {
             return Some(cells);
         }
         let heuristic = |&(c, r): &Cell| {
-            let dx = c.abs_diff(b.0) as u64;
-            let dy = r.abs_diff(b.1) as u64;
-            ORTHOGONAL * dx.max(dy) + (DIAGONAL - ORTHOGONAL) * dx.min(dy)
+            let dx = c.abs_diff(b.0) as f64;
+            let dy = r.abs_diff(b.1) as f64;
+            (HEURISTIC * dx.hypot(dy)) as u64
         };
         astar(&a, |&c| self.steps(c), heuristic, |&c| c == b).map(|(cells, _)| cells)
     }
@@ -253,9 +323,68 @@ impl NavGrid {
         kept
     }
 
-    /// The disc goes straight from `a` to `b` touching nothing static.
+    /// Corner cutting: each way point `v` between `p` and `q` is replaced by the two points
+    /// `v + s (p - v)` and `v + s (q - v)` of the largest `s` (by bisection) whose joining
+    /// segment the disc sweeps clear, pass after pass, until a pass shortens the path by less
+    /// than [`TIGHT`] of its length. A string-pulled grid path keeps its way points on the grid
+    /// path, which may bulge away from an obstacle among the grid's many equal-cost paths;
+    /// cutting its corners draws it taut around the obstacle. Every new segment is the swept one
+    /// or part of a segment already clear.
+    fn tighten(&self, mut path: Vec<[Real; 2]>) -> Vec<[Real; 2]> {
+        for _ in 0..MAX_PASSES {
+            if path.len() < 3 {
+                break;
+            }
+            let before = polyline_length(&path);
+            let mut cut = Vec::with_capacity(path.len() * 2);
+            cut.push(path[0]);
+            for i in 1..path.len() - 1 {
+                let (p, v, q) = (
+                    *cut.last().expect("starts with the start"),
+                    path[i],
+                    path[i + 1],
+                );
+                let along =
+                    |s: Real, to: [Real; 2]| [v[0] + s * (to[0] - v[0]), v[1] + s * (to[1] - v[1])];
+                let (mut lo, mut hi) = (0.0, 1.0);
+                for _ in 0..BISECTIONS {
+                    let mid = 0.5 * (lo + hi);
+                    if self.sees(along(mid, p), along(mid, q)) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                if lo > 0.0 {
+                    cut.push(along(lo, p));
+                    cut.push(along(lo, q));
+                } else {
+                    cut.push(v);
+                }
+            }
+            cut.push(path[path.len() - 1]);
+            let cut = self.pull(&cut);
+            let after = polyline_length(&cut);
+            let done = after > before * (1.0 - TIGHT);
+            if after < before {
+                path = cut;
+            }
+            if done {
+                break;
+            }
+        }
+        path
+    }
+
+    /// The disc goes straight from `a` to `b` keeping [`CLEARANCE`] from everything static.
     fn sees(&self, a: [Real; 2], b: [Real; 2]) -> bool {
-        !self.world.robot_sweep_hits_static(a, b)
+        !self.world.robot_sweep_hits_static(a, b, CLEARANCE)
+    }
+
+    /// The disc goes straight from `a` to `b` touching nothing static: for the segments from a
+    /// query's own end points, which may touch a wall (a start or goal a robot radius from it).
+    fn touches_nothing(&self, a: [Real; 2], b: [Real; 2]) -> bool {
+        !self.world.robot_sweep_hits_static(a, b, 0.0)
     }
 
     /// The nearest free cell centre within [`SNAP_RINGS`] cells of the free point `p` that the
@@ -280,7 +409,7 @@ impl NavGrid {
         near.sort_by(|a, b| a.0.total_cmp(&b.0));
         near.into_iter()
             .map(|(_, cell)| cell)
-            .find(|&cell| self.sees(p, centre(self.cell, cell)))
+            .find(|&cell| self.touches_nothing(p, centre(self.cell, cell)))
     }
 
     /// Label each 8-connected component of free cells 1, 2, ... (a breadth-first flood fill).
@@ -302,31 +431,32 @@ impl NavGrid {
         }
     }
 
-    /// The free cells one step from `cell`, with each step's cost.
+    /// The free cells one step from `cell`, with each step's cost: the 8 neighbours and the 8
+    /// knight's moves, each through free cells only (the cells the segment between the two
+    /// centres crosses).
     fn steps(&self, (c, r): Cell) -> impl Iterator<Item = (Cell, u64)> + '_ {
-        const AROUND: [(i64, i64); 8] = [
-            (1, 0),
-            (-1, 0),
-            (0, 1),
-            (0, -1),
-            (1, 1),
-            (1, -1),
-            (-1, 1),
-            (-1, -1),
-        ];
         let free = move |dc: i64, dr: i64| {
             self.cell_at(c as i64 + dc, r as i64 + dr)
                 .filter(|&n| self.label(n) != 0)
         };
-        AROUND.into_iter().filter_map(move |(dc, dr)| {
+        STEPS.iter().filter_map(move |&(dc, dr, cost)| {
             let to = free(dc, dr)?;
-            if dc != 0 && dr != 0 {
-                free(dc, 0)?;
-                free(0, dr)?;
-                Some((to, DIAGONAL))
-            } else {
-                Some((to, ORTHOGONAL))
+            match (dc.abs(), dr.abs()) {
+                (1, 1) => {
+                    free(dc, 0)?;
+                    free(0, dr)?;
+                }
+                (2, 1) => {
+                    free(dc.signum(), 0)?;
+                    free(dc.signum(), dr)?;
+                }
+                (1, 2) => {
+                    free(0, dr.signum())?;
+                    free(dc, dr.signum())?;
+                }
+                _ => {}
             }
+            Some((to, cost))
         })
     }
 
@@ -343,6 +473,14 @@ impl NavGrid {
     fn label(&self, cell: Cell) -> u32 {
         self.labels[self.index(cell)]
     }
+}
+
+/// The length of the segments joining `points`.
+fn polyline_length(points: &[[Real; 2]]) -> Real {
+    points
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum()
 }
 
 /// The centre of `cell` on a grid of `side`-metre cells.

@@ -4,7 +4,7 @@
 use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier2d::parry::partitioning::{Bvh, BvhBuildStrategy};
 use rapier2d::parry::query::{self, RayCast};
-use rapier2d::parry::shape::{Ball, Segment, Shape, SharedShape};
+use rapier2d::parry::shape::{Ball, Capsule, Segment, Shape, SharedShape};
 use rapier2d::prelude::{
     BroadPhaseBvh, ColliderBuilder, ColliderHandle, ColliderSet, IntegrationParameters,
     NarrowPhase, QueryFilter, QueryPipeline, Ray, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
@@ -263,19 +263,29 @@ impl World {
             .is_some()
     }
 
-    /// Whether the robot's disc, swept in a straight line from `from` to `to`, would touch a
-    /// wall or a static obstacle on the way (the moving ones not counted): parry's shape cast
-    /// through the static BVH.
-    pub fn robot_sweep_hits_static(&self, from: [Real; 2], to: [Real; 2]) -> bool {
-        let start = RapierPose::new(Vector::new(from[0], from[1]), 0.0);
-        let sweep = Vector::new(to[0] - from[0], to[1] - from[1]);
+    /// Whether a disc of `radius` centred at `centre` would overlap a wall or a static obstacle.
+    pub fn disc_overlaps_static(&self, centre: [Real; 2], radius: Real) -> bool {
+        let pose = RapierPose::new(Vector::new(centre[0], centre[1]), 0.0);
         self.queries()
-            .cast_shape(
-                &start,
-                sweep,
-                &self.robot_disc,
-                query::ShapeCastOptions::with_max_time_of_impact(1.0),
-            )
+            .intersect_shape(pose, &Ball::new(radius))
+            .next()
+            .is_some()
+    }
+
+    /// Whether the robot's disc, swept in a straight line from `from` to `to`, would come
+    /// within `margin` metres of a wall or a static obstacle on the way (the moving ones not
+    /// counted). The swept disc is a capsule, tested for overlap through the static BVH: parry's
+    /// shape cast of the disc (a time of impact by iteration) missed a 1 cm overlap with a
+    /// paper-map obstacle at one margin and found it at others; the overlap test is exact.
+    pub fn robot_sweep_hits_static(&self, from: [Real; 2], to: [Real; 2], margin: Real) -> bool {
+        let capsule = Capsule::new(
+            Vector::new(from[0], from[1]),
+            Vector::new(to[0], to[1]),
+            self.robot_disc.radius + margin,
+        );
+        self.queries()
+            .intersect_shape(RapierPose::identity(), &capsule)
+            .next()
             .is_some()
     }
 
