@@ -29,6 +29,41 @@ fn maps_and_map_check() {
 }
 
 #[test]
+fn map_check_lists_each_goal_with_its_shortest_path_and_refuses_an_unreachable_one() {
+    let text = rlnn_ok(&["map", "check", "goals"]);
+    assert!(
+        text.contains("goals      4 (shortest collision-free paths"),
+        "{text}"
+    );
+    let lines: Vec<&str> = text.lines().filter(|l| l.starts_with("goals[")).collect();
+    assert_eq!(lines.len(), 4, "{text}");
+    // goals[3] at (2.5, 1.5) is in plain sight of the start (1, 1): the straight line.
+    let straight = 1.5f32.hypot(0.5);
+    assert!(
+        lines[3].starts_with("goals[3]   (2.5, 1.5): reachable, ")
+            && lines[3].ends_with(&format!("{straight:.2} m")),
+        "{text}"
+    );
+    let dir = tempdir("goals");
+    let map = write_in(
+        &dir,
+        "split.toml",
+        "name = \"split\"\n[arena]\nwidth = 6.0\nheight = 4.0\n[start]\nx = 1.0\ny = 1.0\n\
+         [[goals]]\nx = 5.0\ny = 2.0\n[[obstacles]]\nshape = \"wall\"\nfrom = [3.0, -0.5]\n\
+         to = [3.0, 4.5]\nthickness = 0.2\n",
+    );
+    let out = rlnn(&["map", "check", map.to_str().unwrap()]);
+    assert_usage_error(
+        &out,
+        &[
+            "split.toml",
+            "goals[0]",
+            "(5, 2) cannot be reached from the start",
+        ],
+    );
+}
+
+#[test]
 fn map_check_reads_an_occupancy_grid_map_and_refuses_a_bad_one() {
     let dir = tempdir("grid");
     // 30 x 20 cells of 0.1 m: a room with walls one cell thick.

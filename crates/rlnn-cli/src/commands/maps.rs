@@ -5,7 +5,9 @@ use std::path::Path;
 use rlnn_core::env::{Env, EnvConfig};
 use rlnn_core::experiment::CoverageGrid;
 use rlnn_core::output::write_output;
-use rlnn_core::world::{BUILTIN_MAPS, Map, MapGenerator, generate_map};
+use rlnn_core::world::{
+    BUILTIN_MAPS, DEFAULT_ROBOT_RADIUS, Map, MapGenerator, NavGrid, generate_map,
+};
 
 use super::{CommandResult, outln};
 
@@ -89,6 +91,31 @@ pub fn check(name_or_path: &str) -> CommandResult {
             env.world().mover_count(),
             motions.join(", ")
         );
+    }
+    if !map.goals.is_empty() {
+        let radius = DEFAULT_ROBOT_RADIUS;
+        let nav = NavGrid::new(&map, radius).map_err(|e| e.to_string())?;
+        outln!(
+            "goals      {} (shortest collision-free paths from the start for the {} m robot, \
+             on a {} m grid)",
+            map.goals.len(),
+            2.0 * radius,
+            nav.cell_size()
+        );
+        let start = (map.start.x, map.start.y);
+        for (i, goal) in map.goals.iter().enumerate() {
+            let to = (goal.x, goal.y);
+            let reach = match nav.shortest_path_length(start, to) {
+                Some(length) => format!("reachable, {length:.2} m"),
+                None => "not reachable".into(),
+            };
+            outln!(
+                "{:<10} ({}, {}): {reach}",
+                format!("goals[{i}]"),
+                goal.x,
+                goal.y
+            );
+        }
     }
     if let Some(g) = &occupancy {
         outln!(

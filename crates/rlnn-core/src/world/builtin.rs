@@ -15,6 +15,7 @@ pub const BUILTIN_MAPS: &[(&str, &str)] = &[
     ("warehouse", include_str!("../../../../maps/warehouse.toml")),
     ("office", include_str!("../../../../maps/office.toml")),
     ("swarm", include_str!("../../../../maps/swarm.toml")),
+    ("goals", include_str!("../../../../maps/goals.toml")),
 ];
 
 /// The files the built-in grid maps name (their `map_server` YAML and image), by file name.
