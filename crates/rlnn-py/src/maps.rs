@@ -82,6 +82,13 @@ impl PyMap {
         (s.x, s.y, s.theta)
     }
 
+    /// The goals `(x, y)` a goal task may send the robot to (`[[goals]]`), each checked
+    /// reachable from every start; empty for a map without goals.
+    #[getter]
+    fn goals(&self) -> Vec<(f32, f32)> {
+        self.inner.goals.iter().map(|g| (g.x, g.y)).collect()
+    }
+
     /// The obstacles as dicts of the TOML schema, each with a `shape` key: `circle` (`center`,
     /// `radius`), `box` (`center`, `half_extents`, `angle`), `polygon` (`points`) or `wall`
     /// (`from`, `to`, `thickness`).
