@@ -11,7 +11,14 @@ WALL = '[[obstacles]]\nshape = "wall"\nfrom = [5.0, -0.5]\nto = [5.0, 6.5]\nthic
 
 
 def test_a_map_exposes_its_goals_in_file_order() -> None:
-    assert rlnn.Map.builtin("goals").goals == [(6.5, 1.2), (6.8, 4.8), (3.0, 4.5), (2.5, 1.5)]
+    # f32 coordinates, as every map's are.
+    goals = rlnn.Map.builtin("goals").goals
+    assert [tuple(pytest.approx(v, abs=1e-6) for v in g) for g in goals] == [
+        (6.5, 1.2),
+        (6.8, 4.8),
+        (3.0, 4.5),
+        (2.5, 1.5),
+    ]
     assert rlnn.Map.builtin("paper").goals == []
 
 
