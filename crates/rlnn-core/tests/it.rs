@@ -26,6 +26,7 @@ mod lidar;
 mod maps;
 mod mlp_gradients;
 mod movers;
+mod nav_grid;
 mod observation;
 mod properties;
 mod q_update;
