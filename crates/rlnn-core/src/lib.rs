@@ -5,6 +5,7 @@
 //!   differential-drive robot. The only module that knows rapier.
 //! - [`sensors`]: the eight IR sensors, each a ray cast through rapier's scene queries.
 //! - [`env`]: the MDP the learner sees: `reset(seed) -> obs`, `step(action) -> obs, reward, ...`.
+//! - [`task`]: the paper's wander task, or point-goal navigation (episodes, goals, SPL).
 //! - [`vec_env`]: [`VecEnv`], `n` envs stepped together in one call, spread over cores.
 //! - [`nn`]: the three-layer back-propagation network on nalgebra.
 //! - [`agent`]: experience replay, Boltzmann exploration, the RLNN Q-learner, the tabular baseline.
@@ -32,6 +33,7 @@ pub mod seeding;
 pub mod sensors;
 pub mod stats;
 pub mod swarm;
+pub mod task;
 mod toml_text;
 pub mod vec_env;
 pub mod world;

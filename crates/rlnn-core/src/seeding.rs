@@ -2,8 +2,9 @@
 //! the SplitMix64 finaliser that turns a seed and an id into the stream's own seed.
 //!
 //! A run's seed gives the learner's, the env's and the per-epoch maps' streams; the env's seed
-//! gives its robots' sensor noise and its movers' random walks. Ids never change meaning:
-//! adding a stream takes a new id, so that every other stream draws as before.
+//! gives its robots' sensor noise, its movers' random walks and a goal task's goals and starts.
+//! Ids never change meaning: adding a stream takes a new id, so that every other stream draws
+//! as before.
 
 /// The learner's stream of a run: network initialisation, exploration, replay sampling.
 pub const AGENT_STREAM: u64 = 1;
@@ -15,6 +16,10 @@ pub const MAP_STREAM: u64 = 3;
 /// adding a mover never changes the noise; mover `k` draws from stream `k` of it, so that its
 /// walk is its own whatever the others do.
 pub const MOVER_STREAM: u64 = 4;
+/// The goals' stream of an env seed (a goal task's sampled goals, or its pick among the map's).
+pub const GOAL_STREAM: u64 = 5;
+/// The starts' stream of an env seed (a goal task's sampled starts).
+pub const START_STREAM: u64 = 6;
 /// With independent learners, robot `k >= 1`'s learner takes stream
 /// `ROBOT_AGENT_STREAM_BASE + k` of the run seed (robot 0's is [`AGENT_STREAM`], as in a
 /// one-robot run).

@@ -16,6 +16,7 @@ use crate::env::config::{CollisionResponse, EnvConfig};
 use crate::env::outcome::StepOutcome;
 use crate::seeding::robot_noise_seed;
 use crate::sensors::RangeSensors;
+use crate::task::{Episode, GoalTask, GoalTaskState, TaskConfig};
 use crate::world::Action;
 use crate::world::{Map, MoversState, Pose2, World};
 use crate::{Error, Real, Result, refuse_if};
@@ -57,6 +58,8 @@ pub struct Swarm {
     rewards: [Real; Action::COUNT],
     /// The robots a move touches (a scratch list).
     touched: Vec<usize>,
+    /// A goal task's episodes; `None` under the wander task.
+    task: Option<GoalTask>,
 }
 
 impl Swarm {
@@ -70,6 +73,29 @@ impl Swarm {
     /// [`Swarm::new`] for a config already validated (a run's, from `ValidConfig`): only the
     /// robot count and the map are checked, against this robot's size.
     pub(crate) fn with_valid_config(map: &Map, config: &EnvConfig, robots: usize) -> Result<Swarm> {
+        Swarm::with_valid_task(map, config, &TaskConfig::default(), robots)
+    }
+
+    /// [`Swarm::new`] with a task: under a goal task, every robot runs episodes towards goals
+    /// (see [`crate::task`]). Validates all three.
+    pub fn with_task(
+        map: &Map,
+        config: &EnvConfig,
+        task: &TaskConfig,
+        robots: usize,
+    ) -> Result<Swarm> {
+        config.validate("env")?;
+        task.validate("task")?;
+        Swarm::with_valid_task(map, config, task, robots)
+    }
+
+    /// [`Swarm::with_task`] for configs already validated.
+    pub(crate) fn with_valid_task(
+        map: &Map,
+        config: &EnvConfig,
+        task: &TaskConfig,
+        robots: usize,
+    ) -> Result<Swarm> {
         let starts = map.robot_starts();
         refuse_if(robots == 0, "robots", || {
             "must be at least 1, got 0".to_string()
@@ -89,13 +115,22 @@ impl Swarm {
         map.validate(&map.name, config.robot.radius())?;
         let world = World::with_robots(map, config.robot.radius(), robots);
         let sensors = RangeSensors::new(&config.sensors, config.robot.radius());
-        let n = sensors.len();
+        let n = sensors.len() + task.observation_entries();
         let robot_state = |pose: &Pose2| SwarmRobotState {
             pose: *pose,
             rng: Pcg64::seed_from_u64(0),
             observation: vec![0.0; n],
         };
         let starts = if robots == 1 { vec![map.start] } else { starts };
+        let task = match task.is_goal() {
+            true => Some(GoalTask::new(
+                task,
+                map,
+                config.robot.radius(),
+                &starts[..robots],
+            )?),
+            false => None,
+        };
         let mut swarm = Swarm {
             world,
             sensors,
@@ -106,6 +141,7 @@ impl Swarm {
             steps: 0,
             rewards: Action::ALL.map(|a| config.reward.of(a)),
             touched: Vec::new(),
+            task,
         };
         swarm.reset(None);
         Ok(swarm)
@@ -118,20 +154,99 @@ impl Swarm {
 
     /// Put every robot at its start and the moving obstacles where the map places them;
     /// `Some(seed)` reseeds the sensor noise (robot 0 from `seed`, as a one-robot env; the
-    /// others from streams of it) and the movers' random walks.
+    /// others from streams of it) and the movers' random walks. Under a goal task every robot
+    /// begins a new episode (and a seed reseeds the goals' and starts' streams).
     pub fn reset(&mut self, seed: Option<u64>) {
         if let Some(seed) = seed {
             for (k, robot) in self.robots.iter_mut().enumerate() {
                 robot.rng = Pcg64::seed_from_u64(robot_noise_seed(seed, k));
             }
+            if let Some(task) = &mut self.task {
+                task.reseed(seed);
+            }
         }
         self.world.reset_movers(seed);
         self.steps = 0;
         for k in 0..self.robots.len() {
+            self.begin_episode(k);
             let start = self.starts[k];
             self.move_robot(k, start);
         }
         self.sense_all();
+    }
+
+    /// Under a goal task, draw robot `k`'s next episode: its start becomes the one it returns
+    /// to. Nothing under the wander task.
+    fn begin_episode(&mut self, k: usize) {
+        let Some(task) = &mut self.task else {
+            return;
+        };
+        let world = &mut self.world;
+        world.select_robot(k);
+        self.starts[k] = task.begin_episode(k, |pose| !world.robot_overlaps(pose));
+    }
+
+    /// Begin robot `k`'s next episode of a goal task (after its last ended: terminated or
+    /// truncated), at the episode's start; the others go on. Nothing under the wander task.
+    pub fn restart_episode(&mut self, k: usize) {
+        if self.task.is_none() {
+            return;
+        }
+        self.begin_episode(k);
+        let start = self.starts[k];
+        self.move_robot(k, start);
+        self.sense(k);
+    }
+
+    /// Under a goal task, begin every robot's next episode with the goals' and starts' streams
+    /// of `state` (another world's, as when the robots move onto a new map).
+    pub(crate) fn begin_episodes_drawing_from(&mut self, state: &GoalTaskState) {
+        let Some(task) = &mut self.task else {
+            return;
+        };
+        task.continue_streams(state);
+        for k in 0..self.robots.len() {
+            self.restart_episode(k);
+        }
+    }
+
+    /// Robot `k`'s episode, under a goal task.
+    pub fn episode(&self, k: usize) -> Option<&Episode> {
+        self.task.as_ref().map(|t| t.episode_of(k))
+    }
+
+    /// The task in force (the wander task's default table when there is no goal task).
+    pub fn task_config(&self) -> TaskConfig {
+        self.task
+            .as_ref()
+            .map_or_else(TaskConfig::default, |t| t.config().clone())
+    }
+
+    /// Whether the robots run a goal task.
+    pub fn has_goal_task(&self) -> bool {
+        self.task.is_some()
+    }
+
+    /// A goal task's state, to save; `None` under the wander task.
+    pub fn task_state(&self) -> Option<GoalTaskState> {
+        self.task.as_ref().map(GoalTask::state)
+    }
+
+    /// Continue a goal task from a saved state (of as many robots, on the same map and task):
+    /// each robot's episode, and the goals' and starts' streams. The robots' poses are
+    /// restored apart ([`Swarm::restore`]).
+    pub fn restore_task(&mut self, state: &GoalTaskState) -> Result<()> {
+        let Some(task) = &mut self.task else {
+            return Err(Error::config(
+                "task.kind",
+                "the saved state holds a goal task's episodes, this world runs the wander task",
+            ));
+        };
+        task.restore(state)?;
+        for (k, episode) in state.episodes.iter().enumerate() {
+            self.starts[k] = episode.start;
+        }
+        Ok(())
     }
 
     /// Hold `actions[k]` (an index 0..5) for robot `k` for one control step; one outcome per
@@ -187,8 +302,12 @@ impl Swarm {
             }
             self.touched = touched;
         }
-        for (outcome, robot) in self.outcomes.iter_mut().zip(&self.robots) {
+        for (k, (outcome, robot)) in self.outcomes.iter_mut().zip(&self.robots).enumerate() {
+            let before = outcome.pose;
             outcome.pose = robot.pose;
+            if let Some(task) = &mut self.task {
+                task.score(k, before, outcome);
+            }
         }
         self.sense_all();
         &self.outcomes
@@ -204,9 +323,10 @@ impl Swarm {
         &self.robots[k].observation
     }
 
-    /// Number of readings per robot (IR sensors or LiDAR beams).
+    /// Entries of each robot's observation: its readings (IR sensors or LiDAR beams), then a
+    /// goal task's three goal entries.
     pub fn observation_len(&self) -> usize {
-        self.sensors.len()
+        self.robots[0].observation.len()
     }
 
     /// Robot `k`'s pose.
@@ -265,7 +385,7 @@ impl Swarm {
             || state
                 .robots
                 .iter()
-                .any(|r| r.observation.len() != self.sensors.len())
+                .any(|r| r.observation.len() != self.observation_len())
         {
             return Err(Error::config(
                 "robots",
@@ -274,7 +394,7 @@ impl Swarm {
                     state.robots.len(),
                     state.robots.first().map_or(0, |r| r.observation.len()),
                     self.robots.len(),
-                    self.sensors.len()
+                    self.observation_len()
                 ),
             ));
         }
@@ -300,7 +420,7 @@ impl Swarm {
         self.steps = steps;
         self.robots[k].rng = saved.rng.clone();
         self.move_robot(k, saved.pose);
-        if saved.observation.len() == self.sensors.len() {
+        if saved.observation.len() == self.observation_len() {
             self.robots[k]
                 .observation
                 .copy_from_slice(&saved.observation);
@@ -365,14 +485,24 @@ impl Swarm {
     }
 
     fn sense_all(&mut self) {
-        for (k, robot) in self.robots.iter_mut().enumerate() {
-            self.world.select_robot(k);
-            self.sensors.read(
-                &self.world,
-                robot.pose,
-                &mut robot.rng,
-                &mut robot.observation,
-            );
+        for k in 0..self.robots.len() {
+            self.sense(k);
+        }
+    }
+
+    /// Robot `k`'s observation: its readings, then a goal task's entries.
+    fn sense(&mut self, k: usize) {
+        let robot = &mut self.robots[k];
+        let n = self.sensors.len();
+        self.world.select_robot(k);
+        self.sensors.read(
+            &self.world,
+            robot.pose,
+            &mut robot.rng,
+            &mut robot.observation[..n],
+        );
+        if let Some(task) = &self.task {
+            task.observe(k, robot.pose, &mut robot.observation[n..]);
         }
     }
 }

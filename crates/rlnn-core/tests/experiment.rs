@@ -211,6 +211,7 @@ fn a_short_training_collides_far_less_than_a_random_policy() {
         &out.learner,
         &config.load_map().unwrap(),
         &config.env,
+        &config.task,
         steps,
         0,
         0.0,

@@ -83,6 +83,7 @@ pub fn evaluate<'py>(
             &learner,
             &map,
             &config.env,
+            &config.task,
             steps,
             seed,
             config.coverage_cell,

@@ -122,6 +122,7 @@ pub fn eval(args: EvalArgs) -> CommandResult {
         &learner,
         &map,
         &config.env,
+        &config.task,
         args.steps,
         args.seed,
         config.coverage_cell,

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{EnvConfig, StepOutcome};
 use crate::swarm::{Swarm, SwarmRobotState};
+use crate::task::{Episode, GoalTaskState, TaskConfig};
 use crate::world::{Action, Map, MoversState, Pose2, World};
 use crate::{Real, Result, refuse_if};
 
@@ -29,7 +30,14 @@ pub struct Env {
 impl Env {
     /// The env of `map` with `config`; validates both (the start pose against this robot's size).
     pub fn new(map: &Map, config: &EnvConfig) -> Result<Env> {
+        Env::with_task(map, config, &TaskConfig::default())
+    }
+
+    /// [`Env::new`] with a task: under a goal task the robot runs episodes towards goals (see
+    /// [`crate::task`]); [`Env::reset`] begins a new one. Validates all three.
+    pub fn with_task(map: &Map, config: &EnvConfig, task: &TaskConfig) -> Result<Env> {
         config.validate("env")?;
+        task.validate("task")?;
         refuse_if(config.robots != 1, "env.robots", || {
             format!(
                 "an Env holds one robot, got {}; several robots share a world in a Swarm \
@@ -37,14 +45,8 @@ impl Env {
                 config.robots
             )
         })?;
-        Env::with_valid_config(map, config)
-    }
-
-    /// [`Env::new`] for a config already validated (a run's, from `ValidConfig`): only the map
-    /// is checked, against this robot's size.
-    pub(crate) fn with_valid_config(map: &Map, config: &EnvConfig) -> Result<Env> {
         Ok(Env {
-            swarm: Swarm::with_valid_config(map, config, 1)?,
+            swarm: Swarm::with_valid_task(map, config, task, 1)?,
         })
     }
 
@@ -84,7 +86,7 @@ impl Env {
         self.swarm.steps()
     }
 
-    /// Number of sensors (the observation length).
+    /// The observation's length: the readings, then a goal task's three goal entries.
     pub fn observation_len(&self) -> usize {
         self.swarm.observation_len()
     }
@@ -146,6 +148,29 @@ impl Env {
     /// The underlying world.
     pub fn world(&self) -> &World {
         self.swarm.world()
+    }
+
+    /// The goal task's episode; `None` under the wander task.
+    pub fn episode(&self) -> Option<&Episode> {
+        self.swarm.episode(0)
+    }
+
+    /// Under a goal task, begin the next episode (a new start and goal) and return its first
+    /// observation, keeping the sensor noise and movers going; under the wander task, the
+    /// observation as it is.
+    pub fn restart_episode(&mut self) -> &[Real] {
+        self.swarm.restart_episode(0);
+        self.swarm.observation(0)
+    }
+
+    /// A goal task's state, to save with [`Env::state`]; `None` under the wander task.
+    pub fn task_state(&self) -> Option<GoalTaskState> {
+        self.swarm.task_state()
+    }
+
+    /// Continue a goal task's episode and streams from a saved state.
+    pub fn restore_task(&mut self, state: &GoalTaskState) -> Result<()> {
+        self.swarm.restore_task(state)
     }
 
     /// The one-robot swarm this env is.

@@ -14,8 +14,12 @@ pub struct StepOutcome {
     pub collided: bool,
     /// The collision was with another robot (counted in `collided` too).
     pub robot_collision: bool,
-    /// The episode ended (only with [`CollisionResponse::EndEpisode`](super::CollisionResponse::EndEpisode)).
+    /// The episode ended: a collision with [`CollisionResponse::EndEpisode`](super::CollisionResponse::EndEpisode),
+    /// or a goal task's goal reached.
     pub terminated: bool,
+    /// A goal task's episode ran out of steps (`task.max_steps`) without ending; never under
+    /// the wander task.
+    pub truncated: bool,
     /// The robot's pose after the step (after the return to start, on a collision).
     pub pose: Pose2,
     /// Where the robot was when it collided: the pose from which the refused move started.

@@ -14,7 +14,9 @@
 //! ([`TrainerState::robots`]) after it, read from older payloads as `None` in the same way.
 //! Version 6 keeps each mover's leg instead of its step-by-step position (movers move in legs
 //! since): a version-4 or 5 checkpoint of a map with movers is refused with a message saying so,
-//! and one of a static map reads as before.
+//! and one of a static map reads as before. Version 7 appends a goal task's state
+//! ([`TrainerState::task`]); a wander run, which has none, is still written as version 6 (its
+//! payload without that field's `None` byte), so its checkpoint is the bytes it always was.
 
 use std::path::Path;
 
@@ -27,7 +29,9 @@ pub use crate::output::write_atomic;
 use crate::{Error, Result};
 
 const MAGIC: &[u8; 8] = b"RLNNCKPT";
-const VERSION: u32 = 6;
+const VERSION: u32 = 7;
+/// The version a checkpoint without a goal task is written as: the last before tasks.
+const WANDER_VERSION: u32 = 6;
 const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
 #[derive(Deserialize)]
@@ -75,9 +79,16 @@ pub(super) fn checkpoint_bytes(
     let mut bytes = Vec::with_capacity(HEADER_LEN + size);
     bytes.resize(HEADER_LEN, 0);
     let mut bytes = postcard::to_extend(&payload, bytes).map_err(encode_error)?;
+    let version = if state.task.is_none() {
+        // The payload's last byte is the task's `None`, which version 6 has not.
+        bytes.pop();
+        WANDER_VERSION
+    } else {
+        VERSION
+    };
     let (header, body) = bytes.split_at_mut(HEADER_LEN);
     header[..8].copy_from_slice(MAGIC);
-    header[8..12].copy_from_slice(&VERSION.to_le_bytes());
+    header[8..12].copy_from_slice(&version.to_le_bytes());
     header[12..20].copy_from_slice(&(body.len() as u64).to_le_bytes());
     header[20..28].copy_from_slice(&payload_checksum(body).to_le_bytes());
     Ok(bytes)
@@ -213,7 +224,7 @@ mod tests {
         let path = scratch("v2.bin");
         save_checkpoint(&path, &config, &state).unwrap();
         let mut bytes = std::fs::read(&path).unwrap();
-        assert_eq!(bytes[8..12], VERSION.to_le_bytes());
+        assert_eq!(bytes[8..12], WANDER_VERSION.to_le_bytes());
         for old in [1u32, 2] {
             bytes[8..12].copy_from_slice(&old.to_le_bytes());
             std::fs::write(&path, &bytes).unwrap();

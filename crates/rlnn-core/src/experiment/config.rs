@@ -12,6 +12,7 @@ use super::epoch_map::random_map_of_epoch;
 use crate::agent::{MAX_TABULAR_STATES, RlnnConfig, TabularConfig, TemperatureSchedule};
 use crate::env::EnvConfig;
 use crate::sensors::SensorKind;
+use crate::task::{TaskConfig, TaskKind};
 use crate::world::{Map, MapGenerator, Pose2};
 use crate::{Error, KeyDocs, Result, refuse_if};
 
@@ -165,6 +166,12 @@ pub struct ExperimentConfig {
     /// Left out of the resolved config when absent.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub start: Option<Pose2>,
+    /// The task: the paper's wander (the default) or point-goal navigation.
+    ///
+    /// Left out of the resolved config at its defaults, so a wander run's files read as before
+    /// tasks existed.
+    #[serde(skip_serializing_if = "TaskConfig::is_default")]
+    pub task: TaskConfig,
 }
 
 impl Default for ExperimentConfig {
@@ -186,6 +193,7 @@ impl Default for ExperimentConfig {
             generator: MapGenerator::default(),
             learners: Learners::default(),
             start: None,
+            task: TaskConfig::default(),
         }
     }
 }
@@ -194,7 +202,12 @@ impl ExperimentConfig {
     /// Parse a config from TOML text (missing keys take their defaults): the schema only (an
     /// unknown key, a wrong type), the values unchecked; [`ValidConfig::new`] checks them.
     pub fn parse_toml(text: &str, source_name: &str) -> Result<ExperimentConfig> {
-        toml::from_str(text).map_err(|e| crate::input::toml_error(&e, source_name))
+        let mut config: ExperimentConfig =
+            toml::from_str(text).map_err(|e| crate::input::toml_error(&e, source_name))?;
+        if config.task.kind == TaskKind::Goal && !sets_on_collision(text) {
+            config.env.on_collision = crate::env::CollisionResponse::EndEpisode;
+        }
+        Ok(config)
     }
 
     /// Read a config file, as [`ExperimentConfig::parse_toml`]: values unchecked.
@@ -225,7 +238,9 @@ impl ExperimentConfig {
              # Paper sections in brackets refer to the RLNN obstacle-avoidance paper.\n",
         );
         let mut table = String::new();
-        for line in ExperimentConfig::default().to_toml_string().lines() {
+        // The task table is left out of a default config's TOML; printed here, after the rest.
+        let text = ExperimentConfig::default().to_toml_string() + &task_table_toml();
+        for line in text.lines() {
             let trimmed = line.trim();
             if trimmed.is_empty() {
                 continue;
@@ -290,20 +305,43 @@ impl ExperimentConfig {
         self.env.validate("env")?;
         self.rlnn.validate("rlnn")?;
         self.tabular.validate("tabular")?;
+        self.task.validate("task")?;
         let sensors = &self.env.sensors;
+        let goal_entries = self.task.observation_entries();
         refuse_if(
-            self.rlnn.network.inputs != sensors.readings(),
+            self.rlnn.network.inputs != sensors.readings() + goal_entries,
             "rlnn.network.inputs",
-            || match sensors.kind {
-                SensorKind::Ir => format!(
-                    "must equal the number of sensors (env.sensors.angles_deg has {}), got {}",
-                    sensors.angles_deg.len(),
+            || {
+                let readings = match sensors.kind {
+                    SensorKind::Ir => format!(
+                        "the number of sensors (env.sensors.angles_deg has {})",
+                        sensors.angles_deg.len()
+                    ),
+                    SensorKind::Lidar => format!(
+                        "the number of LiDAR beams (env.sensors.beams is {})",
+                        sensors.beams
+                    ),
+                };
+                let goal = if goal_entries > 0 {
+                    format!(
+                        " plus the goal task's {goal_entries} goal entries, {}",
+                        sensors.readings() + goal_entries
+                    )
+                } else {
+                    String::new()
+                };
+                format!(
+                    "must equal {readings}{goal}, got {}",
                     self.rlnn.network.inputs
-                ),
-                SensorKind::Lidar => format!(
-                    "must equal the number of LiDAR beams (env.sensors.beams is {}), got {}",
-                    sensors.beams, self.rlnn.network.inputs
-                ),
+                )
+            },
+        )?;
+        refuse_if(
+            self.random_map_each_epoch && self.task.is_goal() && !self.task.goal.sample,
+            "task.goal.sample",
+            || {
+                "generated maps list no goals, so random_map_each_epoch under a goal task needs \
+                task.goal.sample = true"
             },
         )?;
         refuse_if(
@@ -410,6 +448,28 @@ fn refuse_tabular_lidar(bins: usize, beams: usize) -> Result<()> {
              {count} states, more than {MAX_TABULAR_STATES} (2^24); use algo = \"rlnn\" or fewer beams"
         )
     })
+}
+
+/// Whether the config text sets `env.on_collision` itself (else a goal task ends the episode
+/// on a collision). The text parsed as a config already, so it is valid TOML.
+fn sets_on_collision(text: &str) -> bool {
+    text.parse::<toml::Table>().is_ok_and(|t| {
+        t.get("env")
+            .and_then(|e| e.as_table())
+            .is_some_and(|e| e.contains_key("on_collision"))
+    })
+}
+
+/// The default `[task]` table as TOML, as `rlnn config` prints it.
+fn task_table_toml() -> String {
+    #[derive(Serialize)]
+    struct OnlyTask {
+        task: TaskConfig,
+    }
+    toml::to_string(&OnlyTask {
+        task: TaskConfig::default(),
+    })
+    .expect("the task table always serialises")
 }
 
 /// The optional `key` commented out as `name = example`, under its doc.

@@ -6,6 +6,7 @@ use super::coverage::CoverageGrid;
 use super::learner::Learner;
 use crate::agent::Agent;
 use crate::env::{Action, Env, EnvConfig};
+use crate::task::{EpisodeEnd, GoalEpochMetrics, GoalTally, TaskConfig};
 use crate::world::Map;
 use crate::{Error, Real, Result};
 
@@ -22,14 +23,20 @@ pub struct EvalResult {
     pub steps: usize,
     /// Share of forward actions.
     pub forward_share: Real,
+    /// Under a goal task, the episodes that ended: successes, success rate and SPL among them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub goal: Option<GoalEpochMetrics>,
 }
 
-/// Run `learner` greedily for `steps` steps on `map`, the env seeded with `seed`: one robot, at
-/// the map's start, whatever `env_config.robots` a run of several robots trained it with.
+/// Run `learner` greedily for `steps` steps on `map` under `task`, the env seeded with `seed`:
+/// one robot, at the map's start (or a goal task's episode starts), whatever `env_config.robots`
+/// a run of several robots trained it with. A goal task's episodes follow one another; the one
+/// running at the end is not counted.
 pub fn evaluate(
     learner: &Learner,
     map: &Map,
     env_config: &EnvConfig,
+    task: &TaskConfig,
     steps: usize,
     seed: u64,
     coverage_cell: Real,
@@ -43,7 +50,8 @@ pub fn evaluate(
         robots: 1,
         ..env_config.clone()
     };
-    let mut env = Env::new(map, &one_robot)?;
+    let mut env = Env::with_task(map, &one_robot, task)?;
+    let mut goals = task.is_goal().then(GoalTally::default);
     env.reset(Some(seed));
     let cell = if coverage_cell > 0.0 {
         coverage_cell
@@ -60,7 +68,10 @@ pub fn evaluate(
         reward += out.reward;
         forward += action.is_forward() as usize;
         grid.visit(out.pose);
-        if out.terminated {
+        if let (Some(tally), Some(end)) = (&mut goals, EpisodeEnd::of(&out)) {
+            tally.record(end, env.episode().expect("a goal task"));
+            env.restart_episode();
+        } else if out.terminated {
             env.reset(None);
         }
     }
@@ -70,5 +81,6 @@ pub fn evaluate(
         coverage: grid.coverage(),
         steps,
         forward_share: forward as Real / steps as Real,
+        goal: goals.map(|t| t.finish()),
     })
 }

@@ -7,12 +7,12 @@ use std::path::{Path, PathBuf};
 use super::config::{ExperimentConfig, ValidConfig};
 use super::learner::Learner;
 use super::metrics::{
-    EpochMetrics, EpochTiming, RobotEpochMetrics, read_metrics, read_robots, read_swarm_metrics,
-    read_timing,
+    EpochMetrics, EpochTiming, RobotEpochMetrics, read_robots, read_run_metrics, read_timing,
 };
 use super::model::{load_model, load_model_file};
 use super::run::{Summary, files};
 use super::trajectory::{Trajectory, read_trajectories};
+use crate::task::GoalEpochMetrics;
 use crate::{Error, Result};
 
 /// Everything a run folder holds.
@@ -26,6 +26,9 @@ pub struct SavedRun {
     pub metrics: Vec<EpochMetrics>,
     /// One row per robot per finished epoch (`robots.csv`; empty for one robot).
     pub robots: Vec<RobotEpochMetrics>,
+    /// A goal task's episode columns of `metrics.csv`, one row per finished epoch (empty for
+    /// the wander task).
+    pub goals: Vec<GoalEpochMetrics>,
     /// Wall time per epoch (`timing.csv`; empty if the file is absent).
     pub timing: Vec<EpochTiming>,
     /// Recorded trajectories (`trajectories.csv`; none if the file is absent).
@@ -54,7 +57,7 @@ pub fn load_run_model(dir: &Path) -> Result<(ValidConfig, Learner)> {
         &dir.join(files::MODEL),
         &config.rlnn,
         &config.tabular,
-        config.env.sensors.readings(),
+        config.env.sensors.readings() + config.task.observation_entries(),
     )?;
     if learner.algo() != config.algo {
         return Err(Error::bad_file(
@@ -83,11 +86,7 @@ pub fn load_run(dir: &Path) -> Result<SavedRun> {
     let (config, learner) = load_run_model(dir)?;
     let metrics_path = dir.join(files::METRICS);
     let several = config.env.robots > 1;
-    let metrics = if several {
-        read_swarm_metrics(&metrics_path)?
-    } else {
-        read_metrics(&metrics_path)?
-    };
+    let (metrics, goals) = read_run_metrics(&metrics_path, several, config.task.is_goal())?;
     let robots = if several {
         read_robots(&dir.join(files::ROBOTS))?
     } else {
@@ -119,6 +118,7 @@ pub fn load_run(dir: &Path) -> Result<SavedRun> {
         learner,
         metrics,
         robots,
+        goals,
         timing,
         trajectories,
         summary,

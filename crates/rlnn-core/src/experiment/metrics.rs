@@ -6,6 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::csv_rows::{csv_header, csv_row_of, csv_text, read_csv};
+use crate::task::GoalEpochMetrics;
 use crate::{Real, Result};
 
 /// What one epoch of training measured. Everything here is a deterministic function of the
@@ -89,6 +90,61 @@ pub(crate) fn read_swarm_metrics(path: &Path) -> Result<Vec<EpochMetrics>> {
 /// The rows of `metrics.csv` of a run of one robot.
 pub(crate) fn read_metrics(path: &Path) -> Result<Vec<EpochMetrics>> {
     read_csv(path)
+}
+
+/// `metrics.csv` of any run: the rows, then `robot_collisions` with several robots (`robots`
+/// given), then a goal task's episode columns (`goals` given). A wander run's is
+/// [`metrics_csv`] or [`swarm_metrics_csv`], byte for byte.
+pub fn run_metrics_csv(
+    rows: &[EpochMetrics],
+    robots: Option<&[RobotEpochMetrics]>,
+    goals: Option<&[GoalEpochMetrics]>,
+) -> String {
+    match (robots, goals) {
+        (None, None) => metrics_csv(rows),
+        (Some(robots), None) => swarm_metrics_csv(rows, robots),
+        (None, Some(goals)) => {
+            let rows: Vec<(EpochMetrics, GoalEpochMetrics)> =
+                rows.iter().cloned().zip(goals.iter().cloned()).collect();
+            csv_text(&rows)
+        }
+        (Some(robots), Some(goals)) => {
+            let rows: Vec<(EpochMetrics, RobotCollisionsColumn, GoalEpochMetrics)> = rows
+                .iter()
+                .zip(robot_collisions_per_epoch(rows, robots))
+                .zip(goals)
+                .map(|((row, robot_collisions), goal)| {
+                    (
+                        row.clone(),
+                        RobotCollisionsColumn { robot_collisions },
+                        goal.clone(),
+                    )
+                })
+                .collect();
+            csv_text(&rows)
+        }
+    }
+}
+
+/// The rows of any run's `metrics.csv` (as [`run_metrics_csv`] writes it for a run of
+/// several robots or not, of a goal task or not), and a goal task's episode columns (empty
+/// for a wander run).
+pub(crate) fn read_run_metrics(
+    path: &Path,
+    several: bool,
+    goal: bool,
+) -> Result<(Vec<EpochMetrics>, Vec<GoalEpochMetrics>)> {
+    Ok(match (several, goal) {
+        (false, false) => (read_metrics(path)?, Vec::new()),
+        (true, false) => (read_swarm_metrics(path)?, Vec::new()),
+        (false, true) => read_csv::<(EpochMetrics, GoalEpochMetrics)>(path)?
+            .into_iter()
+            .unzip(),
+        (true, true) => read_csv::<(EpochMetrics, RobotCollisionsColumn, GoalEpochMetrics)>(path)?
+            .into_iter()
+            .map(|(m, _, g)| (m, g))
+            .unzip(),
+    })
 }
 
 /// Each row's epoch's robot-robot collisions, summed over `robots` (one pass; rows of epochs

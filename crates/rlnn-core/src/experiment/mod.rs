@@ -40,7 +40,7 @@ pub use folder::{SavedRun, load_learner, load_run, load_run_model};
 pub use learner::Learner;
 pub use metrics::{
     EpochMetrics, EpochTiming, RobotEpochMetrics, metrics_csv, robot_collisions_per_epoch,
-    robots_csv, swarm_metrics_csv, timing_csv,
+    robots_csv, run_metrics_csv, swarm_metrics_csv, timing_csv,
 };
 pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file, model_bytes};
 pub use onnx::{ONNX_OPSET, network_onnx_bytes, onnx_bytes};
@@ -50,7 +50,7 @@ pub use run::{
     RunOptions, RunOutput, Summary, WindowMeans, files, reopen_run, resume, resume_with, start_run,
     train,
 };
-pub use runner::{EpochReport, Observer, RobotsState, Silent, Trainer, TrainerState};
+pub use runner::{EpochReport, GoalRunState, Observer, RobotsState, Silent, Trainer, TrainerState};
 pub use sweep::{
     Axis, BackendOption, LANES_KEY, LANES_REMOVED, MAX_SEEDS, MAX_TRIALS, OptionKind,
     SWEEP_COLUMNS, SWEEP_OPTIONS, SilentSweep, SweepObserver, SweepOptions, SweepReport, SweepSpec,

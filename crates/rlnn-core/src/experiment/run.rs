@@ -14,14 +14,14 @@ use super::checkpoint::{checkpoint_bytes, load_checkpoint, write_atomic};
 use super::config::{Algo, ExperimentConfig, ValidConfig};
 use super::learner::Learner;
 use super::metrics::{
-    EpochMetrics, EpochTiming, RobotEpochMetrics, metrics_csv, robots_csv, swarm_metrics_csv,
-    timing_csv,
+    EpochMetrics, EpochTiming, RobotEpochMetrics, robots_csv, run_metrics_csv, timing_csv,
 };
 use super::model::model_bytes;
 use super::pins::{RunPins, run_map};
 use super::runner::{Observer, Trainer, TrainerState};
 use super::tensorboard::TensorBoard;
 use super::trajectory::{Trajectory, trajectories_csv};
+use crate::task::GoalEpochMetrics;
 use crate::world::Map;
 use crate::{Error, Result};
 
@@ -57,6 +57,8 @@ pub struct RunOutput {
     pub metrics: Vec<EpochMetrics>,
     /// One row per robot per epoch (empty for one robot).
     pub robots: Vec<RobotEpochMetrics>,
+    /// A goal task's episode columns, one row per epoch (empty for the wander task).
+    pub goals: Vec<GoalEpochMetrics>,
     /// Wall time per epoch.
     pub timing: Vec<EpochTiming>,
     /// Recorded trajectories.
@@ -188,21 +190,14 @@ fn output_files(dir: &Path, trainer: &mut Trainer) -> Result<Vec<(PathBuf, Vec<u
     let checkpoint = dir.join(files::CHECKPOINT);
     let checkpoint_data = checkpoint_bytes(&checkpoint, &config, state)?;
     let mut out = Vec::with_capacity(7);
-    match &state.robots {
-        None => out.push((
-            dir.join(files::METRICS),
-            metrics_csv(&state.metrics).into_bytes(),
-        )),
-        Some(robots) => {
-            out.push((
-                dir.join(files::METRICS),
-                swarm_metrics_csv(&state.metrics, &robots.metrics).into_bytes(),
-            ));
-            out.push((
-                dir.join(files::ROBOTS),
-                robots_csv(&robots.metrics).into_bytes(),
-            ));
-        }
+    let robots = state.robots.as_ref().map(|r| &r.metrics[..]);
+    let goals = state.task.as_ref().map(|t| &t.metrics[..]);
+    out.push((
+        dir.join(files::METRICS),
+        run_metrics_csv(&state.metrics, robots, goals).into_bytes(),
+    ));
+    if let Some(robots) = robots {
+        out.push((dir.join(files::ROBOTS), robots_csv(robots).into_bytes()));
     }
     out.extend([
         (
@@ -486,6 +481,7 @@ fn finish_run(mut trainer: Trainer, dir: Option<&Path>) -> Result<RunOutput> {
         config,
         metrics: state.metrics,
         robots,
+        goals: state.task.map(|t| t.metrics).unwrap_or_default(),
         timing: state.timing,
         trajectories: state.trajectories,
         learner: state.learner,

@@ -23,6 +23,7 @@ use crate::agent::{Agent, Transition};
 use crate::env::{Action, EnvState};
 use crate::seeding::{AGENT_STREAM, ENV_STREAM, robot_agent_seed, stream_seed};
 use crate::swarm::{Swarm, SwarmRobotState, SwarmState};
+use crate::task::{EpisodeEnd, GoalEpochMetrics, GoalTally, GoalTaskState};
 use crate::world::{Map, MoversState};
 use crate::{Error, Real, Result, refuse_if};
 
@@ -65,6 +66,8 @@ struct EpochInProgress {
     temperature: Real,
     recording: bool,
     acc: EpochAccumulator,
+    /// A goal task's episodes that ended in the epoch.
+    goals: GoalTally,
 }
 
 /// Everything of a run that changes as it trains: what a checkpoint holds.
@@ -92,6 +95,19 @@ pub struct TrainerState {
     /// format 4 (before several robots) reads as one with `None` here.
     #[serde(default)]
     pub robots: Option<RobotsState>,
+    /// A goal task's episodes and episode columns; `None` under the wander task. Last, so
+    /// that a checkpoint of format 6 (before tasks) reads as one with `None` here.
+    #[serde(default)]
+    pub task: Option<GoalRunState>,
+}
+
+/// The part of a goal task's run that a wander run has not.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct GoalRunState {
+    /// Every robot's episode, and the goals' and starts' streams.
+    pub world: GoalTaskState,
+    /// The episode columns of each completed epoch.
+    pub metrics: Vec<GoalEpochMetrics>,
 }
 
 /// The part of a run of several robots that a one-robot run has not.
@@ -135,6 +151,8 @@ struct Robots {
     /// With several robots, each one's coverage of the epoch (for `robots.csv`; the trainer's
     /// grid holds them all); empty with one.
     coverage: Vec<CoverageGrid>,
+    /// The robots whose goal episode ended this step (a scratch list).
+    ended: Vec<usize>,
 }
 
 impl Robots {
@@ -148,6 +166,7 @@ impl Robots {
             } else {
                 Vec::new()
             },
+            ended: Vec::new(),
             swarm,
         }
     }
@@ -168,7 +187,7 @@ impl Trainer {
     pub fn new(config: &ValidConfig, map: &Map) -> Result<Trainer> {
         let n = config.env.robots;
         check_coverage_size(config, map)?;
-        let mut swarm = Swarm::with_valid_config(map, &config.env, n)?;
+        let mut swarm = Swarm::with_valid_task(map, &config.env, &config.task, n)?;
         swarm.reset(Some(stream_seed(config.seed, ENV_STREAM)));
         let learner = Learner::new(config, stream_seed(config.seed, AGENT_STREAM))?;
         let robots = if n > 1 {
@@ -199,6 +218,10 @@ impl Trainer {
                 swarm.world().movers_state()
             },
             robots,
+            task: swarm.task_state().map(|world| GoalRunState {
+                world,
+                metrics: Vec::new(),
+            }),
         };
         Self::with_state(config, map, swarm, state)
     }
@@ -232,7 +255,25 @@ impl Trainer {
                 )
             },
         )?;
-        let mut swarm = Swarm::with_valid_config(map, &config.env, robots)?;
+        refuse_if(
+            state.task.is_some() != config.task.is_goal(),
+            "task.kind",
+            || {
+                format!(
+                    "the checkpoint holds a {} run, the config asks for {}",
+                    if state.task.is_some() {
+                        "goal"
+                    } else {
+                        "wander"
+                    },
+                    config.task.kind.name()
+                )
+            },
+        )?;
+        let mut swarm = Swarm::with_valid_task(map, &config.env, &config.task, robots)?;
+        if let Some(task) = &state.task {
+            swarm.restore_task(&task.world)?;
+        }
         match &state.robots {
             Some(several) => swarm.restore(&several.world)?,
             None => {
@@ -312,6 +353,9 @@ impl Trainer {
             }
             None => self.state.movers = swarm.world().movers_state(),
         }
+        if let (Some(task), Some(world)) = (&mut self.state.task, swarm.task_state()) {
+            task.world = world;
+        }
     }
 
     /// Run one epoch; fails if a learner diverged (non-finite parameters). Each world step,
@@ -324,7 +368,9 @@ impl Trainer {
             obs,
             actions,
             coverage,
+            ended,
         } = &mut self.robots;
+
         let n = swarm.robot_count();
         let m = swarm.observation_len();
         let mut parts = vec![EpochAccumulator::default(); n];
@@ -349,9 +395,16 @@ impl Trainer {
                     action,
                     reward: o.reward,
                     next_obs: next,
-                    terminal: o.collided,
+                    // A goal reached ends the return too; a timeout does not (it bootstraps).
+                    terminal: o.collided || o.terminated,
                 });
                 obs.copy_from_slice(next);
+                if let Some(end) = swarm.episode(k).and(EpisodeEnd::of(o)) {
+                    epoch
+                        .goals
+                        .record(end, swarm.episode(k).expect("a goal task"));
+                    ended.push(k);
+                }
                 parts[k].record(o.reward, o.collided, Action::ALL[action].is_forward(), loss);
                 robot_collisions[k] += o.robot_collision as u32;
                 self.coverage.visit(o.pose);
@@ -362,7 +415,12 @@ impl Trainer {
                     self.recorder.record(step, o.pose, o.collision_pose);
                 }
             }
+            for k in ended.drain(..) {
+                swarm.restart_episode(k);
+                obs[k * m..(k + 1) * m].copy_from_slice(swarm.observation(k));
+            }
         }
+
         let index = self.state.epoch + 1;
         if let Some(k) = others.iter().position(|l| !l.is_finite()) {
             return Err(Error::Diverged {
@@ -423,6 +481,7 @@ impl Trainer {
             temperature: self.config.exploration.at_epoch(index),
             recording: self.recorder.is_recording(),
             acc: EpochAccumulator::default(),
+            goals: GoalTally::default(),
         })
     }
 
@@ -450,6 +509,9 @@ impl Trainer {
             wall_seconds,
         });
         self.state.metrics.push(metrics);
+        if let Some(task) = &mut self.state.task {
+            task.metrics.push(e.goals.finish());
+        }
         self.state.epoch = epoch;
         Ok((
             self.state.metrics.last().expect("just pushed"),
@@ -461,7 +523,7 @@ impl Trainer {
     fn switch_map(&mut self, map: Map) -> Result<()> {
         let old = &self.robots.swarm;
         let n = old.robot_count();
-        let mut swarm = Swarm::with_valid_config(&map, &self.config.env, n)?;
+        let mut swarm = Swarm::with_valid_task(&map, &self.config.env, &self.config.task, n)?;
         for k in 0..n {
             let robot = SwarmRobotState {
                 pose: swarm.starts()[k],
@@ -469,6 +531,10 @@ impl Trainer {
                 observation: Vec::new(),
             };
             swarm.restore_robot(k, 0, &robot);
+        }
+        if let Some(streams) = old.task_state() {
+            // The goals and starts go on drawing from the run's streams on the new map.
+            swarm.begin_episodes_drawing_from(&streams);
         }
         let cell = self.coverage.cell();
         self.coverage = CoverageGrid::new(swarm.world(), map.arena.width, map.arena.height, cell)?;
