@@ -18,6 +18,7 @@ mod examples;
 mod experiment;
 mod fuzz_inputs;
 mod fuzz_regressions;
+mod goal_task;
 mod golden_runs;
 mod grid_maps;
 mod kinematics;

@@ -6,10 +6,9 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use super::config::TaskConfig;
-use super::nav_stub::{NavGrid, map_goals};
 use crate::env::StepOutcome;
 use crate::seeding::{GOAL_STREAM, START_STREAM, stream_seed};
-use crate::world::{Map, Pose2};
+use crate::world::{Map, NavGrid, Pose2};
 use crate::{Error, Real, Result};
 
 /// Draws of a goal around one start before another start is drawn: in a free room almost every
@@ -119,7 +118,7 @@ impl GoalTask {
         robot_radius: Real,
         map_starts: &[Pose2],
     ) -> Result<GoalTask> {
-        let listed: Vec<[Real; 2]> = map_goals(map);
+        let listed: Vec<[Real; 2]> = map.goals.iter().map(|g| [g.x, g.y]).collect();
         if !config.goal.sample && listed.is_empty() {
             return Err(Error::config(
                 "task.goal.sample",

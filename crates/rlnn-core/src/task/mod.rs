@@ -11,7 +11,6 @@
 mod config;
 mod goal;
 mod metrics;
-mod nav_stub;
 
 pub use config::{
     GOAL_OBSERVATION_ENTRIES, GoalConfig, StartConfig, TaskConfig, TaskKind, TaskRewardConfig,
