@@ -619,3 +619,107 @@ fn train_with_robots_writes_the_robots_table_and_bad_counts_exit_2() {
     let out = rlnn(&["train", "--robots", "2", "--epochs", "1", "--quiet"]);
     assert_usage_error(&out, &["env.robots", "paper", "1 start,"]);
 }
+
+/// A goal task on `paper` with goals sampled in free space, over the IR sensors.
+const GOAL_TASK: &str = "[task]\nkind = \"goal\"\nmax_steps = 80\n[task.goal]\nsample = true\n\
+                         [rlnn.network]\ninputs = 11\n";
+
+#[test]
+fn train_on_a_goal_task_writes_the_episode_columns_and_eval_reports_success_and_spl() {
+    let dir = tempdir("goal");
+    let cfg = write_in(&dir, "goal.toml", GOAL_TASK);
+    let run = dir.join("run");
+    rlnn_ok(&[
+        "train",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--epochs",
+        "2",
+        "--steps-per-epoch",
+        "200",
+        "--out",
+        run.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    assert!(
+        metrics.lines().next().unwrap().ends_with(
+            ",episodes,successes,success_rate,timeouts,collision_ends,mean_steps_to_goal,spl"
+        ),
+        "{metrics}"
+    );
+    let json = rlnn_ok(&[
+        "eval",
+        "--model",
+        run.to_str().unwrap(),
+        "--steps",
+        "300",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let goal = &v["goal"];
+    for key in ["episodes", "successes", "success_rate", "spl"] {
+        assert!(goal.get(key).is_some(), "{key} in {v}");
+    }
+    // 300 greedy steps of episodes of at most 80 end at least 3 of them.
+    assert!(goal["episodes"].as_u64().unwrap() >= 3, "{v}");
+    let text = rlnn_ok(&["eval", "--model", run.to_str().unwrap(), "--steps", "300"]);
+    assert!(text.contains("% success") && text.contains("SPL"), "{text}");
+    // A wander run's eval has no goal figures.
+    let wander = common::trained_run("cli", "goal-wander");
+    let json = rlnn_ok(&["eval", "--model", wander.to_str().unwrap(), "--json"]);
+    assert!(!json.contains("\"goal\""), "{json}");
+}
+
+#[test]
+fn bad_goal_task_input_exits_2_naming_the_key_before_writing_anything() {
+    let dir = tempdir("bad-goal");
+    let out = dir.join("r");
+    let closet = write_in(
+        &dir,
+        "closet.toml",
+        "name = \"closet\"\n[arena]\nwidth = 0.9\nheight = 0.9\n[start]\nx = 0.45\ny = 0.45\n",
+    );
+    let goal = "[task]\nkind = \"goal\"\n";
+    let sampled = "[task.goal]\nsample = true\n";
+    let inputs = "[rlnn.network]\ninputs = 11\n";
+    for (text, needle) in [
+        (
+            format!("{goal}{sampled}radius = -0.5\n{inputs}"),
+            "task.goal.radius",
+        ),
+        (
+            format!("{goal}max_steps = 0\n{sampled}{inputs}"),
+            "task.max_steps",
+        ),
+        (
+            format!("{goal}{sampled}min_distance = 4.0\nmax_distance = 2.0\n{inputs}"),
+            "task.goal.min_distance",
+        ),
+        (format!("{goal}{sampled}"), "rlnn.network.inputs"),
+    ] {
+        let cfg = write_in(&dir, "c.toml", &text);
+        let result = rlnn(&[
+            "train",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_usage_error(&result, &["c.toml", needle]);
+        assert!(!out.exists(), "{needle}: nothing written before the error");
+    }
+    // Sampled goals on a map with no room for them.
+    let cfg = write_in(&dir, "c.toml", GOAL_TASK);
+    let result = rlnn(&[
+        "train",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--map",
+        closet.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_usage_error(&result, &["task.goal.sample", "closet"]);
+    assert!(!out.exists());
+}

@@ -141,6 +141,19 @@ pub fn eval(args: EvalArgs) -> CommandResult {
             100.0 * result.coverage,
             100.0 * result.forward_share
         );
+        if let Some(goal) = &result.goal {
+            outln!(
+                "goal task: {} episodes ended, {} reached ({:.1}% success), {} timeouts, {} \
+                 collisions, SPL {:.3}, {:.1} steps to a goal",
+                goal.episodes,
+                goal.successes,
+                100.0 * goal.success_rate,
+                goal.timeouts,
+                goal.collision_ends,
+                goal.spl,
+                goal.mean_steps_to_goal
+            );
+        }
     }
     Ok(())
 }
