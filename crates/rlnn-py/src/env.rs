@@ -9,6 +9,7 @@ use pyo3::types::{PyDict, PyTuple};
 use rlnn_core::env::{Action, Env, EnvConfig};
 use rlnn_core::experiment::ExperimentConfig;
 use rlnn_core::swarm::Swarm;
+use rlnn_core::task::TaskConfig;
 use rlnn_core::world::{Map, Pose2};
 
 use crate::arrays;
@@ -41,6 +42,55 @@ pub fn env_config(obj: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
     Ok(config)
 }
 
+/// Whether the dict `obj` holds `table.key` (a dict under `table` holding `key`).
+pub(crate) fn sets_key(obj: &Bound<'_, PyAny>, table: &str, key: &str) -> PyResult<bool> {
+    let Ok(dict) = obj.cast::<PyDict>() else {
+        return Ok(false);
+    };
+    match dict.get_item(table)? {
+        Some(t) => match t.cast::<PyDict>() {
+            Ok(t) => t.contains(key),
+            Err(_) => Ok(false),
+        },
+        None => Ok(false),
+    }
+}
+
+/// The env settings and the task from what `rlnn.Env` is given: `config` as [`env_config`]
+/// reads it, and `task` None (a config file's `[task]`, else the wander task) or a dict of the
+/// `[task]` table's keys. Under a goal task, settings that do not give `on_collision` end the
+/// episode on a collision. Validated.
+pub fn env_and_task(
+    config: Option<&Bound<'_, PyAny>>,
+    task: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(EnvConfig, TaskConfig)> {
+    let mut env = env_config(config)?;
+    let from_file = match config {
+        Some(o) if !o.is_none() && o.cast::<PyDict>().is_err() => {
+            let path: std::path::PathBuf = o.extract()?;
+            Some(guarded(|| ExperimentConfig::load(&path).or_raise())?.into_inner())
+        }
+        _ => None,
+    };
+    let task = match task {
+        Some(t) if !t.is_none() => {
+            let task: TaskConfig = from_py(t, "task dict")?;
+            let given = match (&from_file, config) {
+                (Some(_), _) => true,
+                (None, Some(c)) => c
+                    .cast::<PyDict>()
+                    .is_ok_and(|d| d.contains("on_collision").unwrap_or(false)),
+                (None, None) => false,
+            };
+            task.resolve_on_collision(&mut env, given);
+            task
+        }
+        _ => from_file.map(|c| c.task).unwrap_or_default(),
+    };
+    guarded(|| task.validate("task").or_raise())?;
+    Ok((env, task))
+}
+
 /// The map callers pass: a built-in name, a path, an `rlnn.Map`, or None for the paper's map.
 pub(crate) fn map_or_paper(map: Option<&Bound<'_, PyAny>>) -> PyResult<Map> {
     match map {
@@ -70,7 +120,12 @@ pub(crate) fn seed_value(seed: &Bound<'_, PyAny>) -> PyResult<u64> {
 ///
 /// `map` is a built-in name, a path to a map TOML file or an `rlnn.Map` (None: the `paper` map);
 /// `config` is None, a dict of env settings (`robot`, `sensors`, `reward`, `on_collision`) or a
-/// path to an experiment TOML file; `seed` seeds the sensor-noise RNG (None: seed 0).
+/// path to an experiment TOML file; `seed` seeds the sensor-noise RNG (None: seed 0). `task` is
+/// None (the config file's `[task]`, else the paper's wander task) or a dict of the `[task]`
+/// table's keys, such as `{"kind": "goal", "goal": {"sample": True}}`: then the observation ends
+/// with the goal's scaled distance and the sine and cosine of its bearing, `step` ends episodes
+/// on the goal (terminated) and after `max_steps` (info `truncated`), and `reset` begins a new
+/// episode.
 ///
 /// It is built already reset, so `step` may come before any `reset`. It holds only memory (no
 /// files, threads or windows), so it has no `close()`: the memory goes with the last reference.
@@ -83,17 +138,18 @@ pub struct PyEnv {
 #[pymethods]
 impl PyEnv {
     #[new]
-    #[pyo3(signature = (map = None, config = None, seed = None))]
+    #[pyo3(signature = (map = None, config = None, seed = None, task = None))]
     fn new(
         map: Option<&Bound<'_, PyAny>>,
         config: Option<&Bound<'_, PyAny>>,
         seed: Option<&Bound<'_, PyAny>>,
+        task: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyEnv> {
         let map = map_or_paper(map)?;
-        let config = env_config(config)?;
+        let (config, task) = env_and_task(config, task)?;
         let seed = seed.map(seed_value).transpose()?;
         guarded(|| {
-            let mut env = Env::new(&map, &config).or_raise()?;
+            let mut env = Env::with_task(&map, &config, &task).or_raise()?;
             env.reset(seed);
             Ok(PyEnv { env, map })
         })
@@ -115,8 +171,10 @@ impl PyEnv {
     /// Hold action `action` (0..=4: FORWARD, RIGHT FORWARD, LEFT FORWARD, RIGHT ROTATION, LEFT
     /// ROTATION) for one control step. Returns `(obs, reward, collided, info)`; `info` holds
     /// `pose` (x, y, theta), `steps` since the reset, `terminated` (only with `on_collision =
-    /// "end-episode"`), `collision_pose` (where the refused move started, or None) and, on a
-    /// map with moving obstacles, `mover_positions` (as the method of that name).
+    /// "end-episode"`, or a goal task's goal reached), `collision_pose` (where the refused move
+    /// started, or None), on a map with moving obstacles `mover_positions` (as the method of
+    /// that name), and under a goal task `truncated` (the episode ran `max_steps`),
+    /// `is_success` (the goal reached this step) and `goal_distance` (metres).
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -140,7 +198,31 @@ impl PyEnv {
             let movers = points_array(py, &mover_positions(self.env.swarm()));
             info.set_item(intern!(py, "mover_positions"), movers)?;
         }
+        if let Some(episode) = self.env.episode() {
+            info.set_item(intern!(py, "truncated"), out.truncated)?;
+            info.set_item(intern!(py, "is_success"), out.terminated && !out.collided)?;
+            info.set_item(intern!(py, "goal_distance"), episode.distance as f64)?;
+        }
         (obs, out.reward as f64, out.collided, info).into_pyobject(py)
+    }
+
+    /// Under a goal task, the episode's goal `(x, y)` in metres; None under the wander task.
+    #[getter]
+    fn goal(&self) -> Option<(f32, f32)> {
+        self.env.episode().map(|e| (e.goal[0], e.goal[1]))
+    }
+
+    /// Under a goal task, the robot centre's distance to the goal in metres; None under the
+    /// wander task.
+    #[getter]
+    fn goal_distance(&self) -> Option<f32> {
+        self.env.episode().map(|e| e.distance)
+    }
+
+    /// The task's kind: "wander" or "goal".
+    #[getter]
+    fn task(&self) -> &'static str {
+        self.env.swarm().task_config().kind.name()
     }
 
     /// The current observation (a copy).

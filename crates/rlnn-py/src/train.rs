@@ -27,7 +27,12 @@ fn base_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<(ExperimentConfig,
     match config {
         None => Ok((ExperimentConfig::default(), None)),
         Some(o) if o.is_none() => Ok((ExperimentConfig::default(), None)),
-        Some(o) if o.cast::<PyDict>().is_ok() => Ok((from_py(o, "config dict")?, None)),
+        Some(o) if o.cast::<PyDict>().is_ok() => {
+            let mut config: ExperimentConfig = from_py(o, "config dict")?;
+            let given = crate::env::sets_key(o, "env", "on_collision")?;
+            config.task.resolve_on_collision(&mut config.env, given);
+            Ok((config, None))
+        }
         Some(o) => {
             let path: PathBuf = o.extract().map_err(|_| {
                 argument_error(format!(

@@ -36,7 +36,8 @@ macro_rules! world_view_getters {
                 $crate::world_view::WorldView::swarm(self).steps()
             }
 
-            /// Number of readings in one robot's observation (one per sensor).
+            /// Entries of one robot's observation: one per sensor, then a goal task's three goal
+            /// entries.
             #[getter]
             fn observation_size(&self) -> usize {
                 $crate::world_view::WorldView::swarm(self).observation_len()

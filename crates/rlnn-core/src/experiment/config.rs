@@ -12,7 +12,7 @@ use super::epoch_map::random_map_of_epoch;
 use crate::agent::{MAX_TABULAR_STATES, RlnnConfig, TabularConfig, TemperatureSchedule};
 use crate::env::EnvConfig;
 use crate::sensors::SensorKind;
-use crate::task::{TaskConfig, TaskKind};
+use crate::task::TaskConfig;
 use crate::world::{Map, MapGenerator, Pose2};
 use crate::{Error, KeyDocs, Result, refuse_if};
 
@@ -204,9 +204,9 @@ impl ExperimentConfig {
     pub fn parse_toml(text: &str, source_name: &str) -> Result<ExperimentConfig> {
         let mut config: ExperimentConfig =
             toml::from_str(text).map_err(|e| crate::input::toml_error(&e, source_name))?;
-        if config.task.kind == TaskKind::Goal && !sets_on_collision(text) {
-            config.env.on_collision = crate::env::CollisionResponse::EndEpisode;
-        }
+        config
+            .task
+            .resolve_on_collision(&mut config.env, sets_on_collision(text));
         Ok(config)
     }
 

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::env::{CollisionResponse, EnvConfig};
 use crate::{KeyDocs, Real, Result, refuse_if};
 
 /// What the robot is asked to do.
@@ -163,6 +164,15 @@ impl TaskConfig {
             GOAL_OBSERVATION_ENTRIES
         } else {
             0
+        }
+    }
+
+    /// A goal task's default collision response: unless the settings gave
+    /// `env.on_collision` themselves (`given`), a collision ends the episode, as point-goal
+    /// benchmarks count it (a failure). Every front end that reads a config calls this once.
+    pub fn resolve_on_collision(&self, env: &mut EnvConfig, given: bool) {
+        if self.is_goal() && !given {
+            env.on_collision = CollisionResponse::EndEpisode;
         }
     }
 
