@@ -6,7 +6,10 @@
 - :class:`MultiRobotEnv`: n robots in one world, a PettingZoo ``ParallelEnv`` (needs the
   ``rlnn[multi]`` extra).
 
-Both are registered (by ``import rlnn``) as ``"rlnn/ObstacleAvoidance-v0"``::
+- :class:`PointGoalEnv`: one robot driving to goals, ``gymnasium.Env``, registered as
+  ``"rlnn/PointGoal-v0"`` (discrete actions).
+
+The first two are registered (by ``import rlnn``) as ``"rlnn/ObstacleAvoidance-v0"``::
 
     env = gymnasium.make("rlnn/ObstacleAvoidance-v0", mode="episodic")
     envs = gymnasium.make_vec("rlnn/ObstacleAvoidance-v0", num_envs=64,
@@ -18,9 +21,20 @@ from __future__ import annotations
 import gymnasium
 
 from rlnn.envs.obstacle_avoidance import MODES, ObstacleAvoidanceEnv
+from rlnn.envs.point_goal import PointGoalEnv
 from rlnn.envs.vector import ObstacleAvoidanceVectorEnv
 
-__all__ = ["ENV_ID", "MAX_EPISODE_STEPS", "MODES", "MultiRobotEnv", "ObstacleAvoidanceEnv", "ObstacleAvoidanceVectorEnv", "register_envs"]
+__all__ = [
+    "ENV_ID",
+    "MAX_EPISODE_STEPS",
+    "MODES",
+    "POINT_GOAL_ID",
+    "MultiRobotEnv",
+    "ObstacleAvoidanceEnv",
+    "ObstacleAvoidanceVectorEnv",
+    "PointGoalEnv",
+    "register_envs",
+]
 
 
 def __getattr__(name: str) -> object:
@@ -35,15 +49,20 @@ def __getattr__(name: str) -> object:
 ENV_ID = "rlnn/ObstacleAvoidance-v0"
 #: One epoch of the paper (section 4.2: "one epoch includes 1000 steps").
 MAX_EPISODE_STEPS = 1000
+#: The Gymnasium id of the point-goal env (discrete actions). Its time limit is the core's
+#: ``task.max_steps``, which truncates the episode itself.
+POINT_GOAL_ID = "rlnn/PointGoal-v0"
 
 
 def register_envs() -> None:
-    """Register :data:`ENV_ID` with Gymnasium (done by ``import rlnn``; calling again is a no-op)."""
-    if ENV_ID in gymnasium.registry:
-        return
-    gymnasium.register(
-        id=ENV_ID,
-        entry_point="rlnn.envs.obstacle_avoidance:ObstacleAvoidanceEnv",
-        vector_entry_point="rlnn.envs.vector:ObstacleAvoidanceVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
+    """Register :data:`ENV_ID` and :data:`POINT_GOAL_ID` with Gymnasium (done by ``import rlnn``;
+    calling again is a no-op)."""
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(
+            id=ENV_ID,
+            entry_point="rlnn.envs.obstacle_avoidance:ObstacleAvoidanceEnv",
+            vector_entry_point="rlnn.envs.vector:ObstacleAvoidanceVectorEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+        )
+    if POINT_GOAL_ID not in gymnasium.registry:
+        gymnasium.register(id=POINT_GOAL_ID, entry_point="rlnn.envs.point_goal:PointGoalEnv")

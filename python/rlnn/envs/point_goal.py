@@ -1,0 +1,147 @@
+"""Point-goal navigation over rlnn's Rust core as a ``gymnasium.Env``."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+from gymnasium.error import ClosedEnvironmentError, ResetNeeded
+
+from rlnn import _rlnn
+from rlnn._rlnn import Env
+from rlnn.envs.obstacle_avoidance import EnvConfigLike, MapLike, noise_seed
+
+__all__ = ["DEFAULT_TASK", "PointGoalEnv"]
+
+#: The task of ``rlnn/PointGoal-v0``: goals sampled in free space 1 to 5 m from the map's start.
+DEFAULT_TASK: dict[str, Any] = {"kind": "goal", "goal": {"sample": True}}
+
+
+class PointGoalEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
+    """A differential-drive robot learns to reach a goal among obstacles.
+
+    ## Description
+
+    Point-goal navigation, the task of IR-SIM, CrowdNav and the TurtleBot3 DQN stages, on
+    rlnn's world: the paper's round robot (0.5 m across) with its eight IR sensors (or a 2D
+    LiDAR, through ``config``) drives to a goal. Goals are sampled in free space (where the
+    robot's disc overlaps no wall or static obstacle, and a collision-free path from the start
+    reaches them) or taken from the map's ``[[goals]]``.
+
+    ## Action Space
+
+    ``Discrete(5)``: the paper's five motion patterns (FORWARD, RIGHT FORWARD, LEFT FORWARD,
+    RIGHT ROTATION, LEFT ROTATION), as in ``rlnn/ObstacleAvoidance-v0``.
+
+    ## Observation Space
+
+    ``Box(low, high, (readings + 3,), float32)``: the sensor readings in [0, 1] (1 = nothing in
+    range), then the goal's distance over ``task.max_distance`` (10 m) clipped to 1, then the sine
+    and cosine of the goal's bearing from the heading, in [-1, 1].
+
+    ## Rewards
+
+    ``progress * (d_before - d_after)`` (potential-based shaping, Ng et al. 1999; 1 per metre),
+    plus ``reach`` (+1) on reaching the goal, ``collision`` (-1) on a collision and ``time``
+    (-0.01) every step: the ``[task.reward]`` keys.
+
+    ## Starting State
+
+    The map's start (``task.start.sample = True``: a free pose of uniform heading), the goal
+    drawn for it. ``reset(seed=...)`` reseeds the goals', starts' and sensor noise's streams
+    through ``self.np_random``.
+
+    ## Episode End
+
+    Terminated when the robot's centre comes within ``task.goal.radius`` (0.3 m) of the goal
+    (``info["is_success"]``) or on a collision (``env.on_collision`` defaults to
+    ``"end-episode"`` under a goal task); truncated after ``task.max_steps`` (400) steps.
+
+    ``info`` holds ``is_success`` (the key Stable-Baselines3 logs as a success rate),
+    ``goal_distance`` (metres), ``goal`` (float32 x, y), ``collided``, ``pose`` and ``steps``.
+
+    ## Arguments
+
+    ```python
+    env = gym.make("rlnn/PointGoal-v0", map="paper", task=None, config=None)
+    ```
+
+    - ``map``: a built-in map name, a path to a map file, or an ``rlnn.Map``.
+    - ``task``: None (:data:`DEFAULT_TASK`) or a dict of the ``[task]`` keys (``kind`` is
+      ``"goal"`` whether given or not).
+    - ``config``: None, a dict of the ``[env]`` keys or a path to an experiment TOML file.
+    - ``start``: None or ``(x, y)`` / ``(x, y, theta)``, the start in place of the map's.
+
+    ## Version History
+
+    - v0: Initial version.
+    """
+
+    metadata = {"render_modes": [], "render_fps": 30}
+
+    def __init__(
+        self,
+        map: MapLike = "paper",
+        task: Mapping[str, Any] | None = None,
+        config: EnvConfigLike = None,
+        start: Sequence[float] | None = None,
+    ) -> None:
+        if start is not None:
+            map = _rlnn.load_map(map, start=start)
+        settings = dict(DEFAULT_TASK if task is None else task)
+        settings["kind"] = "goal"
+        self.core = Env(map, config=config, task=settings)
+        n = self.core.observation_size
+        low = np.zeros(n, dtype=np.float32)
+        low[-2:] = -1.0
+        self.observation_space = spaces.Box(low, np.ones(n, dtype=np.float32), (n,), np.float32)
+        self.action_space = spaces.Discrete(self.core.num_actions)
+        self._seeded = False
+        self._reset_done = False
+        self._closed = False
+
+    def _info(self, collided: bool, steps: int, success: bool) -> dict[str, Any]:
+        goal = self.core.goal
+        return {
+            "is_success": success,
+            "goal_distance": self.core.goal_distance,
+            "goal": np.array(goal, dtype=np.float32),
+            "collided": collided,
+            "pose": np.array(self.core.pose, dtype=np.float32),
+            "steps": steps,
+        }
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
+        """Begin a new episode: a new start (if sampled) and goal."""
+        if self._closed:
+            raise ClosedEnvironmentError("reset() on a closed PointGoalEnv; make a new one")
+        super().reset(seed=seed)
+        reseed = None
+        if seed is not None or not self._seeded:
+            reseed = noise_seed(self.np_random)
+            self._seeded = True
+        obs = self.core.reset(seed=reseed)
+        self._reset_done = True
+        return obs, self._info(False, 0, False)
+
+    def step(
+        self, action: np.int64 | int
+    ) -> tuple[npt.NDArray[np.float32], SupportsFloat, bool, bool, dict[str, Any]]:
+        """Hold ``action`` for one control step."""
+        if self._closed:
+            raise ClosedEnvironmentError("step() on a closed PointGoalEnv; make a new one")
+        if not self._reset_done:
+            raise ResetNeeded("Cannot call env.step() before calling env.reset()")
+        obs, reward, collided, core_info = self.core.step(action)
+        info = self._info(collided, core_info["steps"], core_info["is_success"])
+        return obs, reward, core_info["terminated"], core_info["truncated"], info
+
+    def close(self) -> None:
+        """The env takes no more steps or resets."""
+        self._closed = True
