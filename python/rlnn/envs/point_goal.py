@@ -45,7 +45,7 @@ class PointGoalEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
 
     ## Rewards
 
-    ``progress * (d_before - d_after)`` (potential-based shaping, Ng et al. 1999; 1 per metre),
+    ``progress * (d_before - d_after)`` (potential-based shaping, Ng et al. 1999; 5 per metre),
     plus ``reach`` (+1) on reaching the goal, ``collision`` (-1) on a collision and ``time``
     (-0.01) every step: the ``[task.reward]`` keys.
 

@@ -75,9 +75,10 @@ pub struct StartConfig {
 
 /// A goal task's rewards: every term a key.
 ///
-/// Defaults: the paper's collision penalty of -1 [eq. 5], the same size for reaching, and a
-/// progress term of 1 per metre, so that a forward step (5 cm) straight at the goal earns 0.05,
-/// of the order of eq. 5's +0.02 for a forward move; the time cost is eq. 5's -0.01 of a turn.
+/// Defaults: the paper's collision penalty of -1 [eq. 5], the same size for reaching, eq. 5's
+/// -0.01 of a turn as the time cost, and 5 per metre of progress (a 5 cm step straight at the
+/// goal earns 0.25): over 500 epochs on `paper` with sampled goals it reached more goals with
+/// fewer collisions than 1 per metre, and learned faster (docs/RESULTS.md, "Goal task").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct TaskRewardConfig {
@@ -95,7 +96,7 @@ pub struct TaskRewardConfig {
 impl Default for TaskRewardConfig {
     fn default() -> Self {
         TaskRewardConfig {
-            progress: 1.0,
+            progress: 5.0,
             reach: 1.0,
             collision: -1.0,
             time: -0.01,
