@@ -9,7 +9,7 @@ use std::path::Path;
 use rlnn_core::Error;
 use rlnn_core::env::{Action, CollisionResponse, Env, EnvConfig};
 use rlnn_core::experiment::{
-    EpochReport, ExperimentConfig, RunOptions, Silent, ValidConfig, files, load_checkpoint,
+    Algo, EpochReport, ExperimentConfig, RunOptions, Silent, ValidConfig, files, load_checkpoint,
     load_run, resume, train,
 };
 use rlnn_core::task::{Episode, EpisodeEnd, GoalTally, TaskConfig, TaskKind, spl_term};
@@ -374,4 +374,21 @@ fn bad_goal_task_keys_are_refused_naming_the_key() {
             && err.to_string().contains("lists no [[goals]]"),
         "{err}"
     );
+}
+
+#[test]
+fn a_tabular_learner_trains_on_a_goal_task_over_the_readings_and_the_goal_entries() {
+    let config = ExperimentConfig {
+        algo: Algo::Tabular,
+        epochs: 2,
+        ..goal_run(1)
+    };
+    let out = train(
+        &ValidConfig::new(config).unwrap(),
+        &RunOptions::default(),
+        &mut Silent,
+    )
+    .unwrap();
+    assert_eq!(out.goals.len(), 2);
+    assert!(out.goals.iter().all(|g| g.episodes >= 4), "{:?}", out.goals);
 }

@@ -378,7 +378,10 @@ impl ExperimentConfig {
             if sensors.kind == SensorKind::Lidar {
                 refuse_tabular_lidar(self.tabular.bins, sensors.beams)?;
             }
-            self.tabular.num_states(sensors.readings(), "tabular")?;
+            // A goal task's three entries are binned like readings (sine and cosine below 0
+            // land in the first bin).
+            self.tabular
+                .num_states(sensors.readings() + goal_entries, "tabular")?;
         }
         Ok(())
     }

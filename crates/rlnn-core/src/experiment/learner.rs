@@ -25,7 +25,7 @@ impl Learner {
             Algo::Rlnn => Learner::Rlnn(RlnnAgent::from_valid(config.rlnn.clone(), seed)?),
             Algo::Tabular => Learner::Tabular(TabularAgent::from_valid(
                 config.tabular.clone(),
-                config.env.sensors.readings(),
+                config.env.sensors.readings() + config.task.observation_entries(),
                 crate::env::Action::COUNT,
                 seed,
             )?),
