@@ -7,6 +7,7 @@
 //! - [`observation`]: what the learner sees of its sensors (stacked readings, their changes)
 //!   and the layout naming every entry.
 //! - [`env`]: the MDP the learner sees: `reset(seed) -> obs`, `step(action) -> obs, reward, ...`.
+//! - [`task`]: the paper's wander task, or point-goal navigation (episodes, goals, SPL).
 //! - [`vec_env`]: [`VecEnv`], `n` envs stepped together in one call, spread over cores.
 //! - [`nn`]: the three-layer back-propagation network on nalgebra.
 //! - [`agent`]: experience replay, Boltzmann exploration, the RLNN Q-learner, the tabular baseline.
@@ -35,6 +36,7 @@ pub mod seeding;
 pub mod sensors;
 pub mod stats;
 pub mod swarm;
+pub mod task;
 mod toml_text;
 pub mod vec_env;
 pub mod world;

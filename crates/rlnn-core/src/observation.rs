@@ -178,6 +178,8 @@ pub enum EntrySource {
     History,
     /// A sensor's reading minus its reading a step ago (`deltas`).
     Delta,
+    /// A goal task's goal, seen from the robot (`[task] kind = "goal"`).
+    Goal,
 }
 
 impl EntrySource {
@@ -187,6 +189,7 @@ impl EntrySource {
             EntrySource::Sensor => "sensor",
             EntrySource::History => "history",
             EntrySource::Delta => "delta",
+            EntrySource::Goal => "goal",
         }
     }
 }

@@ -37,7 +37,7 @@ macro_rules! world_view_getters {
             }
 
             /// Number of entries in one robot's observation (one per sensor reading, times
-            /// `env.observation.history`, plus the deltas).
+            /// `env.observation.history`, plus the deltas, then a goal task's three goal entries).
             #[getter]
             fn observation_size(&self) -> usize {
                 $crate::world_view::WorldView::swarm(self).observation_len()

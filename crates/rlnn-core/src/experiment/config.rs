@@ -12,6 +12,7 @@ use super::epoch_map::random_map_of_epoch;
 use crate::agent::{MAX_TABULAR_STATES, RlnnConfig, TabularConfig, TemperatureSchedule};
 use crate::env::{ActionKind, EnvConfig};
 use crate::sensors::SensorKind;
+use crate::task::TaskConfig;
 use crate::world::{Map, MapGenerator, Pose2};
 use crate::{Error, KeyDocs, Result, refuse_if};
 
@@ -166,6 +167,12 @@ pub struct ExperimentConfig {
     /// Left out of the resolved config when absent.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub start: Option<Pose2>,
+    /// The task: the paper's wander (the default) or point-goal navigation.
+    ///
+    /// Left out of the resolved config at its defaults, so a wander run's files read as before
+    /// tasks existed.
+    #[serde(skip_serializing_if = "TaskConfig::is_default")]
+    pub task: TaskConfig,
 }
 
 impl Default for ExperimentConfig {
@@ -187,6 +194,7 @@ impl Default for ExperimentConfig {
             generator: MapGenerator::default(),
             learners: Learners::default(),
             start: None,
+            task: TaskConfig::default(),
         }
     }
 }
@@ -195,7 +203,12 @@ impl ExperimentConfig {
     /// Parse a config from TOML text (missing keys take their defaults): the schema only (an
     /// unknown key, a wrong type), the values unchecked; [`ValidConfig::new`] checks them.
     pub fn parse_toml(text: &str, source_name: &str) -> Result<ExperimentConfig> {
-        toml::from_str(text).map_err(|e| crate::input::toml_error(&e, source_name))
+        let mut config: ExperimentConfig =
+            toml::from_str(text).map_err(|e| crate::input::toml_error(&e, source_name))?;
+        config
+            .task
+            .resolve_on_collision(&mut config.env, sets_on_collision(text));
+        Ok(config)
     }
 
     /// Read a config file, as [`ExperimentConfig::parse_toml`]: values unchecked.
@@ -226,7 +239,9 @@ impl ExperimentConfig {
              # Paper sections in brackets refer to the RLNN obstacle-avoidance paper.\n",
         );
         let mut table = String::new();
-        for line in default_toml_with_every_table().lines() {
+        // The task table is left out of a default config's TOML; printed here, after the rest.
+        let text = default_toml_with_every_table() + &task_table_toml();
+        for line in text.lines() {
             let trimmed = line.trim();
             if trimmed.is_empty() {
                 continue;
@@ -302,8 +317,17 @@ impl ExperimentConfig {
         self.env.validate("env")?;
         self.resolved_rlnn().validate("rlnn")?;
         self.tabular.validate("tabular")?;
+        self.task.validate("task")?;
         self.check_inputs()?;
         self.refuse_continuous_actions()?;
+        refuse_if(
+            self.random_map_each_epoch && self.task.is_goal() && !self.task.goal.sample,
+            "task.goal.sample",
+            || {
+                "generated maps list no goals, so random_map_each_epoch under a goal task needs \
+                task.goal.sample = true"
+            },
+        )?;
         let actions = self.env.actions.discrete_count();
         refuse_if(
             self.rlnn.network.outputs != actions,
@@ -342,7 +366,7 @@ impl ExperimentConfig {
         }
         if self.algo == Algo::Tabular {
             let sensors = &self.env.sensors;
-            let entries = self.env.observation_len();
+            let entries = self.observation_len();
             if !self.env.observation.is_default() {
                 refuse_tabular_states(
                     self.tabular.bins,
@@ -360,16 +384,24 @@ impl ExperimentConfig {
                     "fewer beams",
                 )?;
             }
+            // A goal task's three entries are binned like readings (sine and cosine below 0
+            // land in the first bin).
             self.tabular.num_states(entries, "tabular")?;
         }
         Ok(())
+    }
+
+    /// The observation's length: the env's readings ([`EnvConfig::observation_len`]), then a
+    /// goal task's goal entries.
+    pub fn observation_len(&self) -> usize {
+        self.env.observation_len() + self.task.observation_entries()
     }
 
     /// The RLNN's input count: `rlnn.network.inputs`, or at 0 (the key absent) the
     /// observation's length.
     pub fn network_inputs(&self) -> usize {
         match self.rlnn.network.inputs {
-            0 => self.env.observation_len(),
+            0 => self.observation_len(),
             n => n,
         }
     }
@@ -389,7 +421,7 @@ impl ExperimentConfig {
 
     /// An `rlnn.network.inputs` set to something other than the observation's length, refused.
     fn check_inputs(&self) -> Result<()> {
-        let (inputs, len) = (self.network_inputs(), self.env.observation_len());
+        let (inputs, len) = (self.network_inputs(), self.observation_len());
         let sensors = &self.env.sensors;
         let readings = match sensors.kind {
             SensorKind::Ir => format!(
@@ -411,9 +443,13 @@ impl ExperimentConfig {
                 }
             )
         };
+        let goal = match self.task.observation_entries() {
+            0 => String::new(),
+            n => format!(", then the goal task's {n} goal entries"),
+        };
         refuse_if(inputs != len, "rlnn.network.inputs", || {
             format!(
-                "must equal the observation's length, {len} ({readings}{stacked}), got {inputs}; \
+                "must equal the observation's length, {len} ({readings}{stacked}{goal}), got {inputs}; \
                  leave it out to follow the observation"
             )
         })
@@ -524,6 +560,28 @@ fn default_toml_with_every_table() -> String {
         ),
         None => text,
     }
+}
+
+/// Whether the config text sets `env.on_collision` itself (else a goal task ends the episode
+/// on a collision). The text parsed as a config already, so it is valid TOML.
+fn sets_on_collision(text: &str) -> bool {
+    text.parse::<toml::Table>().is_ok_and(|t| {
+        t.get("env")
+            .and_then(|e| e.as_table())
+            .is_some_and(|e| e.contains_key("on_collision"))
+    })
+}
+
+/// The default `[task]` table as TOML, as `rlnn config` prints it.
+fn task_table_toml() -> String {
+    #[derive(Serialize)]
+    struct OnlyTask {
+        task: TaskConfig,
+    }
+    toml::to_string(&OnlyTask {
+        task: TaskConfig::default(),
+    })
+    .expect("the task table always serialises")
 }
 
 /// The optional `key` commented out as `name = example`, under its doc.
