@@ -127,3 +127,48 @@ def test_train_runs_a_goal_task_from_a_dict_and_its_metrics_hold_the_episode_col
     rlnn.train(config, out=tmp_path / "run")
     header = (tmp_path / "run" / "metrics.csv").read_text().splitlines()[0]
     assert header.endswith(",episodes,successes,success_rate,timeouts,collision_ends,mean_steps_to_goal,spl")
+
+
+def test_point_goal_continuous_passes_check_env_and_drives_by_forward_speed_and_turn_rate() -> None:
+    from rlnn.envs import POINT_GOAL_CONTINUOUS_ID, PointGoalContinuousEnv
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gym.make(POINT_GOAL_CONTINUOUS_ID).unwrapped, skip_render_check=True)
+    env = gym.make(POINT_GOAL_CONTINUOUS_ID)
+    assert isinstance(env.unwrapped, PointGoalContinuousEnv)
+    assert env.action_space == gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+    assert env.observation_space.shape == (11,)
+    obs, info = env.reset(seed=4)
+    x0, y0, theta0 = info["pose"]
+    # Full forward speed, no turn: the robot drives straight along its heading.
+    obs, reward, terminated, truncated, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+    x1, y1, theta1 = info["pose"]
+    assert not info["collided"]
+    assert theta1 == pytest.approx(theta0, abs=1e-6)
+    assert np.hypot(x1 - x0, y1 - y0) > 0.01
+    # Along the heading: no sideways component.
+    assert np.cos(theta0) * (y1 - y0) - np.sin(theta0) * (x1 - x0) == pytest.approx(0.0, abs=1e-5)
+    assert "is_success" in info and "goal_distance" in info
+    with pytest.raises(rlnn.ArgumentError):
+        env.step(np.array([np.nan, 0.0], dtype=np.float32))
+
+
+def test_point_goal_continuous_episodes_repeat_bit_for_bit_per_seed() -> None:
+    from rlnn.envs import POINT_GOAL_CONTINUOUS_ID
+
+    def run(seed: int) -> list[bytes]:
+        env = gym.make(POINT_GOAL_CONTINUOUS_ID, mode="wheels")
+        env.action_space.seed(seed)
+        obs, _ = env.reset(seed=seed)
+        out = [obs.tobytes()]
+        for _ in range(200):
+            obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+            out.append(obs.tobytes() + np.float32(reward).tobytes())
+            if terminated or truncated:
+                obs, _ = env.reset()
+                out.append(obs.tobytes())
+        return out
+
+    assert run(7) == run(7)
+    assert run(7) != run(8)

@@ -7,7 +7,8 @@
   ``rlnn[multi]`` extra).
 
 - :class:`PointGoalEnv`: one robot driving to goals, ``gymnasium.Env``, registered as
-  ``"rlnn/PointGoal-v0"`` (discrete actions).
+  ``"rlnn/PointGoal-v0"`` (discrete actions); :class:`PointGoalContinuousEnv`, its continuous
+  commands, as ``"rlnn/PointGoalContinuous-v0"``.
 
 The first two are registered (by ``import rlnn``) as ``"rlnn/ObstacleAvoidance-v0"``::
 
@@ -21,17 +22,19 @@ from __future__ import annotations
 import gymnasium
 
 from rlnn.envs.obstacle_avoidance import MODES, ObstacleAvoidanceEnv
-from rlnn.envs.point_goal import PointGoalEnv
+from rlnn.envs.point_goal import PointGoalContinuousEnv, PointGoalEnv
 from rlnn.envs.vector import ObstacleAvoidanceVectorEnv
 
 __all__ = [
     "ENV_ID",
     "MAX_EPISODE_STEPS",
     "MODES",
+    "POINT_GOAL_CONTINUOUS_ID",
     "POINT_GOAL_ID",
     "MultiRobotEnv",
     "ObstacleAvoidanceEnv",
     "ObstacleAvoidanceVectorEnv",
+    "PointGoalContinuousEnv",
     "PointGoalEnv",
     "register_envs",
 ]
@@ -52,10 +55,12 @@ MAX_EPISODE_STEPS = 1000
 #: The Gymnasium id of the point-goal env (discrete actions). Its time limit is the core's
 #: ``task.max_steps``, which truncates the episode itself.
 POINT_GOAL_ID = "rlnn/PointGoal-v0"
+#: The Gymnasium id of the point-goal env with continuous commands, ``Box(-1, 1, (2,))``.
+POINT_GOAL_CONTINUOUS_ID = "rlnn/PointGoalContinuous-v0"
 
 
 def register_envs() -> None:
-    """Register :data:`ENV_ID` and :data:`POINT_GOAL_ID` with Gymnasium (done by ``import rlnn``;
+    """Register :data:`ENV_ID`, :data:`POINT_GOAL_ID` and :data:`POINT_GOAL_CONTINUOUS_ID` with Gymnasium (done by ``import rlnn``;
     calling again is a no-op)."""
     if ENV_ID not in gymnasium.registry:
         gymnasium.register(
@@ -66,3 +71,5 @@ def register_envs() -> None:
         )
     if POINT_GOAL_ID not in gymnasium.registry:
         gymnasium.register(id=POINT_GOAL_ID, entry_point="rlnn.envs.point_goal:PointGoalEnv")
+    if POINT_GOAL_CONTINUOUS_ID not in gymnasium.registry:
+        gymnasium.register(id=POINT_GOAL_CONTINUOUS_ID, entry_point="rlnn.envs.point_goal:PointGoalContinuousEnv")

@@ -13,15 +13,16 @@ from gymnasium.error import ClosedEnvironmentError, ResetNeeded
 
 from rlnn import _rlnn
 from rlnn._rlnn import Env
-from rlnn.envs.obstacle_avoidance import EnvConfigLike, MapLike, noise_seed
+from rlnn.envs.observation import observation_box
+from rlnn.envs.obstacle_avoidance import EnvConfigLike, MapLike, action_space, noise_seed
 
-__all__ = ["DEFAULT_TASK", "PointGoalEnv"]
+__all__ = ["DEFAULT_TASK", "PointGoalContinuousEnv", "PointGoalEnv"]
 
 #: The task of ``rlnn/PointGoal-v0``: goals sampled in free space 1 to 5 m from the map's start.
 DEFAULT_TASK: dict[str, Any] = {"kind": "goal", "goal": {"sample": True}}
 
 
-class PointGoalEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
+class PointGoalEnv(gym.Env[npt.NDArray[np.float32], Any]):
     """A differential-drive robot learns to reach a goal among obstacles.
 
     ## Description
@@ -35,7 +36,9 @@ class PointGoalEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
     ## Action Space
 
     ``Discrete(5)``: the paper's five motion patterns (FORWARD, RIGHT FORWARD, LEFT FORWARD,
-    RIGHT ROTATION, LEFT ROTATION), as in ``rlnn/ObstacleAvoidance-v0``.
+    RIGHT ROTATION, LEFT ROTATION), as in ``rlnn/ObstacleAvoidance-v0`` (or ``Discrete(n)`` of a
+    ``config`` whose ``actions.list`` replaces them). ``rlnn/PointGoalContinuous-v0``
+    (:class:`PointGoalContinuousEnv`) takes continuous commands instead.
 
     ## Observation Space
 
@@ -95,11 +98,8 @@ class PointGoalEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         settings = dict(DEFAULT_TASK if task is None else task)
         settings["kind"] = "goal"
         self.core = Env(map, config=config, task=settings)
-        n = self.core.observation_size
-        low = np.zeros(n, dtype=np.float32)
-        low[-2:] = -1.0
-        self.observation_space = spaces.Box(low, np.ones(n, dtype=np.float32), (n,), np.float32)
-        self.action_space = spaces.Discrete(self.core.num_actions)
+        self.observation_space = observation_box(self.core)
+        self.action_space: spaces.Space[Any] = action_space(self.core)
         self._seeded = False
         self._reset_done = False
         self._closed = False
@@ -131,9 +131,10 @@ class PointGoalEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
         return obs, self._info(False, 0, False)
 
     def step(
-        self, action: np.int64 | int
+        self, action: Any
     ) -> tuple[npt.NDArray[np.float32], SupportsFloat, bool, bool, dict[str, Any]]:
-        """Hold ``action`` for one control step."""
+        """Hold ``action`` for one control step: an action's index, or under continuous actions
+        two numbers in [-1, 1] (clipped there)."""
         if self._closed:
             raise ClosedEnvironmentError("step() on a closed PointGoalEnv; make a new one")
         if not self._reset_done:
@@ -145,3 +146,48 @@ class PointGoalEnv(gym.Env[npt.NDArray[np.float32], np.int64]):
     def close(self) -> None:
         """The env takes no more steps or resets."""
         self._closed = True
+
+
+class PointGoalContinuousEnv(PointGoalEnv):
+    """:class:`PointGoalEnv` with continuous commands, registered as
+    ``"rlnn/PointGoalContinuous-v0"``.
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)``: with ``mode="unicycle"`` (the default) a forward speed and a
+    counter-clockwise turn rate, with ``mode="wheels"`` the two wheel speeds, each scaled to
+    ``env.actions.max_wheel_speed`` (5 rad/s, the paper's FORWARD speed). Values outside [-1, 1]
+    are clipped, as Stable-Baselines3 expects; NaN or infinity raises ``rlnn.ArgumentError``.
+
+    ## Arguments
+
+    ```python
+    env = gym.make("rlnn/PointGoalContinuous-v0", map="paper", task=None, config=None, mode="unicycle")
+    ```
+
+    As :class:`PointGoalEnv`'s; ``config``'s ``actions`` table, if any, keeps its other keys
+    (such as ``max_wheel_speed``), its kind set to continuous. A config file gives its ``[env]``.
+
+    ## Version History
+
+    - v0: Initial version.
+    """
+
+    def __init__(
+        self,
+        map: MapLike = "paper",
+        task: Mapping[str, Any] | None = None,
+        config: EnvConfigLike = None,
+        start: Sequence[float] | None = None,
+        mode: str = "unicycle",
+    ) -> None:
+        if config is None:
+            settings: dict[str, Any] = {}
+        elif isinstance(config, Mapping):
+            settings = dict(config)
+        else:
+            settings = dict(_rlnn.resolve_config(config)["env"])
+        actions = dict(settings.get("actions") or {})
+        actions.pop("list", None)
+        settings["actions"] = {**actions, "kind": "continuous", "mode": mode}
+        super().__init__(map, task, settings, start)
