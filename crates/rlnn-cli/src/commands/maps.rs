@@ -92,31 +92,7 @@ pub fn check(name_or_path: &str) -> CommandResult {
             motions.join(", ")
         );
     }
-    if !map.goals.is_empty() {
-        let radius = DEFAULT_ROBOT_RADIUS;
-        let nav = NavGrid::new(&map, radius).map_err(|e| e.to_string())?;
-        outln!(
-            "goals      {} (shortest collision-free paths from the start for the {} m robot, \
-             on a {} m grid)",
-            map.goals.len(),
-            2.0 * radius,
-            nav.cell_size()
-        );
-        let start = (map.start.x, map.start.y);
-        for (i, goal) in map.goals.iter().enumerate() {
-            let to = (goal.x, goal.y);
-            let reach = match nav.shortest_path_length(start, to) {
-                Some(length) => format!("reachable, {length:.2} m"),
-                None => "not reachable".into(),
-            };
-            outln!(
-                "{:<10} ({}, {}): {reach}",
-                format!("goals[{i}]"),
-                goal.x,
-                goal.y
-            );
-        }
-    }
+    print_goals(&map)?;
     if let Some(g) = &occupancy {
         outln!(
             "grid       {} x {} cells of {} m from {} (ROS origin [{}, {}, {}]): {} free cells \
@@ -144,6 +120,38 @@ pub fn check(name_or_path: &str) -> CommandResult {
         grid.cell(),
         grid.free_cells() as f32 * grid.cell() * grid.cell()
     );
+    Ok(())
+}
+
+/// Each goal of the map, with whether the robot reaches it from the start and by how long a
+/// path.
+fn print_goals(map: &Map) -> CommandResult {
+    if map.goals.is_empty() {
+        return Ok(());
+    }
+    let radius = DEFAULT_ROBOT_RADIUS;
+    let nav = NavGrid::new(map, radius).map_err(|e| e.to_string())?;
+    outln!(
+        "goals      {} (shortest collision-free paths from the start for the {} m robot, \
+         on a {} m grid)",
+        map.goals.len(),
+        2.0 * radius,
+        nav.cell_size()
+    );
+    let start = (map.start.x, map.start.y);
+    for (i, goal) in map.goals.iter().enumerate() {
+        let to = (goal.x, goal.y);
+        let reach = match nav.shortest_path_length(start, to) {
+            Some(length) => format!("reachable, {length:.2} m"),
+            None => "not reachable".into(),
+        };
+        outln!(
+            "{:<10} ({}, {}): {reach}",
+            format!("goals[{i}]"),
+            goal.x,
+            goal.y
+        );
+    }
     Ok(())
 }
 
