@@ -130,13 +130,13 @@ def test_train_runs_a_goal_task_from_a_dict_and_its_metrics_hold_the_episode_col
 
 
 def test_point_goal_continuous_passes_check_env_and_drives_by_forward_speed_and_turn_rate() -> None:
-    from rlnn.envs import POINT_GOAL_CONTINUOUS_ID, PointGoalContinuousEnv
+    from rlnn.envs import POINT_GOAL_CONTINUOUS_ID
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(gym.make(POINT_GOAL_CONTINUOUS_ID).unwrapped, skip_render_check=True)
     env = gym.make(POINT_GOAL_CONTINUOUS_ID)
-    assert isinstance(env.unwrapped, PointGoalContinuousEnv)
+    assert isinstance(env.unwrapped, PointGoalEnv) and env.unwrapped.core.action_kind == "continuous"
     assert env.action_space == gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
     assert env.observation_space.shape == (11,)
     obs, info = env.reset(seed=4)
@@ -152,13 +152,17 @@ def test_point_goal_continuous_passes_check_env_and_drives_by_forward_speed_and_
     assert "is_success" in info and "goal_distance" in info
     with pytest.raises(rlnn.ArgumentError):
         env.step(np.array([np.nan, 0.0], dtype=np.float32))
+    # A config of the caller's keeps the continuous commands: a 16-beam LiDAR plus the goal.
+    lidar = gym.make(POINT_GOAL_CONTINUOUS_ID, config={"sensors": {"kind": "lidar", "beams": 16}})
+    assert lidar.action_space == gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+    assert lidar.observation_space.shape == (19,)
 
 
 def test_point_goal_continuous_episodes_repeat_bit_for_bit_per_seed() -> None:
     from rlnn.envs import POINT_GOAL_CONTINUOUS_ID
 
     def run(seed: int) -> list[bytes]:
-        env = gym.make(POINT_GOAL_CONTINUOUS_ID, mode="wheels")
+        env = gym.make(POINT_GOAL_CONTINUOUS_ID, actions={"kind": "continuous", "mode": "wheels"})
         env.action_space.seed(seed)
         obs, _ = env.reset(seed=seed)
         out = [obs.tobytes()]

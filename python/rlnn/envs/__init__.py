@@ -7,8 +7,8 @@
   ``rlnn[multi]`` extra).
 
 - :class:`PointGoalEnv`: one robot driving to goals, ``gymnasium.Env``, registered as
-  ``"rlnn/PointGoal-v0"`` (discrete actions); :class:`PointGoalContinuousEnv`, its continuous
-  commands, as ``"rlnn/PointGoalContinuous-v0"``.
+  ``"rlnn/PointGoal-v0"`` (discrete actions), and with continuous commands as
+  ``"rlnn/PointGoalContinuous-v0"``.
 
 The first two are registered (by ``import rlnn``) as ``"rlnn/ObstacleAvoidance-v0"``::
 
@@ -22,7 +22,7 @@ from __future__ import annotations
 import gymnasium
 
 from rlnn.envs.obstacle_avoidance import MODES, ObstacleAvoidanceEnv
-from rlnn.envs.point_goal import PointGoalContinuousEnv, PointGoalEnv
+from rlnn.envs.point_goal import CONTINUOUS_ACTIONS, PointGoalEnv
 from rlnn.envs.vector import ObstacleAvoidanceVectorEnv
 
 __all__ = [
@@ -34,7 +34,6 @@ __all__ = [
     "MultiRobotEnv",
     "ObstacleAvoidanceEnv",
     "ObstacleAvoidanceVectorEnv",
-    "PointGoalContinuousEnv",
     "PointGoalEnv",
     "register_envs",
 ]
@@ -72,4 +71,8 @@ def register_envs() -> None:
     if POINT_GOAL_ID not in gymnasium.registry:
         gymnasium.register(id=POINT_GOAL_ID, entry_point="rlnn.envs.point_goal:PointGoalEnv")
     if POINT_GOAL_CONTINUOUS_ID not in gymnasium.registry:
-        gymnasium.register(id=POINT_GOAL_CONTINUOUS_ID, entry_point="rlnn.envs.point_goal:PointGoalContinuousEnv")
+        gymnasium.register(
+            id=POINT_GOAL_CONTINUOUS_ID,
+            entry_point="rlnn.envs.point_goal:PointGoalEnv",
+            kwargs={"actions": CONTINUOUS_ACTIONS},
+        )

@@ -33,18 +33,22 @@ TRAIL_LENGTH = 2000
 _NOISE_SEED_BOUND = 2**63
 
 
+def env_table(config: EnvConfigLike) -> dict[str, Any]:
+    """``config`` as a dict of the ``[env]`` table's keys: None (no keys), such a dict, or a path to
+    an experiment TOML file, whose ``[env]`` is used."""
+    if config is None:
+        return {}
+    if isinstance(config, Mapping):
+        return dict(config)
+    return dict(_rlnn.resolve_config(config)["env"])
+
+
 def env_settings(config: EnvConfigLike, mode: str) -> dict[str, Any]:
-    """The env settings dict for ``mode``: ``config`` (None, a dict of the ``[env]`` table's keys,
-    or a path to an experiment TOML file, whose ``[env]`` is used) with ``on_collision`` set by
-    the mode."""
+    """The env settings dict for ``mode``: ``config``'s (:func:`env_table`) with ``on_collision``
+    set by the mode."""
     if mode not in MODES:
         raise _rlnn.ArgumentError(f"mode must be one of {', '.join(map(repr, MODES))}, got {mode!r}")
-    if config is None:
-        settings: dict[str, Any] = {}
-    elif isinstance(config, Mapping):
-        settings = dict(config)
-    else:
-        settings = dict(_rlnn.resolve_config(config)["env"])
+    settings = env_table(config)
     settings["on_collision"] = "reset-to-start" if mode == "continuing" else "end-episode"
     return settings
 

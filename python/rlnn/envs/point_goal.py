@@ -14,12 +14,14 @@ from gymnasium.error import ClosedEnvironmentError, ResetNeeded
 from rlnn import _rlnn
 from rlnn._rlnn import Env
 from rlnn.envs.observation import observation_box
-from rlnn.envs.obstacle_avoidance import EnvConfigLike, MapLike, action_space, noise_seed
+from rlnn.envs.obstacle_avoidance import EnvConfigLike, MapLike, action_space, env_table, noise_seed
 
-__all__ = ["DEFAULT_TASK", "PointGoalContinuousEnv", "PointGoalEnv"]
+__all__ = ["CONTINUOUS_ACTIONS", "DEFAULT_TASK", "PointGoalEnv"]
 
 #: The task of ``rlnn/PointGoal-v0``: goals sampled in free space 1 to 5 m from the map's start.
 DEFAULT_TASK: dict[str, Any] = {"kind": "goal", "goal": {"sample": True}}
+#: The actions of ``rlnn/PointGoalContinuous-v0``: a forward speed and a turn rate in [-1, 1].
+CONTINUOUS_ACTIONS: dict[str, Any] = {"kind": "continuous", "mode": "unicycle"}
 
 
 class PointGoalEnv(gym.Env[npt.NDArray[np.float32], Any]):
@@ -36,9 +38,14 @@ class PointGoalEnv(gym.Env[npt.NDArray[np.float32], Any]):
     ## Action Space
 
     ``Discrete(5)``: the paper's five motion patterns (FORWARD, RIGHT FORWARD, LEFT FORWARD,
-    RIGHT ROTATION, LEFT ROTATION), as in ``rlnn/ObstacleAvoidance-v0`` (or ``Discrete(n)`` of a
-    ``config`` whose ``actions.list`` replaces them). ``rlnn/PointGoalContinuous-v0``
-    (:class:`PointGoalContinuousEnv`) takes continuous commands instead.
+    RIGHT ROTATION, LEFT ROTATION), as in ``rlnn/ObstacleAvoidance-v0`` (or ``Discrete(n)`` of an
+    ``actions.list`` that replaces them).
+
+    ``rlnn/PointGoalContinuous-v0`` is this env with ``actions=CONTINUOUS_ACTIONS``:
+    ``Box(-1, 1, (2,), float32)``, a forward speed and a counter-clockwise turn rate (``mode =
+    "unicycle"``; ``"wheels"``: the two wheel speeds), scaled to ``max_wheel_speed`` (5 rad/s, the
+    paper's FORWARD speed). Values outside [-1, 1] are clipped, as Stable-Baselines3 expects; NaN
+    or infinity raises ``rlnn.ArgumentError``.
 
     ## Observation Space
 
@@ -70,7 +77,7 @@ class PointGoalEnv(gym.Env[npt.NDArray[np.float32], Any]):
     ## Arguments
 
     ```python
-    env = gym.make("rlnn/PointGoal-v0", map="paper", task=None, config=None)
+    env = gym.make("rlnn/PointGoal-v0", map="paper", task=None, config=None, actions=None)
     ```
 
     - ``map``: a built-in map name, a path to a map file, or an ``rlnn.Map``.
@@ -78,6 +85,8 @@ class PointGoalEnv(gym.Env[npt.NDArray[np.float32], Any]):
       ``"goal"`` whether given or not).
     - ``config``: None, a dict of the ``[env]`` keys or a path to an experiment TOML file.
     - ``start``: None or ``(x, y)`` / ``(x, y, theta)``, the start in place of the map's.
+    - ``actions``: None (``config``'s) or a dict of the ``[env.actions]`` keys in place of
+      ``config``'s, such as :data:`CONTINUOUS_ACTIONS`.
 
     ## Version History
 
@@ -92,12 +101,15 @@ class PointGoalEnv(gym.Env[npt.NDArray[np.float32], Any]):
         task: Mapping[str, Any] | None = None,
         config: EnvConfigLike = None,
         start: Sequence[float] | None = None,
+        actions: Mapping[str, Any] | None = None,
     ) -> None:
         if start is not None:
             map = _rlnn.load_map(map, start=start)
-        settings = dict(DEFAULT_TASK if task is None else task)
-        settings["kind"] = "goal"
-        self.core = Env(map, config=config, task=settings)
+        goal = dict(DEFAULT_TASK if task is None else task)
+        goal["kind"] = "goal"
+        if actions is not None:
+            config = {**env_table(config), "actions": dict(actions)}
+        self.core = Env(map, config=config, task=goal)
         self.observation_space = observation_box(self.core)
         self.action_space: spaces.Space[Any] = action_space(self.core)
         self._seeded = False
@@ -147,47 +159,3 @@ class PointGoalEnv(gym.Env[npt.NDArray[np.float32], Any]):
         """The env takes no more steps or resets."""
         self._closed = True
 
-
-class PointGoalContinuousEnv(PointGoalEnv):
-    """:class:`PointGoalEnv` with continuous commands, registered as
-    ``"rlnn/PointGoalContinuous-v0"``.
-
-    ## Action Space
-
-    ``Box(-1, 1, (2,), float32)``: with ``mode="unicycle"`` (the default) a forward speed and a
-    counter-clockwise turn rate, with ``mode="wheels"`` the two wheel speeds, each scaled to
-    ``env.actions.max_wheel_speed`` (5 rad/s, the paper's FORWARD speed). Values outside [-1, 1]
-    are clipped, as Stable-Baselines3 expects; NaN or infinity raises ``rlnn.ArgumentError``.
-
-    ## Arguments
-
-    ```python
-    env = gym.make("rlnn/PointGoalContinuous-v0", map="paper", task=None, config=None, mode="unicycle")
-    ```
-
-    As :class:`PointGoalEnv`'s; ``config``'s ``actions`` table, if any, keeps its other keys
-    (such as ``max_wheel_speed``), its kind set to continuous. A config file gives its ``[env]``.
-
-    ## Version History
-
-    - v0: Initial version.
-    """
-
-    def __init__(
-        self,
-        map: MapLike = "paper",
-        task: Mapping[str, Any] | None = None,
-        config: EnvConfigLike = None,
-        start: Sequence[float] | None = None,
-        mode: str = "unicycle",
-    ) -> None:
-        if config is None:
-            settings: dict[str, Any] = {}
-        elif isinstance(config, Mapping):
-            settings = dict(config)
-        else:
-            settings = dict(_rlnn.resolve_config(config)["env"])
-        actions = dict(settings.get("actions") or {})
-        actions.pop("list", None)
-        settings["actions"] = {**actions, "kind": "continuous", "mode": mode}
-        super().__init__(map, task, settings, start)
