@@ -112,9 +112,22 @@ def test_a_worker_node_killed_mid_sweep_leaves_the_sweep_to_finish_the_same(
     trials = {t["index"]: t["name"] for t in rlnn.expand_sweep(LONG)}
     killed: dict[str, Any] = {}
 
+    def driver_has_a_checkpoint_of(name: str) -> bool:
+        # The driver logs each result to the storage's result.json as it takes it in, in order:
+        # a logged epoch past the first checkpoint's means the driver holds that checkpoint.
+        index = next(i for i, n in trials.items() if n == name)
+        for log in storage.glob(f"*/*_index={index}_*/result.json"):
+            for line in log.read_text().splitlines():
+                try:
+                    if json.loads(line).get("epoch", 0) > LONG["base"]["checkpoint_every"]:
+                        return True
+                except json.JSONDecodeError:  # a line still being written
+                    pass
+        return False
+
     def kill_a_node_once_its_trial_has_a_checkpoint() -> None:
-        # A trial's second event file means the core was restarted after a Tune checkpoint,
-        # which Tune does only once the checkpoint is in the storage.
+        # A trial's second event file means the core was restarted after a Tune checkpoint;
+        # the driver's log says that the driver, which retries the trial, holds it.
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
             for name, node_id in cluster.trial_folders().items():
@@ -122,7 +135,7 @@ def test_a_worker_node_killed_mid_sweep_leaves_the_sweep_to_finish_the_same(
                 events = list(work.glob(f"*/*/tensorboard/{name}/events.out.tfevents.*"))
                 finished = any(work.glob(f"*/*/trials/{name}/summary.json"))
                 node = next((w for w in cluster.workers if w.node_id == node_id), None)
-                if node is not None and len(events) >= 2 and not finished:
+                if node is not None and len(events) >= 2 and not finished and driver_has_a_checkpoint_of(name):
                     cluster.cluster.remove_node(node, allow_graceful=False)
                     cluster.workers.remove(node)
                     killed.update(trial=name, node=node_id)
