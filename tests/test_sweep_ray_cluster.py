@@ -32,11 +32,12 @@ cluster_utils = pytest.importorskip("ray.cluster_utils")
 import rlnn  # noqa: E402
 
 
-#: Two trials long enough (12 epochs of 4000 steps, a few seconds) for a node to die in the
-#: middle of one, with a Tune checkpoint every 3 epochs (the core's checkpoint_every).
+#: Two trials long enough (12 epochs of 12,000 steps, a few seconds even on a fast machine with
+#: a warm bytecode cache) for a node to die in the middle of one, with a Tune checkpoint every 3
+#: epochs (the core's checkpoint_every).
 LONG: dict[str, Any] = {
     "seeds": [0, 1],
-    "base": {"epochs": 12, "steps_per_epoch": 4000, "checkpoint_every": 3},
+    "base": {"epochs": 12, "steps_per_epoch": 12_000, "checkpoint_every": 3},
     "params": {"rlnn.network.hidden": [8]},
 }
 
@@ -157,12 +158,12 @@ def test_a_worker_node_killed_mid_sweep_leaves_the_sweep_to_finish_the_same(
     (folder,) = storage.glob(f"*/*_index={index}_*")
     rows = [json.loads(line) for line in (folder / "result.json").read_text().splitlines()]
     assert [r["epoch"] for r in rows][-1] == LONG["base"]["epochs"]
+    assert (folder / "error.txt").exists(), "Tune saw no failure: the trial ended before the kill took effect"
     restored = [r for r in rows if r["iterations_since_restore"] < r["training_iteration"]]
     assert restored, "the retried trial started from scratch, not from its checkpoint"
     first = restored[0]
     assert first["iterations_since_restore"] == 1 and first["epoch"] > LONG["base"]["checkpoint_every"]
     assert rows[0]["node"] == killed["node"] and all(r["node"] != killed["node"] for r in restored)
-    assert (folder / "error.txt").exists(), "Tune recorded no failure of the trial"
     # The event files came along with the checkpoints.
     assert sorted(p.name for p in tb.iterdir()) == sorted(trials.values())
     assert all(list((tb / name).glob("events.out.tfevents.*")) for name in trials.values())
