@@ -10,7 +10,8 @@ The world (a rapier2d scene), the IR sensors, the networks and the training loop
 - :class:`QNetwork`, :class:`QTable`: trained models from safetensors files.
 - :class:`Map`, :func:`load_map`, :func:`builtin_maps`, :func:`generate_map`: maps;
   :func:`nav_suite`: the navigation suite's rooms (``nav-000`` on), with tiers and split.
-- :func:`evaluate`: a trained run's greedy policy on any map; :func:`export_onnx`: its
+- :func:`evaluate`: a trained run's greedy policy on any map; :func:`evaluate_episodes` and
+  :func:`evaluate_policy`: a trained run's or any policy's episodes of a goal task; :func:`export_onnx`: its
   network as ONNX, with the policy card a robot's runtime feeds it by.
 - :class:`FrameRenderer`, :func:`write_gif`: frames of a world as numpy arrays (drawn in Rust),
   and GIFs of them.
@@ -43,6 +44,7 @@ from rlnn._rlnn import (
     __version__,
     builtin_maps,
     evaluate,
+    evaluate_episodes,
     export_onnx,
     generate_map,
     load_map,
@@ -51,6 +53,7 @@ from rlnn._rlnn import (
     write_gif,
 )
 from rlnn import envs
+from rlnn.evaluation import evaluate_policy
 from rlnn.sweeps import SweepResult, compare, expand_sweep, plot_sweep, sweep
 from rlnn.training import Run, Trajectory, resume, train
 
@@ -81,6 +84,8 @@ __all__ = [
     "compare",
     "envs",
     "evaluate",
+    "evaluate_episodes",
+    "evaluate_policy",
     "expand_sweep",
     "export_onnx",
     "generate_map",

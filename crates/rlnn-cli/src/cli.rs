@@ -202,10 +202,15 @@ pub struct EvalArgs {
     /// Steps.
     #[arg(long, default_value_t = 1000)]
     pub steps: usize,
-    /// Seed of the env (sensor noise).
+    /// Under a goal task, run this many whole episodes instead of a number of steps, the env
+    /// reset with seed `--seed + k` for episode k (its start, goal and noise), and report
+    /// success, SPL, collisions, timeouts and steps to the goal.
+    #[arg(long, conflicts_with = "steps", value_name = "N")]
+    pub episodes: Option<usize>,
+    /// Seed of the env (sensor noise); with `--episodes`, the first episode's.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Print JSON.
+    /// Print JSON (with `--episodes`: the summary and each episode).
     #[arg(long)]
     pub json: bool,
 }

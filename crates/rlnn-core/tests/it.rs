@@ -16,6 +16,7 @@ mod config_keys;
 mod divergence;
 mod env_steps;
 mod epoch_maps;
+mod eval_episodes;
 mod examples;
 mod experiment;
 mod fuzz_inputs;

@@ -13,7 +13,7 @@ use rlnn_core::task::TaskConfig;
 use rlnn_core::world::{Map, Pose2};
 
 use crate::arrays;
-use crate::convert::from_py;
+use crate::convert::{from_py, serialize_to_py};
 use crate::errors::{CoreResultExt, argument_error, guarded};
 use crate::maps::resolve_map;
 use crate::world_view::{WorldView, mover_positions, world_view_getters};
@@ -237,6 +237,24 @@ impl PyEnv {
     #[getter]
     fn goal_distance(&self) -> Option<f32> {
         self.env.episode().map(|e| e.distance)
+    }
+
+    /// Under a goal task, the episode so far (or just ended) as a dict: `start`, `goal`,
+    /// `steps`, `distance` (to the goal), `travelled` and `shortest` (metres, SPL's p and l)
+    /// and `spl_if_reached` (its SPL term were it a success); None under the wander task.
+    #[getter]
+    fn episode<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(episode) = self.env.episode() else {
+            return Ok(None);
+        };
+        let dict = serialize_to_py(py, episode)?;
+        // Through the same conversion as the episode's own numbers (and as `evaluate_episodes`'
+        // records), so that a value compares equal whichever way it came.
+        dict.set_item(
+            "spl_if_reached",
+            serialize_to_py(py, &episode.spl_if_reached())?,
+        )?;
+        Ok(Some(dict))
     }
 
     /// The task's kind: "wander" or "goal".

@@ -5,10 +5,11 @@
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList, PyTuple};
 use rlnn_core::experiment::{
     Algo, ExperimentConfig, SweepOptions, compare as compare_core, compare_trials,
-    evaluate as evaluate_core, load_run_model, run_map,
+    evaluate as evaluate_core, evaluate_episodes as evaluate_episodes_core, load_run_model,
+    run_map,
 };
 use rlnn_core::world::{MapGenerator, generate_map as generate_core};
 
@@ -91,6 +92,54 @@ pub fn evaluate<'py>(
     })?
     .or_raise()?;
     serialize_to_py(py, &result)
+}
+
+/// Run the trained policy of the run folder `run_dir` greedily for `episodes` whole episodes of
+/// its goal task on `map` (default: the run's own), the env reset with seed `seed + k` for
+/// episode k (its start, goal, noise and movers). Returns one dict per episode: `seed`,
+/// `outcome` ("reached", "collided" or "timeout"), `start`, `goal`, `steps`, `distance` (to
+/// the goal at the end), `travelled` and `shortest` (metres) and `spl`. `map` may be a list
+/// of maps: then a list of such lists, one per map, the run loaded once.
+#[pyfunction]
+#[pyo3(signature = (run_dir, *, map = None, episodes = 10, seed = 0))]
+pub fn evaluate_episodes<'py>(
+    py: Python<'py>,
+    run_dir: PathBuf,
+    map: Option<&Bound<'py, PyAny>>,
+    #[pyo3(from_py_with = episodes_value)] episodes: usize,
+    #[pyo3(from_py_with = seed_value)] seed: u64,
+) -> PyResult<Bound<'py, PyAny>> {
+    let several =
+        map.is_some_and(|m| m.is_instance_of::<PyList>() || m.is_instance_of::<PyTuple>());
+    let maps: Option<Vec<_>> = match map {
+        Some(m) if several => Some(
+            m.try_iter()?
+                .map(|m| resolve_map(&m?))
+                .collect::<PyResult<_>>()?,
+        ),
+        Some(m) => Some(vec![resolve_map(m)?]),
+        None => None,
+    };
+    let per_map = detach_guarded(py, move || -> rlnn_core::Result<_> {
+        let (config, learner) = load_run_model(&run_dir)?;
+        let maps = match maps {
+            Some(maps) => maps,
+            None => vec![run_map(&run_dir, &config, None)?],
+        };
+        let seeds: Vec<u64> = (0..episodes as u64).map(|k| seed.wrapping_add(k)).collect();
+        maps.iter()
+            .map(|map| evaluate_episodes_core(&learner, map, &config.env, &config.task, &seeds))
+            .collect::<rlnn_core::Result<Vec<_>>>()
+    })?
+    .or_raise()?;
+    match several {
+        true => serialize_to_py(py, &per_map),
+        false => serialize_to_py(py, &per_map[0]),
+    }
+}
+
+fn episodes_value(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "episodes")
 }
 
 fn algo_value(name: &str) -> PyResult<Algo> {

@@ -81,6 +81,7 @@ fn _rlnn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(maps::nav_suite, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::generate_map, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::evaluate_episodes, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::compare, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::compare_seeds, m)?)?;
     m.add_function(wrap_pyfunction!(env::check_action, m)?)?;

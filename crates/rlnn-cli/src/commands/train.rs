@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use rlnn_core::Error;
 use rlnn_core::experiment::{
-    self, Algo, Overrides, RunOptions, ValidConfig, evaluate, load_run_model, run_map,
+    self, Algo, Learner, Overrides, RunOptions, ValidConfig, evaluate, evaluate_episodes,
+    load_run_model, run_map, summarize_episodes,
 };
 use rlnn_core::world::Map;
 
@@ -118,6 +119,9 @@ pub fn eval(args: EvalArgs) -> CommandResult {
         None => run_map(&args.model, &config, args.start),
     }
     .map_err(|e| e.to_string())?;
+    if let Some(episodes) = args.episodes {
+        return eval_episodes(&args, &config, &learner, &map, episodes);
+    }
     let result = evaluate(
         &learner,
         &map,
@@ -155,5 +159,42 @@ pub fn eval(args: EvalArgs) -> CommandResult {
             );
         }
     }
+    Ok(())
+}
+
+/// `rlnn eval --episodes N`: one greedy episode per seed `--seed`..`--seed + N`.
+fn eval_episodes(
+    args: &EvalArgs,
+    config: &ValidConfig,
+    learner: &Learner,
+    map: &Map,
+    episodes: usize,
+) -> CommandResult {
+    let seeds: Vec<u64> = (0..episodes as u64)
+        .map(|k| args.seed.wrapping_add(k))
+        .collect();
+    let records = evaluate_episodes(learner, map, &config.env, &config.task, &seeds)
+        .map_err(|e| e.to_string())?;
+    let summary = summarize_episodes(&records);
+    if args.json {
+        let out = serde_json::json!({ "summary": summary, "episodes": records });
+        outln!("{out}");
+        return Ok(());
+    }
+    let collided = summary.collision_ends as f64 / summary.episodes as f64;
+    outln!(
+        "{} on `{}`, {} greedy episodes (seeds {}..{}): {:.1}% success, SPL {:.3}, {:.2} \
+         collisions an episode, {} timeouts, {:.1} steps to a goal",
+        learner.algo().name(),
+        map.name,
+        summary.episodes,
+        args.seed,
+        args.seed.wrapping_add(episodes as u64 - 1),
+        100.0 * summary.success_rate,
+        summary.spl,
+        collided,
+        summary.timeouts,
+        summary.mean_steps_to_goal
+    );
     Ok(())
 }

@@ -8,6 +8,7 @@ mod coverage;
 mod csv_rows;
 mod epoch_map;
 mod eval;
+mod eval_episodes;
 pub mod files;
 mod folder;
 mod learner;
@@ -38,6 +39,7 @@ pub use config::{
 pub use coverage::CoverageGrid;
 pub use epoch_map::random_map_of_epoch;
 pub use eval::{EvalResult, evaluate};
+pub use eval_episodes::{EpisodeRecord, MAX_EVAL_EPISODES, evaluate_episodes, summarize_episodes};
 pub use folder::{SavedRun, load_learner, load_run, load_run_model};
 pub use learner::Learner;
 pub use metrics::{

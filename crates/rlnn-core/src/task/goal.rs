@@ -55,13 +55,16 @@ pub fn spl_term(shortest: Real, travelled: Real) -> Real {
 }
 
 /// How an episode ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub enum EpisodeEnd {
     /// The goal was reached (terminated).
+    #[serde(rename = "reached")]
     Reached,
     /// A collision ended it (terminated, with `on_collision = "end-episode"`).
+    #[serde(rename = "collided")]
     Collided,
     /// It ran `max_steps` steps (truncated).
+    #[serde(rename = "timeout")]
     TimedOut,
 }
 

@@ -5,8 +5,8 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 use pathfinding::directed::astar::astar;
-use pathfinding::directed::bfs::bfs_reach;
 use pathfinding::directed::dijkstra::dijkstra_all;
+use rapier2d::parry::bounding_volume::BoundingVolume;
 
 use super::map::Map;
 use super::pose::Pose2;
@@ -156,13 +156,15 @@ impl NavGrid {
         // point of that sweep is within sqrt(r^2 + (L / 2)^2) of one end.
         let step = 5.0f32.sqrt() * cell;
         let cell_radius = (robot_radius * robot_radius + 0.25 * step * step).sqrt();
+        let near = cells_near_statics(&world, cell, (cols, rows), cell_radius);
         let mut labels = vec![0u32; cols as usize * rows as usize];
         for r in 0..rows {
             for c in 0..cols {
                 let [x, y] = centre(cell, (c, r));
+                let i = (r * cols + c) as usize;
                 let inside = x <= width && y <= height;
-                if inside && !world.disc_overlaps_static([x, y], cell_radius) {
-                    labels[(r * cols + c) as usize] = u32::MAX;
+                if inside && !(near[i] && world.disc_overlaps_static([x, y], cell_radius)) {
+                    labels[i] = u32::MAX;
                 }
             }
         }
@@ -412,20 +414,34 @@ impl NavGrid {
             .find(|&cell| self.touches_nothing(p, centre(self.cell, cell)))
     }
 
-    /// Label each 8-connected component of free cells 1, 2, ... (a breadth-first flood fill).
+    /// Label each component of free cells (joined by [`NavGrid::steps`]) 1, 2, ..., in the order
+    /// of their first cells, by a flood fill over the label array (a hashed visited set,
+    /// `pathfinding`'s `bfs_reach`, made this most of a room's load time). It floods the four
+    /// side neighbours only: each of `steps`' diagonal and knight's moves requires the cells
+    /// beside it free, which join its ends by side steps too, so the components are the same.
     fn label_components(&mut self) {
         let mut next = 0;
+        let mut stack: Vec<Cell> = Vec::new();
         for r in 0..self.rows {
             for c in 0..self.cols {
-                if self.labels[self.index((c, r))] != u32::MAX {
+                let first = self.index((c, r));
+                if self.labels[first] != u32::MAX {
                     continue;
                 }
                 next += 1;
-                let component: Vec<Cell> =
-                    bfs_reach((c, r), |&cell| self.steps(cell).map(|(n, _)| n)).collect();
-                for cell in component {
-                    let i = self.index(cell);
-                    self.labels[i] = next;
+                self.labels[first] = next;
+                stack.push((c, r));
+                while let Some((c, r)) = stack.pop() {
+                    for (dc, dr) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                        let Some(n) = self.cell_at(c as i64 + dc, r as i64 + dr) else {
+                            continue;
+                        };
+                        let i = self.index(n);
+                        if self.labels[i] == u32::MAX {
+                            self.labels[i] = next;
+                            stack.push(n);
+                        }
+                    }
                 }
             }
         }
@@ -473,6 +489,34 @@ impl NavGrid {
     fn label(&self, cell: Cell) -> u32 {
         self.labels[self.index(cell)]
     }
+}
+
+/// For each cell of a `cols` x `rows` grid of square cells of side `side`, whether its centre
+/// may lie in a wall's or static obstacle's bounding box grown by `radius` (a cell wider on
+/// every side, for rounding): a disc of `radius` there can touch nothing unless it does, so
+/// the others need no overlap query.
+fn cells_near_statics(
+    world: &World,
+    side: Real,
+    (cols, rows): (u32, u32),
+    radius: Real,
+) -> Vec<bool> {
+    let mut near = vec![false; cols as usize * rows as usize];
+    // The cells whose centres, at (k + 0.5) * side, may fall in [lo, hi].
+    let span = |lo: Real, hi: Real, n: u32| {
+        let first = ((lo / side - 0.5).floor() as i64 - 1).max(0);
+        let last = ((hi / side - 0.5).ceil() as i64 + 1).min(i64::from(n) - 1);
+        first..=last
+    };
+    for aabb in world.static_aabbs() {
+        let grown = aabb.loosened(radius);
+        for r in span(grown.mins.y, grown.maxs.y, rows) {
+            for c in span(grown.mins.x, grown.maxs.x, cols) {
+                near[r as usize * cols as usize + c as usize] = true;
+            }
+        }
+    }
+    near
 }
 
 /// The length of the segments joining `points`.

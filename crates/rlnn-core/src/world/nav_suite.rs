@@ -9,6 +9,7 @@
 //! kind, at spread levels, in the test split.
 
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -204,7 +205,9 @@ pub fn nav_room_at(index: usize) -> Result<NavRoom> {
 }
 
 /// The map of room `index` (below [`NAV_ROOMS`]), generated but not measured: what loading a
-/// room by name needs.
+/// room by name needs. A room is generated once a process: the same bits every time, and
+/// generating one (its layouts' reachability searches) costs more than a short run on it, which
+/// a training run over many rooms and an evaluation on each test room would pay again and again.
 pub fn nav_room_map(index: usize) -> Result<Map> {
     if index >= NAV_ROOMS {
         return Err(Error::InvalidArgument(format!(
@@ -212,6 +215,15 @@ pub fn nav_room_map(index: usize) -> Result<Map> {
             NAV_ROOMS - 1
         )));
     }
+    static GENERATED: [OnceLock<Map>; NAV_ROOMS] = [const { OnceLock::new() }; NAV_ROOMS];
+    if let Some(map) = GENERATED[index].get() {
+        return Ok(map.clone());
+    }
+    let map = generate_room(index)?;
+    Ok(GENERATED[index].get_or_init(|| map).clone())
+}
+
+fn generate_room(index: usize) -> Result<Map> {
     let kind = nav_room_kind(index);
     let level = (index / RoomKind::ALL.len()) as Real / (LEVELS - 1) as Real;
     let mut rng = Pcg64::seed_from_u64(SUITE_SEED * 1000 + index as u64);

@@ -303,6 +303,11 @@ impl World {
             .is_some()
     }
 
+    /// The bounding boxes of the walls and static obstacles.
+    pub fn static_aabbs(&self) -> impl Iterator<Item = &Aabb> + '_ {
+        self.static_boxes.iter().filter(|b| b.mins.x <= b.maxs.x)
+    }
+
     /// Whether a disc of `radius` centred at `centre` would overlap a wall or a static obstacle.
     pub fn disc_overlaps_static(&self, centre: [Real; 2], radius: Real) -> bool {
         let pose = RapierPose::new(Vector::new(centre[0], centre[1]), 0.0);
