@@ -4,6 +4,7 @@ behind each figure is what the runs measured."""
 from __future__ import annotations
 
 import csv
+import re
 from collections.abc import Callable
 from pathlib import Path
 
@@ -211,3 +212,37 @@ def test_multi_end_to_end(tmp_path: Path) -> None:
     before = (out / "runs" / "shared-4-100" / "metrics.csv").stat().st_mtime_ns
     assert multi.main(argv) == 0
     assert (out / "runs" / "shared-4-100" / "metrics.csv").stat().st_mtime_ns == before
+
+
+def test_navigation_end_to_end_and_the_same_summary_twice(tmp_path: Path) -> None:
+    from rlnn.experiments import navigation
+
+    argv = ["--seeds", "2", "--epochs", "2", "--steps-per-epoch", "100", "--episodes", "2", "--learners", "ir,lidar", "--gif-episodes", "1"]
+    files = ("fig_navigation.png", "episodes.csv", "navigation.gif")
+    first = run_experiment(navigation.main, tmp_path / "a", files, *argv)
+    again = run_experiment(navigation.main, tmp_path / "b", files, *argv)
+    wall = re.compile(r"\d+ s of wall time")
+    assert wall.sub("", first) == wall.sub("", again)
+    assert (tmp_path / "a" / "episodes.csv").read_bytes() == (tmp_path / "b" / "episodes.csv").read_bytes()
+    for learner in ("RLNN, IR", "RLNN, LiDAR"):
+        for tier in navigation.TIERS:
+            assert f"| {learner} | {tier} |" in first, (learner, tier)
+    with open(tmp_path / "a" / "episodes.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    test_rooms = [r["name"] for r in rlnn.nav_suite() if r["split"] == "test"]
+    assert len(rows) == 2 * 2 * len(test_rooms) * 2
+    # Each row is the core's evaluation of that run on that room.
+    mine = [r for r in rows if r["learner"] == "ir" and r["seed"] == "101" and r["room"] == test_rooms[3]]
+    again_records = rlnn.evaluate_episodes(tmp_path / "a" / "runs" / "ir-101", map=test_rooms[3], episodes=2, seed=navigation.EVAL_SEED)
+    assert [r["outcome"] for r in mine] == [e["outcome"] for e in again_records]
+    lidar = rlnn.Run.load(tmp_path / "a" / "runs" / "lidar-100").config
+    assert lidar["env"]["sensors"]["beams"] == 180 and lidar["rlnn"]["network"]["inputs"] == 183
+    assert lidar["epoch_maps"] == [r["name"] for r in rlnn.nav_suite() if r["split"] == "train"]
+
+
+def test_navigation_refuses_an_unknown_learner() -> None:
+    from rlnn.experiments import navigation
+
+    with pytest.raises(SystemExit) as e:
+        navigation.parse_args(["--learners", "ir,sonar"])
+    assert e.value.code == 2
