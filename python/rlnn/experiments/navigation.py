@@ -72,8 +72,9 @@ class Args(_args.Common):
 
     seeds: int = 10
     """Report seeds per learner (100 .. 100 + seeds - 1)."""
-    epochs: int = 300
-    """Training epochs per run, each on a training room drawn for it."""
+    epochs: int = 150
+    """Training epochs per run, each on a training room drawn for it (150: on the tuning seeds,
+    300 and 1000 reached no more goals)."""
     steps_per_epoch: int = 1000
     """Steps per epoch."""
     episodes: int = 10
@@ -204,7 +205,10 @@ def summary(results: Evaluated, args: Args, wall: float) -> str:
     for key, runs in results.items():
         for tier in TIERS:
             s = per_seed(runs, tier)
-            col = lambda name: np.array([x[name] for x in s])  # noqa: E731
+
+            def col(name: str, s: list[dict[str, float]] = s) -> npt.NDArray[np.float64]:
+                return np.array([x[name] for x in s])
+
             success[(key, tier)] = col("success_rate")
             iqm = stats.interval(col("success_rate")) if len(s) > 1 else None
             lines.append(
@@ -292,6 +296,7 @@ def animation(args: Args, out: Path, key: str) -> Path | None:
             obs, _, _, info = env.step(int(run.model.act(obs)))
             trail.append(env.pose[:2])
             if len(trail) % 2 == 0 or info["terminated"] or info["truncated"]:
+                assert env.goal is not None and env.goal_radius is not None
                 goal = ((start[0], start[1]), env.goal, env.goal_radius)
                 renderer.draw(env.pose, env.sensor_distances(), trail, env.mover_positions() - env.mover_origins, goal)
                 frames.append(renderer.rgb())
