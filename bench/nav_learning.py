@@ -54,7 +54,6 @@ import numpy as np
 from pathlib import Path
 
 import rlnn
-from rlnn import stats
 from rlnn.envs import POINT_GOAL_CONTINUOUS_ID, POINT_GOAL_ID
 from rlnn.envs.point_goal import CONTINUOUS_ACTIONS
 
@@ -280,6 +279,8 @@ def tier_scores(per_seed: Sequence[dict[str, list[dict[str, Any]]]], rooms: Sequ
 def cell(values: Sequence[float], digits: int = 2) -> str:
     """The mean of ``values`` with its 95% bootstrap interval where there are several that are
     finite; a dash where none is."""
+    from rlnn import stats  # scipy takes seconds to import: only once there is a table to fill
+
     x = np.asarray([v for v in values if math.isfinite(v)], dtype=np.float64)
     if x.size == 0:
         return "-"
@@ -307,6 +308,7 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         print("torch / stable-baselines3 not installed (pip install '.[sb3]' in a venv of its own): nothing to compare.")
         return 0
+    from rlnn import stats  # after the argument checks: scipy takes seconds to import
 
     started = time.perf_counter()
     train_rooms = [r["name"] for r in suite_rooms("train")]
