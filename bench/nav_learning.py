@@ -33,7 +33,10 @@ Throughput: the env steps per second of each learner's whole training call (sett
 rooms included), measured in this run, beside its success. Build the extension without debug
 assertions first (``scripts/dev-setup.sh --main``), or the RLNN's figure is a debug build's.
 
-It rewrites the section between the ``bench:nav-learning`` markers of ``--out``. Needs torch and
+``--models DIR`` keeps each trained model in DIR and takes back the ones an earlier invocation
+left there (same learner, training seed and steps) with the env steps/s they trained at, so a long
+training (SAC) can run on its own; the table marks them. It rewrites the section between the
+``bench:nav-learning`` markers of ``--out``. Needs torch and
 stable-baselines3 (the ``sb3`` extra, in a venv of its own); without them it says so and exits 0.
 """
 
@@ -186,12 +189,34 @@ def potential_field(sensor_angles_deg: Sequence[float], repulsion: float = FIELD
 # ---- the learners' training: each returns (policy, env steps/s of the whole call)
 
 
-def train_rlnn(rooms: Sequence[str], steps: int, seed: int) -> tuple[PolicyFn, float]:
+@dataclass
+class Trained:
+    """A trained policy and the env steps per second of its training call; ``when`` is the date
+    it trained, if an earlier invocation did (``--models``)."""
+
+    policy: PolicyFn
+    rate: float
+    when: str | None = None
+
+
+def greedy(model: Any, learner: str) -> PolicyFn:
+    """The deterministic policy of a trained model: the RLNN's ``QNetwork.act``, SB3's
+    ``predict(deterministic=True)``."""
+    if learner == "rlnn":
+        return lambda obs: int(model.act(obs))
+
+    def act(obs: np.ndarray) -> Any:
+        action, _ = model.predict(obs, deterministic=True)
+        return int(action) if learner.startswith("dqn") else action
+
+    return act
+
+
+def train_rlnn(rooms: Sequence[str], steps: int, seed: int, out: Path | None = None) -> Trained:
     started = time.perf_counter()
-    run = rlnn.train(rlnn_config(rooms, steps, seed), progress=False)
+    run = rlnn.train(rlnn_config(rooms, steps, seed), progress=False, out=out, overwrite=out is not None)
     rate = steps / (time.perf_counter() - started)
-    model = run.model
-    return (lambda obs: int(model.act(obs))), rate
+    return Trained(greedy(run.model, "rlnn"), rate)
 
 
 def sb3_model(learner: str, env: gym.Env, seed: int) -> Any:  # type: ignore[type-arg]
@@ -215,7 +240,13 @@ def sb3_model(learner: str, env: gym.Env, seed: int) -> Any:  # type: ignore[typ
     raise ValueError(f"unknown SB3 learner {learner!r}")
 
 
-def train_sb3(learner: str, rooms: Sequence[str], steps: int, seed: int) -> tuple[PolicyFn, float]:
+def sb3_class(learner: str) -> Any:
+    from stable_baselines3 import DQN, PPO, SAC
+
+    return {"dqn": DQN, "dqn-rlnn": DQN, "ppo": PPO, "sac": SAC}[learner]
+
+
+def train_sb3(learner: str, rooms: Sequence[str], steps: int, seed: int, out: Path | None = None) -> Trained:
     import torch
 
     torch.set_num_threads(1)  # one core, as the RLNN trains
@@ -224,12 +255,33 @@ def train_sb3(learner: str, rooms: Sequence[str], steps: int, seed: int) -> tupl
     model = sb3_model(learner, TrainingRooms(env_id, rooms, TASK, seed), seed)
     model.learn(total_timesteps=steps)
     rate = steps / (time.perf_counter() - started)
+    if out is not None:
+        model.save(out)
+    return Trained(greedy(model, learner), rate)
 
-    def act(obs: np.ndarray) -> Any:
-        action, _ = model.predict(obs, deterministic=True)
-        return int(action) if learner.startswith("dqn") else action
 
-    return act, rate
+def trained(learner: str, rooms: Sequence[str], steps: int, seed: int, models: Path | None) -> Trained:
+    """``learner`` trained for ``steps`` from ``seed``; with ``models``, kept there (the model
+    and a ``.rate`` file of its env steps/s and date) and taken from there when an earlier
+    invocation left it."""
+    stem = None if models is None else models / f"{learner}-seed{seed}-{steps}"
+    rate_file = None if stem is None else stem.with_suffix(".rate")
+    if stem is not None and rate_file is not None and rate_file.exists():
+        rate, when = rate_file.read_text().split()
+        if learner == "rlnn":
+            model: Any = rlnn.Run.load(stem).model
+        else:
+            import torch
+
+            torch.set_num_threads(1)
+            model = sb3_class(learner).load(stem.with_suffix(".zip"), device="cpu")
+        return Trained(greedy(model, learner), float(rate), when)
+    if stem is not None:
+        stem.parent.mkdir(parents=True, exist_ok=True)
+    t = train_rlnn(rooms, steps, seed, stem) if learner == "rlnn" else train_sb3(learner, rooms, steps, seed, stem)
+    if rate_file is not None:
+        rate_file.write_text(f"{t.rate} {dt.date.today().isoformat()}\n")
+    return t
 
 
 def continuous(learner: str) -> bool:
@@ -297,6 +349,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0, help="first episode seed (episodes use seed .. seed + episodes - 1)")
     ap.add_argument("--train-seeds", type=int, nargs="+", default=[0], help="training seeds of every learner")
     ap.add_argument("--learners", nargs="+", choices=LEARNERS, default=list(LEARNERS), help="the learners to train (the potential field and the shortest path always run)")
+    ap.add_argument("--models", type=Path, default=None, help="keep trained models here, and take those an earlier invocation left (same learner, seed and steps)")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "BENCHMARKS.md")
     ap.add_argument("--quick", action="store_true", help="1,000 steps, 2 episodes on one test room per tier: checks the script runs")
     a = ap.parse_args(argv)
@@ -323,15 +376,15 @@ def main(argv: list[str] | None = None) -> int:
     angles = rlnn.Env("paper").sensor_angles_deg
     records: dict[str, list[dict[str, list[dict[str, Any]]]]] = {}
     rates: dict[str, list[float]] = {}
+    earlier: dict[str, str] = {}
     for learner in a.learners:
         for seed in a.train_seeds:
-            if learner == "rlnn":
-                policy, rate = train_rlnn(train_rooms, a.steps, seed)
-            else:
-                policy, rate = train_sb3(learner, train_rooms, a.steps, seed)
-            rates.setdefault(learner, []).append(rate)
-            log(f"{learner} seed {seed}: trained, {rate:,.0f} env steps/s")
-            records.setdefault(learner, []).append(evaluate(policy, test_rooms, eval_config(continuous(learner)), a.episodes, a.seed))
+            t = trained(learner, train_rooms, a.steps, seed, a.models)
+            rates.setdefault(learner, []).append(t.rate)
+            if t.when:
+                earlier[learner] = t.when
+            log(f"{learner} seed {seed}: {'trained' if t.when is None else 'loaded from ' + str(a.models)}, {t.rate:,.0f} env steps/s")
+            records.setdefault(learner, []).append(evaluate(t.policy, test_rooms, eval_config(continuous(learner)), a.episodes, a.seed))
             log(f"{learner} seed {seed}: evaluated")
     records["field"] = [evaluate(potential_field(angles), test_rooms, eval_config(True), a.episodes, a.seed)]
     log("potential field: evaluated")
@@ -358,7 +411,8 @@ def main(argv: list[str] | None = None) -> int:
     base = float(np.mean(rates["dqn-rlnn"])) if "dqn-rlnn" in rates else None
     for k in a.learners:
         r = float(np.mean(rates[k]))
-        lines.append(f"| {LABELS[k]} | {r:,.0f} | {f'{r / base:,.1f}x' if base else '-'} |")
+        note = f" (trained {earlier[k]}, an earlier invocation)" if k in earlier else ""
+        lines.append(f"| {LABELS[k]}{note} | {r:,.0f} | {f'{r / base:,.1f}x' if base else '-'} |")
     for t in TIERS:
         n = sum(r["tier"] == t for r in test_rooms)
         lines += [

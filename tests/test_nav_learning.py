@@ -146,3 +146,15 @@ def test_nav_learning_quick_replaces_its_section_with_every_learner_and_tier(tmp
         assert section.count(f"| {label} |") == (3 if label == nl.LABELS["field"] else 4), label
     assert section.count("| shortest path (SPL 1 by definition) |") == 3
     assert "P(RLNN's success > SB3 DQN" in section and "Training throughput" in section
+
+
+def test_a_kept_model_is_taken_back_with_its_rate_and_acts_as_it_did(tmp_path: Path) -> None:
+    rooms = [r["name"] for r in nl.suite_rooms("train")][:3]
+    first = nl.trained("rlnn", rooms, 1000, 5, tmp_path)
+    again = nl.trained("rlnn", rooms, 1000, 5, tmp_path)
+    assert first.when is None and again.when is not None
+    assert again.rate == first.rate
+    obs = np.random.default_rng(0).random((50, 11)).astype(np.float32)
+    assert [first.policy(o) for o in obs] == [again.policy(o) for o in obs]
+    # Another seed is another model, trained afresh.
+    assert nl.trained("rlnn", rooms, 1000, 6, tmp_path).when is None
