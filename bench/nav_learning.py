@@ -191,11 +191,13 @@ def potential_field(sensor_angles_deg: Sequence[float], repulsion: float = FIELD
 
 @dataclass
 class Trained:
-    """A trained policy and the env steps per second of its training call; ``when`` is the date
-    it trained, if an earlier invocation did (``--models``)."""
+    """A trained policy and the env steps per second of its training: ``rate`` over the whole
+    call (the rooms and model set up), ``loop_rate`` over the training loop alone (``None`` where
+    not known); ``when`` is the date it trained, if an earlier invocation did (``--models``)."""
 
     policy: PolicyFn
     rate: float
+    loop_rate: float | None
     when: str | None = None
 
 
@@ -216,7 +218,8 @@ def train_rlnn(rooms: Sequence[str], steps: int, seed: int, out: Path | None = N
     started = time.perf_counter()
     run = rlnn.train(rlnn_config(rooms, steps, seed), progress=False, out=out, overwrite=out is not None)
     rate = steps / (time.perf_counter() - started)
-    return Trained(greedy(run.model, "rlnn"), rate)
+    # The epochs' own wall time: the call also loads and checks every room of epoch_maps first.
+    return Trained(greedy(run.model, "rlnn"), rate, steps / float(np.sum(run.wall_seconds)))
 
 
 def sb3_model(learner: str, env: gym.Env, seed: int) -> Any:  # type: ignore[type-arg]
@@ -253,21 +256,22 @@ def train_sb3(learner: str, rooms: Sequence[str], steps: int, seed: int, out: Pa
     started = time.perf_counter()
     env_id = POINT_GOAL_ID if learner.startswith("dqn") else POINT_GOAL_CONTINUOUS_ID
     model = sb3_model(learner, TrainingRooms(env_id, rooms, TASK, seed), seed)
+    learning = time.perf_counter()
     model.learn(total_timesteps=steps)
-    rate = steps / (time.perf_counter() - started)
+    done = time.perf_counter()
     if out is not None:
         model.save(out)
-    return Trained(greedy(model, learner), rate)
+    return Trained(greedy(model, learner), steps / (done - started), steps / (done - learning))
 
 
 def trained(learner: str, rooms: Sequence[str], steps: int, seed: int, models: Path | None) -> Trained:
     """``learner`` trained for ``steps`` from ``seed``; with ``models``, kept there (the model
     and a ``.rate`` file of its env steps/s and date) and taken from there when an earlier
-    invocation left it."""
+    invocation left it. A ``.rate`` file holds ``rate [loop_rate] date``."""
     stem = None if models is None else models / f"{learner}-seed{seed}-{steps}"
     rate_file = None if stem is None else stem.with_suffix(".rate")
     if stem is not None and rate_file is not None and rate_file.exists():
-        rate, when = rate_file.read_text().split()
+        *numbers, when = rate_file.read_text().split()
         if learner == "rlnn":
             model: Any = rlnn.Run.load(stem).model
         else:
@@ -275,12 +279,13 @@ def trained(learner: str, rooms: Sequence[str], steps: int, seed: int, models: P
 
             torch.set_num_threads(1)
             model = sb3_class(learner).load(stem.with_suffix(".zip"), device="cpu")
-        return Trained(greedy(model, learner), float(rate), when)
+        loop = float(numbers[1]) if len(numbers) > 1 else None
+        return Trained(greedy(model, learner), float(numbers[0]), loop, when)
     if stem is not None:
         stem.parent.mkdir(parents=True, exist_ok=True)
     t = train_rlnn(rooms, steps, seed, stem) if learner == "rlnn" else train_sb3(learner, rooms, steps, seed, stem)
     if rate_file is not None:
-        rate_file.write_text(f"{t.rate} {dt.date.today().isoformat()}\n")
+        rate_file.write_text(f"{t.rate} {t.loop_rate} {dt.date.today().isoformat()}\n")
     return t
 
 
@@ -376,15 +381,17 @@ def main(argv: list[str] | None = None) -> int:
     angles = rlnn.Env("paper").sensor_angles_deg
     records: dict[str, list[dict[str, list[dict[str, Any]]]]] = {}
     rates: dict[str, list[float]] = {}
+    loops: dict[str, list[float | None]] = {}
     earlier: dict[str, str] = {}
     for learner in a.learners:
         for seed in a.train_seeds:
-            t = trained(learner, train_rooms, a.steps, seed, a.models)
-            rates.setdefault(learner, []).append(t.rate)
-            if t.when:
-                earlier[learner] = t.when
-            log(f"{learner} seed {seed}: {'trained' if t.when is None else 'loaded from ' + str(a.models)}, {t.rate:,.0f} env steps/s")
-            records.setdefault(learner, []).append(evaluate(t.policy, test_rooms, eval_config(continuous(learner)), a.episodes, a.seed))
+            got = trained(learner, train_rooms, a.steps, seed, a.models)
+            rates.setdefault(learner, []).append(got.rate)
+            loops.setdefault(learner, []).append(got.loop_rate)
+            if got.when:
+                earlier[learner] = got.when
+            log(f"{learner} seed {seed}: {'trained' if got.when is None else 'loaded from ' + str(a.models)}, {got.rate:,.0f} env steps/s")
+            records.setdefault(learner, []).append(evaluate(got.policy, test_rooms, eval_config(continuous(learner)), a.episodes, a.seed))
             log(f"{learner} seed {seed}: evaluated")
     records["field"] = [evaluate(potential_field(angles), test_rooms, eval_config(True), a.episodes, a.seed)]
     log("potential field: evaluated")
@@ -405,14 +412,19 @@ def main(argv: list[str] | None = None) -> int:
         "and goals 1 to 5 m apart, 400 steps at most, a collision ends the episode. Intervals: 95% bootstrap over the "
         "runs (one per episode seed and training seed, each the mean over the tier's test rooms).",
         "",
-        "| learner | env steps/s in training | x SB3 DQN (RLNN's update) |",
-        "|---|---|---|",
+        "| learner | env steps/s, training loop | env steps/s, whole call | loop x SB3 DQN (RLNN's update) |",
+        "|---|---|---|---|",
     ]
-    base = float(np.mean(rates["dqn-rlnn"])) if "dqn-rlnn" in rates else None
+
+    def mean_rate(values: Sequence[float | None]) -> float | None:
+        return None if any(v is None for v in values) else float(np.mean([v for v in values if v is not None]))
+
+    base = mean_rate(loops["dqn-rlnn"]) if "dqn-rlnn" in loops else None
     for k in a.learners:
-        r = float(np.mean(rates[k]))
+        whole, loop = float(np.mean(rates[k])), mean_rate(loops[k])
         note = f" (trained {earlier[k]}, an earlier invocation)" if k in earlier else ""
-        lines.append(f"| {LABELS[k]}{note} | {r:,.0f} | {f'{r / base:,.1f}x' if base else '-'} |")
+        ratio = f"{loop / base:,.1f}x" if loop is not None and base else "-"
+        lines.append(f"| {LABELS[k]}{note} | {'-' if loop is None else f'{loop:,.0f}'} | {whole:,.0f} | {ratio} |")
     for t in TIERS:
         n = sum(r["tier"] == t for r in test_rooms)
         lines += [
@@ -438,9 +450,13 @@ def main(argv: list[str] | None = None) -> int:
                 f"- Medium tier, P(RLNN's success > {LABELS[k]}'s): {poi if poi else '-'} "
                 f"(success {np.mean(ours):.2f} against {np.mean(theirs):.2f})."
             )
-        if base:
-            ratio = float(np.mean(rates["rlnn"])) / base
-            lines.append(f"- Training throughput: the RLNN at {ratio:,.0f}x SB3 DQN's env steps/s with the same update (goal: 300x).")
+        ours_loop = mean_rate(loops["rlnn"])
+        if base and ours_loop and "dqn-rlnn" not in earlier:
+            whole = float(np.mean(rates["rlnn"])) / float(np.mean(rates["dqn-rlnn"]))
+            lines.append(
+                f"- Training throughput, measured side by side in this run: the RLNN's training loop at "
+                f"{ours_loop / base:,.0f}x SB3 DQN's with the same update, {whole:,.0f}x over the whole call (goal: 300x)."
+            )
     lines.append(END)
     block = "\n".join(lines)
     print(block)
