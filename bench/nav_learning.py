@@ -2,8 +2,14 @@
 Stable-Baselines3's DQN, PPO and SAC, a potential field that needs no learning, and the shortest
 path itself, on the same training rooms, step budget and test episodes.
 
-    .venv-sb3/bin/python bench/nav_learning.py                        # 200,000 steps each
-    .venv-sb3/bin/python bench/nav_learning.py --quick --out /tmp/N.md # tiny (smoke; numbers meaningless)
+    .venv-sb3/bin/python bench/nav_learning.py                         # 30,000 steps each (~40 min)
+    .venv-sb3/bin/python bench/nav_learning.py --steps 200000 --models runs/nav-models
+    .venv-sb3/bin/python bench/nav_learning.py --quick --out /tmp/N.md  # tiny (smoke; numbers meaningless)
+
+The venv: ``python3 -m venv .venv-sb3``, ``.venv-sb3/bin/pip install torch stable-baselines3``
+(CPU wheels from download.pytorch.org/whl/cpu where it is reachable), and a ``.pth`` file in its
+site-packages naming this checkout's ``python/`` folder, whose extension ``scripts/dev-setup.sh``
+builds.
 
 Training: every learner takes ``--steps`` env steps on the suite's 40 training rooms
 (``rlnn.nav_suite()``, split ``train``), a room drawn anew every 1000 steps: ``epoch_maps`` does it
@@ -17,9 +23,11 @@ with torch on one thread, as the RLNN trains on one core:
   every 1000 updates), which does the same work per step as the RLNN;
 - PPO and SAC on ``rlnn/PointGoalContinuous-v0`` as SB3 ships them.
 
-On 2 shared cores, 200,000 steps take the RLNN a few seconds, SB3 DQN about 5 minutes (SB3's
-defaults about 2), PPO about 3 and SAC about 30 (its two 256-unit layers take a gradient step per
-env step); ``--learners`` picks some of them.
+Training time grows with the steps. On this machine's 2 cores, shared with other work, the
+default 30,000 steps took the RLNN seconds, SB3 DQN 2 to 3 minutes, PPO 1 and SAC 29 (its
+256-unit networks take a gradient step per env step), the evaluation 3; at 200,000 steps that is
+about 15 minutes for each DQN, 6 for PPO and over 3 hours for SAC (docs/BENCHMARKS.md has the
+rates). ``--learners`` picks some of them.
 
 Evaluation: every policy runs greedily for ``--episodes`` episodes (episode seeds ``--seed`` on)
 on each of the 20 test rooms, through ``rlnn.evaluate_policy``, so every learner meets the same
@@ -29,15 +37,15 @@ one training seed, its value the mean over the tier's test rooms. The probabilit
 beats each DQN on the medium tier's success rate comes with its interval. The shortest path
 scores SPL 1 by definition; its row gives its mean length per tier.
 
-Throughput: the env steps per second of each learner's whole training call (setting up its
-rooms included), measured in this run, beside its success. Build the extension without debug
+Throughput: the env steps per second of each learner's training loop and of its whole training
+call (setting up its rooms included), measured in this run, beside its success. Build the extension without debug
 assertions first (``scripts/dev-setup.sh --main``), or the RLNN's figure is a debug build's.
 
 ``--models DIR`` keeps each trained model in DIR and takes back the ones an earlier invocation
 left there (same learner, training seed and steps) with the env steps/s they trained at, so a long
 training (SAC) can run on its own; the table marks them. It rewrites the section between the
-``bench:nav-learning`` markers of ``--out``. Needs torch and
-stable-baselines3 (the ``sb3`` extra, in a venv of its own); without them it says so and exits 0.
+``bench:nav-learning`` markers of ``--out``. Needs torch and stable-baselines3 (the ``sb3``
+extra, in a venv of its own, outside CI); without them it says so and exits 0.
 """
 
 from __future__ import annotations
@@ -349,7 +357,7 @@ def cell(values: Sequence[float], digits: int = 2) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--steps", type=int, default=200_000, help="env steps of every learner's training (a multiple of 1000)")
+    ap.add_argument("--steps", type=int, default=30_000, help="env steps of every learner's training (a multiple of 1000)")
     ap.add_argument("--episodes", type=int, default=10, help="episodes per test room")
     ap.add_argument("--seed", type=int, default=0, help="first episode seed (episodes use seed .. seed + episodes - 1)")
     ap.add_argument("--train-seeds", type=int, nargs="+", default=[0], help="training seeds of every learner")
