@@ -30,7 +30,7 @@ about 15 minutes for each DQN, 6 for PPO and over 3 hours for SAC (docs/BENCHMAR
 rates). ``--learners`` picks some of them.
 
 Evaluation: every policy runs greedily for ``--episodes`` episodes (episode seeds ``--seed`` on)
-on each of the 20 test rooms, through ``rlnn.evaluate_policy``, so every learner meets the same
+on each of the 20 test rooms, by ``rlnn.evaluate_policy``'s episode loop, so every learner meets the same
 starts and goals. Per tier: success rate, SPL, collisions and timeouts per episode and steps to
 goal, with 95% bootstrap intervals (``rlnn.stats``) over the runs: a run is one episode seed of
 one training seed, its value the mean over the tier's test rooms. The probability that the RLNN
@@ -67,6 +67,8 @@ from pathlib import Path
 import rlnn
 from rlnn.envs import POINT_GOAL_CONTINUOUS_ID, POINT_GOAL_ID
 from rlnn.envs.point_goal import CONTINUOUS_ACTIONS
+from rlnn.evaluation import _episode as run_episode
+from rlnn.evaluation import summarize
 
 ROOT = Path(__file__).resolve().parent.parent
 BEGIN, END = "<!-- bench:nav-learning:start -->", "<!-- bench:nav-learning:end -->"
@@ -94,13 +96,10 @@ def suite_rooms(split: str) -> list[dict[str, Any]]:
     return [r for r in rlnn.nav_suite() if r["split"] == split]
 
 
-def eval_config(continuous: bool) -> dict[str, Any]:
-    """The experiment config a policy is evaluated under: :data:`TASK`, and continuous
-    commands for the continuous learners."""
-    config: dict[str, Any] = {"task": TASK}
-    if continuous:
-        config["env"] = {"actions": dict(CONTINUOUS_ACTIONS)}
-    return config
+def eval_env(room: str, continuous: bool) -> rlnn.Env:
+    """The env a policy is evaluated in: :data:`TASK` on ``room``, with continuous commands for
+    the continuous learners."""
+    return rlnn.Env(room, config={"actions": dict(CONTINUOUS_ACTIONS)} if continuous else None, task=TASK)
 
 
 def rlnn_config(rooms: Sequence[str], steps: int, seed: int) -> dict[str, Any]:
@@ -304,9 +303,16 @@ def continuous(learner: str) -> bool:
 # ---- evaluation and its statistics
 
 
-def evaluate(policy: PolicyFn, rooms: Sequence[dict[str, Any]], config: dict[str, Any], episodes: int, seed: int) -> dict[str, list[dict[str, Any]]]:
-    """``rlnn.evaluate_policy``'s records of ``policy`` on each room, by room name."""
-    return {r["name"]: rlnn.evaluate_policy(policy, map=r["name"], config=config, episodes=episodes, seed=seed) for r in rooms}
+def evaluate(policy: PolicyFn, rooms: Sequence[dict[str, Any]], continuous: bool, episodes: int, seed: int) -> dict[str, list[dict[str, Any]]]:
+    """The episode records of ``policy`` on each room, by room name: episode ``k`` seeded
+    ``seed + k``, by ``rlnn.evaluate_policy``'s own episode loop. That function takes the task from
+    an experiment config, and an experiment config refuses continuous actions (rlnn's learners
+    choose among discrete ones), so the env is built here with the task given apart."""
+    records = {}
+    for room in rooms:
+        env = eval_env(room["name"], continuous)
+        records[room["name"]] = [run_episode(env, policy, seed + k) for k in range(episodes)]
+    return records
 
 
 @dataclass
@@ -324,20 +330,21 @@ class Scores:
 
 
 def tier_scores(per_seed: Sequence[dict[str, list[dict[str, Any]]]], rooms: Sequence[dict[str, Any]], tier: str) -> Scores:
-    """The runs of one tier from the records of each training seed (room name -> records)."""
+    """The runs of one tier from the records of each training seed (room name -> records):
+    for each episode seed, ``rlnn.evaluation.summarize`` of that episode on each of the tier's
+    rooms."""
     names = [r["name"] for r in rooms if r["tier"] == tier]
     s = Scores()
     for records in per_seed:
-        episodes = len(records[names[0]])
-        for e in range(episodes):
+        for e in range(len(records[names[0]])):
             eps = [records[n][e] for n in names]
-            reached = [x for x in eps if x["outcome"] == "reached"]
-            s.success.append(len(reached) / len(eps))
-            s.spl.append(float(np.mean([x["spl"] for x in eps])))
-            s.collisions.append(sum(x["outcome"] == "collided" for x in eps) / len(eps))
-            s.timeouts.append(sum(x["outcome"] == "timeout" for x in eps) / len(eps))
-            s.steps_to_goal.append(float(np.mean([x["steps"] for x in reached])) if reached else math.nan)
-            s.shortest.append(float(np.mean([x["shortest_length"] for x in eps])))
+            summary = summarize(eps)
+            s.success.append(summary["success_rate"])
+            s.spl.append(summary["spl"])
+            s.collisions.append(summary["collisions"])
+            s.timeouts.append(summary["timeouts"])
+            s.steps_to_goal.append(summary["steps_to_goal"])
+            s.shortest.append(float(np.mean([x["shortest"] for x in eps])))
     return s
 
 
@@ -399,9 +406,9 @@ def main(argv: list[str] | None = None) -> int:
             if got.when:
                 earlier[learner] = got.when
             log(f"{learner} seed {seed}: {'trained' if got.when is None else 'loaded from ' + str(a.models)}, {got.rate:,.0f} env steps/s")
-            records.setdefault(learner, []).append(evaluate(got.policy, test_rooms, eval_config(continuous(learner)), a.episodes, a.seed))
+            records.setdefault(learner, []).append(evaluate(got.policy, test_rooms, continuous(learner), a.episodes, a.seed))
             log(f"{learner} seed {seed}: evaluated")
-    records["field"] = [evaluate(potential_field(angles), test_rooms, eval_config(True), a.episodes, a.seed)]
+    records["field"] = [evaluate(potential_field(angles), test_rooms, True, a.episodes, a.seed)]
     log("potential field: evaluated")
     wall = time.perf_counter() - started
 

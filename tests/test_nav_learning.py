@@ -85,7 +85,7 @@ def test_the_potential_field_reaches_most_goals_in_an_open_training_room_and_sta
 
 
 def record(outcome: str, steps: int, spl: float, shortest: float = 2.0) -> dict[str, object]:
-    return {"seed": 0, "outcome": outcome, "steps": steps, "path_length": 0.0, "shortest_length": shortest, "spl": spl}
+    return {"seed": 0, "outcome": outcome, "steps": steps, "travelled": 0.0, "shortest": shortest, "spl": spl}
 
 
 def test_tier_scores_average_each_episode_seed_over_the_tiers_rooms() -> None:
@@ -158,3 +158,18 @@ def test_a_kept_model_is_taken_back_with_its_rate_and_acts_as_it_did(tmp_path: P
     assert [first.policy(o) for o in obs] == [again.policy(o) for o in obs]
     # Another seed is another model, trained afresh.
     assert nl.trained("rlnn", rooms, 1000, 6, tmp_path).when is None
+
+
+def test_the_benchmark_meets_the_episodes_of_the_rust_evaluator(tmp_path: Path) -> None:
+    """Every learner is scored by one protocol: the RLNN's records from the benchmark's own
+    evaluation equal ``rlnn.evaluate_episodes`` of its run folder, episode for episode."""
+    rooms = nl.suite_rooms("test")
+    picked = [next(r for r in rooms if r["tier"] == t) for t in nl.TIERS]
+    got = nl.trained("rlnn", [r["name"] for r in nl.suite_rooms("train")][:3], 2000, 0, tmp_path)
+    ours = nl.evaluate(got.policy, picked, False, 4, 7)
+    for room in picked:
+        assert ours[room["name"]] == rlnn.evaluate_episodes(tmp_path / "rlnn-seed0-2000", map=room["name"], episodes=4, seed=7)
+    # The continuous learners meet the same starts and goals.
+    field = nl.evaluate(nl.potential_field(rlnn.Env("paper").sensor_angles_deg), picked, True, 4, 7)
+    for room in picked:
+        assert [(r["start"], r["goal"], r["shortest"]) for r in field[room["name"]]] == [(r["start"], r["goal"], r["shortest"]) for r in ours[room["name"]]]
