@@ -25,7 +25,7 @@ with torch on one thread, as the RLNN trains on one core:
 
 Training time grows with the steps. On this machine's 2 cores, shared with other work, the
 default 30,000 steps took the RLNN seconds, SB3 DQN 2 to 3 minutes, PPO 1 and SAC 29 (its
-256-unit networks take a gradient step per env step), the evaluation 3; at 200,000 steps that is
+256-unit networks take a gradient step per env step), the evaluation 2; at 200,000 steps that is
 about 15 minutes for each DQN, 6 for PPO and over 3 hours for SAC (docs/BENCHMARKS.md has the
 rates). ``--learners`` picks some of them.
 
