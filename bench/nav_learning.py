@@ -67,7 +67,6 @@ from pathlib import Path
 import rlnn
 from rlnn.envs import POINT_GOAL_CONTINUOUS_ID, POINT_GOAL_ID
 from rlnn.envs.point_goal import CONTINUOUS_ACTIONS
-from rlnn.evaluation import _episode as run_episode
 from rlnn.evaluation import summarize
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -94,12 +93,6 @@ PolicyFn = Callable[[np.ndarray], Any]
 def suite_rooms(split: str) -> list[dict[str, Any]]:
     """The suite's rooms of ``split`` (``"train"`` or ``"test"``), in the suite's order."""
     return [r for r in rlnn.nav_suite() if r["split"] == split]
-
-
-def eval_env(room: str, continuous: bool) -> rlnn.Env:
-    """The env a policy is evaluated in: :data:`TASK` on ``room``, with continuous commands for
-    the continuous learners."""
-    return rlnn.Env(room, config={"actions": dict(CONTINUOUS_ACTIONS)} if continuous else None, task=TASK)
 
 
 def rlnn_config(rooms: Sequence[str], steps: int, seed: int) -> dict[str, Any]:
@@ -305,14 +298,12 @@ def continuous(learner: str) -> bool:
 
 def evaluate(policy: PolicyFn, rooms: Sequence[dict[str, Any]], continuous: bool, episodes: int, seed: int) -> dict[str, list[dict[str, Any]]]:
     """The episode records of ``policy`` on each room, by room name: episode ``k`` seeded
-    ``seed + k``, by ``rlnn.evaluate_policy``'s own episode loop. That function takes the task from
-    an experiment config, and an experiment config refuses continuous actions (rlnn's learners
-    choose among discrete ones), so the env is built here with the task given apart."""
-    records = {}
-    for room in rooms:
-        env = eval_env(room["name"], continuous)
-        records[room["name"]] = [run_episode(env, policy, seed + k) for k in range(episodes)]
-    return records
+    ``seed + k`` (``rlnn.evaluate_policy``), with continuous commands for the continuous learners."""
+    config = {"actions": dict(CONTINUOUS_ACTIONS)} if continuous else None
+    return {
+        room["name"]: rlnn.evaluate_policy(policy, map=room["name"], config=config, task=TASK, episodes=episodes, seed=seed)
+        for room in rooms
+    }
 
 
 @dataclass

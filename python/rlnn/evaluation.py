@@ -31,11 +31,13 @@ def evaluate_policy(
     *,
     map: Any,
     config: Any = None,
+    task: Mapping[str, Any] | None = None,
     episodes: int = 10,
     seed: int = 0,
 ) -> list[dict[str, Any]]:
-    """Run ``policy`` for ``episodes`` episodes of the goal task of ``config`` (a config dict,
-    TOML path or :func:`rlnn.resolve_config` result, as :class:`rlnn.Env` takes it) on ``map``.
+    """Run ``policy`` for ``episodes`` episodes of a goal task on ``map``, in the env that
+    :class:`rlnn.Env` builds from ``config`` (a run's config dict or TOML path, or an env table,
+    which may set continuous actions) and ``task`` (a ``[task]`` table, over the config's own).
     Returns one dict per episode, with the keys of :func:`rlnn.evaluate_episodes`: ``seed``,
     ``outcome`` ("reached", "collided" or "timeout"), ``start``, ``goal``, ``steps``,
     ``distance``, ``travelled``, ``shortest`` and ``spl``."""
@@ -43,15 +45,17 @@ def evaluate_policy(
         raise ArgumentError(f"policy must be a callable from an observation to an action, got {type(policy).__name__}")
     if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or not 1 <= episodes <= MAX_EPISODES:
         raise ArgumentError(f"episodes must be from 1 to {MAX_EPISODES}, got {episodes!r}")
-    env = Env(map=map, config=config)
+    env = Env(map=map, config=config, task=task)
     if env.task != "goal":
         raise ArgumentError(
             'evaluating by episodes needs a goal task (task.kind = "goal"); a wander run is evaluated by steps'
         )
-    return [_episode(env, policy, seed + k) for k in range(int(episodes))]
+    return [run_episode(env, policy, seed + k) for k in range(int(episodes))]
 
 
-def _episode(env: Env, policy: Policy, seed: int) -> dict[str, Any]:
+def run_episode(env: Env, policy: Policy, seed: int) -> dict[str, Any]:
+    """One episode of ``policy`` in ``env`` (a goal task), begun by a reset seeded ``seed``: its
+    record, as :func:`evaluate_policy` lists them."""
     obs = env.reset(seed=seed)
     while True:
         obs, _, collided, info = env.step(policy(obs))
