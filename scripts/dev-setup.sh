@@ -93,14 +93,19 @@ setup_done=$EPOCHREALTIME
 # The extension: rebuilt when any Rust source, Cargo manifest or pyproject.toml is newer, or when
 # it was built another way (the stamp file records how).
 profile="${RLNN_CARGO_PROFILE:-ci}"
-checks=()
+settings=()
+features=()
 if [ "$mode" = main ]; then
     # The profile's settings for rlnn's own crates, from the environment; the dependencies keep
-    # theirs (Cargo.toml), so test.sh reuses their build.
+    # theirs (Cargo.toml), so test.sh reuses their build. No line tables either: the job never
+    # reads them, and they change no instruction.
     var="CARGO_PROFILE_$(echo "$profile" | tr 'a-z-' 'A-Z_')"
-    checks=("${var}_DEBUG_ASSERTIONS=false" "${var}_OVERFLOW_CHECKS=false")
+    settings=("${var}_DEBUG_ASSERTIONS=false" "${var}_OVERFLOW_CHECKS=false" "${var}_DEBUG=false")
     build="$profile, without debug assertions"
 else
+    # The CLI's clap derives on rlnn-core's config enums: the main job has no use for them (nor
+    # for clap's build), but test.sh's extension shares its rlnn-core with the CLI it tests.
+    features=(--features rlnn-core/clap)
     build="$profile"
 fi
 # The extension is built for CPython's stable ABI (_rlnn.abi3.so). A per-version build left by an
@@ -119,8 +124,8 @@ if [ "$stale" = 1 ]; then
     uv_flag=()
     [ -x "$VENV/bin/uv" ] && uv_flag=(--uv)
     # maturin develop needs the venv active (or VIRTUAL_ENV set) to know where to install.
-    env "${checks[@]}" VIRTUAL_ENV="$PWD/$VENV" PATH="$PWD/$VENV/bin:$PATH" \
-        "$VENV/bin/maturin" develop --profile "$profile" "${uv_flag[@]}"
+    env "${settings[@]}" VIRTUAL_ENV="$PWD/$VENV" PATH="$PWD/$VENV/bin:$PATH" \
+        "$VENV/bin/maturin" develop --profile "$profile" "${features[@]}" "${uv_flag[@]}"
     echo "$build" > "$stamp"
 else
     echo "== rlnn is built ($build) and up to date ($ext)"

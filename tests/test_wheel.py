@@ -54,8 +54,10 @@ def build_wheel(out: Path) -> Path:
     if shutil.which("cargo") is None or not Path(maturin).exists():
         pytest.skip("neither RLNN_WHEEL nor cargo and maturin to build the wheel with")
     profile = os.environ.get("RLNN_CARGO_PROFILE", "release")
+    # rlnn-core's clap feature, as scripts/dev-setup.sh builds the extension for the tests, so that
+    # this build reuses that one's rlnn-core.
     proc = subprocess.run(
-        [maturin, "build", "--profile", profile, "--out", str(out), "--interpreter", sys.executable],
+        [maturin, "build", "--profile", profile, "--features", "rlnn-core/clap", "--out", str(out), "--interpreter", sys.executable],
         cwd=REPO,
         capture_output=True,
         text=True,

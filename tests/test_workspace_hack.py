@@ -18,10 +18,12 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 
 # The three builds, as cargo tree selections: the tests' (with dev-dependencies), the extension's
-# (with the feature maturin turns on) and the CLI's.
+# (with the feature maturin turns on, and rlnn-core's clap feature, as scripts/dev-setup.sh builds
+# it for test.sh) and the CLI's.
+EXTENSION = ["-p", "rlnn-py", "--features", "pyo3/extension-module", "--edges", "normal,build"]
 BUILDS = {
     "cargo test": ["-p", "rlnn-core", "-p", "rlnn-cli", "--edges", "normal,build,dev"],
-    "maturin develop": ["-p", "rlnn-py", "--features", "pyo3/extension-module", "--edges", "normal,build"],
+    "maturin develop": [*EXTENSION, "--features", "rlnn-core/clap"],
     "cargo build -p rlnn-cli": ["-p", "rlnn-cli", "--edges", "normal,build"],
 }
 LINE = re.compile(r"^(\S+) (v\S+)(?: \([^)]*\))? \[([^\]]*)\]")
@@ -54,3 +56,19 @@ def test_the_three_builds_ask_shared_crates_for_the_same_features() -> None:
         if tests[(name, version)] != other[(name, version)]
     ]
     assert not differences, "add these features to crates/workspace-hack/Cargo.toml:\n" + "\n".join(differences)
+
+
+@pytest.mark.skipif(shutil.which("cargo") is None, reason="needs cargo")
+def test_the_main_jobs_build_has_no_clap_and_shares_every_dependency_with_the_tests() -> None:
+    # scripts/dev-setup.sh --main builds the extension without rlnn-core's clap feature: only
+    # rlnn-core itself (rebuilt by test.sh anyway, with debug assertions) may differ.
+    main = features(EXTENSION)
+    tests = features(BUILDS["cargo test"])
+    assert len(main) > 50, len(main)
+    assert not [name for name, _ in main if name.startswith("clap")]
+    differences = [
+        f"{name} {version}: {sorted(main[(name, version)] ^ tests[(name, version)])}"
+        for name, version in sorted(main.keys() & tests.keys())
+        if name != "rlnn-core" and main[(name, version)] != tests[(name, version)]
+    ]
+    assert not differences, differences
