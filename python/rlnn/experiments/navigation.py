@@ -57,10 +57,17 @@ PAPER_LEARNER: dict[str, Any] = {
 }
 #: The LiDAR of the issue: 180 beams over 360 degrees, 5 m from the robot's centre.
 LIDAR: dict[str, Any] = {"kind": "lidar", "beams": 180, "fov_deg": 360.0, "range_m": 5.0}
+#: The Boltzmann temperature the IR learners start from. The default schedule's 0.2 was tuned
+#: on eq. 5's rewards, whose Q-values differ by a few hundredths; a goal task's progress reward
+#: makes them differ by tenths, so 0.2 is nearly greedy from the start. On the tuning seeds 0-3
+#: a start of 2 reached 0.78 of the easy test rooms' goals against 0.63 at 0.2, and 0.75 of the
+#: medium ones against 0.51 (1 and 5 did about as well as 2); the LiDAR learners gained nothing
+#: from it on seeds 0 and 1, and keep 0.2.
+IR_EXPLORATION: dict[str, Any] = {"initial": 2.0}
 #: Each learner: its label and what it sets over the goal config of :func:`config_of`.
 LEARNERS: dict[str, tuple[str, dict[str, Any]]] = {
-    "ir": ("RLNN, IR", {}),
-    "ir-paper": ("RLNN, IR, the paper's learner", {"rlnn": PAPER_LEARNER}),
+    "ir": ("RLNN, IR", {"exploration": IR_EXPLORATION}),
+    "ir-paper": ("RLNN, IR, the paper's learner", {"rlnn": PAPER_LEARNER, "exploration": IR_EXPLORATION}),
     "lidar": ("RLNN, LiDAR", {"env": {"sensors": LIDAR}}),
     "lidar-paper": ("RLNN, LiDAR, the paper's learner", {"env": {"sensors": LIDAR}, "rlnn": PAPER_LEARNER}),
 }
@@ -119,6 +126,7 @@ def config_of(key: str, args: Args) -> dict[str, Any]:
         "task": {"kind": "goal", "goal": {"sample": True}, "start": {"sample": True}},
         "env": env,
         "rlnn": {**overlay.get("rlnn", {}), "network": {"inputs": beams + 3}},
+        "exploration": dict(overlay.get("exploration", {})),
     }
 
 
