@@ -46,6 +46,40 @@ pub struct SwarmState {
 
 pub use crate::env::MAX_ROBOTS;
 
+/// Refuse `robots` robots on `map` (named `name` to the user) when it has too few starts:
+/// each robot needs a `[[starts]]` pose of its own, unless a goal task samples every episode's
+/// start in free space (`task.start.sample`), which needs none. Errors name `key`.
+pub(crate) fn refuse_too_few_starts(
+    key: &str,
+    name: &str,
+    map: &Map,
+    robots: usize,
+    task: &TaskConfig,
+) -> Result<()> {
+    let starts = map.robot_starts().len();
+    let sampled = task.is_goal() && task.start.sample;
+    refuse_if(robots > starts && !sampled, key, || {
+        let fix = if task.is_goal() {
+            "set task.start.sample = true to draw every episode's start in free space, or list \
+             one `[[starts]]` pose per robot in the map"
+        } else {
+            "list one `[[starts]]` pose per robot in the map (rlnn maps: swarm has 8)"
+        };
+        format!(
+            "the map `{name}` has {starts} start{}, so it holds at most that many robots, got \
+             {robots}; {fix}",
+            if starts == 1 { "" } else { "s" }
+        )
+    })
+}
+
+/// Where robot `k` of robots of `radius`, past the map's starts, stands until its first
+/// sampled start: outside the arena, apart from the others, where nothing senses it and it
+/// blocks no start.
+fn parking_pose(k: usize, radius: Real) -> Pose2 {
+    Pose2::new(-1000.0 - 4.0 * radius * k as Real, -1000.0, 0.0)
+}
+
 /// N robots in one world.
 pub struct Swarm {
     world: World,
@@ -69,7 +103,8 @@ pub struct Swarm {
 
 impl Swarm {
     /// `robots` robots on `map` with `config`; validates both. The map must list at least
-    /// that many starts (`[[starts]]`; a map with only `[start]` holds one robot).
+    /// that many starts (`[[starts]]`; a map with only `[start]` holds one robot), unless a
+    /// goal task samples them ([`Swarm::with_task`]).
     pub fn new(map: &Map, config: &EnvConfig, robots: usize) -> Result<Swarm> {
         config.validate("env")?;
         Swarm::with_valid_config(map, config, robots)
@@ -82,7 +117,9 @@ impl Swarm {
     }
 
     /// [`Swarm::new`] with a task: under a goal task, every robot runs episodes towards goals
-    /// (see [`crate::task`]). Validates all three.
+    /// (see [`crate::task`]). Validates all three. With sampled starts (`task.start.sample`)
+    /// the map needs no start per robot: every robot draws each episode's start in free space,
+    /// clear of the others.
     pub fn with_task(
         map: &Map,
         config: &EnvConfig,
@@ -101,24 +138,23 @@ impl Swarm {
         task: &TaskConfig,
         robots: usize,
     ) -> Result<Swarm> {
-        let starts = map.robot_starts();
         refuse_if(robots == 0, "robots", || {
             "must be at least 1, got 0".to_string()
         })?;
         refuse_if(robots > MAX_ROBOTS, "robots", || {
             format!("is {robots}, more than {MAX_ROBOTS}, the most robots a world holds")
         })?;
-        refuse_if(robots > starts.len(), "robots", || {
-            format!(
-                "the map `{}` has {} start{}, so it holds at most that many robots, got {robots}; \
-                 list one `[[starts]]` pose per robot in the map",
-                map.name,
-                starts.len(),
-                if starts.len() == 1 { "" } else { "s" }
-            )
-        })?;
+        refuse_too_few_starts("robots", &map.name, map, robots, task)?;
         map.validate(&map.name, config.robot.radius())?;
-        let mut world = World::with_robots(map, config.robot.radius(), robots);
+        let starts = if robots == 1 {
+            vec![map.start]
+        } else {
+            let mut starts = map.robot_starts();
+            let parked = (starts.len()..robots).map(|k| parking_pose(k, config.robot.radius()));
+            starts.extend(parked);
+            starts
+        };
+        let mut world = World::with_robots_at(map, config.robot.radius(), &starts[..robots]);
         let sensors = RangeSensors::new(&config.sensors, config.robot.radius());
         world.gather_for_sensors(sensors.reach());
         let observer = ObservationBuilder::new(&config.observation, sensors.len());
@@ -128,7 +164,6 @@ impl Swarm {
             rng: Pcg64::seed_from_u64(0),
             observation: vec![0.0; n],
         };
-        let starts = if robots == 1 { vec![map.start] } else { starts };
         let task = match task.is_goal() {
             true => Some(GoalTask::new(
                 task,

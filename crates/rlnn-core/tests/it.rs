@@ -42,6 +42,7 @@ mod robust_rlnn;
 mod sensing;
 mod size_caps;
 mod swarm;
+mod swarm_goals;
 mod swarm_training;
 mod sweep;
 mod tabular;

@@ -456,16 +456,7 @@ impl ExperimentConfig {
     /// [`Self::checked_map`] of a map named `name`.
     pub(crate) fn checked_map_named(&self, map: Map, name: &str) -> Result<Map> {
         map.validate(name, self.env.robot.radius())?;
-        let starts = map.robot_starts().len();
-        refuse_if(self.env.robots > starts, "env.robots", || {
-            format!(
-                "the map `{}` has {starts} start{}, so it holds at most that many robots, got {}; \
-                 list one `[[starts]]` pose per robot in the map (rlnn maps: swarm has 8)",
-                self.map,
-                if starts == 1 { "" } else { "s" },
-                self.env.robots
-            )
-        })?;
+        crate::swarm::refuse_too_few_starts("env.robots", name, &map, self.env.robots, &self.task)?;
         CoverageGrid::check_robots(
             map.arena.width,
             map.arena.height,

@@ -8,7 +8,7 @@ use super::config::{ExperimentConfig, ValidConfig};
 use super::files;
 use super::learner::Learner;
 use super::metrics::{
-    EpochMetrics, EpochTiming, RobotEpochMetrics, read_robots, read_run_metrics, read_timing,
+    EpochMetrics, EpochTiming, RobotEpochMetrics, read_run_metrics, read_run_robots, read_timing,
 };
 use super::model::{load_model, load_model_file};
 use super::run::Summary;
@@ -30,6 +30,9 @@ pub struct SavedRun {
     /// A goal task's episode columns of `metrics.csv`, one row per finished epoch (empty for
     /// the wander task).
     pub goals: Vec<GoalEpochMetrics>,
+    /// A goal run of several robots: each row of `robots` its episode columns (`robots.csv`'s
+    /// last; empty otherwise).
+    pub robot_goals: Vec<GoalEpochMetrics>,
     /// Wall time per epoch (`timing.csv`; empty if the file is absent).
     pub timing: Vec<EpochTiming>,
     /// Recorded trajectories (`trajectories.csv`; none if the file is absent).
@@ -91,10 +94,10 @@ pub fn load_run(dir: &Path) -> Result<SavedRun> {
     let metrics_path = dir.join(files::METRICS);
     let several = config.env.robots > 1;
     let (metrics, goals) = read_run_metrics(&metrics_path, several, config.task.is_goal())?;
-    let robots = if several {
-        read_robots(&dir.join(files::ROBOTS))?
+    let (robots, robot_goals) = if several {
+        read_run_robots(&dir.join(files::ROBOTS), config.task.is_goal())?
     } else {
-        Vec::new()
+        (Vec::new(), Vec::new())
     };
     let timing_path = dir.join(files::TIMING);
     let timing = if timing_path.exists() {
@@ -125,6 +128,7 @@ pub fn load_run(dir: &Path) -> Result<SavedRun> {
         metrics,
         robots,
         goals,
+        robot_goals,
         timing,
         trajectories,
         trajectory_goals,

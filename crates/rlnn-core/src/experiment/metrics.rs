@@ -195,9 +195,43 @@ pub fn robots_csv(rows: &[RobotEpochMetrics]) -> String {
     csv_text(rows)
 }
 
+/// `robots.csv` of any run of several robots: every robot's row of every epoch, then, in a
+/// goal run, each robot's episode columns (`goals`, one per row, in the same order; as
+/// `metrics.csv` adds them). Rows without theirs (a run resumed from before they were kept)
+/// leave the episode columns out. A wander run's is [`robots_csv`], byte for byte.
+pub fn run_robots_csv(rows: &[RobotEpochMetrics], goals: Option<&[GoalEpochMetrics]>) -> String {
+    match goals {
+        Some(goals) if goals.len() == rows.len() => {
+            let rows: Vec<(RobotEpochMetrics, GoalEpochMetrics)> =
+                rows.iter().cloned().zip(goals.iter().cloned()).collect();
+            csv_text(&rows)
+        }
+        _ => robots_csv(rows),
+    }
+}
+
 /// The rows of `robots.csv`.
 pub(crate) fn read_robots(path: &Path) -> Result<Vec<RobotEpochMetrics>> {
     read_csv(path)
+}
+
+/// The rows of any run's `robots.csv` (as [`run_robots_csv`] writes it), and a goal run's
+/// episode columns of each (empty for a wander run, or a file written without them).
+pub(crate) fn read_run_robots(
+    path: &Path,
+    goal: bool,
+) -> Result<(Vec<RobotEpochMetrics>, Vec<GoalEpochMetrics>)> {
+    let header = crate::input::read_text(path)?
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .to_string();
+    if goal && header != csv_header::<RobotEpochMetrics>() {
+        return Ok(read_csv::<(RobotEpochMetrics, GoalEpochMetrics)>(path)?
+            .into_iter()
+            .unzip());
+    }
+    Ok((read_robots(path)?, Vec::new()))
 }
 
 /// Wall-clock cost of one epoch: varies from run to run, so it lives in `timing.csv`.

@@ -42,7 +42,7 @@ pub use folder::{SavedRun, load_learner, load_run, load_run_model};
 pub use learner::Learner;
 pub use metrics::{
     EpochMetrics, EpochTiming, RobotEpochMetrics, metrics_csv, robot_collisions_per_epoch,
-    robots_csv, run_metrics_csv, swarm_metrics_csv, timing_csv,
+    robots_csv, run_metrics_csv, run_robots_csv, swarm_metrics_csv, timing_csv,
 };
 pub use model::{METADATA_KEY, MODEL_FORMAT_VERSION, load_model, load_model_file, model_bytes};
 pub use onnx::{ONNX_OPSET, network_onnx_bytes, onnx_bytes};

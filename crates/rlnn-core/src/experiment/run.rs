@@ -2,8 +2,9 @@
 //!
 //! A run folder holds `config.toml` (resolved), `metrics.csv`, `timing.csv`,
 //! `trajectories.csv`, `model.safetensors`, `checkpoint.bin` and `summary.json`; a run of several
-//! robots adds `robots.csv`, and `metrics.csv` a `robot_collisions` column; a run of a map file
-//! or with an event folder adds `pins.toml` ([`super::pins`]).
+//! robots adds `robots.csv` (with a goal task's episode columns per robot), and `metrics.csv` a
+//! `robot_collisions` column; a run of a map file or with an event folder adds `pins.toml`
+//! ([`super::pins`]).
 
 use std::path::{Path, PathBuf};
 use std::thread::JoinHandle;
@@ -15,7 +16,7 @@ use super::config::{Algo, ExperimentConfig, ValidConfig};
 use super::files;
 use super::learner::Learner;
 use super::metrics::{
-    EpochMetrics, EpochTiming, RobotEpochMetrics, robots_csv, run_metrics_csv, timing_csv,
+    EpochMetrics, EpochTiming, RobotEpochMetrics, run_metrics_csv, run_robots_csv, timing_csv,
 };
 use super::model::model_bytes;
 use super::pins::{RunPins, run_map};
@@ -37,6 +38,9 @@ pub struct RunOutput {
     pub robots: Vec<RobotEpochMetrics>,
     /// A goal task's episode columns, one row per epoch (empty for the wander task).
     pub goals: Vec<GoalEpochMetrics>,
+    /// A goal run of several robots: each row of `robots` its episode columns (empty
+    /// otherwise).
+    pub robot_goals: Vec<GoalEpochMetrics>,
     /// Wall time per epoch.
     pub timing: Vec<EpochTiming>,
     /// Recorded trajectories.
@@ -175,7 +179,11 @@ fn output_files(dir: &Path, trainer: &mut Trainer) -> Result<Vec<(PathBuf, Vec<u
         run_metrics_csv(&state.metrics, robots, goals).into_bytes(),
     ));
     if let Some(robots) = robots {
-        out.push((dir.join(files::ROBOTS), robots_csv(robots).into_bytes()));
+        let goals = state.task.as_ref().map(|t| &t.robot_metrics[..]);
+        out.push((
+            dir.join(files::ROBOTS),
+            run_robots_csv(robots, goals).into_bytes(),
+        ));
     }
     out.extend([
         (
@@ -459,11 +467,16 @@ fn finish_run(mut trainer: Trainer, dir: Option<&Path>) -> Result<RunOutput> {
         .robots
         .map(|r| (r.metrics, r.learners))
         .unwrap_or_default();
+    let (goals, robot_goals) = state
+        .task
+        .map(|t| (t.metrics, t.robot_metrics))
+        .unwrap_or_default();
     Ok(RunOutput {
         config,
         metrics: state.metrics,
         robots,
-        goals: state.task.map(|t| t.metrics).unwrap_or_default(),
+        goals,
+        robot_goals,
         timing: state.timing,
         trajectories: state.trajectories,
         learner: state.learner,

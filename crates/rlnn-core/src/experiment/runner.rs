@@ -69,6 +69,8 @@ struct EpochInProgress {
     acc: EpochAccumulator,
     /// A goal task's episodes that ended in the epoch.
     goals: GoalTally,
+    /// With several robots, each one's share of `goals`; empty with one.
+    robot_goals: Vec<GoalTally>,
 }
 
 /// Everything of a run that changes as it trains: what a checkpoint holds.
@@ -114,6 +116,12 @@ pub struct GoalRunState {
     /// none). Last, so that a checkpoint of format 7 reads as one with none here.
     #[serde(default)]
     pub trajectory_goals: Vec<Vec<TrajectoryGoal>>,
+    /// With several robots, each robot's episode columns of each completed epoch, epoch after
+    /// epoch, robot after robot (`robots.csv`'s last columns); empty for one robot, and for a
+    /// run begun before format 9, which had none. Last, so that a checkpoint of format 8 reads
+    /// as one with none here.
+    #[serde(default)]
+    pub robot_metrics: Vec<GoalEpochMetrics>,
 }
 
 /// The part of a run of several robots that a one-robot run has not.
@@ -230,6 +238,7 @@ impl Trainer {
                 world,
                 metrics: Vec::new(),
                 trajectory_goals: Vec::new(),
+                robot_metrics: Vec::new(),
             }),
         };
         Self::with_state(config, map, swarm, state)
@@ -419,9 +428,11 @@ impl Trainer {
                 });
                 obs.copy_from_slice(next);
                 if let Some(end) = swarm.episode(k).and(EpisodeEnd::of(o)) {
-                    epoch
-                        .goals
-                        .record(end, swarm.episode(k).expect("a goal task"));
+                    let episode = swarm.episode(k).expect("a goal task");
+                    epoch.goals.record(end, episode);
+                    if let Some(tally) = epoch.robot_goals.get_mut(k) {
+                        tally.record(end, episode);
+                    }
                     ended.push(k);
                 }
                 let forward = swarm.actions().moves()[action].forward;
@@ -506,12 +517,15 @@ impl Trainer {
             grid.visit(pose);
             self.coverage.visit(pose);
         }
+        let n = swarm.robot_count();
+        let several_goals = n > 1 && swarm.has_goal_task();
         Ok(EpochInProgress {
             started,
             temperature: self.config.exploration.at_epoch(index),
             recording: self.recorder.is_recording(),
             acc: EpochAccumulator::default(),
             goals: GoalTally::default(),
+            robot_goals: vec![GoalTally::default(); if several_goals { n } else { 0 }],
         })
     }
 
@@ -546,6 +560,8 @@ impl Trainer {
         self.state.metrics.push(metrics);
         if let Some(task) = &mut self.state.task {
             task.metrics.push(e.goals.finish());
+            task.robot_metrics
+                .extend(e.robot_goals.iter().map(GoalTally::finish));
         }
         self.state.epoch = epoch;
         Ok((

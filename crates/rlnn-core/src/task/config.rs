@@ -70,7 +70,8 @@ pub struct StartConfig {
     /// the robot (false).
     ///
     /// A sampled start is a free pose (its disc overlaps nothing, moving obstacles and other
-    /// robots included) of uniform heading, drawn from a random stream of its own.
+    /// robots included) of uniform heading, drawn from a random stream of its own. Sampled
+    /// starts let a map hold more robots (`env.robots`) than it lists [[starts]].
     pub sample: bool,
 }
 

@@ -85,6 +85,17 @@ impl World {
     /// `k`-th start ([`Map::robot_starts`]; the map must list that many). Queries are those of
     /// robot 0 until [`World::select_robot`] picks another: each robot sees every other.
     pub fn with_robots(map: &Map, robot_radius: Real, robots: usize) -> World {
+        let starts = if robots == 1 {
+            vec![map.start]
+        } else {
+            map.robot_starts()
+        };
+        World::with_robots_at(map, robot_radius, &starts[..robots.clamp(1, starts.len())])
+    }
+
+    /// The world of `map` with one robot of radius `robot_radius` at each of `poses` (at
+    /// least one), robot `k` at `poses[k]`; queries as [`World::with_robots`]'.
+    pub(crate) fn with_robots_at(map: &Map, robot_radius: Real, poses: &[Pose2]) -> World {
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
         let MapColliders {
@@ -94,14 +105,10 @@ impl World {
             moving,
             mover_shapes,
         } = insert_map(map, &mut bodies, &mut colliders);
-        let starts = if robots == 1 {
-            vec![map.start]
-        } else {
-            map.robot_starts()
-        };
-        let mut robot_bodies = Vec::with_capacity(robots);
-        let mut robot_colliders = Vec::with_capacity(robots);
-        for start in starts.iter().take(robots.max(1)) {
+        let starts = poses;
+        let mut robot_bodies = Vec::with_capacity(poses.len());
+        let mut robot_colliders = Vec::with_capacity(poses.len());
+        for start in starts {
             let body =
                 bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(start.to_rapier()));
             let collider = colliders.insert_with_parent(
@@ -134,7 +141,7 @@ impl World {
         let mut mover_bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &boxes);
         let mut robot_leaves = Vec::new();
         if robot_colliders.len() > 1 {
-            for (j, (handle, start)) in robot_colliders.iter().zip(&starts).enumerate() {
+            for (j, (handle, start)) in robot_colliders.iter().zip(starts).enumerate() {
                 let aabb = colliders[*handle]
                     .compute_aabb()
                     .loosened(movers::LEAF_MARGIN);
