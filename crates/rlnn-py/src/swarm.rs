@@ -18,7 +18,8 @@ use crate::world_view::{WorldView, mover_positions, world_view_getters};
 /// a contact between two robots is a collision for both.
 ///
 /// `map` is a built-in name, a path or an `rlnn.Map` listing at least `robots` starts
-/// (`[[starts]]`); `config`, `seed` and `task` are as for `rlnn.Env`. In a step the robots move
+/// (`[[starts]]`; any number under a goal task whose starts are sampled); `config`, `seed` and
+/// `task` are as for `rlnn.Env`. In a step the robots move
 /// one after another in start order; one that collides goes back to its start, or, if a robot
 /// stands there, to the free start nearest it (staying where it was when none is free). Under a
 /// goal task every robot runs its own episodes towards its own goal; one whose episode ended

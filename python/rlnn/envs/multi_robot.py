@@ -38,8 +38,9 @@ TRAIL_LENGTH = 200
 
 
 class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
-    """``robots`` robots on ``map`` (a built-in name, a path or an :class:`rlnn.Map` listing at
-    least that many ``[[starts]]``; default the built-in ``swarm`` hall of 8 starts).
+    """``robots`` robots on ``map`` (a built-in name, a suite room, a path or an :class:`rlnn.Map`
+    listing at least that many ``[[starts]]``, or any number under a goal task with sampled
+    starts; default the built-in ``swarm`` hall of 8 starts).
 
     - ``config``: None, a dict of env settings or an experiment TOML path, as for :class:`rlnn.Env`.
     - ``seed``: the sensor-noise and mover seed until ``reset(seed=...)`` gives another.
@@ -68,6 +69,10 @@ class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
     holds ``is_success`` (the goal reached this step), ``goal_distance`` (metres) and ``goal``
     (float32 x, y) of the episode the step belongs to (the ended one, where one ended; the
     new goal is in the observation and in ``core.goal``).
+
+    A suite room (``nav-000`` .. ``nav-059``) lists two starts: four robots run there with
+    ``task={"kind": "goal", "start": {"sample": True}, "goal": {"sample": True}}``, every episode
+    starting at a free pose drawn clear of the other robots.
     """
 
     metadata: dict[str, Any] = {"name": "rlnn_multi_robot_v0", "render_modes": ["human", "rgb_array"], "render_fps": 30, "is_parallelizable": True}
