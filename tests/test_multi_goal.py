@@ -88,14 +88,17 @@ def test_the_multi_goal_experiment_runs_end_to_end(tmp_path: Path) -> None:
     summary = (out / "summary.md").read_text()
     for room in multi_goal.ROOMS:
         for row in ("1 robot", "4 robots, one shared network", "1 robot, 4x the steps"):
-            assert f"| {room} | {row} |" in summary, summary
+            for driving in (1, 4):
+                assert f"| {room} | {row} | {driving} |" in summary, summary
     run = rlnn.Run.load(out / "runs" / "robots-4-201")
     assert rlnn.Run.load(out / "runs" / "robots-1-x4-201").config["steps_per_epoch"] == 4 * 100
     assert run.config["env"]["robots"] == 4 and run.config["task"]["start"]["sample"] is True
     # Each robot's greedy episodes are counted: 2 per robot per room.
-    greedy = multi_goal.evaluate(run, multi_goal.ROOMS[0], 2)
+    greedy = multi_goal.evaluate(run, multi_goal.ROOMS[0], 2, 4)
     assert greedy["episodes"] == 4 * 2 and sum(greedy[k] for k in multi_goal.OUTCOMES[1:]) == greedy["episodes"]
-    assert multi_goal.evaluate(run, multi_goal.ROOMS[0], 2) == greedy, "the greedy episodes are seeded"
+    assert multi_goal.evaluate(run, multi_goal.ROOMS[0], 2, 4) == greedy, "the greedy episodes are seeded"
+    alone = multi_goal.evaluate(run, multi_goal.ROOMS[0], 3, 1)
+    assert alone["episodes"] == 3 and alone["robot_collisions"] == 0, "a robot alone meets no robot"
     # A second call reuses the finished runs instead of training them again.
     before = (out / "runs" / "robots-4-200" / "metrics.csv").stat().st_mtime_ns
     assert multi_goal.main(argv) == 0

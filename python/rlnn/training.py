@@ -180,7 +180,8 @@ def train(
         seed: Seed of every random stream of the run (overrides the config).
         checkpoint_every: Write the run folder every this many epochs (0: only at the end).
         robots: Robots in one world, each at its own ``[[starts]]`` pose of the map (overrides
-            ``config["env"]["robots"]``; e.g. ``map="swarm"``, which has 8).
+            ``config["env"]["robots"]``; e.g. ``map="swarm"``, which has 8), or any number under
+            a goal task whose starts are sampled (``task.start.sample``).
         learners: With several robots, ``"shared"`` (one learner fed by every robot, the
             default) or ``"independent"`` (one per robot); overrides ``config["learners"]``.
         start: The robot's start ``(x, y)`` or ``(x, y, theta)`` in place of the map's (a YAML

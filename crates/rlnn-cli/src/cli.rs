@@ -136,7 +136,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub checkpoint_every: Option<usize>,
     /// Robots in one world, each at its own `[[starts]]` pose of the map (overrides env.robots;
-    /// e.g. `--map swarm`, which has 8).
+    /// e.g. `--map swarm`, which has 8), or any number under a goal task with task.start.sample.
     #[arg(long)]
     pub robots: Option<usize>,
     /// With several robots: one learner fed by all (shared) or one per robot (overrides the

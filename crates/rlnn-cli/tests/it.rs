@@ -11,6 +11,7 @@ mod fuzz_args;
 mod grid_yaml;
 mod kill_resume;
 mod learner_keys;
+mod multi_goal;
 mod nav_suite;
 mod output_folder;
 mod outputs;

@@ -14,15 +14,18 @@ room lists two starts, so every episode starts at a free pose drawn in the room
 (``task.goal.sample``); when a robot's episode ends (goal reached, collision, or
 ``task.max_steps``), it begins its next one while the others go on.
 
-Then each trained network drives greedily, in each room, as many robots as it was trained with:
-every robot runs episodes until each has ended ``E`` of them (the ones that finish first go on
-driving, as traffic for the rest); sensor noise, starts and goals are seeded by the run seed.
+Then each trained network drives greedily, in each room, one robot alone and four robots at once
+(whatever it was trained with, so that what the network learned is told apart from the traffic
+it meets): every robot runs episodes until each has ended ``E`` of them (the ones that finish
+first go on driving, as traffic for the rest); sensor noise, starts and goals are seeded by the
+run seed.
 Seeds are the report seeds 200 .. 200+K-1: no default was tuned on them. Writes to ``DIR``
 (default ``results/multi_goal/``):
 
-- ``summary.md``: per room and setting, the greedy success rate, collisions with robots and
-  with the rest per episode, and timeouts (mean over seeds [95% bootstrap interval]); the
-  probability that a shared-network robot succeeds more often than a lone one; and the training
+- ``summary.md``: per room, setting and robots driven, the greedy success rate, collisions with
+  robots and with the rest per episode, and timeouts (mean over seeds [95% bootstrap interval]);
+  the probability that the shared network's four robots succeed more often than a lone robot,
+  and than the other networks driving four robots; and the training
   episodes of the last epochs (success, SPL, robot-robot collisions per episode, and the spread
   of success over the four robots, from ``robots.csv``);
 - ``runs/<setting>-<seed>/``: every run's folder.
@@ -55,6 +58,8 @@ ROBOTS = 4
 #: The settings trained, in the order of the tables: (name, robots, steps per epoch as a multiple
 #: of ``--steps-per-epoch``).
 SETTINGS = (("robots-1", 1, 1), (f"robots-{ROBOTS}", ROBOTS, 1), (f"robots-1-x{ROBOTS}", 1, ROBOTS))
+#: Robots each trained network drives greedily: alone, and among as many as the shared setting.
+COUNTS = (1, ROBOTS)
 #: Last epochs whose training episodes summary.md reports.
 TAIL = 20
 #: Greedy episodes' outcomes counted per seed.
@@ -124,12 +129,13 @@ def train_all(args: Args, out: Path) -> dict[str, list[rlnn.Run]]:
     return {name: [runs[s] for s in sorted(runs)] for name, runs in results.items()}
 
 
-def evaluate(run: rlnn.Run, room: str, episodes: int) -> dict[str, int]:
-    """The run's network driving all of its robots greedily in ``room`` until each robot has
-    ended ``episodes`` episodes: the outcomes of those episodes, summed over the robots."""
-    robots = int(run.config["env"].get("robots", 1))
+def evaluate(run: rlnn.Run, room: str, episodes: int, robots: int) -> dict[str, int]:
+    """The run's network driving ``robots`` robots greedily in ``room`` (with the run's env and
+    task) until each robot has ended ``episodes`` episodes: the outcomes of those episodes,
+    summed over the robots."""
     seed = int(run.config["seed"])
-    swarm = rlnn.Swarm(room, robots, run.config["env"], seed, run.config["task"])
+    env = {**run.config["env"], "robots": robots}
+    swarm = rlnn.Swarm(room, robots, env, seed, run.config["task"])
     obs = swarm.reset(seed)
     ended = np.zeros(robots, dtype=np.int64)
     counts = dict.fromkeys(OUTCOMES, 0)
@@ -150,9 +156,14 @@ def evaluate(run: rlnn.Run, room: str, episodes: int) -> dict[str, int]:
     return counts
 
 
-def evaluate_all(results: dict[str, list[rlnn.Run]], args: Args) -> dict[tuple[str, str], list[dict[str, int]]]:
-    """Each (room, setting)'s greedy outcomes, one dict per seed."""
-    return {(room, name): [evaluate(run, room, args.episodes) for run in runs] for room in ROOMS for name, runs in results.items()}
+Greedy = dict[tuple[str, str, int], list[dict[str, int]]]
+
+
+def evaluate_all(results: dict[str, list[rlnn.Run]], args: Args) -> Greedy:
+    """Each (room, setting, robots driven)'s greedy outcomes, one dict per seed."""
+    return {
+        (room, name, n): [evaluate(run, room, args.episodes, n) for run in runs] for room in ROOMS for name, runs in results.items() for n in COUNTS
+    }
 
 
 def per_episode(outcomes: list[dict[str, int]], key: str) -> npt.NDArray[np.float64]:
@@ -193,7 +204,7 @@ def label(setting: str) -> str:
     return "1 robot" if steps == 1 else f"1 robot, {steps}x the steps"
 
 
-def summary(results: dict[str, list[rlnn.Run]], greedy: dict[tuple[str, str], list[dict[str, int]]], args: Args, wall: float) -> str:
+def summary(results: dict[str, list[rlnn.Run]], greedy: Greedy, args: Args, wall: float) -> str:
     """The greedy outcomes per room and setting, P(shared better), and the training tails."""
     last = FIRST_SEED + args.seeds - 1
     lines = [
@@ -204,28 +215,31 @@ def summary(results: dict[str, list[rlnn.Run]], greedy: dict[tuple[str, str], li
         "",
         f"A run trains {args.epochs} epochs of {args.steps_per_epoch} world steps, {args.epochs * args.steps_per_epoch} steps per robot "
         f"(`1 robot, {ROBOTS}x the steps`: epochs of {ROBOTS * args.steps_per_epoch}, as many transitions as {ROBOTS} robots make). "
-        f"Greedy: each robot's first {args.episodes} episodes per room; per seed the share of episodes that reached the goal, "
-        "ended on a robot or on anything else, or timed out. Across seeds: mean [95% bootstrap interval].",
+        f"Greedy: each trained network drives 1 robot, then {ROBOTS} robots, in each room; each robot's first {args.episodes} episodes "
+        "count; per seed the share of episodes that reached the goal, ended on a robot or on anything else, or timed out. "
+        "Across seeds: mean [95% bootstrap interval].",
         "",
-        "| room | setting | success | robot-robot collisions / episode | other collisions / episode | timeouts / episode |",
-        "|---|---|---|---|---|---|",
+        "| room | trained as | driving | success | robot-robot collisions / episode | other collisions / episode | timeouts / episode |",
+        "|---|---|---|---|---|---|---|",
     ]
-    for (room, name), outcomes in greedy.items():
+    for (room, name, n), outcomes in greedy.items():
         cells = [stats.interval(per_episode(outcomes, key), "mean") for key in ("successes", "robot_collisions", "other_collisions", "timeouts")]
-        lines.append(f"| {room} | {label(name)} | " + " | ".join(str(c) for c in cells) + " |")
+        lines.append(f"| {room} | {label(name)} | {n} | " + " | ".join(str(c) for c in cells) + " |")
     alone, shared, more = (s[0] for s in SETTINGS)
     lines += [
         "",
-        f"P(shared better): the probability that a seed's {ROBOTS} shared-network robots reach their goals more often than a lone robot "
-        f"trained for the same steps, and than one trained for {ROBOTS}x the steps.",
+        f"P(shared better): the probability that a seed's shared network driving {ROBOTS} robots reaches goals more often than "
+        f"a lone robot trained for the same steps and driving itself alone, and than the networks trained alone driving {ROBOTS} robots.",
         "",
-        f"| room | P(shared better than 1 robot) | P(shared better than 1 robot, {ROBOTS}x the steps) |",
-        "|---|---|---|",
+        f"| room | against 1 robot alone | against the 1-robot network driving {ROBOTS} | "
+        f"against the {ROBOTS}x-steps network driving {ROBOTS} |",
+        "|---|---|---|---|",
     ]
     for room in ROOMS:
-        ours = per_episode(greedy[(room, shared)], "successes")
-        p, q = (stats.probability_of_improvement(ours, per_episode(greedy[(room, other)], "successes")) for other in (alone, more))
-        lines.append(f"| {room} | {p} | {q} |")
+        ours = per_episode(greedy[(room, shared, ROBOTS)], "successes")
+        others = [(alone, 1), (alone, ROBOTS), (more, ROBOTS)]
+        cells = [stats.probability_of_improvement(ours, per_episode(greedy[(room, name, n)], "successes")) for name, n in others]
+        lines.append(f"| {room} | " + " | ".join(str(c) for c in cells) + " |")
     tail = min(TAIL, args.epochs)
     lines += [
         "",
