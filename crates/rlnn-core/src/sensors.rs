@@ -6,7 +6,7 @@ use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-use crate::world::{Pose2, World};
+use crate::world::{Fan, Pose2, World};
 use crate::{Error, KeyDocs, Real, Result, refuse_if};
 
 /// How a distance becomes the reading the learner sees; both give 1.0 for nothing in range and
@@ -403,6 +403,8 @@ pub struct RangeSensors {
     response: SensorResponse,
     noise: Option<Normal<Real>>,
     dropout: Real,
+    /// A LiDAR's beams in wedges, for its scan to cull neighbours by (None for IR).
+    fan: Option<Fan>,
     // Scratch buffers, kept to read without allocating.
     world_dirs: Vec<[Real; 2]>,
     hits: Vec<Option<Real>>,
@@ -452,7 +454,12 @@ impl RangeSensors {
             ),
         };
         let n = bearings.len();
+        let fan = match config.kind {
+            SensorKind::Ir => None,
+            SensorKind::Lidar => Fan::new(&config.reading_angles_deg(), origin_offset + range),
+        };
         RangeSensors {
+            fan,
             noise: (config.noise_std > 0.0)
                 .then(|| Normal::new(0.0, config.noise_std).expect("validated std")),
             rays,
@@ -505,12 +512,14 @@ impl RangeSensors {
         }
         // Rays start at the centre (always free: the body never overlaps anything) and reach
         // the offset plus the range; one gathering query serves the whole scan.
-        world.cast_rays(
-            [pose.x, pose.y],
-            &self.world_dirs,
-            self.reach(),
-            &mut self.hits,
-        );
+        let (origin, reach) = ([pose.x, pose.y], self.reach());
+        match &mut self.fan {
+            Some(fan) => {
+                fan.turn(s, c);
+                world.cast_fan(origin, &self.world_dirs, fan, reach, &mut self.hits);
+            }
+            None => world.cast_rays(origin, &self.world_dirs, reach, &mut self.hits),
+        }
         for (d, hits) in out.iter_mut().zip(self.hits.chunks_exact(self.rays)) {
             let nearest = hits.iter().flatten().fold(Real::INFINITY, |m, t| m.min(*t));
             *d = (nearest - self.origin_offset).clamp(0.0, self.range);

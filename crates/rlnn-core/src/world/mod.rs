@@ -7,7 +7,8 @@
 //!   parts, `validate` its checks, `builtin` the maps shipped in the binary, `grid` the
 //!   occupancy-grid images a map may take its walls from, `generate` random maps.
 //! - [`World`] (`scene`): a map built in rapier, with the queries; `movers` moves its moving
-//!   obstacles, `static_gather` lets a robot's contact test and sensing share one gathering.
+//!   obstacles, `static_gather` lets a robot's contact test and sensing share one gathering,
+//!   and [`Fan`] (`fan`) groups a LiDAR's beams in wedges that its scan culls neighbours by.
 //! - [`NavGrid`] (`nav_grid`): a map's static free space for one robot radius, and the
 //!   shortest collision-free paths through it; [`Difficulty`] (`difficulty`): BARN's metrics
 //!   along those paths.
@@ -18,6 +19,7 @@
 mod arena;
 mod builtin;
 mod difficulty;
+mod fan;
 mod generate;
 mod grid;
 mod map;
@@ -39,6 +41,7 @@ pub use difficulty::{
     CLEARANCE_SCALE, DIMENSION_SCALE, DISPERSION_RADIUS, Difficulty, HARD_FROM, MEDIUM_FROM,
     PATH_STEP, RAYS, TORTUOSITY_SCALE, Tier, VISIBILITY_SCALE,
 };
+pub use fan::Fan;
 pub use generate::{MapGenerator, generate_map};
 pub use grid::{GridInfo, GridSource, MAX_GRID_SIDE, MAX_GRID_WALL_BOXES};
 pub(crate) use map::is_grid_yaml;

@@ -4,13 +4,14 @@
 use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier2d::parry::partitioning::{Bvh, BvhBuildStrategy};
 use rapier2d::parry::query::{self, PointQuery, RayCast};
-use rapier2d::parry::shape::{Ball, Capsule, Segment, Shape, SharedShape};
+use rapier2d::parry::shape::{Ball, Capsule, Cuboid, HalfSpace, Segment, Shape, SharedShape};
 use rapier2d::prelude::{
     BroadPhaseBvh, ColliderBuilder, ColliderHandle, ColliderSet, IntegrationParameters,
     NarrowPhase, QueryFilter, QueryPipeline, Ray, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
 };
 
 use super::arena::wall_shapes;
+use super::fan::Fan;
 use super::map::Map;
 use super::movers::{self, MoversState};
 use super::pose::{Pose2, RapierPose, Vector};
@@ -345,50 +346,41 @@ impl World {
         max_distance: Real,
         out: &mut [Option<Real>],
     ) {
+        self.cast(origin, directions, None, max_distance, out);
+    }
+
+    /// [`World::cast_rays`] for the beams of a [`Fan`] (turned to the heading of `directions`):
+    /// each beam tries only the neighbours whose boxes meet its wedge's triangle, as parry's
+    /// exact box-triangle test says. A neighbour outside the triangle cannot meet the beam within
+    /// `max_distance`, which the fan's wedges reach beyond, so the readings are the same bits.
+    pub fn cast_fan(
+        &self,
+        origin: [Real; 2],
+        directions: &[[Real; 2]],
+        fan: &Fan,
+        max_distance: Real,
+        out: &mut [Option<Real>],
+    ) {
+        self.cast(origin, directions, Some(fan), max_distance, out);
+    }
+
+    fn cast(
+        &self,
+        origin: [Real; 2],
+        directions: &[[Real; 2]],
+        fan: Option<&Fan>,
+        max_distance: Real,
+        out: &mut [Option<Real>],
+    ) {
+        let (near, count) = self.near(origin, max_distance);
         let queries = self.queries();
         let centre = Vector::new(origin[0], origin[1]);
-        let reach = reach_box(centre, max_distance);
-        let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
-        let mut count = 0;
-        let gathered = self.static_gathers.get(self.active);
-        if let Some(found) = gathered.and_then(|g| g.at(origin, max_distance)) {
-            for (handle, aabb) in found {
-                let co = &self.colliders[*handle];
-                near[count] = Some((co.shape(), *co.position(), *aabb, co.user_data));
-                count += 1;
-            }
-        } else {
-            for (_, co, aabb) in statics_within(&queries, &self.static_boxes, centre, max_distance)
-            {
-                if count == MAX_NEAR {
-                    count = usize::MAX;
-                    break;
-                }
-                near[count] = Some((co.shape(), *co.position(), aabb, co.user_data));
-                count += 1;
-            }
-        }
-        if count != usize::MAX && self.has_moving_leaves() {
-            let moving = self
-                .mover_bvh
-                .intersect_aabb(&reach)
-                .filter_map(|leaf| self.moving_leaf(leaf));
-            for (shape, pose, user_data) in moving {
-                let aabb = shape.compute_aabb(&pose);
-                // A mover's leaf holds its whole leg: where it is now may be out of reach.
-                if aabb.distance_to_local_point(centre, true) > max_distance {
-                    continue;
-                }
-                if count == MAX_NEAR {
-                    count = usize::MAX;
-                    break;
-                }
-                near[count] = Some((shape, pose, aabb, user_data));
-                count += 1;
-            }
-        }
         if count != usize::MAX && directions.len() >= SCAN_RAYS {
-            return self.cast_scan(&near[..count], centre, directions, max_distance, out);
+            let near = &near[..count];
+            return match fan.filter(|f| f.beams() == directions.len()) {
+                Some(fan) => self.cast_wedges(near, centre, directions, fan, max_distance, out),
+                None => self.cast_scan(near, centre, directions, max_distance, out),
+            };
         }
         for (dir, hit) in directions.iter().zip(out.iter_mut()) {
             let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
@@ -433,6 +425,56 @@ impl World {
         }
     }
 
+    /// The colliders within `max_distance` of `origin`, static then moving, as the ray casts
+    /// take them; a count of `usize::MAX` when there are more than [`MAX_NEAR`].
+    fn near(&self, origin: [Real; 2], max_distance: Real) -> ([Option<Near<'_>>; MAX_NEAR], usize) {
+        let queries = self.queries();
+        let centre = Vector::new(origin[0], origin[1]);
+        let reach = reach_box(centre, max_distance);
+        let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
+        let mut count = 0;
+        let gathered = self.static_gathers.get(self.active);
+        if let Some(found) = gathered.and_then(|g| g.at(origin, max_distance)) {
+            for (handle, aabb) in found {
+                let co = &self.colliders[*handle];
+                near[count] = Some((co.shape(), *co.position(), *aabb, co.user_data));
+                count += 1;
+            }
+        } else {
+            for (handle, _, aabb) in
+                statics_within(&queries, &self.static_boxes, centre, max_distance)
+            {
+                if count == MAX_NEAR {
+                    count = usize::MAX;
+                    break;
+                }
+                let co = &self.colliders[handle];
+                near[count] = Some((co.shape(), *co.position(), aabb, co.user_data));
+                count += 1;
+            }
+        }
+        if count != usize::MAX && self.has_moving_leaves() {
+            let moving = self
+                .mover_bvh
+                .intersect_aabb(&reach)
+                .filter_map(|leaf| self.moving_leaf(leaf));
+            for (shape, pose, user_data) in moving {
+                let aabb = shape.compute_aabb(&pose);
+                // A mover's leaf holds its whole leg: where it is now may be out of reach.
+                if aabb.distance_to_local_point(centre, true) > max_distance {
+                    continue;
+                }
+                if count == MAX_NEAR {
+                    count = usize::MAX;
+                    break;
+                }
+                near[count] = Some((shape, pose, aabb, user_data));
+                count += 1;
+            }
+        }
+        (near, count)
+    }
+
     /// [`World::cast_rays`] for a scan, many rays from one point: each ray tries the gathered
     /// neighbours nearest box first. A box's distance bounds every hit on it from below, so a
     /// ray stops at the first box beyond its best hit (ties keep the gathering order); the
@@ -446,17 +488,11 @@ impl World {
         max_distance: Real,
         out: &mut [Option<Real>],
     ) {
-        let mut nearest_first: Vec<(Real, usize)> = Vec::with_capacity(near.len());
-        for (k, neighbour) in near.iter().enumerate() {
-            if let Some((_, _, aabb, _)) = neighbour {
-                nearest_first.push((aabb.distance_to_local_point(centre, true), k));
-            }
-        }
-        nearest_first.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let (order, count) = nearest_first(near, centre);
         for (dir, hit) in directions.iter().zip(out.iter_mut()) {
             let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
             let mut best = None;
-            for &(box_distance, k) in &nearest_first {
+            for &(box_distance, k) in &order[..count] {
                 let limit = best.unwrap_or(max_distance);
                 // The slack keeps a hit that rounding puts a hair before its box's distance.
                 if box_distance > limit * (1.0 + BOX_DISTANCE_SLACK) {
@@ -470,6 +506,75 @@ impl World {
                 }
             }
             *hit = best;
+        }
+    }
+
+    /// [`World::cast_scan`] through a fan's wedges: each wedge keeps, nearest box first, the
+    /// neighbours whose boxes meet its triangle, and its beams try only those.
+    #[inline(never)]
+    fn cast_wedges(
+        &self,
+        near: &[Option<Near<'_>>],
+        centre: Vector,
+        directions: &[[Real; 2]],
+        fan: &Fan,
+        max_distance: Real,
+        out: &mut [Option<Real>],
+    ) {
+        let (order, count) = nearest_first(near, centre);
+        let order = &order[..count];
+        // Each neighbour's box as a cuboid at its centre, for the half-space tests.
+        let mut boxes = [(Cuboid::new(Vector::ZERO), Vector::ZERO); MAX_NEAR];
+        for (b, &(_, k)) in boxes.iter_mut().zip(order) {
+            if let Some((_, _, aabb, _)) = &near[k] {
+                *b = (Cuboid::new(aabb.half_extents()), aabb.center());
+            }
+        }
+        let mut start = 0;
+        for (end, triangle) in fan.wedges(centre) {
+            // parry's separating-axis test of a box and the triangle, axis by axis: the box's
+            // own axes (their bounds overlap) and the two sides' normals (the box meets the
+            // half-plane inside each side). The far edge lies beyond the range, so it cannot
+            // separate a gathered box: leaving it out only keeps a box that it would.
+            let bounds = triangle.local_aabb();
+            let [side_a, _, side_b] = triangle.edges();
+            let sides = [side_a, side_b].map(|e| e.normal().map(HalfSpace::new));
+            let apex = triangle.a;
+            let mut inside: u32 = 0;
+            for (rank, (&(_, k), (cuboid, box_centre))) in order.iter().zip(&boxes).enumerate() {
+                let Some((_, _, aabb, _)) = &near[k] else {
+                    continue;
+                };
+                let at = RapierPose::from_translation(*box_centre - apex);
+                let meets = aabb.intersects(&bounds)
+                    && sides.iter().flatten().all(|side| {
+                        query::details::intersection_test_halfspace_support_map(&at, side, cuboid)
+                    });
+                if meets {
+                    inside |= 1 << rank;
+                }
+            }
+            for (dir, hit) in directions[start..end].iter().zip(&mut out[start..end]) {
+                let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
+                let mut best = None;
+                let mut left = inside;
+                while left != 0 {
+                    let (box_distance, k) = order[left.trailing_zeros() as usize];
+                    left &= left - 1;
+                    let limit = best.unwrap_or(max_distance);
+                    if box_distance > limit * (1.0 + BOX_DISTANCE_SLACK) {
+                        break;
+                    }
+                    if let Some(t) = near[k]
+                        .as_ref()
+                        .and_then(|n| self.hit_within(n, &ray, limit))
+                    {
+                        best = Some(t);
+                    }
+                }
+                *hit = best;
+            }
+            start = end;
         }
     }
 
@@ -576,6 +681,21 @@ impl World {
             QueryFilter::default().exclude_rigid_body(self.robot),
         )
     }
+}
+
+/// The gathered neighbours' indices, nearest box first (ties in the gathering order), with
+/// their boxes' distances from `centre`; sorted on the stack, as a step's scan allocates nothing.
+fn nearest_first(near: &[Option<Near<'_>>], centre: Vector) -> ([(Real, usize); MAX_NEAR], usize) {
+    let mut order = [(0.0, 0); MAX_NEAR];
+    let mut count = 0;
+    for (k, neighbour) in near.iter().enumerate() {
+        if let Some((_, _, aabb, _)) = neighbour {
+            order[count] = (aabb.distance_to_local_point(centre, true), k);
+            count += 1;
+        }
+    }
+    order[..count].sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    (order, count)
 }
 
 /// The colliders of a map's walls and obstacles, as [`insert_map`] made them.

@@ -100,3 +100,60 @@ fn gathered_casts_match_the_bvh_cast_at_solid_shapes() {
         "{off} of {hits} hits differ by more than 0.1 mm"
     );
 }
+
+/// A LiDAR's scan through its fan's wedges (each beam trying only the neighbours whose boxes
+/// meet its wedge's triangle) reads the same bits as each beam cast alone through every
+/// neighbour: full circles and partial fields of view, from the fewest beams a scan takes to the
+/// most a LiDAR casts, at headings all round, on the paper map and among the warehouse's movers.
+#[test]
+fn a_fan_scan_reads_the_bits_of_its_beams_cast_one_by_one() {
+    use crate::sensors::SensorConfig;
+    let (mut hits, mut scans) = (0, 0);
+    for (map, beams, fov_deg, reach) in [
+        ("paper", 180, 360.0, 5.0),
+        ("paper", SCAN_RAYS, 360.0, 1.05),
+        ("paper", 241, 270.0, 3.0),
+        ("paper", 2048, 360.0, 5.0),
+        ("warehouse", 180, 360.0, 5.0),
+    ] {
+        let map = Map::builtin(map).unwrap();
+        let mut world = World::new(&map, 0.25);
+        world.advance_movers(3.0);
+        let angles = SensorConfig::lidar(beams, fov_deg, reach).reading_angles_deg();
+        let mut fan = Fan::new(&angles, reach).unwrap();
+        let mut scan = vec![None; beams];
+        let mut alone = [None];
+        let side = 16;
+        for ix in 0..side {
+            for iy in 0..side {
+                let x = map.arena.width * (ix as Real + 0.5) / side as Real;
+                let y = map.arena.height * (iy as Real + 0.5) / side as Real;
+                let heading = (ix * side + iy) as Real * 0.7;
+                if world.robot_overlaps(Pose2::new(x, y, heading)) {
+                    continue;
+                }
+                let (s, c) = heading.sin_cos();
+                let directions: Vec<[Real; 2]> = angles
+                    .iter()
+                    .map(|a| {
+                        let (bs, bc) = a.to_radians().sin_cos();
+                        [c * bc - s * bs, s * bc + c * bs]
+                    })
+                    .collect();
+                fan.turn(s, c);
+                world.cast_fan([x, y], &directions, &fan, reach, &mut scan);
+                for (dir, got) in directions.iter().zip(&scan) {
+                    world.cast_rays([x, y], std::slice::from_ref(dir), reach, &mut alone);
+                    assert_eq!(
+                        got.map(Real::to_bits),
+                        alone[0].map(Real::to_bits),
+                        "{beams} beams at {x}, {y}, {heading}: {dir:?}"
+                    );
+                    hits += usize::from(got.is_some());
+                }
+                scans += 1;
+            }
+        }
+    }
+    assert!(scans > 800 && hits > 200_000, "{scans} scans, {hits} hits");
+}
