@@ -372,8 +372,9 @@ impl World {
         max_distance: Real,
         out: &mut [Option<Real>],
     ) {
-        let (near, count) = self.near(origin, max_distance);
         let queries = self.queries();
+        let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
+        let count = self.gather_near(&queries, origin, max_distance, &mut near);
         let centre = Vector::new(origin[0], origin[1]);
         if count != usize::MAX && directions.len() >= SCAN_RAYS {
             let near = &near[..count];
@@ -425,13 +426,18 @@ impl World {
         }
     }
 
-    /// The colliders within `max_distance` of `origin`, static then moving, as the ray casts
-    /// take them; a count of `usize::MAX` when there are more than [`MAX_NEAR`].
-    fn near(&self, origin: [Real; 2], max_distance: Real) -> ([Option<Near<'_>>; MAX_NEAR], usize) {
-        let queries = self.queries();
+    /// The colliders within `max_distance` of `origin`, static then moving, into `near` as the
+    /// ray casts take them; their count, or `usize::MAX` when there are more than [`MAX_NEAR`].
+    #[inline(always)]
+    fn gather_near<'w>(
+        &'w self,
+        queries: &QueryPipeline<'_>,
+        origin: [Real; 2],
+        max_distance: Real,
+        near: &mut [Option<Near<'w>>; MAX_NEAR],
+    ) -> usize {
         let centre = Vector::new(origin[0], origin[1]);
         let reach = reach_box(centre, max_distance);
-        let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
         let mut count = 0;
         let gathered = self.static_gathers.get(self.active);
         if let Some(found) = gathered.and_then(|g| g.at(origin, max_distance)) {
@@ -442,7 +448,7 @@ impl World {
             }
         } else {
             for (handle, _, aabb) in
-                statics_within(&queries, &self.static_boxes, centre, max_distance)
+                statics_within(queries, &self.static_boxes, centre, max_distance)
             {
                 if count == MAX_NEAR {
                     count = usize::MAX;
@@ -472,7 +478,7 @@ impl World {
                 count += 1;
             }
         }
-        (near, count)
+        count
     }
 
     /// [`World::cast_rays`] for a scan, many rays from one point: each ray tries the gathered
