@@ -346,42 +346,12 @@ impl World {
         max_distance: Real,
         out: &mut [Option<Real>],
     ) {
-        self.cast(origin, directions, None, max_distance, out);
-    }
-
-    /// [`World::cast_rays`] for the beams of a [`Fan`] (turned to the heading of `directions`):
-    /// each beam tries only the neighbours whose boxes meet its wedge's triangle, as parry's
-    /// exact box-triangle test says. A neighbour outside the triangle cannot meet the beam within
-    /// `max_distance`, which the fan's wedges reach beyond, so the readings are the same bits.
-    pub fn cast_fan(
-        &self,
-        origin: [Real; 2],
-        directions: &[[Real; 2]],
-        fan: &Fan,
-        max_distance: Real,
-        out: &mut [Option<Real>],
-    ) {
-        self.cast(origin, directions, Some(fan), max_distance, out);
-    }
-
-    fn cast(
-        &self,
-        origin: [Real; 2],
-        directions: &[[Real; 2]],
-        fan: Option<&Fan>,
-        max_distance: Real,
-        out: &mut [Option<Real>],
-    ) {
         let queries = self.queries();
         let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
         let count = self.gather_near(&queries, origin, max_distance, &mut near);
         let centre = Vector::new(origin[0], origin[1]);
         if count != usize::MAX && directions.len() >= SCAN_RAYS {
-            let near = &near[..count];
-            return match fan.filter(|f| f.beams() == directions.len()) {
-                Some(fan) => self.cast_wedges(near, centre, directions, fan, max_distance, out),
-                None => self.cast_scan(near, centre, directions, max_distance, out),
-            };
+            return self.cast_scan(&near[..count], centre, directions, max_distance, out);
         }
         for (dir, hit) in directions.iter().zip(out.iter_mut()) {
             let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
@@ -424,6 +394,29 @@ impl World {
                 )
             };
         }
+    }
+
+    /// [`World::cast_rays`] for the beams of a [`Fan`] (turned to the heading of `directions`):
+    /// each beam tries only the neighbours whose boxes meet its wedge's triangle, as parry's
+    /// separating-axis tests say. A neighbour outside the triangle cannot meet the beam within
+    /// `max_distance`, which the fan's wedges reach beyond, so the readings are the same bits.
+    pub fn cast_fan(
+        &self,
+        origin: [Real; 2],
+        directions: &[[Real; 2]],
+        fan: &Fan,
+        max_distance: Real,
+        out: &mut [Option<Real>],
+    ) {
+        let queries = self.queries();
+        let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
+        let count = self.gather_near(&queries, origin, max_distance, &mut near);
+        if count == usize::MAX || directions.len() < SCAN_RAYS || fan.beams() != directions.len() {
+            // Crowded, or too few beams to repay the wedges: the rays one by one.
+            return self.cast_rays(origin, directions, max_distance, out);
+        }
+        let centre = Vector::new(origin[0], origin[1]);
+        self.cast_wedges(&near[..count], centre, directions, fan, max_distance, out);
     }
 
     /// The colliders within `max_distance` of `origin`, static then moving, into `near` as the
