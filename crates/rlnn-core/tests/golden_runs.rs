@@ -91,10 +91,25 @@ fn a_warehouse_run_among_movers_writes_the_golden_metrics_model_and_trajectories
 }
 
 #[test]
+fn a_goal_run_over_suite_rooms_without_a_curriculum_writes_the_golden_metrics_model_and_trajectories()
+ {
+    trains_to_the_fixture("goal_rooms", &RUN_FILES);
+}
+
+const GOLDEN: [&str; 5] = [
+    "paper_rlnn",
+    "paper_tabular",
+    "swarm_4_robots",
+    "warehouse",
+    "goal_rooms",
+];
+
+#[test]
 fn every_golden_run_writes_back_the_config_toml_it_was_given_byte_for_byte() {
     // Each fixture's config.toml is the resolved config an earlier build wrote: a key added
-    // since (the LiDAR's, `kind`) must not appear in a run that leaves it at its default.
-    for name in ["paper_rlnn", "paper_tabular", "swarm_4_robots", "warehouse"] {
+    // since (the LiDAR's, `kind`; the curriculum's) must not appear in a run that leaves it at
+    // its default.
+    for name in GOLDEN {
         let text = std::fs::read_to_string(fixture(name).join(files::CONFIG)).unwrap();
         let config = ExperimentConfig::load(fixture(name).join(files::CONFIG)).unwrap();
         let written = config.to_toml_string();
@@ -109,7 +124,7 @@ fn every_golden_run_writes_back_the_config_toml_it_was_given_byte_for_byte() {
 #[test]
 fn every_golden_run_records_whole_epochs_of_trajectory() {
     // A fixture whose trajectories.csv held only a header would fix nothing of the motion.
-    for name in ["paper_rlnn", "paper_tabular", "swarm_4_robots", "warehouse"] {
+    for name in GOLDEN {
         let text = std::fs::read_to_string(fixture(name).join(files::TRAJECTORIES)).unwrap();
         let full = text.lines().filter(|l| l.contains(",full,")).count();
         let config = ExperimentConfig::load(fixture(name).join(files::CONFIG)).unwrap();

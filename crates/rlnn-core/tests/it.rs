@@ -13,6 +13,7 @@ mod boltzmann;
 mod checkpoint_compat;
 mod compare;
 mod config_keys;
+mod curriculum;
 mod divergence;
 mod env_steps;
 mod epoch_maps;

@@ -20,7 +20,9 @@
 //! Version 8 appends the episodes of a goal run's recorded trajectories
 //! ([`GoalRunState::trajectory_goals`](super::runner::GoalRunState::trajectory_goals)), the
 //! task state's last field: a version-7 payload reads with none (its empty list is one zero
-//! byte).
+//! byte). Version 9 appends the tiers curriculum's state
+//! ([`GoalRunState::curriculum`](super::runner::GoalRunState::curriculum)) after it; a goal run
+//! without a curriculum is still written as version 8, without that field's `None` byte.
 
 use std::path::Path;
 
@@ -33,9 +35,12 @@ pub use crate::output::write_atomic;
 use crate::{Error, Result};
 
 const MAGIC: &[u8; 8] = b"RLNNCKPT";
-const VERSION: u32 = 8;
+const VERSION: u32 = 9;
 /// The version a checkpoint without a goal task is written as: the last before tasks.
 const WANDER_VERSION: u32 = 6;
+/// The version a goal run's checkpoint without a curriculum is written as: the last before
+/// curricula.
+const GOAL_VERSION: u32 = 8;
 const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
 #[derive(Deserialize)]
@@ -83,12 +88,18 @@ pub(super) fn checkpoint_bytes(
     let mut bytes = Vec::with_capacity(HEADER_LEN + size);
     bytes.resize(HEADER_LEN, 0);
     let mut bytes = postcard::to_extend(&payload, bytes).map_err(encode_error)?;
-    let version = if state.task.is_none() {
-        // The payload's last byte is the task's `None`, which version 6 has not.
-        bytes.pop();
-        WANDER_VERSION
-    } else {
-        VERSION
+    let version = match &state.task {
+        None => {
+            // The payload's last byte is the task's `None`, which version 6 has not.
+            bytes.pop();
+            WANDER_VERSION
+        }
+        Some(task) if task.curriculum.is_none() => {
+            // The payload's last byte is the curriculum's `None`, which version 8 has not.
+            bytes.pop();
+            GOAL_VERSION
+        }
+        Some(_) => VERSION,
     };
     let (header, body) = bytes.split_at_mut(HEADER_LEN);
     header[..8].copy_from_slice(MAGIC);

@@ -11,7 +11,7 @@ use super::coverage::CoverageGrid;
 use crate::agent::{MAX_TABULAR_STATES, RlnnConfig, TabularConfig, TemperatureSchedule};
 use crate::env::{ActionKind, EnvConfig};
 use crate::sensors::SensorKind;
-use crate::task::TaskConfig;
+use crate::task::{Curriculum, TaskConfig, TiersConfig};
 use crate::world::{Map, MapGenerator, Pose2};
 use crate::{Error, KeyDocs, Result, refuse_if};
 
@@ -542,16 +542,26 @@ fn sets_on_collision(text: &str) -> bool {
     })
 }
 
-/// The default `[task]` table as TOML, as `rlnn config` prints it.
+/// The default `[task]` table as TOML, as `rlnn config` prints it: with the curriculum's key
+/// and table, which a resolved config leaves out at their defaults, written in.
 fn task_table_toml() -> String {
     #[derive(Serialize)]
     struct OnlyTask {
         task: TaskConfig,
     }
-    toml::to_string(&OnlyTask {
+    let text = toml::to_string(&OnlyTask {
         task: TaskConfig::default(),
     })
-    .expect("the task table always serialises")
+    .expect("the task table always serialises");
+    let tiers = toml::to_string(&TiersConfig::default()).expect("the tiers table serialises");
+    // The key goes with [task]'s own, before its first subtable.
+    let at = text.find("\n[task.").map_or(text.len(), |i| i + 1);
+    format!(
+        "{}curriculum = \"{}\"\n{}\n[task.tiers]\n{tiers}",
+        &text[..at],
+        Curriculum::None.name(),
+        &text[at..]
+    )
 }
 
 /// The optional `key` commented out as `name = example`, under its doc.

@@ -53,16 +53,29 @@ impl ExperimentConfig {
                 let (map, _) = Map::resolve_starting_at(&self.map, self.start)?;
                 self.checked_map(map)
             }
-            false => self.map_of_epoch(1),
+            false => match self.tier_rooms()? {
+                // Epoch 1 trains on the easiest tier that lists a room.
+                Some(rooms) => {
+                    let first = rooms.first().expect("a curriculum lists rooms");
+                    self.load_named(self.epoch_room_among(1, rooms.of_tier(first)))
+                }
+                None => self.map_of_epoch(1),
+            },
         }
     }
 
     /// The `epoch_maps` entry of 1-based `epoch` (the list must not be empty): drawn uniformly
     /// from the run's map stream.
     pub fn epoch_map_name(&self, epoch: usize) -> &str {
+        self.epoch_room_among(epoch, &self.epoch_maps)
+    }
+
+    /// The room of 1-based `epoch` among `rooms` (not empty): drawn uniformly from the run's
+    /// map stream, as [`ExperimentConfig::epoch_map_name`] draws among all of `epoch_maps`.
+    pub fn epoch_room_among<'a>(&self, epoch: usize, rooms: &'a [String]) -> &'a str {
         let seed = stream_seed(stream_seed(self.seed, MAP_STREAM), epoch as u64);
-        let k = Pcg64::seed_from_u64(seed).random_range(0..self.epoch_maps.len());
-        &self.epoch_maps[k]
+        let k = Pcg64::seed_from_u64(seed).random_range(0..rooms.len());
+        &rooms[k]
     }
 
     /// The map named `name`, loaded and checked as [`ExperimentConfig::load_map`] checks its own.
@@ -75,7 +88,8 @@ impl ExperimentConfig {
 impl ExperimentConfig {
     /// The checks of a config whose epochs each train on a map of their own.
     pub(super) fn check_epoch_maps(&self) -> Result<()> {
-        check_epoch_maps(self)
+        check_epoch_maps(self)?;
+        self.check_curriculum()
     }
 }
 

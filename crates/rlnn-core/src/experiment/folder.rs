@@ -14,6 +14,7 @@ use super::model::{load_model, load_model_file};
 use super::run::Summary;
 use super::trajectory::{Trajectory, TrajectoryGoal, read_goal_trajectories, read_trajectories};
 use crate::task::GoalEpochMetrics;
+use crate::world::Tier;
 use crate::{Error, Result};
 
 /// Everything a run folder holds.
@@ -30,6 +31,9 @@ pub struct SavedRun {
     /// A goal task's episode columns of `metrics.csv`, one row per finished epoch (empty for
     /// the wander task).
     pub goals: Vec<GoalEpochMetrics>,
+    /// The tier each finished epoch trained on under the tiers curriculum (`metrics.csv`'s
+    /// `tier` column; empty without one).
+    pub tiers: Vec<Tier>,
     /// Wall time per epoch (`timing.csv`; empty if the file is absent).
     pub timing: Vec<EpochTiming>,
     /// Recorded trajectories (`trajectories.csv`; none if the file is absent).
@@ -90,7 +94,9 @@ pub fn load_run(dir: &Path) -> Result<SavedRun> {
     let (config, learner) = load_run_model(dir)?;
     let metrics_path = dir.join(files::METRICS);
     let several = config.env.robots > 1;
-    let (metrics, goals) = read_run_metrics(&metrics_path, several, config.task.is_goal())?;
+    let curriculum = !config.task.curriculum.is_none();
+    let (metrics, goals, tiers) =
+        read_run_metrics(&metrics_path, several, config.task.is_goal(), curriculum)?;
     let robots = if several {
         read_robots(&dir.join(files::ROBOTS))?
     } else {
@@ -125,6 +131,7 @@ pub fn load_run(dir: &Path) -> Result<SavedRun> {
         metrics,
         robots,
         goals,
+        tiers,
         timing,
         trajectories,
         trajectory_goals,

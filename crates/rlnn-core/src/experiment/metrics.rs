@@ -5,8 +5,11 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use serde::de::DeserializeOwned;
+
 use super::csv_rows::{csv_header, csv_row_of, csv_text, read_csv};
 use crate::task::GoalEpochMetrics;
+use crate::world::Tier;
 use crate::{Real, Result};
 
 /// What one epoch of training measured. Everything here is a deterministic function of the
@@ -92,13 +95,54 @@ pub(crate) fn read_metrics(path: &Path) -> Result<Vec<EpochMetrics>> {
     read_csv(path)
 }
 
+/// The column that `metrics.csv` of a curriculum run has last: the tier the epoch trained on.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct TierColumn {
+    tier: Tier,
+}
+
+impl Default for TierColumn {
+    fn default() -> Self {
+        TierColumn { tier: Tier::Easy }
+    }
+}
+
+/// `rows` as CSV text, each followed by its epoch's tier when `tiers` is given.
+fn csv_with_tiers<T: Serialize + Default>(rows: Vec<T>, tiers: Option<&[Tier]>) -> String {
+    match tiers {
+        None => csv_text(&rows),
+        Some(tiers) => {
+            let rows: Vec<(T, TierColumn)> = rows
+                .into_iter()
+                .zip(tiers.iter().map(|&tier| TierColumn { tier }))
+                .collect();
+            csv_text(&rows)
+        }
+    }
+}
+
+/// The rows of a CSV file of `T`'s columns, then the tier's when `tiers` (none otherwise).
+fn read_with_tiers<T: DeserializeOwned + Serialize + Default>(
+    path: &Path,
+    tiers: bool,
+) -> Result<(Vec<T>, Vec<Tier>)> {
+    Ok(match tiers {
+        false => (read_csv(path)?, Vec::new()),
+        true => read_csv::<(T, TierColumn)>(path)?
+            .into_iter()
+            .map(|(row, t)| (row, t.tier))
+            .unzip(),
+    })
+}
+
 /// `metrics.csv` of any run: the rows, then `robot_collisions` with several robots (`robots`
-/// given), then a goal task's episode columns (`goals` given). A wander run's is
-/// [`metrics_csv`] or [`swarm_metrics_csv`], byte for byte.
+/// given), then a goal task's episode columns (`goals` given), then a curriculum's `tier`
+/// (`tiers` given). A wander run's is [`metrics_csv`] or [`swarm_metrics_csv`], byte for byte.
 pub fn run_metrics_csv(
     rows: &[EpochMetrics],
     robots: Option<&[RobotEpochMetrics]>,
     goals: Option<&[GoalEpochMetrics]>,
+    tiers: Option<&[Tier]>,
 ) -> String {
     match (robots, goals) {
         (None, None) => metrics_csv(rows),
@@ -106,7 +150,7 @@ pub fn run_metrics_csv(
         (None, Some(goals)) => {
             let rows: Vec<(EpochMetrics, GoalEpochMetrics)> =
                 rows.iter().cloned().zip(goals.iter().cloned()).collect();
-            csv_text(&rows)
+            csv_with_tiers(rows, tiers)
         }
         (Some(robots), Some(goals)) => {
             let rows: Vec<(EpochMetrics, RobotCollisionsColumn, GoalEpochMetrics)> = rows
@@ -121,29 +165,37 @@ pub fn run_metrics_csv(
                     )
                 })
                 .collect();
-            csv_text(&rows)
+            csv_with_tiers(rows, tiers)
         }
     }
 }
 
 /// The rows of any run's `metrics.csv` (as [`run_metrics_csv`] writes it for a run of
-/// several robots or not, of a goal task or not), and a goal task's episode columns (empty
-/// for a wander run).
+/// several robots or not, of a goal task or not, with a curriculum or not), a goal task's
+/// episode columns (empty for a wander run) and a curriculum's tiers (empty without one).
 pub(crate) fn read_run_metrics(
     path: &Path,
     several: bool,
     goal: bool,
-) -> Result<(Vec<EpochMetrics>, Vec<GoalEpochMetrics>)> {
+    curriculum: bool,
+) -> Result<(Vec<EpochMetrics>, Vec<GoalEpochMetrics>, Vec<Tier>)> {
     Ok(match (several, goal) {
-        (false, false) => (read_metrics(path)?, Vec::new()),
-        (true, false) => (read_swarm_metrics(path)?, Vec::new()),
-        (false, true) => read_csv::<(EpochMetrics, GoalEpochMetrics)>(path)?
-            .into_iter()
-            .unzip(),
-        (true, true) => read_csv::<(EpochMetrics, RobotCollisionsColumn, GoalEpochMetrics)>(path)?
-            .into_iter()
-            .map(|(m, _, g)| (m, g))
-            .unzip(),
+        (false, false) => (read_metrics(path)?, Vec::new(), Vec::new()),
+        (true, false) => (read_swarm_metrics(path)?, Vec::new(), Vec::new()),
+        (false, true) => {
+            let (rows, tiers) =
+                read_with_tiers::<(EpochMetrics, GoalEpochMetrics)>(path, curriculum)?;
+            let (metrics, goals) = rows.into_iter().unzip();
+            (metrics, goals, tiers)
+        }
+        (true, true) => {
+            let (rows, tiers) =
+                read_with_tiers::<(EpochMetrics, RobotCollisionsColumn, GoalEpochMetrics)>(
+                    path, curriculum,
+                )?;
+            let (metrics, goals) = rows.into_iter().map(|(m, _, g)| (m, g)).unzip();
+            (metrics, goals, tiers)
+        }
     })
 }
 

@@ -6,6 +6,7 @@ mod compare;
 mod config;
 mod coverage;
 mod csv_rows;
+mod curriculum;
 mod epoch_map;
 mod eval;
 pub mod files;
@@ -36,6 +37,7 @@ pub use config::{
     ValidConfig, key_doc, key_docs,
 };
 pub use coverage::CoverageGrid;
+pub use curriculum::{CurriculumState, TierRooms};
 pub use epoch_map::random_map_of_epoch;
 pub use eval::{EvalResult, evaluate};
 pub use folder::{SavedRun, load_learner, load_run, load_run_model};

@@ -23,7 +23,7 @@ use super::runner::{Observer, Trainer, TrainerState};
 use super::tensorboard::TensorBoard;
 use super::trajectory::{Trajectory, goal_trajectories_csv, trajectories_csv};
 use crate::task::GoalEpochMetrics;
-use crate::world::Map;
+use crate::world::{Map, Tier};
 use crate::{Error, Result};
 
 /// The result of a finished (or resumed and finished) run.
@@ -37,6 +37,8 @@ pub struct RunOutput {
     pub robots: Vec<RobotEpochMetrics>,
     /// A goal task's episode columns, one row per epoch (empty for the wander task).
     pub goals: Vec<GoalEpochMetrics>,
+    /// The tier each epoch trained on under the tiers curriculum (empty without one).
+    pub tiers: Vec<Tier>,
     /// Wall time per epoch.
     pub timing: Vec<EpochTiming>,
     /// Recorded trajectories.
@@ -170,9 +172,14 @@ fn output_files(dir: &Path, trainer: &mut Trainer) -> Result<Vec<(PathBuf, Vec<u
     let mut out = Vec::with_capacity(7);
     let robots = state.robots.as_ref().map(|r| &r.metrics[..]);
     let goals = state.task.as_ref().map(|t| &t.metrics[..]);
+    let tiers = state
+        .task
+        .as_ref()
+        .and_then(|t| t.curriculum.as_ref())
+        .map(|c| &c.epoch_tiers[..]);
     out.push((
         dir.join(files::METRICS),
-        run_metrics_csv(&state.metrics, robots, goals).into_bytes(),
+        run_metrics_csv(&state.metrics, robots, goals, tiers).into_bytes(),
     ));
     if let Some(robots) = robots {
         out.push((dir.join(files::ROBOTS), robots_csv(robots).into_bytes()));
@@ -463,6 +470,12 @@ fn finish_run(mut trainer: Trainer, dir: Option<&Path>) -> Result<RunOutput> {
         config,
         metrics: state.metrics,
         robots,
+        tiers: state
+            .task
+            .as_ref()
+            .and_then(|t| t.curriculum.as_ref())
+            .map(|c| c.epoch_tiers.clone())
+            .unwrap_or_default(),
         goals: state.task.map(|t| t.metrics).unwrap_or_default(),
         timing: state.timing,
         trajectories: state.trajectories,

@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use super::config::Learners;
 use super::config::ValidConfig;
 use super::coverage::CoverageGrid;
+use super::curriculum::{CurriculumState, TierRooms};
 use super::learner::Learner;
 use super::metrics::{EpochAccumulator, EpochMetrics, EpochTiming, RobotEpochMetrics};
 use super::trajectory::{Trajectory, TrajectoryGoal, TrajectoryRecorder};
@@ -24,7 +25,7 @@ use crate::agent::{Agent, Transition};
 use crate::env::EnvState;
 use crate::seeding::{AGENT_STREAM, ENV_STREAM, robot_agent_seed, stream_seed};
 use crate::swarm::{Swarm, SwarmRobotState, SwarmState};
-use crate::task::{EpisodeEnd, GoalEpochMetrics, GoalTally, GoalTaskState};
+use crate::task::{Curriculum, EpisodeEnd, GoalEpochMetrics, GoalTally, GoalTaskState};
 use crate::world::{Map, MoversState};
 use crate::{Error, Real, Result, refuse_if};
 
@@ -69,6 +70,8 @@ struct EpochInProgress {
     acc: EpochAccumulator,
     /// A goal task's episodes that ended in the epoch.
     goals: GoalTally,
+    /// Under a curriculum, whether each episode that ended in the epoch reached its goal.
+    reached: Option<Vec<bool>>,
 }
 
 /// Everything of a run that changes as it trains: what a checkpoint holds.
@@ -114,6 +117,10 @@ pub struct GoalRunState {
     /// none). Last, so that a checkpoint of format 7 reads as one with none here.
     #[serde(default)]
     pub trajectory_goals: Vec<Vec<TrajectoryGoal>>,
+    /// The tiers curriculum's tier, window and tiers so far; `None` without a curriculum.
+    /// Last, so that a checkpoint of format 8 reads as one with `None` here.
+    #[serde(default)]
+    pub curriculum: Option<CurriculumState>,
 }
 
 /// The part of a run of several robots that a one-robot run has not.
@@ -188,6 +195,8 @@ pub struct Trainer {
     recorder: TrajectoryRecorder,
     /// The maps of `epoch_maps` built so far, by name: an epoch's map is built once a run.
     epoch_maps: BTreeMap<String, Map>,
+    /// Under the tiers curriculum, `epoch_maps` by tier.
+    tier_rooms: Option<TierRooms>,
 }
 
 impl Trainer {
@@ -198,6 +207,7 @@ impl Trainer {
         let mut swarm = Swarm::with_valid_task(map, &config.env, &config.task, n)?;
         swarm.reset(Some(stream_seed(config.seed, ENV_STREAM)));
         let learner = Learner::new(config, stream_seed(config.seed, AGENT_STREAM))?;
+        let curriculum = config.tier_rooms()?.as_ref().and_then(CurriculumState::new);
         let robots = if n > 1 {
             let learners = match config.learners {
                 Learners::Shared => Vec::new(),
@@ -230,6 +240,7 @@ impl Trainer {
                 world,
                 metrics: Vec::new(),
                 trajectory_goals: Vec::new(),
+                curriculum,
             }),
         };
         Self::with_state(config, map, swarm, state)
@@ -288,6 +299,18 @@ impl Trainer {
                 )
             },
         )?;
+        let curriculum = state.task.as_ref().is_some_and(|t| t.curriculum.is_some());
+        refuse_if(
+            curriculum != (config.task.curriculum == Curriculum::Tiers),
+            "task.curriculum",
+            || {
+                format!(
+                    "the checkpoint holds a run {} a curriculum, the config asks for \"{}\"",
+                    if curriculum { "with" } else { "without" },
+                    config.task.curriculum.name()
+                )
+            },
+        )?;
         let mut swarm = Swarm::with_valid_task(map, &config.env, &config.task, robots)?;
         if let Some(task) = &state.task {
             swarm.restore_task(&task.world)?;
@@ -320,6 +343,7 @@ impl Trainer {
             state,
             recorder: TrajectoryRecorder::default(),
             epoch_maps: BTreeMap::new(),
+            tier_rooms: config.tier_rooms()?,
         })
     }
 
@@ -341,6 +365,11 @@ impl Trainer {
     /// Whether all epochs are done.
     pub fn is_done(&self) -> bool {
         self.state.epoch >= self.config.epochs
+    }
+
+    /// The tiers curriculum's state, under one.
+    pub fn curriculum(&self) -> Option<&CurriculumState> {
+        self.state.task.as_ref()?.curriculum.as_ref()
     }
 
     /// The state so far (metrics, trajectories, learner).
@@ -422,6 +451,9 @@ impl Trainer {
                     epoch
                         .goals
                         .record(end, swarm.episode(k).expect("a goal task"));
+                    if let Some(reached) = &mut epoch.reached {
+                        reached.push(end == EpisodeEnd::Reached);
+                    }
                     ended.push(k);
                 }
                 let forward = swarm.actions().moves()[action].forward;
@@ -481,12 +513,18 @@ impl Trainer {
         if self.config.random_map_each_epoch {
             self.switch_map(self.config.map_of_epoch(epoch)?)?;
         } else if !self.config.epoch_maps.is_empty() {
-            let name = self.config.epoch_map_name(epoch);
-            let map = match self.epoch_maps.get(name) {
+            let name = match (&self.tier_rooms, self.curriculum()) {
+                (Some(rooms), Some(c)) => {
+                    self.config.epoch_room_among(epoch, rooms.of_tier(c.tier))
+                }
+                _ => self.config.epoch_map_name(epoch),
+            }
+            .to_string();
+            let map = match self.epoch_maps.get(&name) {
                 Some(map) => map.clone(),
-                None => self.config.map_of_epoch(epoch)?,
+                None => self.config.load_named(&name)?,
             };
-            self.epoch_maps.insert(name.to_string(), map.clone());
+            self.epoch_maps.insert(name, map.clone());
             self.switch_map(map)?;
         }
         let traj = &self.config.trajectories;
@@ -512,6 +550,7 @@ impl Trainer {
             recording: self.recorder.is_recording(),
             acc: EpochAccumulator::default(),
             goals: GoalTally::default(),
+            reached: self.curriculum().map(|_| Vec::new()),
         })
     }
 
@@ -546,6 +585,10 @@ impl Trainer {
         self.state.metrics.push(metrics);
         if let Some(task) = &mut self.state.task {
             task.metrics.push(e.goals.finish());
+            if let (Some(c), Some(rooms)) = (&mut task.curriculum, &self.tier_rooms) {
+                let reached = e.reached.as_deref().unwrap_or_default();
+                c.end_epoch(reached, &self.config.task.tiers, rooms);
+            }
         }
         self.state.epoch = epoch;
         Ok((

@@ -105,6 +105,71 @@ impl Default for TaskRewardConfig {
     }
 }
 
+/// How a goal run's epochs choose their room among `epoch_maps`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, KeyDocs)]
+#[serde(rename_all = "lowercase")]
+pub enum Curriculum {
+    /// Every epoch draws uniformly among all the listed rooms.
+    #[default]
+    None,
+    /// Every epoch draws among the listed rooms of one suite tier, easy first, and the run
+    /// moves up a tier when its recent episodes succeed (`task.tiers`).
+    Tiers,
+}
+
+impl Curriculum {
+    /// The name used in configs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Curriculum::None => "none",
+            Curriculum::Tiers => "tiers",
+        }
+    }
+
+    /// Whether this is "none", the uniform draw (left out of the resolved config).
+    pub fn is_none(&self) -> bool {
+        *self == Curriculum::None
+    }
+}
+
+/// When the tiers curriculum moves up a tier.
+///
+/// At each epoch's end, once `window` episodes have ended on the current tier, the run moves
+/// up when the success rate over the last `window` of them is at least `threshold`; the
+/// window starts empty on the new tier. A tier none of `epoch_maps` belongs to is skipped.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, KeyDocs)]
+#[serde(deny_unknown_fields, default)]
+pub struct TiersConfig {
+    /// Ended episodes the success rate is measured over.
+    ///
+    /// 100: a rate over 100 episodes has a standard error of 0.04 at 0.8, so one lucky epoch
+    /// does not move the run up, and it fills in a few epochs of 1000 steps (a goal episode
+    /// of the default task lasts tens to hundreds of steps).
+    pub window: usize,
+    /// Success rate over the window at which the run moves up a tier, in [0, 1].
+    ///
+    /// 0.8: measured under Boltzmann exploration, so a little below the greedy success the
+    /// benchmark asks of easy rooms (0.9); a tier the robot reaches four goals in five on is
+    /// learned well enough to build on.
+    pub threshold: Real,
+}
+
+impl Default for TiersConfig {
+    fn default() -> Self {
+        TiersConfig {
+            window: 100,
+            threshold: 0.8,
+        }
+    }
+}
+
+impl TiersConfig {
+    /// Whether this is the default table, which the resolved config leaves out.
+    pub fn is_default(&self) -> bool {
+        *self == TiersConfig::default()
+    }
+}
+
 /// The `[task]` table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
@@ -122,12 +187,25 @@ pub struct TaskConfig {
     /// Scale in metres of the goal distance in the observation: distance / max_distance,
     /// clipped to 1.
     pub max_distance: Real,
+    /// Curriculum over `epoch_maps`: "none" (each epoch draws among all of them) or "tiers"
+    /// (among the suite rooms of one tier, easy first, moving up as `task.tiers` says).
+    ///
+    /// Under "tiers" every room of `epoch_maps` must be a suite room (rlnn maps --suite nav),
+    /// and `metrics.csv` gains a `tier` column: the tier each epoch trained on. Left out of the
+    /// resolved config at "none".
+    #[serde(skip_serializing_if = "Curriculum::is_none")]
+    pub curriculum: Curriculum,
     /// Goals.
     pub goal: GoalConfig,
     /// Starts.
     pub start: StartConfig,
     /// Rewards of a goal task, in place of env.reward.
     pub reward: TaskRewardConfig,
+    /// When the tiers curriculum moves up a tier (task.curriculum = "tiers").
+    ///
+    /// Left out of the resolved config at its defaults.
+    #[serde(skip_serializing_if = "TiersConfig::is_default")]
+    pub tiers: TiersConfig,
 }
 
 impl Default for TaskConfig {
@@ -142,6 +220,8 @@ impl Default for TaskConfig {
             goal: GoalConfig::default(),
             start: StartConfig::default(),
             reward: TaskRewardConfig::default(),
+            curriculum: Curriculum::None,
+            tiers: TiersConfig::default(),
         }
     }
 }
@@ -258,6 +338,17 @@ impl TaskConfig {
                     g.min_distance, g.max_distance
                 )
             },
+        )?;
+        let t = &self.tiers;
+        refuse_if(
+            t.window == 0,
+            format!("{prefix}.tiers.window"),
+            || "must be at least 1 episode, got 0",
+        )?;
+        refuse_if(
+            !(t.threshold.is_finite() && (0.0..=1.0).contains(&t.threshold)),
+            format!("{prefix}.tiers.threshold"),
+            || format!("must be a success rate in [0, 1], got {}", t.threshold),
         )?;
         let r = &self.reward;
         for (key, v) in [

@@ -13,7 +13,8 @@ mod goal;
 mod metrics;
 
 pub use config::{
-    GOAL_OBSERVATION_ENTRIES, GoalConfig, StartConfig, TaskConfig, TaskKind, TaskRewardConfig,
+    Curriculum, GOAL_OBSERVATION_ENTRIES, GoalConfig, StartConfig, TaskConfig, TaskKind,
+    TaskRewardConfig, TiersConfig,
 };
 pub(crate) use goal::GoalTask;
 pub use goal::{Episode, EpisodeEnd, GoalTaskState, spl_term};
