@@ -140,11 +140,9 @@ impl Curriculum {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, KeyDocs)]
 #[serde(deny_unknown_fields, default)]
 pub struct TiersConfig {
-    /// Ended episodes the success rate is measured over.
-    ///
-    /// 100: a rate over 100 episodes has a standard error of 0.04 at 0.8, so one lucky epoch
-    /// does not move the run up, and it fills in a few epochs of 1000 steps (a goal episode
-    /// of the default task lasts tens to hundreds of steps).
+    /// Ended episodes the success rate is measured over: 100, whose rate has a standard error
+    /// of 0.04 at 0.8, so one lucky epoch does not move the run up, and which fill in about ten
+    /// epochs of 1000 steps (a goal run on the suite's rooms ends 10 to 12 episodes an epoch).
     pub window: usize,
     /// Success rate over the window at which the run moves up a tier, in [0, 1].
     ///
