@@ -17,6 +17,7 @@ mod curriculum;
 mod divergence;
 mod env_steps;
 mod epoch_maps;
+mod eval_episodes;
 mod examples;
 mod experiment;
 mod fuzz_inputs;

@@ -9,6 +9,7 @@ mod csv_rows;
 mod curriculum;
 mod epoch_map;
 mod eval;
+mod eval_episodes;
 pub mod files;
 mod folder;
 mod learner;
@@ -40,6 +41,7 @@ pub use coverage::CoverageGrid;
 pub use curriculum::{CurriculumState, TierRooms};
 pub use epoch_map::random_map_of_epoch;
 pub use eval::{EvalResult, evaluate};
+pub use eval_episodes::{EpisodeRecord, MAX_EVAL_EPISODES, evaluate_episodes, summarize_episodes};
 pub use folder::{SavedRun, load_learner, load_run, load_run_model};
 pub use learner::Learner;
 pub use metrics::{
