@@ -132,16 +132,16 @@ fn the_tier_moves_up_exactly_when_the_full_window_reaches_the_threshold() {
 }
 
 #[test]
-fn eighty_of_a_hundred_episodes_reach_the_default_threshold_and_seventy_nine_do_not() {
+fn sixty_of_a_hundred_episodes_reach_the_default_threshold_and_fifty_nine_do_not() {
     let rooms = rooms_of(&ROOMS);
     let tiers = TiersConfig::default();
-    assert_eq!((tiers.window, tiers.threshold), (100, 0.8));
+    assert_eq!((tiers.window, tiers.threshold), (100, 0.6));
     let outcomes = |successes: usize| -> Vec<bool> { (0..100).map(|i| i < successes).collect() };
     let mut c = CurriculumState::new(&rooms).unwrap();
-    c.end_epoch(&outcomes(79), &tiers, &rooms);
+    c.end_epoch(&outcomes(59), &tiers, &rooms);
     assert_eq!(c.tier, Tier::Easy);
     let mut c = CurriculumState::new(&rooms).unwrap();
-    c.end_epoch(&outcomes(80), &tiers, &rooms);
+    c.end_epoch(&outcomes(60), &tiers, &rooms);
     assert_eq!(c.tier, Tier::Medium);
 }
 
@@ -207,7 +207,7 @@ fn every_epoch_trains_on_a_listed_room_of_its_tier_and_the_run_climbs() {
 fn a_threshold_no_window_reaches_keeps_the_run_on_easy_rooms() {
     let tiers = TiersConfig {
         window: 1000,
-        threshold: 0.8,
+        threshold: 0.6,
     };
     let output = train(
         &ValidConfig::new(curriculum_run(4, &ROOMS, tiers)).unwrap(),

@@ -141,14 +141,13 @@ impl Curriculum {
 #[serde(deny_unknown_fields, default)]
 pub struct TiersConfig {
     /// Ended episodes the success rate is measured over: 100, whose rate has a standard error
-    /// of 0.04 at 0.8, so one lucky epoch does not move the run up, and which fill in about ten
+    /// of 0.05 at 0.6, so one lucky epoch does not move the run up, and which fill in about ten
     /// epochs of 1000 steps (a goal run on the suite's rooms ends 10 to 12 episodes an epoch).
     pub window: usize,
-    /// Success rate over the window at which the run moves up a tier, in [0, 1].
-    ///
-    /// 0.8: measured under Boltzmann exploration, so a little below the greedy success the
-    /// benchmark asks of easy rooms (0.9); a tier the robot reaches four goals in five on is
-    /// learned well enough to build on.
+    /// Success rate over the window at which the run moves up a tier, in [0, 1]: 0.6, since
+    /// at 0.8 nine runs of ten, exploring, never passed the medium rooms in 300 epochs, and 0.6
+    /// took five of five to the hard rooms by epoch 105 and did as well on the hard test rooms
+    /// (docs/RESULTS.md, "A curriculum over the tiers").
     pub threshold: Real,
 }
 
@@ -156,7 +155,7 @@ impl Default for TiersConfig {
     fn default() -> Self {
         TiersConfig {
             window: 100,
-            threshold: 0.8,
+            threshold: 0.6,
         }
     }
 }
