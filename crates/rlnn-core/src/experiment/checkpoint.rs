@@ -23,6 +23,10 @@
 //! byte). Version 9 appends each robot's episode columns of a goal run of several robots
 //! ([`GoalRunState::robot_metrics`](super::runner::GoalRunState::robot_metrics)) after it; a
 //! checkpoint with none (one robot) is still written as version 8, the bytes it always was.
+//! Version 10 appends the tiers curriculum's state
+//! ([`GoalRunState::curriculum`](super::runner::GoalRunState::curriculum)) after that; a goal
+//! run without a curriculum is still written as version 9 or 8, without that field's `None`
+//! byte.
 
 use std::path::Path;
 
@@ -35,11 +39,14 @@ pub use crate::output::write_atomic;
 use crate::{Error, Result};
 
 const MAGIC: &[u8; 8] = b"RLNNCKPT";
-const VERSION: u32 = 9;
+const VERSION: u32 = 10;
 /// The version a checkpoint without a goal task is written as: the last before tasks.
 const WANDER_VERSION: u32 = 6;
-/// The version a goal run's checkpoint without per-robot episode columns is written as: the
-/// last before them.
+/// The version a goal run's checkpoint without a curriculum is written as: the last before
+/// curricula.
+const NO_CURRICULUM_VERSION: u32 = 9;
+/// The version a goal run's checkpoint without a curriculum or per-robot episode columns is
+/// written as: the last before them.
 const ONE_GOAL_VERSION: u32 = 8;
 const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
@@ -94,10 +101,16 @@ pub(super) fn checkpoint_bytes(
             bytes.pop();
             WANDER_VERSION
         }
-        Some(task) if task.robot_metrics.is_empty() => {
-            // The payload's last byte is the empty list's length, which version 8 has not.
-            bytes.pop();
+        Some(task) if task.curriculum.is_none() && task.robot_metrics.is_empty() => {
+            // The payload's last two bytes are the empty list's length and the curriculum's
+            // `None`, which version 8 has not.
+            bytes.truncate(bytes.len() - 2);
             ONE_GOAL_VERSION
+        }
+        Some(task) if task.curriculum.is_none() => {
+            // The payload's last byte is the curriculum's `None`, which version 9 has not.
+            bytes.pop();
+            NO_CURRICULUM_VERSION
         }
         Some(_) => VERSION,
     };

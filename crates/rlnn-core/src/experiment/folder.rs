@@ -14,6 +14,7 @@ use super::model::{load_model, load_model_file};
 use super::run::Summary;
 use super::trajectory::{Trajectory, TrajectoryGoal, read_goal_trajectories, read_trajectories};
 use crate::task::GoalEpochMetrics;
+use crate::world::Tier;
 use crate::{Error, Result};
 
 /// Everything a run folder holds.
@@ -33,6 +34,9 @@ pub struct SavedRun {
     /// A goal run of several robots: each row of `robots` its episode columns (`robots.csv`'s
     /// last; empty otherwise).
     pub robot_goals: Vec<GoalEpochMetrics>,
+    /// The tier each finished epoch trained on under the tiers curriculum (`metrics.csv`'s
+    /// `tier` column; empty without one).
+    pub tiers: Vec<Tier>,
     /// Wall time per epoch (`timing.csv`; empty if the file is absent).
     pub timing: Vec<EpochTiming>,
     /// Recorded trajectories (`trajectories.csv`; none if the file is absent).
@@ -93,7 +97,9 @@ pub fn load_run(dir: &Path) -> Result<SavedRun> {
     let (config, learner) = load_run_model(dir)?;
     let metrics_path = dir.join(files::METRICS);
     let several = config.env.robots > 1;
-    let (metrics, goals) = read_run_metrics(&metrics_path, several, config.task.is_goal())?;
+    let curriculum = !config.task.curriculum.is_none();
+    let (metrics, goals, tiers) =
+        read_run_metrics(&metrics_path, several, config.task.is_goal(), curriculum)?;
     let (robots, robot_goals) = if several {
         read_run_robots(&dir.join(files::ROBOTS), config.task.is_goal())?
     } else {
@@ -129,6 +135,7 @@ pub fn load_run(dir: &Path) -> Result<SavedRun> {
         robots,
         goals,
         robot_goals,
+        tiers,
         timing,
         trajectories,
         trajectory_goals,

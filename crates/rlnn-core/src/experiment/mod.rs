@@ -6,6 +6,7 @@ mod compare;
 mod config;
 mod coverage;
 mod csv_rows;
+mod curriculum;
 mod epoch_map;
 mod eval;
 mod eval_episodes;
@@ -37,6 +38,7 @@ pub use config::{
     ValidConfig, key_doc, key_docs,
 };
 pub use coverage::CoverageGrid;
+pub use curriculum::{CurriculumState, TierRooms};
 pub use epoch_map::random_map_of_epoch;
 pub use eval::{EvalResult, evaluate};
 pub use eval_episodes::{EpisodeRecord, MAX_EVAL_EPISODES, evaluate_episodes, summarize_episodes};

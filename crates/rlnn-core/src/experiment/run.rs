@@ -24,7 +24,7 @@ use super::runner::{Observer, Trainer, TrainerState};
 use super::tensorboard::TensorBoard;
 use super::trajectory::{Trajectory, goal_trajectories_csv, trajectories_csv};
 use crate::task::GoalEpochMetrics;
-use crate::world::Map;
+use crate::world::{Map, Tier};
 use crate::{Error, Result};
 
 /// The result of a finished (or resumed and finished) run.
@@ -41,6 +41,8 @@ pub struct RunOutput {
     /// A goal run of several robots: each row of `robots` its episode columns (empty
     /// otherwise).
     pub robot_goals: Vec<GoalEpochMetrics>,
+    /// The tier each epoch trained on under the tiers curriculum (empty without one).
+    pub tiers: Vec<Tier>,
     /// Wall time per epoch.
     pub timing: Vec<EpochTiming>,
     /// Recorded trajectories.
@@ -174,9 +176,14 @@ fn output_files(dir: &Path, trainer: &mut Trainer) -> Result<Vec<(PathBuf, Vec<u
     let mut out = Vec::with_capacity(7);
     let robots = state.robots.as_ref().map(|r| &r.metrics[..]);
     let goals = state.task.as_ref().map(|t| &t.metrics[..]);
+    let tiers = state
+        .task
+        .as_ref()
+        .and_then(|t| t.curriculum.as_ref())
+        .map(|c| &c.epoch_tiers[..]);
     out.push((
         dir.join(files::METRICS),
-        run_metrics_csv(&state.metrics, robots, goals).into_bytes(),
+        run_metrics_csv(&state.metrics, robots, goals, tiers).into_bytes(),
     ));
     if let Some(robots) = robots {
         let goals = state.task.as_ref().map(|t| &t.robot_metrics[..]);
@@ -467,6 +474,12 @@ fn finish_run(mut trainer: Trainer, dir: Option<&Path>) -> Result<RunOutput> {
         .robots
         .map(|r| (r.metrics, r.learners))
         .unwrap_or_default();
+    let tiers = state
+        .task
+        .as_ref()
+        .and_then(|t| t.curriculum.as_ref())
+        .map(|c| c.epoch_tiers.clone())
+        .unwrap_or_default();
     let (goals, robot_goals) = state
         .task
         .map(|t| (t.metrics, t.robot_metrics))
@@ -477,6 +490,7 @@ fn finish_run(mut trainer: Trainer, dir: Option<&Path>) -> Result<RunOutput> {
         robots,
         goals,
         robot_goals,
+        tiers,
         timing: state.timing,
         trajectories: state.trajectories,
         learner: state.learner,
