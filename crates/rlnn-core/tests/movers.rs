@@ -614,6 +614,27 @@ fn a_map_with_movers_round_trips_through_toml() {
     assert!(map.to_toml_string().contains("kind = \"random_walk\""));
 }
 
+/// A bouncing wall mover sliding along its own length at about 3 m/s passes through the
+/// arena's left wall instead of reflecting off it (found by `fuzzed_motion_tables_never_panic`
+/// with a random seed; the same happens at -3.98 m/s after a bounce on the right wall).
+#[test]
+#[ignore = "known bug: a fast wall mover's cast misses the arena wall it slides into"]
+fn a_fast_wall_mover_bounces_off_the_arena_wall_it_slides_into() {
+    let map = room(
+        [1.0, 1.0],
+        "[[obstacles]]\nshape = \"wall\"\nfrom = [2.5, 3.0]\nto = [3.5, 3.0]\nthickness = 0.1\n\
+         [obstacles.motion]\nkind = \"bounce\"\nvelocity = [3.138, 0.0268]\n",
+    )
+    .unwrap();
+    let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
+    for k in 0..60 {
+        env.step(Action::ALL[k % 5]);
+        for p in positions(&env) {
+            assert!((0.0..=6.0).contains(&p[0]), "step {k}: {p:?}");
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(common::fuzz_config(300))]
 

@@ -5,19 +5,31 @@
 
 use std::ops::ControlFlow;
 
-use proptest::test_runner::Config;
+use proptest::test_runner::{Config, RngSeed};
 use rlnn_core::experiment::EpochReport;
 
-/// A proptest config running `RLNN_FUZZ_CASES` cases if set, else `default`; no regression
-/// files (a failure prints its minimal case, which becomes a named regression test).
+/// The seed of every fuzz test's case stream unless `RLNN_FUZZ_SEED` says otherwise.
+pub const FUZZ_SEED: u64 = 34;
+
+/// A proptest config running `RLNN_FUZZ_CASES` cases if set, else `default`, from the seed
+/// `RLNN_FUZZ_SEED` (a number, or `random` for a fresh stream each run; default
+/// [`FUZZ_SEED`]), so that CI runs the same cases every time and a fuzzing session can roam;
+/// no regression files (a failure prints its minimal case, which becomes a named regression
+/// test).
 pub fn fuzz_config(default: u32) -> Config {
     let cases = std::env::var("RLNN_FUZZ_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(default);
+    let rng_seed = match std::env::var("RLNN_FUZZ_SEED").ok().as_deref() {
+        Some("random") => RngSeed::Random,
+        Some(seed) => RngSeed::Fixed(seed.parse().unwrap_or(FUZZ_SEED)),
+        None => RngSeed::Fixed(FUZZ_SEED),
+    };
     Config {
         cases,
         failure_persistence: None,
+        rng_seed,
         ..Config::default()
     }
 }
