@@ -3,9 +3,7 @@
 //! `task.tiers.window` ended episodes reaches `task.tiers.threshold`; bit-identically twice and
 //! across a resume, with a `tier` column in `metrics.csv`.
 
-use std::path::Path;
-
-use crate::common::stop_after;
+use crate::common::{fresh_dir, stop_after, train_into};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
     CurriculumState, ExperimentConfig, RunOptions, Silent, TierRooms, Trainer, ValidConfig, files,
@@ -66,17 +64,7 @@ fn rooms_of(rooms: &[&str]) -> TierRooms {
 }
 
 fn tempdir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("rlnn-curriculum-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-fn train_into(config: &ExperimentConfig, dir: &Path) -> rlnn_core::Result<()> {
-    let options = RunOptions {
-        out: Some(dir.to_path_buf()),
-        ..RunOptions::default()
-    };
-    train(&ValidConfig::new(config.clone())?, &options, &mut Silent).map(|_| ())
+    fresh_dir("rlnn-curriculum", name)
 }
 
 #[test]

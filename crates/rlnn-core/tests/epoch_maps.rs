@@ -1,9 +1,7 @@
 //! `epoch_maps`: each epoch trains on one of a list of maps (e.g. the navigation suite's
 //! training rooms), drawn from the run seed and the epoch, bit-identically and resumably.
 
-use std::path::Path;
-
-use crate::common::stop_after;
+use crate::common::{fresh_dir, stop_after, train_into};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
     ExperimentConfig, RunOptions, Silent, ValidConfig, files, load_run, resume, train,
@@ -31,17 +29,7 @@ fn rooms_run(seed: u64) -> ExperimentConfig {
 }
 
 fn tempdir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("rlnn-epoch-maps-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-fn train_into(config: &ExperimentConfig, dir: &Path) -> rlnn_core::Result<()> {
-    let options = RunOptions {
-        out: Some(dir.to_path_buf()),
-        ..RunOptions::default()
-    };
-    train(&ValidConfig::new(config.clone())?, &options, &mut Silent).map(|_| ())
+    fresh_dir("rlnn-epoch-maps", name)
 }
 
 #[test]

@@ -3,8 +3,7 @@
 //! reachable and seeded; SPL; a goal run is deterministic and resumes bit-identically; bad keys
 //! are refused naming them.
 
-use crate::common::stop_after;
-use std::path::Path;
+use crate::common::{fresh_dir, stop_after, train_into};
 
 use rlnn_core::Error;
 use rlnn_core::env::{Action, CollisionResponse, Env, EnvConfig};
@@ -237,17 +236,7 @@ fn goal_run(seed: u64) -> ExperimentConfig {
 }
 
 fn tempdir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("rlnn-goal-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-fn train_into(config: &ExperimentConfig, dir: &Path) -> rlnn_core::Result<()> {
-    let options = RunOptions {
-        out: Some(dir.to_path_buf()),
-        ..RunOptions::default()
-    };
-    train(&ValidConfig::new(config.clone())?, &options, &mut Silent).map(|_| ())
+    fresh_dir("rlnn-goal", name)
 }
 
 #[test]

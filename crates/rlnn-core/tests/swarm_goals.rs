@@ -3,8 +3,8 @@
 //! robot's episodes, successes and SPL beside its collisions with robots and with the rest; the
 //! run resumes bit-identically, and a checkpoint from before the per-robot columns still does.
 
-use crate::common::stop_after;
-use std::path::{Path, PathBuf};
+use crate::common::{fresh_dir, stop_after, train_into};
+use std::path::Path;
 
 use rlnn_core::Error;
 use rlnn_core::env::EnvConfig;
@@ -47,18 +47,8 @@ fn four_robots(seed: u64) -> ExperimentConfig {
     config
 }
 
-fn tempdir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rlnn-swarm-goals-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-fn train_into(config: &ExperimentConfig, dir: &Path) -> rlnn_core::Result<()> {
-    let options = RunOptions {
-        out: Some(dir.to_path_buf()),
-        ..RunOptions::default()
-    };
-    train(&ValidConfig::new(config.clone())?, &options, &mut Silent).map(|_| ())
+fn tempdir(name: &str) -> std::path::PathBuf {
+    fresh_dir("rlnn-swarm-goals", name)
 }
 
 fn read(dir: &Path, name: &str) -> Vec<u8> {

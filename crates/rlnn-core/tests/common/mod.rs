@@ -6,7 +6,11 @@
 use std::ops::ControlFlow;
 
 use proptest::test_runner::{Config, RngSeed};
-use rlnn_core::experiment::EpochReport;
+use std::path::{Path, PathBuf};
+
+use rlnn_core::experiment::{
+    EpochReport, ExperimentConfig, RunOptions, Silent, ValidConfig, train,
+};
 
 /// The seed of every fuzz test's case stream unless `RLNN_FUZZ_SEED` says otherwise.
 pub const FUZZ_SEED: u64 = 34;
@@ -70,4 +74,20 @@ impl rlnn_core::render::AnimationWriter for Frames {
     fn finish(self: Box<Self>) -> rlnn_core::Result<()> {
         Ok(())
     }
+}
+
+/// An empty folder for test `name`, under the temp dir: `prefix`, the process and `name`.
+pub fn fresh_dir(prefix: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("{prefix}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Train `config` into the run folder `dir`, silently.
+pub fn train_into(config: &ExperimentConfig, dir: &Path) -> rlnn_core::Result<()> {
+    let options = RunOptions {
+        out: Some(dir.to_path_buf()),
+        ..RunOptions::default()
+    };
+    train(&ValidConfig::new(config.clone())?, &options, &mut Silent).map(|_| ())
 }
