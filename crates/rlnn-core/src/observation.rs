@@ -35,6 +35,15 @@ pub struct ObservationConfig {
     ///
     /// 0 after a reset or a return to a start.
     pub deltas: bool,
+    /// Add the action taken last step, after every other entry: one entry per discrete action
+    /// (1 for the one taken, 0 for the rest), or the two continuous numbers as clipped.
+    ///
+    /// All 0 after a reset or a return to a start. A reading does not say which way the robot
+    /// was turning, so a greedy policy that cannot tell may turn back and forth for ever in
+    /// front of an obstacle between it and its goal; the last action tells it. Left out of the
+    /// resolved config when false.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub last_action: bool,
 }
 
 impl Default for ObservationConfig {
@@ -42,13 +51,14 @@ impl Default for ObservationConfig {
         ObservationConfig {
             history: 1,
             deltas: false,
+            last_action: false,
         }
     }
 }
 
 impl ObservationConfig {
-    /// Whether this is the paper's observation (one instant, no deltas): the config written
-    /// back then leaves the table out.
+    /// Whether this is the paper's observation (one instant, no deltas, no last action): the
+    /// config written back then leaves the table out.
     pub fn is_default(&self) -> bool {
         *self == ObservationConfig::default()
     }
@@ -184,6 +194,8 @@ pub enum EntrySource {
     Delta,
     /// A goal task's goal, seen from the robot (`[task] kind = "goal"`).
     Goal,
+    /// The action taken last step (`last_action`).
+    Action,
 }
 
 impl EntrySource {
@@ -194,6 +206,7 @@ impl EntrySource {
             EntrySource::History => "history",
             EntrySource::Delta => "delta",
             EntrySource::Goal => "goal",
+            EntrySource::Action => "action",
         }
     }
 }
@@ -316,7 +329,14 @@ mod tests {
     use super::*;
 
     fn builder(history: usize, deltas: bool) -> ObservationBuilder {
-        ObservationBuilder::new(&ObservationConfig { history, deltas }, 2)
+        ObservationBuilder::new(
+            &ObservationConfig {
+                history,
+                deltas,
+                ..ObservationConfig::default()
+            },
+            2,
+        )
     }
 
     #[test]

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::env::config::{CollisionResponse, EnvConfig};
 use crate::env::outcome::StepOutcome;
-use crate::env::{ActionSpace, Move};
+use crate::env::{ActionSpace, Move, Taken};
 use crate::observation::{ObservationBuilder, ObservationLayout, Sense};
 use crate::seeding::robot_noise_seed;
 use crate::sensors::RangeSensors;
@@ -97,6 +97,9 @@ pub struct Swarm {
     touched: Vec<usize>,
     /// How each robot's next observation follows from its last (a scratch list).
     senses: Vec<Sense>,
+    /// The action each robot took this step, for `env.observation.last_action` (a scratch
+    /// list: what a checkpoint needs of it is in the observations).
+    taken: Vec<Option<Taken>>,
     /// A goal task's episodes; `None` under the wander task.
     task: Option<GoalTask>,
 }
@@ -158,7 +161,7 @@ impl Swarm {
         let sensors = RangeSensors::new(&config.sensors, config.robot.radius());
         world.gather_for_sensors(sensors.reach());
         let observer = ObservationBuilder::new(&config.observation, sensors.len());
-        let n = config.observation_len() + task.observation_entries();
+        let n = config.observation_len_with(task);
         let robot_state = |pose: &Pose2| SwarmRobotState {
             pose: *pose,
             rng: Pcg64::seed_from_u64(0),
@@ -185,6 +188,7 @@ impl Swarm {
             actions: ActionSpace::new(&config.actions, &config.robot, &config.reward),
             touched: Vec::new(),
             senses: vec![Sense::Start; robots],
+            taken: vec![None; robots],
             task,
         };
         swarm.reset(None);
@@ -344,6 +348,7 @@ impl Swarm {
         self.senses.fill(Sense::Step);
         for k in 0..self.robots.len() {
             let drive = move_of(&self.actions, k);
+            self.taken[k] = Some(drive.taken);
             if self.outcomes[k].collided {
                 // Hit by a robot that moved before it: it is back at a start already.
                 continue;
@@ -399,11 +404,10 @@ impl Swarm {
 
     /// What each entry of an observation is.
     pub fn observation_layout(&self) -> ObservationLayout {
-        let mut layout = self.config.observation_layout();
-        if let Some(task) = &self.task {
-            layout.entries.extend(task.config().layout_entries());
+        match &self.task {
+            Some(task) => self.config.observation_layout_with(task.config()),
+            None => self.config.observation_layout_with(&TaskConfig::default()),
         }
-        layout
     }
 
     /// Robot `k`'s pose.
@@ -596,6 +600,15 @@ impl Swarm {
         if let Some(task) = &self.task {
             let n = self.config.observation_len();
             task.observe(k, *pose, &mut observation[n..]);
+        }
+        let m = self.config.last_action_entries();
+        if m > 0 {
+            let last = observation.len() - m;
+            match self.senses[k] {
+                Sense::Start => Taken::write(None, &mut observation[last..]),
+                Sense::Step => Taken::write(self.taken[k], &mut observation[last..]),
+                Sense::Again => {}
+            }
         }
     }
 }

@@ -26,6 +26,7 @@ mod goal_task;
 mod golden_runs;
 mod grid_maps;
 mod kinematics;
+mod last_action;
 mod lidar;
 mod maps;
 mod mlp_gradients;

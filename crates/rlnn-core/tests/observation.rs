@@ -21,7 +21,11 @@ fn small_room() -> Map {
 
 fn env_with(history: usize, deltas: bool) -> Env {
     let config = EnvConfig {
-        observation: ObservationConfig { history, deltas },
+        observation: ObservationConfig {
+            history,
+            deltas,
+            ..ObservationConfig::default()
+        },
         ..EnvConfig::default()
     };
     Env::new(&small_room(), &config).unwrap()
@@ -120,6 +124,7 @@ fn a_collisions_return_to_the_start_fills_the_history_with_the_start_reading() {
             observation: ObservationConfig {
                 history: 2,
                 deltas: true,
+                ..ObservationConfig::default()
             },
             on_collision: response,
             ..EnvConfig::default()

@@ -317,6 +317,38 @@ pub struct Move {
     pub reward: Real,
     /// Whether it is in eq. 5's forward class (what the forward share of the metrics counts).
     pub forward: bool,
+    /// Which action it is, as `env.observation.last_action` shows it.
+    pub taken: Taken,
+}
+
+/// Which action a [`Move`] is: what the observation's last-action entries hold after it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Taken {
+    /// Discrete action `index`: a 1 in its entry, 0 in the others.
+    Index(usize),
+    /// Two continuous numbers, as clipped to [-1, 1].
+    Continuous([Real; 2]),
+}
+
+impl Taken {
+    /// Write the last-action entries `out` (as many as the actions: one per discrete action,
+    /// or two); `None`, no action yet (a reset, a return to a start), writes 0s.
+    pub fn write(taken: Option<Taken>, out: &mut [Real]) {
+        out.fill(0.0);
+        match taken {
+            Some(Taken::Index(i)) => {
+                if let Some(slot) = out.get_mut(i) {
+                    *slot = 1.0;
+                }
+            }
+            Some(Taken::Continuous(v)) => {
+                for (slot, x) in out.iter_mut().zip(v) {
+                    *slot = x;
+                }
+            }
+            None => {}
+        }
+    }
 }
 
 /// An env's actions, resolved from its config: the [`Move`] of each action index, or of two
@@ -340,6 +372,7 @@ impl ActionSpace {
             wheels: robot.wheel_speeds.of(a),
             reward: reward.of(a),
             forward: a.is_forward(),
+            taken: Taken::Index(a.index()),
         });
         let (names, moves) = match config.kind {
             ActionKind::Continuous => (Vec::new(), Vec::new()),
@@ -350,7 +383,8 @@ impl ActionSpace {
             ActionKind::Discrete => config
                 .list
                 .iter()
-                .map(|a| {
+                .enumerate()
+                .map(|(i, a)| {
                     let forward = a.left + a.right > 0.0;
                     let class = if forward {
                         reward.forward
@@ -361,6 +395,7 @@ impl ActionSpace {
                         wheels: [a.left, a.right],
                         reward: a.reward.unwrap_or(class),
                         forward,
+                        taken: Taken::Index(i),
                     };
                     (a.name.clone(), m)
                 })
@@ -470,6 +505,7 @@ impl ActionSpace {
             wheels: [left * self.max_wheel_speed, right * self.max_wheel_speed],
             reward: share * self.forward_reward + (1.0 - share) * self.rotation_reward,
             forward: share > 0.0,
+            taken: Taken::Continuous([a, b]),
         })
     }
 }

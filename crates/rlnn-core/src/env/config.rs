@@ -2,10 +2,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::actions::ActionConfig;
+use super::actions::{ActionConfig, ActionKind};
 use super::reward::RewardConfig;
-use crate::observation::{ObservationConfig, ObservationLayout};
+use crate::observation::{EntrySource, ObservationConfig, ObservationEntry, ObservationLayout};
 use crate::sensors::SensorConfig;
+use crate::task::TaskConfig;
+use crate::world::Action;
 use crate::world::RobotConfig;
 use crate::{KeyDocs, Result, refuse_if};
 
@@ -126,8 +128,80 @@ impl EnvConfig {
         self.observation.sensor_len(self.sensors.readings())
     }
 
-    /// The name, source, sensor angle, unit and scale of every observation entry, in order.
+    /// The name, source, sensor angle, unit and scale of every entry of the sensor part, in
+    /// order.
     pub fn observation_layout(&self) -> ObservationLayout {
         ObservationLayout::of_sensors(&self.sensors, &self.observation)
+    }
+
+    /// Entries of the whole observation under `task`: the sensor part, the task's entries, then
+    /// the last action's (`env.observation.last_action`).
+    pub fn observation_len_with(&self, task: &TaskConfig) -> usize {
+        self.observation_len() + task.observation_entries() + self.last_action_entries()
+    }
+
+    /// Every entry of the whole observation under `task`, in the order of
+    /// [`EnvConfig::observation_len_with`].
+    pub fn observation_layout_with(&self, task: &TaskConfig) -> ObservationLayout {
+        let mut layout = self.observation_layout();
+        layout.entries.extend(task.layout_entries());
+        layout.entries.extend(self.last_action_layout());
+        layout
+    }
+
+    /// Entries of the last action: one per discrete action, or two continuous numbers; 0
+    /// without `env.observation.last_action`.
+    pub fn last_action_entries(&self) -> usize {
+        if !self.observation.last_action {
+            return 0;
+        }
+        match self.actions.kind {
+            ActionKind::Continuous => 2,
+            ActionKind::Discrete if self.actions.list.is_empty() => Action::COUNT,
+            ActionKind::Discrete => self.actions.list.len(),
+        }
+    }
+
+    fn last_action_layout(&self) -> Vec<ObservationEntry> {
+        if !self.observation.last_action {
+            return Vec::new();
+        }
+        let entry = |name: &str, scale: &str, low| ObservationEntry {
+            name: format!("last_{name}"),
+            source: EntrySource::Action,
+            reading: None,
+            age: 0,
+            angle_deg: None,
+            unit: "1".to_string(),
+            scale: scale.to_string(),
+            low,
+            high: 1.0,
+        };
+        let one_hot = "1 if it was the action taken last step, else 0; 0 after a reset";
+        match self.actions.kind {
+            ActionKind::Continuous => self
+                .actions
+                .mode
+                .components()
+                .iter()
+                .map(|c| {
+                    entry(
+                        c,
+                        "last step's number, clipped to [-1, 1]; 0 after a reset",
+                        -1.0,
+                    )
+                })
+                .collect(),
+            ActionKind::Discrete if self.actions.list.is_empty() => Action::ALL
+                .iter()
+                .map(|a| entry(&a.name().to_lowercase().replace(' ', "_"), one_hot, 0.0))
+                .collect(),
+            ActionKind::Discrete => self
+                .actions
+                .list
+                .iter()
+                .map(|a| entry(&a.name, one_hot, 0.0))
+                .collect(),
+        }
     }
 }

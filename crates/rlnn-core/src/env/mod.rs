@@ -12,7 +12,7 @@ mod reward;
 pub use crate::world::Action;
 pub use actions::{
     ActionConfig, ActionKeys, ActionKind, ActionSpace, ContinuousMode, DEFAULT_MAX_WHEEL_SPEED,
-    MAX_DISCRETE_ACTIONS, Move, NamedAction,
+    MAX_DISCRETE_ACTIONS, Move, NamedAction, Taken,
 };
 pub use config::{CollisionResponse, EnvConfig, MAX_ROBOTS};
 pub use one_robot::{Env, EnvState};

@@ -372,7 +372,7 @@ impl ExperimentConfig {
     /// The observation's length: the env's readings ([`EnvConfig::observation_len`]), then a
     /// goal task's goal entries.
     pub fn observation_len(&self) -> usize {
-        self.env.observation_len() + self.task.observation_entries()
+        self.env.observation_len_with(&self.task)
     }
 
     /// The RLNN's input count: `rlnn.network.inputs`, or at 0 (the key absent) the
@@ -424,6 +424,10 @@ impl ExperimentConfig {
         let goal = match self.task.observation_entries() {
             0 => String::new(),
             n => format!(", then the goal task's {n} goal entries"),
+        };
+        let goal = match self.env.last_action_entries() {
+            0 => goal,
+            n => format!("{goal}, then the last action's {n} entries"),
         };
         refuse_if(inputs != len, "rlnn.network.inputs", || {
             format!(

@@ -125,6 +125,9 @@ pub struct ObservationCard {
     pub history: usize,
     /// Whether each reading's change since the last step follows the readings.
     pub deltas: bool,
+    /// Whether the last action's entries end the observation (absent: they do not).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub last_action: bool,
     /// A goal task's scale of the goal distance, metres (absent: no goal entries).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub goal_max_distance_m: Option<Real>,
@@ -148,6 +151,9 @@ pub struct Recipes {
     /// `goal`: the goal seen from the robot.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub goal: Option<String>,
+    /// `action`: the action taken last step.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub action: Option<String>,
 }
 
 /// One observation entry.
@@ -238,8 +244,7 @@ fn fitting_layout_and_actions(
             "is \"continuous\": a Q-network's outputs are discrete actions, so there is no card",
         ));
     }
-    let mut layout = env.observation_layout();
-    layout.entries.extend(config.task.layout_entries());
+    let layout = env.observation_layout_with(&config.task);
     let actions = ActionSpace::new(&env.actions, &env.robot, &env.reward);
     if layout.len() != shape.inputs || actions.len() != shape.outputs {
         return Err(Error::config(
@@ -316,6 +321,7 @@ impl ObservationCard {
             size: layout.len(),
             history: observation.history,
             deltas: observation.deltas,
+            last_action: observation.last_action,
             goal_max_distance_m: config.task.is_goal().then_some(config.task.max_distance),
             recipes: Recipes::new(config, layout),
             entries: layout.entries.iter().enumerate().map(entry_card).collect(),
@@ -346,6 +352,10 @@ impl Recipes {
                  min(g / goal_max_distance_m, 1), goal_sin = sin(b), goal_cos = cos(b); rlnn \
                  computes dx = goal_x - x, dy = goal_y - y, g = hypot(dx, dy), b = atan2(dy, dx) \
                  - theta (not wrapped: sin and cos do not need it)"
+                    .to_string()
+            }),
+            action: has(EntrySource::Action).then(|| {
+                "the action the robot took last step: 1.0 in the entry of its index, 0.0 in the                  others (actions in output order); all 0.0 after a reset and after a collision                  puts the robot back at a start"
                     .to_string()
             }),
         }
