@@ -97,3 +97,36 @@ def test_a_bad_history_raises_a_config_error_naming_the_key(history: int) -> Non
 def test_an_unknown_observation_key_raises_a_parse_error() -> None:
     with pytest.raises(rlnn.ParseError, match="histroy"):
         rlnn.Env(config={"observation": {"histroy": 2}})
+
+
+LAST_ACTION = {"observation": {"last_action": True}}
+GOAL = {"kind": "goal", "goal": {"sample": True}, "start": {"sample": True}}
+
+
+def test_the_last_action_ends_the_observation_one_hot_and_is_zero_after_a_reset() -> None:
+    env = rlnn.Env("nav-002", config=LAST_ACTION, task=GOAL)
+    layout = env.observation_layout
+    assert len(layout) == env.observation_size == 8 + 3 + 5
+    assert [e["name"] for e in layout[-5:]] == [
+        "last_forward", "last_right_forward", "last_left_forward", "last_right_rotation", "last_left_rotation",
+    ]
+    assert {e["source"] for e in layout[-5:]} == {"action"}
+    assert [e["source"] for e in layout[8:11]] == ["goal"] * 3
+    assert np.all(env.reset(seed=3)[-5:] == 0.0)
+    for a in (4, 0, 3):
+        obs = env.step(a)[0]
+        assert obs[-5:].tolist() == [1.0 if i == a else 0.0 for i in range(5)]
+    assert np.all(env.reset(seed=4)[-5:] == 0.0)
+
+
+def test_the_point_goal_envs_spaces_count_the_last_action_and_check_env_passes() -> None:
+    from rlnn.envs import POINT_GOAL_CONTINUOUS_ID, POINT_GOAL_ID
+
+    for env_id, extra, low in ((POINT_GOAL_ID, 5, 0.0), (POINT_GOAL_CONTINUOUS_ID, 2, -1.0)):
+        env = gym.make(env_id, map="nav-002", config=LAST_ACTION)
+        assert env.observation_space.shape == (8 + 3 + extra,)
+        assert env.observation_space.low[-1] == low
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            check_env(env.unwrapped, skip_render_check=True)
+        env.close()

@@ -61,7 +61,8 @@ __all__ = [
 
 __version__: str
 
-#: One entry of `observation_layout`: name, source ("sensor", "history", "delta"), reading
+#: One entry of `observation_layout`: name, source ("sensor", "history", "delta", "goal",
+#: "action"), reading
 #: (index), age (steps ago), angle_deg, unit and scale.
 _ObservationEntry = dict[str, Any]
 _Path = str | os.PathLike[str]

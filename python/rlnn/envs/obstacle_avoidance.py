@@ -160,8 +160,10 @@ class ObstacleAvoidanceEnv(gym.Env[npt.NDArray[np.float32], Any]):
     True}}``) appends the readings of the steps before, newest first, then each reading's change
     since the last step (in [-1, 1], so the space's lower bound is -1 there); after a reset, and
     after a collision's return to the start, the older readings repeat the first and the changes
-    are 0. ``core.observation_layout`` names every entry (``ir3``, ``ir3_prev1``, ``d_ir3``)
-    with its source, sensor angle, unit and scale.
+    are 0. ``{"observation": {"last_action": True}}`` ends the observation with the action taken
+    last step, one entry per action (1 for the one taken; all 0 after a reset or a return to the
+    start). ``core.observation_layout`` names every entry (``ir3``, ``ir3_prev1``, ``d_ir3``,
+    ``last_forward``) with its source, sensor angle, unit and scale.
 
     ## Rewards
 

@@ -6,7 +6,8 @@ Trains the RLNN on the goal task over the navigation suite's 40 training rooms (
 --suite nav``; ``epoch_maps``: a new room each epoch, starts and goals sampled in free space),
 in four settings: the eight IR sensors or a 180-beam, 360-degree, 5 m LiDAR, each followed by
 the goal's distance and bearing; each with today's defaults and with the paper's learner as
-written (``LEARNERS``). Then it runs every trained policy greedily on each of the 20 test rooms
+written (``LEARNERS``). The IR learner on today's defaults is adapted to goals on the tuning
+seeds: it explores from a temperature of 2, updates by Adam, and sees its last action. Then it runs every trained policy greedily on each of the 20 test rooms
 for ``--episodes`` episodes, episode ``k`` seeded ``EVAL_SEED + k`` in every room and run
 (:func:`rlnn.evaluate_episodes`), so that every policy meets the same starts and goals. Seeds
 are the report seeds 100 .. 100+K-1: the settings were chosen on the tuning seeds 0 to 31.
@@ -64,9 +65,19 @@ LIDAR: dict[str, Any] = {"kind": "lidar", "beams": 180, "fov_deg": 360.0, "range
 #: medium ones against 0.51 (1 and 5 did about as well as 2); the LiDAR learners gained nothing
 #: from it on seeds 0 and 1, and keep 0.2.
 IR_EXPLORATION: dict[str, Any] = {"initial": 2.0}
+#: The IR learner's update for goals: Adam at 1e-3 with a loose clip and no learning-rate
+#: halving. The default clipped SGD (0.02, halved every 100k updates) was tuned on eq. 5's
+#: rewards; on the tuning seeds 0-3 Adam at 1e-3 reached 0.82 of the easy test rooms' goals and
+#: 0.79 of the medium ones against 0.78 and 0.75 (Adam at 3e-3 and 2e-2, Huber, gamma 0.99,
+#: 32 hidden units and deltas did no better; docs/RESULTS.md).
+GOAL_LEARNER: dict[str, Any] = {"optimizer": {"kind": "adam", "learning_rate": 0.001, "max_grad_norm": 10.0, "lr_half_life": 0}}
+#: The IR learner also sees its last action: a greedy policy that cannot tell which way it was
+#: turning turns back and forth in front of an obstacle between it and its goal. On the tuning
+#: seeds it lifted easy from 0.82 to 0.83 and medium from 0.79 to 0.84 at 150 epochs.
+IR_OBSERVATION: dict[str, Any] = {"last_action": True}
 #: Each learner: its label and what it sets over the goal config of :func:`config_of`.
 LEARNERS: dict[str, tuple[str, dict[str, Any]]] = {
-    "ir": ("RLNN, IR", {"exploration": IR_EXPLORATION}),
+    "ir": ("RLNN, IR", {"exploration": IR_EXPLORATION, "rlnn": GOAL_LEARNER, "env": {"observation": IR_OBSERVATION}}),
     "ir-paper": ("RLNN, IR, the paper's learner", {"rlnn": PAPER_LEARNER, "exploration": IR_EXPLORATION}),
     "lidar": ("RLNN, LiDAR", {"env": {"sensors": LIDAR}}),
     "lidar-paper": ("RLNN, LiDAR, the paper's learner", {"env": {"sensors": LIDAR}, "rlnn": PAPER_LEARNER}),
@@ -119,13 +130,12 @@ def config_of(key: str, args: Args) -> dict[str, Any]:
     the training rooms, the network's inputs the observation's length."""
     overlay = LEARNERS[key][1]
     env: dict[str, Any] = dict(overlay.get("env", {}))
-    beams = env.get("sensors", {}).get("beams", 8)
     return {
         "checkpoint_every": 0,
         "epoch_maps": [r["name"] for r in rooms("train")],
         "task": {"kind": "goal", "goal": {"sample": True}, "start": {"sample": True}},
         "env": env,
-        "rlnn": {**overlay.get("rlnn", {}), "network": {"inputs": beams + 3}},
+        "rlnn": {**overlay.get("rlnn", {}), "network": {"inputs": 0}},
         "exploration": dict(overlay.get("exploration", {})),
     }
 
