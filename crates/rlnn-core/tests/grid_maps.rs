@@ -62,10 +62,14 @@ fn p5() -> Vec<u8> {
 
 fn png() -> Vec<u8> {
     let pixels: Vec<u8> = ROWS.iter().flat_map(|r| r.bytes().map(grey)).collect();
-    let image = image::GrayImage::from_raw(6, 4, pixels).unwrap();
-    let mut bytes = std::io::Cursor::new(Vec::new());
-    image.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
-    bytes.into_inner()
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, 6, 4);
+    encoder.set_color(png::ColorType::Grayscale);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().unwrap();
+    writer.write_image_data(&pixels).unwrap();
+    writer.finish().unwrap();
+    bytes
 }
 
 const YAML: &str = "image: grid.pgm\nresolution: 0.5\norigin: [-1.0, -2.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
@@ -139,6 +143,80 @@ fn p2_p5_and_png_read_alike_into_the_arena_and_merged_walls() {
     }
     assert_eq!(maps[0].obstacles, maps[1].obstacles);
     assert_eq!(maps[0].obstacles, maps[2].obstacles);
+}
+
+/// The walls of a loaded grid map as rows of `#` (wall) and `.` (free), row 0 at the top: each
+/// cell is a wall when its centre is inside one of the map's wall boxes.
+fn wall_rows(map: &Map, info: &rlnn_core::world::GridInfo) -> Vec<String> {
+    let (w, h, r) = (info.width as usize, info.height as usize, info.resolution);
+    (0..h)
+        .map(|row| {
+            (0..w)
+                .map(|col| {
+                    let (x, y) = ((col as f32 + 0.5) * r, ((h - 1 - row) as f32 + 0.5) * r);
+                    let wall = map.obstacles[info.first_wall..].iter().any(|o| match o {
+                        Obstacle::Box {
+                            center,
+                            half_extents,
+                            ..
+                        } => {
+                            (x - center[0]).abs() < half_extents[0]
+                                && (y - center[1]).abs() < half_extents[1]
+                        }
+                        _ => false,
+                    });
+                    if wall { '#' } else { '.' }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// `n` rows of `row`.
+fn rows_of(n: usize, row: &str) -> Vec<String> {
+    vec![row.to_string(); n]
+}
+
+#[test]
+fn pgms_of_8_and_16_bits_binary_and_ascii_make_the_grids_the_image_crate_made_of_them() {
+    // Each fixture loaded as a map_server map of 0.5 m cells (free below occupancy 0.196, so grey
+    // 206 and up is free); the rows, free cells and wall boxes are what the decoder before
+    // world/grid_image.rs (image 0.25.10) gave for the same files.
+    let all_grey = [
+        rows_of(12, "################"),
+        rows_of(1, "##############.."),
+        rows_of(3, "................"),
+    ]
+    .concat();
+    let wide = [
+        rows_of(25, "################################"),
+        rows_of(1, "#######################.#......."),
+        rows_of(6, "................................"),
+    ]
+    .concat();
+    let wide_maxval_1000 = [
+        rows_of(25, "################################"),
+        rows_of(1, "######.........................."),
+        rows_of(6, "................................"),
+    ]
+    .concat();
+    let cases = [
+        ("p5_8bit.pgm", &all_grey, 50, 2),
+        ("p2_8bit.pgm", &all_grey, 50, 2),
+        ("p5_16bit.pgm", &wide, 200, 3),
+        ("p2_16bit.pgm", &wide, 200, 3),
+        ("p5_16bit_maxval1000.pgm", &wide_maxval_1000, 218, 2),
+    ];
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/grid_images");
+    let dir = Scratch::new("pgm-kinds");
+    for (name, rows, free, walls) in cases {
+        dir.write(name, &std::fs::read(fixtures.join(name)).unwrap());
+        let yaml = dir.write("grid.yaml", YAML.replace("grid.pgm", name).as_bytes());
+        let (map, info) = Map::load_with_grid(&yaml).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let info = info.expect("a grid map");
+        assert_eq!(&wall_rows(&map, &info), rows, "{name}");
+        assert_eq!((info.free_cells, info.walls), (free, walls), "{name}");
+    }
 }
 
 #[test]

@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::arena::MAX_ARENA_SIDE;
+use super::grid_image::{self, GreyImage, ImageError};
 use super::obstacle::Obstacle;
 use crate::{Error, Real, Result};
 
@@ -208,18 +209,15 @@ impl Grid {
             GridFiles::Disk(_) => read_grey(&image_path)?,
             GridFiles::Embedded(table) => {
                 let bytes = GridFiles::embedded(table, &image_path)?;
-                let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
-                    .with_guessed_format()
-                    .expect("reading from memory cannot fail");
-                decode_grey(reader, &image_path)?
+                decode_grey(std::io::Cursor::new(bytes), &image_path)?
             }
         };
         Grid::of_image(&yaml, grey, image_path)
     }
 
     /// The grid of a decoded image read as `yaml` says.
-    fn of_image(yaml: &MapYaml, grey: image::GrayImage, image_path: PathBuf) -> Result<Grid> {
-        let (width, height) = grey.dimensions();
+    fn of_image(yaml: &MapYaml, grey: GreyImage, image_path: PathBuf) -> Result<Grid> {
+        let (width, height) = (grey.width, grey.height);
         for (side, cells) in [("width", width), ("height", height)] {
             let metres = cells as f64 * yaml.resolution;
             if metres > MAX_ARENA_SIDE as f64 {
@@ -233,7 +231,7 @@ impl Grid {
             }
         }
         let blocked: Vec<bool> = grey
-            .as_raw()
+            .cells
             .iter()
             .map(|&v| {
                 let v = v as f64 / 255.0;
@@ -480,50 +478,30 @@ impl Grid {
 
 /// The image at `path` as 8-bit grey, its size checked against [`MAX_GRID_SIDE`] before any
 /// pixel is decoded.
-fn read_grey(path: &Path) -> Result<image::GrayImage> {
-    let bad = |message: String| Error::InvalidMap {
+fn read_grey(path: &Path) -> Result<GreyImage> {
+    let unreadable = |e: std::io::Error| Error::InvalidMap {
         source_name: path.display().to_string(),
         location: "image".into(),
-        message,
+        message: format!("cannot read the grid's image: {e}"),
     };
-    let unreadable = |e: std::io::Error| bad(format!("cannot read the grid's image: {e}"));
     crate::input::refuse_irregular(path).map_err(|e| match e {
         Error::Io { source, .. } => unreadable(source),
         e => e,
     })?;
-    let reader = image::ImageReader::open(path)
-        .map_err(unreadable)?
-        .with_guessed_format()
-        .map_err(unreadable)?;
-    decode_grey(reader, path)
+    let file = std::fs::File::open(path).map_err(unreadable)?;
+    decode_grey(std::io::BufReader::new(file), path)
 }
 
 /// [`read_grey`]'s decoding, of an image from a file or from memory.
-fn decode_grey<R: std::io::BufRead + std::io::Seek>(
-    mut reader: image::ImageReader<R>,
-    path: &Path,
-) -> Result<image::GrayImage> {
-    let bad = |message: String| Error::InvalidMap {
+fn decode_grey<R: std::io::BufRead + std::io::Seek>(reader: R, path: &Path) -> Result<GreyImage> {
+    grid_image::read_grey(reader).map_err(|e| Error::InvalidMap {
         source_name: path.display().to_string(),
         location: "image".into(),
-        message,
-    };
-    let mut limits = image::Limits::default();
-    limits.max_image_width = Some(MAX_GRID_SIDE);
-    limits.max_image_height = Some(MAX_GRID_SIDE);
-    // A grid at the cap, 8 bits a cell, and room for a colour image's decoding.
-    limits.max_alloc = Some(4 * (MAX_GRID_SIDE as u64).pow(2));
-    reader.limits(limits);
-    let image = reader.decode().map_err(|e| match e {
-        image::ImageError::Limits(_) => bad(format!(
-            "the image is larger than {MAX_GRID_SIDE} x {MAX_GRID_SIDE} cells, the most a grid map may have"
-        )),
-        image::ImageError::Unsupported(_) => {
-            bad("not a PGM or PNG image (the formats a grid map is read from)".into())
-        }
-        e => bad(format!("cannot decode the image: {e}")),
-    })?;
-    Ok(image.into_luma8())
+        message: match e {
+            ImageError::Io(e) => format!("cannot read the grid's image: {e}"),
+            ImageError::Invalid(message) => message,
+        },
+    })
 }
 
 #[cfg(test)]

@@ -5,7 +5,8 @@
 //!
 //! - [`Map`] (`map`): the TOML schema and its loading; `arena`, `obstacle` and `motion` are its
 //!   parts, `validate` its checks, `builtin` the maps shipped in the binary, `grid` the
-//!   occupancy-grid images a map may take its walls from, `generate` random maps.
+//!   occupancy-grid images a map may take its walls from (`grid_image` decodes them),
+//!   `generate` random maps.
 //! - [`World`] (`scene`): a map built in rapier, with the queries; `movers` moves its moving
 //!   obstacles, `static_gather` lets a robot's contact test and sensing share one gathering,
 //!   and [`Fan`] (`fan`) groups a LiDAR's beams in wedges that its scan culls neighbours by.
@@ -22,6 +23,7 @@ mod difficulty;
 mod fan;
 mod generate;
 mod grid;
+mod grid_image;
 mod map;
 mod motion;
 mod movers;
