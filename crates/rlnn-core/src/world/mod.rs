@@ -6,9 +6,10 @@
 //! - [`Map`] (`map`): the TOML schema and its loading; `arena`, `obstacle` and `motion` are its
 //!   parts, `validate` its checks, `builtin` the maps shipped in the binary, `grid` the
 //!   occupancy-grid images a map may take its walls from, `generate` random maps.
-//! - [`World`] (`scene`): a map built in rapier, with the queries; `movers` moves its moving
-//!   obstacles, `static_gather` lets a robot's contact test and sensing share one gathering,
-//!   and [`Fan`] (`fan`) groups a LiDAR's beams in wedges that its scan culls neighbours by.
+//! - [`World`] (`scene`): a map built in rapier, with the queries; `scan` (beside it) casts its
+//!   rays among the colliders gathered within reach, `movers` moves its moving obstacles,
+//!   `static_gather` lets a robot's contact test and sensing share one gathering, and [`Fan`]
+//!   (`fan`) groups a LiDAR's beams in wedges that its scan culls neighbours by.
 //! - [`NavGrid`] (`nav_grid`): a map's static free space for one robot radius, and the
 //!   shortest collision-free paths through it; [`Difficulty`] (`difficulty`): BARN's metrics
 //!   along those paths.

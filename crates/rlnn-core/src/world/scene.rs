@@ -3,31 +3,19 @@
 
 use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier2d::parry::partitioning::{Bvh, BvhBuildStrategy};
-use rapier2d::parry::query::{self, PointQuery, RayCast};
-use rapier2d::parry::shape::{Ball, Capsule, Cuboid, HalfSpace, Segment, Shape, SharedShape};
+use rapier2d::parry::query;
+use rapier2d::parry::shape::{Ball, Capsule, Segment, Shape, SharedShape};
 use rapier2d::prelude::{
     BroadPhaseBvh, ColliderBuilder, ColliderHandle, ColliderSet, IntegrationParameters,
-    NarrowPhase, QueryFilter, QueryPipeline, Ray, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
+    NarrowPhase, QueryFilter, QueryPipeline, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
 };
 
 use super::arena::wall_shapes;
-use super::fan::Fan;
 use super::map::Map;
 use super::movers::{self, MoversState};
 use super::pose::{Pose2, RapierPose, Vector};
-use super::static_gather::{MAX_NEAR, StaticGather, reach_box, statics_within};
+use super::static_gather::StaticGather;
 use crate::Real;
-
-/// A collider near a sensor ring: its shape, its pose now, its box there and its user data.
-type Near<'a> = (&'a dyn Shape, RapierPose, Aabb, u128);
-
-/// How far, relative to a ray's best hit, a neighbour's box may lie before the ray skips it:
-/// well above the few ulps by which a computed hit can fall short of its box's distance.
-const BOX_DISTANCE_SLACK: Real = 1e-4;
-
-/// The rays from one point from which [`World::cast_rays`] sorts the neighbours nearest first
-/// (a LiDAR scan; the IR ring's two dozen rays are fewer).
-const SCAN_RAYS: usize = 64;
 
 /// The map built in rapier: a fixed body holding the walls and obstacles, and a kinematic body
 /// with the robot's disc. Scene queries run through the broad phase's BVH.
@@ -342,281 +330,6 @@ impl World {
             .is_some()
     }
 
-    /// Distances along rays from one origin: for each unit direction in `directions`, the
-    /// distance to the first wall or obstacle within `max_distance` (or `None`), written to `out`.
-    ///
-    /// One BVH query gathers the colliders within reach of the origin (or none: a robot's contact
-    /// test at this point gathered them, see [`World::gather_for_sensors`]); each ray is then cast
-    /// against those few with parry's exact ray casts, nearest box first, and stops at the first
-    /// box beyond its best hit. Many rays from one point (a sensor ring, a LiDAR scan) cost one
-    /// tree traversal instead of one per ray, and a ray that hits something close skips the
-    /// neighbours behind it.
-    pub fn cast_rays(
-        &self,
-        origin: [Real; 2],
-        directions: &[[Real; 2]],
-        max_distance: Real,
-        out: &mut [Option<Real>],
-    ) {
-        let queries = self.queries();
-        let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
-        let count = self.gather_near(&queries, origin, max_distance, &mut near);
-        let centre = Vector::new(origin[0], origin[1]);
-        if count != usize::MAX && directions.len() >= SCAN_RAYS {
-            return self.cast_scan(&near[..count], centre, directions, max_distance, out);
-        }
-        for (dir, hit) in directions.iter().zip(out.iter_mut()) {
-            let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
-            *hit = if count == usize::MAX {
-                // A crowded neighbourhood: let the BVHs prune per ray.
-                let fixed = queries.cast_ray(&ray, max_distance, true).map(|(_, t)| t);
-                let moving = self
-                    .has_moving_leaves()
-                    .then(|| {
-                        self.mover_bvh
-                            .cast_ray(&ray, max_distance, |leaf, best| {
-                                let (shape, pose, _) = self.moving_leaf(leaf)?;
-                                shape.cast_ray(&pose, &ray, best, true)
-                            })
-                            .map(|(_, t)| t)
-                    })
-                    .flatten();
-                match (fixed, moving) {
-                    (Some(a), Some(b)) => Some(a.min(b)),
-                    (a, b) => a.or(b),
-                }
-            } else {
-                near[..count].iter().flatten().fold(
-                    None,
-                    |best: Option<Real>, (shape, pose, aabb, user_data)| {
-                        let limit = best.unwrap_or(max_distance);
-                        // The box test first: most rays miss most neighbours.
-                        if aabb.cast_local_ray(&ray, limit, true).is_none() {
-                            return best;
-                        }
-                        let hit = match *user_data {
-                            0 => shape.cast_ray(pose, &ray, limit, true),
-                            k => self.polygon_cast(k, pose, &ray, limit),
-                        };
-                        match hit {
-                            Some(t) if t <= limit => Some(t),
-                            _ => best,
-                        }
-                    },
-                )
-            };
-        }
-    }
-
-    /// [`World::cast_rays`] for the beams of a [`Fan`] (turned to the heading of `directions`):
-    /// each beam tries only the neighbours whose boxes meet its wedge's triangle, as parry's
-    /// separating-axis tests say. A neighbour outside the triangle cannot meet the beam within
-    /// `max_distance`, which the fan's wedges reach beyond, so the readings are the same bits.
-    pub fn cast_fan(
-        &self,
-        origin: [Real; 2],
-        directions: &[[Real; 2]],
-        fan: &Fan,
-        max_distance: Real,
-        out: &mut [Option<Real>],
-    ) {
-        let queries = self.queries();
-        let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
-        let count = self.gather_near(&queries, origin, max_distance, &mut near);
-        if count == usize::MAX || directions.len() < SCAN_RAYS || fan.beams() != directions.len() {
-            // Crowded, or too few beams to repay the wedges: the rays one by one.
-            return self.cast_rays(origin, directions, max_distance, out);
-        }
-        let centre = Vector::new(origin[0], origin[1]);
-        self.cast_wedges(&near[..count], centre, directions, fan, max_distance, out);
-    }
-
-    /// The colliders within `max_distance` of `origin`, static then moving, into `near` as the
-    /// ray casts take them; their count, or `usize::MAX` when there are more than [`MAX_NEAR`].
-    #[inline(always)]
-    fn gather_near<'w>(
-        &'w self,
-        queries: &QueryPipeline<'_>,
-        origin: [Real; 2],
-        max_distance: Real,
-        near: &mut [Option<Near<'w>>; MAX_NEAR],
-    ) -> usize {
-        let centre = Vector::new(origin[0], origin[1]);
-        let reach = reach_box(centre, max_distance);
-        let mut count = 0;
-        let gathered = self.static_gathers.get(self.active);
-        if let Some(found) = gathered.and_then(|g| g.at(origin, max_distance)) {
-            for (handle, aabb) in found {
-                let co = &self.colliders[*handle];
-                near[count] = Some((co.shape(), *co.position(), *aabb, co.user_data));
-                count += 1;
-            }
-        } else {
-            for (handle, _, aabb) in
-                statics_within(queries, &self.static_boxes, centre, max_distance)
-            {
-                if count == MAX_NEAR {
-                    count = usize::MAX;
-                    break;
-                }
-                let co = &self.colliders[handle];
-                near[count] = Some((co.shape(), *co.position(), aabb, co.user_data));
-                count += 1;
-            }
-        }
-        if count != usize::MAX && self.has_moving_leaves() {
-            let moving = self
-                .mover_bvh
-                .intersect_aabb(&reach)
-                .filter_map(|leaf| self.moving_leaf(leaf));
-            for (shape, pose, user_data) in moving {
-                let aabb = shape.compute_aabb(&pose);
-                // A mover's leaf holds its whole leg: where it is now may be out of reach.
-                if aabb.distance_to_local_point(centre, true) > max_distance {
-                    continue;
-                }
-                if count == MAX_NEAR {
-                    count = usize::MAX;
-                    break;
-                }
-                near[count] = Some((shape, pose, aabb, user_data));
-                count += 1;
-            }
-        }
-        count
-    }
-
-    /// [`World::cast_rays`] for a scan, many rays from one point: each ray tries the gathered
-    /// neighbours nearest box first. A box's distance bounds every hit on it from below, so a
-    /// ray stops at the first box beyond its best hit (ties keep the gathering order); the
-    /// minimum is the same in any order. A ring of a few dozen rays does not repay the sort.
-    #[inline(never)]
-    fn cast_scan(
-        &self,
-        near: &[Option<Near<'_>>],
-        centre: Vector,
-        directions: &[[Real; 2]],
-        max_distance: Real,
-        out: &mut [Option<Real>],
-    ) {
-        let (order, count) = nearest_first(near, centre);
-        for (dir, hit) in directions.iter().zip(out.iter_mut()) {
-            let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
-            let mut best = None;
-            for &(box_distance, k) in &order[..count] {
-                let limit = best.unwrap_or(max_distance);
-                // The slack keeps a hit that rounding puts a hair before its box's distance.
-                if box_distance > limit * (1.0 + BOX_DISTANCE_SLACK) {
-                    break;
-                }
-                if let Some(t) = near[k]
-                    .as_ref()
-                    .and_then(|n| self.hit_within(n, &ray, limit))
-                {
-                    best = Some(t);
-                }
-            }
-            *hit = best;
-        }
-    }
-
-    /// [`World::cast_scan`] through a fan's wedges: each wedge keeps, nearest box first, the
-    /// neighbours whose boxes meet its triangle, and its beams try only those.
-    #[inline(never)]
-    fn cast_wedges(
-        &self,
-        near: &[Option<Near<'_>>],
-        centre: Vector,
-        directions: &[[Real; 2]],
-        fan: &Fan,
-        max_distance: Real,
-        out: &mut [Option<Real>],
-    ) {
-        let (order, count) = nearest_first(near, centre);
-        let order = &order[..count];
-        // Each neighbour's box as a cuboid at its centre, for the half-space tests.
-        let mut boxes = [(Cuboid::new(Vector::ZERO), Vector::ZERO); MAX_NEAR];
-        for (b, &(_, k)) in boxes.iter_mut().zip(order) {
-            if let Some((_, _, aabb, _)) = &near[k] {
-                *b = (Cuboid::new(aabb.half_extents()), aabb.center());
-            }
-        }
-        let mut start = 0;
-        for (end, triangle) in fan.wedges(centre) {
-            // parry's separating-axis test of a box and the triangle, axis by axis: the box's
-            // own axes (their bounds overlap) and the two sides' normals (the box meets the
-            // half-plane inside each side). The far edge lies beyond the range, so it cannot
-            // separate a gathered box: leaving it out only keeps a box that it would.
-            let bounds = triangle.local_aabb();
-            let [side_a, _, side_b] = triangle.edges();
-            let sides = [side_a, side_b].map(|e| e.normal().map(HalfSpace::new));
-            let apex = triangle.a;
-            let mut inside: u32 = 0;
-            for (rank, (&(_, k), (cuboid, box_centre))) in order.iter().zip(&boxes).enumerate() {
-                let Some((_, _, aabb, _)) = &near[k] else {
-                    continue;
-                };
-                let at = RapierPose::from_translation(*box_centre - apex);
-                let meets = aabb.intersects(&bounds)
-                    && sides.iter().flatten().all(|side| {
-                        query::details::intersection_test_halfspace_support_map(&at, side, cuboid)
-                    });
-                if meets {
-                    inside |= 1 << rank;
-                }
-            }
-            for (dir, hit) in directions[start..end].iter().zip(&mut out[start..end]) {
-                let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
-                let mut best = None;
-                let mut left = inside;
-                while left != 0 {
-                    let (box_distance, k) = order[left.trailing_zeros() as usize];
-                    left &= left - 1;
-                    let limit = best.unwrap_or(max_distance);
-                    if box_distance > limit * (1.0 + BOX_DISTANCE_SLACK) {
-                        break;
-                    }
-                    if let Some(t) = near[k]
-                        .as_ref()
-                        .and_then(|n| self.hit_within(n, &ray, limit))
-                    {
-                        best = Some(t);
-                    }
-                }
-                *hit = best;
-            }
-            start = end;
-        }
-    }
-
-    /// The hit of `ray` on one gathered neighbour within `limit`, the box test first: most rays
-    /// miss most neighbours.
-    #[inline(always)]
-    fn hit_within(
-        &self,
-        (shape, pose, aabb, user_data): &Near<'_>,
-        ray: &Ray,
-        limit: Real,
-    ) -> Option<Real> {
-        aabb.cast_local_ray(ray, limit, true)?;
-        let hit = match *user_data {
-            0 => shape.cast_ray(pose, ray, limit, true),
-            k => self.polygon_cast(k, pose, ray, limit),
-        };
-        hit.filter(|&t| t <= limit)
-    }
-
-    /// A ray's cast on polygon `k`'s edges (user data `k`, counted from 1): parry's cast on a
-    /// convex polygon walks its support map, and a few segment casts cost less.
-    #[inline(always)]
-    fn polygon_cast(&self, k: u128, pose: &RapierPose, ray: &Ray, limit: Real) -> Option<Real> {
-        let local = ray.inverse_transform_by(pose);
-        self.polygon_edges[k as usize - 1]
-            .iter()
-            .filter_map(|e| e.cast_local_ray(&local, limit, true))
-            .reduce(Real::min)
-    }
-
     /// Number of moving obstacles.
     pub fn mover_count(&self) -> usize {
         self.movers.list.len()
@@ -692,21 +405,6 @@ impl World {
             QueryFilter::default().exclude_rigid_body(self.robot),
         )
     }
-}
-
-/// The gathered neighbours' indices, nearest box first (ties in the gathering order), with
-/// their boxes' distances from `centre`; sorted on the stack, as a step's scan allocates nothing.
-fn nearest_first(near: &[Option<Near<'_>>], centre: Vector) -> ([(Real, usize); MAX_NEAR], usize) {
-    let mut order = [(0.0, 0); MAX_NEAR];
-    let mut count = 0;
-    for (k, neighbour) in near.iter().enumerate() {
-        if let Some((_, _, aabb, _)) = neighbour {
-            order[count] = (aabb.distance_to_local_point(centre, true), k);
-            count += 1;
-        }
-    }
-    order[..count].sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    (order, count)
 }
 
 /// The colliders of a map's walls and obstacles, as [`insert_map`] made them.
@@ -796,6 +494,9 @@ fn all_static<'a>(
         QueryFilter::default(),
     )
 }
+
+#[path = "scan.rs"]
+mod scan;
 
 #[cfg(test)]
 #[path = "scene_tests.rs"]

@@ -1,6 +1,10 @@
 //! The scene queries' casts against parry's own, and a scan against its rays cast alone.
 
+use rapier2d::prelude::Ray;
+
+use super::scan::SCAN_RAYS;
 use super::*;
+use crate::world::fan::Fan;
 
 /// A scan (rays tried nearest box first, stopping at the first box beyond the best hit)
 /// reads the same bits as each of its rays cast alone through every neighbour, from free
