@@ -520,9 +520,18 @@ impl RangeSensors {
             }
             None => world.cast_rays(origin, &self.world_dirs, reach, &mut self.hits),
         }
+        let (offset, range) = (self.origin_offset, self.range);
+        if self.rays == 1 {
+            // A LiDAR's reading is its one ray's hit: the fold below over a single ray.
+            for (d, hit) in out.iter_mut().zip(&self.hits) {
+                let nearest = hit.map_or(Real::INFINITY, |t| Real::INFINITY.min(t));
+                *d = (nearest - offset).clamp(0.0, range);
+            }
+            return;
+        }
         for (d, hits) in out.iter_mut().zip(self.hits.chunks_exact(self.rays)) {
             let nearest = hits.iter().flatten().fold(Real::INFINITY, |m, t| m.min(*t));
-            *d = (nearest - self.origin_offset).clamp(0.0, self.range);
+            *d = (nearest - offset).clamp(0.0, range);
         }
     }
 

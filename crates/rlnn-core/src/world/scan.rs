@@ -3,7 +3,7 @@
 
 use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier2d::parry::query::{self, PointQuery, RayCast};
-use rapier2d::parry::shape::{Cuboid, HalfSpace, Shape};
+use rapier2d::parry::shape::{Cuboid, HalfSpace, Segment, Shape};
 use rapier2d::prelude::{QueryPipeline, Ray};
 
 use super::World;
@@ -12,8 +12,52 @@ use crate::world::fan::Fan;
 use crate::world::pose::{RapierPose, Vector};
 use crate::world::static_gather::{MAX_NEAR, reach_box, statics_within};
 
-/// A collider near a sensor ring: its shape, its pose now, its box there and its user data.
-type Near<'a> = (&'a dyn Shape, RapierPose, Aabb, u128);
+/// A collider near a sensor ring: its box where it is now, and what a ray that meets the box
+/// casts at.
+#[derive(Clone, Copy)]
+struct Near<'a> {
+    aabb: Aabb,
+    target: Target<'a>,
+}
+
+/// What a ray casts at once it meets a neighbour's box.
+#[derive(Clone, Copy)]
+enum Target<'a> {
+    /// The shape at its pose, by parry's own cast.
+    Shape(&'a dyn Shape, RapierPose),
+    /// A convex polygon's edges (in its frame, see [`World`]'s `polygon_edges`) at its pose:
+    /// parry's cast on a convex polygon walks its support map, and a few segment casts cost less.
+    Edges(&'a [Segment], RapierPose),
+}
+
+impl Near<'_> {
+    /// An empty slot of a gathering, never cast at.
+    const EMPTY: Near<'static> = Near {
+        aabb: Aabb {
+            mins: Vector::ZERO,
+            maxs: Vector::ZERO,
+        },
+        target: Target::Edges(&[], RapierPose::IDENTITY),
+    };
+
+    /// The hit of `ray` on this neighbour within `limit`, the box test first: most rays miss
+    /// most neighbours.
+    #[inline(always)]
+    fn hit(&self, ray: &Ray, limit: Real) -> Option<Real> {
+        self.aabb.cast_local_ray(ray, limit, true)?;
+        let hit = match &self.target {
+            Target::Shape(shape, pose) => shape.cast_ray(pose, ray, limit, true),
+            Target::Edges(edges, pose) => {
+                let local = ray.inverse_transform_by(pose);
+                edges
+                    .iter()
+                    .filter_map(|e| e.cast_local_ray(&local, limit, true))
+                    .reduce(Real::min)
+            }
+        };
+        hit.filter(|&t| t <= limit)
+    }
+}
 
 /// How far, relative to a ray's best hit, a neighbour's box may lie before the ray skips it:
 /// well above the few ulps by which a computed hit can fall short of its box's distance.
@@ -41,7 +85,7 @@ impl World {
         out: &mut [Option<Real>],
     ) {
         let queries = self.queries();
-        let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
+        let mut near = [Near::EMPTY; MAX_NEAR];
         let count = self.gather_near(&queries, origin, max_distance, &mut near);
         let centre = Vector::new(origin[0], origin[1]);
         if count != usize::MAX && directions.len() >= SCAN_RAYS {
@@ -68,24 +112,9 @@ impl World {
                     (a, b) => a.or(b),
                 }
             } else {
-                near[..count].iter().flatten().fold(
-                    None,
-                    |best: Option<Real>, (shape, pose, aabb, user_data)| {
-                        let limit = best.unwrap_or(max_distance);
-                        // The box test first: most rays miss most neighbours.
-                        if aabb.cast_local_ray(&ray, limit, true).is_none() {
-                            return best;
-                        }
-                        let hit = match *user_data {
-                            0 => shape.cast_ray(pose, &ray, limit, true),
-                            k => self.polygon_cast(k, pose, &ray, limit),
-                        };
-                        match hit {
-                            Some(t) if t <= limit => Some(t),
-                            _ => best,
-                        }
-                    },
-                )
+                near[..count].iter().fold(None, |best: Option<Real>, n| {
+                    n.hit(&ray, best.unwrap_or(max_distance)).or(best)
+                })
             };
         }
     }
@@ -103,14 +132,14 @@ impl World {
         out: &mut [Option<Real>],
     ) {
         let queries = self.queries();
-        let mut near: [Option<Near<'_>>; MAX_NEAR] = [None; MAX_NEAR];
+        let mut near = [Near::EMPTY; MAX_NEAR];
         let count = self.gather_near(&queries, origin, max_distance, &mut near);
         if count == usize::MAX || directions.len() < SCAN_RAYS || fan.beams() != directions.len() {
             // Crowded, or too few beams to repay the wedges: the rays one by one.
             return self.cast_rays(origin, directions, max_distance, out);
         }
         let centre = Vector::new(origin[0], origin[1]);
-        self.cast_wedges(&near[..count], centre, directions, fan, max_distance, out);
+        cast_wedges(&near[..count], centre, directions, fan, max_distance, out);
     }
 
     /// The colliders within `max_distance` of `origin`, static then moving, into `near` as the
@@ -121,7 +150,7 @@ impl World {
         queries: &QueryPipeline<'_>,
         origin: [Real; 2],
         max_distance: Real,
-        near: &mut [Option<Near<'w>>; MAX_NEAR],
+        near: &mut [Near<'w>; MAX_NEAR],
     ) -> usize {
         let centre = Vector::new(origin[0], origin[1]);
         let reach = reach_box(centre, max_distance);
@@ -130,7 +159,7 @@ impl World {
         if let Some(found) = gathered.and_then(|g| g.at(origin, max_distance)) {
             for (handle, aabb) in found {
                 let co = &self.colliders[*handle];
-                near[count] = Some((co.shape(), *co.position(), *aabb, co.user_data));
+                near[count] = self.near(co.shape(), *co.position(), *aabb, co.user_data);
                 count += 1;
             }
         } else {
@@ -142,7 +171,7 @@ impl World {
                     break;
                 }
                 let co = &self.colliders[handle];
-                near[count] = Some((co.shape(), *co.position(), aabb, co.user_data));
+                near[count] = self.near(co.shape(), *co.position(), aabb, co.user_data);
                 count += 1;
             }
         }
@@ -161,11 +190,22 @@ impl World {
                     count = usize::MAX;
                     break;
                 }
-                near[count] = Some((shape, pose, aabb, user_data));
+                near[count] = self.near(shape, pose, aabb, user_data);
                 count += 1;
             }
         }
         count
+    }
+
+    /// A collider of `shape` at `pose`, with its box and user data, as the ray casts take it: a
+    /// polygon's user data `k` (counted from 1) names its edges.
+    #[inline(always)]
+    fn near<'w>(&'w self, shape: &'w dyn Shape, pose: RapierPose, aabb: Aabb, k: u128) -> Near<'w> {
+        let target = match k {
+            0 => Target::Shape(shape, pose),
+            k => Target::Edges(&self.polygon_edges[k as usize - 1], pose),
+        };
+        Near { aabb, target }
     }
 
     /// [`World::cast_rays`] for a scan, many rays from one point: each ray tries the gathered
@@ -175,7 +215,7 @@ impl World {
     #[inline(never)]
     fn cast_scan(
         &self,
-        near: &[Option<Near<'_>>],
+        near: &[Near<'_>],
         centre: Vector,
         directions: &[[Real; 2]],
         max_distance: Real,
@@ -191,126 +231,96 @@ impl World {
                 if box_distance > limit * (1.0 + BOX_DISTANCE_SLACK) {
                     break;
                 }
-                if let Some(t) = near[k]
-                    .as_ref()
-                    .and_then(|n| self.hit_within(n, &ray, limit))
-                {
+                if let Some(t) = near[k].hit(&ray, limit) {
                     best = Some(t);
                 }
             }
             *hit = best;
         }
     }
+}
 
-    /// [`World::cast_scan`] through a fan's wedges: each wedge keeps, nearest box first, the
-    /// neighbours whose boxes meet its triangle, and its beams try only those.
-    #[inline(never)]
-    fn cast_wedges(
-        &self,
-        near: &[Option<Near<'_>>],
-        centre: Vector,
-        directions: &[[Real; 2]],
-        fan: &Fan,
-        max_distance: Real,
-        out: &mut [Option<Real>],
-    ) {
-        let (order, count) = nearest_first(near, centre);
-        let order = &order[..count];
-        // Each neighbour's box as a cuboid at its centre, for the half-space tests.
-        let mut boxes = [(Cuboid::new(Vector::ZERO), Vector::ZERO); MAX_NEAR];
-        for (b, &(_, k)) in boxes.iter_mut().zip(order) {
-            if let Some((_, _, aabb, _)) = &near[k] {
-                *b = (Cuboid::new(aabb.half_extents()), aabb.center());
+/// [`World::cast_scan`] through a fan's wedges: each wedge keeps, nearest box first, the
+/// neighbours whose boxes meet its triangle, and its beams try only those.
+#[inline(never)]
+fn cast_wedges(
+    near: &[Near<'_>],
+    centre: Vector,
+    directions: &[[Real; 2]],
+    fan: &Fan,
+    max_distance: Real,
+    out: &mut [Option<Real>],
+) {
+    let (order, count) = nearest_first(near, centre);
+    // The neighbours nearest box first, each with its box's distance, and its box as a cuboid
+    // at its centre for the half-space tests.
+    let mut ranked = [(0.0, Near::EMPTY); MAX_NEAR];
+    let mut boxes = [(Cuboid::new(Vector::ZERO), Vector::ZERO); MAX_NEAR];
+    for ((r, b), &(box_distance, k)) in ranked.iter_mut().zip(&mut boxes).zip(&order[..count]) {
+        let n = near[k];
+        *b = (Cuboid::new(n.aabb.half_extents()), n.aabb.center());
+        *r = (box_distance, n);
+    }
+    let (ranked, boxes) = (&ranked[..count], &boxes[..count]);
+    let mut start = 0;
+    for (end, triangle) in fan.wedges(centre) {
+        let inside = wedge_neighbours(&triangle, ranked, boxes);
+        for (dir, hit) in directions[start..end].iter().zip(&mut out[start..end]) {
+            let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
+            let (mut best, mut limit) = (None, max_distance);
+            let mut left = inside;
+            while left != 0 {
+                let (box_distance, n) = &ranked[left.trailing_zeros() as usize];
+                left &= left - 1;
+                if *box_distance > limit * (1.0 + BOX_DISTANCE_SLACK) {
+                    break;
+                }
+                if let Some(t) = n.hit(&ray, limit) {
+                    (best, limit) = (Some(t), t);
+                }
             }
+            *hit = best;
         }
-        let mut start = 0;
-        for (end, triangle) in fan.wedges(centre) {
-            // parry's separating-axis test of a box and the triangle, axis by axis: the box's
-            // own axes (their bounds overlap) and the two sides' normals (the box meets the
-            // half-plane inside each side). The far edge lies beyond the range, so it cannot
-            // separate a gathered box: leaving it out only keeps a box that it would.
-            let bounds = triangle.local_aabb();
-            let [side_a, _, side_b] = triangle.edges();
-            let sides = [side_a, side_b].map(|e| e.normal().map(HalfSpace::new));
-            let apex = triangle.a;
-            let mut inside: u32 = 0;
-            for (rank, (&(_, k), (cuboid, box_centre))) in order.iter().zip(&boxes).enumerate() {
-                let Some((_, _, aabb, _)) = &near[k] else {
-                    continue;
-                };
+        start = end;
+    }
+}
+
+/// Which of the `ranked` neighbours (bit `rank`) have boxes that meet a wedge's `triangle`.
+///
+/// parry's separating-axis test of a box and the triangle, axis by axis: the box's own axes
+/// (their bounds overlap) and the two sides' normals (the box meets the half-plane inside each
+/// side). The far edge lies beyond the range, so it cannot separate a gathered box: leaving it
+/// out only keeps a box that it would.
+#[inline(always)]
+fn wedge_neighbours(
+    triangle: &rapier2d::parry::shape::Triangle,
+    ranked: &[(Real, Near<'_>)],
+    boxes: &[(Cuboid, Vector)],
+) -> u32 {
+    let bounds = triangle.local_aabb();
+    let [side_a, _, side_b] = triangle.edges();
+    let sides = [side_a, side_b].map(|e| e.normal().map(HalfSpace::new));
+    let apex = triangle.a;
+    let mut inside: u32 = 0;
+    for (rank, ((_, n), (cuboid, box_centre))) in ranked.iter().zip(boxes).enumerate() {
+        let meets = n.aabb.intersects(&bounds)
+            && sides.iter().flatten().all(|side| {
                 let at = RapierPose::from_translation(*box_centre - apex);
-                let meets = aabb.intersects(&bounds)
-                    && sides.iter().flatten().all(|side| {
-                        query::details::intersection_test_halfspace_support_map(&at, side, cuboid)
-                    });
-                if meets {
-                    inside |= 1 << rank;
-                }
-            }
-            for (dir, hit) in directions[start..end].iter().zip(&mut out[start..end]) {
-                let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
-                let mut best = None;
-                let mut left = inside;
-                while left != 0 {
-                    let (box_distance, k) = order[left.trailing_zeros() as usize];
-                    left &= left - 1;
-                    let limit = best.unwrap_or(max_distance);
-                    if box_distance > limit * (1.0 + BOX_DISTANCE_SLACK) {
-                        break;
-                    }
-                    if let Some(t) = near[k]
-                        .as_ref()
-                        .and_then(|n| self.hit_within(n, &ray, limit))
-                    {
-                        best = Some(t);
-                    }
-                }
-                *hit = best;
-            }
-            start = end;
-        }
+                query::details::intersection_test_halfspace_support_map(&at, side, cuboid)
+            });
+        inside |= u32::from(meets) << rank;
     }
-
-    /// The hit of `ray` on one gathered neighbour within `limit`, the box test first: most rays
-    /// miss most neighbours.
-    #[inline(always)]
-    fn hit_within(
-        &self,
-        (shape, pose, aabb, user_data): &Near<'_>,
-        ray: &Ray,
-        limit: Real,
-    ) -> Option<Real> {
-        aabb.cast_local_ray(ray, limit, true)?;
-        let hit = match *user_data {
-            0 => shape.cast_ray(pose, ray, limit, true),
-            k => self.polygon_cast(k, pose, ray, limit),
-        };
-        hit.filter(|&t| t <= limit)
-    }
-
-    /// A ray's cast on polygon `k`'s edges (user data `k`, counted from 1): parry's cast on a
-    /// convex polygon walks its support map, and a few segment casts cost less.
-    #[inline(always)]
-    fn polygon_cast(&self, k: u128, pose: &RapierPose, ray: &Ray, limit: Real) -> Option<Real> {
-        let local = ray.inverse_transform_by(pose);
-        self.polygon_edges[k as usize - 1]
-            .iter()
-            .filter_map(|e| e.cast_local_ray(&local, limit, true))
-            .reduce(Real::min)
-    }
+    inside
 }
 
 /// The gathered neighbours' indices, nearest box first (ties in the gathering order), with
 /// their boxes' distances from `centre`; sorted on the stack, as a step's scan allocates nothing.
-fn nearest_first(near: &[Option<Near<'_>>], centre: Vector) -> ([(Real, usize); MAX_NEAR], usize) {
+fn nearest_first(near: &[Near<'_>], centre: Vector) -> ([(Real, usize); MAX_NEAR], usize) {
     let mut order = [(0.0, 0); MAX_NEAR];
-    let mut count = 0;
-    for (k, neighbour) in near.iter().enumerate() {
-        if let Some((_, _, aabb, _)) = neighbour {
-            order[count] = (aabb.distance_to_local_point(centre, true), k);
-            count += 1;
-        }
+    for (o, (k, n)) in order.iter_mut().zip(near.iter().enumerate()) {
+        *o = (n.aabb.distance_to_local_point(centre, true), k);
     }
+    let count = near.len().min(MAX_NEAR);
     order[..count].sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     (order, count)
 }
