@@ -2,8 +2,8 @@
 //! ray (a sensor ring's, a LiDAR's beams through their [`Fan`]'s wedges) cast against those few.
 
 use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
-use rapier2d::parry::query::{self, PointQuery, RayCast};
-use rapier2d::parry::shape::{Cuboid, HalfSpace, Segment, Shape};
+use rapier2d::parry::query::{PointQuery, RayCast};
+use rapier2d::parry::shape::{Cuboid, HalfSpace, Segment, Shape, SupportMap, Triangle};
 use rapier2d::prelude::{QueryPipeline, Ray};
 
 use super::World;
@@ -268,15 +268,17 @@ fn cast_wedges(
         for (dir, hit) in directions[start..end].iter().zip(&mut out[start..end]) {
             let ray = Ray::new(centre, Vector::new(dir[0], dir[1]));
             let (mut best, mut limit) = (None, max_distance);
+            let mut beyond = limit * (1.0 + BOX_DISTANCE_SLACK);
             let mut left = inside;
             while left != 0 {
                 let (box_distance, n) = &ranked[left.trailing_zeros() as usize];
                 left &= left - 1;
-                if *box_distance > limit * (1.0 + BOX_DISTANCE_SLACK) {
+                if *box_distance > beyond {
                     break;
                 }
                 if let Some(t) = n.hit(&ray, limit) {
                     (best, limit) = (Some(t), t);
+                    beyond = limit * (1.0 + BOX_DISTANCE_SLACK);
                 }
             }
             *hit = best;
@@ -287,13 +289,14 @@ fn cast_wedges(
 
 /// Which of the `ranked` neighbours (bit `rank`) have boxes that meet a wedge's `triangle`.
 ///
-/// parry's separating-axis test of a box and the triangle, axis by axis: the box's own axes
-/// (their bounds overlap) and the two sides' normals (the box meets the half-plane inside each
-/// side). The far edge lies beyond the range, so it cannot separate a gathered box: leaving it
-/// out only keeps a box that it would.
+/// A separating-axis test of a box and the triangle, axis by axis, in parry's parts: the box's
+/// own axes (their bounds overlap) and the two sides' normals (the box's support point deepest
+/// into the half-plane inside each side lies in it, as parry's half-space test of a support map
+/// asks, with the box's pose a translation). The far edge lies beyond the range, so it cannot
+/// separate a gathered box: leaving it out only keeps a box that it would.
 #[inline(always)]
 fn wedge_neighbours(
-    triangle: &rapier2d::parry::shape::Triangle,
+    triangle: &Triangle,
     ranked: &[(Real, Near<'_>)],
     boxes: &[(Cuboid, Vector)],
 ) -> u32 {
@@ -303,10 +306,10 @@ fn wedge_neighbours(
     let apex = triangle.a;
     let mut inside: u32 = 0;
     for (rank, ((_, n), (cuboid, box_centre))) in ranked.iter().zip(boxes).enumerate() {
+        let at = *box_centre - apex;
         let meets = n.aabb.intersects(&bounds)
             && sides.iter().flatten().all(|side| {
-                let at = RapierPose::from_translation(*box_centre - apex);
-                query::details::intersection_test_halfspace_support_map(&at, side, cuboid)
+                side.contains_local_point(at + cuboid.local_support_point(-side.normal))
             });
         inside |= u32::from(meets) << rank;
     }
