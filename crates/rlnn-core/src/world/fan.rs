@@ -8,9 +8,9 @@ use super::pose::Vector;
 use crate::Real;
 
 /// A wedge's width, degrees, about: narrower wedges keep fewer neighbours each, and each wedge
-/// costs a box-triangle test per neighbour a step (for 180 beams, 12 beams a wedge; 6 or 18
-/// count more instructions a step, docs/BENCHMARKS.md).
-const WEDGE_DEG: Real = 24.0;
+/// costs a box-triangle test per neighbour a step (for 180 beams, 15 beams a wedge; 10, 12 or
+/// 18 count more instructions a step, docs/BENCHMARKS.md).
+const WEDGE_DEG: Real = 30.0;
 
 /// How far behind the origin a wedge's apex lies, metres, and how much farther than the reach its
 /// far edge: either way the triangle holds its beams with room to spare for rounding, near the

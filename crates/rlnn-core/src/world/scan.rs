@@ -319,11 +319,21 @@ fn wedge_neighbours(
 /// The gathered neighbours' indices, nearest box first (ties in the gathering order), with
 /// their boxes' distances from `centre`; sorted on the stack, as a step's scan allocates nothing.
 fn nearest_first(near: &[Near<'_>], centre: Vector) -> ([(Real, usize); MAX_NEAR], usize) {
-    let mut order = [(0.0, 0); MAX_NEAR];
-    for (o, (k, n)) in order.iter_mut().zip(near.iter().enumerate()) {
-        *o = (n.aabb.distance_to_local_point(centre, true), k);
+    // A box's distance is never negative, so its bits order as it does: the keys sort as
+    // integers, the index in the low half breaking ties.
+    let mut keys = [0u64; MAX_NEAR];
+    for (key, (k, n)) in keys.iter_mut().zip(near.iter().enumerate()) {
+        let distance = n.aabb.distance_to_local_point(centre, true);
+        *key = (u64::from(distance.to_bits()) << 32) | k as u64;
     }
     let count = near.len().min(MAX_NEAR);
-    order[..count].sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    keys[..count].sort_unstable();
+    let mut order = [(0.0, 0); MAX_NEAR];
+    for (o, key) in order.iter_mut().zip(&keys[..count]) {
+        *o = (
+            Real::from_bits((key >> 32) as u32),
+            (key & 0xffff_ffff) as usize,
+        );
+    }
     (order, count)
 }
