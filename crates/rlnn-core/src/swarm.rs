@@ -245,20 +245,26 @@ impl Swarm {
     }
 
     /// Under a goal task, begin every robot's next episode with the goals' and starts' streams
-    /// of `state` (another world's, as when the robots move onto a new map).
-    pub(crate) fn begin_episodes_drawing_from(&mut self, state: &GoalTaskState) {
-        let Some(task) = &mut self.task else {
+    /// of `other`'s task (another world's, as when the robots move onto a new map).
+    pub(crate) fn begin_episodes_drawing_from(&mut self, other: &Swarm) {
+        let (Some(task), Some(streams)) = (&mut self.task, &other.task) else {
             return;
         };
-        task.continue_streams(state);
+        task.continue_streams(streams);
         for k in 0..self.robots.len() {
             self.restart_episode(k);
         }
     }
 
-    /// Robot `k`'s episode, under a goal task.
-    pub fn episode(&self, k: usize) -> Option<&Episode> {
+    /// Robot `k`'s episode, under a goal task. Its shortest path is searched on the first call
+    /// of the episode (a part of a step's cost); [`Swarm::episode_start_and_goal`] needs none.
+    pub fn episode(&self, k: usize) -> Option<Episode> {
         self.task.as_ref().map(|t| t.episode_of(k))
+    }
+
+    /// Robot `k`'s episode's start and goal `[x, y]`, under a goal task.
+    pub fn episode_start_and_goal(&self, k: usize) -> Option<(Pose2, [Real; 2])> {
+        self.task.as_ref().map(|t| t.start_and_goal_of(k))
     }
 
     /// The task in force (the wander task's default table when there is no goal task).

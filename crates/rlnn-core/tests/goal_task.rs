@@ -156,7 +156,7 @@ fn sampled_goals_are_free_reachable_within_their_distances_and_the_same_per_seed
         env.reset(Some(seed));
         (0..40)
             .map(|_| {
-                let e = env.episode().unwrap().clone();
+                let e = env.episode().unwrap();
                 env.restart_episode();
                 e
             })
@@ -421,4 +421,99 @@ fn a_goal_runs_trajectories_record_each_points_episode_and_a_reached_goal_begins
         episodes.len()
     );
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The episodes a robot heading for its goal (forward when the goal is ahead, else turning
+/// toward it) ends on a suite room with sampled starts and goals, from the env seed 3; with
+/// `early`, each episode is also read as it begins, which searches its shortest path then.
+fn steered_episodes(map: &Map, early: bool) -> Vec<(EpisodeEnd, Episode)> {
+    let mut task = sampled();
+    task.start.sample = true;
+    let mut env = Env::with_task(map, &end_episode(), &task).unwrap();
+    env.reset(Some(3));
+    let mut ended = Vec::new();
+    while ended.len() < 30 {
+        if early {
+            assert_eq!(env.episode().unwrap().steps, 0);
+        }
+        let end = loop {
+            let obs = env.observation();
+            let (sin, cos) = (obs[obs.len() - 2], obs[obs.len() - 1]);
+            let action = match (cos > 0.9, sin > 0.0) {
+                (true, _) => Action::Forward,
+                (false, true) => Action::LeftRotation,
+                (false, false) => Action::RightRotation,
+            };
+            if let Some(end) = EpisodeEnd::of(&env.step(action).1) {
+                break end;
+            }
+        };
+        ended.push((end, env.episode().unwrap()));
+        env.restart_episode();
+    }
+    ended
+}
+
+#[test]
+fn an_episodes_shortest_path_and_spl_are_the_same_searched_as_it_begins_or_once_it_ends() {
+    let map = Map::resolve("nav-001").unwrap();
+    let nav = NavGrid::new(&map, EnvConfig::default().robot.radius()).unwrap();
+    let late = steered_episodes(&map, false);
+    let early = steered_episodes(&map, true);
+    let bits = |e: &Episode| {
+        (
+            e.start,
+            e.goal,
+            e.steps,
+            e.travelled.to_bits(),
+            e.shortest.to_bits(),
+        )
+    };
+    assert_eq!(
+        late.iter()
+            .map(|(end, e)| (*end, bits(e)))
+            .collect::<Vec<_>>(),
+        early
+            .iter()
+            .map(|(end, e)| (*end, bits(e)))
+            .collect::<Vec<_>>()
+    );
+    let mut reached = 0;
+    for (end, e) in &late {
+        let [gx, gy] = e.goal;
+        let straight = (gx - e.start.x).hypot(gy - e.start.y);
+        let direct = nav
+            .shortest_path_length((e.start.x, e.start.y), (gx, gy))
+            .unwrap_or(straight);
+        assert_eq!(e.shortest.to_bits(), direct.to_bits(), "{e:?}");
+        if *end == EpisodeEnd::Reached {
+            reached += 1;
+            assert_eq!(e.spl_if_reached(), spl_term(direct, e.travelled), "{e:?}");
+        }
+    }
+    assert!(
+        reached >= 5,
+        "only {reached} of {} episodes reached the goal",
+        late.len()
+    );
+}
+
+#[test]
+fn a_saved_goal_task_holds_the_shortest_path_of_an_episode_no_one_read() {
+    let map = Map::resolve("nav-001").unwrap();
+    let nav = NavGrid::new(&map, EnvConfig::default().robot.radius()).unwrap();
+    let mut task = sampled();
+    task.start.sample = true;
+    let mut env = Env::with_task(&map, &end_episode(), &task).unwrap();
+    env.reset(Some(5));
+    env.step(Action::Forward);
+    let saved = env.task_state().unwrap();
+    let e = &saved.episodes[0];
+    let direct = nav.shortest_path_length((e.start.x, e.start.y), (e.goal[0], e.goal[1]));
+    assert_eq!(Some(e.shortest), direct, "{e:?}");
+    assert!(e.shortest > 0.0);
+    // Restored, the saved length stands, and reads back as saved.
+    let mut other = Env::with_task(&map, &end_episode(), &task).unwrap();
+    other.restore_task(&saved).unwrap();
+    assert_eq!(other.episode().unwrap(), saved.episodes[0]);
 }

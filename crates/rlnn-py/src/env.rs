@@ -247,7 +247,7 @@ impl PyEnv {
         let Some(episode) = self.env.episode() else {
             return Ok(None);
         };
-        let dict = serialize_to_py(py, episode)?;
+        let dict = serialize_to_py(py, &episode)?;
         // Through the same conversion as the episode's own numbers (and as `evaluate_episodes`'
         // records), so that a value compares equal whichever way it came.
         dict.set_item(

@@ -184,8 +184,9 @@ impl Env {
         self.swarm.world()
     }
 
-    /// The goal task's episode; `None` under the wander task.
-    pub fn episode(&self) -> Option<&Episode> {
+    /// The goal task's episode; `None` under the wander task. Its shortest path is searched on
+    /// the first call of the episode.
+    pub fn episode(&self) -> Option<Episode> {
         self.swarm.episode(0)
     }
 

@@ -69,7 +69,7 @@ pub fn evaluate(
         reward += out.reward;
         grid.visit(out.pose);
         if let (Some(tally), Some(end)) = (&mut goals, EpisodeEnd::of(&out)) {
-            tally.record(end, env.episode().expect("a goal task"));
+            tally.record_ended(end, || env.episode().expect("a goal task"));
             env.restart_episode();
         } else if out.terminated {
             env.reset(None);

@@ -38,7 +38,7 @@ impl EpisodeRecord {
         EpisodeRecord {
             seed,
             outcome,
-            episode: episode.clone(),
+            episode: *episode,
             spl,
         }
     }
@@ -83,7 +83,7 @@ pub fn evaluate_episodes(
             }
         };
         let episode = env.episode().expect("a goal task");
-        records.push(EpisodeRecord::new(seed, outcome, episode));
+        records.push(EpisodeRecord::new(seed, outcome, &episode));
     }
     Ok(records)
 }

@@ -456,11 +456,12 @@ impl Trainer {
                     terminal: o.collided || o.terminated,
                 });
                 obs.copy_from_slice(next);
-                if let Some(end) = swarm.episode(k).and(EpisodeEnd::of(o)) {
-                    let episode = swarm.episode(k).expect("a goal task");
-                    epoch.goals.record(end, episode);
+                let end = EpisodeEnd::of(o).filter(|_| swarm.has_goal_task());
+                if let Some(end) = end {
+                    let episode = || swarm.episode(k).expect("a goal task");
+                    epoch.goals.record_ended(end, episode);
                     if let Some(tally) = epoch.robot_goals.get_mut(k) {
-                        tally.record(end, episode);
+                        tally.record_ended(end, episode);
                     }
                     if let Some(reached) = &mut epoch.reached {
                         reached.push(end == EpisodeEnd::Reached);
@@ -475,7 +476,7 @@ impl Trainer {
                     grid.visit(o.pose);
                 }
                 if k == 0 && epoch.recording {
-                    let goal = swarm.episode(0).map(TrajectoryGoal::of);
+                    let goal = swarm.episode_start_and_goal(0).map(TrajectoryGoal::of);
                     self.recorder.record(step, o.pose, o.collision_pose, goal);
                 }
             }
@@ -543,7 +544,7 @@ impl Trainer {
         let swarm = &self.robots.swarm;
         self.recorder.begin(
             swarm.pose(0),
-            swarm.episode(0).map(TrajectoryGoal::of),
+            swarm.episode_start_and_goal(0).map(TrajectoryGoal::of),
             traj.longest_of_epochs.contains(&epoch),
             traj.full_epochs.contains(&epoch) || (traj.full_last_epoch && last),
         );
@@ -626,10 +627,8 @@ impl Trainer {
             };
             swarm.restore_robot(k, 0, &robot);
         }
-        if let Some(streams) = old.task_state() {
-            // The goals and starts go on drawing from the run's streams on the new map.
-            swarm.begin_episodes_drawing_from(&streams);
-        }
+        // The goals and starts go on drawing from the run's streams on the new map.
+        swarm.begin_episodes_drawing_from(old);
         let cell = self.coverage.cell();
         self.coverage = CoverageGrid::new(swarm.world(), map.arena.width, map.arena.height, cell)?;
         self.robots = Robots::new(swarm, &self.coverage);

@@ -294,13 +294,13 @@ impl TrajectoryRecorder {
 }
 
 impl TrajectoryGoal {
-    /// The columns of `episode`.
-    pub fn of(episode: &crate::task::Episode) -> TrajectoryGoal {
+    /// The columns of an episode from `start` to `goal`.
+    pub fn of((start, goal): (Pose2, [Real; 2])) -> TrajectoryGoal {
         TrajectoryGoal {
-            start_x: episode.start.x,
-            start_y: episode.start.y,
-            goal_x: episode.goal[0],
-            goal_y: episode.goal[1],
+            start_x: start.x,
+            start_y: start.y,
+            goal_x: goal[0],
+            goal_y: goal[1],
         }
     }
 }

@@ -1,6 +1,8 @@
 //! A goal task's episodes: each robot's start and goal, drawn from the map or sampled in free
 //! space, the goal entries of its observation, and the reward of each step.
 
+use std::sync::OnceLock;
+
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
@@ -18,7 +20,7 @@ const GOAL_DRAWS: usize = 1_000;
 const START_DRAWS: usize = 100;
 
 /// One robot's episode of a goal task, as a checkpoint keeps it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Episode {
     /// Where it started.
     pub start: Pose2,
@@ -36,6 +38,19 @@ pub struct Episode {
 }
 
 impl Episode {
+    /// An episode from `start` to `goal` not yet stepped; its `shortest` is left 0 for the
+    /// task to fill in when asked (see [`GoalTask::episode_of`]).
+    fn begun(start: Pose2, goal: [Real; 2]) -> Episode {
+        Episode {
+            start,
+            goal,
+            steps: 0,
+            distance: (goal[0] - start.x).hypot(goal[1] - start.y),
+            travelled: 0.0,
+            shortest: 0.0,
+        }
+    }
+
     /// The success weighted by path length of this episode, were it a success: l / max(p, l)
     /// (Anderson et al. 2018).
     pub fn spl_if_reached(&self) -> Real {
@@ -106,7 +121,14 @@ pub(crate) struct GoalTask {
     map_name: String,
     /// Robot `k`'s start on the map.
     map_starts: Vec<Pose2>,
+    /// Robot `k`'s episode, but for its `shortest`, which is `shortest[k]`'s: read them
+    /// together through [`GoalTask::episode_of`].
     episodes: Vec<Episode>,
+    /// Each episode's shortest path length, searched when first asked for: only a success's
+    /// SPL, an evaluation record, a checkpoint or a caller reading the episode needs it, and
+    /// most training episodes end in a collision or a timeout. The length depends on the
+    /// static map, the start and the goal alone, so searching it late gives the same bits.
+    shortest: Vec<OnceLock<Real>>,
     goal_rng: Pcg64,
     start_rng: Pcg64,
 }
@@ -140,6 +162,7 @@ impl GoalTask {
             map_name: map.name.clone(),
             map_starts: map_starts.to_vec(),
             episodes: Vec::new(),
+            shortest: Vec::new(),
             goal_rng: Pcg64::seed_from_u64(stream_seed(0, GOAL_STREAM)),
             start_rng: Pcg64::seed_from_u64(stream_seed(0, START_STREAM)),
         };
@@ -149,8 +172,8 @@ impl GoalTask {
             let Some((start, goal)) = task.draw(k, |_| true) else {
                 return Err(task.no_room(k));
             };
-            let episode = task.episode(start, goal);
-            task.episodes.push(episode);
+            task.episodes.push(Episode::begun(start, goal));
+            task.shortest.push(OnceLock::new());
         }
         task.reseed(0);
         Ok(task)
@@ -181,10 +204,10 @@ impl GoalTask {
         self.start_rng = Pcg64::seed_from_u64(stream_seed(seed, START_STREAM));
     }
 
-    /// Draw from the streams of `state` (another world's) from now on.
-    pub fn continue_streams(&mut self, state: &GoalTaskState) {
-        self.goal_rng = state.goal_rng.clone();
-        self.start_rng = state.start_rng.clone();
+    /// Draw from the streams of `other` (another world's task) from now on.
+    pub fn continue_streams(&mut self, other: &GoalTask) {
+        self.goal_rng = other.goal_rng.clone();
+        self.start_rng = other.start_rng.clone();
     }
 
     /// The config in force.
@@ -192,9 +215,30 @@ impl GoalTask {
         &self.config
     }
 
-    /// Robot `k`'s episode.
-    pub fn episode_of(&self, k: usize) -> &Episode {
-        &self.episodes[k]
+    /// Robot `k`'s episode, its shortest path searched if it has not been yet.
+    pub fn episode_of(&self, k: usize) -> Episode {
+        Episode {
+            shortest: self.shortest_of(k),
+            ..self.episodes[k]
+        }
+    }
+
+    /// Robot `k`'s episode's start and goal (what a trajectory's rows name), without the
+    /// search [`GoalTask::episode_of`] may need.
+    pub fn start_and_goal_of(&self, k: usize) -> (Pose2, [Real; 2]) {
+        (self.episodes[k].start, self.episodes[k].goal)
+    }
+
+    /// SPL's l_i of robot `k`'s episode: the shortest collision-free path from its start to its
+    /// goal, or the straight line between them where the grid finds none.
+    fn shortest_of(&self, k: usize) -> Real {
+        *self.shortest[k].get_or_init(|| {
+            let Episode { start, goal, .. } = self.episodes[k];
+            let straight = (goal[0] - start.x).hypot(goal[1] - start.y);
+            self.nav
+                .shortest_path_length((start.x, start.y), (goal[0], goal[1]))
+                .unwrap_or(straight)
+        })
     }
 
     /// Start robot `k`'s next episode: its start and goal drawn (the start where `fits` says
@@ -207,22 +251,9 @@ impl GoalTask {
             let last = &self.episodes[k];
             (last.start, last.goal)
         });
-        self.episodes[k] = self.episode(start, goal);
+        self.episodes[k] = Episode::begun(start, goal);
+        self.shortest[k] = OnceLock::new();
         start
-    }
-
-    fn episode(&self, start: Pose2, goal: [Real; 2]) -> Episode {
-        let from = (start.x, start.y);
-        let to = (goal[0], goal[1]);
-        let distance = (goal[0] - start.x).hypot(goal[1] - start.y);
-        Episode {
-            start,
-            goal,
-            steps: 0,
-            distance,
-            travelled: 0.0,
-            shortest: self.nav.shortest_path_length(from, to).unwrap_or(distance),
-        }
     }
 
     /// A start and goal for robot `k`, or `None` if none was found.
@@ -319,10 +350,12 @@ impl GoalTask {
         outcome.truncated = !outcome.terminated && episode.steps as usize >= self.config.max_steps;
     }
 
-    /// The state to save.
+    /// The state to save (every episode's shortest path searched).
     pub fn state(&self) -> GoalTaskState {
         GoalTaskState {
-            episodes: self.episodes.clone(),
+            episodes: (0..self.episodes.len())
+                .map(|k| self.episode_of(k))
+                .collect(),
             goal_rng: self.goal_rng.clone(),
             start_rng: self.start_rng.clone(),
         }
@@ -341,6 +374,8 @@ impl GoalTask {
             ));
         }
         self.episodes.clone_from(&state.episodes);
+        // The saved lengths stand as they were searched, whatever a search would give now.
+        self.shortest = state.episodes.iter().map(|e| e.shortest.into()).collect();
         self.goal_rng = state.goal_rng.clone();
         self.start_rng = state.start_rng.clone();
         Ok(())

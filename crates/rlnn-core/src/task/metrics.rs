@@ -43,9 +43,17 @@ pub struct GoalTally {
 impl GoalTally {
     /// Count `episode`, which ended as `end`.
     pub fn record(&mut self, end: EpisodeEnd, episode: &Episode) {
+        self.record_ended(end, || *episode);
+    }
+
+    /// Count an episode that ended as `end`, asking `episode` for it only if it reached its
+    /// goal: the other ends count without their steps or SPL, so a caller need not search
+    /// their shortest paths.
+    pub fn record_ended(&mut self, end: EpisodeEnd, episode: impl FnOnce() -> Episode) {
         self.episodes += 1;
         match end {
             EpisodeEnd::Reached => {
+                let episode = episode();
                 self.successes += 1;
                 self.steps_to_goal += u64::from(episode.steps);
                 self.spl_sum += f64::from(episode.spl_if_reached());
