@@ -258,3 +258,34 @@ fn an_unreachable_goal_is_refused_naming_it_and_the_start() {
         "{err}"
     );
 }
+
+#[test]
+fn an_equal_map_and_radius_share_one_grid_whose_paths_are_a_fresh_grids() {
+    let room = round_obstacle_room(0.7);
+    let shared = NavGrid::shared(&room, R).unwrap();
+    let again = NavGrid::shared(&room.clone(), R).unwrap();
+    assert!(
+        std::sync::Arc::ptr_eq(&shared, &again),
+        "an equal map built its grid again"
+    );
+    let wider = NavGrid::shared(&room, 0.3).unwrap();
+    assert!(
+        !std::sync::Arc::ptr_eq(&shared, &wider),
+        "another radius shared the grid"
+    );
+    let moved = NavGrid::shared(&round_obstacle_room(0.8), R).unwrap();
+    assert!(
+        !std::sync::Arc::ptr_eq(&shared, &moved),
+        "another map shared the grid"
+    );
+    let fresh = NavGrid::new(&room, R).unwrap();
+    for (from, to) in [((1.0, 3.0), (9.0, 3.0)), ((2.0, 1.0), (8.0, 5.0))] {
+        let got = shared.shortest_path_length(from, to).unwrap();
+        let want = fresh.shortest_path_length(from, to).unwrap();
+        assert_eq!(got.to_bits(), want.to_bits(), "{from:?} -> {to:?}");
+    }
+    assert!(matches!(
+        NavGrid::shared(&room, -1.0),
+        Err(Error::InvalidArgument(_))
+    ));
+}

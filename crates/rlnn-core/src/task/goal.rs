@@ -1,7 +1,7 @@
 //! A goal task's episodes: each robot's start and goal, drawn from the map or sampled in free
 //! space, the goal entries of its observation, and the reward of each step.
 
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -114,7 +114,8 @@ pub struct GoalTaskState {
 /// A goal task on one map: every robot's episode, and how the next ones are drawn.
 pub(crate) struct GoalTask {
     config: TaskConfig,
-    nav: NavGrid,
+    /// The map's free space, shared with every other task on an equal map.
+    nav: Arc<NavGrid>,
     /// The map's `[[goals]]`.
     listed: Vec<[Real; 2]>,
     arena: [Real; 2],
@@ -156,7 +157,7 @@ impl GoalTask {
         }
         let mut task = GoalTask {
             config: config.clone(),
-            nav: NavGrid::new(map, robot_radius)?,
+            nav: NavGrid::shared(map, robot_radius)?,
             listed,
             arena: [map.arena.width, map.arena.height],
             map_name: map.name.clone(),

@@ -73,6 +73,13 @@ const PATH_CACHE: usize = 4096;
 /// The cells around an off-grid point searched for one to join it to: two rings.
 const SNAP_RINGS: i64 = 2;
 
+/// The most grids a process keeps for reuse ([`NavGrid::shared`]): more than the navigation
+/// suite's 60 rooms, so that a run over all of them builds each once. The oldest goes first.
+const SHARED_GRIDS: usize = 64;
+
+/// A kept grid's map (as JSON, every float in its exact shortest form) and robot radius bits.
+type SharedKey = (Vec<u8>, u32);
+
 /// One map's static free space for one robot radius: which points the robot's disc may be
 /// centred on, which of them join, and the shortest collision-free path between two of them.
 ///
@@ -131,14 +138,49 @@ impl NavGrid {
     ///
     /// Costs one overlap query per cell (25,600 on the 8 m paper map) and a flood fill.
     pub fn new(map: &Map, robot_radius: Real) -> Result<NavGrid> {
+        NavGrid::check(map, robot_radius)?;
+        Ok(NavGrid::build(map, robot_radius))
+    }
+
+    /// A grid can be built for `map` and `robot_radius`.
+    fn check(map: &Map, robot_radius: Real) -> Result<()> {
         if !(robot_radius.is_finite() && robot_radius > 0.0) {
             return Err(Error::InvalidArgument(format!(
                 "robot_radius must be a positive number of metres, got {robot_radius}"
             )));
         }
         map.check_shapes(robot_radius)
-            .map_err(|fault| fault.in_map(&map.name))?;
-        Ok(NavGrid::build(map, robot_radius))
+            .map_err(|fault| fault.in_map(&map.name))
+    }
+
+    /// [`NavGrid::new`], or the grid of an equal map and radius built before in this process:
+    /// a run over many rooms meets each again every few epochs, and building a grid costs an
+    /// overlap query per cell near an obstacle. A grid's answers depend on its map and radius
+    /// alone (what it keeps are answers found), so sharing one changes no result.
+    pub fn shared(map: &Map, robot_radius: Real) -> Result<Arc<NavGrid>> {
+        NavGrid::check(map, robot_radius)?;
+        Ok(NavGrid::shared_built(map, robot_radius))
+    }
+
+    /// [`NavGrid::shared`] for a map whose arena and shapes are already checked.
+    pub(super) fn shared_built(map: &Map, robot_radius: Real) -> Arc<NavGrid> {
+        static KEPT: Mutex<Vec<(SharedKey, Arc<NavGrid>)>> = Mutex::new(Vec::new());
+        let lock = || KEPT.lock().unwrap_or_else(|e| e.into_inner());
+        let Ok(json) = serde_json::to_vec(map) else {
+            return Arc::new(NavGrid::build(map, robot_radius));
+        };
+        let key = (json, robot_radius.to_bits());
+        if let Some((_, grid)) = lock().iter().find(|(k, _)| *k == key) {
+            return Arc::clone(grid);
+        }
+        // Built outside the lock, so that threads building other maps' grids do not wait.
+        let grid = Arc::new(NavGrid::build(map, robot_radius));
+        let mut kept = lock();
+        if kept.len() >= SHARED_GRIDS {
+            kept.remove(0);
+        }
+        kept.push((key, Arc::clone(&grid)));
+        grid
     }
 
     /// [`NavGrid::new`] for a map whose arena and shapes are already checked.

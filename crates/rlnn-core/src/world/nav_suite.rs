@@ -194,7 +194,8 @@ pub fn nav_room_at(index: usize) -> Result<NavRoom> {
     let map = nav_room_map(index)?;
     // Measured on the free space of the room as listed: its goals' kept fields choose the grid
     // paths the metrics sample, as they do for anyone who loads the room.
-    let difficulty = Difficulty::measure(&map, &NavGrid::build(&map, DEFAULT_ROBOT_RADIUS))?;
+    let nav = NavGrid::shared_built(&map, DEFAULT_ROBOT_RADIUS);
+    let difficulty = Difficulty::measure(&map, &nav)?;
     Ok(NavRoom {
         index,
         kind: nav_room_kind(index),

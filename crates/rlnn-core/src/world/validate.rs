@@ -61,7 +61,7 @@ impl Map {
                 ));
             }
         }
-        let grid = NavGrid::build(self, robot_radius);
+        let grid = NavGrid::shared_built(self, robot_radius);
         for (i, goal) in self.goals.iter().enumerate() {
             for (k, start) in self.robot_starts().iter().enumerate() {
                 if grid.reachable((start.x, start.y), (goal.x, goal.y)) {
