@@ -3,7 +3,7 @@
 import os
 import pathlib
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, final, overload
+from typing import Any, TypedDict, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -389,6 +389,21 @@ def compare(
     workers: int | None = None,
     callback: Callable[[dict[str, Any]], object] | None = None,
 ) -> dict[str, Any]: ...
+class _RunParts(TypedDict):
+    """What ``train``, ``resume`` and ``load_run`` return: the pieces of an ``rlnn.Run``.
+    ``metrics`` holds ``metrics.csv``'s columns by name (a goal task's episode columns and a
+    curriculum's ``tier`` only in those runs), ``robots`` those of ``robots.csv`` (None for one
+    robot)."""
+
+    config: dict[str, Any]
+    metrics: dict[str, npt.NDArray[Any]]
+    robots: dict[str, npt.NDArray[Any]] | None
+    wall_seconds: npt.NDArray[np.float64]
+    trajectories: list[dict[str, Any]]
+    summary: dict[str, Any] | None
+    dir: str | None
+    model: QNetwork | QTable
+
 def train(
     config: _ConfigLike = None,
     *,
@@ -396,11 +411,11 @@ def train(
     overwrite: bool = False,
     callback: Callable[[dict[str, Any]], object] | None = None,
     tensorboard: _Path | None = None,
-) -> dict[str, Any]: ...
+) -> _RunParts: ...
 def resume(
     dir: _Path, *, callback: Callable[[dict[str, Any]], object] | None = None, tensorboard: _Path | None = None
-) -> dict[str, Any]: ...
-def load_run(dir: _Path) -> dict[str, Any]: ...
+) -> _RunParts: ...
+def load_run(dir: _Path) -> _RunParts: ...
 def resolve_config(
     config: _ConfigLike = None,
     *,

@@ -64,7 +64,12 @@ class Run:
             ``collisions``, ``reward``, ``mean_td_loss``, ``temperature``, ``forward_share``,
             ``longest_free_steps``, ``coverage``, ``steps`` (counts int64, the rest float32: the
             core's own types). A run of several robots sums them over the robots and adds
-            ``robot_collisions``, as its ``metrics.csv`` does.
+            ``robot_collisions``, as its ``metrics.csv`` does. A goal task
+            (``config["task"]["kind"] == "goal"``) adds its episode columns after those:
+            ``episodes``, ``successes``, ``success_rate``, ``timeouts``, ``collision_ends``,
+            ``mean_steps_to_goal``, ``spl``; under a curriculum (``task.curriculum = "tiers"``)
+            ``tier`` comes last, the tier each epoch trained on (a str array: ``"easy"``,
+            ``"medium"`` or ``"hard"``). A wander run has none of them.
         trajectories: The recorded trajectories (see ``config["trajectories"]``).
         model: The trained learner: a :class:`~rlnn.QNetwork` (``algo="rlnn"``) or a
             :class:`~rlnn.QTable` (``algo="tabular"``).
@@ -74,7 +79,8 @@ class Run:
         wall_seconds: Wall time of each epoch (apart from ``metrics``, which is deterministic).
         robots: A run of several robots: one row per robot per epoch as numpy columns, as its
             ``robots.csv`` holds them (``epoch``, ``robot``, ``collisions``,
-            ``robot_collisions``, ``reward``, ...); None for one robot.
+            ``robot_collisions``, ``reward``, ...), and in a goal run each robot's own episode
+            columns, named as in ``metrics``; None for one robot.
     """
 
     config: dict[str, Any]
@@ -110,7 +116,7 @@ class Run:
         return f"Run(algo={algo!r}, seed={self.config.get('seed')}, epochs={self.epochs}{where})"
 
 
-def _from_native(raw: dict[str, Any]) -> Run:
+def _from_native(raw: _rlnn._RunParts) -> Run:
     return Run(
         config=raw["config"],
         metrics=raw["metrics"],

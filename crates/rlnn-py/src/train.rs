@@ -14,6 +14,8 @@ use rlnn_core::experiment::{
     Overrides, RobotEpochMetrics, RunOptions, RunOutput, SavedRun, Summary, Trajectory,
     ValidConfig,
 };
+use rlnn_core::task::GoalEpochMetrics;
+use rlnn_core::world::Tier;
 
 use crate::columns::columns;
 use crate::convert::{from_py, serialize_to_py};
@@ -111,6 +113,9 @@ struct RunParts<'a> {
     config: &'a ValidConfig,
     metrics: &'a [EpochMetrics],
     robots: &'a [RobotEpochMetrics],
+    goals: &'a [GoalEpochMetrics],
+    robot_goals: &'a [GoalEpochMetrics],
+    tiers: &'a [Tier],
     timing: &'a [EpochTiming],
     trajectories: &'a [Trajectory],
     summary: Option<&'a Summary>,
@@ -131,9 +136,24 @@ fn run_dict<'py>(
         let per_epoch = experiment::robot_collisions_per_epoch(run.metrics, run.robots);
         let per_epoch = per_epoch.into_iter().map(i64::from);
         metrics.set_item("robot_collisions", PyArray1::from_iter(py, per_epoch))?;
-        d.set_item("robots", columns(py, run.robots)?)?;
+        let robots = columns(py, run.robots)?;
+        // As robots.csv: a goal run's episode columns after each robot's own, unless its rows
+        // predate them (then the file has none either).
+        if run.config.task.is_goal() && run.robot_goals.len() == run.robots.len() {
+            robots.update(columns(py, run.robot_goals)?.as_mapping())?;
+        }
+        d.set_item("robots", robots)?;
     } else {
         d.set_item("robots", py.None())?;
+    }
+    // As metrics.csv: a goal task's episode columns, then a curriculum's `tier`.
+    if run.config.task.is_goal() {
+        metrics.update(columns(py, run.goals)?.as_mapping())?;
+    }
+    if !run.config.task.curriculum.is_none() {
+        let names: Vec<&str> = run.tiers.iter().map(|t| t.name()).collect();
+        let tiers = py.import("numpy")?.call_method1("array", (names, "U"))?;
+        metrics.set_item("tier", tiers)?;
     }
     d.set_item("metrics", metrics)?;
     d.set_item(
@@ -155,6 +175,9 @@ fn output_dict(py: Python<'_>, output: RunOutput) -> PyResult<Bound<'_, PyDict>>
         config: &output.config,
         metrics: &output.metrics,
         robots: &output.robots,
+        goals: &output.goals,
+        robot_goals: &output.robot_goals,
+        tiers: &output.tiers,
         timing: &output.timing,
         trajectories: &output.trajectories,
         summary: Some(&output.summary),
@@ -276,6 +299,9 @@ pub fn load_run(py: Python<'_>, dir: PathBuf) -> PyResult<Py<PyDict>> {
         config: &run.config,
         metrics: &run.metrics,
         robots: &run.robots,
+        goals: &run.goals,
+        robot_goals: &run.robot_goals,
+        tiers: &run.tiers,
         timing: &run.timing,
         trajectories: &run.trajectories,
         summary: run.summary.as_ref(),
