@@ -6,6 +6,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
+use rlnn_core::Error;
 use rlnn_core::env::{Action, ActionKind, Env, EnvConfig};
 use rlnn_core::experiment::ExperimentConfig;
 use rlnn_core::swarm::Swarm;
@@ -14,7 +15,7 @@ use rlnn_core::world::{Map, Pose2};
 
 use crate::arrays;
 use crate::convert::{from_py, serialize_to_py};
-use crate::errors::{CoreResultExt, argument_error, guarded};
+use crate::errors::{CoreError, CoreResultExt, argument_error, guarded};
 use crate::maps::resolve_map;
 use crate::world_view::{WorldView, mover_positions, world_view_getters};
 
@@ -75,6 +76,7 @@ pub fn env_and_task(
     let task = match task {
         Some(t) if !t.is_none() => {
             let task: TaskConfig = from_py(t, "task dict")?;
+            refuse_curriculum(&task)?;
             let given = match (&from_file, config) {
                 (Some(_), _) => true,
                 (None, Some(c)) => c
@@ -89,6 +91,25 @@ pub fn env_and_task(
     };
     guarded(|| task.validate("task").or_raise())?;
     Ok((env, task))
+}
+
+/// A `task` dict's curriculum is refused, not ignored: it picks each training epoch's room
+/// from `epoch_maps` by the success rate so far, and an env steps the one map it was given.
+/// A config file's `[task]` may keep one, as it keeps `epoch_maps` (a curriculum run's
+/// `config.toml` builds the env its policy is evaluated in).
+fn refuse_curriculum(task: &TaskConfig) -> PyResult<()> {
+    if task.curriculum.is_none() {
+        return Ok(());
+    }
+    Err(CoreError(Error::config(
+        "task.curriculum",
+        format!(
+            "is \"{}\", which picks each training epoch's room from epoch_maps (rlnn.train, \
+             rlnn train), but an env steps the one map it is given: leave task.curriculum out",
+            task.curriculum.name()
+        ),
+    ))
+    .into())
 }
 
 /// The map callers pass: a built-in name, a path, an `rlnn.Map`, or None for the paper's map.
@@ -125,7 +146,8 @@ pub(crate) fn seed_value(seed: &Bound<'_, PyAny>) -> PyResult<u64> {
 /// table's keys, such as `{"kind": "goal", "goal": {"sample": True}}`: then the observation ends
 /// with the goal's scaled distance and the sine and cosine of its bearing, `step` ends episodes
 /// on the goal (terminated) and after `max_steps` (info `truncated`), and `reset` begins a new
-/// episode.
+/// episode. A `task` with a `curriculum` is a `ConfigError`: a curriculum picks training
+/// epochs' rooms from `epoch_maps` (`rlnn.train`), and an env steps one map.
 ///
 /// It is built already reset, so `step` may come before any `reset`. It holds only memory (no
 /// files, threads or windows), so it has no `close()`: the memory goes with the last reference.
