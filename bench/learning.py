@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
-import re
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -27,6 +26,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import rlnn  # noqa: E402
+from report import write_section  # noqa: E402
 
 BEGIN, END = "<!-- bench:learning:start -->", "<!-- bench:learning:end -->"
 LEARNERS = ("RLNN (`rlnn train`, defaults)", "SB3 DQN, epsilon-greedy", "SB3 DQN, rlnn's Boltzmann rule")
@@ -155,12 +155,7 @@ def main(argv: list[str] | None = None) -> int:
         ]
     )
     print(block_text)
-    text = a.out.read_text() if a.out.exists() else ""
-    if BEGIN in text and END in text:
-        text = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block_text, text, flags=re.S)
-    else:
-        text = text.rstrip("\n") + ("\n\n" if text else "") + block_text + "\n"
-    a.out.write_text(text)
+    write_section(a.out, block_text, BEGIN, END)
     return 0
 
 

@@ -53,7 +53,6 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import math
-import re
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -68,6 +67,8 @@ import rlnn
 from rlnn.envs import POINT_GOAL_CONTINUOUS_ID, POINT_GOAL_ID
 from rlnn.envs.point_goal import CONTINUOUS_ACTIONS
 from rlnn.evaluation import summarize
+
+from report import write_section
 
 ROOT = Path(__file__).resolve().parent.parent
 BEGIN, END = "<!-- bench:nav-learning:start -->", "<!-- bench:nav-learning:end -->"
@@ -466,12 +467,7 @@ def main(argv: list[str] | None = None) -> int:
     lines.append(END)
     block = "\n".join(lines)
     print(block)
-    text = a.out.read_text() if a.out.exists() else ""
-    if BEGIN in text and END in text:
-        text = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block, text, flags=re.S)
-    else:
-        text = text.rstrip("\n") + ("\n\n" if text else "") + block + "\n"
-    a.out.write_text(text)
+    write_section(a.out, block, BEGIN, END)
     return 0
 
 

@@ -228,6 +228,18 @@ def section(res: Results) -> str:
     return "\n".join(sec)
 
 
+def write_section(out_md: Path, block: str, begin: str, end: str) -> None:
+    """Put ``block`` in place of the text from ``begin`` to ``end`` in ``out_md`` (markers
+    included: ``block`` brings its own), or at the file's end if it has none (a new file if
+    there is none): how bench/learning.py and bench/nav_learning.py keep their sections."""
+    text = out_md.read_text() if out_md.exists() else ""
+    if begin in text and end in text:
+        text = re.sub(re.escape(begin) + ".*?" + re.escape(end), lambda _: block, text, flags=re.S)
+    else:
+        text = text.rstrip("\n") + ("\n\n" if text else "") + block + "\n"
+    out_md.write_text(text)
+
+
 def write(out_md: Path, block: str) -> None:
     """Put ``block`` between the markers of ``out_md`` (in place of its "Not measured yet"
     section, or at its end, if it has no markers; a new file if there is none)."""
