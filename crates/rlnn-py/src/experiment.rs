@@ -2,16 +2,16 @@
 //! run's greedy policy on any map), what `rlnn.experiments.generalise` is built from, and
 //! `compare` (both learners over seeds on the core's sweep engine, what `rlnn.compare` runs).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use rlnn_core::experiment::{
-    Algo, ExperimentConfig, SweepOptions, compare as compare_core, compare_trials,
-    evaluate as evaluate_core, evaluate_episodes as evaluate_episodes_core, load_run_model,
-    run_map,
+    Algo, ExperimentConfig, Learner, SweepOptions, ValidConfig, compare as compare_core,
+    compare_trials, evaluate as evaluate_core, evaluate_episodes as evaluate_episodes_core,
+    load_run_model, run_map,
 };
-use rlnn_core::world::{MapGenerator, generate_map as generate_core};
+use rlnn_core::world::{Map, MapGenerator, generate_map as generate_core};
 
 use crate::arrays;
 use crate::convert::{from_py, serialize_to_py};
@@ -61,6 +61,20 @@ pub fn generate_map(
     guarded(|| generate_core(&params, seed).or_raise()).map(|inner| PyMap { inner })
 }
 
+/// The config and trained learner of the run folder `run_dir`, and the maps to evaluate it on:
+/// `maps`, or when None the run's own (as it trained on it, pinned).
+fn load_run_and_maps(
+    run_dir: &Path,
+    maps: Option<Vec<Map>>,
+) -> rlnn_core::Result<(ValidConfig, Learner, Vec<Map>)> {
+    let (config, learner) = load_run_model(run_dir)?;
+    let maps = match maps {
+        Some(maps) => maps,
+        None => vec![run_map(run_dir, &config, None)?],
+    };
+    Ok((config, learner, maps))
+}
+
 /// Run the trained policy of the run folder `run_dir` greedily (paper eq. 2) for `steps` steps on
 /// `map` (default: the run's own), the env seeded with `seed`. Returns a dict with `collisions`,
 /// `reward`, `coverage` (share of the map's free cells visited), `steps` and `forward_share`.
@@ -75,14 +89,10 @@ pub fn evaluate<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let map = map.map(resolve_map).transpose()?;
     let result = detach_guarded(py, move || -> rlnn_core::Result<_> {
-        let (config, learner) = load_run_model(&run_dir)?;
-        let map = match map {
-            Some(m) => m,
-            None => run_map(&run_dir, &config, None)?,
-        };
+        let (config, learner, maps) = load_run_and_maps(&run_dir, map.map(|m| vec![m]))?;
         evaluate_core(
             &learner,
-            &map,
+            &maps[0],
             &config.env,
             &config.task,
             steps,
@@ -121,11 +131,7 @@ pub fn evaluate_episodes<'py>(
         None => None,
     };
     let per_map = detach_guarded(py, move || -> rlnn_core::Result<_> {
-        let (config, learner) = load_run_model(&run_dir)?;
-        let maps = match maps {
-            Some(maps) => maps,
-            None => vec![run_map(&run_dir, &config, None)?],
-        };
+        let (config, learner, maps) = load_run_and_maps(&run_dir, maps)?;
         let seeds: Vec<u64> = (0..episodes as u64).map(|k| seed.wrapping_add(k)).collect();
         maps.iter()
             .map(|map| evaluate_episodes_core(&learner, map, &config.env, &config.task, &seeds))
