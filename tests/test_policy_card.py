@@ -146,3 +146,50 @@ def test_the_cli_and_export_onnx_write_the_same_card_and_a_bare_model_gets_none(
     with pytest.raises(ValueError, match="summary.json is a run's own file"):
         rlnn.export_onnx(run, run / "summary")
     assert not (run / "summary").exists()
+
+
+def test_a_runs_qnetwork_to_onnx_writes_the_card_and_network_rlnn_export_writes(tmp_path: Path) -> None:
+    config: dict[str, Any] = {"task": {"kind": "goal", "goal": {"sample": True}}, "env": {"observation": {"history": 2}}}
+    trained = rlnn.train(config, epochs=1, steps_per_epoch=200, seed=5, out=tmp_path / "run", progress=False)
+    run = tmp_path / "run"
+    cli = tmp_path / "cli.onnx"
+    subprocess.run([str(cli_binary()), "export", "--model", str(run), "--onnx", str(cli)], check=True, capture_output=True)
+    networks = {
+        "train": trained.model,
+        "Run.load": rlnn.Run.load(run).model,
+        "QNetwork.load(run)": rlnn.QNetwork.load(run),
+        "QNetwork.load(model.safetensors)": rlnn.QNetwork.load(run / "model.safetensors"),
+    }
+    for name, net in networks.items():
+        assert isinstance(net, rlnn.QNetwork), name
+        out = tmp_path / f"{name}.onnx"
+        assert net.to_onnx(out) is None
+        assert out.read_bytes() == cli.read_bytes(), name
+        assert Path(f"{out}.json").read_bytes() == Path(f"{cli}.json").read_bytes(), name
+    card = json.loads(Path(f"{cli}.json").read_text())
+    assert card["observation"]["size"] == 8 * 2 + 3 == trained.model.shape[0]
+
+
+def test_a_network_with_no_run_writes_its_onnx_file_and_no_card(tmp_path: Path) -> None:
+    run = train_goal_run(tmp_path / "run")
+    bare = tmp_path / "bare.safetensors"
+    bare.write_bytes((run / "model.safetensors").read_bytes())
+    loaded = rlnn.QNetwork.load(bare)
+    built = rlnn.QNetwork(loaded.w1, loaded.b1, loaded.w2, loaded.b2)
+    for name, net in {"bare file": loaded, "arrays": built}.items():
+        out = tmp_path / f"{name}.onnx"
+        net.to_onnx(out)
+        assert out.stat().st_size > 0 and not Path(f"{out}.json").exists(), name
+
+
+def test_to_onnx_refuses_a_card_that_would_replace_a_runs_own_file_before_writing_either(tmp_path: Path) -> None:
+    run = train_goal_run(tmp_path / "run")
+    model = rlnn.QNetwork.load(run)
+    with pytest.raises(ValueError, match="summary.json is a run's own file"):
+        model.to_onnx(run / "summary")
+    assert not (run / "summary").exists()
+
+
+def test_rlnn_export_help_gives_the_onnx_input_as_the_observations_length() -> None:
+    said = subprocess.run([str(cli_binary()), "export", "--help"], check=True, capture_output=True, text=True).stdout
+    assert "[batch, inputs]" in said and "observation's length" in said and "[batch, 8]" not in said

@@ -181,8 +181,9 @@ pub struct ExportArgs {
     /// A run folder or a model file (model.safetensors).
     #[arg(long, value_name = "RUN")]
     pub model: PathBuf,
-    /// Write the Q-network as ONNX (opset 13): input `obs` [batch, 8] float32, output `q`
-    /// [batch, 5]; and, for a run, its policy card as FILE.json (inputs, actions, sensors).
+    /// Write the Q-network as ONNX (opset 13): input `obs` [batch, inputs] float32 (inputs:
+    /// the observation's length), output `q` [batch, actions]; and, for a run, its policy
+    /// card as FILE.json (inputs, actions, sensors).
     #[arg(long, value_name = "FILE")]
     pub onnx: PathBuf,
 }

@@ -7,8 +7,8 @@ use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use rlnn_core::agent::{Agent, RlnnAgent, RlnnConfig, TabularAgent, greedy};
 use rlnn_core::experiment::{
-    Learner, export_onnx as core_export_onnx, load_learner, model_bytes, network_onnx_bytes,
-    onnx_bytes,
+    ExperimentConfig, Learner, export_onnx as core_export_onnx, load_learner, load_run_model,
+    model_bytes, onnx_bytes, run_dir_of_model, write_onnx_export,
 };
 use rlnn_core::nn::{Mlp, MlpShape};
 use rlnn_core::output::write_output;
@@ -78,6 +78,9 @@ fn act_from<'py>(q: &Bound<'py, PyAny>, outputs: usize) -> PyResult<Bound<'py, P
 #[pyclass(module = "rlnn", name = "QNetwork", frozen)]
 pub struct PyQNetwork {
     pub net: Mlp,
+    /// The config of the run it was trained in, when it came from one: what its policy card
+    /// is built from.
+    pub run_config: Option<Box<ExperimentConfig>>,
 }
 
 fn matrix(obj: &Bound<'_, PyAny>, name: &str, dims: usize) -> PyResult<(Vec<usize>, Vec<f32>)> {
@@ -126,16 +129,30 @@ impl PyQNetwork {
             )));
         }
         let net = guarded(|| Mlp::from_row_major(shape, &w1, &b1, &w2, &b2).or_raise())?;
-        Ok(PyQNetwork { net })
+        Ok(PyQNetwork {
+            net,
+            run_config: None,
+        })
     }
 
     /// Load a trained network: a `model.safetensors` file written by `rlnn train` (or
-    /// `rlnn.train`), or a run folder holding one.
+    /// `rlnn.train`), or a run folder holding one. A run's network (a folder, or its
+    /// `model.safetensors` beside its `config.toml`) keeps the run's config for `to_onnx`'s
+    /// policy card, as `rlnn export` reads it.
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<PyQNetwork> {
-        match guarded(|| load_learner(&path).or_raise())? {
+        let (config, learner) = guarded(|| match run_dir_of_model(&path) {
+            Some(dir) => load_run_model(&dir)
+                .map(|(config, learner)| (Some(Box::new(config.into_inner())), learner))
+                .or_raise(),
+            None => load_learner(&path)
+                .map(|learner| (None, learner))
+                .or_raise(),
+        })?;
+        match learner {
             Learner::Rlnn(agent) => Ok(PyQNetwork {
-                net: agent.network().clone(),
+                net: agent.into_network(),
+                run_config: config,
             }),
             Learner::Tabular(_) => Err(crate::errors::CoreError(Error::bad_file(
                 &path,
@@ -172,8 +189,15 @@ impl PyQNetwork {
 
     /// Write the network as an ONNX model (opset 13, what `rlnn export --onnx` writes): input
     /// `obs` float32 `(batch, inputs)`, output `q` float32 `(batch, outputs)`, for onnxruntime.
+    /// A network of a run (`Run.model`, or `QNetwork.load` of a run) also writes its policy
+    /// card to `path` + ".json", the card `rlnn export` writes for that run; one built from
+    /// arrays or a bare model file has no config to build a card from.
     fn to_onnx(&self, path: PathBuf) -> PyResult<()> {
-        guarded(|| write_output(&path, &network_onnx_bytes(&self.net)).or_raise())
+        guarded(|| {
+            write_onnx_export(&self.net, self.run_config.as_deref(), &path)
+                .map(|_| ())
+                .or_raise()
+        })
     }
 
     /// `(inputs, hidden, outputs)`.
@@ -313,12 +337,17 @@ impl PyQTable {
 }
 
 /// The Python object for a trained learner: a `QNetwork` or a `QTable`.
-pub fn model_object(py: Python<'_>, learner: Learner) -> PyResult<Py<PyAny>> {
+pub fn model_object(
+    py: Python<'_>,
+    learner: Learner,
+    config: &ExperimentConfig,
+) -> PyResult<Py<PyAny>> {
     Ok(match learner {
         Learner::Rlnn(agent) => Py::new(
             py,
             PyQNetwork {
                 net: agent.into_network(),
+                run_config: Some(Box::new(config.clone())),
             },
         )?
         .into_any(),

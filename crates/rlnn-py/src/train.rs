@@ -166,7 +166,7 @@ fn run_dict<'py>(
         run.summary.map(|s| serialize_to_py(py, s)).transpose()?,
     )?;
     d.set_item("dir", run.dir.map(|p| p.display().to_string()))?;
-    d.set_item("model", model_object(py, learner)?)?;
+    d.set_item("model", model_object(py, learner, run.config)?)?;
     Ok(d)
 }
 

@@ -54,7 +54,8 @@ pub use overrides::Overrides;
 pub use pins::{PinnedFile, RunPins, run_map};
 pub use policy_card::{
     ActionCard, EntryCard, NetworkCard, ObservationCard, OnnxExport, POLICY_CARD_VERSION,
-    PolicyCard, Recipes, RobotCard, SensorsCard, card_path, export_onnx,
+    PolicyCard, Recipes, RobotCard, SensorsCard, card_path, export_onnx, run_dir_of_model,
+    write_onnx_export,
 };
 pub use run::{
     RunOptions, RunOutput, Summary, WindowMeans, reopen_run, resume, resume_with, start_run, train,

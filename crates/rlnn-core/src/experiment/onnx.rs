@@ -219,13 +219,14 @@ pub fn network_onnx_bytes(net: &Mlp) -> Vec<u8> {
     .encode_to_vec()
 }
 
+/// Why a Q-table has no ONNX form, and what serves instead.
+pub(crate) const NO_TABLE_ONNX: &str = "a Q-table has no network to export as ONNX; its model.safetensors (q_table and bin_edges) is its portable form";
+
 /// The ONNX model of a trained learner's network; a Q-table is refused, pointing to its
 /// safetensors file.
 pub fn onnx_bytes(learner: &Learner) -> Result<Vec<u8>> {
     match learner {
         Learner::Rlnn(agent) => Ok(network_onnx_bytes(agent.network())),
-        Learner::Tabular(_) => Err(Error::InvalidArgument(
-            "a Q-table has no network to export as ONNX; its model.safetensors (q_table and bin_edges) is its portable form".into(),
-        )),
+        Learner::Tabular(_) => Err(Error::InvalidArgument(NO_TABLE_ONNX.into())),
     }
 }

@@ -16,9 +16,9 @@ use super::files;
 use super::folder::load_run_model;
 use super::learner::Learner;
 use super::model::load_model_file;
-use super::onnx::{ONNX_OPSET, onnx_bytes};
+use super::onnx::{NO_TABLE_ONNX, ONNX_OPSET, network_onnx_bytes};
 use crate::env::{ActionKind, ActionSpace};
-use crate::nn::MlpShape;
+use crate::nn::{Mlp, MlpShape};
 use crate::observation::{EntrySource, ObservationEntry, ObservationLayout};
 use crate::output::{check_output, write_output};
 use crate::sensors::{SensorKind, SensorResponse};
@@ -443,23 +443,28 @@ pub struct OnnxExport {
     pub card: Option<PathBuf>,
 }
 
-/// Export the Q-network of `model` (a run folder, or a model file) to the ONNX file `onnx`
-/// and, when the model comes with its run's config, its policy card to [`card_path`]. A model
-/// file named `model.safetensors` beside a `config.toml` is its run's. Neither output may be
-/// the model itself or a run's own file; both are checked before either is written.
-pub fn export_onnx(model: &Path, onnx: &Path) -> Result<OnnxExport> {
-    let run_dir = if model.is_dir() {
-        Some(model.to_path_buf())
+/// The run folder a model path belongs to: the path itself when it is a folder, or the folder
+/// of a file named `model.safetensors` beside a `config.toml`; `None` for a bare model file.
+pub fn run_dir_of_model(model: &Path) -> Option<PathBuf> {
+    if model.is_dir() {
+        return Some(model.to_path_buf());
+    }
+    let dir = model.parent().unwrap_or(Path::new(""));
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
     } else {
-        let dir = model.parent().unwrap_or(Path::new(""));
-        let dir = if dir.as_os_str().is_empty() {
-            Path::new(".")
-        } else {
-            dir
-        };
-        (model.file_name().is_some_and(|n| n == files::MODEL) && dir.join(files::CONFIG).is_file())
-            .then(|| dir.to_path_buf())
+        dir
     };
+    (model.file_name().is_some_and(|n| n == files::MODEL) && dir.join(files::CONFIG).is_file())
+        .then(|| dir.to_path_buf())
+}
+
+/// Export the Q-network of `model` (a run folder, or a model file) to the ONNX file `onnx`
+/// and, when the model comes with its run's config, its policy card to [`card_path`] (see
+/// [`run_dir_of_model`]). Neither output may be the model itself or a run's own file; both are
+/// checked before either is written.
+pub fn export_onnx(model: &Path, onnx: &Path) -> Result<OnnxExport> {
+    let run_dir = run_dir_of_model(model);
     let model_file = match &run_dir {
         Some(dir) => dir.join(files::MODEL),
         None => model.to_path_buf(),
@@ -483,24 +488,40 @@ pub fn export_onnx(model: &Path, onnx: &Path) -> Result<OnnxExport> {
         }
         None => (None, load_model_file(model)?),
     };
-    let bytes = onnx_bytes(&learner).map_err(|e| match e {
-        Error::InvalidArgument(m) => Error::InvalidArgument(format!("{}: {m}", model.display())),
-        e => e,
-    })?;
-    let card_bytes = match (&config, &learner) {
-        (Some(config), Learner::Rlnn(agent)) => {
-            Some(PolicyCard::new(config, agent.network().shape())?.to_json())
-        }
-        _ => None,
+    let Learner::Rlnn(agent) = &learner else {
+        return Err(Error::InvalidArgument(format!(
+            "{}: {NO_TABLE_ONNX}",
+            model.display()
+        )));
     };
+    write_onnx_export(agent.network(), config.as_deref(), onnx)
+}
+
+/// Write the network `net` as the ONNX file `onnx` and, when `config` (the config it was
+/// trained under) is given, its policy card to [`card_path`]: what `rlnn export --onnx` and
+/// `QNetwork.to_onnx` both write. The card is built and both outputs checked before either
+/// is written.
+pub fn write_onnx_export(
+    net: &Mlp,
+    config: Option<&ExperimentConfig>,
+    onnx: &Path,
+) -> Result<OnnxExport> {
+    let card = config
+        .map(|c| Ok::<_, Error>((card_path(onnx), PolicyCard::new(c, net.shape())?.to_json())))
+        .transpose()?;
+    check_output(onnx)?;
+    if let Some((path, _)) = &card {
+        check_output(path)?;
+    }
+    let bytes = network_onnx_bytes(net);
     write_output(onnx, &bytes)?;
-    if let (Some(path), Some(card_bytes)) = (&card, &card_bytes) {
+    if let Some((path, card_bytes)) = &card {
         write_output(path, card_bytes)?;
     }
     Ok(OnnxExport {
         onnx: onnx.to_path_buf(),
         onnx_len: bytes.len(),
-        card,
+        card: card.map(|(path, _)| path),
     })
 }
 
