@@ -159,3 +159,23 @@ def test_a_lidar_env_draws_its_beams_faint() -> None:
     assert not (frame == red).all(axis=2).any()
     reddish = (frame[..., 0].astype(int) - frame[..., 1] > 20) & (frame[..., 1] > 120)
     assert reddish.sum() > 100, "the beams that see walls are drawn"
+
+
+def test_multi_robot_frames_show_every_robots_goal_as_the_single_env_does_and_a_wander_frame_none() -> None:
+    from rlnn.envs import MultiRobotEnv
+
+    task = {"kind": "goal", "goal": {"sample": True}, "start": {"sample": True}}
+    env = MultiRobotEnv(map="paper", robots=3, task=task, render_mode="rgb_array", seed=2)
+    env.reset(seed=2)
+    frame = env.render()
+    assert frame is not None and frame.dtype == np.uint8
+    core = env.core
+    assert core.goal is not None and core.goal_radius == pytest.approx(0.3)
+    for gx, gy in core.goal:
+        assert world_pixel(frame, core.map, gx, gy) == GOAL
+    assert near_path(frame) > 30
+    wander = MultiRobotEnv(map="swarm", robots=3, render_mode="rgb_array", seed=2)
+    wander.reset(seed=2)
+    plain = wander.render()
+    assert plain is not None and wander.core.goal_radius is None
+    assert not (plain == GOAL).all(axis=2).any() and near_path(plain) == 0

@@ -244,16 +244,6 @@ impl PyEnv {
         self.env.episode().map(|e| (e.goal[0], e.goal[1]))
     }
 
-    /// Under a goal task, the distance in metres from the goal within which the robot's
-    /// centre reaches it (`task.goal.radius`); None under the wander task.
-    #[getter]
-    fn goal_radius(&self) -> Option<f32> {
-        let swarm = self.env.swarm();
-        swarm
-            .has_goal_task()
-            .then(|| swarm.task_config().goal.radius)
-    }
-
     /// Under a goal task, the robot centre's distance to the goal in metres; None under the
     /// wander task.
     #[getter]

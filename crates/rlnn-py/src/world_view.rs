@@ -113,6 +113,16 @@ macro_rules! world_view_getters {
                 config.sensors.reach_from_surface(config.robot.radius())
             }
 
+            /// Under a goal task, the distance in metres from the goal within which a robot's
+            /// centre reaches it (`task.goal.radius`); None under the wander task.
+            #[getter]
+            fn goal_radius(&self) -> Option<f32> {
+                let swarm = $crate::world_view::WorldView::swarm(self);
+                swarm
+                    .has_goal_task()
+                    .then(|| swarm.task_config().goal.radius)
+            }
+
             /// The env settings in force, as a dict (`robot`, `sensors`, `actions`, `reward`, `on_collision`).
             #[getter]
             fn config<'py>(

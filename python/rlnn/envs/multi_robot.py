@@ -215,18 +215,28 @@ class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
         return obs
 
     def render(self) -> npt.NDArray[np.uint8] | None:
-        """A frame of every robot (``rgb_array``: uint8 ``(height, width, 3)``), or the window."""
+        """A frame of every robot (``rgb_array``: uint8 ``(height, width, 3)``), or the window;
+        under a goal task with each robot's goal, its reach and the shortest path to it."""
         if self.render_mode is None:
             return None
         if self._renderer is None:
             from rlnn.envs.rendering import Renderer
 
             self._renderer = Renderer(
-                self.core.map, self.core.robot_radius, self.core.sensor_angles_deg, self.core.sensor_reach, interactive=self.render_mode == "human"
+                self.core.map,
+                self.core.robot_radius,
+                self.core.sensor_angles_deg,
+                self.core.sensor_reach,
+                interactive=self.render_mode == "human",
+                lidar=self.core.config["sensors"].get("kind") == "lidar",
             )
         offsets = self.core.mover_positions() - self.core.mover_origins
         distances = [self.core.sensor_distances(k) for k in range(self.core.robots)]
-        self._renderer.draw_robots(self.core.pose, distances, [list(t) for t in self._trails], offsets)
+        # As the single env draws its episode: each robot's start (its row of starts, where
+        # its episode began), goal and reach.
+        goals, radius = self.core.goal, self.core.goal_radius
+        drawn = None if goals is None or radius is None else [((s[0], s[1]), g, radius) for s, g in zip(self.core.starts, goals)]
+        self._renderer.draw_robots(self.core.pose, distances, [list(t) for t in self._trails], offsets, drawn)
         if self.render_mode == "rgb_array":
             return self._renderer.rgb()  # type: ignore[no-any-return]
         self._renderer.show(self.metadata["render_fps"])

@@ -38,7 +38,9 @@ class PointGoalVectorEnv(ObstacleAvoidanceVectorEnv):
         map, task, config, start, actions: As for :class:`~rlnn.envs.PointGoalEnv`.
         max_episode_steps: None (the default: ``task.max_steps`` truncates) or a step limit that
             truncates too.
-        render_mode: None (the single env draws no frames either).
+        render_mode: None: no frames (the single :class:`~rlnn.envs.PointGoalEnv` and
+            :class:`~rlnn.envs.MultiRobotEnv` draw goal frames; :class:`rlnn.VecEnv` gives no
+            world's episode start to draw its path from).
         autoreset_mode: As for :class:`~rlnn.envs.ObstacleAvoidanceVectorEnv`.
     """
 
