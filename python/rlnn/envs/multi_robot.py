@@ -222,14 +222,7 @@ class MultiRobotEnv(ParallelEnv):  # type: ignore[misc]
         if self._renderer is None:
             from rlnn.envs.rendering import Renderer
 
-            self._renderer = Renderer(
-                self.core.map,
-                self.core.robot_radius,
-                self.core.sensor_angles_deg,
-                self.core.sensor_reach,
-                interactive=self.render_mode == "human",
-                lidar=self.core.config["sensors"].get("kind") == "lidar",
-            )
+            self._renderer = Renderer.of(self.core, interactive=self.render_mode == "human")
         offsets = self.core.mover_positions() - self.core.mover_origins
         distances = [self.core.sensor_distances(k) for k in range(self.core.robots)]
         # As the single env draws its episode: each robot's start (its row of starts, where

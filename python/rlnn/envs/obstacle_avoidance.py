@@ -80,14 +80,7 @@ def render_env(env: Any, goal: tuple[tuple[float, float], Any, float] | None) ->
     if env._renderer is None:
         from rlnn.envs.rendering import Renderer
 
-        env._renderer = Renderer(
-            env.core.map,
-            env.core.robot_radius,
-            env.core.sensor_angles_deg,
-            env.core.sensor_reach,
-            interactive=env.render_mode == "human",
-            lidar=env.core.config["sensors"].get("kind") == "lidar",
-        )
+        env._renderer = Renderer.of(env.core, interactive=env.render_mode == "human")
     offsets = env.core.mover_positions() - env.core.mover_origins
     env._renderer.draw(env.core.pose, env.core.sensor_distances(), list(env._trail), offsets, goal)
     if env.render_mode == "rgb_array":

@@ -109,6 +109,13 @@ class Renderer:
             ax.axis("off")
             self.image = ax.imshow(self.frame, interpolation="nearest")
 
+    @classmethod
+    def of(cls, core: Any, *, interactive: bool = False) -> Renderer:
+        """The renderer of an :class:`rlnn.Env`'s or :class:`rlnn.Swarm`'s world: its map,
+        robot radius and sensors (a LiDAR's beams drawn faint)."""
+        lidar = core.config["sensors"].get("kind") == "lidar"
+        return cls(core.map, core.robot_radius, core.sensor_angles_deg, core.sensor_reach, interactive=interactive, lidar=lidar)
+
     def draw(
         self,
         pose: Sequence[float],
