@@ -67,6 +67,7 @@ import rlnn
 from rlnn.envs import POINT_GOAL_CONTINUOUS_ID, POINT_GOAL_ID
 from rlnn.envs.point_goal import CONTINUOUS_ACTIONS
 from rlnn.evaluation import summarize
+from rlnn.experiments import navigation
 
 from report import write_section
 
@@ -97,16 +98,10 @@ def suite_rooms(split: str) -> list[dict[str, Any]]:
 
 
 def rlnn_config(rooms: Sequence[str], steps: int, seed: int) -> dict[str, Any]:
-    """The RLNN's goal config of docs/RESULTS.md on ``rooms``, ``steps`` env steps long."""
-    return {
-        "seed": seed,
-        "epochs": steps // ROOM_STEPS,
-        "steps_per_epoch": ROOM_STEPS,
-        "checkpoint_every": 0,
-        "epoch_maps": list(rooms),
-        "task": TASK,
-        "rlnn": {"network": {"inputs": 11}},
-    }
+    """The IR learner of ``python -m rlnn.experiments.navigation`` (docs/RESULTS.md, "point-goal
+    navigation": today's defaults adapted to goals) on ``rooms``, ``steps`` env steps long."""
+    config = navigation.config_of("ir", navigation.Args())
+    return {**config, "seed": seed, "epochs": steps // ROOM_STEPS, "steps_per_epoch": ROOM_STEPS, "epoch_maps": list(rooms), "task": TASK}
 
 
 class TrainingRooms(gym.Env):  # type: ignore[type-arg]

@@ -31,7 +31,7 @@ import numpy.typing as npt
 
 import rlnn
 from rlnn import stats
-from rlnn.experiments import _args, plotting
+from rlnn.experiments import _args, _runs, plotting
 
 #: The first report seed (docs/RESULTS.md: defaults were chosen on seeds 0-31).
 FIRST_SEED = 100
@@ -73,7 +73,8 @@ def settings() -> list[tuple[str, int]]:
 def train_one(args: Args, out: Path, learners: str, robots: int, seed: int) -> rlnn.Run:
     """One run, or the finished run already in its folder."""
     folder = out / "runs" / f"{learners}-{robots}-{seed}"
-    if (folder / "summary.json").exists():
+    settings = {"map": MAP, "robots": robots, "learners": learners, "epochs": args.epochs, "steps_per_epoch": args.steps_per_epoch, "seed": seed}
+    if _runs.finished_as(folder, None, **settings):
         return rlnn.Run.load(folder)
     return rlnn.train(
         map=MAP, robots=robots, learners=learners,  # type: ignore[arg-type]

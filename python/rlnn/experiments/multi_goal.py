@@ -45,7 +45,7 @@ import numpy.typing as npt
 
 import rlnn
 from rlnn import stats
-from rlnn.experiments import _args
+from rlnn.experiments import _args, _runs
 
 #: The first report seed (docs/RESULTS.md: defaults were chosen on seeds 0-31, the goal task's
 #: progress reward on 0-2).
@@ -107,9 +107,10 @@ def train_one(args: Args, out: Path, setting: tuple[str, int, int], seed: int) -
     """One run, or the finished run already in its folder."""
     name, robots, steps = setting
     folder = out / "runs" / f"{name}-{seed}"
-    if (folder / "summary.json").exists():
+    settings = config(args, robots, seed, steps)
+    if _runs.finished_as(folder, settings):
         return rlnn.Run.load(folder)
-    return rlnn.train(config(args, robots, seed, steps), out=folder, overwrite=True, progress=False)
+    return rlnn.train(settings, out=folder, overwrite=True, progress=False)
 
 
 def train_all(args: Args, out: Path) -> dict[str, list[rlnn.Run]]:

@@ -39,7 +39,7 @@ import numpy.typing as npt
 import rlnn
 from rlnn import stats
 from rlnn.evaluation import summarize
-from rlnn.experiments import _args, plotting
+from rlnn.experiments import _args, _runs, plotting
 
 #: The first report seed (the settings were chosen on seeds 0-31).
 FIRST_SEED = 100
@@ -141,13 +141,12 @@ def config_of(key: str, args: Args) -> dict[str, Any]:
 
 
 def train_one(args: Args, out: Path, key: str, seed: int) -> Path:
-    """One run's folder, trained unless a finished run is already there."""
+    """One run's folder, trained unless a run finished with the same config is already there."""
     folder = out / "runs" / f"{key}-{seed}"
-    if not (folder / "summary.json").exists():
-        rlnn.train(
-            config_of(key, args), epochs=args.epochs, steps_per_epoch=args.steps_per_epoch, seed=seed,
-            out=folder, overwrite=True, progress=False,
-        )
+    config = config_of(key, args)
+    settings = {"epochs": args.epochs, "steps_per_epoch": args.steps_per_epoch, "seed": seed}
+    if not _runs.finished_as(folder, config, **settings):
+        rlnn.train(config, **settings, out=folder, overwrite=True, progress=False)
     return folder
 
 

@@ -515,8 +515,10 @@ fn refuse_tabular_states(
 /// (`[env.observation]`), so that `rlnn config` shows and documents their keys.
 fn default_toml_with_every_table() -> String {
     let text = ExperimentConfig::default().to_toml_string();
+    // `last_action` is left out of a resolved config when false; printed here.
     let observation = toml::to_string(&crate::observation::ObservationConfig::default())
-        .expect("the observation table always serialises");
+        .expect("the observation table always serialises")
+        + "last_action = false\n";
     match text.find("\n[env.reward]\n") {
         Some(at) => format!(
             "{}\n[env.observation]\n{observation}{}",
