@@ -289,13 +289,20 @@ def continuous(learner: str) -> bool:
     return learner in ("ppo", "sac", "field")
 
 
+def env_config(learner: str) -> dict[str, Any] | None:
+    """The env settings ``learner`` is evaluated under: the RLNN's own (its observation ends
+    with its last action), continuous commands for the continuous learners, else the defaults."""
+    if learner == "rlnn":
+        return dict(rlnn_config([], ROOM_STEPS, 0)["env"])
+    return {"actions": dict(CONTINUOUS_ACTIONS)} if continuous(learner) else None
+
+
 # ---- evaluation and its statistics
 
 
-def evaluate(policy: PolicyFn, rooms: Sequence[dict[str, Any]], continuous: bool, episodes: int, seed: int) -> dict[str, list[dict[str, Any]]]:
+def evaluate(policy: PolicyFn, rooms: Sequence[dict[str, Any]], config: dict[str, Any] | None, episodes: int, seed: int) -> dict[str, list[dict[str, Any]]]:
     """The episode records of ``policy`` on each room, by room name: episode ``k`` seeded
-    ``seed + k`` (``rlnn.evaluate_policy``), with continuous commands for the continuous learners."""
-    config = {"actions": dict(CONTINUOUS_ACTIONS)} if continuous else None
+    ``seed + k`` (``rlnn.evaluate_policy``), the env under ``config`` (:func:`env_config`)."""
     return {
         room["name"]: rlnn.evaluate_policy(policy, map=room["name"], config=config, task=TASK, episodes=episodes, seed=seed)
         for room in rooms
@@ -393,9 +400,9 @@ def main(argv: list[str] | None = None) -> int:
             if got.when:
                 earlier[learner] = got.when
             log(f"{learner} seed {seed}: {'trained' if got.when is None else 'loaded from ' + str(a.models)}, {got.rate:,.0f} env steps/s")
-            records.setdefault(learner, []).append(evaluate(got.policy, test_rooms, continuous(learner), a.episodes, a.seed))
+            records.setdefault(learner, []).append(evaluate(got.policy, test_rooms, env_config(learner), a.episodes, a.seed))
             log(f"{learner} seed {seed}: evaluated")
-    records["field"] = [evaluate(potential_field(angles), test_rooms, True, a.episodes, a.seed)]
+    records["field"] = [evaluate(potential_field(angles), test_rooms, env_config("field"), a.episodes, a.seed)]
     log("potential field: evaluated")
     wall = time.perf_counter() - started
 

@@ -154,7 +154,7 @@ def test_a_kept_model_is_taken_back_with_its_rate_and_acts_as_it_did(tmp_path: P
     again = nl.trained("rlnn", rooms, 1000, 5, tmp_path)
     assert first.when is None and again.when is not None
     assert again.rate == first.rate
-    obs = np.random.default_rng(0).random((50, 11)).astype(np.float32)
+    obs = np.random.default_rng(0).random((50, 8 + 3 + 5)).astype(np.float32)  # readings, goal, last action
     assert [first.policy(o) for o in obs] == [again.policy(o) for o in obs]
     # Another seed is another model, trained afresh.
     assert nl.trained("rlnn", rooms, 1000, 6, tmp_path).when is None
@@ -166,10 +166,10 @@ def test_the_benchmark_meets_the_episodes_of_the_rust_evaluator(tmp_path: Path) 
     rooms = nl.suite_rooms("test")
     picked = [next(r for r in rooms if r["tier"] == t) for t in nl.TIERS]
     got = nl.trained("rlnn", [r["name"] for r in nl.suite_rooms("train")][:3], 2000, 0, tmp_path)
-    ours = nl.evaluate(got.policy, picked, False, 4, 7)
+    ours = nl.evaluate(got.policy, picked, nl.env_config("rlnn"), 4, 7)
     for room in picked:
         assert ours[room["name"]] == rlnn.evaluate_episodes(tmp_path / "rlnn-seed0-2000", map=room["name"], episodes=4, seed=7)
     # The continuous learners meet the same starts and goals.
-    field = nl.evaluate(nl.potential_field(rlnn.Env("paper").sensor_angles_deg), picked, True, 4, 7)
+    field = nl.evaluate(nl.potential_field(rlnn.Env("paper").sensor_angles_deg), picked, nl.env_config("field"), 4, 7)
     for room in picked:
         assert [(r["start"], r["goal"], r["shortest"]) for r in field[room["name"]]] == [(r["start"], r["goal"], r["shortest"]) for r in ours[room["name"]]]

@@ -73,8 +73,10 @@ def settings() -> list[tuple[str, int]]:
 def train_one(args: Args, out: Path, learners: str, robots: int, seed: int) -> rlnn.Run:
     """One run, or the finished run already in its folder."""
     folder = out / "runs" / f"{learners}-{robots}-{seed}"
-    settings = {"map": MAP, "robots": robots, "learners": learners, "epochs": args.epochs, "steps_per_epoch": args.steps_per_epoch, "seed": seed}
-    if _runs.finished_as(folder, None, **settings):
+    if _runs.finished_as(
+        folder, None, map=MAP, robots=robots, learners=learners, epochs=args.epochs,
+        steps_per_epoch=args.steps_per_epoch, seed=seed,
+    ):
         return rlnn.Run.load(folder)
     return rlnn.train(
         map=MAP, robots=robots, learners=learners,  # type: ignore[arg-type]

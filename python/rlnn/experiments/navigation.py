@@ -144,9 +144,11 @@ def train_one(args: Args, out: Path, key: str, seed: int) -> Path:
     """One run's folder, trained unless a run finished with the same config is already there."""
     folder = out / "runs" / f"{key}-{seed}"
     config = config_of(key, args)
-    settings = {"epochs": args.epochs, "steps_per_epoch": args.steps_per_epoch, "seed": seed}
-    if not _runs.finished_as(folder, config, **settings):
-        rlnn.train(config, **settings, out=folder, overwrite=True, progress=False)
+    if not _runs.finished_as(folder, config, epochs=args.epochs, steps_per_epoch=args.steps_per_epoch, seed=seed):
+        rlnn.train(
+            config, epochs=args.epochs, steps_per_epoch=args.steps_per_epoch, seed=seed,
+            out=folder, overwrite=True, progress=False,
+        )
     return folder
 
 
