@@ -101,20 +101,7 @@ fn assert_boxes_cover(map: &Map, first_wall: usize, rows: &[&str], resolution: f
                 (c as f32 + 0.5) * resolution,
                 ((h - 1 - r) as f32 + 0.5) * resolution,
             );
-            let inside = walls
-                .iter()
-                .filter(|o| match o {
-                    Obstacle::Box {
-                        center,
-                        half_extents,
-                        ..
-                    } => {
-                        (x - center[0]).abs() < half_extents[0]
-                            && (y - center[1]).abs() < half_extents[1]
-                    }
-                    _ => false,
-                })
-                .count();
+            let inside = walls.iter().filter(|o| box_covers(o, x, y)).count();
             let want = usize::from(cell != b'.');
             assert_eq!(inside, want, "cell row {r} col {c} ({})", cell as char);
         }
@@ -147,6 +134,18 @@ fn p2_p5_and_png_read_alike_into_the_arena_and_merged_walls() {
 
 /// The walls of a loaded grid map as rows of `#` (wall) and `.` (free), row 0 at the top: each
 /// cell is a wall when its centre is inside one of the map's wall boxes.
+/// Whether `o` is a box whose inside holds the point (x, y).
+fn box_covers(o: &Obstacle, x: f32, y: f32) -> bool {
+    match o {
+        Obstacle::Box {
+            center,
+            half_extents,
+            ..
+        } => (x - center[0]).abs() < half_extents[0] && (y - center[1]).abs() < half_extents[1],
+        _ => false,
+    }
+}
+
 fn wall_rows(map: &Map, info: &rlnn_core::world::GridInfo) -> Vec<String> {
     let (w, h, r) = (info.width as usize, info.height as usize, info.resolution);
     (0..h)
@@ -154,17 +153,9 @@ fn wall_rows(map: &Map, info: &rlnn_core::world::GridInfo) -> Vec<String> {
             (0..w)
                 .map(|col| {
                     let (x, y) = ((col as f32 + 0.5) * r, ((h - 1 - row) as f32 + 0.5) * r);
-                    let wall = map.obstacles[info.first_wall..].iter().any(|o| match o {
-                        Obstacle::Box {
-                            center,
-                            half_extents,
-                            ..
-                        } => {
-                            (x - center[0]).abs() < half_extents[0]
-                                && (y - center[1]).abs() < half_extents[1]
-                        }
-                        _ => false,
-                    });
+                    let wall = map.obstacles[info.first_wall..]
+                        .iter()
+                        .any(|o| box_covers(o, x, y));
                     if wall { '#' } else { '.' }
                 })
                 .collect()

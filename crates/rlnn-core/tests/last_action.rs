@@ -3,12 +3,10 @@
 //! collision's return to a start; the layout names it, the network's inputs count it, the
 //! default observation is unchanged, and a run with it resumes bit-identically.
 
-use crate::common::{fresh_dir, stop_after};
+use crate::common::{assert_same_run_files, fresh_dir, train_whole_and_resumed};
 
 use rlnn_core::env::{ActionKind, ContinuousMode, Env, EnvConfig};
-use rlnn_core::experiment::{
-    ExperimentConfig, RunOptions, Silent, ValidConfig, files, resume, train,
-};
+use rlnn_core::experiment::{ExperimentConfig, RunOptions, Silent, ValidConfig, files, train};
 use rlnn_core::observation::{EntrySource, ObservationConfig};
 use rlnn_core::task::{TaskConfig, TaskKind};
 use rlnn_core::world::Map;
@@ -170,21 +168,12 @@ fn a_run_with_the_last_action_stopped_after_an_epoch_resumes_bit_identically() {
         fresh_dir("last-action", "whole"),
         fresh_dir("last-action", "parts"),
     );
-    train(&run(true), &into(&whole), &mut Silent).unwrap();
-    let mut stop = stop_after(2);
-    let err = train(&run(true), &into(&parts), &mut stop).unwrap_err();
-    assert!(
-        err.to_string().contains("interrupted after epoch 2"),
-        "{err}"
+    train_whole_and_resumed(&run(true), &whole, &parts);
+    assert_same_run_files(
+        &whole,
+        &parts,
+        &[files::METRICS, files::MODEL, files::CONFIG],
     );
-    resume(&parts, &mut Silent).unwrap();
-    for name in [files::METRICS, files::MODEL, files::CONFIG] {
-        let (a, b) = (
-            std::fs::read(whole.join(name)).unwrap(),
-            std::fs::read(parts.join(name)).unwrap(),
-        );
-        assert!(!a.is_empty() && a == b, "{name} differs after the resume");
-    }
     let config = std::fs::read_to_string(whole.join(files::CONFIG)).unwrap();
     assert!(
         config.contains("last_action = true") && config.contains("inputs = 16\n"),

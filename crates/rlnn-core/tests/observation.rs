@@ -2,12 +2,10 @@
 //! (`deltas`), the network's input count that follows the observation, the layout that names
 //! every entry, the keys it refuses, and a run with a history that resumes bit-identically.
 
-use crate::common::stop_after;
+use crate::common::{assert_same_run_files, train_whole_and_resumed};
 
 use rlnn_core::env::{Action, CollisionResponse, Env, EnvConfig};
-use rlnn_core::experiment::{
-    Algo, ExperimentConfig, RunOptions, Silent, ValidConfig, files, resume,
-};
+use rlnn_core::experiment::{Algo, ExperimentConfig, RunOptions, Silent, ValidConfig, files};
 use rlnn_core::observation::{EntrySource, MAX_HISTORY, ObservationConfig};
 use rlnn_core::sensors::SensorConfig;
 use rlnn_core::world::Map;
@@ -380,39 +378,22 @@ fn history_run() -> ValidConfig {
     ExperimentConfig::from_toml_str(text, "history.toml").unwrap()
 }
 
-fn into(dir: &std::path::Path) -> RunOptions {
-    RunOptions {
-        out: Some(dir.to_path_buf()),
-        overwrite: false,
-        ..RunOptions::default()
-    }
-}
-
 #[test]
 fn a_run_with_a_history_stopped_after_an_epoch_resumes_bit_identically() {
     let root = std::env::temp_dir().join(format!("rlnn-history-resume-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
     let (whole, parts) = (root.join("whole"), root.join("parts"));
-    rlnn_core::experiment::train(&history_run(), &into(&whole), &mut Silent).unwrap();
-    let mut stop = stop_after(2);
-    let err = rlnn_core::experiment::train(&history_run(), &into(&parts), &mut stop).unwrap_err();
-    assert!(
-        err.to_string().contains("interrupted after epoch 2"),
-        "{err}"
+    train_whole_and_resumed(&history_run(), &whole, &parts);
+    assert_same_run_files(
+        &whole,
+        &parts,
+        &[
+            files::METRICS,
+            files::MODEL,
+            files::TRAJECTORIES,
+            files::CONFIG,
+        ],
     );
-    resume(&parts, &mut Silent).unwrap();
-    for name in [
-        files::METRICS,
-        files::MODEL,
-        files::TRAJECTORIES,
-        files::CONFIG,
-    ] {
-        let (a, b) = (
-            std::fs::read(whole.join(name)).unwrap(),
-            std::fs::read(parts.join(name)).unwrap(),
-        );
-        assert!(!a.is_empty() && a == b, "{name} differs after the resume");
-    }
     let config = std::fs::read_to_string(whole.join(files::CONFIG)).unwrap();
     assert!(
         config.contains("[env.observation]\nhistory = 2\ndeltas = true\n")

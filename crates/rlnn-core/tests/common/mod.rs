@@ -91,3 +91,31 @@ pub fn train_into(config: &ExperimentConfig, dir: &Path) -> rlnn_core::Result<()
     };
     train(&ValidConfig::new(config.clone())?, &options, &mut Silent).map(|_| ())
 }
+
+/// Assert that each of the files `names` holds the same, non-empty bytes in the run folders `a`
+/// and `b` (a run straight through and the same run stopped and resumed).
+pub fn assert_same_run_files(a: &Path, b: &Path, names: &[&str]) {
+    for name in names {
+        let (x, y) = (
+            std::fs::read(a.join(name)).unwrap(),
+            std::fs::read(b.join(name)).unwrap(),
+        );
+        assert!(!x.is_empty() && x == y, "{name} differs after the resume");
+    }
+}
+
+/// Train `config` into `whole` straight through, and into `parts` stopped after epoch 2 and
+/// resumed: the two folders of a resume test.
+pub fn train_whole_and_resumed(config: &ValidConfig, whole: &Path, parts: &Path) {
+    let into = |dir: &Path| RunOptions {
+        out: Some(dir.to_path_buf()),
+        ..RunOptions::default()
+    };
+    train(config, &into(whole), &mut Silent).unwrap();
+    let err = train(config, &into(parts), &mut stop_after(2)).unwrap_err();
+    assert!(
+        err.to_string().contains("interrupted after epoch 2"),
+        "{err}"
+    );
+    rlnn_core::experiment::resume(parts, &mut Silent).unwrap();
+}
