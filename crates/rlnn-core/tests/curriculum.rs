@@ -3,7 +3,7 @@
 //! `task.tiers.window` ended episodes reaches `task.tiers.threshold`; bit-identically twice and
 //! across a resume, with a `tier` column in `metrics.csv`.
 
-use crate::common::{fresh_dir, stop_after, train_into};
+use crate::common::{assert_twice_and_resumed_equal, fresh_dir, stop_after, train_into};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
     CurriculumState, ExperimentConfig, RunOptions, Silent, TierRooms, Trainer, ValidConfig, files,
@@ -232,20 +232,7 @@ fn a_curriculum_run_is_bit_identical_twice_and_resumes_bit_identically() {
     let checkpoint = std::fs::read(parts.join(files::CHECKPOINT)).unwrap();
     assert_eq!(checkpoint[8..12], 10u32.to_le_bytes());
     resume(&parts, &mut Silent).unwrap();
-    for file in [
-        files::METRICS,
-        files::MODEL,
-        files::TRAJECTORIES,
-        files::CONFIG,
-    ] {
-        let want = std::fs::read(a.join(file)).unwrap();
-        assert_eq!(want, std::fs::read(b.join(file)).unwrap(), "twice: {file}");
-        assert_eq!(
-            want,
-            std::fs::read(parts.join(file)).unwrap(),
-            "resumed: {file}"
-        );
-    }
+    assert_twice_and_resumed_equal(&a, &b, &parts);
     let config_text = std::fs::read_to_string(a.join(files::CONFIG)).unwrap();
     assert!(
         config_text.contains("curriculum = \"tiers\"") && config_text.contains("[task.tiers]"),

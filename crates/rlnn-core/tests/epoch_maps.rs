@@ -1,7 +1,7 @@
 //! `epoch_maps`: each epoch trains on one of a list of maps (e.g. the navigation suite's
 //! training rooms), drawn from the run seed and the epoch, bit-identically and resumably.
 
-use crate::common::{fresh_dir, stop_after, train_into};
+use crate::common::{assert_twice_and_resumed_equal, fresh_dir, stop_after, train_into};
 use rlnn_core::Error;
 use rlnn_core::experiment::{
     ExperimentConfig, RunOptions, Silent, ValidConfig, files, load_run, resume, train,
@@ -75,20 +75,7 @@ fn a_run_over_epoch_maps_is_bit_identical_twice_and_resumes_bit_identically() {
     .unwrap_err();
     assert!(matches!(err, Error::Interrupted { epoch: 3 }), "{err}");
     resume(&parts, &mut Silent).unwrap();
-    for file in [
-        files::METRICS,
-        files::MODEL,
-        files::TRAJECTORIES,
-        files::CONFIG,
-    ] {
-        let want = std::fs::read(a.join(file)).unwrap();
-        assert_eq!(want, std::fs::read(b.join(file)).unwrap(), "twice: {file}");
-        assert_eq!(
-            want,
-            std::fs::read(parts.join(file)).unwrap(),
-            "resumed: {file}"
-        );
-    }
+    assert_twice_and_resumed_equal(&a, &b, &parts);
     let config_text = std::fs::read_to_string(a.join(files::CONFIG)).unwrap();
     assert!(config_text.contains("epoch_maps = ["), "{config_text}");
     // Trained on the rooms, not on `map` (paper, which lists no goals the task could use).

@@ -3,7 +3,7 @@
 //! reachable and seeded; SPL; a goal run is deterministic and resumes bit-identically; bad keys
 //! are refused naming them.
 
-use crate::common::{fresh_dir, stop_after, train_into};
+use crate::common::{assert_twice_and_resumed_equal, fresh_dir, stop_after, train_into};
 
 use rlnn_core::Error;
 use rlnn_core::env::{Action, CollisionResponse, Env, EnvConfig};
@@ -260,20 +260,7 @@ fn a_goal_run_is_bit_identical_twice_and_resumes_bit_identically() {
     let (_, state) = load_checkpoint(&parts.join(files::CHECKPOINT)).unwrap();
     assert_eq!(state.task.as_ref().unwrap().metrics.len(), 3);
     resume(&parts, &mut Silent).unwrap();
-    for file in [
-        files::METRICS,
-        files::MODEL,
-        files::TRAJECTORIES,
-        files::CONFIG,
-    ] {
-        let want = std::fs::read(a.join(file)).unwrap();
-        assert_eq!(want, std::fs::read(b.join(file)).unwrap(), "twice: {file}");
-        assert_eq!(
-            want,
-            std::fs::read(parts.join(file)).unwrap(),
-            "resumed: {file}"
-        );
-    }
+    assert_twice_and_resumed_equal(&a, &b, &parts);
     let text = std::fs::read_to_string(a.join(files::METRICS)).unwrap();
     let header = text.lines().next().unwrap();
     assert!(

@@ -9,7 +9,7 @@ use proptest::test_runner::{Config, RngSeed};
 use std::path::{Path, PathBuf};
 
 use rlnn_core::experiment::{
-    EpochReport, ExperimentConfig, RunOptions, Silent, ValidConfig, train,
+    EpochReport, ExperimentConfig, RunOptions, Silent, ValidConfig, files, train,
 };
 
 /// The seed of every fuzz test's case stream unless `RLNN_FUZZ_SEED` says otherwise.
@@ -118,4 +118,23 @@ pub fn train_whole_and_resumed(config: &ValidConfig, whole: &Path, parts: &Path)
         "{err}"
     );
     rlnn_core::experiment::resume(parts, &mut Silent).unwrap();
+}
+
+/// Assert that the run folders `a` and `b` (one config run twice) and `resumed` (the same run
+/// stopped and resumed) hold the same metrics, model, trajectories and config.
+pub fn assert_twice_and_resumed_equal(a: &Path, b: &Path, resumed: &Path) {
+    for file in [
+        files::METRICS,
+        files::MODEL,
+        files::TRAJECTORIES,
+        files::CONFIG,
+    ] {
+        let want = std::fs::read(a.join(file)).unwrap();
+        assert_eq!(want, std::fs::read(b.join(file)).unwrap(), "twice: {file}");
+        assert_eq!(
+            want,
+            std::fs::read(resumed.join(file)).unwrap(),
+            "resumed: {file}"
+        );
+    }
 }
