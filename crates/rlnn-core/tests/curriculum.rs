@@ -3,8 +3,9 @@
 //! `task.tiers.window` ended episodes reaches `task.tiers.threshold`; bit-identically twice and
 //! across a resume, with a `tier` column in `metrics.csv`.
 
-use crate::common::{assert_twice_and_resumed_equal, fresh_dir, stop_after, train_into};
-use rlnn_core::Error;
+use crate::common::{
+    assert_twice_and_resumed_equal, fresh_dir, train_into, train_twice_and_interrupted,
+};
 use rlnn_core::experiment::{
     CurriculumState, ExperimentConfig, RunOptions, Silent, TierRooms, Trainer, ValidConfig, files,
     load_run, resume, train,
@@ -215,19 +216,7 @@ fn a_curriculum_run_is_bit_identical_twice_and_resumes_bit_identically() {
     };
     let config = curriculum_run(3, &ROOMS, tiers);
     let (a, b, parts) = (tempdir("a"), tempdir("b"), tempdir("parts"));
-    train_into(&config, &a).unwrap();
-    train_into(&config, &b).unwrap();
-    let options = RunOptions {
-        out: Some(parts.clone()),
-        ..RunOptions::default()
-    };
-    let err = train(
-        &ValidConfig::new(config.clone()).unwrap(),
-        &options,
-        &mut stop_after(3),
-    )
-    .unwrap_err();
-    assert!(matches!(err, Error::Interrupted { epoch: 3 }), "{err}");
+    train_twice_and_interrupted(&config, (&a, &b, &parts), 3);
     // The interrupted run's checkpoint is of the new format, with the curriculum in it.
     let checkpoint = std::fs::read(parts.join(files::CHECKPOINT)).unwrap();
     assert_eq!(checkpoint[8..12], 10u32.to_le_bytes());

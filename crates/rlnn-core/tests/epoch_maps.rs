@@ -1,11 +1,8 @@
 //! `epoch_maps`: each epoch trains on one of a list of maps (e.g. the navigation suite's
 //! training rooms), drawn from the run seed and the epoch, bit-identically and resumably.
 
-use crate::common::{assert_twice_and_resumed_equal, fresh_dir, stop_after, train_into};
-use rlnn_core::Error;
-use rlnn_core::experiment::{
-    ExperimentConfig, RunOptions, Silent, ValidConfig, files, load_run, resume, train,
-};
+use crate::common::{assert_twice_and_resumed_equal, fresh_dir, train_twice_and_interrupted};
+use rlnn_core::experiment::{ExperimentConfig, Silent, ValidConfig, files, load_run, resume};
 use rlnn_core::task::{TaskConfig, TaskKind};
 
 const ROOMS: [&str; 3] = ["nav-000", "nav-003", "nav-006"];
@@ -61,19 +58,7 @@ fn each_epoch_draws_one_of_the_listed_maps_from_the_run_seed() {
 fn a_run_over_epoch_maps_is_bit_identical_twice_and_resumes_bit_identically() {
     let config = rooms_run(3);
     let (a, b, parts) = (tempdir("a"), tempdir("b"), tempdir("parts"));
-    train_into(&config, &a).unwrap();
-    train_into(&config, &b).unwrap();
-    let options = RunOptions {
-        out: Some(parts.clone()),
-        ..RunOptions::default()
-    };
-    let err = train(
-        &ValidConfig::new(config.clone()).unwrap(),
-        &options,
-        &mut stop_after(3),
-    )
-    .unwrap_err();
-    assert!(matches!(err, Error::Interrupted { epoch: 3 }), "{err}");
+    train_twice_and_interrupted(&config, (&a, &b, &parts), 3);
     resume(&parts, &mut Silent).unwrap();
     assert_twice_and_resumed_equal(&a, &b, &parts);
     let config_text = std::fs::read_to_string(a.join(files::CONFIG)).unwrap();

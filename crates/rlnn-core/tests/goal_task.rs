@@ -3,7 +3,9 @@
 //! reachable and seeded; SPL; a goal run is deterministic and resumes bit-identically; bad keys
 //! are refused naming them.
 
-use crate::common::{assert_twice_and_resumed_equal, fresh_dir, stop_after, train_into};
+use crate::common::{
+    assert_twice_and_resumed_equal, fresh_dir, train_into, train_twice_and_interrupted,
+};
 
 use rlnn_core::Error;
 use rlnn_core::env::{Action, CollisionResponse, Env, EnvConfig};
@@ -243,20 +245,7 @@ fn tempdir(name: &str) -> std::path::PathBuf {
 fn a_goal_run_is_bit_identical_twice_and_resumes_bit_identically() {
     let config = goal_run(3);
     let (a, b, parts) = (tempdir("a"), tempdir("b"), tempdir("parts"));
-    train_into(&config, &a).unwrap();
-    train_into(&config, &b).unwrap();
-    let mut stop_at_3 = stop_after(3);
-    let options = RunOptions {
-        out: Some(parts.clone()),
-        ..RunOptions::default()
-    };
-    let err = train(
-        &ValidConfig::new(config.clone()).unwrap(),
-        &options,
-        &mut stop_at_3,
-    )
-    .unwrap_err();
-    assert!(matches!(err, Error::Interrupted { epoch: 3 }), "{err}");
+    train_twice_and_interrupted(&config, (&a, &b, &parts), 3);
     let (_, state) = load_checkpoint(&parts.join(files::CHECKPOINT)).unwrap();
     assert_eq!(state.task.as_ref().unwrap().metrics.len(), 3);
     resume(&parts, &mut Silent).unwrap();

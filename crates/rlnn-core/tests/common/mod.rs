@@ -138,3 +138,28 @@ pub fn assert_twice_and_resumed_equal(a: &Path, b: &Path, resumed: &Path) {
         );
     }
 }
+
+/// Train `config` into `a` and `b`, and into `parts` stopped after epoch `stop` (checked to be
+/// interrupted there): the folders of a twice-and-resumed test, before its resume.
+pub fn train_twice_and_interrupted(
+    config: &ExperimentConfig,
+    (a, b, parts): (&Path, &Path, &Path),
+    stop: usize,
+) {
+    train_into(config, a).unwrap();
+    train_into(config, b).unwrap();
+    let options = RunOptions {
+        out: Some(parts.to_path_buf()),
+        ..RunOptions::default()
+    };
+    let err = train(
+        &ValidConfig::new(config.clone()).unwrap(),
+        &options,
+        &mut stop_after(stop),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, rlnn_core::Error::Interrupted { epoch } if epoch == stop),
+        "{err}"
+    );
+}
