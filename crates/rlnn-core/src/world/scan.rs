@@ -2,6 +2,7 @@
 //! ray (a sensor ring's, a LiDAR's beams through their [`Fan`]'s wedges) cast against those few.
 
 use rapier2d::parry::bounding_volume::{Aabb, BoundingVolume};
+use rapier2d::parry::math::Rotation;
 use rapier2d::parry::query::{PointQuery, RayCast};
 use rapier2d::parry::shape::{Cuboid, HalfSpace, Segment, Shape, SupportMap, Triangle};
 use rapier2d::prelude::{QueryPipeline, Ray};
@@ -28,6 +29,9 @@ enum Target<'a> {
     /// A convex polygon's edges (in its frame, see [`World`]'s `polygon_edges`) at its pose:
     /// parry's cast on a convex polygon walks its support map, and a few segment casts cost less.
     Edges(&'a [Segment], RapierPose),
+    /// An unturned cuboid (a wall, a box at angle 0), which is its own box: a LiDAR's beam takes
+    /// the box's cast as its hit ([`Near::beam_hit`]); every other ray casts at the shape.
+    OwnBox(&'a dyn Shape, RapierPose),
 }
 
 impl Near<'_> {
@@ -46,7 +50,9 @@ impl Near<'_> {
     fn hit(&self, ray: &Ray, limit: Real) -> Option<Real> {
         self.aabb.cast_local_ray(ray, limit, true)?;
         let hit = match &self.target {
-            Target::Shape(shape, pose) => shape.cast_ray(pose, ray, limit, true),
+            Target::Shape(shape, pose) | Target::OwnBox(shape, pose) => {
+                shape.cast_ray(pose, ray, limit, true)
+            }
             Target::Edges(edges, pose) => {
                 let local = ray.inverse_transform_by(pose);
                 edges
@@ -56,6 +62,17 @@ impl Near<'_> {
             }
         };
         hit.filter(|&t| t <= limit)
+    }
+
+    /// [`Near::hit`] for a LiDAR's beam: at a neighbour that is its own box, the box's cast (in
+    /// the world frame) is the hit, which saves the shape's cast (the same slab test, in the
+    /// cuboid's frame: the two differ by the rounding of the frames, a few ulps of the distance).
+    #[inline(always)]
+    fn beam_hit(&self, ray: &Ray, limit: Real) -> Option<Real> {
+        match self.target {
+            Target::OwnBox(..) => self.aabb.cast_local_ray(ray, limit, true),
+            _ => self.hit(ray, limit),
+        }
     }
 }
 
@@ -96,17 +113,7 @@ impl World {
             *hit = if count == usize::MAX {
                 // A crowded neighbourhood: let the BVHs prune per ray.
                 let fixed = queries.cast_ray(&ray, max_distance, true).map(|(_, t)| t);
-                let moving = self
-                    .has_moving_leaves()
-                    .then(|| {
-                        self.mover_bvh
-                            .cast_ray(&ray, max_distance, |leaf, best| {
-                                let (shape, pose, _) = self.moving_leaf(leaf)?;
-                                shape.cast_ray(&pose, &ray, best, true)
-                            })
-                            .map(|(_, t)| t)
-                    })
-                    .flatten();
+                let moving = self.movers_cast(&ray, max_distance);
                 match (fixed, moving) {
                     (Some(a), Some(b)) => Some(a.min(b)),
                     (a, b) => a.or(b),
@@ -117,6 +124,42 @@ impl World {
                 })
             };
         }
+    }
+
+    /// The first hit of `ray` within `max_distance` on a moving obstacle, through their BVH.
+    pub(super) fn movers_cast(&self, ray: &Ray, max_distance: Real) -> Option<Real> {
+        if !self.has_moving_leaves() {
+            return None;
+        }
+        self.mover_bvh
+            .cast_ray(ray, max_distance, |leaf, best| {
+                let (shape, pose, _) = self.moving_leaf(leaf)?;
+                shape.cast_ray(&pose, ray, best, true)
+            })
+            .map(|(_, t)| t)
+    }
+
+    /// One of a LiDAR's beams cast alone through every neighbour within reach, as
+    /// [`World::cast_fan`]'s beams take them ([`Near::beam_hit`]): what the fan's wedges and
+    /// ordering must read to the bit.
+    #[cfg(test)]
+    pub(super) fn cast_beam_alone(
+        &self,
+        origin: [Real; 2],
+        direction: [Real; 2],
+        max_distance: Real,
+        out: &mut Option<Real>,
+    ) {
+        let mut near = [Near::EMPTY; MAX_NEAR];
+        let count = self.gather_near(&self.queries(), origin, max_distance, &mut near);
+        assert_ne!(count, usize::MAX, "a crowded neighbourhood takes no fan");
+        let ray = Ray::new(
+            Vector::new(origin[0], origin[1]),
+            Vector::new(direction[0], direction[1]),
+        );
+        *out = near[..count].iter().fold(None, |best: Option<Real>, n| {
+            n.beam_hit(&ray, best.unwrap_or(max_distance)).or(best)
+        });
     }
 
     /// [`World::cast_rays`] for the beams of a [`Fan`] (turned to the heading of `directions`):
@@ -202,6 +245,9 @@ impl World {
     #[inline(always)]
     fn near<'w>(&'w self, shape: &'w dyn Shape, pose: RapierPose, aabb: Aabb, k: u128) -> Near<'w> {
         let target = match k {
+            0 if shape.as_cuboid().is_some() && pose.rotation == Rotation::IDENTITY => {
+                Target::OwnBox(shape, pose)
+            }
             0 => Target::Shape(shape, pose),
             k => Target::Edges(&self.polygon_edges[k as usize - 1], pose),
         };
@@ -276,7 +322,7 @@ fn cast_wedges(
                 if *box_distance > beyond {
                     break;
                 }
-                if let Some(t) = n.hit(&ray, limit) {
+                if let Some(t) = n.beam_hit(&ray, limit) {
                     (best, limit) = (Some(t), t);
                     beyond = limit * (1.0 + BOX_DISTANCE_SLACK);
                 }

@@ -109,10 +109,12 @@ fn gathered_casts_match_the_bvh_cast_at_solid_shapes() {
 /// meet its wedge's triangle) reads the same bits as each beam cast alone through every
 /// neighbour: full circles and partial fields of view, from the fewest beams a scan takes to the
 /// most a LiDAR casts, at headings all round, on the paper map and among the warehouse's movers.
+/// Its beams meet what parry's own cast through the BVH meets, to a few ulps at the walls and
+/// unturned boxes (whose box casts are the hits) and as the ring's rays do elsewhere.
 #[test]
 fn a_fan_scan_reads_the_bits_of_its_beams_cast_one_by_one() {
     use crate::sensors::SensorConfig;
-    let (mut hits, mut scans) = (0, 0);
+    let (mut hits, mut scans, mut off) = (0, 0, 0);
     for (map, beams, fov_deg, reach) in [
         ("paper", 180, 360.0, 5.0),
         ("paper", SCAN_RAYS, 360.0, 1.05),
@@ -146,13 +148,30 @@ fn a_fan_scan_reads_the_bits_of_its_beams_cast_one_by_one() {
                     .collect();
                 fan.turn(s, c);
                 world.cast_fan([x, y], &directions, &fan, reach, &mut scan);
+                let queries = world.queries();
                 for (dir, got) in directions.iter().zip(&scan) {
-                    world.cast_rays([x, y], std::slice::from_ref(dir), reach, &mut alone);
+                    world.cast_beam_alone([x, y], *dir, reach, &mut alone[0]);
                     assert_eq!(
                         got.map(Real::to_bits),
                         alone[0].map(Real::to_bits),
                         "{beams} beams at {x}, {y}, {heading}: {dir:?}"
                     );
+                    let ray = Ray::new(Vector::new(x, y), Vector::new(dir[0], dir[1]));
+                    let fixed = queries.cast_ray(&ray, reach, true).map(|(_, t)| t);
+                    let moving = world.movers_cast(&ray, reach);
+                    let want = [fixed, moving].into_iter().flatten().reduce(Real::min);
+                    match (*got, want) {
+                        (Some(g), Some(w)) => {
+                            // Grazing rays leave the polygons' edge casts a millimetre off
+                            // parry's (the ring's test above); the boxes' are ulps.
+                            assert!((g - w).abs() < 2e-3, "{x}, {y} {dir:?}: {g} vs {w}");
+                            off += usize::from((g - w).abs() > 1e-4);
+                        }
+                        (None, None) => {}
+                        // A surface exactly at the reach: either may round it out.
+                        (Some(t), None) | (None, Some(t)) if t > reach - 1e-4 => {}
+                        _ => panic!("{x}, {y} {dir:?}: {got:?} vs {want:?}"),
+                    }
                     hits += usize::from(got.is_some());
                 }
                 scans += 1;
@@ -160,4 +179,8 @@ fn a_fan_scan_reads_the_bits_of_its_beams_cast_one_by_one() {
         }
     }
     assert!(scans > 800 && hits > 200_000, "{scans} scans, {hits} hits");
+    assert!(
+        off * 10_000 <= hits,
+        "{off} of {hits} hits differ by more than 0.1 mm"
+    );
 }
