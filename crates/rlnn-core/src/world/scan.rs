@@ -29,9 +29,12 @@ enum Target<'a> {
     /// A convex polygon's edges (in its frame, see [`World`]'s `polygon_edges`) at its pose:
     /// parry's cast on a convex polygon walks its support map, and a few segment casts cost less.
     Edges(&'a [Segment], RapierPose),
-    /// An unturned cuboid (a wall, a box at angle 0), which is its own box: a LiDAR's beam takes
+    /// A static unturned cuboid (a wall, a box at angle 0), which is its own box: a LiDAR's beam takes
     /// the box's cast as its hit ([`Near::beam_hit`]); every other ray casts at the shape.
     OwnBox(&'a dyn Shape, RapierPose),
+    /// A disc: a LiDAR's beam casts at it without the box test first, which costs more than
+    /// the disc's own cast ([`Near::beam_hit`]); every other ray tests the box first.
+    Disc(&'a dyn Shape, RapierPose),
 }
 
 impl Near<'_> {
@@ -50,9 +53,9 @@ impl Near<'_> {
     fn hit(&self, ray: &Ray, limit: Real) -> Option<Real> {
         self.aabb.cast_local_ray(ray, limit, true)?;
         let hit = match &self.target {
-            Target::Shape(shape, pose) | Target::OwnBox(shape, pose) => {
-                shape.cast_ray(pose, ray, limit, true)
-            }
+            Target::Shape(shape, pose)
+            | Target::OwnBox(shape, pose)
+            | Target::Disc(shape, pose) => shape.cast_ray(pose, ray, limit, true),
             Target::Edges(edges, pose) => {
                 let local = ray.inverse_transform_by(pose);
                 edges
@@ -66,13 +69,36 @@ impl Near<'_> {
 
     /// [`Near::hit`] for a LiDAR's beam: at a neighbour that is its own box, the box's cast (in
     /// the world frame) is the hit, which saves the shape's cast (the same slab test, in the
-    /// cuboid's frame: the two differ by the rounding of the frames, a few ulps of the distance).
+    /// cuboid's frame: the two differ by the rounding of the frames, a few ulps of the distance);
+    /// at a disc, the disc's cast alone (the box test differs from it only for a ray that grazes
+    /// the disc where it touches its box).
     #[inline(always)]
     fn beam_hit(&self, ray: &Ray, limit: Real) -> Option<Real> {
         match self.target {
             Target::OwnBox(..) => self.aabb.cast_local_ray(ray, limit, true),
+            Target::Disc(shape, pose) => shape
+                .cast_ray(&pose, ray, limit, true)
+                .filter(|&t| t <= limit),
             _ => self.hit(ray, limit),
         }
+    }
+}
+
+/// The `user_data` of an unturned cuboid's collider and of a disc's (a polygon's counts its
+/// edges from 1, any other shape's is 0): the shape's kind read once, where the map's colliders
+/// are made, rather than at every gathering.
+const OWN_BOX: u128 = u128::MAX;
+const DISC: u128 = u128::MAX - 1;
+
+/// The `user_data` of a collider of `shape` at `pose` that is not a convex polygon: which
+/// [`Target`] its rays take. Only a static cuboid keeps its pose (a mover may spin).
+pub(super) fn user_data_of(shape: &dyn Shape, pose: &RapierPose, fixed: bool) -> u128 {
+    if fixed && shape.as_cuboid().is_some() && pose.rotation == Rotation::IDENTITY {
+        OWN_BOX
+    } else if shape.as_ball().is_some() {
+        DISC
+    } else {
+        0
     }
 }
 
@@ -245,9 +271,8 @@ impl World {
     #[inline(always)]
     fn near<'w>(&'w self, shape: &'w dyn Shape, pose: RapierPose, aabb: Aabb, k: u128) -> Near<'w> {
         let target = match k {
-            0 if shape.as_cuboid().is_some() && pose.rotation == Rotation::IDENTITY => {
-                Target::OwnBox(shape, pose)
-            }
+            OWN_BOX => Target::OwnBox(shape, pose),
+            DISC => Target::Disc(shape, pose),
             0 => Target::Shape(shape, pose),
             k => Target::Edges(&self.polygon_edges[k as usize - 1], pose),
         };

@@ -57,7 +57,7 @@ pub struct World {
     static_boxes: Vec<Aabb>,
     obstacle_count: usize,
     /// The edges of each convex polygon, in its collider's frame; a polygon collider's
-    /// `user_data` is its index here plus one (0 for every other shape).
+    /// `user_data` is its index here plus one (other shapes': `scan::user_data_of`).
     polygon_edges: Vec<Box<[Segment]>>,
     movers: movers::Movers,
 }
@@ -440,7 +440,7 @@ fn insert_map(map: &Map, bodies: &mut RigidBodySet, colliders: &mut ColliderSet)
         // paper map (docs/BENCHMARKS.md); a ray from free space meets a convex polygon first at
         // an edge, and parry's 2-D segment cast is closed-form. The collider stays the solid
         // polygon for the overlap test.
-        let mut user_data = 0;
+        let mut user_data = scan::user_data_of(&*shape, &pose, motion.is_none());
         if let Some(polygon) = shape.as_convex_polygon() {
             let points = polygon.points();
             let edges = (0..points.len())
