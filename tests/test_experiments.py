@@ -217,7 +217,7 @@ def test_multi_end_to_end(tmp_path: Path) -> None:
 def test_navigation_end_to_end_and_the_same_summary_twice(tmp_path: Path) -> None:
     from rlnn.experiments import navigation
 
-    argv = ["--seeds", "2", "--epochs", "2", "--steps-per-epoch", "100", "--episodes", "2", "--learners", "ir,lidar", "--gif-episodes", "1"]
+    argv = ["--seeds", "2", "--epochs", "2", "--ir-epochs", "3", "--steps-per-epoch", "100", "--episodes", "2", "--learners", "ir,lidar", "--gif-episodes", "1"]
     files = ("fig_navigation.png", "episodes.csv", "navigation.gif")
     first = run_experiment(navigation.main, tmp_path / "a", files, *argv)
     again = run_experiment(navigation.main, tmp_path / "b", files, *argv)
@@ -238,6 +238,20 @@ def test_navigation_end_to_end_and_the_same_summary_twice(tmp_path: Path) -> Non
     lidar = rlnn.Run.load(tmp_path / "a" / "runs" / "lidar-100").config
     assert lidar["env"]["sensors"]["beams"] == 180 and lidar["rlnn"]["network"]["inputs"] == 183
     assert lidar["epoch_maps"] == [r["name"] for r in rlnn.nav_suite() if r["split"] == "train"]
+    # The IR learner on today's defaults trains --ir-epochs, the others --epochs.
+    assert lidar["epochs"] == 2 and rlnn.Run.load(tmp_path / "a" / "runs" / "ir-100").config["epochs"] == 3
+
+
+def test_navigation_ir_learner_replays_more_collisions_than_the_defaults_and_the_others_do_not() -> None:
+    from rlnn.experiments import navigation
+
+    args = navigation.parse_args([])
+    share = {k: rlnn.resolve_config(navigation.config_of(k, args))["rlnn"]["collision_share"] for k in navigation.LEARNERS}
+    assert share["ir"] == pytest.approx(navigation.GOAL_COLLISION_SHARE) and navigation.GOAL_COLLISION_SHARE == 0.05
+    # The LiDAR learner keeps the default share, the paper's learners their none.
+    assert share["lidar"] == pytest.approx(rlnn.resolve_config()["rlnn"]["collision_share"]) and share["lidar"] < 0.01
+    assert share["ir-paper"] == share["lidar-paper"] == 0.0
+    assert [navigation.epochs_of(k, args) for k in navigation.LEARNERS] == [300, 150, 150, 150]
 
 
 def test_navigation_refuses_an_unknown_learner() -> None:

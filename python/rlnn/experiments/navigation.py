@@ -1,13 +1,15 @@
 """Beyond the paper: point-goal navigation in rooms never seen in training (issue 34).
 
-    python -m rlnn.experiments.navigation [--seeds K] [--epochs N] [--episodes E] [--out DIR]
+    python -m rlnn.experiments.navigation [--seeds K] [--epochs N] [--ir-epochs N] [--episodes E] [--out DIR]
 
 Trains the RLNN on the goal task over the navigation suite's 40 training rooms (``rlnn maps
 --suite nav``; ``epoch_maps``: a new room each epoch, starts and goals sampled in free space),
 in four settings: the eight IR sensors or a 180-beam, 360-degree, 5 m LiDAR, each followed by
 the goal's distance and bearing; each with today's defaults and with the paper's learner as
 written (``LEARNERS``). The IR learner on today's defaults is adapted to goals on the tuning
-seeds: it explores from a temperature of 2, updates by Adam, and sees its last action. Then it runs every trained policy greedily on each of the 20 test rooms
+seeds: it explores from a temperature of 2, updates by Adam, sees its last action, replays
+more of its collisions and trains twice as long (``--ir-epochs``). Then it runs every trained
+policy greedily on each of the 20 test rooms
 for ``--episodes`` episodes, episode ``k`` seeded ``EVAL_SEED + k`` in every room and run
 (:func:`rlnn.evaluate_episodes`), so that every policy meets the same starts and goals. Seeds
 are the report seeds 100 .. 100+K-1: the settings were chosen on the tuning seeds 0 to 31.
@@ -70,7 +72,17 @@ IR_EXPLORATION: dict[str, Any] = {"initial": 2.0}
 #: rewards; on the tuning seeds 0-3 Adam at 1e-3 reached 0.82 of the easy test rooms' goals and
 #: 0.79 of the medium ones against 0.78 and 0.75 (Adam at 3e-3 and 2e-2, Huber, gamma 0.99,
 #: 32 hidden units and deltas did no better; docs/RESULTS.md).
-GOAL_LEARNER: dict[str, Any] = {"optimizer": {"kind": "adam", "learning_rate": 0.001, "max_grad_norm": 10.0, "lr_half_life": 0}}
+#: Each batch's share of the collision memory: the default 0.003 was tuned on eq. 5's endless
+#: wander, where collisions are the one thing to learn late; a goal task's collisions end its
+#: episodes and are a tenth of the easy rooms' ones. On the tuning seeds 0-3 (50 episodes a
+#: test room) 0.05 with 300 epochs reached 0.875 of the easy rooms' goals and 0.875 of the
+#: medium ones against 0.834 and 0.783 at 0.003 (0.02, 0.10 and 150 epochs did less;
+#: docs/RESULTS.md).
+GOAL_COLLISION_SHARE = 0.05
+GOAL_LEARNER: dict[str, Any] = {
+    "optimizer": {"kind": "adam", "learning_rate": 0.001, "max_grad_norm": 10.0, "lr_half_life": 0},
+    "collision_share": GOAL_COLLISION_SHARE,
+}
 #: The IR learner also sees its last action: a greedy policy that cannot tell which way it was
 #: turning turns back and forth in front of an obstacle between it and its goal. On the tuning
 #: seeds it lifted easy from 0.82 to 0.83 and medium from 0.79 to 0.84 at 150 epochs.
@@ -92,7 +104,11 @@ class Args(_args.Common):
     """Report seeds per learner (100 .. 100 + seeds - 1)."""
     epochs: int = 150
     """Training epochs per run, each on a training room drawn for it (150: on the tuning seeds,
-    300 and 1000 reached no more goals)."""
+    300 and 1000 reached no more goals), but for the IR learner on today's defaults."""
+    ir_epochs: int = 300
+    """Training epochs of the IR learner on today's defaults ("ir"): with its larger collision
+    share it gained from 300 on the tuning seeds (0.875 of the easy rooms' goals against 0.859 at
+    200 and 0.833 at 150), where the other learners did not."""
     steps_per_epoch: int = 1000
     """Steps per epoch."""
     episodes: int = 10
@@ -108,7 +124,7 @@ class Args(_args.Common):
 def parse_args(argv: list[str] | None = None) -> Args:
     """Args from the command line: one ``--flag`` per field."""
     args, parser = _args.parse(
-        Args, argv, "python -m rlnn.experiments.navigation", __doc__.split("\n\n")[0], ("seeds", "epochs", "steps_per_epoch", "episodes")
+        Args, argv, "python -m rlnn.experiments.navigation", __doc__.split("\n\n")[0], ("seeds", "epochs", "ir_epochs", "steps_per_epoch", "episodes")
     )
     unknown = [k for k in learner_keys(args) if k not in LEARNERS]
     if unknown or not learner_keys(args):
@@ -123,6 +139,11 @@ def learner_keys(args: Args) -> list[str]:
 def rooms(split: str) -> list[dict[str, Any]]:
     """The suite's rooms of ``split`` ("train" or "test"), in index order."""
     return [r for r in rlnn.nav_suite() if r["split"] == split]
+
+
+def epochs_of(key: str, args: Args) -> int:
+    """Training epochs of learner ``key``."""
+    return args.ir_epochs if key == "ir" else args.epochs
 
 
 def config_of(key: str, args: Args) -> dict[str, Any]:
@@ -144,9 +165,10 @@ def train_one(args: Args, out: Path, key: str, seed: int) -> Path:
     """One run's folder, trained unless a run finished with the same config is already there."""
     folder = out / "runs" / f"{key}-{seed}"
     config = config_of(key, args)
-    if not _runs.finished_as(folder, config, epochs=args.epochs, steps_per_epoch=args.steps_per_epoch, seed=seed):
+    epochs = epochs_of(key, args)
+    if not _runs.finished_as(folder, config, epochs=epochs, steps_per_epoch=args.steps_per_epoch, seed=seed):
         rlnn.train(
-            config, epochs=args.epochs, steps_per_epoch=args.steps_per_epoch, seed=seed,
+            config, epochs=epochs, steps_per_epoch=args.steps_per_epoch, seed=seed,
             out=folder, overwrite=True, progress=False,
         )
     return folder
@@ -203,14 +225,15 @@ def summary(results: Evaluated, args: Args, wall: float) -> str:
     seeds = f"{FIRST_SEED}-{FIRST_SEED + args.seeds - 1}"
     test = rooms("test")
     counts = {t: sum(r["tier"] == t for r in test) for t in TIERS}
+    ir_epochs = f" ({args.ir_epochs} for {LEARNERS['ir'][0]})" if "ir" in results else ""
     lines = [
         "# Point-goal navigation in rooms never seen in training",
         "",
-        f"`python -m rlnn.experiments.navigation --seeds {args.seeds} --epochs {args.epochs} --steps-per-epoch "
+        f"`python -m rlnn.experiments.navigation --seeds {args.seeds} --epochs {args.epochs} --ir-epochs {args.ir_epochs} --steps-per-epoch "
         f"{args.steps_per_epoch} --episodes {args.episodes} --learners {','.join(results)}` (rlnn {rlnn.__version__}; "
         f"seeds {seeds}; {wall:.0f} s of wall time on {os.cpu_count()} cores).",
         "",
-        f"Each run trains {args.epochs} epochs of {args.steps_per_epoch} steps, each epoch on one of the suite's "
+        f"Each run trains {args.epochs} epochs{ir_epochs} of {args.steps_per_epoch} steps, each epoch on one of the suite's "
         f"{len(rooms('train'))} training rooms, then runs greedily for {args.episodes} episodes on each of its "
         f"{len(test)} test rooms ({', '.join(f'{counts[t]} {t}' for t in TIERS)}), the same episodes for every run. "
         "Per run and tier: success rate, SPL (success weighted by path length), the shares of episodes a "
