@@ -9,10 +9,9 @@ the goal's distance and bearing; each with today's defaults and with the paper's
 written (``LEARNERS``). The IR learner on today's defaults is adapted to goals on the tuning
 seeds: it explores from a temperature of 2, updates by Adam, sees its last action, replays
 more of its collisions and trains twice as long (``--ir-epochs``). Then it runs every trained
-policy greedily on each of the 20 test rooms
-for ``--episodes`` episodes, episode ``k`` seeded ``EVAL_SEED + k`` in every room and run
-(:func:`rlnn.evaluate_episodes`), so that every policy meets the same starts and goals. Seeds
-are the report seeds 100 .. 100+K-1: the settings were chosen on the tuning seeds 0 to 31.
+policy greedily on each of the 20 test rooms for ``--episodes`` episodes, episode ``k`` seeded
+``EVAL_SEED + k`` in every room and run (:func:`rlnn.evaluate_episodes`), so that every policy
+meets the same starts and goals. Seeds are the report seeds 100 .. 100+K-1: the settings were chosen on the tuning seeds 0 to 31.
 Writes to ``DIR`` (default ``results/navigation/``):
 
 - ``summary.md``: per learner and tier (easy, medium, hard: the suite's difficulty tiers),
@@ -72,11 +71,11 @@ IR_EXPLORATION: dict[str, Any] = {"initial": 2.0}
 #: rewards; on the tuning seeds 0-3 Adam at 1e-3 reached 0.82 of the easy test rooms' goals and
 #: 0.79 of the medium ones against 0.78 and 0.75 (Adam at 3e-3 and 2e-2, Huber, gamma 0.99,
 #: 32 hidden units and deltas did no better; docs/RESULTS.md).
-#: Each batch's share of the collision memory: the default 0.003 was tuned on eq. 5's endless
-#: wander, where collisions are the one thing to learn late; a goal task's collisions end its
-#: episodes and are a tenth of the easy rooms' ones. On the tuning seeds 0-3 (50 episodes a
-#: test room) 0.05 with 300 epochs reached 0.875 of the easy rooms' goals and 0.875 of the
-#: medium ones against 0.834 and 0.783 at 0.003 (0.02, 0.10 and 150 epochs did less;
+#: The IR learner's share of each batch drawn from the collision memory: the default 0.003 was
+#: tuned on eq. 5's endless wander; in a goal task a collision ends the episode, and most of the
+#: easy rooms' failures were collisions. On the tuning seeds 0-3 (50 episodes a test room) 0.05
+#: with 300 epochs reached 0.875 of the easy rooms' goals and 0.875 of the medium ones against
+#: 0.834 and 0.783 at 0.003 with 300 epochs (0.02, 0.10, and 0.05 at 150 or 200 epochs did less;
 #: docs/RESULTS.md).
 GOAL_COLLISION_SHARE = 0.05
 GOAL_LEARNER: dict[str, Any] = {
@@ -106,9 +105,9 @@ class Args(_args.Common):
     """Training epochs per run, each on a training room drawn for it (150: on the tuning seeds,
     300 and 1000 reached no more goals), but for the IR learner on today's defaults."""
     ir_epochs: int = 300
-    """Training epochs of the IR learner on today's defaults ("ir"): with its larger collision
-    share it gained from 300 on the tuning seeds (0.875 of the easy rooms' goals against 0.859 at
-    200 and 0.833 at 150), where the other learners did not."""
+    """Training epochs of the IR learner on today's defaults ("ir"): with its collision share it
+    gained up to 300 on the tuning seeds (0.875 of the easy rooms' goals against 0.859 at 200 and
+    0.833 at 150); the other learners were not tuned again and keep ``epochs``."""
     steps_per_epoch: int = 1000
     """Steps per epoch."""
     episodes: int = 10
