@@ -295,6 +295,37 @@ fn bench_env_drives_continuous_commands_along_the_discrete_trajectory_and_restar
 }
 
 #[test]
+fn bench_env_drives_a_custom_action_list_not_the_paper_patterns() {
+    let dir = tempdir("bench-list");
+    // One action that stands still: nothing it drives collides, where the paper's patterns
+    // collide on `paper` within 5000 steps.
+    let config = write_in(
+        &dir,
+        "c.toml",
+        "[env.actions]\nlist = [{ name = \"stand\", left = 0.0, right = 0.0 }]\n",
+    );
+    for worlds in ["1", "4"] {
+        let out = rlnn_ok(&[
+            "bench",
+            "env",
+            "--json",
+            "--steps",
+            "5000",
+            "--worlds",
+            worlds,
+            "--config",
+            config.to_str().unwrap(),
+        ]);
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(
+            v["collisions"].as_u64(),
+            Some(0),
+            "--worlds {worlds}: {out}"
+        );
+    }
+}
+
+#[test]
 fn bench_env_steps_the_lidar_case_of_the_repositorys_bench_config() {
     let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../bench/lidar_paper.toml");
     let out = rlnn_ok(&[

@@ -70,7 +70,7 @@ fn bench_env(c: &mut Criterion) {
     group.bench_function("paper", |b| {
         b.iter(|| {
             i = (i + 1) & 4095;
-            std::hint::black_box(env.step(actions[i]).1.reward)
+            std::hint::black_box(env.step(actions[i]).unwrap().1.reward)
         })
     });
     // Continuous wheel commands driving the same motions as `paper` (each pattern's wheel speeds
@@ -103,7 +103,7 @@ fn bench_env(c: &mut Criterion) {
             i = (i + 1) & 4095;
             let mut total = 0.0;
             for (k, env) in worlds.iter_mut().enumerate() {
-                total += env.step(actions[(i + k) & 4095]).1.reward;
+                total += env.step(actions[(i + k) & 4095]).unwrap().1.reward;
             }
             std::hint::black_box(total)
         })
@@ -129,7 +129,7 @@ fn bench_env(c: &mut Criterion) {
     group.bench_function("paper_lidar_180", |b| {
         b.iter(|| {
             i = (i + 1) & 4095;
-            std::hint::black_box(env.step(actions[i]).1.reward)
+            std::hint::black_box(env.step(actions[i]).unwrap().1.reward)
         })
     });
     for count in [10usize, 100, 1000, 10_000] {
@@ -138,7 +138,7 @@ fn bench_env(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new("obstacles", count), &count, |b, _| {
             b.iter(|| {
                 i = (i + 1) & 4095;
-                std::hint::black_box(env.step(actions[i]).1.reward)
+                std::hint::black_box(env.step(actions[i]).unwrap().1.reward)
             })
         });
     }

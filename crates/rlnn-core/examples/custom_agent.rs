@@ -69,7 +69,7 @@ pub fn drive(steps: u64) -> Result<(Real, u64, u64)> {
             action,
             Action::Forward | Action::LeftForward | Action::RightForward
         ) as u64;
-        let (next, out) = env.step(action);
+        let (next, out) = env.step(action)?;
         obs.copy_from_slice(next);
         reward += out.reward;
         collisions += out.collided as u64;

@@ -522,3 +522,107 @@ fn a_vec_env_of_continuous_actions_is_each_env_seeded_in_turn() {
         }
     }
 }
+
+/// Three of the paper's patterns, named as it names them but at speeds of their own, in an
+/// order of their own (LEFT ROTATION first, FORWARD last); the last action in the observation.
+fn three_of_five() -> EnvConfig {
+    let named = |name: &str, left, right| NamedAction {
+        name: name.to_string(),
+        left,
+        right,
+        reward: None,
+    };
+    EnvConfig {
+        actions: ActionConfig::discrete(vec![
+            named("LEFT ROTATION", -1.0, 1.0),
+            named("RIGHT FORWARD", 3.0, 1.5),
+            named("FORWARD", 2.0, 2.0),
+        ]),
+        observation: rlnn_core::observation::ObservationConfig {
+            last_action: true,
+            ..Default::default()
+        },
+        ..EnvConfig::default()
+    }
+}
+
+#[test]
+fn a_pattern_in_a_custom_list_steps_as_its_list_index_and_marks_that_index_as_the_last_action() {
+    let config = three_of_five();
+    let mut by_pattern = Env::new(&paper(), &config).unwrap();
+    let mut by_index = Env::new(&paper(), &config).unwrap();
+    let mut vec = VecEnv::new(&paper(), &config, 1, 0).unwrap();
+    by_pattern.reset(Some(0));
+    by_index.reset(Some(0));
+    let n = by_pattern.observation_len();
+    for (pattern, index) in [
+        (Action::Forward, 2),
+        (Action::LeftRotation, 0),
+        (Action::RightForward, 1),
+        (Action::Forward, 2),
+    ] {
+        let (obs, out) = by_pattern.step(pattern).unwrap();
+        let (obs, out) = (obs.to_vec(), out);
+        let mut one_hot = [0.0; 3];
+        one_hot[index] = 1.0;
+        assert_eq!(obs[n - 3..], one_hot, "after {}", pattern.name());
+        let (want, want_out) = by_index.step_index(index).unwrap();
+        assert_eq!(bits(&obs), bits(want), "after {}", pattern.name());
+        assert_eq!(out, want_out, "after {}", pattern.name());
+        vec.step(vec![pattern], None).unwrap();
+        assert_eq!(
+            bits(&vec.gather().1.obs),
+            bits(&obs),
+            "after {}",
+            pattern.name()
+        );
+    }
+    // The list's own speeds drove it, not env.robot.wheel_speeds' FORWARD (5 rad/s).
+    let mut fresh = Env::new(&paper(), &config).unwrap();
+    fresh.reset(Some(0));
+    let from = fresh.pose();
+    let to = fresh.step(Action::Forward).unwrap().1.pose;
+    assert_pose_near(
+        to,
+        analytic(&config.robot, from, [2.0, 2.0]),
+        "FORWARD of the list",
+    );
+}
+
+#[test]
+fn a_pattern_missing_from_the_custom_list_or_under_continuous_actions_is_refused_naming_it_and_nothing_moves()
+ {
+    let mut env = Env::new(&paper(), &three_of_five()).unwrap();
+    env.reset(Some(0));
+    let (pose, obs) = (env.pose(), env.observation().to_vec());
+    let e = env.step(Action::RightRotation).unwrap_err();
+    assert!(matches!(e, Error::InvalidArgument(_)), "{e:?}");
+    assert_eq!(
+        e.to_string(),
+        "action RIGHT ROTATION is not in env.actions.list (LEFT ROTATION, RIGHT FORWARD, \
+         FORWARD): step by an index 0..=2"
+    );
+    assert_eq!((env.pose(), env.steps()), (pose, 0));
+    assert_eq!(bits(env.observation()), bits(&obs));
+
+    let mut vec = VecEnv::new(&paper(), &three_of_five(), 2, 0).unwrap();
+    let before = vec.gather().1;
+    let e = vec
+        .step(vec![Action::Forward, Action::LeftForward], None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("world 1's action LEFT FORWARD is not in env.actions.list"),
+        "{e}"
+    );
+    assert_eq!(vec.gather().1, before, "no world moved");
+
+    let mut env = Env::new(&paper(), &continuous(ContinuousMode::Wheels)).unwrap();
+    let e = env.step(Action::Forward).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "action FORWARD is a discrete pattern, but env.actions.kind is \"continuous\": give two \
+         numbers in [-1, 1] (left, right)"
+    );
+    assert_eq!(env.steps(), 0);
+}

@@ -18,7 +18,7 @@ fn rewards_follow_eq5() {
         (Action::RightRotation, -0.01),
         (Action::LeftRotation, -0.01),
     ] {
-        let (_, out) = env.step(action);
+        let (_, out) = env.step(action).unwrap();
         assert!(!out.collided);
         assert_eq!(out.reward, reward, "{action:?}");
     }
@@ -28,10 +28,10 @@ fn rewards_follow_eq5() {
 fn drive_into_wall(env: &mut Env) -> Vec<rlnn_core::env::StepOutcome> {
     let mut outcomes = Vec::new();
     for _ in 0..22 {
-        outcomes.push(env.step(Action::LeftRotation).1);
+        outcomes.push(env.step(Action::LeftRotation).unwrap().1);
     }
     for _ in 0..40 {
-        let (_, out) = env.step(Action::Forward);
+        let (_, out) = env.step(Action::Forward).unwrap();
         outcomes.push(out);
         if out.collided {
             break;
@@ -95,7 +95,7 @@ fn same_actions_same_results_bit_for_bit() {
         let mut trace = Vec::new();
         for i in 0..3000u32 {
             let a = Action::ALL[((i.wrapping_mul(2654435761)) >> 29) as usize % 5];
-            let (obs, out) = env.step(a);
+            let (obs, out) = env.step(a).unwrap();
             trace.push((
                 obs.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
                 out.reward.to_bits(),

@@ -166,7 +166,7 @@ fn collisions(
     let mut n = 0;
     for _ in 0..steps {
         let a = policy(env.observation());
-        n += env.step(Action::ALL[a]).1.collided as u32;
+        n += env.step(Action::ALL[a]).unwrap().1.collided as u32;
     }
     n
 }
@@ -237,7 +237,7 @@ fn model_files_round_trip_and_keep_the_documented_layout() {
             out.learner.q_values(env.observation(), &mut q1);
             loaded.q_values(env.observation(), &mut q2);
             assert_eq!(q1, q2);
-            env.step(Action::ALL[i % 3]);
+            env.step(Action::ALL[i % 3]).unwrap();
         }
         // A model of the wrong shape is refused with a message naming it.
         let mut small = config.clone();

@@ -68,7 +68,7 @@ fn driving_at_a_listed_goal_reaches_it_ending_the_episode_with_reach_and_progres
     let mut shaped = 0.0f64;
     let mut last = None;
     for step in 1..=100 {
-        let (_, out) = env.step(Action::Forward);
+        let (_, out) = env.step(Action::Forward).unwrap();
         assert!(!out.collided && !out.truncated);
         if out.terminated {
             assert_eq!(EpisodeEnd::of(&out), Some(EpisodeEnd::Reached));
@@ -105,7 +105,7 @@ fn an_episode_that_runs_max_steps_is_truncated_not_terminated() {
     task.max_steps = 5;
     let mut env = Env::with_task(&corridor(3.0), &end_episode(), &task).unwrap();
     for step in 1..=5 {
-        let (_, out) = env.step(Action::LeftRotation);
+        let (_, out) = env.step(Action::LeftRotation).unwrap();
         assert!(!out.terminated, "step {step}");
         assert_eq!(out.truncated, step == 5, "step {step}");
         if step == 5 {
@@ -134,7 +134,7 @@ fn a_collision_ends_a_goal_episode_with_the_collision_reward_and_no_progress() {
     let task = goal_task();
     let mut env = Env::with_task(&map, &end_episode(), &task).unwrap();
     for _ in 0..40 {
-        let (_, out) = env.step(Action::Forward);
+        let (_, out) = env.step(Action::Forward).unwrap();
         if out.collided {
             assert!(out.terminated && !out.truncated);
             assert_eq!(EpisodeEnd::of(&out), Some(EpisodeEnd::Collided));
@@ -420,7 +420,7 @@ fn steered_episodes(map: &Map, early: bool) -> Vec<(EpisodeEnd, Episode)> {
                 (false, true) => Action::LeftRotation,
                 (false, false) => Action::RightRotation,
             };
-            if let Some(end) = EpisodeEnd::of(&env.step(action).1) {
+            if let Some(end) = EpisodeEnd::of(&env.step(action).unwrap().1) {
                 break end;
             }
         };
@@ -482,7 +482,7 @@ fn a_saved_goal_task_holds_the_shortest_path_of_an_episode_no_one_read() {
     task.start.sample = true;
     let mut env = Env::with_task(&map, &end_episode(), &task).unwrap();
     env.reset(Some(5));
-    env.step(Action::Forward);
+    env.step(Action::Forward).unwrap();
     let saved = env.task_state().unwrap();
     let e = &saved.episodes[0];
     let direct = nav.shortest_path_length((e.start.x, e.start.y), (e.goal[0], e.goal[1]));

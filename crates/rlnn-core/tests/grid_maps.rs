@@ -266,8 +266,8 @@ fn the_robot_in_a_grid_map_senses_and_hits_its_walls() {
         for (a, b) in from_grid.observation().iter().zip(by_hand.observation()) {
             assert!((a - b).abs() < 1e-4, "step {step}: {a} against {b}");
         }
-        let (_, out) = from_grid.step(Action::ALL[0]);
-        let (_, hand) = by_hand.step(Action::ALL[0]);
+        let (_, out) = from_grid.step(Action::ALL[0]).unwrap();
+        let (_, hand) = by_hand.step(Action::ALL[0]).unwrap();
         assert_eq!(out.collided, hand.collided, "step {step}");
         collided |= out.collided;
     }
@@ -463,7 +463,7 @@ fn a_map_server_yaml_loads_as_a_map_named_for_it_starting_at_its_most_open_cell(
     // The same through Map::load, and the robot drives in it.
     assert_eq!(Map::load(&yaml).unwrap(), map);
     let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
-    env.step(Action::ALL[0]);
+    env.step(Action::ALL[0]).unwrap();
 }
 
 #[test]

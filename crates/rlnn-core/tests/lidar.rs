@@ -121,7 +121,7 @@ fn scans(sensors: &SensorConfig, seed: u64, steps: usize) -> Vec<Vec<f32>> {
     let mut env = lidar_env(&room(6.0), sensors.clone());
     let mut out = vec![env.reset(Some(seed)).to_vec()];
     for _ in 0..steps {
-        out.push(env.step(Action::LeftRotation).0.to_vec());
+        out.push(env.step(Action::LeftRotation).unwrap().0.to_vec());
     }
     out
 }

@@ -50,7 +50,7 @@ fn a_waypoint_mover_is_at_its_analytic_position_after_k_steps_in_both_modes() {
         let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
         assert_eq!(positions(&env), vec![[2.0, 2.0]]);
         for k in 1..=400u32 {
-            env.step(Action::RightRotation);
+            env.step(Action::RightRotation).unwrap();
             // 0.03 m a step along the 8 m loop, or 6 m there and back.
             let s = 0.03 * k as f64;
             let u = match mode {
@@ -99,7 +99,7 @@ fn a_bounce_reflects_where_its_edge_meets_the_wall() {
     .unwrap();
     let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
     for k in 1..=60u32 {
-        env.step(Action::LeftRotation);
+        env.step(Action::LeftRotation).unwrap();
         let t = k as f32 * STEP;
         let x = there_and_back(3.0, 1.0, 2.8, t);
         let got = positions(&env)[0];
@@ -115,7 +115,7 @@ fn a_bounce_reflects_where_its_edge_meets_the_wall() {
     .unwrap();
     let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
     for k in 1..=28u32 {
-        env.step(Action::LeftRotation);
+        env.step(Action::LeftRotation).unwrap();
         let t = k as f32 * STEP;
         // y meets the top (6 - 0.1) at t = 1.45; x stays clear of 5.8 until t = 2.8.
         let y = there_and_back(3.0, 2.0, 1.45, t);
@@ -138,7 +138,7 @@ fn a_bounce_reflects_off_the_start_disc_about_its_normal_whatever_the_start_head
     .unwrap();
     let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
     for k in 1..=30u32 {
-        env.step(Action::LeftRotation);
+        env.step(Action::LeftRotation).unwrap();
         let t = k as f32 * STEP;
         let x = there_and_back(1.0, 1.0, 1.55, t);
         let got = positions(&env)[0];
@@ -158,7 +158,7 @@ fn a_bounce_reflects_off_static_obstacles_too() {
     .unwrap();
     let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
     for _ in 0..24 {
-        env.step(Action::LeftRotation);
+        env.step(Action::LeftRotation).unwrap();
     }
     // 2.4 s: 1.2 m out, 1.2 m back.
     assert!(
@@ -186,7 +186,7 @@ fn walk(map: &Map, seed: u64, steps: usize) -> Vec<[f32; 2]> {
     env.reset(Some(seed));
     let mut trace = Vec::new();
     for _ in 0..steps {
-        env.step(Action::RightRotation);
+        env.step(Action::RightRotation).unwrap();
         trace.extend(positions(&env));
     }
     trace
@@ -240,7 +240,7 @@ fn a_reset_never_lands_on_a_mover_and_reflecting_movers_keep_off_the_start() {
     env.reset(Some(3));
     let mut collisions = 0;
     for k in 0..20_000 {
-        let (_, outcome) = env.step(Action::ALL[k % 3]);
+        let (_, outcome) = env.step(Action::ALL[k % 3]).unwrap();
         collisions += outcome.collided as u32;
         assert!(
             env.robot_fits(env.start()),
@@ -269,7 +269,7 @@ fn a_mover_running_into_a_standing_robot_is_a_collision_at_the_analytic_step() {
     let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
     assert!(env.set_pose(Pose2::new(3.0, 3.0, 0.0)));
     for k in 1..=21 {
-        let (_, outcome) = env.step(Action::RightRotation);
+        let (_, outcome) = env.step(Action::RightRotation).unwrap();
         assert_eq!(outcome.collided, k == 21, "step {k}");
         if k == 21 {
             assert_eq!(outcome.reward, -1.0);
@@ -300,7 +300,7 @@ fn sensors_follow_a_mover_at(speed: f32) {
     let mut env = Env::new(&map, &single_rays()).unwrap();
     let mut seen = 0;
     for k in 0..120 {
-        env.step(Action::LeftRotation);
+        env.step(Action::LeftRotation).unwrap();
         if k % 10 == 0 {
             assert!(env.set_pose(Pose2::new(3.5, 3.0, 0.0)));
         }
@@ -394,7 +394,7 @@ fn every_kind_of_mover_is_seen_and_touched_where_its_leg_puts_it() {
     env.reset(Some(5));
     let (mut seen, mut compared, mut touching) = (0, 0, 0);
     for k in 0..600 {
-        env.step(Action::LeftRotation);
+        env.step(Action::LeftRotation).unwrap();
         let at = positions(&env);
         let frozen: String = movers
             .iter()
@@ -628,7 +628,7 @@ fn a_fast_wall_mover_bounces_off_the_arena_wall_it_slides_into() {
     .unwrap();
     let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
     for k in 0..60 {
-        env.step(Action::ALL[k % 5]);
+        env.step(Action::ALL[k % 5]).unwrap();
         for p in positions(&env) {
             assert!((0.0..=6.0).contains(&p[0]), "step {k}: {p:?}");
         }
@@ -675,7 +675,7 @@ proptest! {
             Ok(map) => {
                 let mut env = Env::new(&map, &EnvConfig::default()).unwrap();
                 for k in 0..steps {
-                    env.step(Action::ALL[k % 5]);
+                    env.step(Action::ALL[k % 5]).unwrap();
                     for p in positions(&env) {
                         prop_assert!((0.0..=6.0).contains(&p[0]) && (0.0..=6.0).contains(&p[1]), "{:?}", p);
                     }

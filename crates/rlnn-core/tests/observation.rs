@@ -34,7 +34,7 @@ fn plain_readings(actions: &[Action]) -> Vec<Vec<f32>> {
     let mut env = env_with(1, false);
     let mut seen = vec![env.reset(Some(3)).to_vec()];
     for &a in actions {
-        seen.push(env.step(a).0.to_vec());
+        seen.push(env.step(a).unwrap().0.to_vec());
     }
     seen
 }
@@ -63,7 +63,7 @@ fn a_history_stacks_the_last_readings_newest_first_and_starts_filled_with_the_fi
     assert_eq!(first, [&plain[0][..], &plain[0], &plain[0]].concat());
     for (t, &a) in actions.iter().enumerate() {
         let t = t + 1;
-        let (obs, outcome) = env.step(a);
+        let (obs, outcome) = env.step(a).unwrap();
         assert!(!outcome.collided);
         let older = |age: usize| &plain[t.saturating_sub(age)][..];
         assert_eq!(obs, [older(0), older(1), older(2)].concat(), "step {t}");
@@ -80,7 +80,7 @@ fn deltas_are_each_readings_change_since_the_last_step_and_zero_after_a_reset() 
     assert_eq!(first, [&plain[0][..], &vec![0.0; n]].concat());
     let mut nonzero = 0;
     for (t, &a) in actions.iter().enumerate() {
-        let (obs, _) = env.step(a);
+        let (obs, _) = env.step(a).unwrap();
         let (now, deltas) = obs.split_at(n);
         assert_eq!(now, &plain[t + 1][..]);
         for k in 0..n {
@@ -96,7 +96,7 @@ fn deltas_are_each_readings_change_since_the_last_step_and_zero_after_a_reset() 
     // With a history too, the deltas come after every stacked reading.
     let mut env = env_with(2, true);
     env.reset(Some(3));
-    let (obs, _) = env.step(actions[0]);
+    let (obs, _) = env.step(actions[0]).unwrap();
     assert_eq!(
         obs,
         [
@@ -132,7 +132,7 @@ fn a_collisions_return_to_the_start_fills_the_history_with_the_start_reading() {
         let n = start.len() / 3;
         let mut before = start.clone();
         let (obs, steps) = loop {
-            let (obs, outcome) = env.step(Action::Forward);
+            let (obs, outcome) = env.step(Action::Forward).unwrap();
             if outcome.collided {
                 break (obs.to_vec(), env.steps());
             }
@@ -348,26 +348,26 @@ fn an_env_restored_mid_episode_continues_its_history_bit_identically() {
     let mut env = env_with(3, true);
     env.reset(Some(9));
     for &a in &actions[..5] {
-        env.step(a);
+        env.step(a).unwrap();
     }
     let saved = env.state();
     let continued: Vec<Vec<f32>> = actions[5..]
         .iter()
-        .map(|&a| env.step(a).0.to_vec())
+        .map(|&a| env.step(a).unwrap().0.to_vec())
         .collect();
     let mut other = env_with(3, true);
     other.reset(Some(0));
     other.restore(&saved);
     let again: Vec<Vec<f32>> = actions[5..]
         .iter()
-        .map(|&a| other.step(a).0.to_vec())
+        .map(|&a| other.step(a).unwrap().0.to_vec())
         .collect();
     assert_eq!(continued, again);
     // Not vacuous: the history is what makes it so; a fresh start at the same pose differs.
     let mut fresh = env_with(3, true);
     fresh.reset(Some(9));
     fresh.set_pose(saved.pose);
-    let from_fresh: Vec<f32> = fresh.step(actions[5]).0.to_vec();
+    let from_fresh: Vec<f32> = fresh.step(actions[5]).unwrap().0.to_vec();
     assert_ne!(from_fresh, continued[0]);
 }
 

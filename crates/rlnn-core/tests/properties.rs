@@ -41,7 +41,7 @@ fn robot_never_overlaps_and_readings_stay_in_range() {
             config.sensors.noise_std = noise;
             let mut env = Env::new(&map, &config).unwrap();
             for a in actions {
-                let (obs, out) = env.step(Action::ALL[a]);
+                let (obs, out) = env.step(Action::ALL[a]).unwrap();
                 prop_assert!(obs.iter().all(|v| (0.0..=1.0).contains(v)), "{obs:?}");
                 prop_assert!(
                     env.robot_fits(out.pose),

@@ -14,7 +14,7 @@ fn rewards_of(reward: RewardConfig) -> Vec<f32> {
     Action::ALL
         .iter()
         .map(|&a| {
-            let (_, out) = env.step(a);
+            let (_, out) = env.step(a).unwrap();
             assert!(!out.collided);
             out.reward
         })

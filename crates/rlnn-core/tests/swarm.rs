@@ -38,7 +38,7 @@ fn one_robot_is_the_single_robot_env_bit_for_bit() {
         let mut collisions = 0;
         for step in 0..3000 {
             let a = rng.random_range(0..Action::COUNT);
-            let (obs, out) = env.step(Action::ALL[a]);
+            let (obs, out) = env.step(Action::ALL[a]).unwrap();
             let obs = obs.to_vec();
             let got = swarm.step(&[a]).unwrap()[0];
             assert_eq!(got.reward, out.reward, "{name} step {step}");

@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use rlnn_core::Real;
 use rlnn_core::VecEnv;
-use rlnn_core::env::{Action, ActionKind, Env, EnvConfig};
+use rlnn_core::env::{Action, ActionKind, ActionSpace, Env, EnvConfig};
 use rlnn_core::experiment::{ExperimentConfig, Overrides};
 use rlnn_core::world::Pose2;
 
@@ -57,16 +57,22 @@ pub fn env(
             "--worlds above 1 steps the wander task only; bench a goal task with --worlds 1".into(),
         );
     }
+    // Indices of the discrete actions, or under continuous actions of the paper's patterns
+    // (driven as the wheel commands of their speeds).
+    let count = match config.actions.kind {
+        ActionKind::Discrete => config.actions.discrete_count(),
+        ActionKind::Continuous => Action::COUNT,
+    };
     let mut rng = Pcg64::seed_from_u64(0);
-    let patterns: Vec<Action> = (0..steps.min(ACTION_POOL))
-        .map(|_| Action::ALL[rng.random_range(0..5)])
+    let drawn: Vec<usize> = (0..steps.min(ACTION_POOL))
+        .map(|_| rng.random_range(0..count))
         .collect();
     let (seconds, steps, collisions) = if worlds == 1 {
         let mut env = Env::with_task(&map, &config, &experiment.task).map_err(|e| e.to_string())?;
-        time_single(&mut env, steps, &patterns).map_err(|e| e.to_string())?
+        time_single(&mut env, steps, &drawn).map_err(|e| e.to_string())?
     } else {
         let mut vec = VecEnv::new(&map, &config, worlds, 0).map_err(|e| e.to_string())?;
-        time_vector(&mut vec, steps, &patterns).map_err(|e| e.to_string())?
+        time_vector(&mut vec, steps, &drawn).map_err(|e| e.to_string())?
     };
     let rate = steps as f64 / seconds;
     if json {
@@ -84,22 +90,18 @@ pub fn env(
     Ok(())
 }
 
-/// Seconds for `steps` steps of one env driving the paper's patterns `patterns` (as wheel
-/// commands under continuous actions), the steps, and the collisions. A goal task's ended
-/// episodes restart, as training restarts them.
-fn time_single(
-    env: &mut Env,
-    steps: u64,
-    patterns: &[Action],
-) -> rlnn_core::Result<(f64, u64, u64)> {
-    let commands = continuous_commands(env, patterns);
+/// Seconds for `steps` steps of one env driving the actions `drawn` (under continuous actions,
+/// the paper's patterns of those indices as wheel commands), the steps, and the collisions. A
+/// goal task's ended episodes restart, as training restarts them.
+fn time_single(env: &mut Env, steps: u64, drawn: &[usize]) -> rlnn_core::Result<(f64, u64, u64)> {
+    let commands = continuous_commands(env.actions(), drawn);
     let mut collisions = 0u64;
     let started = Instant::now();
     for i in 0..steps {
-        let i = (i as usize) % patterns.len();
+        let i = (i as usize) % drawn.len();
         let out = match &commands {
             Some(commands) => env.step_continuous(commands[i])?.1,
-            None => env.step(patterns[i]).1,
+            None => env.step_index(drawn[i])?.1,
         };
         collisions += out.collided as u64;
         if out.terminated || out.truncated {
@@ -109,37 +111,47 @@ fn time_single(
     Ok((started.elapsed().as_secs_f64(), steps, collisions))
 }
 
-/// Under continuous actions, each pattern's wheel speeds over `max_wheel_speed`: the commands
-/// that drive what the discrete pattern drives.
-fn continuous_commands(env: &Env, patterns: &[Action]) -> Option<Vec<[Real; 2]>> {
-    let space = env.actions();
+/// Under continuous actions, the wheel speeds over `max_wheel_speed` of the paper's pattern of
+/// each index: the commands that drive what the discrete pattern drives.
+fn continuous_commands(space: &ActionSpace, drawn: &[usize]) -> Option<Vec<[Real; 2]>> {
     (space.kind() == ActionKind::Continuous).then(|| {
         let max = space.max_wheel_speed();
         let wheels = |a: Action| space.paper(a).wheels.map(|w| w / max);
-        patterns.iter().map(|&a| wheels(a)).collect()
+        drawn.iter().map(|&i| wheels(Action::ALL[i])).collect()
     })
 }
 
 /// Seconds for `steps` env steps rounded up to whole calls of one step per world, the env
-/// steps taken, and the collisions.
+/// steps taken, and the collisions; each world takes the next of the actions `drawn` in turn
+/// (as wheel commands under continuous actions, as for one env).
 fn time_vector(
     vec: &mut VecEnv,
     steps: u64,
-    actions: &[Action],
+    drawn: &[usize],
 ) -> rlnn_core::Result<(f64, u64, u64)> {
     let n = vec.len();
     let calls = steps.div_ceil(n as u64);
+    let commands = continuous_commands(vec.actions(), drawn);
     let mut collisions = 0u64;
     let mut next = 0usize;
     let started = Instant::now();
     for _ in 0..calls {
-        let batch: Vec<Action> = (0..n)
+        let batch: Vec<usize> = (0..n)
             .map(|_| {
-                next = (next + 1) % actions.len();
-                actions[next]
+                next = (next + 1) % drawn.len();
+                next
             })
             .collect();
-        vec.step(batch, None)?;
+        match &commands {
+            Some(commands) => {
+                let pairs: Vec<[Real; 2]> = batch.iter().map(|&i| commands[i]).collect();
+                vec.step_continuous(&pairs, None)?
+            }
+            None => {
+                let indices: Vec<usize> = batch.iter().map(|&i| drawn[i]).collect();
+                vec.step_indices(&indices, None)?
+            }
+        }
         let (outcomes, readings) = vec.gather();
         collisions += outcomes.collided.iter().filter(|&&c| c).count() as u64;
         std::hint::black_box(readings);

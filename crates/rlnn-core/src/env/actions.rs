@@ -449,9 +449,33 @@ impl ActionSpace {
     }
 
     /// The move of the paper's pattern `action`, whatever the actions of the config: its wheel
-    /// speeds from `env.robot.wheel_speeds` and its reward of eq. 5.
+    /// speeds from `env.robot.wheel_speeds` and its reward of eq. 5 (what a continuous command
+    /// of the same wheels drives). To step by a pattern, see [`ActionSpace::of_pattern`].
     pub fn paper(&self, action: Action) -> Move {
         self.paper[action.index()]
+    }
+
+    /// The move of the discrete action named as the paper's pattern `action`: the pattern
+    /// itself under the paper's five, the list's action of its name (`"FORWARD"`, ...) under
+    /// `env.actions.list`, so that stepping by a pattern and by its index in the actions are
+    /// one step. A list without that name, or continuous actions, is an error naming the
+    /// pattern.
+    pub fn of_pattern(&self, action: Action) -> Result<Move> {
+        let name = action.name();
+        if self.kind == ActionKind::Continuous {
+            return Err(Error::InvalidArgument(format!(
+                "action {name} is a discrete pattern, but env.actions.kind is \"continuous\": give two numbers in [-1, 1] ({})",
+                self.mode.components().join(", ")
+            )));
+        }
+        let index = self.names.iter().position(|n| n == name).ok_or_else(|| {
+            Error::InvalidArgument(format!(
+                "action {name} is not in env.actions.list ({}): step by an index 0..={}",
+                self.names.join(", "),
+                self.moves.len() - 1
+            ))
+        })?;
+        Ok(self.moves[index])
     }
 
     /// The move of discrete action `index`, or an error naming the valid range.

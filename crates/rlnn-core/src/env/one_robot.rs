@@ -64,12 +64,13 @@ impl Env {
     /// into a standing robot is a collision too. A collision sends the robot back to its start,
     /// which movers never cross (the map's validation and their reflections see to it).
     ///
-    /// `action` is the paper's pattern, its wheel speeds those of `env.robot.wheel_speeds`,
-    /// whatever `env.actions` says; [`Env::step_index`] and [`Env::step_continuous`] take the
-    /// configured actions.
-    pub fn step(&mut self, action: Action) -> (&[Real], StepOutcome) {
-        let m = self.swarm.actions().paper(action);
-        self.step_move(m)
+    /// `action` is one of the paper's patterns by name: under `env.actions.list`, the list's
+    /// action of that name, the step [`Env::step_index`] takes with its index (and the index
+    /// the observation's last action marks). A list without the name, or continuous actions,
+    /// is an error naming the pattern, and nothing moves.
+    pub fn step(&mut self, action: Action) -> Result<(&[Real], StepOutcome)> {
+        let m = self.swarm.actions().of_pattern(action)?;
+        Ok(self.step_move(m))
     }
 
     /// Step with a discrete action's index (0..5 for the paper's patterns, else an index of

@@ -146,11 +146,16 @@ impl VecEnv {
         &self.layout
     }
 
-    /// Step world `i` with the paper's pattern `actions[i]` (see [`Env::step`]), or, where
-    /// `reset` is given and `reset[i]`, reset it instead (no reseed; its outcome is zeros):
-    /// Gymnasium's next-step autoreset.
+    /// Step world `i` with the paper's pattern `actions[i]` (as [`Env::step`] takes it: under
+    /// `env.actions.list`, the list's action of its name), or, where `reset` is given and
+    /// `reset[i]`, reset it instead (no reseed; its outcome is zeros): Gymnasium's next-step
+    /// autoreset. Nothing moves unless every pattern is one of the actions.
     pub fn step(&mut self, actions: Vec<Action>, reset: Option<Vec<bool>>) -> Result<()> {
-        let moves = actions.iter().map(|&a| self.actions.paper(a)).collect();
+        let moves = actions
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| self.actions.of_pattern(a).map_err(|e| in_world(i, e)))
+            .collect::<Result<_>>()?;
         self.step_moves(moves, reset)
     }
 
@@ -267,7 +272,7 @@ mod tests {
                     env.reset(None);
                     (0.0, false)
                 } else {
-                    let (_, out) = env.step(actions[i]);
+                    let (_, out) = env.step(actions[i]).unwrap();
                     (out.reward, out.collided)
                 };
                 assert_eq!(outcomes.rewards[i].to_bits(), reward.to_bits());
