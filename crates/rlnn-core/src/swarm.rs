@@ -271,6 +271,12 @@ impl Swarm {
         self.task.as_ref().map(|t| t.start_and_goal_of(k))
     }
 
+    /// Robot `k`'s centre's distance to its goal in metres, under a goal task (what a step's
+    /// info reports, without the search [`Swarm::episode`] may need).
+    pub fn goal_distance(&self, k: usize) -> Option<Real> {
+        self.task.as_ref().map(|t| t.distance_of(k))
+    }
+
     /// The task in force (the wander task's default table when there is no goal task).
     pub fn task_config(&self) -> TaskConfig {
         self.task

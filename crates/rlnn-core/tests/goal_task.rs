@@ -493,3 +493,55 @@ fn a_saved_goal_task_holds_the_shortest_path_of_an_episode_no_one_read() {
     other.restore_task(&saved).unwrap();
     assert_eq!(other.episode().unwrap(), saved.episodes[0]);
 }
+
+#[test]
+fn reading_a_steps_goal_and_distance_searches_no_shortest_path_and_reading_the_episode_does() {
+    // A map of this test's own, so that no other test's episodes search on its shared grid.
+    let map = Map::from_toml_str(
+        "name = \"lazy-reads\"\n[arena]\nwidth = 5.0\nheight = 4.0\n[start]\nx = 0.6\ny = 2.0\n\
+         theta = 0.0\n[[obstacles]]\nshape = \"box\"\ncenter = [2.5, 2.0]\nhalf_extents = [0.3, 1.2]\n",
+        "lazy-reads",
+    )
+    .unwrap();
+    let config = end_episode();
+    let grid = NavGrid::shared(&map, config.robot.radius()).unwrap();
+    let mut env = Env::with_task(&map, &config, &sampled()).unwrap();
+    env.reset(Some(4));
+    let mut vec = rlnn_core::VecEnv::with_task(&map, &config, &sampled(), 3, 4).unwrap();
+    let before = grid.searches();
+    let mut ended = 0;
+    for t in 0..300 {
+        let (_, out) = env.step_index(t % 3).unwrap();
+        assert!(env.goal_distance().is_some() && env.episode_start_and_goal().is_some());
+        if out.terminated || out.truncated {
+            ended += 1;
+            env.restart_episode();
+        }
+        let (outcomes, readings) = vec.gather();
+        let done: Vec<bool> = (0..3)
+            .map(|i| outcomes.terminated[i] || outcomes.truncated[i])
+            .collect();
+        vec.step_indices(&[t % 5, (t + 1) % 5, 0], Some(done))
+            .unwrap();
+        assert_eq!(readings.goals.len(), 6);
+    }
+    assert!(ended >= 3, "only {ended} episodes ended");
+    assert_eq!(
+        grid.searches(),
+        before,
+        "a read of goals or distances searched"
+    );
+    // What they read is the episode's, and the episode itself searches its shortest path.
+    let (start, goal) = env.episode_start_and_goal().unwrap();
+    let distance = env.goal_distance().unwrap();
+    let episode = env.episode().unwrap();
+    assert_eq!(grid.searches(), before + 1);
+    assert_eq!((episode.start, episode.goal), (start, goal));
+    assert_eq!(episode.distance.to_bits(), distance.to_bits());
+    let (_, readings) = vec.gather();
+    for i in 0..3 {
+        let e = vec.with_world(i, |w| w.episode().unwrap()).unwrap();
+        assert_eq!(readings.goals[2 * i..2 * i + 2], e.goal);
+        assert_eq!(readings.goal_distances[i].to_bits(), e.distance.to_bits());
+    }
+}

@@ -230,10 +230,11 @@ impl PyEnv {
             let movers = points_array(py, &mover_positions(self.env.swarm()));
             info.set_item(intern!(py, "mover_positions"), movers)?;
         }
-        if let Some(episode) = self.env.episode() {
+        // Not `episode()`, which would search the episode's shortest path.
+        if let Some(distance) = self.env.goal_distance() {
             info.set_item(intern!(py, "truncated"), out.truncated)?;
             info.set_item(intern!(py, "is_success"), out.terminated && !out.collided)?;
-            info.set_item(intern!(py, "goal_distance"), episode.distance as f64)?;
+            info.set_item(intern!(py, "goal_distance"), distance as f64)?;
         }
         (obs, out.reward as f64, out.collided, info).into_pyobject(py)
     }
@@ -241,14 +242,14 @@ impl PyEnv {
     /// Under a goal task, the episode's goal `(x, y)` in metres; None under the wander task.
     #[getter]
     fn goal(&self) -> Option<(f32, f32)> {
-        self.env.episode().map(|e| (e.goal[0], e.goal[1]))
+        self.env.episode_start_and_goal().map(|(_, g)| (g[0], g[1]))
     }
 
     /// Under a goal task, the robot centre's distance to the goal in metres; None under the
     /// wander task.
     #[getter]
     fn goal_distance(&self) -> Option<f32> {
-        self.env.episode().map(|e| e.distance)
+        self.env.goal_distance()
     }
 
     /// Under a goal task, the episode so far (or just ended) as a dict: `start`, `goal`,

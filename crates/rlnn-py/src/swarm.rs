@@ -57,14 +57,14 @@ impl PySwarm {
 
     fn goals<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f32>>> {
         let goals: Option<Vec<[f32; 2]>> = (0..self.swarm.robot_count())
-            .map(|k| self.swarm.episode(k).map(|e| e.goal))
+            .map(|k| self.swarm.episode_start_and_goal(k).map(|(_, g)| g))
             .collect();
         goals.map(|g| points_array(py, &g))
     }
 
     fn goal_distances<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f32>>> {
         let distances: Option<Vec<f32>> = (0..self.swarm.robot_count())
-            .map(|k| self.swarm.episode(k).map(|e| e.distance))
+            .map(|k| self.swarm.goal_distance(k))
             .collect();
         distances.map(|d| PyArray1::from_vec(py, d))
     }

@@ -186,9 +186,22 @@ impl Env {
     }
 
     /// The goal task's episode; `None` under the wander task. Its shortest path is searched on
-    /// the first call of the episode.
+    /// the first call of the episode ([`Env::episode_start_and_goal`] and
+    /// [`Env::goal_distance`] need none).
     pub fn episode(&self) -> Option<Episode> {
         self.swarm.episode(0)
+    }
+
+    /// The goal task's episode's start and goal `[x, y]`; `None` under the wander task. Needs
+    /// no search.
+    pub fn episode_start_and_goal(&self) -> Option<(Pose2, [Real; 2])> {
+        self.swarm.episode_start_and_goal(0)
+    }
+
+    /// The robot centre's distance to the goal in metres; `None` under the wander task. Needs
+    /// no search.
+    pub fn goal_distance(&self) -> Option<Real> {
+        self.swarm.goal_distance(0)
     }
 
     /// Under a goal task, begin the next episode (a new start and goal) and return its first

@@ -107,7 +107,7 @@ pub fn animate_policy(
         let ended = outcome.terminated || outcome.truncated;
         film.moved_to([outcome.pose.x, outcome.pose.y], outcome.collided || ended);
         if ended {
-            if film.env.episode().is_some() {
+            if film.env.swarm().has_goal_task() {
                 film.env.restart_episode();
             } else {
                 film.env.reset(None);
@@ -125,7 +125,10 @@ pub fn animate_policy(
                 .map(|((_, p), o)| [p[0] - o[0], p[1] - o[1]]),
         );
         let pose = film.env.pose();
-        let episode = film.env.episode().map(|e| ([e.start.x, e.start.y], e.goal));
+        let episode = film
+            .env
+            .episode_start_and_goal()
+            .map(|(start, goal)| ([start.x, start.y], goal));
         film.shoot(pose, episode, &offsets, out)?;
     }
     Ok(film.frames)

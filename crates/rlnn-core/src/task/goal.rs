@@ -230,6 +230,12 @@ impl GoalTask {
         (self.episodes[k].start, self.episodes[k].goal)
     }
 
+    /// The robot `k`'s centre's distance to its goal now, metres, without the search
+    /// [`GoalTask::episode_of`] may need.
+    pub fn distance_of(&self, k: usize) -> Real {
+        self.episodes[k].distance
+    }
+
     /// SPL's l_i of robot `k`'s episode: the shortest collision-free path from its start to its
     /// goal, or the straight line between them where the grid finds none.
     fn shortest_of(&self, k: usize) -> Real {

@@ -135,9 +135,12 @@ impl Readings {
         let p = env.pose();
         self.poses.extend_from_slice(&[p.x, p.y, p.theta]);
         self.steps.push(env.steps());
-        if let Some(episode) = env.episode() {
-            self.goals.extend_from_slice(&episode.goal);
-            self.goal_distances.push(episode.distance);
+        // Not `env.episode()`, which would search the episode's shortest path.
+        if let (Some((_, goal)), Some(distance)) =
+            (env.episode_start_and_goal(), env.goal_distance())
+        {
+            self.goals.extend_from_slice(&goal);
+            self.goal_distances.push(distance);
         }
     }
 

@@ -2,6 +2,7 @@
 //! shortest collision-free paths through it (a goal's reachability, SPL's shortest path).
 
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use pathfinding::directed::astar::astar;
@@ -131,6 +132,8 @@ pub struct NavGrid {
     /// The paths found, by their end points' bits: an epoch's episodes often repeat a start and
     /// a goal. Emptied when [`PATH_CACHE`] are kept.
     paths: Mutex<HashMap<[u32; 4], Option<Path>>>,
+    /// How many paths were searched (asked for and not found in `paths`).
+    searches: AtomicU64,
 }
 
 impl NavGrid {
@@ -222,6 +225,7 @@ impl NavGrid {
             goal_cells: Vec::new(),
             fields: Mutex::new(HashMap::new()),
             paths: Mutex::new(HashMap::new()),
+            searches: AtomicU64::new(0),
         };
         grid.label_components();
         grid.goal_cells = map
@@ -236,6 +240,12 @@ impl NavGrid {
     /// larger than [`MAX_NAV_CELLS`] of those.
     pub fn cell_size(&self) -> Real {
         self.cell
+    }
+
+    /// How many shortest paths this grid has searched, not counting those it had kept: what
+    /// tells a caller whether reading something cost a search.
+    pub fn searches(&self) -> u64 {
+        self.searches.load(Ordering::Relaxed)
     }
 
     /// The robot radius this free space is for.
@@ -283,6 +293,7 @@ impl NavGrid {
         if let Some(path) = lock().get(&key) {
             return path.clone();
         }
+        self.searches.fetch_add(1, Ordering::Relaxed);
         let path = self.search(from, to);
         let mut paths = lock();
         if paths.len() >= PATH_CACHE {
