@@ -148,6 +148,37 @@ def test_point_goal_frames_show_the_goal_and_the_path_and_a_wander_frame_neither
     assert near_path(plain) == 0
 
 
+def test_point_goal_vector_frames_show_each_worlds_goal_as_the_single_env_draws_it() -> None:
+    task = {"kind": "goal", "goal": {"sample": True}, "start": {"sample": True}}
+    vec = rlnn.envs.PointGoalVectorEnv(3, task=task, render_mode="rgb_array")
+    singles = [rlnn.envs.PointGoalEnv(task=task, render_mode="rgb_array") for _ in range(3)]
+    vec.reset(seed=5)
+    for i, single in enumerate(singles):
+        single.reset(seed=5 + i)
+    actions = np.random.default_rng(0).integers(0, 5, (6, 3))
+    ended = False
+    for t in range(len(actions) + 1):
+        frames = vec.render()
+        assert frames is not None and len(frames) == 3
+        goals = vec.core.goals
+        assert goals is not None and vec.core.goal_radius == pytest.approx(0.3)
+        for i, single in enumerate(singles):
+            assert world_pixel(frames[i], vec.core.map, *goals[i]) == GOAL, f"world {i}, step {t}"
+            assert np.array_equal(frames[i], single.render()), f"world {i}, step {t}"
+        assert sum(near_path(f) for f in frames) > 30
+        if t == len(actions) or ended:
+            break
+        vec.step(actions[t])
+        # Compared up to the first episode's end: the vector env resets an ended world on the
+        # next step, the single env when told to.
+        ended = any([any(single.step(int(actions[t, i]))[2:4]) for i, single in enumerate(singles)])
+    wander = rlnn.envs.ObstacleAvoidanceVectorEnv(2, render_mode="rgb_array")
+    wander.reset(seed=5)
+    plain = wander.render()
+    assert plain is not None and wander.core.goal_radius is None
+    assert all(not (f == GOAL).all(axis=2).any() and near_path(f) == 0 for f in plain)
+
+
 def test_a_lidar_env_draws_its_beams_faint() -> None:
     config = {"sensors": {"kind": "lidar", "beams": 180}}
     env = ObstacleAvoidanceEnv(config=config, render_mode="rgb_array")

@@ -146,8 +146,8 @@ def test_a_continuous_action_to_a_discrete_goal_vec_env_and_nan_actions_raise_na
     continuous.reset(seed=0)
     with pytest.raises(rlnn.ArgumentError, match=r"^world 1's continuous action \[NaN, 0\]: forward is NaN"):
         continuous.step(np.array([[0.5, 0.0], [np.nan, 0.0]], dtype=np.float32))
-    with pytest.raises(rlnn.ArgumentError, match="render_mode"):
-        PointGoalVectorEnv(2, render_mode="rgb_array")
+    with pytest.raises(rlnn.ArgumentError, match="render_mode must be None or 'rgb_array', got 'human'"):
+        PointGoalVectorEnv(2, render_mode="human")
 
 
 # --- several robots, each with its own goal --------------------------------------------------

@@ -30,7 +30,8 @@ pub struct PySwarm {
     map: Map,
 }
 
-fn poses_array<'py>(
+/// Poses as a float32 `(poses, 3)` array of x, y, theta rows.
+pub(crate) fn poses_array<'py>(
     py: Python<'py>,
     poses: impl Iterator<Item = Pose2>,
 ) -> Bound<'py, PyArray2<f32>> {

@@ -19,7 +19,7 @@ use rlnn_core::env::{ActionKind, ActionSpace, EnvConfig};
 use rlnn_core::observation::ObservationLayout;
 use rlnn_core::task::TaskConfig;
 use rlnn_core::vec_env::Readings;
-use rlnn_core::world::Map;
+use rlnn_core::world::{Map, Pose2};
 
 use crate::arrays;
 use crate::convert::serialize_to_py;
@@ -341,6 +341,24 @@ impl PyVecEnv {
     #[getter]
     fn goal_distances<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray1<f32>>>> {
         Ok(self.readings(py)?.goals.map(|(_, distances)| distances))
+    }
+
+    /// Each world's start `(x, y, theta)`, float32 `(n, 3)`: where its robot returns after a
+    /// collision, and under a goal task where its episode began (as `Swarm.starts`).
+    #[getter]
+    fn starts<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let mut worlds = self.worlds(py);
+        let starts: Vec<Pose2> = (0..self.len)
+            .filter_map(|i| worlds.with_world(i, |env| env.start()))
+            .collect();
+        crate::swarm::poses_array(py, starts.into_iter())
+    }
+
+    /// Under a goal task, the distance in metres from the goal within which a robot's centre
+    /// reaches it (`task.goal.radius`); None under the wander task.
+    #[getter]
+    fn goal_radius(&self) -> Option<f32> {
+        self.task.is_goal().then_some(self.task.goal.radius)
     }
 
     /// Each reading's bearing in degrees from the heading, as `Env.sensor_angles_deg`.

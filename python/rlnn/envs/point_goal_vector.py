@@ -4,7 +4,7 @@ call (``rlnn.VecEnv`` with a goal task), each with its own goals."""
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -14,6 +14,9 @@ from rlnn._rlnn import VecEnv
 from rlnn.envs.obstacle_avoidance import EnvConfigLike, MapLike
 from rlnn.envs.point_goal import goal_env_args
 from rlnn.envs.vector import ObstacleAvoidanceVectorEnv, every_world
+
+if TYPE_CHECKING:
+    from rlnn.envs.rendering import Goal
 
 __all__ = ["PointGoalVectorEnv"]
 
@@ -38,13 +41,13 @@ class PointGoalVectorEnv(ObstacleAvoidanceVectorEnv):
         map, task, config, start, actions: As for :class:`~rlnn.envs.PointGoalEnv`.
         max_episode_steps: None (the default: ``task.max_steps`` truncates) or a step limit that
             truncates too.
-        render_mode: None: no frames (the single :class:`~rlnn.envs.PointGoalEnv` and
-            :class:`~rlnn.envs.MultiRobotEnv` draw goal frames; :class:`rlnn.VecEnv` gives no
-            world's episode start to draw its path from).
+        render_mode: None or ``"rgb_array"`` (a tuple of one frame per world, each with its
+            robot's trail, its goal, the goal's reach and the shortest path from the episode's
+            start, as the single env draws it).
         autoreset_mode: As for :class:`~rlnn.envs.ObstacleAvoidanceVectorEnv`.
     """
 
-    metadata: dict[str, Any] = {"render_modes": [], "render_fps": 30, "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 30, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(
         self,
@@ -58,14 +61,21 @@ class PointGoalVectorEnv(ObstacleAvoidanceVectorEnv):
         render_mode: str | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
     ) -> None:
-        if render_mode is not None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             from rlnn import _rlnn
 
-            raise _rlnn.ArgumentError(f"render_mode must be None (PointGoalVectorEnv draws no frames), got {render_mode!r}")
+            raise _rlnn.ArgumentError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         map, config, goal = goal_env_args(map, task, config, start, actions)
         core = VecEnv(num_envs, map, config=config, task=goal)
         self.mode = "continuing" if core.config["on_collision"] == "reset-to-start" else "episodic"
         self._setup(core, render_mode, max_episode_steps, autoreset_mode)
+
+    def _frame_goals(self) -> list[Goal]:
+        """Each world's episode as its frame draws it: its start (where the episode began), its
+        goal and the reach radius."""
+        goals, radius = self.core.goals, self.core.goal_radius
+        assert goals is not None and radius is not None, "a goal task's VecEnv has goals"
+        return [((float(s[0]), float(s[1])), (float(g[0]), float(g[1])), radius) for s, g in zip(self.core.starts, goals)]
 
     def _infos(
         self, collided: npt.NDArray[np.bool_], poses: npt.NDArray[np.float32], steps: npt.NDArray[Any], core: dict[str, Any] | None = None

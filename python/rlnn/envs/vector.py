@@ -21,7 +21,7 @@ from rlnn.envs.observation import observation_box
 from rlnn.envs.obstacle_avoidance import TRAIL_LENGTH, EnvConfigLike, MapLike, Mode, action_space, env_settings, noise_seed
 
 if TYPE_CHECKING:
-    from rlnn.envs.rendering import Renderer
+    from rlnn.envs.rendering import Goal, Renderer
 
 __all__ = ["ObstacleAvoidanceVectorEnv"]
 
@@ -209,6 +209,10 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
         self._autoreset = done
         return obs, rewards.astype(np.float64), terminated, truncated, infos
 
+    def _frame_goals(self) -> list[Goal] | None:
+        """What each world's frame draws of its goal: nothing under the wander task."""
+        return None
+
     def render(self) -> tuple[npt.NDArray[np.uint8], ...] | None:
         """One frame per world (``render_mode="rgb_array"``)."""
         if self.render_mode is None:
@@ -216,12 +220,15 @@ class ObstacleAvoidanceVectorEnv(VectorEnv[npt.NDArray[np.float32], npt.NDArray[
         if self._renderer is None:
             from rlnn.envs.rendering import Renderer
 
-            self._renderer = Renderer(self.core.map, self.core.config["robot"]["diameter"] / 2, self.core.sensor_angles_deg, self.core.sensor_reach)
+            lidar = self.core.config["sensors"].get("kind") == "lidar"
+            radius = self.core.config["robot"]["diameter"] / 2
+            self._renderer = Renderer(self.core.map, radius, self.core.sensor_angles_deg, self.core.sensor_reach, lidar=lidar)
         frames = []
         trails = self._trails or [deque() for _ in range(self.num_envs)]
+        goals = self._frame_goals()
         for i, pose in enumerate(self.core.poses):
             offsets = self.core.mover_positions(i) - self.core.mover_origins
-            self._renderer.draw(pose, self.core.sensor_distances(i), list(trails[i]), offsets)
+            self._renderer.draw(pose, self.core.sensor_distances(i), list(trails[i]), offsets, None if goals is None else goals[i])
             frames.append(self._renderer.rgb())
         return tuple(frames)
 
