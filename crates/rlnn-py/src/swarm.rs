@@ -30,7 +30,8 @@ pub struct PySwarm {
     map: Map,
 }
 
-fn poses_array<'py>(
+/// Poses as a float32 `(poses, 3)` array of x, y, theta rows.
+pub(crate) fn poses_array<'py>(
     py: Python<'py>,
     poses: impl Iterator<Item = Pose2>,
 ) -> Bound<'py, PyArray2<f32>> {
@@ -57,14 +58,14 @@ impl PySwarm {
 
     fn goals<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f32>>> {
         let goals: Option<Vec<[f32; 2]>> = (0..self.swarm.robot_count())
-            .map(|k| self.swarm.episode(k).map(|e| e.goal))
+            .map(|k| self.swarm.episode_start_and_goal(k).map(|(_, g)| g))
             .collect();
         goals.map(|g| points_array(py, &g))
     }
 
     fn goal_distances<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f32>>> {
         let distances: Option<Vec<f32>> = (0..self.swarm.robot_count())
-            .map(|k| self.swarm.episode(k).map(|e| e.distance))
+            .map(|k| self.swarm.goal_distance(k))
             .collect();
         distances.map(|d| PyArray1::from_vec(py, d))
     }
