@@ -29,8 +29,9 @@ enum Target<'a> {
     /// A convex polygon's edges (in its frame, see [`World`]'s `polygon_edges`) at its pose:
     /// parry's cast on a convex polygon walks its support map, and a few segment casts cost less.
     Edges(&'a [Segment], RapierPose),
-    /// A static unturned cuboid (a wall, a box at angle 0), which is its own box: a LiDAR's beam takes
-    /// the box's cast as its hit ([`Near::beam_hit`]); every other ray casts at the shape.
+    /// A static unturned cuboid (a wall, a box at angle 0), which is its own box: a LiDAR's
+    /// beam takes the box's cast as its hit ([`Near::beam_hit`]); every other ray casts at the
+    /// shape.
     OwnBox(&'a dyn Shape, RapierPose),
     /// A disc: a LiDAR's beam casts at it without the box test first, which costs more than
     /// the disc's own cast ([`Near::beam_hit`]); every other ray tests the box first.
