@@ -224,22 +224,18 @@ fn bench_env_steps_the_env_and_map_of_a_config() {
         "map = \"empty\"\n[env.sensors]\nbeam_rays = 1\n",
     );
     let config = config.to_str().unwrap();
-    let json = |args: &[&str]| -> serde_json::Value {
-        let base = ["bench", "env", "--json", "--steps", "5000"];
-        serde_json::from_str(&rlnn_ok(&[&base[..], args].concat())).unwrap()
-    };
-    let v = json(&["--config", config]);
+    let v = bench_env_json(&["--config", config]);
     assert_eq!(
         (v["map"].clone(), v["rays_per_step"].clone()),
         ("empty".into(), 8.into())
     );
     assert_eq!(v["config"], config);
-    let v = json(&["--config", config, "--map", "paper"]);
+    let v = bench_env_json(&["--config", config, "--map", "paper"]);
     assert_eq!(
         (v["map"].clone(), v["rays_per_step"].clone()),
         ("paper".into(), 8.into())
     );
-    let v = json(&[]);
+    let v = bench_env_json(&[]);
     assert_eq!(
         (v["map"].clone(), v["rays_per_step"].clone()),
         ("paper".into(), 24.into())
@@ -305,24 +301,15 @@ fn bench_env_drives_a_custom_action_list_not_the_paper_patterns() {
         "[env.actions]\nlist = [{ name = \"stand\", left = 0.0, right = 0.0 }]\n",
     );
     for worlds in ["1", "4"] {
-        let out = rlnn_ok(&[
-            "bench",
-            "env",
-            "--json",
-            "--steps",
-            "5000",
-            "--worlds",
-            worlds,
-            "--config",
-            config.to_str().unwrap(),
-        ]);
-        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-        assert_eq!(
-            v["collisions"].as_u64(),
-            Some(0),
-            "--worlds {worlds}: {out}"
-        );
+        let v = bench_env_json(&["--worlds", worlds, "--config", config.to_str().unwrap()]);
+        assert_eq!(v["collisions"].as_u64(), Some(0), "--worlds {worlds}: {v}");
     }
+}
+
+/// `rlnn bench env --json --steps 5000` with `args`, its JSON parsed.
+fn bench_env_json(args: &[&str]) -> serde_json::Value {
+    let base = ["bench", "env", "--json", "--steps", "5000"];
+    serde_json::from_str(&rlnn_ok(&[&base[..], args].concat())).unwrap()
 }
 
 #[test]
